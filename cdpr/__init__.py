@@ -1,0 +1,49 @@
+"""cdpr: cable-driven parallel robots with a reconfigurable end effector and compliant actuators."""
+
+from __future__ import annotations
+
+__version__ = "0.1.0"
+
+from .errors import (  # noqa: E402
+    CdprError,
+    ConvergenceError,
+    InfeasibleTensionError,
+    InvalidInputError,
+    ModelFileError,
+    PhysicsError,
+    SingularGeometryError,
+    SlackCableError,
+    UnknownMethodError,
+    UnreachableError,
+)
+from .examples import example_names, load_example, load_model  # noqa: E402
+from .kinematics import robot_kinematics, structure_matrix  # noqa: E402
+from .model_file import load, loads, save  # noqa: E402
+from .robot import Cable, CompliantActuator, Platform, Pose, Robot  # noqa: E402
+
+__all__ = [
+    "Cable",
+    "CdprError",
+    "CompliantActuator",
+    "ConvergenceError",
+    "InfeasibleTensionError",
+    "InvalidInputError",
+    "ModelFileError",
+    "PhysicsError",
+    "Platform",
+    "Pose",
+    "Robot",
+    "SingularGeometryError",
+    "SlackCableError",
+    "UnknownMethodError",
+    "UnreachableError",
+    "__version__",
+    "example_names",
+    "load",
+    "load_example",
+    "load_model",
+    "loads",
+    "robot_kinematics",
+    "save",
+    "structure_matrix",
+]

@@ -1,0 +1,63 @@
+"""Built-in robot models, shipped as model files and loadable by name.
+
+- ``sensors2018``: the paper's prototype compliant actuator, EE1 fixed (MODEL.md's consistent data).
+- ``eight_cable``: an illustrative 8-cable robot around it (r = 2), not from the paper.
+- further published geometries, each with its source in the file.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from ..errors import InvalidInputError
+from ..model_file import load, loads
+from ..robot import Robot
+
+__all__ = ["example_names", "load_example", "load_model"]
+
+
+def example_names() -> list[str]:
+    """Names of the built-in examples."""
+    return sorted(
+        p.name[: -len(".toml")]
+        for p in resources.files(__name__).iterdir()
+        if p.name.endswith(".toml")
+    )
+
+
+def load_example(name: str) -> Robot:
+    """Load a built-in example by name.
+
+    Raises
+    ------
+    InvalidInputError
+        If there is no example of that name.
+    """
+    names = example_names()
+    if name not in names:
+        raise InvalidInputError("name", name, f"one of the built-in examples {names}")
+    return loads(resources.files(__name__).joinpath(f"{name}.toml").read_text(encoding="utf-8"))
+
+
+def load_model(model: str | Path | Robot) -> Robot:
+    """A robot from a built-in example name, a model file path, or a :class:`Robot` (returned as is).
+
+    Raises
+    ------
+    InvalidInputError
+        If ``model`` is neither an example name nor an existing file.
+    ModelFileError
+        If the file is not a valid model.
+    """
+    if isinstance(model, Robot):
+        return model
+    text = str(model)
+    if text in example_names():
+        return load_example(text)
+    path = Path(text)
+    if path.is_file():
+        return load(path)
+    raise InvalidInputError(
+        "model", text, f"a model file path or a built-in example name {example_names()}"
+    )

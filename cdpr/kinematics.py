@@ -1,0 +1,178 @@
+"""Rigid-body kinematics of EE1: inverse kinematics and the wrench (structure) matrix (eqs. 1-3).
+
+Conventions
+-----------
+- ``u_i`` is the unit vector along cable i **from its attachment on EE1 towards the frame**: the
+  direction of the force the cable exerts on EE1 (paper eq. 3).
+- Moments are taken about O' (the origin of {M}, centre of EE1's top face; paper eq. 33 takes
+  wrenches "from the geometric center of EE1"): ``p_i = R b_i`` with ``b_i`` in {M}.
+- The wrench matrix is ``W = [[u_1 ... u_m], [p_1 x u_1 ... p_m x u_m]]`` (6 x m) and the static
+  equilibrium of EE1 under cable tensions ``t`` and an external wrench ``w`` (forces [N] and moments
+  [N m] about O', e.g. gravity) is
+
+  .. math:: W t + w = 0 \\quad\\Leftrightarrow\\quad t = -W^{+} w + N \\lambda \\quad (eq. 2)
+
+  which is the paper's ``tau = -pinv(A) W + N lambda`` and CASPR/WireX/cdpyr's ``A^T t + w = 0``
+  with their ``A^T`` equal to this ``W``.
+
+The geometric functions accept numpy arrays or CasADi symbols (one pose) and return the same kind.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from .errors import InvalidInputError, SingularGeometryError
+from .robot import Pose, Robot
+
+__all__ = [
+    "CableKinematics",
+    "cable_kinematics",
+    "gravity_wrench",
+    "null_space",
+    "particular_solution",
+    "robot_kinematics",
+    "structure_matrix",
+]
+
+
+def _symbolic(*xs: Any) -> bool:
+    return any(isinstance(x, (ca.SX, ca.MX)) for x in xs)
+
+
+def cable_kinematics(anchor: Any, attachment_M: Any, position: Any, rotation: Any) -> tuple:
+    """Vector, length and unit vector of one cable (inverse kinematics of eq. 7-8).
+
+    Parameters
+    ----------
+    anchor
+        Frame exit point a in {F} [m].
+    attachment_M
+        Attachment b on EE1 in {M} [m].
+    position
+        O' in {F} [m].
+    rotation
+        3 x 3 rotation of {M} in {F}.
+
+    Returns
+    -------
+    p, length, u
+        ``p = R b`` (moment arm about O') [m], cable length ``|a - O' - R b|`` [m], and the unit
+        vector from the attachment towards the anchor.
+    """
+    if _symbolic(anchor, attachment_M, position, rotation):
+        p = ca.mtimes(rotation, attachment_M)
+        v = anchor - position - p
+        length = ca.norm_2(v)
+        return p, length, v / length
+    p = np.asarray(rotation) @ np.asarray(attachment_M, dtype=float)
+    v = np.asarray(anchor, dtype=float) - np.asarray(position, dtype=float) - p
+    length = float(np.linalg.norm(v))
+    if length < 1e-12:
+        raise SingularGeometryError("a cable has zero length: its anchor coincides with EE1's point")
+    return p, length, v / length
+
+
+def structure_matrix(p: Any, u: Any) -> Any:
+    """Wrench matrix W (6 x m) of eq. 3 from moment arms and unit vectors.
+
+    Parameters
+    ----------
+    p, u
+        Moment arms about O' [m] and unit vectors, as m x 3 numpy arrays, or lists of CasADi
+        3-vectors.
+    """
+    if isinstance(p, (list, tuple)) and p and _symbolic(*p, *u):
+        cols = [ca.vertcat(ui, ca.cross(pi, ui)) for pi, ui in zip(p, u, strict=True)]
+        return ca.horzcat(*cols)
+    P, U = np.atleast_2d(p), np.atleast_2d(u)
+    return np.vstack([U.T, np.cross(P, U).T])
+
+
+@dataclass(frozen=True)
+class CableKinematics:
+    """Inverse kinematics of a robot's ordinary cables at one pose.
+
+    Attributes
+    ----------
+    names
+        Cable names, in model order.
+    lengths
+        Straight-line cable lengths [m], shape (m,).
+    unit_vectors
+        Unit vectors from EE1 towards the anchors, shape (m, 3).
+    moment_arms
+        Attachment points relative to O' in {F} [m], shape (m, 3).
+    W
+        Wrench matrix (6 x m) of those cables, eq. 3.
+    """
+
+    names: tuple[str, ...]
+    lengths: np.ndarray
+    unit_vectors: np.ndarray
+    moment_arms: np.ndarray
+    W: np.ndarray
+
+
+def robot_kinematics(robot: Robot, pose: Pose | None = None) -> CableKinematics:
+    """Inverse kinematics of the robot's ordinary cables at ``pose`` (default: the nominal pose).
+
+    The compliant actuators are not included: their pull on EE1 at A is along A->C, which depends
+    on the actuator's equilibrium (:mod:`cdpr.equilibrium`).
+    """
+    pose = robot.pose if pose is None else pose
+    rows = [cable_kinematics(c.anchor, c.attachment, pose.position, pose.rotation)
+            for c in robot.cables]
+    if not rows:
+        empty = np.zeros((0, 3))
+        return CableKinematics((), np.zeros(0), empty, empty, np.zeros((6, 0)))
+    P = np.array([r[0] for r in rows])
+    L = np.array([r[1] for r in rows])
+    U = np.array([r[2] for r in rows])
+    return CableKinematics(tuple(c.name for c in robot.cables), L, U, P, structure_matrix(P, U))
+
+
+def gravity_wrench(mass: float, center_of_mass_M: Any, pose: Pose, gravity: Any) -> np.ndarray:
+    """Wrench of a body's weight about O' in {F}: ``[m g; (R c) x m g]`` [N, N m] (eq. 34)."""
+    f = mass * np.asarray(gravity, dtype=float)
+    return np.concatenate([f, np.cross(pose.rotation @ np.asarray(center_of_mass_M), f)])
+
+
+def null_space(W: np.ndarray, rtol: float = 1e-10) -> np.ndarray:
+    """Orthonormal basis N (m x r) of the null space of W (eq. 2), from the SVD.
+
+    Raises
+    ------
+    SingularGeometryError
+        If W has rank below its row count (the cables do not span the wrench space).
+    """
+    W = np.asarray(W, dtype=float)
+    if W.ndim != 2 or not np.all(np.isfinite(W)):
+        raise InvalidInputError("W", W, "a finite 2-D wrench matrix")
+    _, s, vt = np.linalg.svd(W)
+    rank = int(np.sum(s > rtol * max(s.max(initial=0.0), 1.0)))
+    if rank < W.shape[0]:
+        raise SingularGeometryError(
+            f"the wrench matrix has rank {rank} < {W.shape[0]}: the cables do not span the wrench"
+            f" space (singular values {np.array2string(s, precision=3)})"
+        )
+    return vt[rank:].T
+
+
+def particular_solution(W: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Minimum 2-norm tensions ``-W^+ w`` solving ``W t + w = 0`` (left term of eq. 2) [N].
+
+    Raises
+    ------
+    InvalidInputError
+        If ``w`` is not a finite vector matching W's rows.
+    """
+    W = np.asarray(W, dtype=float)
+    w = np.asarray(w, dtype=float)
+    if w.shape != (W.shape[0],) or not np.all(np.isfinite(w)):
+        raise InvalidInputError("w", w, f"a finite wrench of length {W.shape[0]} [N, N m]")
+    return -np.linalg.pinv(W) @ w

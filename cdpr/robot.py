@@ -1,0 +1,454 @@
+"""Immutable robot description: cables, EE1 (the platform) and compliant actuators.
+
+All quantities are SI: lengths [m], forces [N], masses [kg], stiffness EA [N] (axial stiffness of a
+cable, ``k = EA / L`` per paper eq. 32), spring stiffness [N/m], angles [rad].
+
+Frames (paper Section 4): {F} is fixed, z up; {M} is EE1's frame with origin O' (centre of EE1's top
+face). Frame anchors and the winch exits B are given in {F}; attachment points, A, E and the rod axis
+are given in {M}.
+
+Every constructor validates its fields and raises :class:`~cdpr.errors.InvalidInputError` naming the
+field, its value and what was expected; the model file loader (:mod:`cdpr.model_file`) reports the
+same errors with the dotted path of the field.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from .errors import InvalidInputError
+from .rotations import euler_to_matrix, matrix_to_euler, quaternion_to_matrix
+
+__all__ = ["Cable", "CompliantActuator", "Platform", "Pose", "Robot"]
+
+
+def _vector(name: str, value: Any, n: int = 3, unit: str = "m") -> np.ndarray:
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInputError(name, value, f"a vector of {n} finite numbers [{unit}]") from None
+    if a.shape != (n,) or not np.all(np.isfinite(a)):
+        raise InvalidInputError(name, value, f"a vector of {n} finite numbers [{unit}]")
+    a.setflags(write=False)
+    return a
+
+
+def _scalar(
+    name: str, value: Any, unit: str, *, low: float | None = None, strict: bool = False
+) -> float:
+    bound = "" if low is None else (f" > {low:g}" if strict else f" >= {low:g}")
+    expected = f"a finite number{bound} [{unit}]"
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise InvalidInputError(name, value, expected)
+    v = float(value)
+    if not math.isfinite(v) or (low is not None and (v <= low if strict else v < low)):
+        raise InvalidInputError(name, value, expected)
+    return v
+
+
+def _name(name: str, value: Any) -> str:
+    if not isinstance(value, str) or not value.strip():
+        raise InvalidInputError(name, value, "a non-empty string")
+    return value
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Pose of EE1: position of O' in {F} [m] and rotation matrix of {M} in {F} (paper eq. 7).
+
+    Build it with :meth:`from_euler` (``R = Rx Ry Rz``, see :mod:`cdpr.rotations`) or
+    :meth:`from_quaternion`.
+    """
+
+    position: np.ndarray
+    rotation: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "position", _vector("pose.position", self.position))
+        R = np.array(self.rotation, dtype=float)
+        if R.shape != (3, 3) or not np.all(np.isfinite(R)):
+            raise InvalidInputError("pose.rotation", self.rotation, "a finite 3 x 3 matrix")
+        if np.abs(R.T @ R - np.eye(3)).max() > 1e-9 or np.linalg.det(R) < 0:
+            raise InvalidInputError("pose.rotation", self.rotation, "a proper rotation matrix")
+        R.setflags(write=False)
+        object.__setattr__(self, "rotation", R)
+
+    @classmethod
+    def from_euler(cls, position: Any, angles: Any = (0.0, 0.0, 0.0)) -> Pose:
+        """Pose from O' [m] and Euler angles ``(rx, ry, rz)`` [rad], ``R = Rx Ry Rz``."""
+        return cls(_vector("position", position), euler_to_matrix(angles))
+
+    @classmethod
+    def from_quaternion(cls, position: Any, quaternion: Any) -> Pose:
+        """Pose from O' [m] and a scalar-first quaternion ``(w, x, y, z)``."""
+        return cls(_vector("position", position), quaternion_to_matrix(quaternion))
+
+    @property
+    def euler(self) -> np.ndarray:
+        """Euler angles ``(rx, ry, rz)`` [rad] of the rotation, ``R = Rx Ry Rz``."""
+        return matrix_to_euler(self.rotation)
+
+    def to_frame(self, point_M: Any) -> np.ndarray:
+        """Express a point given in {M} in {F} [m] (paper eq. 8): ``O' + R p``."""
+        return self.position + self.rotation @ np.asarray(point_M, dtype=float)
+
+    def as_vector(self) -> np.ndarray:
+        """Parameter vector ``[O'(3), R(9, column-major)]`` used by the symbolic model."""
+        return np.concatenate([self.position, self.rotation.flatten(order="F")])
+
+    def __eq__(self, other: object) -> bool:
+        return (
+            isinstance(other, Pose)
+            and np.array_equal(self.position, other.position)
+            and np.allclose(self.rotation, other.rotation, atol=1e-14)
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+@dataclass(frozen=True)
+class Cable:
+    """An ordinary cable from a frame anchor to EE1.
+
+    Parameters
+    ----------
+    name
+        Unique name.
+    anchor
+        Exit point a_i in {F} [m] (pulley exit, treated as a point).
+    attachment
+        Attachment point b_i on EE1, in {M} [m].
+    tension_min, tension_max
+        Tension bounds [N], ``0 <= tension_min <= tension_max``.
+    EA
+        Axial stiffness [N] (Young's modulus times section).
+    pulley_radius
+        Radius of the exit pulley [m]; recorded, the kinematics treats the exit as a point.
+    """
+
+    name: str
+    anchor: np.ndarray
+    attachment: np.ndarray
+    tension_min: float = 1.0
+    tension_max: float = 100.0
+    EA: float = 1102.7
+    pulley_radius: float = 0.0
+
+    def __post_init__(self) -> None:
+        p = f"cable {self.name!r}"
+        _name("cable.name", self.name)
+        object.__setattr__(self, "anchor", _vector(f"{p}.anchor", self.anchor))
+        object.__setattr__(self, "attachment", _vector(f"{p}.attachment", self.attachment))
+        tmin = _scalar(f"{p}.tension_min", self.tension_min, "N", low=0.0)
+        tmax = _scalar(f"{p}.tension_max", self.tension_max, "N", low=0.0, strict=True)
+        if tmin > tmax:
+            raise InvalidInputError(f"{p}.tension_min", tmin, f"<= tension_max = {tmax:g} [N]")
+        object.__setattr__(self, "tension_min", tmin)
+        object.__setattr__(self, "tension_max", tmax)
+        object.__setattr__(self, "EA", _scalar(f"{p}.EA", self.EA, "N", low=0.0, strict=True))
+        object.__setattr__(
+            self, "pulley_radius", _scalar(f"{p}.pulley_radius", self.pulley_radius, "m", low=0.0)
+        )
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Cable) and _fields_equal(self, other)
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+@dataclass(frozen=True)
+class CompliantActuator:
+    """The compliant actuator: one winch cable B-C that splits at node C (paper Section 3).
+
+    Branch C-A is a spring + linear sensor to EE1; branch C-D is a plain cable to EE2, which slides
+    on a rod fixed to EE1 from its top E along ``rod_axis``: ``D = E + lE * rod_axis``.
+
+    Parameters
+    ----------
+    name
+        Unique name.
+    B
+        Winch cable exit point in {F} [m].
+    A
+        Spring/sensor attachment on EE1, in {M} [m].
+    E
+        Top of the rod, in {M} [m].
+    rod_axis
+        Direction from E towards D along the rod, in {M} (normalised here; the paper's rod runs
+        along -z', the default).
+    rod_length
+        Usable rod length [m]: ``0 <= lE <= rod_length``.
+    mass_EE2
+        Mass of EE2 [kg] (the prototype's encoder pull can be added as mass, paper Section 8).
+    mass_C
+        Mass of node C [kg]; 0 is the paper's Hypothesis 2, its simulation uses 0.01 kg.
+    EA_B, EA_D
+        Axial stiffness [N] of the winch cable B-C and of the plain branch C-D (eq. 32).
+    lD0
+        Unstretched length of C-D [m].
+    kA
+        Spring stiffness of C-A [N/m] (eq. 4).
+    lA0
+        Free length of the spring in the sensor's reading [m]: ``tA = F_enc + kA (lA - lA0)``.
+    spring_range
+        Linear range of the spring elongation ``lA - lA0`` [m], ``(low, high)``.
+    F_enc
+        Constant pull of the linear encoder along C->A [N].
+    tension_max
+        Largest winch cable tension the winch can hold [N] (95 N nominal in the paper).
+    pulley_radius
+        Radius of the pulley at B [m]; recorded, the model treats B as a point.
+    """
+
+    name: str
+    B: np.ndarray
+    A: np.ndarray
+    E: np.ndarray
+    rod_axis: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, -1.0]))
+    rod_length: float = 0.26
+    mass_EE2: float = 0.3
+    mass_C: float = 0.0
+    EA_B: float = 1102.7
+    EA_D: float = 1102.7
+    lD0: float = 0.222
+    kA: float = 63.6
+    lA0: float = 0.0
+    spring_range: tuple[float, float] = (0.0, 0.12)
+    F_enc: float = 2.2
+    tension_max: float = 95.0
+    pulley_radius: float = 0.0
+
+    def __post_init__(self) -> None:
+        p = f"actuator {self.name!r}"
+        _name("actuator.name", self.name)
+        for key in ("B", "A", "E"):
+            object.__setattr__(self, key, _vector(f"{p}.{key}", getattr(self, key)))
+        axis = _vector(f"{p}.rod_axis", self.rod_axis, unit="-")
+        norm = float(np.linalg.norm(axis))
+        if norm < 1e-12:
+            raise InvalidInputError(f"{p}.rod_axis", self.rod_axis, "a non-zero direction")
+        axis = axis / norm
+        axis.setflags(write=False)
+        object.__setattr__(self, "rod_axis", axis)
+        checks = {
+            "rod_length": ("m", 0.0, True),
+            "mass_EE2": ("kg", 0.0, False),
+            "mass_C": ("kg", 0.0, False),
+            "EA_B": ("N", 0.0, True),
+            "EA_D": ("N", 0.0, True),
+            "lD0": ("m", 0.0, True),
+            "kA": ("N/m", 0.0, True),
+            "lA0": ("m", 0.0, False),
+            "F_enc": ("N", 0.0, False),
+            "tension_max": ("N", 0.0, True),
+            "pulley_radius": ("m", 0.0, False),
+        }
+        for key, (unit, low, strict) in checks.items():
+            v = _scalar(f"{p}.{key}", getattr(self, key), unit, low=low, strict=strict)
+            object.__setattr__(self, key, v)
+        rng = self.spring_range
+        try:
+            lo, hi = (float(x) for x in rng)
+        except (TypeError, ValueError):
+            raise InvalidInputError(f"{p}.spring_range", rng, "two numbers (low, high) [m]") from None
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo < hi):
+            raise InvalidInputError(f"{p}.spring_range", rng, "0 <= low < high, finite [m]")
+        object.__setattr__(self, "spring_range", (lo, hi))
+
+    @property
+    def lA_range(self) -> tuple[float, float]:
+        """Sensor readings lA [m] inside the spring's linear range."""
+        return (self.lA0 + self.spring_range[0], self.lA0 + self.spring_range[1])
+
+    def tension_A(self, lA: Any) -> Any:
+        """Tension of the spring/sensor branch [N] at length ``lA`` [m] (paper eq. 4 + F_enc)."""
+        return self.F_enc + self.kA * (lA - self.lA0)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, CompliantActuator) and _fields_equal(self, other)
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+@dataclass(frozen=True)
+class Platform:
+    """EE1, the rigid platform held by the cables.
+
+    Parameters
+    ----------
+    mass
+        Mass [kg].
+    center_of_mass
+        Centre of mass in {M} [m].
+    inertia
+        Inertia tensor about the centre of mass, in {M} [kg m^2] (3 x 3, symmetric).
+    pose
+        Current (nominal) pose of EE1.
+    """
+
+    mass: float
+    center_of_mass: np.ndarray
+    inertia: np.ndarray
+    pose: Pose
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mass", _scalar("platform.mass", self.mass, "kg", low=0.0))
+        object.__setattr__(
+            self, "center_of_mass", _vector("platform.center_of_mass", self.center_of_mass)
+        )
+        inertia = np.array(self.inertia, dtype=float)
+        if inertia.shape == (3,):
+            inertia = np.diag(inertia)
+        if (
+            inertia.shape != (3, 3)
+            or not np.all(np.isfinite(inertia))
+            or np.abs(inertia - inertia.T).max() > 1e-12
+            or np.linalg.eigvalsh(inertia).min() < -1e-12
+        ):
+            raise InvalidInputError(
+                "platform.inertia", self.inertia, "a symmetric positive semi-definite 3 x 3 matrix"
+                " or 3 principal moments [kg m^2]"
+            )
+        inertia.setflags(write=False)
+        object.__setattr__(self, "inertia", inertia)
+        if not isinstance(self.pose, Pose):
+            raise InvalidInputError("platform.pose", self.pose, "a cdpr.Pose")
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Platform) and _fields_equal(self, other)
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+@dataclass(frozen=True)
+class Robot:
+    """A CDPR: ordinary cables and compliant actuators holding EE1.
+
+    Parameters
+    ----------
+    name
+        Model name.
+    cables
+        Ordinary cables (to EE1 only).
+    platform
+        EE1 with its nominal pose.
+    actuators
+        Compliant actuators; each also pulls EE1 at its point A, so the robot has
+        ``m = len(cables) + len(actuators)`` cables.
+    gravity
+        Gravity vector in {F} [m/s^2].
+    description, source
+        Free text: what the model is and where its data come from.
+    """
+
+    name: str
+    cables: tuple[Cable, ...]
+    platform: Platform
+    actuators: tuple[CompliantActuator, ...] = ()
+    gravity: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, -9.81]))
+    description: str = ""
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        _name("name", self.name)
+        object.__setattr__(self, "cables", tuple(self.cables))
+        object.__setattr__(self, "actuators", tuple(self.actuators))
+        for kind, items, cls in (
+            ("cables", self.cables, Cable),
+            ("actuators", self.actuators, CompliantActuator),
+        ):
+            for i, item in enumerate(items):
+                if not isinstance(item, cls):
+                    raise InvalidInputError(f"{kind}[{i}]", item, f"a cdpr.{cls.__name__}")
+        names = [c.name for c in self.cables] + [a.name for a in self.actuators]
+        dupes = sorted({n for n in names if names.count(n) > 1})
+        if dupes:
+            raise InvalidInputError("name", dupes, "unique names across cables and actuators")
+        if not self.cables and not self.actuators:
+            raise InvalidInputError("cables", self.cables, "at least one cable or actuator")
+        g = _vector("gravity", self.gravity, unit="m/s^2")
+        object.__setattr__(self, "gravity", g)
+        if not isinstance(self.platform, Platform):
+            raise InvalidInputError("platform", self.platform, "a cdpr.Platform")
+        for a in self.actuators:
+            axis_F = self.platform.pose.rotation @ a.rod_axis
+            if float(axis_F @ g) <= 0.0 and np.linalg.norm(g) > 0:
+                raise InvalidInputError(
+                    f"actuator {a.name!r}.rod_axis",
+                    a.rod_axis.tolist(),
+                    "a rod pointing downwards at the nominal pose (rod_axis . gravity > 0 in {F};"
+                    " paper eqs. 6 and 29 need EE2's weight to pull D away from E)",
+                )
+
+    @property
+    def m(self) -> int:
+        """Number of cables pulling EE1, ordinary and compliant."""
+        return len(self.cables) + len(self.actuators)
+
+    @property
+    def n(self) -> int:
+        """Degrees of freedom of EE1 (6)."""
+        return 6
+
+    @property
+    def redundancy(self) -> int:
+        """Degree of redundancy ``r = m - n`` (paper eq. 1)."""
+        return self.m - self.n
+
+    @property
+    def pose(self) -> Pose:
+        """EE1's nominal pose."""
+        return self.platform.pose
+
+    def actuator(self, name: str | int | None = None) -> CompliantActuator:
+        """The compliant actuator by name or index (the only one when ``None``).
+
+        Raises
+        ------
+        InvalidInputError
+            If no such actuator exists, or ``None`` is given and there is not exactly one.
+        """
+        if name is None:
+            if len(self.actuators) != 1:
+                raise InvalidInputError(
+                    "actuator", None, f"a name among {[a.name for a in self.actuators]}"
+                )
+            return self.actuators[0]
+        if isinstance(name, int) and 0 <= name < len(self.actuators):
+            return self.actuators[name]
+        for a in self.actuators:
+            if a.name == name:
+                return a
+        raise InvalidInputError("actuator", name, f"one of {[a.name for a in self.actuators]}")
+
+    def with_pose(self, pose: Pose) -> Robot:
+        """A copy of the robot with EE1 at ``pose``."""
+        return replace(self, platform=replace(self.platform, pose=pose))
+
+    def replace_actuator(self, name: str | int | None = None, **changes: Any) -> Robot:
+        """A copy with one compliant actuator's fields changed (e.g. ``mass_C=0.01``)."""
+        old = self.actuator(name)
+        new = replace(old, **changes)
+        return replace(
+            self, actuators=tuple(new if a is old else a for a in self.actuators)
+        )
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Robot) and _fields_equal(self, other)
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+def _fields_equal(a: Any, b: Any) -> bool:
+    for f in a.__dataclass_fields__:
+        x, y = getattr(a, f), getattr(b, f)
+        if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
+            if not np.array_equal(np.asarray(x), np.asarray(y)):
+                return False
+        elif x != y:
+            return False
+    return True
