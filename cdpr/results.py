@@ -172,3 +172,50 @@ class EquilibriumResult:
             kwargs[k] = str(kwargs[k])
         kwargs["time_s"] = float(kwargs["time_s"])
         return cls(**kwargs)
+
+
+def validity_flags(
+    actuator: Any,
+    *,
+    lE: Any,
+    lA: Any,
+    tension_B: Any,
+    tension_D: Any,
+    C: Any,
+    D: Any,
+    E: Any,
+    converged: Any,
+    tension_tol: float = 0.0,
+) -> dict[str, np.ndarray]:
+    """The validity checks of :data:`VALIDITY_FLAGS` for one or many samples.
+
+    Parameters
+    ----------
+    actuator
+        The :class:`~cdpr.robot.CompliantActuator` (rod length, spring range).
+    lE, lA
+        EE2's position along the rod and the spring branch length [m], scalar or (N,).
+    tension_B, tension_D
+        Winch and plain-cable tensions [N].
+    C, D, E
+        Node C, EE2's point D and the rod top E in {F} [m], (3,) or (N, 3).
+    converged
+        Solver convergence (bool, scalar or (N,)).
+    tension_tol
+        A tension must exceed this [N] to count as taut.
+    """
+    C, D, E = (np.asarray(x, dtype=float) for x in (C, D, E))
+    lo, hi = actuator.spring_range
+    elong = np.asarray(lA, dtype=float) - actuator.lA0
+    lE = np.asarray(lE, dtype=float)
+    return {
+        "converged": np.asarray(converged, dtype=bool),
+        "taut_B": np.asarray(tension_B) > tension_tol,
+        "taut_D": np.asarray(tension_D) > tension_tol,
+        "spring_linear": (elong >= lo) & (elong <= hi),
+        "on_rod": (lE >= 0.0) & (lE <= actuator.rod_length),
+        # eq. 6 (Hypothesis 1): (C->A + A->O') . k < (D->E + E->O') . k  <=>  z_D < z_C
+        "hypothesis_1": D[..., 2] < C[..., 2],
+        # eq. 29: (E->D) . (C->D) > 0
+        "eq_29": np.einsum("...i,...i->...", D - E, D - C) > 0.0,
+    }
