@@ -1,0 +1,399 @@
+"""Many equilibria at once: characteristic curves, trajectories, batches, sensitivities.
+
+- :func:`characteristic`: lE(lB0) over the whole winch range at one pose, by continuation from a
+  cold start; it shows where the relation folds and seeds the inverse and batch solvers.
+- :func:`trajectory`: a sequence of samples (the paper's 400-sample ramp) with warm starts.
+- :func:`batch`: independent samples through ``Function.map`` (threads), returning a per-sample
+  success flag and residual instead of failing the whole batch.
+- :func:`sensitivity`: d lE / d lB0 and d lE / d lA by AD through the rootfinder, and the lE
+  uncertainty implied by the sensor's quantisation.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import casadi as ca
+import numpy as np
+
+from .actuator_model import MODES
+from .errors import InvalidInputError, UnreachableError
+from .results import EquilibriumResult
+from .robot import Pose
+
+if TYPE_CHECKING:
+    from .equilibrium import ActuatorSolver
+
+__all__ = ["Characteristic", "Sensitivity", "batch", "characteristic", "sensitivity", "trajectory"]
+
+#: Sensor resolution of the prototype's linear encoder [m/count] (paper Section 8).
+SENSOR_COUNT = 4e-4
+#: Winch encoder resolution [m/count] (paper Section 8: 9.7e-6 m per count).
+WINCH_COUNT = 9.7e-6
+
+
+@dataclass(frozen=True)
+class Characteristic:
+    """lE(lB0) at one pose, sampled by continuation of the prediction solver.
+
+    Attributes
+    ----------
+    result
+        The prediction at every grid value (flags say which samples are physical).
+    fold_lB0
+        Winch lengths [m] where lE(lB0) turns back (local extrema of lE among valid samples).
+    """
+
+    result: EquilibriumResult
+    fold_lB0: np.ndarray
+
+    @property
+    def usable(self) -> np.ndarray:
+        """Converged samples with both cables taut (guesses may come from these)."""
+        r = self.result
+        return r.converged & r.taut_B & r.taut_D
+
+    def limits(self) -> dict[str, float]:
+        """lE range [m] of the valid samples and the limit bounding it at each end."""
+        r = self.result
+        v = np.flatnonzero(r.valid)
+        if v.size == 0:
+            return {"lE_min": np.nan, "lE_max": np.nan}
+        return {"lE_min": float(np.min(r.lE[v])), "lE_max": float(np.max(r.lE[v])),
+                "lB0_min": float(r.lB0[v[0]]), "lB0_max": float(r.lB0[v[-1]])}
+
+    def crossings(self, lE: float) -> list[tuple[int, float]]:
+        """Grid intervals ``(k, s)`` where the usable curve passes ``lE`` at ``k + s``."""
+        r, ok = self.result, self.usable
+        out = []
+        for k in range(len(r.lE) - 1):
+            if ok[k] and ok[k + 1]:
+                a, b = r.lE[k] - lE, r.lE[k + 1] - lE
+                if a == 0 or a * b < 0:
+                    out.append((k, float(a / (a - b)) if a != b else 0.0))
+        return out
+
+    def inverse_guess(self, lE: float, branch: int = 0) -> np.ndarray:
+        """Guess of the inverse unknowns ``[C(3), tB, tD, lA, lB0]`` for a target ``lE``.
+
+        Raises
+        ------
+        UnreachableError
+            If no usable sample brackets ``lE``, naming the limit at that end of the curve.
+        """
+        hits = self.crossings(lE)
+        if not hits:
+            raise self._unreachable(lE)
+        k, s = hits[min(branch, len(hits) - 1)]
+        r = self.result
+        f = {name: (1 - s) * np.asarray(getattr(r, name))[k] + s * np.asarray(getattr(r, name))[k + 1]
+             for name in ("C", "tension_B", "tension_D", "lA", "lB0")}
+        return np.r_[f["C"], f["tension_B"], f["tension_D"], f["lA"], f["lB0"]]
+
+    def _unreachable(self, lE: float) -> UnreachableError:
+        r, ok = self.result, self.usable
+        idx = np.flatnonzero(ok)
+        if idx.size == 0:
+            return UnreachableError("no equilibrium with taut cables at this pose", "geometry", lE)
+        lo, hi = float(np.min(r.lE[idx])), float(np.max(r.lE[idx]))
+        end = idx[np.argmax(r.lE[idx])] if lE > hi else idx[np.argmin(r.lE[idx])]
+        beyond = slice(end + 1, None) if lE > hi else slice(0, end)
+        limit = "geometry"
+        for name, flag in (("slack_B", r.taut_B), ("slack_D", r.taut_D), ("rod_end", r.on_rod)):
+            if not np.all(flag[beyond]):
+                limit = name
+                break
+        return UnreachableError(
+            f"lE = {lE} m is not reachable at this pose: taut equilibria span lE in "
+            f"[{lo:.6g}, {hi:.6g}] m; beyond, the limit is {limit}", limit=limit, value=lE)
+
+
+def _grid(solver: ActuatorSolver, pose: Pose, n: int) -> np.ndarray:
+    a = solver.actuator
+    A, E = pose.to_frame(a.A), pose.to_frame(a.E)
+    d_BA = float(np.linalg.norm(a.B - A))
+    lo = max(float(np.linalg.norm(a.B - E)) - a.lD0 - 0.05 * d_BA, 0.05 * d_BA)
+    hi = d_BA + max(0.05 * d_BA, a.lA_range[1] * 0.25)
+    return np.linspace(lo, hi, n)
+
+
+def characteristic(solver: ActuatorSolver, pose: Pose | None = None, n: int = 81,
+                   lB0: np.ndarray | None = None) -> Characteristic:
+    """lE(lB0) by continuation: a cold start mid-range, then Newton warm starts both ways.
+
+    Cached on the solver per pose (for the default grid).
+
+    Parameters
+    ----------
+    solver
+        The actuator's solver.
+    pose
+        EE1's pose (default: the model's).
+    n
+        Number of grid samples of lB0 over a range covering rod top to slack.
+    lB0
+        Explicit grid [m] instead (ascending).
+    """
+    pose = solver._pose(pose)
+    key = (pose.as_vector().tobytes(), n)
+    cache = solver.__dict__.setdefault("_characteristics", {})
+    if lB0 is None and key in cache:
+        return cache[key]
+    grid = _grid(solver, pose, n) if lB0 is None else np.asarray(lB0, dtype=float)
+    mid = len(grid) // 2
+    order = list(range(mid, len(grid))) + list(range(mid - 1, -1, -1))
+    X = np.full((len(grid), 7), np.nan)
+    ok = np.zeros(len(grid), bool)
+    iters = np.zeros(len(grid), int)
+    rf = solver.model.rootfinder("predict", "newton")
+    pv = pose.as_vector()
+    guess = solver.cold_guess(float(grid[mid]), pose)
+    for k in order:
+        if k == mid - 1:
+            guess = X[mid]
+        x = np.asarray(rf(guess, np.r_[pv, grid[k]])).ravel()
+        st = rf.stats()
+        X[k], ok[k], iters[k] = x, bool(st["success"]) and np.all(np.isfinite(x)), st["iter_count"]
+        if ok[k]:
+            guess = x
+    P = np.tile(np.r_[pv, 0.0], (len(grid), 1))
+    P[:, 12] = grid
+    res = solver.assemble("predict", np.nan_to_num(X), P, ok, iters, method="newton", time_s=0.0)
+    lE = np.where(res.valid, res.lE, np.nan)
+    folds = [grid[k] for k in range(1, len(grid) - 1)
+             if np.isfinite(lE[k - 1:k + 2]).all() and (lE[k] - lE[k - 1]) * (lE[k + 1] - lE[k]) < 0]
+    out = Characteristic(res, np.array(folds))
+    if lB0 is None:
+        cache[key] = out
+    return out
+
+
+def _given(mode: str, values: Any, lA: Any) -> np.ndarray:
+    v = np.atleast_1d(np.asarray(values, dtype=float))
+    if v.ndim != 1 or v.size == 0:
+        raise InvalidInputError("values", values, "a non-empty 1-D array [m]")
+    if not np.all(np.isfinite(v)):
+        raise InvalidInputError("values", values, "finite values (no NaN) [m]")
+    if mode != "estimate":
+        if lA is not None:
+            raise InvalidInputError("lA", lA, f"None in mode {mode!r}")
+        return v[:, None]
+    a = np.atleast_1d(np.asarray(lA, dtype=float))
+    if a.shape != v.shape or not np.all(np.isfinite(a)):
+        raise InvalidInputError("lA", lA, f"finite sensor readings of shape {v.shape} [m]")
+    return np.column_stack([a, v])
+
+
+def _poses(solver: ActuatorSolver, poses: Any, n: int) -> np.ndarray:
+    if poses is None:
+        return np.tile(solver.robot.pose.as_vector(), (n, 1))
+    if isinstance(poses, Pose):
+        return np.tile(solver._pose(poses).as_vector(), (n, 1))
+    arr = poses if isinstance(poses, np.ndarray) else [solver._pose(p).as_vector() for p in poses]
+    arr = np.asarray(arr, dtype=float)
+    if arr.shape != (n, 12) or not np.all(np.isfinite(arr)):
+        raise InvalidInputError("poses", getattr(arr, "shape", poses),
+                                f"{n} poses (Pose objects or an ({n}, 12) array)")
+    return arr
+
+
+def trajectory(solver: ActuatorSolver, values: Any, *, mode: str = "predict", lA: Any = None,
+               poses: Any = None, method: str = "newton", guess: Any = None) -> EquilibriumResult:
+    """Solve a sequence of samples, each warm-started from the previous solution.
+
+    Parameters
+    ----------
+    values
+        The mode's main input per sample: lB0 [m] (predict, estimate) or lE [m] (inverse).
+    mode
+        ``"predict"``, ``"estimate"`` (then ``lA``: sensor readings [m]) or ``"inverse"``.
+    poses
+        None (the model's pose), one Pose, or one per sample.
+    method
+        A rootfinder plugin.
+    guess
+        Guess of the first sample's unknowns (default: cold start).
+
+    Returns
+    -------
+    EquilibriumResult
+        (N,) fields; failed samples are flagged (``converged`` False), the next sample then
+        restarts from the last good solution.
+    """
+    solver._method(mode, method)
+    G = _given(mode, values, lA)
+    P = np.column_stack([_poses(solver, poses, len(G)), G])
+    rf = solver.model.rootfinder(mode, method)
+    t0 = time.perf_counter()
+    pose0 = Pose(P[0, :3], P[0, 3:12].reshape(3, 3, order="F"))
+    x = solver._guess(mode, G[0], pose0) if guess is None else np.asarray(guess, float)
+    X = np.zeros((len(G), len(MODES[mode].unknowns)))
+    ok = np.zeros(len(G), bool)
+    iters = np.zeros(len(G), int)
+    for k in range(len(G)):
+        xk = np.asarray(rf(x, P[k])).ravel()
+        st = rf.stats()
+        X[k], ok[k], iters[k] = xk, bool(st["success"]), st.get("iter_count", -1)
+        if ok[k] and np.all(np.isfinite(xk)):
+            x = xk
+    return solver.assemble(mode, X, P, ok, iters, method=method,
+                           time_s=time.perf_counter() - t0)
+
+
+def _batch_guesses(solver: ActuatorSolver, mode: str, G: np.ndarray, P: np.ndarray
+                   ) -> np.ndarray:
+    """Guesses from the characteristic curve at the model's pose, moved with EE1's point A."""
+    curve = characteristic(solver)
+    r = curve.result
+    ok = curve.usable
+    key = {"predict": r.lB0, "estimate": r.lB0, "inverse": r.lE}[mode][ok]
+    order = np.argsort(key) if mode != "inverse" else np.arange(key.size)
+    key = key[order]
+    if mode == "inverse":  # first monotone branch only
+        d = np.diff(key)
+        stop = np.flatnonzero(d <= 0)
+        cut = stop[0] + 1 if stop.size else key.size
+        key, order = key[:cut], order[:cut]
+    cols = {name: np.asarray(getattr(r, name))[ok][order] for name in
+            ("tension_B", "tension_D", "lA", "lB0", "lE")}
+    C = np.asarray(r.C)[ok][order]
+    q = G[:, -1] if mode != "inverse" else G[:, 0]
+    interp = {k: np.interp(q, key, v) for k, v in cols.items()}
+    Ci = np.column_stack([np.interp(q, key, C[:, i]) for i in range(3)])
+    a = solver.actuator
+    A_nom = solver.robot.pose.to_frame(a.A)
+    Rm = P[:, 3:12].reshape(-1, 3, 3).transpose(0, 2, 1)
+    Ci = Ci + (P[:, 0:3] + Rm @ a.A - A_nom)
+    if mode == "predict":
+        return np.column_stack([Ci, interp["lE"], interp["tension_B"], interp["tension_D"],
+                                interp["lA"]])
+    if mode == "estimate":
+        return np.column_stack([Ci, interp["lE"], interp["tension_B"], interp["tension_D"]])
+    return np.column_stack([Ci, interp["tension_B"], interp["tension_D"], interp["lA"],
+                            interp["lB0"]])
+
+
+def batch(solver: ActuatorSolver, values: Any, *, mode: str = "predict", lA: Any = None,
+          poses: Any = None, method: str = "newton", guesses: Any = None, threads: int = 2,
+          retry: bool = True) -> EquilibriumResult:
+    """Independent samples in one mapped rootfinder call (``Function.map``, threads).
+
+    Parameters
+    ----------
+    values, mode, lA, poses, method
+        As :func:`trajectory`.
+    guesses
+        (N, nx) initial guesses; default: interpolated from :func:`characteristic`.
+    threads
+        Threads of the map (``"thread"`` parallelisation).
+    retry
+        Re-solve samples that failed from a cold start, one by one.
+
+    Returns
+    -------
+    EquilibriumResult
+        (N,) fields with a per-sample ``converged`` flag and residual; never raises because one
+        sample failed.
+    """
+    solver._method(mode, method)
+    G = _given(mode, values, lA)
+    P = np.column_stack([_poses(solver, poses, len(G)), G])
+    t0 = time.perf_counter()
+    X0 = _batch_guesses(solver, mode, G, P) if guesses is None else np.asarray(guesses, float)
+    rf = solver.model.rootfinder(mode, method)
+    fmap = _mapped(solver, rf, len(G), threads)
+    X = np.asarray(fmap(X0.T, P.T)).T
+    R = np.asarray(solver.model.mode_residual(mode).map(len(G))(X.T, P.T)).T
+    ok = np.all(np.isfinite(X), axis=1) & (np.max(np.abs(R), axis=1) <= solver.tol)
+    if retry:
+        for k in np.flatnonzero(~ok):
+            pose = Pose(P[k, :3], P[k, 3:12].reshape(3, 3, order="F"))
+            try:
+                x0 = solver._guess(mode, G[k], pose)
+            except UnreachableError:
+                continue
+            X[k] = np.asarray(rf(x0, P[k])).ravel()
+            ok[k] = bool(rf.stats()["success"])
+    return solver.assemble(mode, X, P, ok, np.full(len(G), -1), method=method,
+                           time_s=time.perf_counter() - t0)
+
+
+def _mapped(solver: ActuatorSolver, rf: ca.Function, n: int, threads: int) -> ca.Function:
+    cache = solver.__dict__.setdefault("_maps", {})
+    key = (rf.name(), n, threads)
+    if key not in cache:
+        cache[key] = rf.map(n, "thread", max(1, threads)) if threads > 1 else rf.map(n)
+    return cache[key]
+
+
+@dataclass(frozen=True)
+class Sensitivity:
+    """Derivatives of the equilibrium by AD through the rootfinder (implicit function theorem).
+
+    Attributes
+    ----------
+    dlE_dlB0
+        d lE / d lB0 [m/m] (at fixed lA in estimation mode).
+    dlE_dlA
+        d lE / d lA [m/m] (estimation mode; NaN in prediction).
+    sigma_lE
+        Standard deviation of lE [m] from the quantisation of the inputs (uniform error of one
+        count: ``count / sqrt(12)``), sensor 0.4 mm/count and winch 9.7 um/count.
+    max_error_lE
+        Worst-case lE error [m] from half a count on each input.
+    jacobian
+        d(unknowns) / d(given) of the mode, (nx, n_given).
+    """
+
+    dlE_dlB0: float
+    dlE_dlA: float
+    sigma_lE: float
+    max_error_lE: float
+    jacobian: np.ndarray
+
+
+def sensitivity(solver: ActuatorSolver, lB0: float, lA: float | None = None,
+                pose: Pose | None = None, sensor_count: float = SENSOR_COUNT,
+                winch_count: float = WINCH_COUNT) -> Sensitivity:
+    """d lE / d lB0 and d lE / d lA at an equilibrium, by AD through the rootfinder.
+
+    Parameters
+    ----------
+    lB0
+        Winch length [m].
+    lA
+        Sensor reading [m]; None for prediction mode (lB0 only).
+    sensor_count, winch_count
+        Input resolutions [m/count] for the implied lE uncertainty.
+    """
+    mode = "predict" if lA is None else "estimate"
+    res = solver.predict(lB0, pose=pose) if lA is None else solver.estimate(lB0, lA, pose=pose)
+    m = MODES[mode]
+    x_sol = np.r_[res.C, res.lE, res.tension_B, res.tension_D] if mode == "estimate" else \
+        np.r_[res.C, res.lE, res.tension_B, res.tension_D, res.lA]
+    jac = _jacobian_function(solver, mode)
+    p = np.r_[solver._pose(pose).as_vector(), [] if lA is None else [lA], lB0]
+    J = np.asarray(jac(x_sol, p)).reshape(len(m.unknowns), -1)[:, 12:]
+    i_lE = m.unknowns.index(3)
+    if mode == "predict":
+        d_B, d_A = float(J[i_lE, 0]), float("nan")
+        var = (d_B * winch_count) ** 2 / 12
+        worst = abs(d_B) * winch_count / 2
+    else:
+        d_A, d_B = float(J[i_lE, 0]), float(J[i_lE, 1])
+        var = ((d_A * sensor_count) ** 2 + (d_B * winch_count) ** 2) / 12
+        worst = (abs(d_A) * sensor_count + abs(d_B) * winch_count) / 2
+    return Sensitivity(d_B, d_A, float(np.sqrt(var)), float(worst), J)
+
+
+def _jacobian_function(solver: ActuatorSolver, mode: str) -> ca.Function:
+    cache = solver.__dict__.setdefault("_jacobians", {})
+    if mode not in cache:
+        rf = solver.model.rootfinder(mode, "newton")
+        x0 = ca.MX.sym("x0", rf.size1_in(0))
+        p = ca.MX.sym("p", rf.size1_in(1))
+        x = rf(x0, p)
+        cache[mode] = ca.Function(f"jac_{mode}", [x0, p], [ca.jacobian(x, p)])
+    return cache[mode]
