@@ -26,12 +26,20 @@ from .rotations import euler_to_matrix, matrix_to_euler, quaternion_to_matrix
 __all__ = ["Cable", "CompliantActuator", "Platform", "Pose", "Robot"]
 
 
-def _vector(name: str, value: Any, n: int = 3, unit: str = "m") -> np.ndarray:
+def _numbers(value: Any) -> np.ndarray | None:
+    """``value`` as a float array if it holds only real numbers (no str, bool, None), else None."""
     try:
-        a = np.array(value, dtype=float)
+        a = np.array(value)
     except (TypeError, ValueError):
-        raise InvalidInputError(name, value, f"a vector of {n} finite numbers [{unit}]") from None
-    if a.shape != (n,) or not np.all(np.isfinite(a)):
+        return None
+    if a.dtype.kind not in "iuf":
+        return None
+    return a.astype(float)
+
+
+def _vector(name: str, value: Any, n: int = 3, unit: str = "m") -> np.ndarray:
+    a = _numbers(value)
+    if a is None or a.shape != (n,) or not np.all(np.isfinite(a)):
         raise InvalidInputError(name, value, f"a vector of {n} finite numbers [{unit}]")
     a.setflags(write=False)
     return a
@@ -231,7 +239,8 @@ class CompliantActuator:
         norm = float(np.linalg.norm(axis))
         if norm < 1e-12:
             raise InvalidInputError(f"{p}.rod_axis", self.rod_axis, "a non-zero direction")
-        axis = axis / norm
+        if abs(norm - 1.0) > 1e-14:  # keep a unit axis bit-exact: save/load round trips
+            axis = axis / norm
         axis.setflags(write=False)
         object.__setattr__(self, "rod_axis", axis)
         checks = {
@@ -300,11 +309,12 @@ class Platform:
         object.__setattr__(
             self, "center_of_mass", _vector("platform.center_of_mass", self.center_of_mass)
         )
-        inertia = np.array(self.inertia, dtype=float)
-        if inertia.shape == (3,):
+        inertia = _numbers(self.inertia)
+        if inertia is not None and inertia.shape == (3,):
             inertia = np.diag(inertia)
         if (
-            inertia.shape != (3, 3)
+            inertia is None
+            or inertia.shape != (3, 3)
             or not np.all(np.isfinite(inertia))
             or np.abs(inertia - inertia.T).max() > 1e-12
             or np.linalg.eigvalsh(inertia).min() < -1e-12
@@ -364,21 +374,26 @@ class Robot:
             for i, item in enumerate(items):
                 if not isinstance(item, cls):
                     raise InvalidInputError(f"{kind}[{i}]", item, f"a cdpr.{cls.__name__}")
-        names = [c.name for c in self.cables] + [a.name for a in self.actuators]
-        dupes = sorted({n for n in names if names.count(n) > 1})
-        if dupes:
-            raise InvalidInputError("name", dupes, "unique names across cables and actuators")
+        seen: set[str] = set()
+        paths = [(f"cables[{i}].name", c.name) for i, c in enumerate(self.cables)]
+        paths += [(f"actuators[{i}].name", a.name) for i, a in enumerate(self.actuators)]
+        for path, item_name in paths:
+            if item_name in seen:
+                raise InvalidInputError(
+                    path, item_name, "a name unique across cables and actuators"
+                )
+            seen.add(item_name)
         if not self.cables and not self.actuators:
             raise InvalidInputError("cables", self.cables, "at least one cable or actuator")
         g = _vector("gravity", self.gravity, unit="m/s^2")
         object.__setattr__(self, "gravity", g)
         if not isinstance(self.platform, Platform):
             raise InvalidInputError("platform", self.platform, "a cdpr.Platform")
-        for a in self.actuators:
+        for i, a in enumerate(self.actuators):
             axis_F = self.platform.pose.rotation @ a.rod_axis
             if float(axis_F @ g) <= 0.0 and np.linalg.norm(g) > 0:
                 raise InvalidInputError(
-                    f"actuator {a.name!r}.rod_axis",
+                    f"actuators[{i}].rod_axis",
                     a.rod_axis.tolist(),
                     "a rod pointing downwards at the nominal pose (rod_axis . gravity > 0 in {F};"
                     " paper eqs. 6 and 29 need EE2's weight to pull D away from E)",

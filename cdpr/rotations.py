@@ -53,6 +53,15 @@ def _assemble(rows: list[list[Any]], sym: bool) -> Any:
     return np.array(rows, dtype=float)
 
 
+def _numbers(x: Any) -> np.ndarray | None:
+    """``x`` as a float array if it holds only real numbers (no str, bool, None), else None."""
+    try:
+        a = np.asarray(x)
+    except (TypeError, ValueError):
+        return None
+    return a.astype(float) if a.dtype.kind in "iuf" else None
+
+
 def euler_to_matrix(angles: Any) -> Any:
     """Rotation matrix of {M} in {F} from Euler angles, ``R = Rx Ry Rz``.
 
@@ -73,8 +82,8 @@ def euler_to_matrix(angles: Any) -> Any:
     """
     if _is_symbolic(angles):
         return _rx(angles[0], True) @ _ry(angles[1], True) @ _rz(angles[2], True)
-    a = np.asarray(angles, dtype=float)
-    if a.shape != (3,) or not np.all(np.isfinite(a)):
+    a = _numbers(angles)
+    if a is None or a.shape != (3,) or not np.all(np.isfinite(a)):
         raise InvalidInputError("angles", angles, "three finite Euler angles (rx, ry, rz) [rad]")
     return _rx(a[0], False) @ _ry(a[1], False) @ _rz(a[2], False)
 
@@ -108,8 +117,8 @@ def quaternion_to_matrix(q: Any) -> Any:
         w, x, y, z = q[0] / n, q[1] / n, q[2] / n, q[3] / n
         sym = True
     else:
-        a = np.asarray(q, dtype=float)
-        if a.shape != (4,) or not np.all(np.isfinite(a)) or np.linalg.norm(a) < 1e-12:
+        a = _numbers(q)
+        if a is None or a.shape != (4,) or not np.all(np.isfinite(a)) or np.linalg.norm(a) < 1e-12:
             raise InvalidInputError("quaternion", q, "four finite numbers (w, x, y, z), norm > 0")
         w, x, y, z = a / np.linalg.norm(a)
         sym = False

@@ -2,6 +2,7 @@
 
 - ``sensors2018``: the paper's prototype compliant actuator, EE1 fixed (MODEL.md's consistent data).
 - ``eight_cable``: an illustrative 8-cable robot around it (r = 2), not from the paper.
+- ``cogiro``: CoGiRo (LIRMM/Tecnalia), 8 cables, CASPR's "original" geometry.
 - further published geometries, each with its source in the file.
 """
 
@@ -33,6 +34,7 @@ def load_example(name: str) -> Robot:
     ------
     InvalidInputError
         If there is no example of that name.
+
     """
     names = example_names()
     if name not in names:
@@ -41,7 +43,7 @@ def load_example(name: str) -> Robot:
 
 
 def load_model(model: str | Path | Robot) -> Robot:
-    """A robot from a built-in example name, a model file path, or a :class:`Robot` (returned as is).
+    """Return a robot from an example name, a model file path, or a :class:`Robot` (as is).
 
     Raises
     ------
@@ -49,6 +51,7 @@ def load_model(model: str | Path | Robot) -> Robot:
         If ``model`` is neither an example name nor an existing file.
     ModelFileError
         If the file is not a valid model.
+
     """
     if isinstance(model, Robot):
         return model
