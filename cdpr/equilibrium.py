@@ -198,7 +198,18 @@ class ActuatorSolver:
         p = np.r_[pose.as_vector(), given]
         t0 = time.perf_counter()
         x0 = self._guess(mode, given, pose) if guess is None else self._check_guess(m, guess)
-        x, success, iters = self._solve_square(mode, method, x0, p)
+        if guess is None and mode != "inverse" and (
+            np.linalg.norm(x0[:3] - self.actuator.B) <= given[-1]
+        ):
+            # the one-sided energy minimum has B-C slack: no equilibrium with the winch pulling
+            if strict:
+                raise SlackCableError(
+                    f"the winch cable B-C is slack at lB0 = {given[-1]} m: at the minimum of the"
+                    " potential energy (one-sided cables) it carries no tension; lB0 is too long",
+                    limit="slack_B", value=float(given[-1]))
+            x, success, iters = x0, False, 0
+        else:
+            x, success, iters = self._solve_square(mode, method, x0, p)
         elapsed = time.perf_counter() - t0
         res = self.assemble(mode, x[None, :], p[None, :], np.array([success]),
                             np.array([iters]), method=method, time_s=elapsed, single=True)

@@ -1,0 +1,29 @@
+"""Shared fixtures and the one tolerance table of the test suite."""
+
+from __future__ import annotations
+
+import pytest
+
+from cdpr import load_example
+from cdpr.equilibrium import ActuatorSolver
+
+#: Tolerances, in one place. Physics checks against independent formulations use the issue's
+#: targets (1e-6 m, 1e-6 N); solver-vs-solver agreement is to solver precision.
+TOL = {
+    "lE_vs_energy": 1e-6,  # [m]
+    "tension_vs_energy": 1e-6,  # [N]
+    "force_residual": 1e-9,  # [N]
+    "paper_fixed_point_vs_newton": 1e-9,  # [m]
+    "solver_vs_solver": 1e-9,  # [m, N]
+    "ad_vs_fd_rel": 1e-5,  # relative
+}
+
+
+@pytest.fixture(scope="session")
+def prototype():
+    return load_example("sensors2018")
+
+
+@pytest.fixture(scope="session")
+def solver(prototype):
+    return ActuatorSolver(prototype)

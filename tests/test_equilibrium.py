@@ -1,0 +1,169 @@
+"""The compliant actuator's equilibrium against an independent formulation and invariants."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import TOL
+from energy_reference import energy_equilibrium
+
+from cdpr import Pose, load_example
+from cdpr.equilibrium import ActuatorSolver
+from cdpr.errors import (
+    InvalidInputError,
+    SlackCableError,
+    UnknownMethodError,
+    UnreachableError,
+)
+
+
+def _geometries():
+    base = load_example("sensors2018")
+    rotated = base.with_pose(Pose.from_euler([0.36, 0.45, 0.63], [0.12, -0.18, 0.35]))
+    other_B = base.replace_actuator(B=[0.62, 0.95, 0.98])
+    return {"prototype": base, "rotated_EE1": rotated, "other_B": other_B}
+
+
+GEOMETRIES = _geometries()
+
+
+@pytest.mark.parametrize("mass_C", [0.0, 0.01])
+@pytest.mark.parametrize("geometry", sorted(GEOMETRIES))
+def test_predict_matches_minimum_potential_energy(geometry, mass_C):
+    robot = GEOMETRIES[geometry].replace_actuator(mass_C=mass_C)
+    solver = ActuatorSolver(robot)
+    lim = solver.characteristic().limits()
+    assert lim["lB0_max"] - lim["lB0_min"] > 0.02, lim
+    for lB0 in np.linspace(lim["lB0_min"], lim["lB0_max"], 5):
+        res = solver.predict(lB0)  # cold start, no guess
+        ref = energy_equilibrium(robot, lB0)
+        assert ref["grad"] < 1e-9
+        assert abs(res.lE - ref["lE"]) < TOL["lE_vs_energy"]
+        for ours, theirs in ((res.tension_A, "tA"), (res.tension_B, "tB"), (res.tension_D, "tD")):
+            assert abs(ours - ref[theirs]) < TOL["tension_vs_energy"]
+        np.testing.assert_allclose(res.C, ref["C"], atol=1e-6)
+        assert res.residual < TOL["force_residual"]
+        assert res.valid
+
+
+def test_whole_reachable_range_cold_and_batch(solver):
+    """Every lB0 of the prototype's range: cold starts, mapped batch and trajectory agree."""
+    lim = solver.characteristic().limits()
+    grid = np.linspace(lim["lB0_min"], lim["lB0_max"], 25)
+    cold = [solver.predict(v) for v in grid]
+    b = solver.batch(grid)
+    t = solver.trajectory(grid)
+    assert b.valid.all() and t.valid.all()
+    lE_cold = np.array([float(c.lE) for c in cold])
+    np.testing.assert_allclose(b.lE, lE_cold, atol=TOL["solver_vs_solver"])
+    np.testing.assert_allclose(t.lE, lE_cold, atol=TOL["solver_vs_solver"])
+    assert np.max(b.residual) < TOL["force_residual"]
+
+
+def test_prototype_behaviour_matches_model_md(prototype):
+    """MODEL.md: lE ~ 0.10 m at lB0 ~ 0.53 m, ~0.245 m near 0.73 m, spring linear above ~0.6 m."""
+    solver = ActuatorSolver(prototype)
+    low = solver.predict(0.53, strict=False)
+    assert 0.09 < low.lE < 0.11 and not low.spring_linear
+    high = solver.predict(0.72)
+    assert 0.235 < high.lE < 0.245
+    # the node's 0.01 kg moves lE by up to about 1.5 mm
+    heavy = ActuatorSolver(prototype.replace_actuator(mass_C=0.01))
+    grid = np.linspace(0.6, 0.71, 12)
+    d = np.abs(heavy.batch(grid).lE - solver.batch(grid).lE)
+    assert 5e-4 < d.max() < 3e-3
+    # the B-C stretch reaches millimetres
+    assert np.max(solver.batch(grid).lB - grid) > 2e-3
+
+
+@pytest.mark.parametrize("method", ["fast_newton", "kinsol", "ipopt"])
+def test_backends_agree(solver, method):
+    for lB0 in (0.61, 0.66, 0.70):
+        ref = solver.predict(lB0)
+        res = solver.predict(lB0, method=method)
+        assert abs(res.lE - ref.lE) < TOL["solver_vs_solver"]
+        assert abs(res.tension_B - ref.tension_B) < 1e-7
+        assert res.residual < TOL["force_residual"]
+
+
+def test_estimation_square_and_lsq_recover_the_state(solver):
+    truth = solver.predict(0.65)
+    sq = solver.estimate(0.65, float(truth.lA))
+    assert abs(sq.lE - truth.lE) < TOL["solver_vs_solver"]
+    assert abs(sq.rod_residual) < 1e-9  # consistent data: the rod balance holds too
+    lsq = solver.estimate(0.65, float(truth.lA), method="ipopt")
+    assert abs(lsq.lE - truth.lE) < 1e-7 and lsq.misfit < 1e-2
+    # an inconsistent sensor reading: the square mode reports a rod residual, lsq a misfit
+    off = solver.estimate(0.65, float(truth.lA) + 1e-3)
+    assert abs(off.rod_residual) > 1e-3
+    fused = solver.estimate(0.65, float(truth.lA) + 1e-3, method="ipopt")
+    assert fused.misfit > 1.0
+
+
+def test_inverse_round_trip_and_fold(solver):
+    for lE in (0.18, 0.21, 0.235):
+        inv = solver.inverse(lE)
+        assert abs(inv.lE - lE) < 1e-12
+        fwd = solver.predict(float(inv.lB0))
+        assert abs(fwd.lE - lE) < TOL["solver_vs_solver"]
+    curve = solver.characteristic()
+    assert curve.fold_lB0.size >= 1  # lE(lB0) turns back near the slack end (MODEL.md)
+    top = curve.limits()["lE_max"]
+    hits = curve.crossings(top - 2e-4)
+    assert len(hits) == 2
+    b0 = solver.inverse(top - 2e-4, guess=curve.inverse_guess(top - 2e-4, branch=0))
+    b1 = solver.inverse(top - 2e-4, guess=curve.inverse_guess(top - 2e-4, branch=1),
+                        strict=False)
+    assert b1.lB0 > b0.lB0 + 1e-3 and abs(b1.lE - b0.lE) < 1e-12
+
+
+def test_sensitivities_match_central_differences(solver):
+    h = 1e-6
+    s = solver.sensitivity(0.65)
+    fd = (solver.predict(0.65 + h).lE - solver.predict(0.65 - h).lE) / (2 * h)
+    assert s.dlE_dlB0 == pytest.approx(fd, rel=TOL["ad_vs_fd_rel"])
+    truth = solver.predict(0.65)
+    lA = float(truth.lA)
+    s2 = solver.sensitivity(0.65, lA)
+    fdA = (solver.estimate(0.65, lA + h).lE - solver.estimate(0.65, lA - h).lE) / (2 * h)
+    fdB = (solver.estimate(0.65 + h, lA).lE - solver.estimate(0.65 - h, lA).lE) / (2 * h)
+    assert s2.dlE_dlA == pytest.approx(fdA, rel=TOL["ad_vs_fd_rel"])
+    assert s2.dlE_dlB0 == pytest.approx(fdB, rel=TOL["ad_vs_fd_rel"])
+    assert s2.sigma_lE == pytest.approx(
+        np.hypot(s2.dlE_dlA * 4e-4, s2.dlE_dlB0 * 9.7e-6) / np.sqrt(12), rel=1e-12)
+
+
+def test_invalid_inputs_give_typed_errors(solver, prototype):
+    with pytest.raises(SlackCableError) as e:
+        solver.predict(0.76)
+    assert e.value.limit == "slack_B"
+    with pytest.raises(UnreachableError) as e:
+        solver.predict(0.45)
+    assert e.value.limit == "rod_end"
+    with pytest.raises(UnreachableError) as e:
+        solver.predict(0.55)
+    assert e.value.limit == "spring_range"
+    with pytest.raises(InvalidInputError, match="lA"):
+        solver.estimate(0.65, 0.2)
+    with pytest.raises(InvalidInputError, match="lB0"):
+        solver.predict(float("nan"))
+    with pytest.raises(InvalidInputError, match="lB0"):
+        solver.predict([0.6, 0.7])
+    with pytest.raises(InvalidInputError, match="values"):
+        solver.batch(np.array([[0.6, 0.7]]))
+    with pytest.raises(InvalidInputError, match="guess"):
+        solver.predict(0.65, guess=[1, 2, 3])
+    with pytest.raises(UnknownMethodError):
+        solver.predict(0.65, method="bisection")
+    with pytest.raises(UnreachableError) as e:
+        solver.inverse(0.3)
+    assert e.value.limit == "rod_end"
+    up = Pose.from_euler(prototype.pose.position, [np.pi, 0.0, 0.0])
+    with pytest.raises(InvalidInputError, match="rod"):
+        solver.predict(0.65, pose=up)
+
+
+def test_batch_flags_bad_samples_instead_of_failing(solver):
+    res = solver.batch(np.array([0.45, 0.65, 0.76]))
+    assert list(res.valid) == [False, True, False]
+    assert not res.on_rod[0] and not res.taut_B[2]
