@@ -142,32 +142,61 @@ def characteristic(solver: ActuatorSolver, pose: Pose | None = None, n: int = 81
     if lB0 is None and key in cache:
         return cache[key]
     grid = _grid(solver, pose, n) if lB0 is None else np.asarray(lB0, dtype=float)
+    out = _continuation(solver, pose, grid)
+    if lB0 is None:
+        # resolve the slack end finely: lE(lB0) folds there within a few millimetres
+        taut = out.result.taut_B
+        flips = np.flatnonzero(taut[:-1] & ~taut[1:])
+        if flips.size:
+            k = int(flips[-1])
+            fine = np.linspace(grid[max(k - 3, 0)], grid[k + 1], 61)
+            grid = np.union1d(grid, fine)
+            out = _continuation(solver, pose, grid)
+        cache[key] = out
+    return out
+
+
+def continuation_step(rf: ca.Function, residual: ca.Function, x: np.ndarray, p0: np.ndarray,
+                      p1: np.ndarray, tol: float, depth: int = 8) -> tuple[np.ndarray, bool]:
+    """Newton from a solution ``x`` at parameters ``p0`` to ``p1``, halving the step on failure.
+
+    Success is judged by the residual (every solved equation within ``tol``), not by the
+    solver's own flag. Steps are halved up to ``depth`` times (to 2^-depth of the interval).
+    """
+    x1 = np.asarray(rf(x, p1)).ravel()
+    r = np.asarray(residual(x1, p1)).ravel()
+    good = bool(np.all(np.isfinite(r)) and np.max(np.abs(r)) <= tol)
+    if good or depth <= 0:
+        return x1, good
+    pm = 0.5 * (p0 + p1)
+    xm, good_m = continuation_step(rf, residual, x, p0, pm, tol, depth - 1)
+    if not good_m:
+        return x1, False
+    return continuation_step(rf, residual, xm, pm, p1, tol, depth - 1)
+
+
+def _continuation(solver: ActuatorSolver, pose: Pose, grid: np.ndarray) -> Characteristic:
     mid = len(grid) // 2
-    order = list(range(mid, len(grid))) + list(range(mid - 1, -1, -1))
     X = np.full((len(grid), 7), np.nan)
     ok = np.zeros(len(grid), bool)
-    iters = np.zeros(len(grid), int)
     rf = solver.model.rootfinder("predict", "newton")
+    res_f = solver.model.mode_residual("predict")
     pv = pose.as_vector()
-    guess = solver.cold_guess(float(grid[mid]), pose)
-    for k in order:
-        if k == mid - 1:
-            guess = X[mid]
-        x = np.asarray(rf(guess, np.r_[pv, grid[k]])).ravel()
-        st = rf.stats()
-        X[k], ok[k], iters[k] = x, bool(st["success"]) and np.all(np.isfinite(x)), st["iter_count"]
-        if ok[k]:
-            guess = x
-    P = np.tile(np.r_[pv, 0.0], (len(grid), 1))
-    P[:, 12] = grid
+    P = np.column_stack([np.tile(pv, (len(grid), 1)), grid])
+    x_mid = solver.cold_guess(float(grid[mid]), pose)
+    X[mid], ok[mid] = continuation_step(rf, res_f, x_mid, P[mid], P[mid], solver.tol, 0)
+    for direction in (range(mid + 1, len(grid)), range(mid - 1, -1, -1)):
+        x, p_prev = X[mid], P[mid]
+        for k in direction:
+            X[k], ok[k] = continuation_step(rf, res_f, x, p_prev, P[k], solver.tol)
+            if ok[k]:
+                x, p_prev = X[k], P[k]
+    iters = np.full(len(grid), -1)
     res = solver.assemble("predict", np.nan_to_num(X), P, ok, iters, method="newton", time_s=0.0)
     lE = np.where(res.valid, res.lE, np.nan)
     folds = [grid[k] for k in range(1, len(grid) - 1)
              if np.isfinite(lE[k - 1:k + 2]).all() and (lE[k] - lE[k - 1]) * (lE[k + 1] - lE[k]) < 0]
-    out = Characteristic(res, np.array(folds))
-    if lB0 is None:
-        cache[key] = out
-    return out
+    return Characteristic(res, np.array(folds))
 
 
 def _given(mode: str, values: Any, lA: Any) -> np.ndarray:
@@ -232,12 +261,13 @@ def trajectory(solver: ActuatorSolver, values: Any, *, mode: str = "predict", lA
     X = np.zeros((len(G), len(MODES[mode].unknowns)))
     ok = np.zeros(len(G), bool)
     iters = np.zeros(len(G), int)
+    res_f = solver.model.mode_residual(mode)
+    p_prev = P[0]
     for k in range(len(G)):
-        xk = np.asarray(rf(x, P[k])).ravel()
-        st = rf.stats()
-        X[k], ok[k], iters[k] = xk, bool(st["success"]), st.get("iter_count", -1)
-        if ok[k] and np.all(np.isfinite(xk)):
-            x = xk
+        X[k], ok[k] = continuation_step(rf, res_f, x, p_prev, P[k], solver.tol)
+        iters[k] = rf.stats().get("iter_count", -1)
+        if ok[k]:
+            x, p_prev = X[k], P[k]
     return solver.assemble(mode, X, P, ok, iters, method=method,
                            time_s=time.perf_counter() - t0)
 

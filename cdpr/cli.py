@@ -223,10 +223,10 @@ def main(argv: list[str] | None = None) -> int:
         else:
             print(f"cdpr {args.command}: {type(err).__name__}: {err}", file=sys.stderr)
         return 2
-    if args.json:
-        print(json.dumps(out, indent=2))
-    else:
-        print(_text(out))
+    try:
+        print(json.dumps(out, indent=2) if args.json else _text(out))
+    except BrokenPipeError:  # output piped into head & co.
+        sys.stderr.close()
     return 0
 
 

@@ -219,3 +219,13 @@ def validity_flags(
         # eq. 29: (E->D) . (C->D) > 0
         "eq_29": np.einsum("...i,...i->...", D - E, D - C) > 0.0,
     }
+
+
+def _plot(self: EquilibriumResult, path: str | Path | None = None, **kwargs: Any) -> Any:
+    """Plot lE, lA, tB, tD against lB0 (Figures 12-15 analogues); see :func:`cdpr.plotting.plot_sweep`."""
+    from .plotting import plot_sweep
+
+    return plot_sweep(self, path, **kwargs)
+
+
+EquilibriumResult.plot = _plot  # type: ignore[attr-defined]

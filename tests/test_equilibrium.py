@@ -107,14 +107,20 @@ def test_inverse_round_trip_and_fold(solver):
         fwd = solver.predict(float(inv.lB0))
         assert abs(fwd.lE - lE) < TOL["solver_vs_solver"]
     curve = solver.characteristic()
-    assert curve.fold_lB0.size >= 1  # lE(lB0) turns back near the slack end (MODEL.md)
-    top = curve.limits()["lE_max"]
-    hits = curve.crossings(top - 2e-4)
-    assert len(hits) == 2
-    b0 = solver.inverse(top - 2e-4, guess=curve.inverse_guess(top - 2e-4, branch=0))
-    b1 = solver.inverse(top - 2e-4, guess=curve.inverse_guess(top - 2e-4, branch=1),
-                        strict=False)
-    assert b1.lB0 > b0.lB0 + 1e-3 and abs(b1.lE - b0.lE) < 1e-12
+    # lE(lB0) turns back near the slack end (MODEL.md): a local max, then a local min
+    assert curve.fold_lB0.size == 2
+    r = curve.result
+    lE_at_folds = np.interp(curve.fold_lB0, r.lB0, r.lE)
+    target = float(np.mean(lE_at_folds))  # between the two turning values: three lB0 give it
+    hits = curve.crossings(target)
+    assert len(hits) == 3
+    lB0s = []
+    for branch in range(3):
+        inv = solver.inverse(target, guess=curve.inverse_guess(target, branch=branch))
+        assert abs(inv.lE - target) < 1e-12 and inv.valid
+        assert abs(solver.predict(float(inv.lB0), guess=None).lE - target) < 1e-9
+        lB0s.append(float(inv.lB0))
+    assert np.all(np.diff(lB0s) > 1e-3)
 
 
 def test_sensitivities_match_central_differences(solver):
