@@ -253,7 +253,6 @@ def _closed_form(W, w, idx, vals, reference, rtol=1e-10) -> ClosedForm:
     b = -(w + W[:, idx] @ vals)
     t = np.zeros(m)
     t[idx] = vals
-    N = np.zeros((m, max(free.size - 6, 0)))
     if free.size == 0:
         return ClosedForm(t, np.zeros((m, 0)), free, idx, 0, float(np.abs(W @ t + w).max()))
     U, s, Vt = np.linalg.svd(WF)
