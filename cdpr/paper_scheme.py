@@ -473,19 +473,25 @@ def paper_scheme_report(
         )
     s = _Setup(act, act.B, pose.to_frame(act.A), pose.to_frame(act.E),
                pose.rotation @ act.rod_axis, pose.position, act.mass_EE2 * robot.gravity)
-    if pretension is None:
+
+    def restart(lA_k: float) -> tuple[float, float]:
+        if pretension is not None:
+            return (float(pretension[0]), float(pretension[1]))
         # Default estimate: tD = m2 |g| (C-D along the rod), tB = tA + tD (the largest tB the
         # force triangle allows, all branches aligned): overestimates lB, so the spheres meet.
         tD0 = float(np.linalg.norm(s.G))
-        pretension = (float(act.tension_A(l_A[0])) + tD0, tD0)
-    t = (float(pretension[0]), float(pretension[1]))
+        return (float(act.tension_A(lA_k)) + tD0, tD0)
+
     start = time.perf_counter()
     rows: list[tuple[_State | None, str, int]] = []
+    t: tuple[float, float] | None = None
     for lB0_k, lA_k in zip(l_B0, l_A, strict=True):
-        st, why, it = _solve_sample(s, float(lB0_k), float(lA_k), t, method, tol, max_iter)
+        t0 = restart(float(lA_k)) if t is None else t
+        st, why, it = _solve_sample(s, float(lB0_k), float(lA_k), t0, method, tol, max_iter)
         rows.append((st, why, it))
-        if st is not None:  # a flagged sample leaves the tension estimate as it was
-            t = (st.wrench.tension_B, st.wrench.tension_D)
+        # Section 4: the tensions of sample k feed sample k + 1; after a flagged sample the
+        # next one starts again from the pre-tension (the failed estimate is not carried on).
+        t = None if st is None else (st.wrench.tension_B, st.wrench.tension_D)
     report = _assemble(s, l_B0, l_A, rows, method, time.perf_counter() - start)
     bad = [i for i, r in enumerate(report.reasons) if r]
     if bad:
@@ -526,9 +532,9 @@ def paper_scheme(
     method
         ``"paper"`` or ``"fixed-point"``.
     pretension
-        Tension estimate (tB, tD) [N] for the first sample. ``None``: ``tD = m2 |g|`` and
-        ``tB = tA(lA[0]) + tD`` (upper bound of the triangle; the unstretched lengths alone
-        may not even let the spheres meet).
+        Tension estimate (tB, tD) [N] for the first sample and for a sample after a flagged
+        one. ``None``: ``tD = m2 |g|`` and ``tB = tA(lA_k) + tD`` (upper bound of the
+        triangle; the unstretched lengths alone may not even let the spheres meet).
     tol
         Fixed point: largest change of lB and lD between two iterations [m].
     max_iter

@@ -133,6 +133,19 @@ def test_synthetic_state_recovered(lE, frac, dist):
     np.testing.assert_allclose(w.wrench_EE2[3:], np.cross(D - POSE.position, f_T), atol=1e-9)
 
 
+def test_synthetic_state_tilted_rod():
+    """EE1 tilted by 0.2 rad about x and 0.1 rad about y: the rod is no longer vertical."""
+    pose = cdpr.Pose.from_euler(POSE.position, (0.2, 0.1, 0.0))
+    A_t, E_t, V_t = pose.to_frame(ACT.A), pose.to_frame(ACT.E), pose.rotation @ ACT.rod_axis
+    D = E_t + 0.17 * V_t
+    C = D + 0.22 * unit(B + 0.75 * (A_t - B) - D)
+    lB, lA, lD = (np.linalg.norm(p - C) for p in (B, A_t, D))
+    geo = geometric_resolution(B, A_t, E_t, V_t, lB, lA, lD, tension_A=ACT.tension_A(lA))
+    assert geo.selected >= 0, geo.reason
+    np.testing.assert_allclose(geo.C[geo.selected], C, atol=1e-10)
+    assert abs(geo.lE[geo.selected] - 0.17) < 1e-10
+
+
 def test_circle_of_C_and_spheres_that_do_not_meet():
     C, _, _, _, _ = synthetic_state(0.15, 0.7, 0.21)
     lB, lA = np.linalg.norm(B - C), np.linalg.norm(A - C)
@@ -259,6 +272,8 @@ def test_spheres_that_do_not_meet_are_flagged(method, equilibria):
     assert np.isnan(r.tension_B[1:3]).all() and not r.valid[1:3].any()
     assert "do not meet" in rep.reasons[1] and "do not meet" in rep.reasons[2]
     assert rep.reasons[0] == rep.reasons[3] == ""
+    fresh = paper_scheme(ROBOT, lB0[3], lA[3], method=method)  # restarts from the pre-tension
+    assert abs(r.lE[3] - fresh.lE) < 1e-12
     if method == "fixed-point":
         assert abs(r.lE[3] - good["lE"]) < 1e-9
 
