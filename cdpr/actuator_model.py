@@ -295,6 +295,23 @@ class ActuatorModel:
                 "ipopt.max_iter": 300, "ipopt.sb": "yes", "error_on_fail": False}
         return ca.nlpsol("lsq_estimate", "ipopt", nlp, opts)
 
+    def solve_and_check(self, mode: str, method: str = "fast_newton") -> ca.Function:
+        """``solve_<mode>(x0, p) -> (x, w, r)``: rootfinder, full state and every residual.
+
+        One Function per sample, so a batch maps (and compiles) a single call.
+        """
+        key = ("solve_check", mode, method)
+        if key not in self._rootfinders:
+            rf = self.rootfinder(mode, method)
+            x0 = ca.MX.sym("x0", rf.size1_in(0))
+            p = ca.MX.sym("p", rf.size1_in(1))
+            x = rf(x0, p)
+            w = self.mode_state(mode)(x, p)
+            r = self.all_residuals(mode)(x, p)
+            self._rootfinders[key] = ca.Function(
+                f"solve_{mode}_{method}", [x0, p], [x, w, r], ["x0", "p"], ["x", "w", "r"])
+        return self._rootfinders[key]
+
     def all_residuals(self, mode: str) -> ca.Function:
         """``residual_all_<mode>(x, p) -> r[7]``: every equation, including a mode's checks."""
         return self._mode_functions[self.mode(mode).name]["all"]

@@ -306,8 +306,8 @@ def _batch_guesses(solver: ActuatorSolver, mode: str, G: np.ndarray, P: np.ndarr
 
 
 def batch(solver: ActuatorSolver, values: Any, *, mode: str = "predict", lA: Any = None,
-          poses: Any = None, method: str = "newton", guesses: Any = None, threads: int = 2,
-          retry: bool = True) -> EquilibriumResult:
+          poses: Any = None, method: str = "fast_newton", guesses: Any = None, threads: int = 1,
+          retry: bool = True, compiled: bool = True) -> EquilibriumResult:
     """Independent samples in one mapped rootfinder call (``Function.map``, threads).
 
     Parameters
@@ -317,9 +317,13 @@ def batch(solver: ActuatorSolver, values: Any, *, mode: str = "predict", lA: Any
     guesses
         (N, nx) initial guesses; default: interpolated from :func:`characteristic`.
     threads
-        Threads of the map (``"thread"`` parallelisation).
+        Threads of the map (``"thread"`` parallelisation; on 2 cores the serial compiled map
+        measured faster, see ``benchmarks/``).
     retry
-        Re-solve samples that failed from a cold start, one by one.
+        Re-solve samples that failed from a cold start, one by one (Newton).
+    compiled
+        C-compile the rootfinder when a compiler is present and the plugin supports code
+        generation (``fast_newton``); otherwise the interpreted Function is used.
 
     Returns
     -------
@@ -332,29 +336,61 @@ def batch(solver: ActuatorSolver, values: Any, *, mode: str = "predict", lA: Any
     P = np.column_stack([_poses(solver, poses, len(G)), G])
     t0 = time.perf_counter()
     X0 = _batch_guesses(solver, mode, G, P) if guesses is None else np.asarray(guesses, float)
-    rf = solver.model.rootfinder(mode, method)
-    fmap = _mapped(solver, rf, len(G), threads)
-    X = np.asarray(fmap(X0.T, P.T)).T
-    R = np.asarray(solver.model.mode_residual(mode).map(len(G))(X.T, P.T)).T
-    ok = np.all(np.isfinite(X), axis=1) & (np.max(np.abs(R), axis=1) <= solver.tol)
-    if retry:
+    X, W, R = _run_chunks(solver, mode, method, X0, P, compiled)
+    solved = R[:, list(MODES[mode].equations)]
+    ok = np.all(np.isfinite(W), axis=1) & (np.max(np.abs(solved), axis=1) <= solver.tol)
+    if retry and not ok.all():
+        rf = solver.model.rootfinder(mode, "newton")
+        res_f = solver.model.mode_residual(mode)
         for k in np.flatnonzero(~ok):
             pose = Pose(P[k, :3], P[k, 3:12].reshape(3, 3, order="F"))
             try:
                 x0 = solver._guess(mode, G[k], pose)
             except UnreachableError:
                 continue
-            X[k] = np.asarray(rf(x0, P[k])).ravel()
-            ok[k] = bool(rf.stats()["success"])
+            X[k], ok[k] = continuation_step(rf, res_f, x0, P[k], P[k], solver.tol, 0)
+        W = R = None  # retried samples changed: assemble recomputes states and residuals
     return solver.assemble(mode, X, P, ok, np.full(len(G), -1), method=method,
-                           time_s=time.perf_counter() - t0)
+                           time_s=time.perf_counter() - t0, W=W, R_all=R)
 
 
-def _mapped(solver: ActuatorSolver, rf: ca.Function, n: int, threads: int) -> ca.Function:
+#: Samples per mapped call of a batch: large enough to amortise the call, small enough to
+#: keep memory flat (a few MB per chunk).
+CHUNK = 8192
+
+
+def _run_chunks(solver: ActuatorSolver, mode: str, method: str, X0: np.ndarray, P: np.ndarray,
+                compiled: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Solve (N, nx) guesses in chunks of :data:`CHUNK` with one mapped (compiled) call each."""
+    n = len(P)
+    size = min(n, CHUNK)
+    fmap = _mapped(solver, mode, method, size, compiled)
+    nx = X0.shape[1]
+    X, W, R = np.empty((n, nx)), np.empty((n, 8)), np.empty((n, 7))
+    for start in range(0, n, size):
+        stop = min(start + size, n)
+        x0, p = X0[start:stop], P[start:stop]
+        if stop - start < size:  # pad the last chunk with copies of its first sample
+            pad = size - (stop - start)
+            x0 = np.vstack([x0, np.repeat(x0[:1], pad, 0)])
+            p = np.vstack([p, np.repeat(p[:1], pad, 0)])
+        x, w, r = fmap(x0.T, p.T)
+        k = stop - start
+        X[start:stop] = np.asarray(x).T[:k]
+        W[start:stop] = np.asarray(w).T[:k]
+        R[start:stop] = np.asarray(r).T[:k]
+    return X, W, R
+
+
+def _mapped(solver: ActuatorSolver, mode: str, method: str, n: int,
+            compiled: bool) -> ca.Function:
+    from .fast import compile_function
+
     cache = solver.__dict__.setdefault("_maps", {})
-    key = (rf.name(), n, threads)
+    key = (mode, method, n, compiled)
     if key not in cache:
-        cache[key] = rf.map(n, "thread", max(1, threads)) if threads > 1 else rf.map(n)
+        f = solver.model.solve_and_check(mode, method)
+        cache[key] = ((compile_function(f) if compiled else None) or f).map(n)
     return cache[key]
 
 

@@ -361,16 +361,22 @@ class ActuatorSolver:
 
     def assemble(self, mode: str, X: np.ndarray, P: np.ndarray, success: np.ndarray,
                  iterations: np.ndarray, *, method: str, time_s: float, single: bool = False,
-                 lsq: bool = False, misfit: float = float("nan")) -> EquilibriumResult:
+                 lsq: bool = False, misfit: float = float("nan"),
+                 W: np.ndarray | None = None, R_all: np.ndarray | None = None
+                 ) -> EquilibriumResult:
         """Build an :class:`EquilibriumResult` from N solutions ``X`` (N, nx) and params ``P``.
 
-        Recomputes every equation's residual, the derived points and the validity flags.
+        Recomputes every equation's residual, the derived points and the validity flags (the
+        full states ``W`` (N, 8) and residuals ``R_all`` (N, 7) may be passed when a batch
+        already evaluated them in the same compiled call).
         """
         m = self.model.mode(mode)
         a = self.actuator
         n = X.shape[0]
-        W = np.asarray(self.model.mode_state(mode).map(n)(X.T, P.T)).T.reshape(n, len(STATE))
-        R_all = np.asarray(self.model.all_residuals(mode).map(n)(X.T, P.T)).T.reshape(n, 7)
+        if W is None:
+            W = np.asarray(self.model.mode_state(mode).map(n)(X.T, P.T)).T.reshape(n, len(STATE))
+        if R_all is None:
+            R_all = np.asarray(self.model.all_residuals(mode).map(n)(X.T, P.T)).T.reshape(n, 7)
         O = P[:, 0:3]
         Rm = P[:, 3:12].reshape(n, 3, 3).transpose(0, 2, 1)  # column-major -> R[i]
         A = O + Rm @ a.A
