@@ -189,7 +189,10 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     for name, (help_text, adder, _) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
-        if name not in ("examples",):
+        if name == "demo":
+            p.add_argument("model", nargs="?", default="sensors2018",
+                           help="model (default: the built-in sensors2018 prototype)")
+        elif name != "examples":
             p.add_argument("model", help="model file path or built-in example name "
                            f"({', '.join(example_names())})")
         p.add_argument("--json", action="store_true", help="machine-readable output")

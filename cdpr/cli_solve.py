@@ -97,3 +97,26 @@ def run_sweep(args: argparse.Namespace) -> dict[str, Any]:
 
 
 run_sweep.arguments = _sweep_arguments  # type: ignore[attr-defined]
+
+
+def _demo_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", default="cdpr-demo", help="output folder (CSV, PNG, summary.md)")
+    p.add_argument("--samples", type=int, default=400, help="ramp samples (default 400)")
+
+
+@command("demo", "the paper's simulated experiment on the built-in prototype (Figs. 12-15, Tables 4-6)")
+def run_demo(args: argparse.Namespace) -> dict[str, Any]:
+    """Run :func:`cdpr.demo.paper_experiment` on MODEL (default sensors2018) and write files."""
+    from .demo import paper_experiment
+
+    if args.samples < 2:
+        raise InvalidInputError("--samples", args.samples, "an integer >= 2")
+    res = paper_experiment(load_model(args.model), samples=args.samples, out=args.out)
+    out = Path(args.out)
+    return {"summary_table": res.table,
+            "files": {"summary": out / "summary.md", "figure": out / "figures_12_15.png",
+                      "simulation_csv": out / "simulation.csv",
+                      "paper_scheme_csv": out / "paper_scheme.csv"}}
+
+
+run_demo.arguments = _demo_arguments  # type: ignore[attr-defined]

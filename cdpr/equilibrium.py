@@ -324,7 +324,7 @@ class ActuatorSolver:
         if method in ("paper", "fixed-point"):
             from .paper_scheme import paper_scheme
 
-            res = paper_scheme(self.robot, np.array([lB0]), np.array([lA]), pose=self._pose(pose),
+            res = paper_scheme(self.robot, lB0, lA, pose=self._pose(pose),
                                actuator=self.actuator.name, method=method, **paper_options)
             if strict:
                 self.raise_if_invalid(res)
