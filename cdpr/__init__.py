@@ -4,7 +4,7 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-from .errors import (  # noqa: E402
+from .errors import (
     CdprError,
     ConvergenceError,
     InfeasibleTensionError,
@@ -16,10 +16,10 @@ from .errors import (  # noqa: E402
     UnknownMethodError,
     UnreachableError,
 )
-from .examples import example_names, load_example, load_model  # noqa: E402
-from .kinematics import robot_kinematics, structure_matrix  # noqa: E402
-from .model_file import load, loads, save  # noqa: E402
-from .robot import Cable, CompliantActuator, Platform, Pose, Robot  # noqa: E402
+from .examples import example_names, load_example, load_model
+from .kinematics import robot_kinematics, structure_matrix
+from .model_file import load, loads, save
+from .robot import Cable, CompliantActuator, Platform, Pose, Robot
 
 __all__ = [
     "Cable",

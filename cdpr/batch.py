@@ -56,7 +56,7 @@ class Characteristic:
         return r.converged & r.taut_B & r.taut_D
 
     def limits(self) -> dict[str, float]:
-        """lE range [m] of the valid samples and the limit bounding it at each end."""
+        """LE range [m] of the valid samples and the limit bounding it at each end."""
         r = self.result
         v = np.flatnonzero(r.valid)
         if v.size == 0:
@@ -423,7 +423,7 @@ class Sensitivity:
 def sensitivity(solver: ActuatorSolver, lB0: float, lA: float | None = None,
                 pose: Pose | None = None, sensor_count: float = SENSOR_COUNT,
                 winch_count: float = WINCH_COUNT) -> Sensitivity:
-    """d lE / d lB0 and d lE / d lA at an equilibrium, by AD through the rootfinder.
+    """D lE / d lB0 and d lE / d lA at an equilibrium, by AD through the rootfinder.
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Rigid-body kinematics of EE1: inverse kinematics and the wrench (structure) matrix (eqs. 1-3).
+r"""Rigid-body kinematics of EE1: inverse kinematics and the wrench (structure) matrix (eqs. 1-3).
 
 Conventions
 -----------

@@ -18,7 +18,7 @@ if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.b
 
         if not os.environ.get("DISPLAY"):
             matplotlib.use("Agg")
-    except Exception:  # noqa: BLE001
+    except Exception:
         matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np

@@ -1,4 +1,4 @@
-"""Rotations of EE1's frame {M} in the fixed frame {F} (paper eq. 7), for numpy and CasADi alike.
+r"""Rotations of EE1's frame {M} in the fixed frame {F} (paper eq. 7), for numpy and CasADi alike.
 
 Convention (stated once, tested against scipy): Euler angles ``(rx, ry, rz)`` [rad] compose as
 
@@ -22,7 +22,7 @@ import numpy as np
 
 from .errors import InvalidInputError
 
-__all__ = ["euler_to_matrix", "matrix_to_euler", "quaternion_to_matrix", "matrix_to_quaternion"]
+__all__ = ["euler_to_matrix", "matrix_to_euler", "matrix_to_quaternion", "quaternion_to_matrix"]
 
 
 def _is_symbolic(*xs: Any) -> bool:

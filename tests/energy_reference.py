@@ -49,7 +49,7 @@ def energy_equilibrium(robot, lB0, pose=None, x0=None):
 
     def grad(x):
         # dV/dC = -(sum of the forces on C); dV/dlE = -(force on D) . V
-        C, D, uCB, uCD, uCA, LB, LD, LA, tA, tB, tD = parts(x)
+        _C, _D, uCB, uCD, uCA, _LB, _LD, _LA, tA, tB, tD = parts(x)
         fC = tB * uCB + tD * uCD + tA * uCA + a.mass_C * g
         fD = -tD * uCD + a.mass_EE2 * g
         return np.r_[-fC, -fD @ V]
@@ -59,6 +59,6 @@ def energy_equilibrium(robot, lB0, pose=None, x0=None):
     res = minimize(energy, x0, jac=grad, method="BFGS", options={"gtol": 1e-10, "maxiter": 5000})
     sol = root(grad, res.x, jac=None, method="hybr", options={"xtol": 1e-14})
     x = sol.x if np.linalg.norm(grad(sol.x)) < np.linalg.norm(grad(res.x)) else res.x
-    C, D, _, _, _, LB, LD, LA, tA, tB, tD = parts(x)
+    C, D, _, _, _, _LB, _LD, LA, tA, tB, tD = parts(x)
     return {"C": C, "lE": x[3], "tA": tA, "tB": tB, "tD": tD, "lA": LA, "D": D,
             "grad": np.linalg.norm(grad(x), np.inf), "energy_hess_ok": True}

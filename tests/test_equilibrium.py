@@ -173,3 +173,24 @@ def test_batch_flags_bad_samples_instead_of_failing(solver):
     res = solver.batch(np.array([0.45, 0.65, 0.76]))
     assert list(res.valid) == [False, True, False]
     assert not res.on_rod[0] and not res.taut_B[2]
+
+
+def test_paper_fixed_point_agrees_with_newton_and_one_iteration_error_is_measured(solver):
+    """Issue 3: the fixed-point paper scheme agrees with Newton to 1e-9 m; the one-iteration
+    scheme's error on the paper's ramp (0.45 mm per sample) is measured, not hidden."""
+    lB0 = 0.62 + 0.00045 * np.arange(100)
+    truth = solver.trajectory(lB0)
+    newton = solver.trajectory(lB0, mode="estimate", lA=truth.lA)
+    from cdpr.paper_scheme import paper_scheme
+
+    fixed = paper_scheme(solver.robot, lB0, truth.lA, method="fixed-point")
+    one = paper_scheme(solver.robot, lB0, truth.lA, method="paper")
+    assert fixed.converged.all() and newton.converged.all()
+    assert np.max(np.abs(fixed.lE - newton.lE)) < TOL["paper_fixed_point_vs_newton"]
+    assert np.max(np.abs(fixed.tension_B - newton.tension_B)) < 1e-7
+    err = np.abs(one.lE - truth.lE)[10:]  # after the pre-tension transient
+    # the one-iteration scheme lags by a fraction of a millimetre at the paper's spacing
+    assert 1e-6 < err.max() < 1e-3, err.max()
+    for method in ("paper", "fixed-point"):
+        res = solver.estimate(0.65, float(solver.predict(0.65).lA), method=method)
+        assert res.method == method and res.converged
