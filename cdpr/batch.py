@@ -156,39 +156,68 @@ def characteristic(solver: ActuatorSolver, pose: Pose | None = None, n: int = 81
     return out
 
 
-def continuation_step(rf: ca.Function, residual: ca.Function, x: np.ndarray, p0: np.ndarray,
-                      p1: np.ndarray, tol: float, depth: int = 8) -> tuple[np.ndarray, bool]:
+class Stepper:
+    """One warm-started solve-and-check call with reused CasADi buffers.
+
+    Wraps :meth:`ActuatorModel.solve_and_check` (rootfinder, full state and every residual in one
+    Function) so a Python loop over samples pays one buffered call per Newton solve.
+    """
+
+    def __init__(self, solver: ActuatorSolver, mode: str, method: str = "newton") -> None:
+        f = solver.model.solve_and_check(mode, method)
+        m = MODES[mode]
+        self.tol = solver.tol
+        self.equations = list(m.equations)
+        self.x0 = np.zeros(len(m.unknowns))
+        self.p = np.zeros(12 + len(m.given))
+        self.x = np.zeros(len(m.unknowns))
+        self.w = np.zeros(8)
+        self.r = np.zeros(7)
+        self._buf, self._eval = f.buffer()
+        for i, a in enumerate((self.x0, self.p)):
+            self._buf.set_arg(i, memoryview(a))
+        for i, a in enumerate((self.x, self.w, self.r)):
+            self._buf.set_res(i, memoryview(a))
+
+    def __call__(self, x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Solve from guess ``x`` at parameters ``p``; return (solution copy, residual ok)."""
+        self.x0[:] = x
+        self.p[:] = p
+        self._eval()
+        r = self.r[self.equations]
+        return self.x.copy(), bool(np.all(np.isfinite(r)) and np.max(np.abs(r)) <= self.tol)
+
+
+def continuation_step(step: Stepper, x: np.ndarray, p0: np.ndarray, p1: np.ndarray,
+                      depth: int = 8) -> tuple[np.ndarray, bool]:
     """Newton from a solution ``x`` at parameters ``p0`` to ``p1``, halving the step on failure.
 
-    Success is judged by the residual (every solved equation within ``tol``), not by the
-    solver's own flag. Steps are halved up to ``depth`` times (to 2^-depth of the interval).
+    Success is judged by the residual (every solved equation within the solver's tolerance), not
+    by the rootfinder's own flag. Steps are halved up to ``depth`` times (to 2^-depth).
     """
-    x1 = np.asarray(rf(x, p1)).ravel()
-    r = np.asarray(residual(x1, p1)).ravel()
-    good = bool(np.all(np.isfinite(r)) and np.max(np.abs(r)) <= tol)
+    x1, good = step(x, p1)
     if good or depth <= 0:
         return x1, good
     pm = 0.5 * (p0 + p1)
-    xm, good_m = continuation_step(rf, residual, x, p0, pm, tol, depth - 1)
+    xm, good_m = continuation_step(step, x, p0, pm, depth - 1)
     if not good_m:
         return x1, False
-    return continuation_step(rf, residual, xm, pm, p1, tol, depth - 1)
+    return continuation_step(step, xm, pm, p1, depth - 1)
 
 
 def _continuation(solver: ActuatorSolver, pose: Pose, grid: np.ndarray) -> Characteristic:
     mid = len(grid) // 2
     X = np.full((len(grid), 7), np.nan)
     ok = np.zeros(len(grid), bool)
-    rf = solver.model.rootfinder("predict", "newton")
-    res_f = solver.model.mode_residual("predict")
+    step = Stepper(solver, "predict")
     pv = pose.as_vector()
     P = np.column_stack([np.tile(pv, (len(grid), 1)), grid])
     x_mid = solver.cold_guess(float(grid[mid]), pose)
-    X[mid], ok[mid] = continuation_step(rf, res_f, x_mid, P[mid], P[mid], solver.tol, 0)
+    X[mid], ok[mid] = step(x_mid, P[mid])
     for direction in (range(mid + 1, len(grid)), range(mid - 1, -1, -1)):
         x, p_prev = X[mid], P[mid]
         for k in direction:
-            X[k], ok[k] = continuation_step(rf, res_f, x, p_prev, P[k], solver.tol)
+            X[k], ok[k] = continuation_step(step, x, p_prev, P[k])
             if ok[k]:
                 x, p_prev = X[k], P[k]
     iters = np.full(len(grid), -1)
@@ -254,18 +283,16 @@ def trajectory(solver: ActuatorSolver, values: Any, *, mode: str = "predict", lA
     solver._method(mode, method)
     G = _given(mode, values, lA)
     P = np.column_stack([_poses(solver, poses, len(G)), G])
-    rf = solver.model.rootfinder(mode, method)
+    step = Stepper(solver, mode, method)
     t0 = time.perf_counter()
     pose0 = Pose(P[0, :3], P[0, 3:12].reshape(3, 3, order="F"))
     x = solver._guess(mode, G[0], pose0) if guess is None else np.asarray(guess, float)
     X = np.zeros((len(G), len(MODES[mode].unknowns)))
     ok = np.zeros(len(G), bool)
-    iters = np.zeros(len(G), int)
-    res_f = solver.model.mode_residual(mode)
+    iters = np.full(len(G), -1)
     p_prev = P[0]
     for k in range(len(G)):
-        X[k], ok[k] = continuation_step(rf, res_f, x, p_prev, P[k], solver.tol)
-        iters[k] = rf.stats().get("iter_count", -1)
+        X[k], ok[k] = continuation_step(step, x, p_prev, P[k])
         if ok[k]:
             x, p_prev = X[k], P[k]
     return solver.assemble(mode, X, P, ok, iters, method=method,
@@ -340,15 +367,14 @@ def batch(solver: ActuatorSolver, values: Any, *, mode: str = "predict", lA: Any
     solved = R[:, list(MODES[mode].equations)]
     ok = np.all(np.isfinite(W), axis=1) & (np.max(np.abs(solved), axis=1) <= solver.tol)
     if retry and not ok.all():
-        rf = solver.model.rootfinder(mode, "newton")
-        res_f = solver.model.mode_residual(mode)
+        step = Stepper(solver, mode)
         for k in np.flatnonzero(~ok):
             pose = Pose(P[k, :3], P[k, 3:12].reshape(3, 3, order="F"))
             try:
                 x0 = solver._guess(mode, G[k], pose)
             except UnreachableError:
                 continue
-            X[k], ok[k] = continuation_step(rf, res_f, x0, P[k], P[k], solver.tol, 0)
+            X[k], ok[k] = step(x0, P[k])
         W = R = None  # retried samples changed: assemble recomputes states and residuals
     return solver.assemble(mode, X, P, ok, np.full(len(G), -1), method=method,
                            time_s=time.perf_counter() - t0, W=W, R_all=R)
