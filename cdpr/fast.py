@@ -154,10 +154,7 @@ class BufferedSolver:
             raise InvalidInputError("given", given, f"{self.p.size - 12} value(s) for {self.mode}")
         self.p[12:] = given
         if not self._warm:
-            self.x[:] = self.solver._guess(self.mode, self.p[12:], self.solver.robot.pose
-                                           if np.array_equal(self.p[:12],
-                                                             self.solver.robot.pose.as_vector())
-                                           else _pose_of(self.p))
+            self.x[:] = self.solver._guess(self.mode, self.p[12:], _pose_of(self.p))
             self._warm = True
         self._eval()
         if np.all(np.isfinite(self.out)):
