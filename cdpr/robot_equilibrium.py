@@ -37,10 +37,10 @@ from .tensions import (
     OBJECTIVES,
     TensionResult,
     TensionSegment,
-    _solver_name,
     distribute,
     feasible_segment,
 )
+from .tensions._checks import _solver_name
 
 __all__ = [
     "CableTension",

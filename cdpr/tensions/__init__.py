@@ -1,0 +1,53 @@
+r"""Tension distribution of a redundant CDPR with imposed (compliant actuator) tensions (eqs. 2-5).
+
+Sign convention of :mod:`cdpr.kinematics`: the wrench matrix ``W`` (6 x m) has columns
+``[u_i; p_i x u_i]`` with ``u_i`` from EE1 towards the frame and moments about O', and the static
+equilibrium of EE1 under tensions ``t`` [N] and an external wrench ``w`` [N, N m] is
+
+.. math:: W t + w = 0, \qquad t_{min} \le t \le t_{max}, \qquad t_K = \tau^*_K \quad (eqs. 2, 4, 5)
+
+where ``K`` are the *fixed* tensions: the compliant actuator's spring tension ``tau* = k (l - l0)``
+(eq. 4) is imposed as an equality, so that of the ``r = m - 6`` redundancies ``r - k`` remain free
+(eq. 5). The fixed tensions are eliminated before solving: with ``F`` the free cables,
+
+.. math:: W_F t_F = b, \qquad b = -(w + W_K t_K).
+
+Three tools, one convention:
+
+- :func:`closed_form`: the particular + null-space solution ``t_F = -W_F^+ b' + N \lambda`` of
+  eqs. 2/5 (or the projection of a reference tension onto the solution set, Pott's *improved closed
+  form*).
+- :func:`distribute`: a QP through :mod:`qpsolvers` (minimum 2-norm, closest to a reference
+  tension, or weighted 2-norm), every answer re-checked here (wrench residual, bounds).
+- :func:`feasible_segment`: when one redundancy remains (``m - 6 - k == 1``, the paper's 8-cable
+  robot with the spring tension fixed) the exact feasible interval of ``lambda``, vectorised over
+  many poses.
+
+Feasibility is decided everywhere by the same criterion: a tension vector is *admissible* when
+``|W t + w|_inf <= tol`` and no bound is violated by more than ``tol`` [N] (default
+:data:`DEFAULT_TOL`). Infeasibility is an answer (``feasible=False`` with a reason), not an
+exception, unless the caller asks for one (``strict=True`` / :meth:`TensionResult.require`).
+
+The package: :mod:`~cdpr.tensions.closed_form`, :mod:`~cdpr.tensions.qp`,
+:mod:`~cdpr.tensions.segment` and the shared input checks in :mod:`~cdpr.tensions._checks`.
+"""
+
+from __future__ import annotations
+
+from ._checks import DEFAULT_TOL
+from .closed_form import ClosedForm, closed_form
+from .qp import OBJECTIVES, SOLVER_OPTIONS, TensionResult, distribute
+from .segment import SEGMENT_REASONS, TensionSegment, feasible_segment
+
+__all__ = [
+    "DEFAULT_TOL",
+    "OBJECTIVES",
+    "SEGMENT_REASONS",
+    "SOLVER_OPTIONS",
+    "ClosedForm",
+    "TensionResult",
+    "TensionSegment",
+    "closed_form",
+    "distribute",
+    "feasible_segment",
+]

@@ -1,0 +1,125 @@
+"""Input checks and shared constants of :mod:`cdpr.tensions` (one convention, one tolerance)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import qpsolvers
+
+from ..errors import InvalidInputError, UnknownMethodError
+
+DEFAULT_TOL = 1e-7
+"""Admissibility tolerance [N] (bounds) and [N, N m] (wrench residual)."""
+
+
+def _array(name: str, value: Any, shape: tuple[int, ...] | None, what: str) -> np.ndarray:
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInputError(name, value, what) from None
+    if shape is not None and a.shape != shape:
+        raise InvalidInputError(name, value, f"{what} of shape {shape} (got {a.shape})")
+    if not np.all(np.isfinite(a)):
+        raise InvalidInputError(name, value, f"{what} with finite entries (no NaN / inf)")
+    return a
+
+
+def _wrench_matrix(W: Any, batch: bool) -> np.ndarray:
+    what = "a finite wrench matrix W, 6 x m" + (" or N x 6 x m" if batch else "")
+    try:
+        a = np.asarray(W, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInputError("W", W, what) from None
+    ok_dims = (2, 3) if batch else (2,)
+    if a.ndim not in ok_dims or a.shape[-2] != 6 or a.shape[-1] < 1:
+        raise InvalidInputError("W", W, f"{what} (got shape {a.shape})")
+    if not np.all(np.isfinite(a)):
+        raise InvalidInputError("W", W, f"{what} with finite entries (no NaN / inf)")
+    return a
+
+
+def _bounds(tmin: Any, tmax: Any, m: int, lead: tuple[int, ...] = ()) -> tuple:
+    shapes = ((m,), (*lead, m)) if lead else ((m,),)
+    lo = _array("tmin", tmin, None, "finite lower tension bounds [N]")
+    hi = _array("tmax", tmax, None, "finite upper tension bounds [N]")
+    for name, a, raw in (("tmin", lo, tmin), ("tmax", hi, tmax)):
+        if a.shape not in shapes:
+            raise InvalidInputError(
+                name, raw, f"tension bounds [N] of shape {' or '.join(map(str, shapes))}"
+                f" (got {a.shape})"
+            )
+    bad = np.broadcast_to(lo > hi, np.broadcast_shapes(lo.shape, hi.shape))
+    if np.any(bad):
+        at = tuple(np.argwhere(bad)[0])
+        raise InvalidInputError(
+            "tmin", tmin, f"tmin <= tmax for every cable (cable {at[-1]}: tmin ="
+            f" {np.broadcast_to(lo, bad.shape)[at]:g} > tmax ="
+            f" {np.broadcast_to(hi, bad.shape)[at]:g} [N])"
+        )
+    return lo, hi
+
+
+def _fixed(fixed: Any, m: int, lead: tuple[int, ...] = ()) -> tuple[np.ndarray, np.ndarray]:
+    """Parse ``fixed`` into indices (k,) and values (k,) or (N, k) [N]."""
+    expected = (
+        "None, a mapping {cable index: tension [N]} or a tuple (indices, values [N])"
+        + (" with values of shape (k,) or (N, k)" if lead else "")
+    )
+    if fixed is None:
+        return np.zeros(0, dtype=int), np.zeros((*lead, 0))
+    if isinstance(fixed, Mapping):
+        items = sorted(fixed.items())
+        idx_raw, val_raw = [k for k, _ in items], [v for _, v in items]
+    elif isinstance(fixed, tuple) and len(fixed) == 2:
+        idx_raw, val_raw = fixed
+    else:
+        raise InvalidInputError("fixed", fixed, expected)
+    try:
+        idx = np.asarray(idx_raw).reshape(-1)
+    except (TypeError, ValueError):
+        raise InvalidInputError("fixed", fixed, expected) from None
+    if idx.size and not np.issubdtype(idx.dtype, np.integer):
+        raise InvalidInputError("fixed", fixed, f"integer cable indices in 0..{m - 1}")
+    idx = idx.astype(int)
+    if np.any((idx < 0) | (idx >= m)):
+        raise InvalidInputError("fixed", idx.tolist(), f"cable indices in 0..{m - 1}")
+    if len(set(idx.tolist())) != idx.size:
+        raise InvalidInputError("fixed", idx.tolist(), "distinct cable indices")
+    k = idx.size
+    vals = _array("fixed", val_raw, None, "finite fixed tensions [N]")
+    if vals.shape == (k,) or (k == 1 and vals.shape == ()):
+        vals = np.broadcast_to(vals.reshape(k), (*lead, k))
+    elif not (lead and vals.shape == (*lead, k)):
+        raise InvalidInputError(
+            "fixed", val_raw, f"{k} fixed tensions [N] of shape ({k},)"
+            + (f" or {(*lead, k)}" if lead else "") + f" (got {vals.shape})"
+        )
+    order = np.argsort(idx)
+    return idx[order], vals[..., order]
+
+
+def _names(names: Sequence[str] | None, m: int) -> tuple[str, ...]:
+    if names is None:
+        return tuple(f"cable {i}" for i in range(m))
+    names = tuple(str(n) for n in names)
+    if len(names) != m:
+        raise InvalidInputError("names", names, f"{m} cable names, one per column of W")
+    return names
+
+
+def _solver_name(solver: Any) -> str:
+    installed = list(qpsolvers.available_solvers)
+    if not isinstance(solver, str) or solver not in installed:
+        raise UnknownMethodError(
+            "solver", solver,
+            f"one of the installed QP solvers {installed}; a solver listed in"
+            " https://github.com/qpsolvers/qpsolvers#solvers can be installed with"
+            f" `pip install qpsolvers[{solver if isinstance(solver, str) else '<name>'}]`",
+        )
+    return solver
+
+
+def _bound_text(j: int, side: str, value: float, names: Sequence[str]) -> str:
+    return f"bound {j} ({names[j]}): {side} tension {value:.6g} N"

@@ -1,0 +1,109 @@
+r"""Closed form of the tension distribution (eqs. 2 and 5): particular + null-space solution."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ._checks import _array, _fixed, _wrench_matrix
+
+__all__ = ["ClosedForm", "closed_form"]
+
+
+@dataclass(frozen=True)
+class ClosedForm:
+    r"""Particular + null-space solution ``t = t_p + N lambda`` of eqs. 2 / 5 at one pose.
+
+    Attributes
+    ----------
+    particular
+        Particular solution ``t_p`` [N], shape (m,): the fixed tensions at their values and, on
+        the free cables, ``-W_F^+ b'`` (minimum 2-norm, eq. 2) or the reference projected onto
+        the solution set (``t_ref - W_F^+ (W_F t_ref - b)``, improved closed form).
+    null_space
+        Orthonormal basis N of what remains free, shape (m, r_free), zero on the fixed rows.
+    free, fixed
+        Indices of the free and fixed cables.
+    rank
+        Rank of the free cables' wrench matrix ``W_F``.
+    residual
+        ``|W t_p + w|_inf`` [N, N m]: above tolerance when the wrench is outside the span of the
+        free cables (then ``t_p`` is the least-squares compromise).
+
+    """
+
+    particular: np.ndarray
+    null_space: np.ndarray
+    free: np.ndarray
+    fixed: np.ndarray
+    rank: int
+    residual: float
+
+    def tensions(self, lam: Any) -> np.ndarray:
+        """Tensions ``t_p + N lambda`` [N] for a null-space coordinate ``lambda`` (r_free,)."""
+        return self.particular + self.null_space @ np.asarray(lam, dtype=float)
+
+
+def _closed_form(W, w, idx, vals, reference, rtol=1e-10) -> ClosedForm:
+    m = W.shape[1]
+    free = np.setdiff1d(np.arange(m), idx)
+    WF = W[:, free]
+    b = -(w + W[:, idx] @ vals)
+    t = np.zeros(m)
+    t[idx] = vals
+    if free.size == 0:
+        return ClosedForm(t, np.zeros((m, 0)), free, idx, 0, float(np.abs(W @ t + w).max()))
+    U, s, Vt = np.linalg.svd(WF)
+    rank = int(np.sum(s > rtol * max(s.max(initial=0.0), 1.0)))
+    # t_F = t_ref - W_F^+ (W_F t_ref - b)  (t_ref = 0: the minimum-norm -W^+ w of eq. 2)
+    ref = np.zeros(free.size) if reference is None else reference[free]
+    rhs = U[:, :rank].T @ (b - WF @ ref)
+    t[free] = ref + Vt[:rank].T @ (rhs / s[:rank])
+    N = np.zeros((m, free.size - rank))
+    N[free] = Vt[rank:].T
+    return ClosedForm(t, N, free, idx, rank, float(np.abs(W @ t + w).max()))
+
+
+def closed_form(
+    W: Any, w: Any, fixed: Any = None, reference: Any = None
+) -> ClosedForm:
+    r"""Particular + null-space solution of ``W t + w = 0`` with fixed tensions (eqs. 2, 5).
+
+    .. math:: t_F = t_{ref,F} - W_F^{+} (W_F t_{ref,F} - b) + N \lambda, \qquad
+              b = -(w + W_K \tau^*_K), \qquad t_K = \tau^*_K
+
+    With ``reference=None`` (``t_ref = 0``) this is the paper's eq. 2 restricted to the free cables
+    (eq. 5): ``-W_F^+ b'`` is the free tensions' minimum 2-norm solution. With a reference (e.g.
+    the mid-range ``(tmin + tmax) / 2``) the particular solution is Pott's *improved closed form*,
+    the point of the solution set closest to the reference. Bounds are not considered.
+
+    Parameters
+    ----------
+    W
+        Wrench matrix, 6 x m (columns ``[u_i; p_i x u_i]``, eq. 3).
+    w
+        External wrench on EE1 (6,) [N, N m] about O'.
+    fixed
+        Fixed tensions (eq. 4): ``{index: tension [N]}`` or ``(indices, values [N])``.
+    reference
+        Reference tensions (m,) [N], or None.
+
+    Returns
+    -------
+    ClosedForm
+        Particular solution, null-space basis of the free cables, rank and wrench residual.
+
+    Raises
+    ------
+    InvalidInputError
+        Wrong shapes, non-finite entries, fixed index out of range.
+
+    """
+    W = _wrench_matrix(W, batch=False)
+    m = W.shape[1]
+    w = _array("w", w, (6,), "a finite external wrench [N, N m]")
+    idx, vals = _fixed(fixed, m)
+    ref = None if reference is None else _array("reference", reference, (m,), "tensions [N]")
+    return _closed_form(W, w, idx, vals, ref)

@@ -1,0 +1,319 @@
+r"""Exact feasible segment when one redundancy remains (eq. 5), vectorised over poses."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import InvalidInputError
+from ._checks import (
+    DEFAULT_TOL,
+    _array,
+    _bound_text,
+    _bounds,
+    _fixed,
+    _names,
+    _wrench_matrix,
+)
+
+__all__ = ["SEGMENT_REASONS", "TensionSegment", "feasible_segment"]
+
+SEGMENT_REASONS = (
+    "feasible",
+    "bounds",
+    "fixed tension outside its bounds",
+    "singular: the free cables' wrench matrix has rank < 6 (the wrench may be outside their span)",
+    "non-finite input",
+)
+"""Meaning of :attr:`TensionSegment.reason` codes."""
+
+_CHUNK = 32_768
+
+
+
+@dataclass(frozen=True)
+class TensionSegment:
+    r"""Exact feasible segment ``t(lambda) = t_p + lambda n`` of :func:`feasible_segment`.
+
+    Shapes are given for a batch of N poses; a single pose (W of shape 6 x m) gives the same
+    fields without the leading N.
+
+    Attributes
+    ----------
+    lambda_min, lambda_max
+        Ends of the feasible interval of ``lambda`` [N] (``lambda_min > lambda_max`` when
+        infeasible; ``n`` is a unit vector, so ``lambda`` is in newtons).
+    feasible
+        ``margin >= -tol`` and the pose is regular (bool).
+    margin
+        :math:`\max_\lambda \min_j \min(t_j(\lambda) - t_{min,j},\ t_{max,j} - t_j(\lambda))` [N]
+        over every cable, fixed ones included: the largest uniform clearance to the bounds; when
+        negative, minus the smallest achievable worst violation. NaN on singular poses.
+    lambda_margin
+        A ``lambda`` achieving the margin [N].
+    particular
+        ``t_p`` (N, m) [N]: fixed tensions and the free cables' minimum-norm solution (eq. 5).
+    direction
+        Unit null-space direction ``n`` (N, m) of the free cables, zero on the fixed ones, signed
+        so that its components sum to a non-negative value.
+    reason
+        Codes (N,) int8 indexing :data:`SEGMENT_REASONS`.
+    limit_low, limit_high
+        Cable whose bound sets ``lambda_min`` / ``lambda_max`` (N,) int (-1 when none).
+    tmin, tmax
+        The bounds used, broadcastable to (N, m) [N].
+
+    """
+
+    lambda_min: np.ndarray
+    lambda_max: np.ndarray
+    feasible: np.ndarray
+    margin: np.ndarray
+    lambda_margin: np.ndarray
+    particular: np.ndarray
+    direction: np.ndarray
+    reason: np.ndarray
+    limit_low: np.ndarray
+    limit_high: np.ndarray
+    tmin: np.ndarray
+    tmax: np.ndarray
+
+    def tensions(self, lam: Any) -> np.ndarray:
+        """Tensions ``t_p + lambda n`` [N] at ``lambda`` [N] (scalar or shape (N,))."""
+        lam = np.asarray(lam, dtype=float)
+        return self.particular + lam[..., None] * self.direction
+
+    @property
+    def tensions_min(self) -> np.ndarray:
+        """Tensions at ``lambda_min`` [N], (N, m)."""
+        return self.tensions(self.lambda_min)
+
+    @property
+    def tensions_max(self) -> np.ndarray:
+        """Tensions at ``lambda_max`` [N], (N, m)."""
+        return self.tensions(self.lambda_max)
+
+    def reason_text(self, i: int | None = None, names: Sequence[str] | None = None) -> str:
+        """Reason in words for pose ``i`` (None for a single pose): ``"bound j (name) ..."``."""
+        sel = () if i is None else (i,)
+        code = int(self.reason[sel])
+        m = self.particular.shape[-1]
+        nm = _names(names, m)
+        tmin = np.broadcast_to(self.tmin, self.particular.shape)[sel]
+        tmax = np.broadcast_to(self.tmax, self.particular.shape)[sel]
+        if code == 2:  # the fixed cables are those off the null direction
+            t = self.particular[sel]
+            viol = np.where(self.direction[sel] == 0, np.maximum(tmin - t, t - tmax), -np.inf)
+            j = int(np.argmax(viol))
+            return _bound_text(j, "fixed", float(t[j]), nm) + (
+                f" outside [{tmin[j]:g}, {tmax[j]:g}] N")
+        if code != 1:
+            return "" if code == 0 else SEGMENT_REASONS[code]
+        lo_j, hi_j = int(self.limit_low[sel]), int(self.limit_high[sel])
+        n = self.direction[sel]
+        side = {True: ("lower", tmin), False: ("upper", tmax)}
+        s_lo = side[bool(n[lo_j] > 0)]
+        s_hi = side[bool(n[hi_j] < 0)]
+        return (
+            f"bound {lo_j} ({nm[lo_j]}): its {s_lo[0]} bound {s_lo[1][lo_j]:g} N and the"
+            f" {s_hi[0]} bound {s_hi[1][hi_j]:g} N of cable {hi_j} ({nm[hi_j]}) cannot both hold"
+            f" (lambda_min {float(self.lambda_min[sel]):.6g} > lambda_max"
+            f" {float(self.lambda_max[sel]):.6g} N, margin {float(self.margin[sel]):.3g} N)"
+        )
+
+
+def _segment_chunk(W, w, lo, hi, idx, vals, tol, rtol):
+    """Core of the exact segment for a chunk: W (n,6,m), w (n,6), lo/hi (n|1,m), vals (n,k)."""
+    n_pose, _, m = W.shape
+    free = np.setdiff1d(np.arange(m), idx)
+    WF = W[:, :, free]
+    b = -w
+    if idx.size:
+        b = b - np.einsum("nij,nj->ni", W[:, :, idx], vals)
+    # W_F^T = Q R (complete QR): the first 6 columns of Q span the rows of W_F, the 7th is the
+    # null direction; the minimum-norm solution of W_F t = b is Q_1 R^-T b (eq. 2).
+    Q, R = np.linalg.qr(WF.transpose(0, 2, 1), mode="complete")
+    R6 = R[:, :6, :]
+    d = np.abs(np.diagonal(R6, axis1=1, axis2=2))
+    regular = d.min(axis=1) > rtol * np.maximum(d.max(axis=1), 1.0)
+    R6 = np.where(regular[:, None, None], R6, np.eye(6))
+    y = np.linalg.solve(R6.transpose(0, 2, 1), b[..., None])
+    tF = (Q[:, :, :6] @ y)[..., 0]
+    nF = Q[:, :, 6]
+    sign = np.where(nF.sum(axis=1) < 0, -1.0, 1.0)
+    nF *= sign[:, None]
+    lam_min, lam_max, j_lo, j_hi, margin, lam_margin = _line_interval(
+        tF, nF, lo[:, free], hi[:, free]
+    )
+    reason = np.where(lam_min <= lam_max, 0, 1).astype(np.int8)
+    if idx.size:
+        fdist = np.minimum(vals - lo[:, idx], hi[:, idx] - vals)
+        fmin = fdist.min(axis=1)
+        margin = np.minimum(margin, fmin)
+        reason = np.where(fmin < -tol, np.int8(2), reason)
+    feasible = regular & (margin >= -tol)
+    reason = np.where(feasible, np.int8(0), reason)
+    reason = np.where((reason == 0) & ~feasible, np.int8(1), reason)
+    reason = np.where(regular, reason, np.int8(3))
+    margin = np.where(regular, margin, np.nan)
+    t_p = np.zeros((n_pose, m))
+    t_p[:, free] = tF
+    direction = np.zeros((n_pose, m))
+    direction[:, free] = nF
+    if idx.size:
+        t_p[:, idx] = vals
+    return (lam_min, lam_max, feasible, margin, lam_margin, t_p, direction, reason,
+            free[j_lo], free[j_hi])
+
+
+def _line_interval(tF, nF, loF, hiF):
+    """Feasible interval and margin along lines ``tF + lambda nF`` (n, f), bounds (n|1, f).
+
+    Returns ``lambda_min, lambda_max`` [N], the (local) indices of the cables setting them, the
+    margin [N] and a ``lambda`` achieving it.
+    """
+    n_pose, f = tF.shape
+    # one increasing and one decreasing line of lambda per cable:
+    # t_j - tmin_j = (tF_j - tmin_j) + n_j lambda,  tmax_j - t_j = (tmax_j - tF_j) - n_j lambda
+    pos = nF > 0
+    b_abs = np.abs(nF)
+    a_inc = np.where(pos, tF - loF, hiF - tF)
+    a_dec = np.where(pos, hiF - tF, tF - loF)
+    ar = np.arange(n_pose)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        low = np.where(b_abs > 0, -a_inc / b_abs, np.where(a_inc >= 0, -np.inf, np.inf))
+        high = np.where(b_abs > 0, a_dec / b_abs, np.where(a_dec >= 0, np.inf, -np.inf))
+        j_lo = np.argmax(low, axis=1)
+        j_hi = np.argmin(high, axis=1)
+        lam_min = low[ar, j_lo]
+        lam_max = high[ar, j_hi]
+        # margin = max over lambda of the min of the lines = min over (increasing i, decreasing
+        # k) pairs of the value where they cross, (a_i b_k + a_k b_i) / (b_i + b_k)
+        bi, bk = b_abs[:, :, None], b_abs[:, None, :]
+        den = (bi + bk).reshape(n_pose, -1)
+        val = (a_inc[:, :, None] * bk + a_dec[:, None, :] * bi).reshape(n_pose, -1) / den
+        val = np.where(den > 0, val, np.inf)
+        p = np.argmin(val, axis=1)
+        margin = val[ar, p]
+        pi, pk = np.divmod(p, f)
+        lam_margin = (a_dec[ar, pk] - a_inc[ar, pi]) / den[ar, p]
+    return lam_min, lam_max, j_lo, j_hi, margin, lam_margin
+
+
+def feasible_segment(
+    W: Any,
+    w: Any,
+    tmin: Any,
+    tmax: Any,
+    fixed: Any = None,
+    *,
+    tol: float = DEFAULT_TOL,
+    rtol: float = 1e-10,
+    chunk: int = _CHUNK,
+) -> TensionSegment:
+    r"""Exact feasible interval of ``lambda`` when one redundancy remains (eq. 5), vectorised.
+
+    With ``k`` fixed tensions and ``m - 6 - k == 1`` (the paper's 8-cable robot with the spring
+    tension ``tau*`` fixed), the solutions of eq. 5 form the line ``t(lambda) = t_p + lambda n``
+    (``t_p`` the minimum-norm solution of the free cables, ``n`` the unit null direction of their
+    wrench matrix ``W_F``). The bounds give one interval per cable; their intersection is
+
+    .. math:: \lambda_{min} = \max_j \frac{t_{b,j} - t_{p,j}}{n_j}, \qquad
+              \lambda_{max} = \min_j \frac{t_{b',j} - t_{p,j}}{n_j}
+
+    (``t_b`` the lower bound where ``n_j > 0``, the upper one where ``n_j < 0``), and the margin
+    (see :class:`TensionSegment`) is the exact 1-D max-min of the clearances. Everything is
+    computed in numpy over all poses at once (a batched complete QR of ``W_F^T`` gives both
+    ``t_p`` and ``n``), in chunks of ``chunk`` poses to bound the memory.
+
+    Parameters
+    ----------
+    W
+        Wrench matrices, N x 6 x m, or one 6 x m.
+    w
+        External wrenches, N x 6 (or 6,) [N, N m] about O'.
+    tmin, tmax
+        Tension bounds, (m,) or (N, m) [N].
+    fixed
+        ``(indices, values)`` with values (k,) or (N, k) [N], or ``{index: tension}``.
+    tol
+        Feasibility tolerance on the margin [N].
+    rtol
+        Relative threshold on the diagonal of R below which a pose is singular.
+    chunk
+        Poses per chunk.
+
+    Returns
+    -------
+    TensionSegment
+
+    Raises
+    ------
+    InvalidInputError
+        Wrong shapes, NaN / inf, ``tmin > tmax``, fixed index out of range, or
+        ``m - 6 - k != 1``.
+
+    """
+    W = _wrench_matrix(W, batch=True)
+    single = W.ndim == 2
+    Wb = W[None] if single else W
+    n_pose, _, m = Wb.shape
+    w = _array("w", w, None, "finite external wrenches [N, N m]")
+    if w.shape not in ((6,), (n_pose, 6)) or (single and w.shape != (6,)):
+        raise InvalidInputError("w", w, f"wrenches of shape (6,) or ({n_pose}, 6) [N, N m]"
+                                f" (got {w.shape})")
+    wb = np.broadcast_to(w, (n_pose, 6))
+    lead = () if single else (n_pose,)
+    lo, hi = _bounds(tmin, tmax, m, lead)
+    idx, vals = _fixed(fixed, m, lead)
+    if m - 6 - idx.size != 1:
+        raise InvalidInputError(
+            "fixed", idx.tolist(), f"m - 6 - k == 1 free redundancy (m = {m}, k = {idx.size});"
+            " use closed_form or distribute otherwise"
+        )
+    if not (isinstance(chunk, int) and chunk > 0):
+        raise InvalidInputError("chunk", chunk, "a positive integer number of poses")
+    lo2, hi2 = np.broadcast_to(lo, (n_pose, m)), np.broadcast_to(hi, (n_pose, m))
+    vals2 = np.broadcast_to(vals, (n_pose, idx.size))
+    outs = [np.empty(n_pose), np.empty(n_pose), np.empty(n_pose, bool), np.empty(n_pose),
+            np.empty(n_pose), np.empty((n_pose, m)), np.empty((n_pose, m)),
+            np.empty(n_pose, np.int8), np.empty(n_pose, np.intp), np.empty(n_pose, np.intp)]
+    for s in range(0, n_pose, chunk):
+        sl = slice(s, min(s + chunk, n_pose))
+        part = _segment_chunk(Wb[sl], wb[sl], lo2[sl], hi2[sl], idx, vals2[sl], tol, rtol)
+        for o, p in zip(outs, part, strict=True):
+            o[sl] = p
+    if single:
+        outs = [o[0] for o in outs]
+    return TensionSegment(*outs, tmin=lo, tmax=hi)
+
+
+def _segment_single(lo, hi, idx, vals, cf, tol, nm):
+    """Margin [N] and reason text for one pose with r_free <= 1 (used by :func:`distribute`)."""
+    t = cf.particular
+    fdist = np.minimum(vals - lo[idx], hi[idx] - vals)
+    fmin = float(np.min(fdist, initial=np.inf))
+    if cf.null_space.shape[1] == 0:  # unique solution: check it
+        dist = np.minimum(t - lo, hi - t)
+        j = int(np.argmin(dist))
+        side = "lower" if t[j] - lo[j] <= hi[j] - t[j] else "upper"
+        return float(dist[j]), (
+            _bound_text(j, "unique", float(t[j]), nm)
+            + f" violates its {side} bound {lo[j] if side == 'lower' else hi[j]:g} N"
+        )
+    free = cf.free
+    n = cf.null_space[:, 0]
+    n = -n if n.sum() < 0 else n
+    lam_min, lam_max, j_lo, j_hi, margin, lam_margin = _line_interval(
+        t[None, free], n[None, free], lo[None, free], hi[None, free]
+    )
+    margin = min(float(margin[0]), fmin)
+    code = 0 if margin >= -tol else (2 if fmin < -tol else 1)
+    segment = TensionSegment(
+        lam_min[0], lam_max[0], np.bool_(code == 0), np.float64(margin), lam_margin[0], t, n,
+        np.int8(code), free[j_lo[0]], free[j_hi[0]], lo, hi,
+    )
+    return margin, segment.reason_text(names=nm)
