@@ -233,5 +233,7 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+if __name__ == "__main__":  # pragma: no cover - run as the package's module, one registry
+    from cdpr.cli import main as _main
+
+    sys.exit(_main())

@@ -1,0 +1,7 @@
+"""``python -m cdpr``: the same as the ``cdpr`` command."""
+
+import sys
+
+from cdpr.cli import main
+
+sys.exit(main())
