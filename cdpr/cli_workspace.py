@@ -65,7 +65,7 @@ def _arguments(p: argparse.ArgumentParser) -> None:
     group.add_argument("--lE-range", nargs=2, type=float, metavar=("LOW", "HIGH"),
                        help="range of lE [m], sampled at --samples values")
     p.add_argument("--samples", type=int, default=8, help="lE samples of --lE-range (default 8)")
-    p.add_argument("--chunk", type=int, default=16_384, help="poses per chunk (default 16384)")
+    p.add_argument("--chunk", type=int, default=8192, help="poses per chunk (default 8192)")
     p.add_argument("--executor", default=None,
                    help="dask://HOST:PORT (a dask.distributed scheduler), processes[:N] or"
                    " threads[:N] (default: serial)")

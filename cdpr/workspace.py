@@ -73,6 +73,7 @@ REASONS = (
     "tensions: upper bound of limit_cable cannot be met",
     "tensions: wrench outside the span of the cables (rank < 6)",
     "tensions: LP solver failed",
+    "geometry: a cable has zero length (EE1's attachment on its anchor)",
 )
 """Meaning of the reason codes of :class:`WorkspaceMap` (0 = feasible)."""
 
@@ -357,6 +358,14 @@ def _tensions(robot: Robot, P: np.ndarray, res: Any, sel: np.ndarray | None,
     from .robot_equilibrium import actuator_wrench, external_wrench, robot_wrench_matrices
     from .tensions import feasible_segment
 
+    bad = _degenerate(robot, P, None if res is None else np.asarray(res.C)[sel])
+    if bad.any():  # a cable of zero length: no wrench matrix there
+        out["reason"][rows[bad], k] = 13
+        keep = ~bad
+        if keep.any():
+            sub = None if sel is None else np.flatnonzero(sel)[keep]
+            _tensions(robot, P[keep], res, sub, settings, out, k, rows[keep])
+        return
     nc, m = len(robot.cables), robot.m
     lo = np.array([c.tension_min for c in robot.cables] + [0.0] * (m - nc))
     hi = np.array([c.tension_max for c in robot.cables] + [0.0] * (m - nc))
@@ -400,6 +409,17 @@ def _tensions(robot: Robot, P: np.ndarray, res: Any, sel: np.ndarray | None,
     out["margin"][rows, k] = np.where(singular, np.nan, margin)
     out["reason"][rows, k] = code
     out["limit_cable"][rows, k] = np.where(feas | singular, -1, j)
+
+
+def _degenerate(robot: Robot, P: np.ndarray, C: np.ndarray | None) -> np.ndarray:
+    """Poses where a cable (or the spring branch A-C) has zero length, (n,) bool."""
+    R = P[:, 3:12].reshape(-1, 3, 3).transpose(0, 2, 1)
+    bad = np.zeros(len(P), bool)
+    for c in robot.cables:
+        bad |= np.linalg.norm(c.anchor - P[:, :3] - R @ c.attachment, axis=1) < 1e-12
+    if C is not None:
+        bad |= np.linalg.norm(C - P[:, :3] - R @ robot.actuators[0].A, axis=1) < 1e-12
+    return bad
 
 
 @dataclass(frozen=True)
@@ -641,7 +661,7 @@ def compute_map(
     lE: float | Sequence[float] | None = None,
     lE_range: tuple[float, float] | None = None,
     samples: int = 8,
-    chunk: int = 16_384,
+    chunk: int = 8192,
     executor: Any = None,
     max_pending: int = 8,
     progress: bool | None = None,
