@@ -93,7 +93,7 @@ def test_waypoints_and_callable_profiles(solver):
 
 def test_path_through_the_fold_is_reported_and_keeps_a_branch(solver):
     fs = fold_structure(solver)
-    lo, hi = fs.lE_band
+    hi = fs.lE_band[1]
     plan = plan_path(solver, ramp(0.2, 0.244, speed=0.01))  # lE monotone through the fold
     assert np.all(plan.valid)
     assert plan.in_fold_band.any() and np.all(plan.n_candidates[plan.in_fold_band] == 3)
@@ -235,7 +235,7 @@ def test_moving_EE1_plan_and_robot_feasibility():
     solver = ActuatorSolver(robot)
     n = 12
     x0 = robot.pose.position
-    poses = [Pose.from_euler(x0 + [0.0, 0.0, dz], [0.0, 0.0, 0.0])
+    poses = [Pose.from_euler(x0 + np.array([0.0, 0.0, dz]), [0.0, 0.0, 0.0])
              for dz in np.linspace(0.0, 0.02, n)]
     plan = plan_optimal(solver, "smooth", lE_from=0.19, lE_to=0.22, duration=2.0, samples=n,
                         poses=poses, robot=robot)
