@@ -150,7 +150,7 @@ def characteristic(solver: ActuatorSolver, pose: Pose | None = None, n: int = 81
         if flips.size:
             k = int(flips[-1])
             fine = np.linspace(grid[max(k - 3, 0)], grid[k + 1], 61)
-            grid = np.union1d(grid, fine)
+            grid = np.concatenate([grid[grid < fine[0]], fine, grid[grid > fine[-1]]])
             out = _continuation(solver, pose, grid)
         cache[key] = out
     return out

@@ -57,11 +57,18 @@ class UnreachableError(PhysicsError, ValueError):
     limit
         Name of the limit hit: ``"slack_B"``, ``"slack_D"``, ``"spring_range"``, ``"rod_end"``,
         ``"winch_tension"``, ``"geometry"``...
+    value
+        The offending input or state value, when one applies.
+    index, time
+        Sample index and its time [s] along a path, when the error comes from one.
     """
 
-    def __init__(self, message: str, limit: str, value: Any = None) -> None:
+    def __init__(self, message: str, limit: str, value: Any = None, *,
+                 index: int | None = None, time: float | None = None) -> None:
         self.limit = limit
         self.value = value
+        self.index = index
+        self.time = time
         super().__init__(message)
 
 

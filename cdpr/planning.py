@@ -534,11 +534,8 @@ def _curve_limit(solver: ActuatorSolver, lE: float, pose_row: np.ndarray) -> str
 
 
 def _error(text: str, limit: str, prof: LEProfile, k: int) -> UnreachableError:
-    err = UnreachableError(f"sample {k} (t = {prof.t[k]:.6g} s): {text}; limit {limit!r}",
-                           limit=limit, value=float(prof.lE[k]))
-    err.index = k  # type: ignore[attr-defined]
-    err.time = float(prof.t[k])  # type: ignore[attr-defined]
-    return err
+    return UnreachableError(f"sample {k} (t = {prof.t[k]:.6g} s): {text}; limit {limit!r}",
+                            limit=limit, value=float(prof.lE[k]), index=k, time=float(prof.t[k]))
 
 
 # ----------------------------------------------------------------------------------------------
