@@ -60,7 +60,7 @@ OBJECTIVES = ("track", "min-time", "smooth")
 
 #: IPOPT options, set explicitly (print level, tolerances, iteration cap).
 IPOPT_OPTIONS: dict[str, Any] = {
-    "print_level": 0, "sb": "yes", "tol": 1e-10, "constr_viol_tol": 1e-10,
+    "print_level": 0, "sb": "yes", "tol": 1e-10, "constr_viol_tol": 1e-12,
     "acceptable_tol": 1e-8, "acceptable_constr_viol_tol": 1e-9, "max_iter": 1000,
 }
 #: Largest accepted constraint violation of a returned plan, in each constraint's unit
@@ -261,7 +261,8 @@ def plan_optimal(solver: ActuatorSolver, objective: str = "track", *,
     smooth
         ``"acceleration"`` or ``"jerk"`` for "smooth".
     rest
-        Winch at rest at both ends (default: True for "smooth", False otherwise).
+        Winch at rest at both ends (default: True for "smooth" and "min-time", which then
+        accelerate within a_max from and to standstill; False for "track").
     robot
         A whole robot (e.g. ``"eight_cable"``) whose tension feasibility is checked at every
         sample with the planned actuator state (:func:`robot_feasibility`); infeasible samples
@@ -287,7 +288,7 @@ def plan_optimal(solver: ActuatorSolver, objective: str = "track", *,
     limits = WinchLimits() if limits is None else limits
     if objective not in OBJECTIVES:
         raise InvalidInputError("objective", objective, f"one of {OBJECTIVES}")
-    rest = (objective == "smooth") if rest is None else bool(rest)
+    rest = (objective in ("smooth", "min-time")) if rest is None else bool(rest)
     if objective == "track":
         if profile is None:
             raise InvalidInputError("profile", None, "an LEProfile to track")
