@@ -1,0 +1,798 @@
+"""Benchmark of the compliant actuator's estimation: the paper's iteration against full Newton.
+
+Problem: the paper's simulated experiment (Section 7) on the built-in ``sensors2018`` prototype:
+400 samples 0.025 s apart, winch paying out at 18 mm/s (lB0 from 0.545 m in steps of 0.45 mm).
+The *simulation* (truth) is the independent MuJoCo model of :mod:`cdpr.mujoco_check` with the
+paper's ADAMS node mass (0.01 kg), settled at every lB0 (static), and also run dynamically along the
+18 mm/s ramp (the quasi-static assumption). The methods under test get (lB0, lA) as the paper's did
+and use its massless-node model:
+
+- ``paper``: the paper's scheme, one geometric + one wrench iteration per sample (Section 4);
+- ``fixed-point``: the same iterated to convergence per sample;
+- ``newton``, ``fast_newton``, ``kinsol``: the square estimation system, warm-started trajectory
+  (:func:`cdpr.batch.trajectory`, with step halving);
+- ``ipopt (square)``: IPOPT on the same square system; ``ipopt (lsq)``: least squares fusing all 7
+  equations (the rod balance too), both warm-started from the previous sample;
+- ``buffered``: :class:`cdpr.fast.BufferedSolver` (fast_newton, C-compiled and interpreted), one
+  warm-started call per sample, the control-loop path;
+- ``batch``: :func:`cdpr.batch.batch` (one mapped fast_newton call, C-compiled and interpreted);
+- ``newton-predict``: prediction from lB0 alone (no sensor), for reference.
+
+Errors are means over the samples where the simulation has both cables taut and EE2 on the rod.
+"Numerical lag" is the distance from the converged solution of the *same* model and inputs (cdpr
+Newton, massless node): the scheme's own error, apart from the model's (node mass). A sample is
+*flagged* when the method reports failure, *silent* when it reports success but is more than
+1 mm from the converged solution (a false root or a lagging estimate).
+
+Then stress tests: sample spacing 0.45 .. 40 mm; cold starts (every sample alone) over a wider
+lB0 range, with and without the paper's pre-tension; Gaussian noise and 0.4 mm/count quantisation of
+the sensor's lA.
+
+Model build (symbolic model, rootfinders, IPOPT solvers, C compilation in a fresh cache folder,
+characteristic curve, MuJoCo model) is timed apart from the solves. Fast methods: best of several
+repeats; all timings in one run, reported as ratios to the warm-started ``newton`` trajectory.
+
+Run from the repository root::
+
+    python benchmarks/bench_equilibrium.py
+
+Writes ``benchmarks/results/equilibrium.md`` and ``benchmarks/results/equilibrium.csv``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import importlib.metadata as md
+import logging
+import os
+import platform
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+OUT = Path(__file__).resolve().parent / "results"
+LB0_START, SAMPLES, DT, SPEED = 0.545, 400, 0.025, 0.018
+MASS_C_SIM = 0.01
+SPACINGS_MM = (0.45, 1.0, 2.0, 5.0, 10.0, 20.0, 40.0)
+NOISE_MM = (0.1, 0.4)
+COUNT = 4e-4  # sensor resolution [m/count] (paper Section 8)
+COLD_GRID = np.round(np.arange(0.480, 0.7401, 0.005), 6)  # wider than the paper's ramp
+SILENT = 1e-3  # [m] a "successful" answer this far from the converged one is a silent failure
+SEED = 0
+TARGET_BUFFERED_US, TARGET_BATCH_US = 20.0, 3.0
+
+
+# ------------------------------------------------------------------------------------ utilities
+def cpu_name() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def version(dist: str) -> str:
+    try:
+        return md.version(dist)
+    except md.PackageNotFoundError:
+        return "not installed"
+
+
+@contextlib.contextmanager
+def quiet() -> Iterator[None]:
+    """Silence C-level output (KINSOL and IPOPT warnings print to the process's fds)."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
+    null = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 1)
+        os.dup2(null, 2)
+        yield
+    finally:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        for fd in (*saved, null):
+            os.close(fd)
+
+
+def timed(fn: Callable[[], Any], min_repeats: int = 1, max_repeats: int = 5,
+          budget: float = 1.5) -> tuple[Any, float]:
+    """Run ``fn`` until ``max_repeats`` or ``budget`` seconds; return (last output, best time)."""
+    best, out, spent, k = np.inf, None, 0.0, 0
+    while k < max_repeats and (k < min_repeats or spent < budget):
+        t0 = time.perf_counter()
+        out = fn()
+        dt = time.perf_counter() - t0
+        best, spent, k = min(best, dt), spent + dt, k + 1
+    return out, best
+
+
+@dataclass
+class Run:
+    """Outcome of one method on one input sequence (arrays of N samples)."""
+
+    lE: np.ndarray
+    tB: np.ndarray
+    tD: np.ndarray
+    ok: np.ndarray  # the method reports success
+    iterations: np.ndarray | None
+    time_s: float  # best total time of the run [s]
+    extra: dict[str, float] = field(default_factory=dict)
+
+
+#: Flags a method's answer must pass to count as a success (the spring's linear range apart: the
+#: paper's ramp starts beyond it).
+PHYSICAL = ("converged", "taut_B", "taut_D", "on_rod", "hypothesis_1", "eq_29")
+
+
+def physical(res: Any) -> np.ndarray:
+    ok = np.isfinite(np.asarray(res.lE, float))
+    for flag in PHYSICAL:
+        ok &= np.asarray(getattr(res, flag), bool)
+    return ok
+
+
+def as_run(res: Any, time_s: float, iterations: bool = True, **extra: float) -> Run:
+    ok = physical(res)
+    return Run(np.asarray(res.lE, float), np.asarray(res.tension_B, float),
+               np.asarray(res.tension_D, float), ok,
+               np.asarray(res.iterations, float) if iterations else None, time_s, dict(extra))
+
+
+def stack(results: list[Any], time_s: float) -> Run:
+    def col(name: str) -> np.ndarray:
+        return np.array([float(getattr(r, name)) for r in results])
+
+    ok = np.array([bool(physical(r)) for r in results])
+    return Run(col("lE"), col("tension_B"), col("tension_D"), ok, col("iterations"), time_s)
+
+
+# ------------------------------------------------------------------------------------ methods
+@dataclass
+class Context:
+    """Everything built once: the massless model's solver, compiled paths, the robot."""
+
+    robot: Any
+    solver: Any
+    buffered: dict[bool, Any]
+    sigma: tuple[float, ...]
+
+
+def x_of(res: Any) -> np.ndarray:
+    """Estimation unknowns ``[C, lE, tB, tD]`` of a single result."""
+    return np.r_[res.C, res.lE, res.tension_B, res.tension_D]
+
+
+def run_paper(ctx: Context, lB0: np.ndarray, lA: np.ndarray, warm: bool, method: str,
+              pretension: tuple[float, float] | None = None) -> Run:
+    from cdpr.paper_scheme import paper_scheme
+
+    if warm:
+        res, t = timed(lambda: paper_scheme(ctx.robot, lB0, lA, method=method,
+                                            pretension=pretension),
+                       max_repeats=3 if method == "paper" else 1)
+        return as_run(res, t)
+
+    def each() -> list[Any]:
+        return [paper_scheme(ctx.robot, float(b), float(a), method=method,
+                             pretension=pretension) for b, a in zip(lB0, lA, strict=True)]
+
+    out, t = timed(each, max_repeats=1)
+    return stack(out, t)
+
+
+def run_rootfinder(ctx: Context, lB0: np.ndarray, lA: np.ndarray, warm: bool, method: str,
+                   guess0: np.ndarray | None) -> Run:
+    s = ctx.solver
+    if warm:
+        res, t = timed(lambda: s.trajectory(lB0, mode="estimate", lA=lA, method=method,
+                                            guess=guess0), max_repeats=3)
+        return as_run(res, t)
+
+    def each() -> list[Any]:  # cdpr's cold start: energy minimum (IPOPT), then the rootfinder
+        return [s.solve("estimate", [a, b], method=method, strict=False)
+                for b, a in zip(lB0, lA, strict=True)]
+
+    out, t = timed(each, max_repeats=1)
+    return stack(out, t)
+
+
+def run_fixed_guess(ctx: Context, lB0: np.ndarray, lA: np.ndarray, method: str,
+                    guess: np.ndarray) -> Run:
+    """Every sample from the same guess (no warm start, no energy cold start)."""
+    s = ctx.solver
+
+    def each() -> list[Any]:
+        return [s.solve("estimate", [a, b], method=method, guess=guess, strict=False)
+                for b, a in zip(lB0, lA, strict=True)]
+
+    out, t = timed(each, max_repeats=1)
+    return stack(out, t)
+
+
+def run_ipopt(ctx: Context, lB0: np.ndarray, lA: np.ndarray, warm: bool, lsq: bool,
+              guess0: np.ndarray | None) -> Run:
+    s, pose = ctx.solver, ctx.robot.pose
+
+    def each() -> list[Any]:
+        out, g = [], guess0 if warm else None
+        for b, a in zip(lB0, lA, strict=True):
+            if lsq:  # the private entry: estimate() refuses lA outside the spring's range
+                r = s._estimate_lsq(float(b), float(a), pose, ctx.sigma, g, False)
+            else:
+                r = s.solve("estimate", [a, b], method="ipopt", guess=g, strict=False)
+            out.append(r)
+            if warm and bool(r.converged) and np.isfinite(r.lE):
+                g = x_of(r)
+        return out
+
+    out, t = timed(each, max_repeats=1)
+    run = stack(out, t)
+    if lsq:
+        run.extra["misfit_median"] = float(np.nanmedian([float(r.misfit) for r in out]))
+    return run
+
+
+def run_buffered(ctx: Context, lB0: np.ndarray, lA: np.ndarray, compiled: bool) -> Run:
+    bs, s = ctx.buffered[compiled], ctx.solver
+    X = np.empty((len(lB0), 6))
+    per_call = np.empty(len(lB0))
+
+    def loop() -> float:
+        bs.set_pose(None)  # forget the previous run; the first call is the cold start
+        bs.solve(float(lA[0]), float(lB0[0]))
+        clock = time.perf_counter
+        t_all = clock()
+        for k in range(len(lB0)):
+            t0 = clock()
+            x = bs.solve(lA[k], lB0[k])
+            per_call[k] = clock() - t0
+            X[k] = x
+        return clock() - t_all
+
+    best = min(loop() for _ in range(5))
+    P = np.column_stack([np.tile(ctx.robot.pose.as_vector(), (len(lB0), 1)), lA, lB0])
+    res = s.assemble("estimate", np.nan_to_num(X), P, np.all(np.isfinite(X), axis=1),
+                     np.full(len(lB0), -1), method="buffered", time_s=best)
+    return as_run(res, best, iterations=False, median_call_us=float(np.median(per_call) * 1e6))
+
+
+def run_batch(ctx: Context, lB0: np.ndarray, lA: np.ndarray, compiled: bool) -> Run:
+    s = ctx.solver
+    res, t = timed(lambda: s.batch(lB0, mode="estimate", lA=lA, compiled=compiled),
+                   max_repeats=5)
+    return as_run(res, t, iterations=False)
+
+
+def count_iterations(ctx: Context, method: str, lB0: np.ndarray, lA: np.ndarray,
+                     guess0: np.ndarray) -> np.ndarray:
+    """Rootfinder iterations per warm-started sample (``trajectory`` does not record them).
+
+    Each sample is re-solved with the plugin from the previous sample's Newton solution, outside
+    the timings, and the plugin's ``iter_count`` read back.
+    """
+    s = ctx.solver
+    with quiet():
+        traj = s.trajectory(lB0, mode="estimate", lA=lA, guess=guess0)
+        rf = s.model.rootfinder("estimate", method)
+        pose = ctx.robot.pose.as_vector()
+        X = np.column_stack([traj.C, traj.lE, traj.tension_B, traj.tension_D])
+        its = np.full(len(lB0), -1.0)
+        for k in range(len(lB0)):
+            x0 = guess0 if k == 0 else X[k - 1]
+            rf(x0, np.r_[pose, lA[k], lB0[k]])
+            its[k] = rf.stats().get("iter_count", -1)
+    return its
+
+
+def run_predict(ctx: Context, lB0: np.ndarray, guess0: np.ndarray | None) -> Run:
+    res, t = timed(lambda: ctx.solver.trajectory(lB0, guess=guess0), max_repeats=3)
+    return as_run(res, t)
+
+
+# ------------------------------------------------------------------------------------ truth
+@dataclass
+class Truth:
+    """Simulated states along an lB0 sequence (arrays of N)."""
+
+    lB0: np.ndarray
+    lA: np.ndarray
+    lE: np.ndarray
+    tB: np.ndarray
+    tD: np.ndarray
+    mask: np.ndarray  # both cables taut, EE2 on the rod, converged
+
+
+def mujoco_truth(robot: Any, lB0: np.ndarray) -> Truth:
+    from cdpr.mujoco_check import sweep, to_equilibrium_result
+
+    order = np.argsort(lB0)[::-1]  # settle from the slack end down, as continuation
+    states = sweep(robot, lB0[order], strict=False)
+    res = to_equilibrium_result(states, robot)
+    inv = np.empty_like(order)
+    inv[order] = np.arange(len(order))
+    pick = {k: np.asarray(getattr(res, k))[inv] for k in
+            ("lA", "lE", "tension_B", "tension_D", "converged", "taut_B", "taut_D", "on_rod")}
+    mask = pick["converged"] & pick["taut_B"] & pick["taut_D"] & pick["on_rod"]
+    return Truth(lB0, pick["lA"], pick["lE"], pick["tension_B"], pick["tension_D"], mask)
+
+
+def converged_reference(ctx: Context, lB0: np.ndarray, lA: np.ndarray) -> Run:
+    """Newton on the same (massless) model and inputs, every sample cold (energy minimum)."""
+    s = ctx.solver
+    out = [s.solve("estimate", [a, b], strict=False) for b, a in zip(lB0, lA, strict=True)]
+    return stack(out, 0.0)
+
+
+def score(run: Run, truth: Truth, ref: Run, mask: np.ndarray | None = None) -> dict[str, Any]:
+    m = truth.mask if mask is None else mask
+    ok = m & run.ok
+    d = (run.lE - truth.lE)[ok]
+    lag = np.abs(run.lE - ref.lE)
+    have_ref = ok & ref.ok
+    silent = int(np.sum(have_ref & (lag > SILENT)))
+    it = run.iterations[ok] if run.iterations is not None else np.array([])
+    it = it[it >= 0]
+
+    def mean_abs(x: np.ndarray) -> float:
+        return float(np.mean(np.abs(x))) if x.size else np.nan
+
+    return {
+        "samples": int(m.sum()),
+        "flagged": int(np.sum(m & ~run.ok)),
+        "silent": silent,
+        "lE_abs_mm": mean_abs(d) * 1e3,
+        "lE_max_mm": float(np.max(np.abs(d)) * 1e3) if d.size else np.nan,
+        "lE_rel_pct": mean_abs(d / truth.lE[ok]) * 100 if d.size else np.nan,
+        "tB_abs_N": mean_abs((run.tB - truth.tB)[ok]),
+        "tD_abs_N": mean_abs((run.tD - truth.tD)[ok]),
+        "lag_lE_max_mm": float(np.max(lag[have_ref]) * 1e3) if have_ref.any() else np.nan,
+        "lag_lE_median_mm": float(np.median(lag[have_ref]) * 1e3) if have_ref.any() else np.nan,
+        "lag_tB_max_N": float(np.max(np.abs(run.tB - ref.tB)[have_ref])) if have_ref.any()
+        else np.nan,
+        "iter_mean": float(np.mean(it)) if it.size else np.nan,
+        "iter_max": int(np.max(it)) if it.size else -1,
+        "time_us": run.time_s / len(run.lE) * 1e6,
+        "accepted_outside": int(np.sum(~m & run.ok)),
+        **run.extra,
+    }
+
+
+# ------------------------------------------------------------------------------------ build
+def build(robot: Any) -> tuple[Context, list[tuple[str, float]]]:
+    from cdpr.equilibrium import DEFAULT_SIGMA, ActuatorSolver
+    from cdpr.fast import BufferedSolver
+    from cdpr.mujoco_check import MujocoActuatorModel
+
+    times: list[tuple[str, float]] = []
+
+    def clock(name: str, fn: Callable[[], Any]) -> Any:
+        t0 = time.perf_counter()
+        out = fn()
+        times.append((name, time.perf_counter() - t0))
+        return out
+
+    solver = clock("ActuatorSolver (robot checks, symbolic model object)",
+                   lambda: ActuatorSolver(robot))
+    for m in ("newton", "fast_newton", "kinsol"):
+        clock(f"rootfinder estimate/{m} (symbolic residual built on first use)",
+              lambda m=m: solver.model.rootfinder("estimate", m))
+    clock("rootfinder predict/newton", lambda: solver.model.rootfinder("predict", "newton"))
+    clock("IPOPT energy solver (cold starts)", lambda: solver.model.energy_solver)
+    clock("IPOPT square solvers", lambda: solver.model.square_ipopt)
+    clock("IPOPT least-squares solver", lambda: solver.model.lsq_solver)
+    buffered = {
+        True: clock("BufferedSolver, C-compiled (code generation + cc -O3)",
+                    lambda: BufferedSolver(solver, "estimate", compiled=True)),
+        False: clock("BufferedSolver, interpreted", lambda: BufferedSolver(
+            solver, "estimate", compiled=False)),
+    }
+    clock("characteristic lE(lB0) (batch guesses)", lambda: solver.characteristic())
+    lB0 = LB0_START + SPEED * DT * np.arange(SAMPLES)
+    with quiet():
+        r = solver.trajectory(lB0[:1])
+    lA = np.full(SAMPLES, float(r.lA[0]))
+    clock("batch map, C-compiled (400 samples; first call)",
+          lambda: solver.batch(lB0, mode="estimate", lA=lA, compiled=True))
+    clock("batch map, interpreted (400 samples; first call)",
+          lambda: solver.batch(lB0, mode="estimate", lA=lA, compiled=False))
+    clock("MuJoCo model (MJCF from the robot, compile)",
+          lambda: MujocoActuatorModel(robot.replace_actuator(mass_C=MASS_C_SIM)))
+    return Context(robot, solver, buffered, tuple(DEFAULT_SIGMA)), times
+
+
+# ------------------------------------------------------------------------------------ scenarios
+def warm_methods(ctx: Context, lB0: np.ndarray, lA: np.ndarray, guess0: np.ndarray,
+                 full: bool = True) -> dict[str, Run]:
+    runs: dict[str, Run] = {}
+    runs["paper (1 iteration)"] = run_paper(ctx, lB0, lA, True, "paper")
+    runs["fixed-point"] = run_paper(ctx, lB0, lA, True, "fixed-point")
+    for m in ("newton", "fast_newton", "kinsol") if full else ("newton",):
+        with quiet():
+            runs[m] = run_rootfinder(ctx, lB0, lA, True, m, guess0)
+        runs[m].iterations = count_iterations(ctx, m, lB0, lA, guess0)
+    if full:
+        with quiet():
+            runs["ipopt (square)"] = run_ipopt(ctx, lB0, lA, True, False, guess0)
+    with quiet():
+        runs["ipopt (lsq, 7 eqs)"] = run_ipopt(ctx, lB0, lA, True, True, guess0)
+    runs["buffered fast_newton, compiled"] = run_buffered(ctx, lB0, lA, True)
+    if full:
+        runs["buffered fast_newton, interpreted"] = run_buffered(ctx, lB0, lA, False)
+    with quiet():
+        runs["batch fast_newton, compiled"] = run_batch(ctx, lB0, lA, True)
+        if full:
+            runs["batch fast_newton, interpreted"] = run_batch(ctx, lB0, lA, False)
+    return runs
+
+
+def first_guess(ctx: Context, lB0: float, lA: float) -> np.ndarray:
+    """Converged first sample (outside the timings): every warm run starts from it."""
+    with quiet():
+        return x_of(ctx.solver.solve("estimate", [lA, lB0], strict=False))
+
+
+def main() -> None:
+    logging.disable(logging.WARNING)  # the paper scheme logs every flagged sample
+    with tempfile.TemporaryDirectory() as cache:
+        os.environ["CDPR_CACHE"] = cache  # measure C compilation, not a cached library
+        _main()
+
+
+def _main() -> None:
+    import casadi as ca
+
+    from cdpr import load_example
+    from cdpr.fast import c_compiler
+    from cdpr.mujoco_check import ramp
+
+    t_start = time.perf_counter()
+    robot = load_example("sensors2018").replace_actuator(mass_C=0.0)
+    sim = robot.replace_actuator(mass_C=MASS_C_SIM)
+    ctx, build_times = build(robot)
+    rows: list[dict[str, Any]] = []
+
+    # -- 1. the paper's experiment: static truth, cdpr's own 0.01 kg reference, dynamic ramp
+    lB0 = LB0_START + SPEED * DT * np.arange(SAMPLES)
+    t0 = time.perf_counter()
+    truth = mujoco_truth(sim, lB0)
+    t_mj = time.perf_counter() - t0
+    from cdpr.equilibrium import ActuatorSolver
+
+    with quiet():
+        cdpr_sim = ActuatorSolver(sim).trajectory(lB0)
+    cdpr_vs_mj = {
+        "lE": float(np.max(np.abs(cdpr_sim.lE - truth.lE)[truth.mask])),
+        "tB": float(np.max(np.abs(cdpr_sim.tension_B - truth.tB)[truth.mask])),
+        "tD": float(np.max(np.abs(cdpr_sim.tension_D - truth.tD)[truth.mask])),
+    }
+    t0 = time.perf_counter()
+    dyn = ramp(sim, float(lB0[0]), float(lB0[-1]), SPEED, sample_dt=DT, compare=False)
+    t_ramp = time.perf_counter() - t0
+    dyn_lB0 = dyn.lB0
+    dyn_mask = (dyn.tension_B > 0) & (dyn.tension_D > 0)
+    dyn_truth = Truth(dyn_lB0, dyn.lA, dyn.lE, dyn.tension_B, dyn.tension_D, dyn_mask)
+    qs = np.interp(dyn_lB0, lB0, truth.lE)
+    quasi_static = {"max": float(np.max(np.abs(dyn.lE - qs)[dyn_mask]) * 1e3),
+                    "mean": float(np.mean(np.abs(dyn.lE - qs)[dyn_mask]) * 1e3)}
+
+    lA = truth.lA
+    g0 = first_guess(ctx, float(lB0[0]), float(lA[0]))
+    with quiet():
+        ref = converged_reference(ctx, lB0, lA)
+    runs = warm_methods(ctx, lB0, lA, g0)
+    with quiet():
+        p0 = ctx.solver.solve("predict", [lB0[0]], strict=False)
+    runs["newton-predict (lB0 only)"] = run_predict(ctx, lB0, np.r_[x_of(p0), p0.lA])
+    # the same methods fed the dynamic ramp's inputs, scored against the dynamic states
+    gd = first_guess(ctx, float(dyn_lB0[0]), float(dyn.lA[0]))
+    with quiet():
+        ref_dyn = converged_reference(ctx, dyn_lB0, dyn.lA)
+    dyn_runs = warm_methods(ctx, dyn_lB0, dyn.lA, gd, full=False)
+    base = runs["newton"].time_s / SAMPLES
+    main_rows = []
+    for name, run in runs.items():
+        sc = score(run, truth, ref) if "predict" not in name else score(
+            run, truth, Run(truth.lE, truth.tB, truth.tD, truth.mask, None, 0.0))
+        sc["ratio"] = sc["time_us"] / (base * 1e6)
+        if name in dyn_runs:
+            sd = score(dyn_runs[name], dyn_truth, ref_dyn)
+            sc["dyn_lE_abs_mm"], sc["dyn_lE_max_mm"] = sd["lE_abs_mm"], sd["lE_max_mm"]
+            sc["dyn_flagged"] = sd["flagged"]
+        main_rows.append({"scenario": "paper experiment", "method": name, **sc})
+    rows += main_rows
+
+    # throughput of the batch path on many samples (the workspace-map use)
+    n_big = 20_000
+    big_lB0 = np.tile(lB0, n_big // SAMPLES)
+    big_lA = np.tile(lA, n_big // SAMPLES)
+    with quiet():
+        big, t_big = timed(lambda: ctx.solver.batch(big_lB0, mode="estimate", lA=big_lA),
+                           max_repeats=3)
+    big_us = t_big / n_big * 1e6
+    big_ok = int(np.sum(big.converged))
+
+    # -- 2. sample spacing
+    span = float(lB0[-1] - lB0[0])
+    spacing_rows = []
+    for mm in SPACINGS_MM:
+        n = int(np.floor(span / (mm * 1e-3) + 1e-9)) + 1
+        x = lB0[0] + mm * 1e-3 * np.arange(n)
+        tr = truth if mm == 0.45 else mujoco_truth(sim, x)
+        r0 = ref if mm == 0.45 else converged_reference(ctx, x, tr.lA)
+        g = first_guess(ctx, float(x[0]), float(tr.lA[0]))
+        sruns = runs if mm == 0.45 else warm_methods(ctx, x, tr.lA, g, full=False)
+        for name in ("paper (1 iteration)", "fixed-point", "newton", "ipopt (lsq, 7 eqs)",
+                     "buffered fast_newton, compiled", "batch fast_newton, compiled"):
+            sc = score(sruns[name], tr, r0)
+            spacing_rows.append({"scenario": f"spacing {mm:g} mm", "method": name,
+                                 "spacing_mm": mm, **sc})
+    rows += spacing_rows
+
+    # -- 3. cold starts over a wider lB0 range (every sample alone)
+    cold_truth = mujoco_truth(sim, COLD_GRID)
+    with quiet():
+        cref = converged_reference(ctx, COLD_GRID, cold_truth.lA)
+    mid = len(COLD_GRID) // 2
+    g_mid = x_of(ctx.solver.solve("estimate", [cold_truth.lA[mid], COLD_GRID[mid]],
+                                  strict=False))
+    a = robot.actuator()
+    A = robot.pose.to_frame(a.A)
+    g_geo = np.r_[0.5 * (a.B + A), 0.5 * a.rod_length, 0.0, 0.0]
+    cold: dict[str, Run] = {}
+    X, LA = COLD_GRID, cold_truth.lA
+    cold["paper (1 iteration), default pre-tension"] = run_paper(ctx, X, LA, False, "paper")
+    cold["paper (1 iteration), no pre-tension (0, 0)"] = run_paper(ctx, X, LA, False, "paper",
+                                                                   (0.0, 0.0))
+    cold["fixed-point, default pre-tension"] = run_paper(ctx, X, LA, False, "fixed-point")
+    cold["fixed-point, no pre-tension (0, 0)"] = run_paper(ctx, X, LA, False, "fixed-point",
+                                                           (0.0, 0.0))
+    with quiet():
+        for m in ("newton", "fast_newton", "kinsol"):
+            cold[f"{m}, energy cold start"] = run_rootfinder(ctx, X, LA, False, m, None)
+            cold[f"{m}, fixed mid-range guess"] = run_fixed_guess(ctx, X, LA, m, g_mid)
+            cold[f"{m}, geometric guess"] = run_fixed_guess(ctx, X, LA, m, g_geo)
+        cold["ipopt (square), energy cold start"] = run_ipopt(ctx, X, LA, False, False, None)
+        cold["ipopt (lsq, 7 eqs), energy cold start"] = run_ipopt(ctx, X, LA, False, True, None)
+        cold["batch fast_newton, compiled (independent samples)"] = run_batch(ctx, X, LA, True)
+    cold_rows = []
+    for name, run in cold.items():
+        sc = score(run, cold_truth, cref)
+        sc["flagged_lB0"] = ranges(X[cold_truth.mask & ~run.ok])
+        sc["silent_lB0"] = ranges(X[cold_truth.mask & run.ok & cref.ok
+                                    & (np.abs(run.lE - cref.lE) > SILENT)])
+        cold_rows.append({"scenario": "cold start", "method": name, **sc})
+    rows += cold_rows
+    taut_range = ranges(X[cold_truth.mask])
+
+    # -- 4. sensor noise and quantisation (the paper's ramp, warm methods)
+    rng = np.random.default_rng(SEED)
+    noise_rows = []
+    inputs = {f"Gaussian {s:g} mm": lA + rng.normal(0.0, s * 1e-3, lA.shape) for s in NOISE_MM}
+    inputs["quantised 0.4 mm/count"] = np.round(lA / COUNT) * COUNT
+    for label, lA_n in inputs.items():
+        with quiet():
+            r0 = converged_reference(ctx, lB0, lA_n)
+        g = first_guess(ctx, float(lB0[0]), float(lA_n[0]))
+        nruns = warm_methods(ctx, lB0, lA_n, g, full=False)
+        for name, run in nruns.items():
+            noise_rows.append({"scenario": label, "method": name, **score(run, truth, r0)})
+    rows += noise_rows
+
+    total = time.perf_counter() - t_start
+    env = {
+        "CPU": cpu_name(), "Python": platform.python_version(), "numpy": np.__version__,
+        "CasADi": ca.__version__, "qpsolvers": version("qpsolvers"), "scipy": version("scipy"),
+        "MuJoCo": version("mujoco"),
+        "C compiler": f"{c_compiler()} (used: buffered "
+                      f"{'yes' if ctx.buffered[True].compiled else 'no'})"
+                      if c_compiler() else "none (interpreted fallbacks)",
+    }
+    write_csv(rows)
+    write_md(env, build_times, main_rows, spacing_rows, cold_rows, noise_rows, cdpr_vs_mj,
+             quasi_static, t_mj, t_ramp, big_us, big_ok, n_big, taut_range, total,
+             runs["buffered fast_newton, compiled"].extra["median_call_us"])
+    print(f"wrote {OUT / 'equilibrium.md'} and .csv in {total:.0f} s")
+
+
+def ranges(x: np.ndarray, step: float = 0.0051) -> str:
+    """Compact intervals of sorted values, e.g. ``0.48-0.52, 0.73``."""
+    if x.size == 0:
+        return "-"
+    out, lo, prev = [], x[0], x[0]
+    for v in x[1:]:
+        if v - prev > step:
+            out.append(f"{lo:.3f}" if lo == prev else f"{lo:.3f}-{prev:.3f}")
+            lo = v
+        prev = v
+    out.append(f"{lo:.3f}" if lo == prev else f"{lo:.3f}-{prev:.3f}")
+    return ", ".join(out)
+
+
+# ------------------------------------------------------------------------------------ output
+def write_csv(rows: list[dict[str, Any]]) -> None:
+    OUT.mkdir(parents=True, exist_ok=True)
+    keys: list[str] = []
+    for r in rows:
+        keys += [k for k in r if k not in keys]
+    with open(OUT / "equilibrium.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
+
+
+def f(v: Any, fmt: str = ".3f") -> str:
+    if v is None or (isinstance(v, float) and not np.isfinite(v)):
+        return "-"
+    return format(v, fmt) if isinstance(v, float) else str(v)
+
+
+def write_md(env: dict[str, str], build_times: list[tuple[str, float]], main_rows: list,
+             spacing_rows: list, cold_rows: list, noise_rows: list, cdpr_vs_mj: dict,
+             quasi_static: dict, t_mj: float, t_ramp: float, big_us: float, big_ok: int,
+             n_big: int, taut_range: str, total: float, median_call_us: float) -> None:
+    by = {r["method"]: r for r in main_rows}
+    L: list[str] = []
+    L.append("# Compliant actuator estimation benchmark (`python benchmarks/bench_equilibrium.py`)"
+             "\n")
+    L.append("The paper's simulated experiment (Section 7): 400 samples, 0.025 s apart, winch at "
+             f"18 mm/s (lB0 {LB0_START} -> {LB0_START + SPEED * DT * (SAMPLES - 1):.4f} m, "
+             "0.45 mm steps), `sensors2018` prototype. Truth: the independent MuJoCo model "
+             f"(`cdpr.mujoco_check`) with the ADAMS node mass {MASS_C_SIM} kg, settled at every "
+             "lB0 (residual <= 1e-9 N). Methods get (lB0, lA) and use the paper's massless-node "
+             "model. Errors: mean over the "
+             f"{by['newton']['samples']} samples where the simulation has both cables taut and "
+             "EE2 on the rod (the first ~117 have the spring beyond its 120 mm linear range, as "
+             "the paper's sweep down to lE = 100 mm must have).\n")
+    L.append("## Headline: the paper's scheme vs Newton\n")
+    L.append("| method | mean abs lE err [mm] | max lE err [mm] | mean abs tB err [N] | "
+             "mean abs tD err [N] | numerical lag, max lE [mm] | time/sample [us] | "
+             "ratio to Newton | flagged |")
+    L.append("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for name in ("paper (1 iteration)", "fixed-point", "newton", "ipopt (lsq, 7 eqs)",
+                 "buffered fast_newton, compiled", "batch fast_newton, compiled"):
+        r = by[name]
+        L.append(f"| {name} | {f(r['lE_abs_mm'])} | {f(r['lE_max_mm'])} | "
+                 f"{f(r['tB_abs_N'], '.4f')} | {f(r['tD_abs_N'], '.4f')} | "
+                 f"{f(r['lag_lE_max_mm'], '.2e')} | {f(r['time_us'], '.1f')} | "
+                 f"{f(r['ratio'], '.3f')} | {r['flagged']} |")
+    L.append("")
+    L.append("Paper (Tables 5-6, its model vs ADAMS): mean |error| lE 2.09 mm, tB 0.24 N, "
+             "tD 0.01 N. Here the remaining error of every converged method (~0.3 mm) is the "
+             "model's, not the solver's: the massless-node model vs the 0.01 kg node of the "
+             "simulation; the *numerical lag* column is each method's distance from the "
+             "converged solution of the same model and inputs.\n")
+    L.append("## Environment\n")
+    L += [f"- {k}: {v}" for k, v in env.items()]
+    L.append(f"- whole benchmark: {total:.0f} s\n")
+    L.append("## Speed targets of the issue (reported, not asserted)\n")
+    b = by["buffered fast_newton, compiled"]
+    L.append(f"- one Newton solve from Python, buffered (compiled fast_newton, warm): "
+             f"{b['time_us']:.1f} us per sample in the 400-sample loop, median call "
+             f"{median_call_us:.1f} us; target <= {TARGET_BUFFERED_US:g} us: "
+             f"{'met' if b['time_us'] <= TARGET_BUFFERED_US else 'NOT met'}.")
+    bi = by["buffered fast_newton, interpreted"]
+    L.append(f"  Interpreted (no C compiler): {bi['time_us']:.1f} us; single checked "
+             f"`solver.estimate`-style calls (trajectory, Newton): {by['newton']['time_us']:.1f}"
+             " us.")
+    bb = by["batch fast_newton, compiled"]
+    L.append(f"- batch (compiled map, API incl. guesses and checks): {bb['time_us']:.2f} us per "
+             f"sample at 400 samples, {big_us:.2f} us at {n_big:,} samples ({big_ok:,} "
+             f"converged); target <= {TARGET_BATCH_US:g} us: "
+             f"{'met' if big_us <= TARGET_BATCH_US else 'NOT met'} at {n_big:,}.\n")
+    L.append("## All methods, paper experiment (one run; ratios to the warm Newton trajectory)\n")
+    L.append("Static truth: MuJoCo settled. Dynamic: the same methods fed the inputs of the "
+             "MuJoCo 18 mm/s ramp (no damping), scored against the dynamic states.\n")
+    L.append("| method | lE abs [mm] | lE max [mm] | rel. lE [%] | tB abs [N] | tD abs [N] | "
+             "lag lE max [mm] | lag tB max [N] | iter mean/max | time/sample [us] | ratio | "
+             "flagged | silent | dynamic lE abs / max [mm] |")
+    L.append("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for r in main_rows:
+        dynamic = (f"{f(r['dyn_lE_abs_mm'])} / {f(r['dyn_lE_max_mm'])}"
+                   if "dyn_lE_abs_mm" in r else "-")
+        L.append(f"| {r['method']} | {f(r['lE_abs_mm'])} | {f(r['lE_max_mm'])} | "
+                 f"{f(r['lE_rel_pct'])} | {f(r['tB_abs_N'], '.4f')} | {f(r['tD_abs_N'], '.4f')}"
+                 f" | {f(r['lag_lE_max_mm'], '.2e')} | {f(r['lag_tB_max_N'], '.2e')} | "
+                 f"{f(r['iter_mean'], '.2f')}/{r['iter_max'] if r['iter_max'] >= 0 else '-'} | "
+                 f"{f(r['time_us'], '.1f')} | {f(r['ratio'], '.3f')} | {r['flagged']} | "
+                 f"{r['silent']} | {dynamic} |")
+    L.append("")
+    L.append(f"- cdpr's own 0.01 kg equilibrium (Newton predict) vs MuJoCo: max |diff| lE "
+             f"{cdpr_vs_mj['lE']:.2e} m, tB {cdpr_vs_mj['tB']:.2e} N, tD {cdpr_vs_mj['tD']:.2e} N"
+             " over the same samples: the two truths are interchangeable.")
+    L.append(f"- quasi-static assumption: the dynamic 18 mm/s ramp differs from the settled "
+             f"states by {quasi_static['mean']:.3f} mm mean, {quasi_static['max']:.3f} mm max in "
+             "lE (undamped oscillation of EE2 and C).")
+    L.append(f"- time of the truths: MuJoCo static sweep {t_mj:.2f} s (400 samples), dynamic ramp"
+             f" {t_ramp:.2f} s.")
+    L.append("- newton-predict uses no sensor: its error is against the truth; its lag column "
+             "is the same thing (no converged reference of its own).")
+    if "misfit_median" in by["ipopt (lsq, 7 eqs)"]:
+        L.append(f"- ipopt (lsq) median weighted misfit: "
+                 f"{by['ipopt (lsq, 7 eqs)']['misfit_median']:.3g} (the rod balance cannot be "
+                 "met exactly by a massless-node model of a 0.01 kg-node simulation).")
+    L.append("- ipopt (lsq) fuses the rod balance (7 equations, 6 unknowns): a different "
+             "estimator, so its lag and silent counts are its distance from the square "
+             "solution, not failures; it trades lE accuracy for tB/tD accuracy.")
+    L.append("- iterations of newton / fast_newton / kinsol: each sample re-solved from the "
+             "previous converged sample outside the timings (the trajectory does not record "
+             "them); the buffered path is fast_newton's, the batch starts from guesses "
+             "interpolated on the characteristic curve.")
+    L.append("")
+    L.append("## Model build (apart from solve)\n")
+    L.append("| step | time [s] |\n|---|---:|")
+    L += [f"| {name} | {t:.3f} |" for name, t in build_times]
+    L.append("")
+    L.append("## Stress 1: sample spacing (same lB0 range, warm-started sequences)\n")
+    L.append("Cells: mean abs lE error vs MuJoCo [mm] / median numerical lag [mm] / flagged + "
+             "silent samples. The paper scheme's first samples lag by ~5 mm at every spacing "
+             "(its pre-tension start), hence the median.\n")
+    meths = list(dict.fromkeys(r["method"] for r in spacing_rows))
+    L.append("| spacing [mm] | samples | " + " | ".join(meths) + " |")
+    L.append("|---:|---:|" + "---|" * len(meths))
+    for mm in SPACINGS_MM:
+        rs = {r["method"]: r for r in spacing_rows if r["spacing_mm"] == mm}
+        cells = [f"{f(rs[m]['lE_abs_mm'], '.2f')} / {f(rs[m]['lag_lE_median_mm'], '.2g')} / "
+                 f"{rs[m]['flagged'] + rs[m]['silent']}" for m in meths]
+        L.append(f"| {mm:g} | {rs[meths[0]]['samples']} | " + " | ".join(cells) + " |")
+    L.append("")
+    L.append("Mean iterations per sample: " + "; ".join(
+        f"{mm:g} mm: " + ", ".join(f"{r['method'].split(' ')[0]} {f(r['iter_mean'], '.1f')}"
+                                   for r in spacing_rows if r["spacing_mm"] == mm
+                                   and np.isfinite(r["iter_mean"]))
+        for mm in SPACINGS_MM) + "\n")
+    L.append("## Stress 2: cold starts (every sample alone, lB0 0.480-0.740 m by 5 mm)\n")
+    L.append(f"Truth has both cables taut and EE2 on the rod for lB0 in {taut_range}; beyond, "
+             "B-C is slack and a method should refuse. *flagged*: refused although the truth "
+             "is taut; *silent*: accepted but > 1 mm from the converged solution (false root); "
+             "*accepted outside*: accepted where the truth is slack.\n")
+    L.append("| method | time/sample [us] | lE abs err [mm] | flagged | flagged at lB0 [m] | "
+             "silent | silent at lB0 [m] | accepted outside |")
+    L.append("|---|---:|---:|---:|---|---:|---|---:|")
+    for r in cold_rows:
+        L.append(f"| {r['method']} | {f(r['time_us'], '.0f')} | {f(r['lE_abs_mm'])} | "
+                 f"{r['flagged']} | {r['flagged_lB0']} | {r['silent']} | {r['silent_lB0']} | "
+                 f"{r['accepted_outside']} |")
+    L.append("")
+    L.append("## Stress 3: sensor noise and quantisation of lA (paper's ramp, warm-started)\n")
+    L.append("Errors against the noise-free MuJoCo truth; lag against the converged solution of "
+             "the same noisy inputs.\n")
+    L.append("| lA input | method | lE abs [mm] | lE max [mm] | tB abs [N] | tD abs [N] | "
+             "lag lE max [mm] | flagged | silent |")
+    L.append("|---|---|---:|---:|---:|---:|---:|---:|---:|")
+    for r in noise_rows:
+        L.append(f"| {r['scenario']} | {r['method']} | {f(r['lE_abs_mm'])} | "
+                 f"{f(r['lE_max_mm'])} | {f(r['tB_abs_N'], '.4f')} | {f(r['tD_abs_N'], '.4f')}"
+                 f" | {f(r['lag_lE_max_mm'], '.2e')} | {r['flagged']} | {r['silent']} |")
+    L.append("")
+    L.append("A sample counts as *flagged* when the method reports failure or its answer fails a "
+             "physical check (slack cable, off the rod, eq. 6, eq. 29). Near the ramp's start "
+             "(lB0 ~ 0.545 m, spring stretched to ~170 mm) lB + lA is within a fraction of a "
+             "millimetre of |BA|: C lies almost on the segment BA and a small sensor error makes "
+             "the spheres of eq. 14 miss, so every sensor-based method loses such samples. A "
+             "warm-started sequence (trajectory, buffered) whose first sample fails can then "
+             "follow a second, physical-looking root of the square estimation system for the "
+             "whole ramp; its rod-balance residual (`rod_residual`, several N) betrays it, the "
+             "batch (independent guesses) and the fixed point do not suffer from it.\n")
+    L.append("Timings: fast methods best of up to 5 repeats, per-sample loops (paper scheme "
+             "cold, fixed point, IPOPT, cold starts) one run. The first sample's guess of every "
+             "warm run is a converged solution computed outside the timing. Ratios, not absolute"
+             " times, carry over to another machine.")
+    (OUT / "equilibrium.md").write_text("\n".join(L) + "\n")
+
+
+if __name__ == "__main__":
+    main()
