@@ -257,6 +257,12 @@ def _poses(solver: ActuatorSolver, poses: Any, n: int) -> np.ndarray:
     return arr
 
 
+#: A warm start is reused only from a sample with both cables taut and EE2's rod balance within
+#: this fraction of EE2's weight (the estimation system has non-physical roots whose rod misfit
+#: is several newtons; a consistent sensor reading gives ~0).
+WARM_START_ROD_FRACTION = 0.25
+
+
 def trajectory(solver: ActuatorSolver, values: Any, *, mode: str = "predict", lA: Any = None,
                poses: Any = None, method: str = "newton", guess: Any = None) -> EquilibriumResult:
     """Solve a sequence of samples, each warm-started from the previous solution.
@@ -277,8 +283,10 @@ def trajectory(solver: ActuatorSolver, values: Any, *, mode: str = "predict", lA
     Returns
     -------
     EquilibriumResult
-        (N,) fields; failed samples are flagged (``converged`` False), the next sample then
-        restarts from the last good solution.
+        (N,) fields; failed samples are flagged (``converged`` False). The next sample restarts
+        from the last physical solution (both cables taut, rod balance within
+        :data:`WARM_START_ROD_FRACTION` of EE2's weight) or, after a failure, from a cold start.
+        ``iterations`` is -1: the buffered call path does not report them.
     """
     solver._method(mode, method)
     G = _given(mode, values, lA)
@@ -291,10 +299,21 @@ def trajectory(solver: ActuatorSolver, values: Any, *, mode: str = "predict", lA
     ok = np.zeros(len(G), bool)
     iters = np.full(len(G), -1)
     p_prev = P[0]
+    a = solver.actuator
+    rod_limit = WARM_START_ROD_FRACTION * a.mass_EE2 * float(np.linalg.norm(solver.robot.gravity))
     for k in range(len(G)):
         X[k], ok[k] = continuation_step(step, x, p_prev, P[k])
-        if ok[k]:
+        w = step.w
+        physical = ok[k] and w[4] > 0 and w[5] > 0 and abs(step.r[6]) <= max(rod_limit, solver.tol)
+        if physical:
             x, p_prev = X[k], P[k]
+        elif guess is None and k + 1 < len(G):
+            # a failed or non-physical root must not seed the next sample: cold-start it
+            pose_k = Pose(P[k + 1, :3], P[k + 1, 3:12].reshape(3, 3, order="F"))
+            try:
+                x, p_prev = solver._guess(mode, G[k + 1], pose_k), P[k + 1]
+            except UnreachableError:
+                pass
     return solver.assemble(mode, X, P, ok, iters, method=method,
                            time_s=time.perf_counter() - t0)
 

@@ -207,6 +207,7 @@ class ActuatorSolver:
                     f"the winch cable B-C is slack at lB0 = {given[-1]} m: at the minimum of the"
                     " potential energy (one-sided cables) it carries no tension; lB0 is too long",
                     limit="slack_B", value=float(given[-1]))
+            x0[4] = 0.0  # the winch cable carries nothing: flag it slack, not taut
             x, success, iters = x0, False, 0
         else:
             x, success, iters = self._solve_square(mode, method, x0, p)
@@ -310,16 +311,16 @@ class ActuatorSolver:
         Raises
         ------
         InvalidInputError
-            For a bad ``lB0`` or an ``lA`` outside the spring's linear range.
+            For a bad ``lB0``, or (``strict``) an ``lA`` outside the spring's linear range.
         UnknownMethodError, SlackCableError, UnreachableError, ConvergenceError
             As :meth:`predict`.
         """
         lB0 = _finite_scalar("lB0", lB0, "m")
         lA = _finite_scalar("lA", lA, "m", low=-np.inf)
         lo, hi = self.actuator.lA_range
-        if not lo <= lA <= hi:
+        if strict and not lo <= lA <= hi:
             raise InvalidInputError("lA", lA, f"a sensor reading in the spring's linear range"
-                                    f" [{lo:g}, {hi:g}] m")
+                                    f" [{lo:g}, {hi:g}] m (or strict=False for a flagged result)")
         method = self._method("estimate", method)
         if method in ("paper", "fixed-point"):
             from .paper_scheme import paper_scheme
