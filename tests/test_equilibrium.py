@@ -194,3 +194,16 @@ def test_paper_fixed_point_agrees_with_newton_and_one_iteration_error_is_measure
     for method in ("paper", "fixed-point"):
         res = solver.estimate(0.65, float(solver.predict(0.65).lA), method=method)
         assert res.method == method and res.converged
+
+
+def test_inconsistent_sample_does_not_seed_the_next(solver):
+    """A sensor glitch gives a root with a large rod misfit; the next samples must not start
+    from it (they cold-start) and must recover the exact state."""
+    lB0 = 0.62 + 0.00045 * np.arange(30)
+    truth = solver.trajectory(lB0)
+    lA = np.array(truth.lA, copy=True)
+    lA[0] += 0.03  # a 30 mm glitch on the first reading
+    est = solver.trajectory(lB0, mode="estimate", lA=lA)
+    assert abs(est.rod_residual[0]) > 0.25 * 0.3 * 9.81 or not est.converged[0]
+    np.testing.assert_allclose(est.lE[1:], truth.lE[1:], atol=1e-9)
+    assert np.all(np.abs(est.rod_residual[1:]) < 1e-8)
