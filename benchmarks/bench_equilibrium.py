@@ -42,8 +42,6 @@ Writes ``benchmarks/results/equilibrium.md`` and ``benchmarks/results/equilibriu
 from __future__ import annotations
 
 import contextlib
-import csv
-import importlib.metadata as md
 import logging
 import os
 import platform
@@ -56,6 +54,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from _common import cpu_name, environment_lines, timed, version, write_rows_csv
 
 OUT = Path(__file__).resolve().parent / "results"
 LB0_START, SAMPLES, DT, SPEED = 0.545, 400, 0.025, 0.018
@@ -70,23 +69,6 @@ TARGET_BUFFERED_US, TARGET_BATCH_US = 20.0, 3.0
 
 
 # ------------------------------------------------------------------------------------ utilities
-def cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
-def version(dist: str) -> str:
-    try:
-        return md.version(dist)
-    except md.PackageNotFoundError:
-        return "not installed"
-
-
 @contextlib.contextmanager
 def quiet() -> Iterator[None]:
     """Silence C-level output (KINSOL and IPOPT warnings print to the process's fds)."""
@@ -105,18 +87,6 @@ def quiet() -> Iterator[None]:
         os.dup2(saved[1], 2)
         for fd in (*saved, null):
             os.close(fd)
-
-
-def timed(fn: Callable[[], Any], min_repeats: int = 1, max_repeats: int = 5,
-          budget: float = 1.5) -> tuple[Any, float]:
-    """Run ``fn`` until ``max_repeats`` or ``budget`` seconds; return (last output, best time)."""
-    best, out, spent, k = np.inf, None, 0.0, 0
-    while k < max_repeats and (k < min_repeats or spent < budget):
-        t0 = time.perf_counter()
-        out = fn()
-        dt = time.perf_counter() - t0
-        best, spent, k = min(best, dt), spent + dt, k + 1
-    return out, best
 
 
 @dataclass
@@ -623,15 +593,7 @@ def ranges(x: np.ndarray, step: float = 0.0051) -> str:
 
 # ------------------------------------------------------------------------------------ output
 def write_csv(rows: list[dict[str, Any]]) -> None:
-    OUT.mkdir(parents=True, exist_ok=True)
-    keys: list[str] = []
-    for r in rows:
-        keys += [k for k in r if k not in keys]
-    with open(OUT / "equilibrium.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
+    write_rows_csv(OUT / "equilibrium.csv", rows, float_format=".6g")
 
 
 def f(v: Any, fmt: str = ".3f") -> str:
@@ -676,7 +638,7 @@ def write_md(env: dict[str, str], build_times: list[tuple[str, float]], main_row
              "simulation; the *numerical lag* column is each method's distance from the "
              "converged solution of the same model and inputs.\n")
     L.append("## Environment\n")
-    L += [f"- {k}: {v}" for k, v in env.items()]
+    L += environment_lines(env)
     L.append(f"- whole benchmark: {total:.0f} s\n")
     L.append("## Speed targets of the issue (reported, not asserted)\n")
     b = by["buffered fast_newton, compiled"]

@@ -22,13 +22,13 @@ Writes ``benchmarks/results/mujoco.md`` and ``benchmarks/results/mujoco.csv``.
 
 from __future__ import annotations
 
-import csv
 import platform
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from _common import write_rows_csv
 
 from cdpr import load_example
 from cdpr.equilibrium import ActuatorSolver
@@ -93,15 +93,7 @@ def main() -> None:
     node = stat[0.01]["lE"] - stat[0.0]["lE"]
     node_mj = stat[0.01]["mj_lE"] - stat[0.0]["mj_lE"]
     total = time.perf_counter() - t_all
-    OUT.mkdir(parents=True, exist_ok=True)
-    keys: list[str] = []
-    for r in rows:
-        keys += [k for k in r if k not in keys]
-    with open(OUT / "mujoco.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
+    write_rows_csv(OUT / "mujoco.csv", rows, float_format=".6g")
     L = ["# cdpr vs MuJoCo (`python benchmarks/bench_mujoco.py`)\n",
          "Independent multibody model (`cdpr.mujoco_check`, stands in for the paper's ADAMS "
          "model) of the `sensors2018` compliant actuator, EE1 fixed at its nominal pose. "

@@ -25,15 +25,13 @@ Writes ``benchmarks/results/planning.md`` and ``benchmarks/results/planning.csv`
 
 from __future__ import annotations
 
-import csv
-import importlib.metadata as md
-import platform
 import sys
 import time
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
+from _common import best_of, cpu_label, environment_lines, version, write_rows_csv
 
 from cdpr import Pose, load_example
 from cdpr.equilibrium import ActuatorSolver
@@ -44,33 +42,6 @@ N = 100
 LE_FROM, LE_TO = 0.18, 0.235
 REPEATS = 5
 OUT = Path(__file__).resolve().parent / "results"
-
-
-def cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
-def version(dist: str) -> str:
-    try:
-        return md.version(dist)
-    except md.PackageNotFoundError:
-        return "not installed"
-
-
-def best(f, repeats: int = REPEATS) -> tuple[float, object]:
-    """Best wall-clock time [s] of ``repeats`` calls, and the last result."""
-    times, out = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = f()
-        times.append(time.perf_counter() - t0)
-    return min(times), out
 
 
 def reproduce_error(solver: ActuatorSolver, lB0: np.ndarray, lE: np.ndarray, poses=None) -> float:
@@ -88,7 +59,7 @@ def main() -> None:
     t0 = time.perf_counter()
     path = plan_path(solver, prof)
     first = time.perf_counter() - t0
-    warm, path = best(lambda: plan_path(solver, prof))
+    warm, path = best_of(lambda: plan_path(solver, prof), REPEATS)
     rows.append({"planner": "inverse path (plan_path)", "build_s": first - warm,
                  "solve_s": warm, "total_s": first, "iterations": "", "status": "valid"
                  if np.all(path.valid) else "flagged", "objective_value": "",
@@ -131,7 +102,7 @@ def main() -> None:
     t0 = time.perf_counter()
     plan = plan_optimal(s, "smooth", samples=N, **kwargs)
     first = time.perf_counter() - t0
-    total, plan = best(lambda: plan_optimal(s, "smooth", samples=N, **kwargs), 3)
+    total, plan = best_of(lambda: plan_optimal(s, "smooth", samples=N, **kwargs), 3)
     rows.append({"planner": "optimal: smooth, EE1 moving (eight_cable; build = first call's"
                  " 100 characteristics + Opti)", "build_s": first - total,
                  "solve_s": plan.solve_time_s, "total_s": total, "iterations": plan.iterations,
@@ -141,18 +112,14 @@ def main() -> None:
 
     state = _polish(s, plan.lB0, np.column_stack([plan.C, plan.lE, plan.tension_B,
                                                   plan.tension_D, plan.lA]), poses)
-    feas_t, (feasible, margin) = best(lambda: robot_feasibility(big, poses, state))
+    feas_t, (feasible, margin) = best_of(lambda: robot_feasibility(big, poses, state), REPEATS)
     rows.append({"planner": "whole-robot feasibility of the 100 samples", "build_s": 0.0,
                  "solve_s": feas_t, "total_s": feas_t, "iterations": "",
                  "status": f"{int(np.sum(feasible))}/{N} feasible, min margin "
                  f"{float(np.nanmin(margin)):.3g} N", "objective_value": "",
                  "reproduce_lE_m": ""})
 
-    OUT.mkdir(parents=True, exist_ok=True)
-    with (OUT / "planning.csv").open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    write_rows_csv(OUT / "planning.csv", rows, fieldnames=list(rows[0]))
     ref = rows[0]["solve_s"]
     lines = [
         "# Path planning benchmark (`python benchmarks/bench_planning.py`)",
@@ -166,10 +133,12 @@ def main() -> None:
         " (includes the initial inverse path). Each plan's lB0 fed back into the prediction"
         " solver reproduces lE to the value in the last column.",
         "",
-        f"- CPU: {cpu_name()} ({platform.machine()}, {platform.system()})",
-        f"- Python: {sys.version.split()[0]}",
-        f"- CasADi: {ca.__version__} (IPOPT plugin: {ca.has_nlpsol('ipopt')})",
-        f"- numpy: {np.__version__}, scipy: {version('scipy')}",
+        *environment_lines({
+            "CPU": cpu_label(),
+            "Python": sys.version.split()[0],
+            "CasADi": f"{ca.__version__} (IPOPT plugin: {ca.has_nlpsol('ipopt')})",
+            "numpy": f"{np.__version__}, scipy: {version('scipy')}",
+        }),
         "",
         "| planner | build [ms] | solve [ms] | ratio to inverse path | total [ms] | IPOPT iter |"
         " status | objective value | lE reproduced [m] |",

@@ -20,14 +20,13 @@ Writes ``benchmarks/results/tensions.md`` and ``benchmarks/results/tensions.csv`
 from __future__ import annotations
 
 import csv
-import importlib.metadata as md
-import platform
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import qpsolvers
+from _common import best_of, cpu_label, environment_lines, version
 
 from cdpr import load_example
 from cdpr.kinematics import gravity_wrench, robot_kinematics
@@ -44,23 +43,6 @@ PACKAGES = {
     "proxqp": "proxsuite", "piqp": "piqp", "scs": "scs", "highs": "highspy", "ecos": "ecos",
     "cvxopt": "cvxopt", "qpalm": "qpalm", "gurobi": "gurobipy", "mosek": "mosek",
 }
-
-
-def cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
-def version(dist: str) -> str:
-    try:
-        return md.version(dist)
-    except md.PackageNotFoundError:
-        return "?"
 
 
 def build(n: int, seed: int = 0):
@@ -83,19 +65,10 @@ def build(n: int, seed: int = 0):
     return W, w, tmin, tmax
 
 
-def best_of(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
-
-
 def tiled_segment(W, w, tmin, tmax, reps: int) -> float:
     Wt, wt = np.tile(W, (reps, 1, 1)), np.tile(w, (reps, 1))
     ft = ([SPRING], np.full((Wt.shape[0], 1), TAU_STAR))
-    return best_of(lambda: feasible_segment(Wt, wt, tmin, tmax, ft), 2)
+    return best_of(lambda: feasible_segment(Wt, wt, tmin, tmax, ft), 2)[0]
 
 
 def main() -> None:
@@ -108,7 +81,7 @@ def main() -> None:
     ref = feasible_segment(W, w, tmin, tmax, fixed_batch)
     rows = []
 
-    t = best_of(lambda: feasible_segment(W, w, tmin, tmax, fixed_batch), 5)
+    t = best_of(lambda: feasible_segment(W, w, tmin, tmax, fixed_batch), 5)[0]
     rows.append(("segment, batched", t / N_POSES, int(ref.feasible.sum()), 0, 0.0))
 
     reps = N_TILED // N_POSES
@@ -140,7 +113,7 @@ def main() -> None:
     versions = {
         "Python": sys.version.split()[0], "numpy": np.__version__,
         "qpsolvers": qpsolvers.__version__,
-        **{f"{s} ({PACKAGES.get(s, s)})": version(PACKAGES.get(s, s))
+        **{f"{s} ({PACKAGES.get(s, s)})": version(PACKAGES.get(s, s), missing="?")
            for s in qpsolvers.available_solvers},
     }
     OUT.mkdir(parents=True, exist_ok=True)
@@ -160,8 +133,7 @@ def main() -> None:
         " exact segment per pose and batched. Wrench matrices built once beforehand"
         f" ({t_build:.2f} s, not counted).",
         "",
-        f"- CPU: {cpu_name()} ({platform.machine()}, {platform.system()})",
-        *[f"- {k}: {v}" for k, v in versions.items()],
+        *environment_lines({"CPU": cpu_label(), **versions}),
         "",
         "| method | time per pose [us] | ratio to batched segment | feasible poses |"
         " disagree with segment | max lambda outside segment [N] |",

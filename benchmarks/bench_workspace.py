@@ -13,7 +13,6 @@ with the spring tension fixed; it runs on a small sample only.
 from __future__ import annotations
 
 import argparse
-import csv
 import os
 import platform
 import resource
@@ -24,6 +23,7 @@ from pathlib import Path
 
 import casadi
 import numpy as np
+from _common import cpu_name, write_rows_csv
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # run from a checkout without installing
@@ -44,16 +44,6 @@ LE = 0.2  # [m]
 
 def _rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-
-
-def _cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def _loop(robot, grid: PoseGrid, n: int, seed: int = 0) -> tuple[float, np.ndarray]:
@@ -145,18 +135,14 @@ def main() -> None:
                  "peak_rss_MB": _rss_mb(), "feasible_fraction": mc.fraction})
 
     out = ROOT / "benchmarks" / "results"
-    out.mkdir(parents=True, exist_ok=True)
     keys = ["case", "poses", "seconds", "poses_per_s", "peak_rss_MB", "rss_before_MB",
             "feasible_fraction"]
-    with (out / "workspace.csv").open("w", newline="") as fh:
-        w = csv.DictWriter(fh, keys)
-        w.writeheader()
-        w.writerows(rows)
+    write_rows_csv(out / "workspace.csv", rows, fieldnames=keys)
     loop_rate = rows[3]["poses_per_s"]
     lines = [
         "# Workspace maps: batched pipeline vs per-pose loop",
         "",
-        f"CPU: {_cpu()} ({os.cpu_count()} logical cores); Python {platform.python_version()};"
+        f"CPU: {cpu_name()} ({os.cpu_count()} logical cores); Python {platform.python_version()};"
         f" numpy {np.__version__}; CasADi {casadi.__version__}; model eight_cable (7 cables +"
         f" compliant actuator, lE = {LE} m) unless stated. Baseline RSS after imports:"
         f" {rss0:.0f} MB.",
