@@ -100,7 +100,8 @@ class OptimalPlanner:
     """
 
     def __init__(self, solver: ActuatorSolver, objective: str, samples: int, *,
-                 smooth: str = "acceleration", rest: bool = False) -> None:
+                 smooth: str = "acceleration", rest: bool = False,
+                 robot: Robot | None = None) -> None:
         if objective not in OBJECTIVES:
             raise InvalidInputError("objective", objective, f"one of {OBJECTIVES}")
         if smooth not in ("acceleration", "jerk"):
@@ -143,6 +144,17 @@ class OptimalPlanner:
         if self.rest:
             opti.subject_to(d1[0] == 0)
             opti.subject_to(d1[-1] == 0)
+        self.robot = robot
+        if robot is not None:  # keep the whole robot tension-feasible at every sample
+            from .robot_wrench import balance_function
+
+            nc = len(robot.cables)
+            self.Tc = opti.variable(nc, n)
+            self.tc_bounds = opti.parameter(nc, 2)
+            balance = balance_function(robot).map(n)
+            opti.subject_to(balance(self.X, self.poses, self.Tc) == 0)  # eqs. 2-5, 33-36
+            opti.subject_to(opti.bounded(ca.repmat(self.tc_bounds[:, 0], 1, n), self.Tc,
+                                         ca.repmat(self.tc_bounds[:, 1], 1, n)))
         acc = ca.sumsqr(d2 / (a_max * dt**2)) / (n - 2)
         if objective == "track":
             f = ca.sumsqr((lE - self.lE_ref) / 1e-3) / n + _REG * acc
@@ -155,22 +167,34 @@ class OptimalPlanner:
                 f = acc
             else:
                 f = ca.sumsqr(d3 / (a_max * dt**3)) / (n - 3)
+        if robot is not None:  # a tiny pull to mid-range makes the tensions unique
+            mid = ca.repmat(0.5 * (self.tc_bounds[:, 0] + self.tc_bounds[:, 1]), 1, n)
+            span = ca.repmat(self.tc_bounds[:, 1] - self.tc_bounds[:, 0] + 1.0, 1, n)
+            f += _REG * ca.sumsqr((self.Tc - mid) / span) / n
         opti.minimize(f)
         opti.solver("ipopt", {"print_time": False, "expand": True, "error_on_fail": False},
                     dict(IPOPT_OPTIONS))
         # one Function (parameters and initial guesses in, plan out): builds IPOPT here, once
         ins = [self.poses, self.lE_ref, self.lE_ends, self.limits, self.lB0, self.X]
         names = ["poses", "lE_ref", "lE_ends", "limits", "lB0_0", "X_0"]
+        outs, out_names = [self.lB0, self.X, self.T], ["lB0", "X", "T"]
         if objective == "min-time":
             ins.append(self.T)
             names.append("T_0")
+        if robot is not None:
+            ins += [self.tc_bounds, self.Tc]
+            names += ["tension_bounds", "Tc_0"]
+            outs.append(self.Tc)
+            out_names.append("Tc")
         self.function = opti.to_function("winch_plan_" + objective.replace("-", "_"), ins,
-                                         [self.lB0, self.X, self.T], names, ["lB0", "X", "T"])
+                                         outs, names, out_names)
         self.build_time_s = time.perf_counter() - t0
 
     def solve(self, poses: np.ndarray, lB0: np.ndarray, X: np.ndarray, *, limits: WinchLimits,
               lE_ref: np.ndarray | None = None, lE_ends: tuple[float, float] | None = None,
-              duration: float) -> tuple[np.ndarray, np.ndarray, float, dict[str, Any]]:
+              duration: float, tension_bounds: np.ndarray | None = None,
+              Tc: np.ndarray | None = None
+              ) -> tuple[np.ndarray, np.ndarray, float, dict[str, Any]]:
         """Run IPOPT from an initial guess.
 
         Parameters
@@ -187,11 +211,15 @@ class OptimalPlanner:
             End positions [m] for "min-time" and "smooth".
         duration
             Duration [s] (fixed, or the initial guess for "min-time").
+        tension_bounds, Tc
+            With a robot: (n_cables, 2) bounds [N] of the ordinary cables and their initial
+            tensions (N, n_cables) [N].
 
         Returns
         -------
         lB0, X, T, stats
-            Numpy arrays (N,), (N, 7), the duration [s] and IPOPT's statistics.
+            Numpy arrays (N,), (N, 7), the duration [s] and IPOPT's statistics (with a robot,
+            ``stats["cable_tensions"]`` holds the planned (N, n_cables) tensions [N]).
         """
         n = self.n
         args = [poses.T, np.zeros(n) if lE_ref is None else lE_ref,
@@ -200,18 +228,26 @@ class OptimalPlanner:
                  duration], lB0, X.T]
         if self.objective == "min-time":
             args.append(duration)
+        if self.robot is not None:
+            args += [tension_bounds, Tc.T]
         out = self.function(*args)
-        stats = self.function.stats()
+        stats = dict(self.function.stats())
+        if self.robot is not None:
+            stats["cable_tensions"] = np.asarray(out[3]).T
         return (np.asarray(out[0]).ravel(), np.asarray(out[1]).T, float(out[2]), stats)
 
 
 def optimal_planner(solver: ActuatorSolver, objective: str, samples: int, *,
-                    smooth: str = "acceleration", rest: bool = False) -> OptimalPlanner:
+                    smooth: str = "acceleration", rest: bool = False,
+                    robot: Robot | None = None) -> OptimalPlanner:
     """The cached :class:`OptimalPlanner` of a solver (built on first use)."""
+    from .model_file import dumps
+
     cache = solver.__dict__.setdefault("_optimal_planners", {})
-    key = (objective, int(samples), smooth, bool(rest))
+    key = (objective, int(samples), smooth, bool(rest), None if robot is None else dumps(robot))
     if key not in cache:
-        cache[key] = OptimalPlanner(solver, objective, samples, smooth=smooth, rest=rest)
+        cache[key] = OptimalPlanner(solver, objective, samples, smooth=smooth, rest=rest,
+                                    robot=robot)
     return cache[key]
 
 
@@ -234,7 +270,8 @@ def plan_optimal(solver: ActuatorSolver, objective: str = "track", *,
                  lE_to: float | None = None, duration: float | None = None,
                  samples: int = 100, limits: WinchLimits | None = None, poses: Any = None,
                  smooth: str = "acceleration", rest: bool | None = None,
-                 robot: Robot | str | None = None, strict: bool = True) -> WinchPlan:
+                 robot: Robot | str | None = None, keep_feasible: bool = False,
+                 margin: float = 0.0, strict: bool = True) -> WinchPlan:
     """Optimal winch plan lB0(t) on the model's equilibrium (IPOPT through ``casadi.Opti``).
 
     Parameters
@@ -266,7 +303,14 @@ def plan_optimal(solver: ActuatorSolver, objective: str = "track", *,
     robot
         A whole robot (e.g. ``"eight_cable"``) whose tension feasibility is checked at every
         sample with the planned actuator state (:func:`robot_feasibility`); infeasible samples
-        are flagged (``robot_feasible``), not constrained.
+        are flagged (``robot_feasible``), unless ``keep_feasible``.
+    keep_feasible
+        With ``robot``: constrain the plan so the whole robot stays tension-feasible at every
+        sample: the ordinary cables' tensions become decision variables, bounded to
+        ``[tension_min + margin, tension_max - margin]``, and EE1's wrench balance with the
+        actuator's planned state (:func:`cdpr.robot_wrench.balance_function`) is a constraint.
+    margin
+        Clearance [N] kept from every ordinary cable's bounds with ``keep_feasible``.
     strict
         Raise when a target of the reference ("track") or of the straight lE ramp between the
         ends cannot be reached; with False a "track" reference may be partly unreachable (its
@@ -307,16 +351,27 @@ def plan_optimal(solver: ActuatorSolver, objective: str = "track", *,
     init = _initial_path(solver, t, ref, P, strict=strict or objective != "track")
     if objective == "min-time" and duration is None:
         T = max(naive_duration(init, limits.v_max), 1e-2)
+    from .examples import load_model
+
+    robot = None if robot is None else load_model(robot)
+    if keep_feasible and robot is None:
+        raise InvalidInputError("keep_feasible", keep_feasible, "a robot= to keep feasible")
+    constrained = robot if keep_feasible else None
     planner_cache = solver.__dict__.get("_optimal_planners", {})
-    fresh = (objective, int(samples), smooth, rest) not in planner_cache
-    planner = optimal_planner(solver, objective, samples, smooth=smooth, rest=rest)
+    n_before = len(planner_cache)
+    planner = optimal_planner(solver, objective, samples, smooth=smooth, rest=rest,
+                              robot=constrained)
+    fresh = len(solver.__dict__["_optimal_planners"]) > n_before
     X0 = np.column_stack([init.result.C, init.result.lE, init.result.tension_B,
                           init.result.tension_D, init.result.lA])
+    extra: dict[str, Any] = {}
+    if constrained is not None:
+        extra = _tension_start(constrained, P, init.result, margin)
     t0 = time.perf_counter()
     lB0, X, T, stats = planner.solve(P, init.lB0, X0, limits=limits,
                                      lE_ref=ref if objective == "track" else None,
                                      lE_ends=None if objective == "track" else (lE_from, lE_to),
-                                     duration=float(T))
+                                     duration=float(T), **extra)
     t = np.linspace(0.0, T, samples) + (t[0] if objective == "track" else 0.0)
     res = _polish(solver, lB0, X, P)
     plan = _plan(solver, objective, smooth, t, res, ref, limits, stats, init,
@@ -324,9 +379,34 @@ def plan_optimal(solver: ActuatorSolver, objective: str = "track", *,
                  build=planner.build_time_s if fresh else 0.0,
                  solve=time.perf_counter() - t0)
     if robot is not None:
-        feas, margin = robot_feasibility(robot, P, res)
-        plan = replace(plan, robot_feasible=feas, robot_margin=margin)
+        feas, robot_margin = robot_feasibility(robot, P, res)
+        plan = replace(plan, robot_feasible=feas, robot_margin=robot_margin,
+                       cable_tensions=stats.get("cable_tensions"))
+        if keep_feasible:
+            plan = replace(plan, success=plan.success and bool(np.all(feas)))
     return plan
+
+
+def _tension_start(robot: Robot, P: np.ndarray, state: EquilibriumResult, margin: float
+                   ) -> dict[str, np.ndarray]:
+    """Bounds and initial ordinary-cable tensions for ``keep_feasible`` (segment mid-points)."""
+    from .robot_equilibrium import actuator_wrench, external_wrench, robot_wrench_matrices
+    from .tensions import feasible_segment
+
+    lo = np.array([c.tension_min for c in robot.cables]) + margin
+    hi = np.array([c.tension_max for c in robot.cables]) - margin
+    if np.any(lo > hi):
+        raise InvalidInputError("margin", margin, "a clearance leaving tension_min <= tension_max")
+    a = robot.actuator()
+    W = robot_wrench_matrices(robot, P, np.asarray(state.C))
+    w = external_wrench(robot, P) + actuator_wrench(robot, P, state, a)
+    big = 1e9  # the spring's tension is fixed; its own bounds must not bind here
+    seg = feasible_segment(W, w, np.r_[lo, -big], np.r_[hi, big],
+                           (np.array([robot.m - 1]), np.asarray(state.tension_A).reshape(-1, 1)))
+    lam = np.where(np.asarray(seg.feasible),
+                   0.5 * (np.asarray(seg.lambda_min) + np.asarray(seg.lambda_max)), 0.0)
+    T0 = np.clip(np.asarray(seg.tensions(lam))[:, : len(robot.cables)], lo, hi)
+    return {"tension_bounds": np.column_stack([lo, hi]), "Tc": T0}
 
 
 def _initial_path(solver: ActuatorSolver, t: np.ndarray, ref: np.ndarray, P: np.ndarray,

@@ -7,7 +7,6 @@ position and the tensions with their limits.
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -16,6 +15,7 @@ import numpy as np
 
 from .errors import InvalidInputError
 from .planning import PathPlan
+from .results import write_csv
 
 if TYPE_CHECKING:
     from .equilibrium import ActuatorSolver
@@ -105,6 +105,9 @@ class WinchPlan:
     robot_feasible, robot_margin
         Whole-robot tension feasibility per sample and its margin [N] (:func:`robot_feasibility`),
         None when not checked.
+    cable_tensions
+        Planned tensions of the robot's ordinary cables (N, n_cables) [N] when the plan was kept
+        feasible (``keep_feasible``), else None.
     initial
         The inverse path used as initial guess.
     """
@@ -132,6 +135,7 @@ class WinchPlan:
     solve_time_s: float = 0.0
     robot_feasible: np.ndarray | None = None
     robot_margin: np.ndarray | None = None
+    cable_tensions: np.ndarray | None = None
     rod_length: float = float("nan")
     tension_B_max: float = float("nan")
     initial: PathPlan | None = field(default=None, repr=False, compare=False)
@@ -161,13 +165,7 @@ class WinchPlan:
         """Write one row per sample (the time-stamped winch command first); returns the path."""
         p = Path(path)
         p.parent.mkdir(parents=True, exist_ok=True)
-        cols = self.columns()
-        with p.open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(list(cols))
-            for row in zip(*[c.tolist() for c in cols.values()], strict=True):
-                w.writerow(row)
-        return p
+        return write_csv(self.columns(), p)
 
     def summary(self) -> dict[str, Any]:
         """Scalars for reports and ``--json``."""

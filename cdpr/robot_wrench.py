@@ -25,6 +25,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+import casadi as ca
 import numpy as np
 
 from .errors import InvalidInputError
@@ -308,3 +309,51 @@ def external_wrench(robot: Robot, poses: Any) -> np.ndarray:
     f = np.broadcast_to(robot.platform.mass * robot.gravity, (P.shape[0], 3))
     arm = _rotations(P) @ robot.platform.center_of_mass
     return np.concatenate([f, np.cross(arm, f)], axis=1)
+
+
+def balance_function(robot: Robot, actuator: str | int | None = None) -> ca.Function:
+    r"""Symbolic whole-robot wrench balance of EE1 for optimisers (CasADi, SX).
+
+    ``balance(x, pose, t) -> r`` (6,) with ``x = [C(3), lE, tB, tD, lA]`` the compliant actuator's
+    prediction unknowns (:data:`cdpr.actuator_model.MODES`), ``pose`` the 12-vector of
+    :meth:`cdpr.robot.Pose.as_vector` and ``t`` the ordinary cables' tensions [N]:
+
+    .. math:: r = W_{cables}\,t + t_A\,[u_{AC};\ (A - O') \times u_{AC}] + w_{ext} + w_{EE2}
+
+    the same equilibrium as :func:`robot_wrench_matrices`, :func:`external_wrench` and
+    :func:`actuator_wrench` (a test checks they agree), written once more in CasADi so an
+    optimiser can constrain the tensions (:mod:`cdpr.planning_optimal`). Only robots with one
+    compliant actuator are supported.
+
+    Raises
+    ------
+    InvalidInputError
+        If the robot does not have exactly one compliant actuator.
+    """
+    from .kinematics import cable_kinematics, structure_matrix
+
+    if len(robot.actuators) != 1:
+        raise InvalidInputError("robot", robot.name, "a robot with exactly one compliant actuator")
+    a = _actuator(robot, actuator)
+    x = ca.SX.sym("x", 7)
+    pose = ca.SX.sym("pose", 12)
+    t = ca.SX.sym("t", len(robot.cables))
+    O, R = pose[0:3], ca.reshape(pose[3:12], 3, 3)
+    g = ca.DM(robot.gravity)
+    C, lE, tD, lA = x[0:3], x[3], x[5], x[6]
+    arms, units = [], []
+    for c in robot.cables:
+        p, _, u = cable_kinematics(ca.DM(c.anchor), ca.DM(c.attachment), O, R)
+        arms.append(p)
+        units.append(u)
+    r = ca.mtimes(structure_matrix(arms, units), t) if robot.cables else ca.DM.zeros(6)
+    A = O + ca.mtimes(R, ca.DM(a.A))
+    D = O + ca.mtimes(R, ca.DM(a.E)) + lE * ca.mtimes(R, ca.DM(a.rod_axis))
+    u_AC = (C - A) / ca.norm_2(C - A)
+    f_A = a.tension_A(lA) * u_AC  # spring branch at its tension tau* (eq. 4)
+    f_ext = robot.platform.mass * g  # eq. 34
+    f_EE2 = tD * (C - D) / ca.norm_2(C - D) + a.mass_EE2 * g  # eq. 36
+    com = ca.mtimes(R, ca.DM(robot.platform.center_of_mass))
+    r += ca.vertcat(f_A + f_ext + f_EE2,
+                    ca.cross(A - O, f_A) + ca.cross(com, f_ext) + ca.cross(D - O, f_EE2))
+    return ca.Function("robot_balance", [x, pose, t], [r], ["x", "pose", "t"], ["r"])
