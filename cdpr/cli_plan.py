@@ -31,6 +31,10 @@ def _plan_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--jerk", action="store_true", help="smooth: minimise the jerk instead")
     p.add_argument("--robot", default=None,
                    help="whole robot model whose tension feasibility is checked per sample")
+    p.add_argument("--keep-feasible", action="store_true",
+                   help="with --robot: constrain the plan to keep every cable within its bounds")
+    p.add_argument("--margin", type=float, default=0.0,
+                   help="with --keep-feasible: clearance kept from the cable bounds [N]")
     p.add_argument("--out", default="cdpr-plan", help="output folder (CSV, PNG)")
     p.add_argument("--actuator", default=None, help="compliant actuator name")
     add_pose_argument(p)
@@ -48,7 +52,8 @@ def run_plan(args: argparse.Namespace) -> dict[str, Any]:
                    samples=args.samples)
     limits = WinchLimits(v_max=args.v_max, a_max=args.a_max)
     kwargs: dict[str, Any] = {"samples": args.samples, "limits": limits, "poses": pose,
-                              "robot": args.robot}
+                              "robot": args.robot, "keep_feasible": args.keep_feasible,
+                              "margin": args.margin}
     if args.objective == "track":
         kwargs["profile"] = profile
     else:
