@@ -147,14 +147,7 @@ class EquilibriumResult:
 
     def save_csv(self, path: str | Path) -> Path:
         """Write one row per sample; SI units, column names say the quantity."""
-        p = Path(path)
-        cols = self.columns()
-        with p.open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(list(cols))
-            for row in zip(*[c.tolist() for c in cols.values()], strict=True):
-                w.writerow(row)
-        return p
+        return write_csv(self.columns(), path)
 
     def save_npz(self, path: str | Path) -> Path:
         """Write every field to a NumPy ``.npz`` archive (method/mode as strings)."""
@@ -172,6 +165,35 @@ class EquilibriumResult:
             kwargs[k] = str(kwargs[k])
         kwargs["time_s"] = float(kwargs["time_s"])
         return cls(**kwargs)
+
+
+def write_csv(columns: dict[str, np.ndarray], path: str | Path) -> Path:
+    """Write equal-length columns as a CSV file, one row per sample.
+
+    Parameters
+    ----------
+    columns : dict of str to ndarray
+        Column name (the header) to its 1-D values, in column order; all of the same length.
+    path : str or Path
+        File to write (overwritten); its folder must exist.
+
+    Returns
+    -------
+    Path
+        ``path`` as a :class:`~pathlib.Path`.
+
+    Raises
+    ------
+    ValueError
+        If the columns differ in length.
+    """
+    p = Path(path)
+    with p.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(list(columns))
+        for row in zip(*[c.tolist() for c in columns.values()], strict=True):
+            w.writerow(row)
+    return p
 
 
 def validity_flags(
