@@ -89,6 +89,11 @@ def add_pose_argument(p: argparse.ArgumentParser, required: bool = False) -> Non
     )
 
 
+def add_actuator_argument(p: argparse.ArgumentParser) -> None:
+    """``--actuator NAME``: the compliant actuator to solve; default None, the robot's only one."""
+    p.add_argument("--actuator", default=None, help="compliant actuator name (default: the only)")
+
+
 def pose_from_args(robot: Robot, args: argparse.Namespace) -> Pose:
     """The pose given by ``--pose``, or the model's nominal pose."""
     if getattr(args, "pose", None) is None:

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from .cli import add_pose_argument, command, pose_from_args
+from .cli import add_actuator_argument, add_pose_argument, command, pose_from_args
 from .equilibrium import ActuatorSolver
 from .errors import InvalidInputError
 from .examples import load_model
@@ -36,7 +36,7 @@ def _plan_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--margin", type=float, default=0.0,
                    help="with --keep-feasible: clearance kept from the cable bounds [N]")
     p.add_argument("--out", default="cdpr-plan", help="output folder (CSV, PNG)")
-    p.add_argument("--actuator", default=None, help="compliant actuator name")
+    add_actuator_argument(p)
     add_pose_argument(p)
 
 

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from .cli import add_pose_argument, command, pose_from_args
+from .cli import add_actuator_argument, add_pose_argument, command, pose_from_args
 from .equilibrium import ActuatorSolver
 from .errors import InvalidInputError
 from .examples import load_model
@@ -37,7 +37,7 @@ def _solve_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--lA", type=float, help="sensor reading [m] (estimation, with --lB0)")
     p.add_argument("--method", default="newton",
                    help="newton (default), fast_newton, kinsol, ipopt; paper, fixed-point with --lA")
-    p.add_argument("--actuator", default=None, help="compliant actuator name (default: the only)")
+    add_actuator_argument(p)
     add_pose_argument(p)
 
 
@@ -67,7 +67,7 @@ def _sweep_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--samples", type=int, default=400, help="number of samples (default 400)")
     p.add_argument("--method", default="newton", help="rootfinder plugin (default newton)")
     p.add_argument("--out", default="cdpr-sweep", help="output folder (CSV, NPZ, PNG)")
-    p.add_argument("--actuator", default=None, help="compliant actuator name")
+    add_actuator_argument(p)
     add_pose_argument(p)
 
 
