@@ -29,7 +29,7 @@ from .mujoco_model import (
     MujocoNotInstalledError,
     mujoco_version,
 )
-from .mujoco_results import MujocoEquilibrium, RampResult, to_equilibrium_result
+from .mujoco_results import MujocoEquilibrium, RampResult, branch_tensions, to_equilibrium_result
 from .robot import Robot
 
 __all__ = [
@@ -91,11 +91,11 @@ def settle(
         If the residual stays above ``tol`` and ``strict`` is True.
 
     """
-    model = MujocoActuatorModel(
-        robot, actuator, tiny_mass=tiny_mass, compensate_tiny_mass=compensate_tiny_mass
-    )
-    q0 = initial.qpos if isinstance(initial, MujocoEquilibrium) else initial
-    return model.solve(lB0, q0, tol=tol, strict=strict)
+    # a one-value sweep with the dynamic settle (the default of MujocoActuatorModel.solve)
+    return sweep(
+        robot, [lB0], actuator=actuator, initial=initial, tol=tol, dynamic=True,
+        tiny_mass=tiny_mass, compensate_tiny_mass=compensate_tiny_mass, strict=strict,
+    )[0]
 
 
 def sweep(
@@ -263,6 +263,7 @@ def ramp(
     C = np.array([r[6] for r in rows])
     D = np.array([r[7] for r in rows])
     a = model.act
+    tA, tB, tD = branch_tensions(a, lB0s, lA, lB, lD)
     lE_qs = np.full_like(lE, np.nan)
     if compare:
         static = sweep(
@@ -277,9 +278,9 @@ def ramp(
         lA=lA,
         lB=lB,
         lD=lD,
-        tension_A=a.F_enc + a.kA * (lA - a.lA0),
-        tension_B=EA_B / lB0s * np.maximum(lB - lB0s, 0.0),
-        tension_D=a.EA_D / a.lD0 * np.maximum(lD - a.lD0, 0.0),
+        tension_A=tA,
+        tension_B=tB,
+        tension_D=tD,
         C=C,
         D=D,
         speed=float(speed),

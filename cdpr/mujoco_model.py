@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 
 from .errors import CdprError, ConvergenceError, InvalidInputError
-from .mujoco_results import MujocoEquilibrium
+from .mujoco_results import MujocoEquilibrium, branch_tensions
 from .robot import CompliantActuator, Robot
 
 __all__ = ["DEFAULT_TOLERANCE", "MujocoActuatorModel", "MujocoNotInstalledError", "mujoco_version"]
@@ -344,15 +344,16 @@ class MujocoActuatorModel:
         lE = float(q[3])
         res = float(np.abs(r).max())
         lB0 = self.lB0
+        tA, tB, tD = (float(t) for t in branch_tensions(a, lB0, lA, lB, lD))
         return MujocoEquilibrium(
             lB0=lB0,
             lE=lE,
             lA=lA,
             lB=lB,
             lD=lD,
-            tension_A=a.F_enc + a.kA * (lA - a.lA0),
-            tension_B=a.EA_B / lB0 * max(lB - lB0, 0.0),
-            tension_D=a.EA_D / a.lD0 * max(lD - a.lD0, 0.0),
+            tension_A=tA,
+            tension_B=tB,
+            tension_D=tD,
             A=self.A.copy(),
             B=self.B.copy(),
             C=C,

@@ -16,9 +16,32 @@ from typing import Any
 import numpy as np
 
 from .results import EquilibriumResult
-from .robot import Robot
+from .robot import CompliantActuator, Robot
 
 __all__ = ["MujocoEquilibrium", "RampResult", "to_equilibrium_result"]
+
+
+def branch_tensions(act: CompliantActuator, lB0: Any, lA: Any, lB: Any, lD: Any) -> tuple[Any, Any, Any]:
+    """Tensions of the spring, winch cable and C-D cable from their lengths (MuJoCo's tendons).
+
+    Parameters
+    ----------
+    act : CompliantActuator
+        The actuator (spring law, cable stiffnesses ``EA_B``, ``EA_D``, ``lD0``).
+    lB0 : float or ndarray
+        Unstretched winch cable length(s) [m].
+    lA, lB, lD : float or ndarray
+        Lengths ``|C A|``, ``|B C|``, ``|C D|`` [m], scalars or arrays of one shape.
+
+    Returns
+    -------
+    tension_A, tension_B, tension_D : float or ndarray
+        ``F_enc + kA (lA - lA0)``, ``(EA_B / lB0) max(lB - lB0, 0)`` and
+        ``(EA_D / lD0) max(lD - lD0, 0)`` [N] (the cables push nothing when slack).
+    """
+    return (act.tension_A(lA),
+            act.EA_B / lB0 * np.maximum(lB - lB0, 0.0),
+            act.EA_D / act.lD0 * np.maximum(lD - act.lD0, 0.0))
 
 
 @dataclass(frozen=True)
