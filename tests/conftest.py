@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from cdpr import load_example
@@ -17,6 +18,22 @@ TOL = {
     "solver_vs_solver": 1e-9,  # [m, N]
     "ad_vs_fd_rel": 1e-5,  # relative
 }
+
+
+# Elementary rotations written out by hand, independent of cdpr.rotations (R = rx ry rz).
+def rx(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def ry(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+
+
+def rz(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
 
 
 @pytest.fixture(scope="session")

@@ -4,6 +4,7 @@ import casadi as ca
 import numpy as np
 import pytest
 import scipy.linalg
+from conftest import rx, ry, rz
 from scipy.spatial.transform import Rotation
 
 from cdpr.errors import SingularGeometryError
@@ -75,7 +76,7 @@ def test_finite_differences_give_minus_W_transpose(crossed):
 def test_rows_by_hand():
     robot = cube_robot(crossed=True)
     x = np.array([0.1, -0.2, 0.05])
-    R = _rx(0.2) @ _ry(-0.1) @ _rz(0.3)
+    R = rx(0.2) @ ry(-0.1) @ rz(0.3)
     kin = robot_kinematics(robot, Pose.from_euler(x, (0.2, -0.1, 0.3)))
     for i, c in enumerate(robot.cables):
         p = R @ c.attachment
@@ -243,18 +244,3 @@ def test_eight_cable_kinematics_ignores_actuator():
     kin = robot_kinematics(robot)
     assert kin.W.shape == (6, len(robot.cables)) == (6, 7)
     assert kin.names == tuple(c.name for c in robot.cables)
-
-
-def _rx(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
-
-
-def _ry(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
-
-
-def _rz(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])

@@ -3,6 +3,7 @@
 import casadi as ca
 import numpy as np
 import pytest
+from conftest import rx, ry, rz
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
@@ -23,21 +24,6 @@ quats = st.tuples(quat_component, quat_component, quat_component, quat_component
 )
 
 
-def _rx(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
-
-
-def _ry(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
-
-
-def _rz(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
-
-
 @settings(max_examples=200, deadline=None)
 @given(angles3)
 def test_euler_is_scipy_intrinsic_XYZ(a):
@@ -49,7 +35,7 @@ def test_euler_is_scipy_intrinsic_XYZ(a):
 @given(angles3)
 def test_euler_is_product_rx_ry_rz(a):
     np.testing.assert_allclose(
-        euler_to_matrix(a), _rx(a[0]) @ _ry(a[1]) @ _rz(a[2]), atol=1e-13
+        euler_to_matrix(a), rx(a[0]) @ ry(a[1]) @ rz(a[2]), atol=1e-13
     )
 
 
@@ -58,7 +44,7 @@ def test_euler_differs_from_extrinsic_xyz():
     R = euler_to_matrix(a)
     extrinsic = Rotation.from_euler("xyz", a).as_matrix()  # Rz Ry Rx
     assert np.abs(R - extrinsic).max() > 0.1
-    np.testing.assert_allclose(extrinsic, _rz(a[2]) @ _ry(a[1]) @ _rx(a[0]), atol=1e-13)
+    np.testing.assert_allclose(extrinsic, rz(a[2]) @ ry(a[1]) @ rx(a[0]), atol=1e-13)
 
 
 @pytest.mark.parametrize(
@@ -84,9 +70,9 @@ def test_quaternion_to_matrix_matches_scipy(q):
 def test_quaternion_scalar_first_by_hand():
     # 90 deg about z: (w, x, y, z) = (cos 45, 0, 0, sin 45)
     h = np.sqrt(0.5)
-    np.testing.assert_allclose(quaternion_to_matrix([h, 0, 0, h]), _rz(np.pi / 2), atol=1e-15)
+    np.testing.assert_allclose(quaternion_to_matrix([h, 0, 0, h]), rz(np.pi / 2), atol=1e-15)
     # not normalised on input
-    np.testing.assert_allclose(quaternion_to_matrix([2, 0, 0, 2]), _rz(np.pi / 2), atol=1e-15)
+    np.testing.assert_allclose(quaternion_to_matrix([2, 0, 0, 2]), rz(np.pi / 2), atol=1e-15)
 
 
 @settings(max_examples=200, deadline=None)
