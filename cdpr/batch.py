@@ -406,25 +406,53 @@ CHUNK = 8192
 
 def _run_chunks(solver: ActuatorSolver, mode: str, method: str, X0: np.ndarray, P: np.ndarray,
                 compiled: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Solve (N, nx) guesses in chunks of :data:`CHUNK` with one mapped (compiled) call each."""
+    """Solve (N, nx) guesses in chunks of :data:`CHUNK` with one mapped (compiled) call each.
+
+    The call goes through CasADi's buffers: a C-ordered (K, n) numpy array is the column-major
+    (n, K) matrix the mapped Function reads, so no conversion to ``DM`` is needed.
+    """
     n = len(P)
     size = min(n, CHUNK)
-    fmap = _mapped(solver, mode, method, size, compiled)
+    call = _buffered_map(solver, mode, method, size, compiled)
     nx = X0.shape[1]
     X, W, R = np.empty((n, nx)), np.empty((n, 8)), np.empty((n, 7))
     for start in range(0, n, size):
         stop = min(start + size, n)
-        x0, p = X0[start:stop], P[start:stop]
-        if stop - start < size:  # pad the last chunk with copies of its first sample
-            pad = size - (stop - start)
-            x0 = np.vstack([x0, np.repeat(x0[:1], pad, 0)])
-            p = np.vstack([p, np.repeat(p[:1], pad, 0)])
-        x, w, r = fmap(x0.T, p.T)
         k = stop - start
-        X[start:stop] = np.asarray(x).T[:k]
-        W[start:stop] = np.asarray(w).T[:k]
-        R[start:stop] = np.asarray(r).T[:k]
+        call.x0[:k], call.p[:k] = X0[start:stop], P[start:stop]
+        if k < size:  # pad the last chunk with copies of its first sample
+            call.x0[k:], call.p[k:] = X0[start], P[start]
+        call()
+        X[start:stop], W[start:stop], R[start:stop] = call.x[:k], call.w[:k], call.r[:k]
     return X, W, R
+
+
+class _BufferedMap:
+    """A mapped solve-and-check Function with preallocated (K, n) input/output buffers."""
+
+    def __init__(self, f: ca.Function, size: int, nx: int, npar: int) -> None:
+        self.function = f
+        self.x0, self.p = np.zeros((size, nx)), np.zeros((size, npar))
+        self.x, self.w, self.r = np.zeros((size, nx)), np.zeros((size, 8)), np.zeros((size, 7))
+        self._buf, self._eval = f.buffer()
+        for i, a in enumerate((self.x0, self.p)):
+            self._buf.set_arg(i, memoryview(a))
+        for i, a in enumerate((self.x, self.w, self.r)):
+            self._buf.set_res(i, memoryview(a))
+
+    def __call__(self) -> None:
+        self._eval()
+
+
+def _buffered_map(solver: ActuatorSolver, mode: str, method: str, size: int,
+                  compiled: bool) -> _BufferedMap:
+    cache = solver.__dict__.setdefault("_buffered_maps", {})
+    key = (mode, method, size, compiled)
+    if key not in cache:
+        m = MODES[mode]
+        cache[key] = _BufferedMap(_mapped(solver, mode, method, size, compiled), size,
+                                  len(m.unknowns), 12 + len(m.given))
+    return cache[key]
 
 
 def _mapped(solver: ActuatorSolver, mode: str, method: str, n: int,

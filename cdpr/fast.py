@@ -19,6 +19,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+import threading
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -56,6 +57,7 @@ def _cache_dir() -> Path:
 
 
 _LOADED: dict[str, ca.Function] = {}
+_LOCK = threading.Lock()
 #: CasADi classes that cannot be code-generated (their C source carries an #error).
 _NO_CODEGEN = {"Newton", "KinsolInterface", "IpoptInterface"}
 
@@ -70,30 +72,33 @@ def compile_function(fn: ca.Function) -> ca.Function | None:
     if cc is None or fn.class_name() in _NO_CODEGEN:
         return None
     digest = hashlib.sha1(fn.serialize().encode()).hexdigest()[:16]
-    if digest in _LOADED:
-        return _LOADED[digest]
-    folder = _cache_dir()
-    lib = folder / f"{fn.name()}_{digest}.so"
-    if not lib.exists():
-        with tempfile.TemporaryDirectory() as tmp:
-            src = Path(tmp) / f"{fn.name()}.c"
-            cwd = os.getcwd()
-            try:
-                os.chdir(tmp)
-                fn.generate(src.name)
-            finally:
-                os.chdir(cwd)
-            tmp_lib = Path(tmp) / lib.name
-            cmd = [cc, "-O3", "-shared", "-fPIC", str(src), "-o", str(tmp_lib), "-lm"]
-            proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
-            if proc.returncode != 0:
-                log.warning("C compilation failed (%s); using the interpreted function",
-                            proc.stderr[-500:])
-                return None
-            shutil.move(str(tmp_lib), lib)
-    ext = ca.external(fn.name(), str(lib))
-    _LOADED[digest] = ext
-    return ext
+    with _LOCK:  # one compilation at a time per process; the file swap below is atomic
+        if digest in _LOADED:
+            return _LOADED[digest]
+        folder = _cache_dir()
+        lib = folder / f"{fn.name()}_{digest}.so"
+        if not lib.exists() and not _build(fn, cc, lib):
+            return None
+        ext = ca.external(fn.name(), str(lib))
+        _LOADED[digest] = ext
+        return ext
+
+
+def _build(fn: ca.Function, cc: str, lib: Path) -> bool:
+    """Generate and compile ``fn`` into ``lib``, atomically (other processes may race)."""
+    with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
+        gen = ca.CodeGenerator(f"{fn.name()}.c")  # no chdir: the prefix names the folder
+        gen.add(fn)
+        src = Path(gen.generate(tmp + os.sep))
+        tmp_lib = Path(tmp) / lib.name
+        cmd = [cc, "-O3", "-shared", "-fPIC", str(src), "-o", str(tmp_lib), "-lm"]
+        proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+        if proc.returncode != 0:
+            log.warning("C compilation failed (%s); using the interpreted function",
+                        proc.stderr[-500:])
+            return False
+        os.replace(tmp_lib, lib)  # same folder: an atomic rename
+    return True
 
 
 class BufferedSolver:
