@@ -58,6 +58,11 @@ _IPOPT_LSQ_OK = ("Solve_Succeeded", "Solved_To_Acceptable_Level",
                  "Search_Direction_Becomes_Too_Small")
 
 
+def _mapped(f: ca.Function, n: int) -> ca.Function:
+    """``f`` itself for one sample (building a map costs more than the call), else ``f.map(n)``."""
+    return f if n == 1 else f.map(n)
+
+
 def _finite_scalar(name: str, value: Any, unit: str, low: float = 0.0) -> float:
     try:
         v = float(value)
@@ -375,9 +380,9 @@ class ActuatorSolver:
         a = self.actuator
         n = X.shape[0]
         if W is None:
-            W = np.asarray(self.model.mode_state(mode).map(n)(X.T, P.T)).T.reshape(n, len(STATE))
+            W = np.asarray(_mapped(self.model.mode_state(mode), n)(X.T, P.T)).T.reshape(n, len(STATE))
         if R_all is None:
-            R_all = np.asarray(self.model.all_residuals(mode).map(n)(X.T, P.T)).T.reshape(n, 7)
+            R_all = np.asarray(_mapped(self.model.all_residuals(mode), n)(X.T, P.T)).T.reshape(n, 7)
         O = P[:, 0:3]
         Rm = P[:, 3:12].reshape(n, 3, 3).transpose(0, 2, 1)  # column-major -> R[i]
         A = O + Rm @ a.A
