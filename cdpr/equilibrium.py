@@ -464,7 +464,7 @@ class ActuatorSolver:
         return characteristic(self, pose, **kwargs)
 
     def sensitivity(self, lB0: float, lA: float | None = None, **kwargs: Any) -> Any:
-        """AD sensitivities and lE uncertainty; see :func:`cdpr.batch.sensitivity`."""
-        from .batch import sensitivity
+        """AD sensitivities and lE uncertainty; see :func:`cdpr.sensitivity.sensitivity`."""
+        from .sensitivity import sensitivity
 
         return sensitivity(self, lB0, lA, **kwargs)
