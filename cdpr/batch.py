@@ -239,7 +239,14 @@ def _given(mode: str, values: Any, lA: Any) -> np.ndarray:
     return np.column_stack([a, v])
 
 
-def _poses(solver: ActuatorSolver, poses: Any, n: int) -> np.ndarray:
+def pose_rows(solver: ActuatorSolver, poses: Any, n: int) -> np.ndarray:
+    """(n, 12) pose parameters from None (the model's pose), one Pose, or n poses; each checked.
+
+    Raises
+    ------
+    InvalidInputError
+        Wrong count or shape, NaN, or a pose whose rod does not point downwards.
+    """
     if poses is None:
         return np.tile(solver.robot.pose.as_vector(), (n, 1))
     if isinstance(poses, Pose):
@@ -285,7 +292,7 @@ def trajectory(solver: ActuatorSolver, values: Any, *, mode: str = "predict", lA
     """
     solver._method(mode, method)
     G = _given(mode, values, lA)
-    P = np.column_stack([_poses(solver, poses, len(G)), G])
+    P = np.column_stack([pose_rows(solver, poses, len(G)), G])
     step = Stepper(solver, mode, method)
     t0 = time.perf_counter()
     pose0 = Pose(P[0, :3], P[0, 3:12].reshape(3, 3, order="F"))
@@ -374,7 +381,7 @@ def batch(solver: ActuatorSolver, values: Any, *, mode: str = "predict", lA: Any
     """
     solver._method(mode, method)
     G = _given(mode, values, lA)
-    P = np.column_stack([_poses(solver, poses, len(G)), G])
+    P = np.column_stack([pose_rows(solver, poses, len(G)), G])
     t0 = time.perf_counter()
     X0 = _batch_guesses(solver, mode, G, P) if guesses is None else np.asarray(guesses, float)
     X, W, R = _run_chunks(solver, mode, method, X0, P, compiled)
