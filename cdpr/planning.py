@@ -389,9 +389,3 @@ def _error(text: str, limit: str, prof: LEProfile, k: int) -> UnreachableError:
 
 
 _pose_rows = pose_rows  # the solver-checked pose parameters of cdpr.batch
-
-
-def _reasons(res: EquilibriumResult, k: int) -> list[str]:
-    from .results import VALIDITY_FLAGS
-
-    return [f for f in VALIDITY_FLAGS if not bool(np.asarray(getattr(res, f))[k])]
