@@ -78,6 +78,17 @@ def _check_keys(path: str, table: Any, allowed: set[str], required: set[str]) ->
             raise ModelFileError(f"{prefix}{key}", None, "this key (it is missing)")
 
 
+def _tables(data: dict[str, Any], key: str, allowed: set[str], required: set[str]
+            ) -> list[tuple[int, dict[str, Any]]]:
+    """The ``[[key]]`` array of tables of a model file, each table's keys checked."""
+    raw = data.get(key, [])
+    if not isinstance(raw, list):
+        raise ModelFileError(key, raw, f"an array of tables [[{key}]]")
+    for i, table in enumerate(raw):
+        _check_keys(f"{key}[{i}]", table, allowed, required)
+    return list(enumerate(raw))
+
+
 def _build(path: str, cls: type, kwargs: dict[str, Any]) -> Any:
     """Construct a model object, re-raising its validation error with the file path."""
     try:
@@ -118,19 +129,10 @@ def robot_from_dict(data: dict[str, Any]) -> Robot:
             "pose": pose,
         },
     )
-    cables = []
-    raw_cables = data.get("cables", [])
-    if not isinstance(raw_cables, list):
-        raise ModelFileError("cables", raw_cables, "an array of tables [[cables]]")
-    for i, c in enumerate(raw_cables):
-        _check_keys(f"cables[{i}]", c, _CABLE, _CABLE_REQUIRED)
-        cables.append(_build(f"cables[{i}]", Cable, dict(c)))
+    cables = [_build(f"cables[{i}]", Cable, dict(c))
+              for i, c in _tables(data, "cables", _CABLE, _CABLE_REQUIRED)]
     actuators = []
-    raw_act = data.get("actuators", [])
-    if not isinstance(raw_act, list):
-        raise ModelFileError("actuators", raw_act, "an array of tables [[actuators]]")
-    for i, a in enumerate(raw_act):
-        _check_keys(f"actuators[{i}]", a, _ACTUATOR, _ACTUATOR_REQUIRED)
+    for i, a in _tables(data, "actuators", _ACTUATOR, _ACTUATOR_REQUIRED):
         kwargs = dict(a)
         if "spring_range" in kwargs:
             rng = kwargs["spring_range"]
