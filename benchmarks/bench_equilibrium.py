@@ -2,7 +2,7 @@
 
 Problem: the paper's simulated experiment (Section 7) on the built-in ``sensors2018`` prototype:
 400 samples 0.025 s apart, winch paying out at 18 mm/s (lB0 from 0.545 m in steps of 0.45 mm).
-The *simulation* (truth) is the independent MuJoCo model of :mod:`cdpr.mujoco_check` with the
+The *simulation* (truth) is the independent MuJoCo model of :mod:`cdpr.mujoco.check` with the
 paper's ADAMS node mass (0.01 kg), settled at every lB0 (static), and also run dynamically along the
 18 mm/s ramp (the quasi-static assumption). The methods under test get (lB0, lA) as the paper's did
 and use its massless-node model:
@@ -10,12 +10,12 @@ and use its massless-node model:
 - ``paper``: the paper's scheme, one geometric + one wrench iteration per sample (Section 4);
 - ``fixed-point``: the same iterated to convergence per sample;
 - ``newton``, ``fast_newton``, ``kinsol``: the square estimation system, warm-started trajectory
-  (:func:`cdpr.batch.trajectory`, with step halving);
+  (:func:`cdpr.actuator.batch.trajectory`, with step halving);
 - ``ipopt (square)``: IPOPT on the same square system; ``ipopt (lsq)``: least squares fusing all 7
   equations (the rod balance too), both warm-started from the previous sample;
-- ``buffered``: :class:`cdpr.fast.BufferedSolver` (fast_newton, C-compiled and interpreted), one
+- ``buffered``: :class:`cdpr.actuator.compiled.BufferedSolver` (fast_newton, C-compiled and interpreted), one
   warm-started call per sample, the control-loop path;
-- ``batch``: :func:`cdpr.batch.batch` (one mapped fast_newton call, C-compiled and interpreted);
+- ``batch``: :func:`cdpr.actuator.batch.batch` (one mapped fast_newton call, C-compiled and interpreted);
 - ``newton-predict``: prediction from lB0 alone (no sensor), for reference.
 
 Errors are means over the samples where the simulation has both cables taut and EE2 on the rod.
@@ -147,7 +147,7 @@ def x_of(res: Any) -> np.ndarray:
 
 def run_paper(ctx: Context, lB0: np.ndarray, lA: np.ndarray, warm: bool, method: str,
               pretension: tuple[float, float] | None = None) -> Run:
-    from cdpr.paper_scheme import paper_scheme
+    from cdpr.paper import paper_scheme
 
     if warm:
         res, t = timed(lambda: paper_scheme(ctx.robot, lB0, lA, method=method,
@@ -286,7 +286,7 @@ class Truth:
 
 
 def mujoco_truth(robot: Any, lB0: np.ndarray) -> Truth:
-    from cdpr.mujoco_check import sweep, to_equilibrium_result
+    from cdpr.mujoco import sweep, to_equilibrium_result
 
     order = np.argsort(lB0)[::-1]  # settle from the slack end down, as continuation
     states = sweep(robot, lB0[order], strict=False)
@@ -342,9 +342,9 @@ def score(run: Run, truth: Truth, ref: Run, mask: np.ndarray | None = None) -> d
 
 # ------------------------------------------------------------------------------------ build
 def build(robot: Any) -> tuple[Context, list[tuple[str, float]]]:
-    from cdpr.equilibrium import DEFAULT_SIGMA, ActuatorSolver
-    from cdpr.fast import BufferedSolver
-    from cdpr.mujoco_check import MujocoActuatorModel
+    from cdpr.actuator import BufferedSolver
+    from cdpr.actuator.solver import DEFAULT_SIGMA, ActuatorSolver
+    from cdpr.mujoco import MujocoActuatorModel
 
     times: list[tuple[str, float]] = []
 
@@ -425,8 +425,8 @@ def _main() -> None:
     import casadi as ca
 
     from cdpr import load_example
-    from cdpr.fast import c_compiler
-    from cdpr.mujoco_check import ramp
+    from cdpr.actuator import c_compiler
+    from cdpr.mujoco import ramp
 
     t_start = time.perf_counter()
     robot = load_example("sensors2018").replace_actuator(mass_C=0.0)
@@ -439,7 +439,7 @@ def _main() -> None:
     t0 = time.perf_counter()
     truth = mujoco_truth(sim, lB0)
     t_mj = time.perf_counter() - t0
-    from cdpr.equilibrium import ActuatorSolver
+    from cdpr.actuator import ActuatorSolver
 
     with quiet():
         cdpr_sim = ActuatorSolver(sim).trajectory(lB0)
@@ -613,7 +613,7 @@ def write_md(env: dict[str, str], build_times: list[tuple[str, float]], main_row
     L.append("The paper's simulated experiment (Section 7): 400 samples, 0.025 s apart, winch at "
              f"18 mm/s (lB0 {LB0_START} -> {LB0_START + SPEED * DT * (SAMPLES - 1):.4f} m, "
              "0.45 mm steps), `sensors2018` prototype. Truth: the independent MuJoCo model "
-             f"(`cdpr.mujoco_check`) with the ADAMS node mass {MASS_C_SIM} kg, settled at every "
+             f"(`cdpr.mujoco.check`) with the ADAMS node mass {MASS_C_SIM} kg, settled at every "
              "lB0 (residual <= 1e-9 N). Methods get (lB0, lA) and use the paper's massless-node "
              "model. Errors: mean over the "
              f"{by['newton']['samples']} samples where the simulation has both cables taut and "

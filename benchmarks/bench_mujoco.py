@@ -4,12 +4,12 @@ Problem: the built-in ``sensors2018`` prototype, EE1 at its nominal pose, node m
 (the paper's ADAMS model). For each node mass:
 
 - **static sweep**: lB0 over the whole taut range by 2 mm, cdpr's prediction (Newton, trajectory)
-  against MuJoCo settled by :func:`cdpr.mujoco_check.sweep` (Newton polish of MuJoCo's
+  against MuJoCo settled by :func:`cdpr.mujoco.check.sweep` (Newton polish of MuJoCo's
   generalised-force residual to ``tol`` = 1e-9 N; ``lE_tolerance`` is the state uncertainty this
   tolerance implies through the static compliance). Reported: max |difference| of lE, lA, tB, tD
   and where each model finds B-C slack.
 - **dynamic ramp**: MuJoCo integrates the mechanism (no damping) while the winch pays out at
-  18 mm/s from 0.545 m for 400 samples of 0.025 s (:func:`cdpr.mujoco_check.ramp`), compared with
+  18 mm/s from 0.545 m for 400 samples of 0.025 s (:func:`cdpr.mujoco.check.ramp`), compared with
   the quasi-static states at the same lB0: the error of the quasi-static assumption that the
   paper's scheme and cdpr both make. Also at 9 and 36 mm/s.
 
@@ -31,8 +31,8 @@ import numpy as np
 from _common import write_rows_csv
 
 from cdpr import load_example
-from cdpr.equilibrium import ActuatorSolver
-from cdpr.mujoco_check import DEFAULT_TOLERANCE, mujoco_version, ramp, sweep
+from cdpr.actuator import ActuatorSolver
+from cdpr.mujoco import DEFAULT_TOLERANCE, mujoco_version, ramp, sweep
 
 OUT = Path(__file__).resolve().parent / "results"
 MASSES = (0.0, 0.01)
@@ -95,7 +95,7 @@ def main() -> None:
     total = time.perf_counter() - t_all
     write_rows_csv(OUT / "mujoco.csv", rows, float_format=".6g")
     L = ["# cdpr vs MuJoCo (`python benchmarks/bench_mujoco.py`)\n",
-         "Independent multibody model (`cdpr.mujoco_check`, stands in for the paper's ADAMS "
+         "Independent multibody model (`cdpr.mujoco.check`, stands in for the paper's ADAMS "
          "model) of the `sensors2018` compliant actuator, EE1 fixed at its nominal pose. "
          f"Settle tolerance: generalised-force residual <= {DEFAULT_TOLERANCE:g} N (Newton "
          "polish of MuJoCo's own forces after a damped dynamic settle for the first state, each "

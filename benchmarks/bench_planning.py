@@ -1,4 +1,4 @@
-"""Benchmark of path planning (cdpr.planning, cdpr.planning_optimal), every planner in one run.
+"""Benchmark of path planning (cdpr.planning.path, cdpr.planning.optimal), every planner in one run.
 
 Problem: the sensors2018 prototype at its Table 7 pose, EE2 from lE = 0.18 m to 0.235 m (the
 upper, usable part of the rod travel; spring in range), 100 samples. Winch limits
@@ -34,9 +34,8 @@ import numpy as np
 from _common import best_of, cpu_label, environment_lines, version, write_rows_csv
 
 from cdpr import Pose, load_example
-from cdpr.equilibrium import ActuatorSolver
-from cdpr.planning import plan_path, ramp
-from cdpr.planning_optimal import OptimalPlanner, plan_optimal, robot_feasibility
+from cdpr.actuator import ActuatorSolver
+from cdpr.planning import OptimalPlanner, plan_optimal, plan_path, ramp, robot_feasibility
 
 N = 100
 LE_FROM, LE_TO = 0.18, 0.235
@@ -108,7 +107,7 @@ def main() -> None:
                  "solve_s": plan.solve_time_s, "total_s": total, "iterations": plan.iterations,
                  "status": plan.status, "objective_value": plan.objective_value,
                  "reproduce_lE_m": reproduce_error(s, plan.lB0, plan.lE, poses)})
-    from cdpr.planning_optimal import _polish
+    from cdpr.planning.optimal import _polish
 
     state = _polish(s, plan.lB0, np.column_stack([plan.C, plan.lE, plan.tension_B,
                                                   plan.tension_D, plan.lA]), poses)

@@ -28,9 +28,8 @@ import numpy as np
 import qpsolvers
 from _common import best_of, cpu_label, environment_lines, version
 
-from cdpr import load_example
+from cdpr import Pose, load_example
 from cdpr.kinematics import gravity_wrench, robot_kinematics
-from cdpr.robot import Pose
 from cdpr.tensions import distribute, feasible_segment
 
 N_POSES = 2000

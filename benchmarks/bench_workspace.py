@@ -28,16 +28,14 @@ from _common import cpu_name, write_rows_csv
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # run from a checkout without installing
 
-from cdpr import load_example  # noqa: E402
-from cdpr.equilibrium import ActuatorSolver  # noqa: E402
-from cdpr.robot import Pose  # noqa: E402
-from cdpr.robot_equilibrium import (  # noqa: E402
-    actuator_wrench,
-    external_wrench,
-    robot_wrench_matrices,
+from cdpr import (
+    Pose,
+    load_example,
 )
-from cdpr.tensions import distribute  # noqa: E402
-from cdpr.workspace import PoseGrid, compute_map  # noqa: E402
+from cdpr.actuator import ActuatorSolver
+from cdpr.statics import actuator_wrench, external_wrench, robot_wrench_matrices
+from cdpr.tensions import distribute
+from cdpr.workspace import PoseGrid, compute_map
 
 LE = 0.2  # [m]
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-from .errors import (
+from cdpr.errors import (
     CdprError,
     ConvergenceError,
     InfeasibleTensionError,
@@ -16,10 +16,10 @@ from .errors import (
     UnknownMethodError,
     UnreachableError,
 )
-from .examples import example_names, load_example, load_model
-from .kinematics import robot_kinematics, structure_matrix
-from .model_file import load, loads, save
-from .robot import Cable, CompliantActuator, Platform, Pose, Robot
+from cdpr.io.examples import example_names, load_example, load_model
+from cdpr.io.model_file import load, loads, save
+from cdpr.kinematics import robot_kinematics, structure_matrix
+from cdpr.robot import Cable, CompliantActuator, Platform, Pose, Robot
 
 __all__ = [
     "Cable",

@@ -2,6 +2,6 @@
 
 import sys
 
-from cdpr.cli import main
+from cdpr.cli.main import main
 
 sys.exit(main())

@@ -26,8 +26,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .errors import InvalidInputError, SingularGeometryError
-from .robot import Pose, Robot
+from cdpr.errors import InvalidInputError, SingularGeometryError
+from cdpr.robot import Pose, Robot
 
 __all__ = [
     "CableKinematics",
@@ -122,7 +122,7 @@ def robot_kinematics(robot: Robot, pose: Pose | None = None) -> CableKinematics:
     """Inverse kinematics of the robot's ordinary cables at ``pose`` (default: the nominal pose).
 
     The compliant actuators are not included: their pull on EE1 at A is along A->C, which depends
-    on the actuator's equilibrium (:mod:`cdpr.equilibrium`).
+    on the actuator's equilibrium (:mod:`cdpr.actuator.solver`).
     """
     pose = robot.pose if pose is None else pose
     rows = [cable_kinematics(c.anchor, c.attachment, pose.position, pose.rotation)

@@ -8,7 +8,7 @@ face). Frame anchors and the winch exits B are given in {F}; attachment points, 
 are given in {M}.
 
 Every constructor validates its fields and raises :class:`~cdpr.errors.InvalidInputError` naming the
-field, its value and what was expected; the model file loader (:mod:`cdpr.model_file`) reports the
+field, its value and what was expected; the model file loader (:mod:`cdpr.io.model_file`) reports the
 same errors with the dotted path of the field.
 """
 
@@ -20,8 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InvalidInputError
-from .rotations import euler_to_matrix, matrix_to_euler, quaternion_to_matrix
+from cdpr.errors import InvalidInputError
+from cdpr.rotations import euler_to_matrix, matrix_to_euler, quaternion_to_matrix
 
 __all__ = ["Cable", "CompliantActuator", "Platform", "Pose", "Robot"]
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from cdpr import load_example
-from cdpr.equilibrium import ActuatorSolver
+from cdpr.actuator import ActuatorSolver
 
 #: Tolerances, in one place. Physics checks against independent formulations use the issue's
 #: targets (1e-6 m, 1e-6 N); solver-vs-solver agreement is to solver precision.

@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from cdpr import example_names, load, load_example
 from cdpr.cli import main
-from cdpr.examples import example_names, load_example
-from cdpr.model_file import load
 
 
 def run_json(capsys, argv):

@@ -7,14 +7,8 @@ import pytest
 from conftest import TOL
 from energy_reference import energy_equilibrium
 
-from cdpr import Pose, load_example
-from cdpr.equilibrium import ActuatorSolver
-from cdpr.errors import (
-    InvalidInputError,
-    SlackCableError,
-    UnknownMethodError,
-    UnreachableError,
-)
+from cdpr import InvalidInputError, Pose, SlackCableError, UnknownMethodError, UnreachableError, load_example
+from cdpr.actuator import ActuatorSolver
 
 
 def _geometries():
@@ -181,7 +175,7 @@ def test_paper_fixed_point_agrees_with_newton_and_one_iteration_error_is_measure
     lB0 = 0.62 + 0.00045 * np.arange(100)
     truth = solver.trajectory(lB0)
     newton = solver.trajectory(lB0, mode="estimate", lA=truth.lA)
-    from cdpr.paper_scheme import paper_scheme
+    from cdpr.paper import paper_scheme
 
     fixed = paper_scheme(solver.robot, lB0, truth.lA, method="fixed-point")
     one = paper_scheme(solver.robot, lB0, truth.lA, method="paper")

@@ -3,11 +3,9 @@
 import numpy as np
 import pytest
 
-from cdpr.errors import InvalidInputError
-from cdpr.examples import example_names, load_example, load_model
+from cdpr import InvalidInputError, Robot, example_names, load_example, load_model
+from cdpr.io import robot_from_dict, robot_to_dict, save
 from cdpr.kinematics import gravity_wrench, null_space, particular_solution, robot_kinematics
-from cdpr.model_file import robot_from_dict, robot_to_dict, save
-from cdpr.robot import Robot
 
 
 def test_expected_examples_exist():

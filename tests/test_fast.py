@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cdpr.fast import BufferedSolver, c_compiler
+from cdpr.actuator import BufferedSolver, c_compiler
 
 
 @pytest.mark.parametrize("compiled", [False, True])

@@ -7,8 +7,7 @@ import scipy.linalg
 from conftest import rx, ry, rz
 from scipy.spatial.transform import Rotation
 
-from cdpr.errors import SingularGeometryError
-from cdpr.examples import load_example
+from cdpr import Cable, Platform, Pose, Robot, SingularGeometryError, load_example
 from cdpr.kinematics import (
     cable_kinematics,
     gravity_wrench,
@@ -17,7 +16,6 @@ from cdpr.kinematics import (
     robot_kinematics,
     structure_matrix,
 )
-from cdpr.robot import Cable, Platform, Pose, Robot
 from cdpr.rotations import euler_to_matrix
 
 CORNERS = [(sx, sy, sz) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
@@ -191,7 +189,7 @@ def test_particular_solution_is_min_norm():
 
 
 def test_particular_solution_rejects_wrong_wrench():
-    from cdpr.errors import InvalidInputError
+    from cdpr import InvalidInputError
 
     W = np.eye(6)
     with pytest.raises(InvalidInputError):

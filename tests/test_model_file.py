@@ -3,10 +3,8 @@
 import numpy as np
 import pytest
 
-from cdpr.errors import InvalidInputError, ModelFileError
-from cdpr.examples import example_names, load_example
-from cdpr.model_file import dumps, load, loads, robot_from_dict, robot_to_dict, save
-from cdpr.robot import Pose
+from cdpr import InvalidInputError, ModelFileError, Pose, example_names, load_example
+from cdpr.io import dumps, load, loads, robot_from_dict, robot_to_dict, save
 
 BASE = """\
 name = "test"

@@ -1,4 +1,4 @@
-"""MuJoCo multibody check of the compliant actuator's static equilibrium (cdpr.mujoco_check).
+"""MuJoCo multibody check of the compliant actuator's static equilibrium (cdpr.mujoco.check).
 
 Balances are recomputed here from the returned points and tensions, independently of MuJoCo.
 """
@@ -14,7 +14,7 @@ import cdpr
 
 pytest.importorskip("mujoco")
 
-from cdpr import mujoco_check as mc
+import cdpr.mujoco as mc
 
 pytestmark = pytest.mark.mujoco
 
@@ -160,7 +160,7 @@ def test_missing_mujoco_message(robot: cdpr.Robot, monkeypatch: pytest.MonkeyPat
 
 @pytest.mark.parametrize("mass_C", [0.0, 0.01])
 def test_agrees_with_cdpr_newton_solver(robot: cdpr.Robot, mass_C: float) -> None:
-    equilibrium = pytest.importorskip("cdpr.equilibrium")
+    equilibrium = pytest.importorskip("cdpr.actuator")
     r = robot.replace_actuator(mass_C=mass_C)
     a = r.actuator()
     solver = equilibrium.ActuatorSolver(r)

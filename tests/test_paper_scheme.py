@@ -13,8 +13,8 @@ import pytest
 from scipy.optimize import least_squares
 
 import cdpr
-from cdpr.errors import InvalidInputError, UnknownMethodError, UnreachableError
-from cdpr.paper_scheme import (
+from cdpr import InvalidInputError, UnknownMethodError, UnreachableError
+from cdpr.paper import (
     candidate_roots,
     circle_of_C,
     geometric_resolution,

@@ -12,12 +12,20 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from cdpr import Pose, UnreachableError, load_example
+from cdpr import InvalidInputError, Pose, UnreachableError, load_example
+from cdpr.actuator import ActuatorSolver
 from cdpr.cli import main
-from cdpr.equilibrium import ActuatorSolver
-from cdpr.errors import InvalidInputError
-from cdpr.planning import fold_structure, from_waypoints, paper_sweep, plan_path, ramp
-from cdpr.planning_optimal import WinchLimits, naive_duration, plan_optimal
+from cdpr.planning import (
+    WinchLimits,
+    fold_structure,
+    from_waypoints,
+    naive_duration,
+    paper_sweep,
+    plan_optimal,
+    plan_path,
+    plot_plan,
+    ramp,
+)
 
 #: lE reproduced by the prediction solver from a planned lB0 [m] (the issue's target).
 LE_TOL = 1e-6
@@ -222,7 +230,7 @@ def test_winch_plan_files(solver, tmp_path):
     plan = plan_optimal(solver, "min-time", lE_from=0.19, lE_to=0.22, samples=20)
     csv = plan.save_csv(tmp_path / "p.csv").read_text().splitlines()
     assert csv[0].startswith("t_s,lB0_m,") and len(csv) == 21
-    plan.plot(tmp_path / "p.png")
+    plot_plan(plan, tmp_path / "p.png")
     assert (tmp_path / "p.png").stat().st_size > 0
 
 
@@ -245,7 +253,7 @@ def test_moving_EE1_plan_and_robot_feasibility():
     assert np.max(np.abs(res.lE - plan.lE)) <= LE_TOL
     assert plan.robot_feasible.shape == (n,) and plan.robot_margin.shape == (n,)
     # independent check of one sample with the whole-robot solver (QP + segment)
-    from cdpr.robot_equilibrium import solve_robot
+    from cdpr.statics import solve_robot
 
     k = n // 2
     full = solve_robot(robot, poses[k], lB0=float(plan.lB0[k]))

@@ -6,11 +6,10 @@ import numpy as np
 import pytest
 
 import cdpr
-from cdpr.equilibrium import ActuatorSolver
-from cdpr.planning import LEProfile
-from cdpr.planning_optimal import plan_optimal
-from cdpr.robot_equilibrium import solve_robot
-from cdpr.robot_wrench import (
+from cdpr.actuator import ActuatorSolver
+from cdpr.planning import LEProfile, plan_optimal
+from cdpr.statics import solve_robot
+from cdpr.statics.wrench import (
     actuator_wrench,
     balance_function,
     external_wrench,

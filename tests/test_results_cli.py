@@ -8,8 +8,8 @@ import json
 import numpy as np
 import pytest
 
+from cdpr.actuator import EquilibriumResult, plot_sweep
 from cdpr.cli import main
-from cdpr.results import EquilibriumResult
 
 
 def test_trajectory_saves_and_plots(solver, tmp_path):
@@ -22,7 +22,7 @@ def test_trajectory_saves_and_plots(solver, tmp_path):
         rows = list(csv.DictReader(fh))
     assert len(rows) == 20 and float(rows[3]["lE"]) == pytest.approx(float(res.lE[3]), abs=1e-15)
     assert {"C_x", "C_y", "C_z", "tension_D", "valid"} <= set(rows[0])
-    res.plot(tmp_path / "r.png")
+    plot_sweep(res, tmp_path / "r.png")
     assert (tmp_path / "r.png").stat().st_size > 10_000
 
 

@@ -1,4 +1,4 @@
-"""The whole robot's equilibrium (EE1 + EE2): :mod:`cdpr.robot_equilibrium` and ``cdpr tensions``.
+"""The whole robot's equilibrium (EE1 + EE2): :mod:`cdpr.statics.equilibrium` and ``cdpr tensions``.
 
 The coupling is checked independently of the module's own wrench bookkeeping: the net force and
 moment on the combined body EE1 + EE2 are summed here from the points and tensions returned.
@@ -13,20 +13,12 @@ import numpy as np
 import pytest
 import qpsolvers
 
-from cdpr import load_example
+from cdpr import InfeasibleTensionError, InvalidInputError, Pose, UnknownMethodError, load_example
+from cdpr.actuator import ActuatorSolver
 from cdpr.cli import COMMANDS, build_parser, main
-from cdpr.equilibrium import ActuatorSolver
-from cdpr.errors import InfeasibleTensionError, InvalidInputError, UnknownMethodError
 from cdpr.kinematics import gravity_wrench, robot_kinematics
-from cdpr.robot import Pose
-from cdpr.robot_equilibrium import (
-    actuator_wrench,
-    external_wrench,
-    pose_array,
-    robot_wrench_matrices,
-    solve_robot,
-)
-from cdpr.tensions import DEFAULT_TOL
+from cdpr.statics import actuator_wrench, external_wrench, pose_array, robot_wrench_matrices, solve_robot
+from cdpr.tensions._checks import DEFAULT_TOL
 
 #: Net wrench on EE1 + EE2 and the rod reaction's axial part [N, N m] (the issue's target).
 BALANCE_TOL = 1e-9

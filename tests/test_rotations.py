@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from cdpr.errors import InvalidInputError
+from cdpr import InvalidInputError
 from cdpr.rotations import (
     euler_to_matrix,
     matrix_to_euler,

@@ -14,17 +14,10 @@ import qpsolvers
 from scipy.linalg import null_space as scipy_null_space
 from scipy.optimize import linprog
 
-from cdpr import load_example
-from cdpr.errors import InfeasibleTensionError, InvalidInputError, UnknownMethodError
+from cdpr import InfeasibleTensionError, InvalidInputError, Pose, UnknownMethodError, load_example
 from cdpr.kinematics import gravity_wrench, robot_kinematics
-from cdpr.robot import Pose
-from cdpr.tensions import (
-    DEFAULT_TOL,
-    OBJECTIVES,
-    closed_form,
-    distribute,
-    feasible_segment,
-)
+from cdpr.tensions import OBJECTIVES, closed_form, distribute, feasible_segment
+from cdpr.tensions._checks import DEFAULT_TOL
 
 # One tolerance table for the whole file.
 TOL = {

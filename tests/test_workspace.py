@@ -1,7 +1,7 @@
-"""Workspace maps (cdpr.workspace): batched map vs a per-pose loop, chunk/executor independence,
+"""Workspace maps (cdpr.workspace.map): batched map vs a per-pose loop, chunk/executor independence,
 NPZ round trip, CLI, robots without actuators (CoGiRo) and a symmetry invariant.
 
-The per-pose reference is built independently of cdpr.robot_equilibrium: the wrench matrix from
+The per-pose reference is built independently of cdpr.statics.equilibrium: the wrench matrix from
 cdpr.kinematics.robot_kinematics plus a hand-made spring column at A towards C, EE2's reaction
 on the rod ``f = tD u_DC + m2 g`` at D, EE1's weight from cdpr.kinematics.gravity_wrench, the
 actuator from ActuatorSolver.inverse (cold start at that pose) and the tensions from the QP
@@ -15,15 +15,13 @@ from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 import numpy as np
 import pytest
 
-from cdpr import load_example
+from cdpr import InvalidInputError, Pose, load_example
+from cdpr.actuator import ActuatorSolver
 from cdpr.cli import main
-from cdpr.equilibrium import ActuatorSolver
-from cdpr.errors import InvalidInputError
+from cdpr.io import robot_from_dict, robot_to_dict
 from cdpr.kinematics import gravity_wrench, robot_kinematics
-from cdpr.model_file import robot_from_dict, robot_to_dict
-from cdpr.robot import Pose
 from cdpr.tensions import distribute
-from cdpr.workspace import REASONS, PoseGrid, WorkspaceMap, compute_map
+from cdpr.workspace import REASONS, PoseGrid, WorkspaceMap, compute_map, plot_map
 
 TOL = {
     "margin_vs_qp": 1e-6,  # [N] exact segment / LP margin vs distribute's exact diagnosis
@@ -195,7 +193,7 @@ def test_cogiro_lp_map_matches_qp(tmp_path):
         if not ref.feasible:  # distribute's LP diagnosis gives the margin of infeasible poses
             assert abs(wmap.margin.ravel()[i] - ref.margin) <= TOL["margin_vs_qp"]
     assert 0.0 < wmap.fraction < 1.0
-    wmap.plot(tmp_path / "cogiro.png")
+    plot_map(wmap, tmp_path / "cogiro.png")
 
 
 def _symmetric_cogiro():

@@ -34,10 +34,10 @@ The package: :mod:`~cdpr.tensions.closed_form`, :mod:`~cdpr.tensions.qp`,
 
 from __future__ import annotations
 
-from ._checks import DEFAULT_TOL
-from .closed_form import ClosedForm, closed_form
-from .qp import OBJECTIVES, SOLVER_OPTIONS, TensionResult, distribute
-from .segment import SEGMENT_REASONS, TensionSegment, feasible_segment
+from cdpr.tensions._checks import DEFAULT_TOL
+from cdpr.tensions.closed_form import ClosedForm, closed_form
+from cdpr.tensions.qp import OBJECTIVES, SOLVER_OPTIONS, TensionResult, distribute
+from cdpr.tensions.segment import SEGMENT_REASONS, TensionSegment, feasible_segment
 
 __all__ = [
     "DEFAULT_TOL",

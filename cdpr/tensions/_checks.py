@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import qpsolvers
 
-from ..errors import InvalidInputError, UnknownMethodError
+from cdpr.errors import InvalidInputError, UnknownMethodError
 
 DEFAULT_TOL = 1e-7
 """Admissibility tolerance [N] (bounds) and [N, N m] (wrench residual)."""

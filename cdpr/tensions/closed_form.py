@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from ._checks import _array, _fixed, _wrench_matrix
+from cdpr.tensions._checks import _array, _fixed, _wrench_matrix
 
 __all__ = ["ClosedForm", "closed_form"]
 

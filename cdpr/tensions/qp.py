@@ -11,8 +11,8 @@ from typing import Any
 import numpy as np
 import qpsolvers
 
-from ..errors import InfeasibleTensionError, InvalidInputError, UnknownMethodError
-from ._checks import (
+from cdpr.errors import InfeasibleTensionError, InvalidInputError, UnknownMethodError
+from cdpr.tensions._checks import (
     DEFAULT_TOL,
     _array,
     _bound_text,
@@ -22,8 +22,8 @@ from ._checks import (
     _solver_name,
     _wrench_matrix,
 )
-from .closed_form import _closed_form
-from .segment import _segment_single
+from cdpr.tensions.closed_form import _closed_form
+from cdpr.tensions.segment import _segment_single
 
 __all__ = ["OBJECTIVES", "SOLVER_OPTIONS", "TensionResult", "distribute"]
 

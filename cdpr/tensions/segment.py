@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InvalidInputError
-from ._checks import (
+from cdpr.errors import InvalidInputError
+from cdpr.tensions._checks import (
     DEFAULT_TOL,
     _array,
     _bound_text,

@@ -1,0 +1,243 @@
+"""Typed results: frozen dataclasses of numpy arrays, never CasADi objects.
+
+A single equilibrium of a compliant actuator and a batch or trajectory of them share one class,
+:class:`EquilibriumResult`: scalar fields are 0-d arrays for one sample and 1-d arrays (N,) for N
+samples; points are (3,) or (N, 3).
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["VALIDITY_FLAGS", "EquilibriumResult"]
+
+#: Names of the validity checks, each a boolean field of :class:`EquilibriumResult` (True = ok).
+VALIDITY_FLAGS = (
+    "converged",      # solver converged and the force residual is below tolerance
+    "taut_B",         # tension_B > 0 (cables only pull)
+    "taut_D",         # tension_D > 0
+    "spring_linear",  # lA - lA0 inside the spring's linear range
+    "on_rod",         # 0 <= lE <= rod_length
+    "hypothesis_1",   # paper eq. 6: D lower than C
+    "eq_29",          # paper eq. 29: (E->D) . (C->D) > 0
+)
+
+
+@dataclass(frozen=True)
+class EquilibriumResult:
+    """Equilibrium of one compliant actuator: one sample, a batch, or a trajectory.
+
+    Attributes
+    ----------
+    lB0
+        Unstretched winch cable length B-C set by the winch [m].
+    lE
+        Position of EE2 along the rod, ``|E D|`` [m].
+    lA
+        Spring/sensor branch length ``|C A|`` [m].
+    lB, lD
+        Stretched lengths ``|B C|`` and ``|C D|`` [m].
+    C, D
+        Node C and EE2's point D in {F} [m].
+    A
+        Spring attachment A in {F} [m] (moves with EE1).
+    tension_A, tension_B, tension_D
+        Branch tensions [N]: spring/sensor (eq. 4 + F_enc), winch cable, plain cable to EE2.
+    residual
+        Infinity norm of the equilibrium equations at the answer [N or m, per equation].
+    rod_residual
+        EE2's force balance along the rod [N] (a check in the square estimation mode, otherwise 0
+        to solver precision).
+    misfit
+        Weighted least-squares misfit (IPOPT estimation), NaN otherwise.
+    converged, taut_B, taut_D, spring_linear, on_rod, hypothesis_1, eq_29
+        Validity checks, see :data:`VALIDITY_FLAGS`.
+    iterations
+        Solver iterations per sample (-1 when the backend does not report them).
+    method
+        Solver used (``"newton"``, ``"ipopt"``, ``"paper"``, ``"fixed-point"``...).
+    mode
+        ``"predict"``, ``"estimate"``, ``"estimate-lsq"`` or ``"inverse"``.
+    time_s
+        Wall-clock time of the solve [s] (total for a batch).
+    """
+
+    lB0: np.ndarray
+    lE: np.ndarray
+    lA: np.ndarray
+    lB: np.ndarray
+    lD: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    A: np.ndarray
+    tension_A: np.ndarray
+    tension_B: np.ndarray
+    tension_D: np.ndarray
+    residual: np.ndarray
+    rod_residual: np.ndarray
+    converged: np.ndarray
+    taut_B: np.ndarray
+    taut_D: np.ndarray
+    spring_linear: np.ndarray
+    on_rod: np.ndarray
+    hypothesis_1: np.ndarray
+    eq_29: np.ndarray
+    iterations: np.ndarray
+    method: str = ""
+    mode: str = ""
+    time_s: float = 0.0
+    misfit: np.ndarray = field(default_factory=lambda: np.array(np.nan))
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name in ("method", "mode", "time_s"):
+                continue
+            a = np.array(v)
+            a.setflags(write=False)
+            object.__setattr__(self, f.name, a)
+
+    @property
+    def valid(self) -> np.ndarray:
+        """True where every validity check holds (bool, scalar or (N,))."""
+        out = np.ones(np.shape(self.lE), dtype=bool)
+        for name in VALIDITY_FLAGS:
+            out &= getattr(self, name)
+        return out
+
+    @property
+    def n_samples(self) -> int:
+        """Number of samples (1 for a single solve)."""
+        return int(np.size(self.lE))
+
+    def reasons(self) -> list[str]:
+        """Names of the failed validity checks (for a single sample) or of any sample."""
+        return [name for name in VALIDITY_FLAGS if not np.all(getattr(self, name))]
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain dict (lists and floats), e.g. for JSON."""
+        out: dict[str, Any] = {}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            out[f.name] = v.tolist() if isinstance(v, np.ndarray) else v
+        out["valid"] = self.valid.tolist()
+        return out
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """Per-sample columns for tables: scalars as (N,), points split into x/y/z."""
+        n = self.n_samples
+        cols: dict[str, np.ndarray] = {}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not isinstance(v, np.ndarray):
+                continue
+            if v.ndim >= 1 and v.shape[-1] == 3 and v.size == 3 * n:
+                v = v.reshape(n, 3)
+                for i, axis in enumerate("xyz"):
+                    cols[f"{f.name}_{axis}"] = v[:, i]
+            elif v.size == n:
+                cols[f.name] = v.reshape(n)
+        cols["valid"] = self.valid.reshape(n)
+        return cols
+
+    def save_csv(self, path: str | Path) -> Path:
+        """Write one row per sample; SI units, column names say the quantity."""
+        return write_csv(self.columns(), path)
+
+    def save_npz(self, path: str | Path) -> Path:
+        """Write every field to a NumPy ``.npz`` archive (method/mode as strings)."""
+        p = Path(path)
+        data = {f.name: np.asarray(getattr(self, f.name)) for f in fields(self)}
+        np.savez(p, **data)
+        return p
+
+    @classmethod
+    def load_npz(cls, path: str | Path) -> EquilibriumResult:
+        """Read a result written by :meth:`save_npz`."""
+        with np.load(path) as z:
+            kwargs = {k: z[k] for k in z.files}
+        for k in ("method", "mode"):
+            kwargs[k] = str(kwargs[k])
+        kwargs["time_s"] = float(kwargs["time_s"])
+        return cls(**kwargs)
+
+
+def write_csv(columns: dict[str, np.ndarray], path: str | Path) -> Path:
+    """Write equal-length columns as a CSV file, one row per sample.
+
+    Parameters
+    ----------
+    columns : dict of str to ndarray
+        Column name (the header) to its 1-D values, in column order; all of the same length.
+    path : str or Path
+        File to write (overwritten); its folder must exist.
+
+    Returns
+    -------
+    Path
+        ``path`` as a :class:`~pathlib.Path`.
+
+    Raises
+    ------
+    ValueError
+        If the columns differ in length.
+    """
+    p = Path(path)
+    with p.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(list(columns))
+        for row in zip(*[c.tolist() for c in columns.values()], strict=True):
+            w.writerow(row)
+    return p
+
+
+def validity_flags(
+    actuator: Any,
+    *,
+    lE: Any,
+    lA: Any,
+    tension_B: Any,
+    tension_D: Any,
+    C: Any,
+    D: Any,
+    E: Any,
+    converged: Any,
+    tension_tol: float = 0.0,
+) -> dict[str, np.ndarray]:
+    """The validity checks of :data:`VALIDITY_FLAGS` for one or many samples.
+
+    Parameters
+    ----------
+    actuator
+        The :class:`~cdpr.robot.CompliantActuator` (rod length, spring range).
+    lE, lA
+        EE2's position along the rod and the spring branch length [m], scalar or (N,).
+    tension_B, tension_D
+        Winch and plain-cable tensions [N].
+    C, D, E
+        Node C, EE2's point D and the rod top E in {F} [m], (3,) or (N, 3).
+    converged
+        Solver convergence (bool, scalar or (N,)).
+    tension_tol
+        A tension must exceed this [N] to count as taut.
+    """
+    C, D, E = (np.asarray(x, dtype=float) for x in (C, D, E))
+    lo, hi = actuator.spring_range
+    elong = np.asarray(lA, dtype=float) - actuator.lA0
+    lE = np.asarray(lE, dtype=float)
+    return {
+        "converged": np.asarray(converged, dtype=bool),
+        "taut_B": np.asarray(tension_B) > tension_tol,
+        "taut_D": np.asarray(tension_D) > tension_tol,
+        "spring_linear": (elong >= lo) & (elong <= hi),
+        "on_rod": (lE >= 0.0) & (lE <= actuator.rod_length),
+        # eq. 6 (Hypothesis 1): (C->A + A->O') . k < (D->E + E->O') . k  <=>  z_D < z_C
+        "hypothesis_1": D[..., 2] < C[..., 2],
+        # eq. 29: (E->D) . (C->D) > 0
+        "eq_29": np.einsum("...i,...i->...", D - E, D - C) > 0.0,
+    }

@@ -1,0 +1,98 @@
+"""Sensitivities of the compliant actuator's equilibrium by AD through the rootfinder.
+
+d lE / d lB0 and d lE / d lA follow from the implicit function theorem, which CasADi applies when
+it differentiates a ``rootfinder`` (no finite differences); with the inputs' resolutions they give
+the lE uncertainty a sensor reading implies.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import casadi as ca
+import numpy as np
+
+from cdpr.actuator.model import MODES
+from cdpr.robot import Pose
+
+if TYPE_CHECKING:
+    from cdpr.actuator.solver import ActuatorSolver
+
+__all__ = ["SENSOR_COUNT", "WINCH_COUNT", "Sensitivity", "sensitivity"]
+
+#: Sensor resolution of the prototype's linear encoder [m/count] (paper Section 8).
+SENSOR_COUNT = 4e-4
+#: Winch encoder resolution [m/count] (paper Section 8: 9.7e-6 m per count).
+WINCH_COUNT = 9.7e-6
+
+
+@dataclass(frozen=True)
+class Sensitivity:
+    """Derivatives of the equilibrium by AD through the rootfinder (implicit function theorem).
+
+    Attributes
+    ----------
+    dlE_dlB0
+        d lE / d lB0 [m/m] (at fixed lA in estimation mode).
+    dlE_dlA
+        d lE / d lA [m/m] (estimation mode; NaN in prediction).
+    sigma_lE
+        Standard deviation of lE [m] from the quantisation of the inputs (uniform error of one
+        count: ``count / sqrt(12)``), sensor 0.4 mm/count and winch 9.7 um/count.
+    max_error_lE
+        Worst-case lE error [m] from half a count on each input.
+    jacobian
+        d(unknowns) / d(given) of the mode, (nx, n_given).
+    """
+
+    dlE_dlB0: float
+    dlE_dlA: float
+    sigma_lE: float
+    max_error_lE: float
+    jacobian: np.ndarray
+
+
+def sensitivity(solver: ActuatorSolver, lB0: float, lA: float | None = None,
+                pose: Pose | None = None, sensor_count: float = SENSOR_COUNT,
+                winch_count: float = WINCH_COUNT) -> Sensitivity:
+    """D lE / d lB0 and d lE / d lA at an equilibrium, by AD through the rootfinder.
+
+    Parameters
+    ----------
+    lB0
+        Winch length [m].
+    lA
+        Sensor reading [m]; None for prediction mode (lB0 only).
+    sensor_count, winch_count
+        Input resolutions [m/count] for the implied lE uncertainty.
+    """
+    mode = "predict" if lA is None else "estimate"
+    res = solver.predict(lB0, pose=pose) if lA is None else solver.estimate(lB0, lA, pose=pose)
+    m = MODES[mode]
+    x_sol = np.r_[res.C, res.lE, res.tension_B, res.tension_D] if mode == "estimate" else \
+        np.r_[res.C, res.lE, res.tension_B, res.tension_D, res.lA]
+    jac = _jacobian_function(solver, mode)
+    p = np.r_[solver._pose(pose).as_vector(), [] if lA is None else [lA], lB0]
+    J = np.asarray(jac(x_sol, p)).reshape(len(m.unknowns), -1)[:, 12:]
+    i_lE = m.unknowns.index(3)
+    if mode == "predict":
+        d_B, d_A = float(J[i_lE, 0]), float("nan")
+        var = (d_B * winch_count) ** 2 / 12
+        worst = abs(d_B) * winch_count / 2
+    else:
+        d_A, d_B = float(J[i_lE, 0]), float(J[i_lE, 1])
+        var = ((d_A * sensor_count) ** 2 + (d_B * winch_count) ** 2) / 12
+        worst = (abs(d_A) * sensor_count + abs(d_B) * winch_count) / 2
+    return Sensitivity(d_B, d_A, float(np.sqrt(var)), float(worst), J)
+
+
+def _jacobian_function(solver: ActuatorSolver, mode: str) -> ca.Function:
+    cache = solver.__dict__.setdefault("_jacobians", {})
+    if mode not in cache:
+        rf = solver.model.rootfinder(mode, "newton")
+        x0 = ca.MX.sym("x0", rf.size1_in(0))
+        p = ca.MX.sym("p", rf.size1_in(1))
+        x = rf(x0, p)
+        cache[mode] = ca.Function(f"jac_{mode}", [x0, p], [ca.jacobian(x, p)])
+    return cache[mode]

@@ -1,0 +1,93 @@
+"""``cdpr show``, ``ik``, ``export`` and ``examples``: a model's summary, its inverse kinematics, files."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+import numpy as np
+
+from cdpr.cli.common import add_pose_argument, command, pose_from_args
+from cdpr.io.examples import example_names, load_example, load_model
+from cdpr.io.model_file import save
+from cdpr.kinematics import robot_kinematics
+
+__all__: list[str] = []
+
+
+def _show_arguments(p: argparse.ArgumentParser) -> None:
+    add_pose_argument(p)
+
+
+@command("show", "readable summary of a model: cables, lengths at the pose, redundancy")
+def run_show(args: argparse.Namespace) -> dict[str, Any]:
+    """Summary of a robot at its nominal pose (or ``--pose``)."""
+    robot = load_model(args.model)
+    pose = pose_from_args(robot, args)
+    kin = robot_kinematics(robot, pose)
+    return {
+        "name": robot.name,
+        "description": robot.description,
+        "source": robot.source,
+        "m": robot.m,
+        "n": robot.n,
+        "redundancy": robot.redundancy,
+        "pose": {"position_m": pose.position, "euler_rad": pose.euler},
+        "cables": [
+            {"name": n, "length_m": float(L), "anchor_m": c.anchor,
+             "tension_bounds_N": [c.tension_min, c.tension_max]}
+            for n, L, c in zip(kin.names, kin.lengths, robot.cables, strict=True)
+        ],
+        "actuators": [
+            {"name": a.name, "B_m": a.B, "A_F_m": pose.to_frame(a.A), "E_F_m": pose.to_frame(a.E),
+             "distance_BA_m": float(np.linalg.norm(a.B - pose.to_frame(a.A))),
+             "lD0_m": a.lD0, "kA_N_per_m": a.kA, "mass_EE2_kg": a.mass_EE2,
+             "mass_C_kg": a.mass_C, "rod_length_m": a.rod_length}
+            for a in robot.actuators
+        ],
+    }
+
+
+run_show.arguments = _show_arguments  # type: ignore[attr-defined]
+
+
+def _ik_arguments(p: argparse.ArgumentParser) -> None:
+    add_pose_argument(p, required=True)
+
+
+@command("ik", "inverse kinematics: cable lengths and unit vectors at a pose")
+def run_ik(args: argparse.Namespace) -> dict[str, Any]:
+    """Cable lengths [m] and unit vectors at ``--pose``."""
+    robot = load_model(args.model)
+    pose = pose_from_args(robot, args)
+    kin = robot_kinematics(robot, pose)
+    return {
+        "pose": {"position_m": pose.position, "euler_rad": pose.euler},
+        "cables": [
+            {"name": n, "length_m": float(L), "unit_vector": u}
+            for n, L, u in zip(kin.names, kin.lengths, kin.unit_vectors, strict=True)
+        ],
+        "actuators": [
+            {"name": a.name, "distance_BA_m": float(np.linalg.norm(a.B - pose.to_frame(a.A)))}
+            for a in robot.actuators
+        ],
+    }
+
+
+run_ik.arguments = _ik_arguments  # type: ignore[attr-defined]
+
+
+@command("export", "write a built-in example to a model file")
+def run_export(args: argparse.Namespace) -> dict[str, Any]:
+    """Write the example MODEL to PATH."""
+    path = save(load_example(args.model), args.path)
+    return {"example": args.model, "path": path}
+
+
+run_export.arguments = lambda p: p.add_argument("path", help="model file to write (.toml)")  # type: ignore[attr-defined]
+
+
+@command("examples", "list the built-in examples")
+def run_examples(args: argparse.Namespace) -> dict[str, Any]:
+    """Names and descriptions of the built-in examples."""
+    return {n: load_example(n).description for n in example_names()}

@@ -1,0 +1,123 @@
+"""``cdpr solve``, ``cdpr sweep`` and ``cdpr demo``: the compliant actuator from the command line."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cdpr.actuator.plots import plot_sweep
+from cdpr.actuator.results import EquilibriumResult
+from cdpr.actuator.solver import ActuatorSolver
+from cdpr.cli.common import add_actuator_argument, add_pose_argument, command, pose_from_args
+from cdpr.errors import InvalidInputError
+from cdpr.io.examples import load_model
+
+
+def summary(res: EquilibriumResult) -> dict[str, Any]:
+    """The JSON/text summary of one equilibrium (SI units in the key names)."""
+    return {
+        "mode": res.mode, "method": res.method, "valid": bool(res.valid),
+        "failed_checks": res.reasons(),
+        "lB0_m": float(res.lB0), "lE_m": float(res.lE), "lA_m": float(res.lA),
+        "lB_stretched_m": float(res.lB), "lD_stretched_m": float(res.lD),
+        "C_m": res.C, "D_m": res.D,
+        "tension_A_N": float(res.tension_A), "tension_B_N": float(res.tension_B),
+        "tension_D_N": float(res.tension_D),
+        "residual": float(res.residual), "rod_residual_N": float(res.rod_residual),
+        "misfit": float(res.misfit), "iterations": int(res.iterations), "time_s": res.time_s,
+    }
+
+
+def _solve_arguments(p: argparse.ArgumentParser) -> None:
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--lB0", type=float, help="winch cable unstretched length [m] (prediction)")
+    g.add_argument("--lE", type=float, help="desired EE2 position along the rod [m] (inverse)")
+    p.add_argument("--lA", type=float, help="sensor reading [m] (estimation, with --lB0)")
+    p.add_argument("--method", default="newton",
+                   help="newton (default), fast_newton, kinsol, ipopt; paper, fixed-point with --lA")
+    add_actuator_argument(p)
+    add_pose_argument(p)
+
+
+@command("solve", "equilibrium of the compliant actuator from lB0 (+ lA) or, inverse, from lE")
+def run_solve(args: argparse.Namespace) -> dict[str, Any]:
+    """One equilibrium: prediction, estimation or inverse."""
+    robot = load_model(args.model)
+    solver = ActuatorSolver(robot, args.actuator)
+    pose = pose_from_args(robot, args)
+    if args.lE is not None:
+        if args.lA is not None:
+            raise InvalidInputError("--lA", args.lA, "no --lA with --lE (inverse mode)")
+        res = solver.inverse(args.lE, pose=pose, method=args.method)
+    elif args.lA is not None:
+        res = solver.estimate(args.lB0, args.lA, pose=pose, method=args.method)
+    else:
+        res = solver.predict(args.lB0, pose=pose, method=args.method)
+    return summary(res)
+
+
+run_solve.arguments = _solve_arguments  # type: ignore[attr-defined]
+
+
+def _sweep_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--lB0-from", type=float, required=True, help="first winch length [m]")
+    p.add_argument("--lB0-to", type=float, required=True, help="last winch length [m]")
+    p.add_argument("--samples", type=int, default=400, help="number of samples (default 400)")
+    p.add_argument("--method", default="newton", help="rootfinder plugin (default newton)")
+    p.add_argument("--out", default="cdpr-sweep", help="output folder (CSV, NPZ, PNG)")
+    add_actuator_argument(p)
+    add_pose_argument(p)
+
+
+@command("sweep", "lE, lA, tB, tD over a winch ramp: CSV + Figures 12-15 analogues")
+def run_sweep(args: argparse.Namespace) -> dict[str, Any]:
+    """A warm-started prediction trajectory over an lB0 ramp, written to files."""
+    if args.samples < 2:
+        raise InvalidInputError("--samples", args.samples, "an integer >= 2")
+    robot = load_model(args.model)
+    solver = ActuatorSolver(robot, args.actuator)
+    grid = np.linspace(args.lB0_from, args.lB0_to, args.samples)
+    res = solver.trajectory(grid, poses=pose_from_args(robot, args), method=args.method)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    files = {"csv": res.save_csv(out / "sweep.csv"), "npz": res.save_npz(out / "sweep.npz"),
+             "figure": out / "sweep.png"}
+    plot_sweep(res, files["figure"], title=f"{robot.name}: winch sweep")
+    valid = res.valid
+    return {
+        "samples": res.n_samples, "valid_samples": int(valid.sum()),
+        "failed_checks": res.reasons(),
+        "lE_range_valid_m": [float(np.min(res.lE[valid])), float(np.max(res.lE[valid]))]
+        if valid.any() else None,
+        "max_residual": float(np.max(res.residual)), "time_per_sample_s": res.time_s / res.n_samples,
+        "files": files,
+    }
+
+
+run_sweep.arguments = _sweep_arguments  # type: ignore[attr-defined]
+
+
+def _demo_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", default="cdpr-demo", help="output folder (CSV, PNG, summary.md)")
+    p.add_argument("--samples", type=int, default=400, help="ramp samples (default 400)")
+
+
+@command("demo", "the paper's simulated experiment on the built-in prototype (Figs. 12-15, Tables 4-6)")
+def run_demo(args: argparse.Namespace) -> dict[str, Any]:
+    """Run :func:`cdpr.paper.experiment.paper_experiment` on MODEL (default sensors2018) and write files."""
+    from cdpr.paper.experiment import paper_experiment
+
+    if args.samples < 2:
+        raise InvalidInputError("--samples", args.samples, "an integer >= 2")
+    res = paper_experiment(load_model(args.model), samples=args.samples, out=args.out)
+    out = Path(args.out)
+    return {"summary_table": res.table,
+            "files": {"summary": out / "summary.md", "figure": out / "figures_12_15.png",
+                      "simulation_csv": out / "simulation.csv",
+                      "paper_scheme_csv": out / "paper_scheme.csv"}}
+
+
+run_demo.arguments = _demo_arguments  # type: ignore[attr-defined]

@@ -1,0 +1,48 @@
+"""``cdpr tensions``: the whole robot's equilibrium (actuators + tension distribution) at a pose.
+
+Registered with :func:`cdpr.cli.main.command`; :func:`cdpr.cli.main._load_command_modules` imports this
+module when the parser is built.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from cdpr.cli.common import add_pose_argument, command, pose_from_args
+from cdpr.io.examples import load_model
+from cdpr.statics.equilibrium import solve_robot
+from cdpr.tensions.qp import OBJECTIVES
+
+
+def _tensions_arguments(p: argparse.ArgumentParser) -> None:
+    add_pose_argument(p)
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--lE", type=float, help="EE2's position along the rod [m] (inverse mode)")
+    g.add_argument("--lB0", type=float, help="winch cable unstretched length [m] (prediction)")
+    p.add_argument("--solver", default="osqp",
+                   help="QP solver, one of qpsolvers.available_solvers (default osqp)")
+    p.add_argument("--objective", default="min-norm", choices=OBJECTIVES,
+                   help="tension distribution objective (default min-norm)")
+    p.add_argument("--method", default="newton",
+                   help="rootfinder of the actuator's equilibrium (default newton)")
+
+
+@command("tensions", "whole robot's equilibrium: compliant actuators + every cable's tension")
+def run_tensions(args: argparse.Namespace) -> dict[str, Any]:
+    """Every cable's name, length, tension and bounds, feasibility, margin and EE2's state.
+
+    Raises
+    ------
+    InvalidInputError, UnknownMethodError, UnreachableError
+        As :func:`cdpr.statics.equilibrium.solve_robot` (reported by :func:`cdpr.cli.main`).
+
+    """
+    robot = load_model(args.model)
+    pose = pose_from_args(robot, args)
+    eq = solve_robot(robot, pose, lE=args.lE, lB0=args.lB0, solver=args.solver,
+                     objective=args.objective, method=args.method)
+    return {"model": robot.name, **eq.as_dict()}
+
+
+run_tensions.arguments = _tensions_arguments  # type: ignore[attr-defined]

@@ -1,0 +1,102 @@
+r"""``cdpr workspace``: tension-feasibility maps of a slice from the command line.
+
+Example::
+
+    cdpr workspace eight_cable --slice z=0.6 --step 0.01 --lE 0.2 --out ws
+    cdpr workspace eight_cable --slice z=0.6 --lE-range 0.15 0.25 --samples 6 \\
+        --executor dask://127.0.0.1:8786
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+from typing import Any
+
+from cdpr.cli.common import command
+from cdpr.errors import InvalidInputError
+from cdpr.io.examples import load_model
+from cdpr.workspace.grid import PoseGrid
+from cdpr.workspace.map import compute_map
+from cdpr.workspace.plots import plot_map
+
+
+def _parse_slice(text: str) -> tuple[str, float]:
+    axis, sep, value = text.partition("=")
+    try:
+        v = float(value)
+    except ValueError:
+        v = float("nan")
+    if not sep or axis.strip() not in ("x", "y", "z") or v != v:
+        raise InvalidInputError("--slice", text, "AXIS=VALUE with AXIS in x, y, z, e.g. z=0.6 [m]")
+    return axis.strip(), v
+
+
+def _executor(spec: str | None) -> tuple[Any, Any]:
+    """(executor, closer) from ``dask://HOST:PORT``, ``processes[:N]``, ``threads[:N]``."""
+    if spec is None:
+        return None, None
+    if spec.startswith("dask://"):
+        try:
+            from distributed import Client
+        except ImportError as err:
+            raise InvalidInputError("--executor", spec, "an installed dask.distributed"
+                                    ' (pip install "dask[distributed]")') from err
+        client = Client(spec[len("dask://"):])
+        return client, client.close
+    from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
+
+    name, _, count = spec.partition(":")
+    workers = int(count) if count.isdigit() else (os.cpu_count() or 1)
+    if name == "processes":
+        ex = ProcessPoolExecutor(workers)
+    elif name == "threads":
+        ex = ThreadPoolExecutor(workers)
+    else:
+        raise InvalidInputError("--executor", spec, "dask://HOST:PORT, processes[:N] or threads[:N]")
+    return ex, ex.shutdown
+
+
+def _arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--slice", required=True, help="fixed coordinate AXIS=VALUE [m], e.g. z=0.6:"
+                   " the other two run over the frame's bounding box at the model's orientation")
+    p.add_argument("--step", type=float, default=0.01, help="grid step [m] (default 0.01)")
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--lE", type=float, help="target position of EE2 along the rod [m]")
+    group.add_argument("--lE-range", nargs=2, type=float, metavar=("LOW", "HIGH"),
+                       help="range of lE [m], sampled at --samples values")
+    p.add_argument("--samples", type=int, default=8, help="lE samples of --lE-range (default 8)")
+    p.add_argument("--chunk", type=int, default=8192, help="poses per chunk (default 8192)")
+    p.add_argument("--executor", default=None,
+                   help="dask://HOST:PORT (a dask.distributed scheduler), processes[:N] or"
+                   " threads[:N] (default: serial)")
+    p.add_argument("--out", default="cdpr-workspace", help="output folder (PNG + NPZ)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+@command("workspace", "tension-feasibility map of a slice: figure (PNG) and data (NPZ)")
+def run_workspace(args: argparse.Namespace) -> dict[str, Any]:
+    """Compute, plot and save the map of one slice."""
+    robot = load_model(args.model)
+    axis, value = _parse_slice(args.slice)
+    if robot.actuators and args.lE is None and args.lE_range is None:
+        raise InvalidInputError("--lE", None, "--lE V or --lE-range A B for a robot with a"
+                                " compliant actuator")
+    grid = PoseGrid.slice(robot, axis, value, args.step)
+    executor, close = _executor(args.executor)
+    try:
+        wmap = compute_map(robot, grid, lE=args.lE, lE_range=args.lE_range, samples=args.samples,
+                           chunk=args.chunk, executor=executor,
+                           progress=False if args.no_progress else None)
+    finally:
+        if close is not None:
+            close()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    files = {"npz": wmap.save(out / "workspace.npz"), "figure": out / "workspace.png"}
+    plot_map(wmap, files["figure"])
+    return {**wmap.summary(), "slice": {axis: value}, "step_m": args.step, "files": files}
+
+
+run_workspace.arguments = _arguments  # type: ignore[attr-defined]

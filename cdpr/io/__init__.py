@@ -1,0 +1,29 @@
+"""Model files and the built-in examples: read, write, validate, load by name."""
+
+from __future__ import annotations
+
+from cdpr.io.examples import (
+    example_names,
+    load_example,
+    load_model,
+)
+from cdpr.io.model_file import (
+    dumps,
+    load,
+    loads,
+    robot_from_dict,
+    robot_to_dict,
+    save,
+)
+
+__all__ = [
+    "dumps",
+    "example_names",
+    "load",
+    "load_example",
+    "load_model",
+    "loads",
+    "robot_from_dict",
+    "robot_to_dict",
+    "save",
+]

@@ -1,0 +1,66 @@
+"""Built-in robot models, shipped as model files and loadable by name.
+
+- ``sensors2018``: the paper's prototype compliant actuator, EE1 fixed (MODEL.md's consistent data).
+- ``eight_cable``: an illustrative 8-cable robot around it (r = 2), not from the paper.
+- ``cogiro``: CoGiRo (LIRMM/Tecnalia), 8 cables, CASPR's "original" geometry.
+- further published geometries, each with its source in the file.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from cdpr.errors import InvalidInputError
+from cdpr.io.model_file import load, loads
+from cdpr.robot import Robot
+
+__all__ = ["example_names", "load_example", "load_model"]
+
+
+def example_names() -> list[str]:
+    """Names of the built-in examples."""
+    return sorted(
+        p.name[: -len(".toml")]
+        for p in resources.files("cdpr.io").joinpath("data").iterdir()
+        if p.name.endswith(".toml")
+    )
+
+
+def load_example(name: str) -> Robot:
+    """Load a built-in example by name.
+
+    Raises
+    ------
+    InvalidInputError
+        If there is no example of that name.
+
+    """
+    names = example_names()
+    if name not in names:
+        raise InvalidInputError("name", name, f"one of the built-in examples {names}")
+    return loads(resources.files("cdpr.io").joinpath("data", f"{name}.toml").read_text(encoding="utf-8"))
+
+
+def load_model(model: str | Path | Robot) -> Robot:
+    """Return a robot from an example name, a model file path, or a :class:`Robot` (as is).
+
+    Raises
+    ------
+    InvalidInputError
+        If ``model`` is neither an example name nor an existing file.
+    ModelFileError
+        If the file is not a valid model.
+
+    """
+    if isinstance(model, Robot):
+        return model
+    text = str(model)
+    if text in example_names():
+        return load_example(text)
+    path = Path(text)
+    if path.is_file():
+        return load(path)
+    raise InvalidInputError(
+        "model", text, f"a model file path or a built-in example name {example_names()}"
+    )

@@ -1,0 +1,33 @@
+"""An independent multibody check of the compliant actuator in MuJoCo (optional extra)."""
+
+from __future__ import annotations
+
+from cdpr.mujoco.check import (
+    ramp,
+    settle,
+    sweep,
+)
+from cdpr.mujoco.model import (
+    DEFAULT_TOLERANCE,
+    MujocoActuatorModel,
+    MujocoNotInstalledError,
+    mujoco_version,
+)
+from cdpr.mujoco.results import (
+    MujocoEquilibrium,
+    RampResult,
+    to_equilibrium_result,
+)
+
+__all__ = [
+    "DEFAULT_TOLERANCE",
+    "MujocoActuatorModel",
+    "MujocoEquilibrium",
+    "MujocoNotInstalledError",
+    "RampResult",
+    "mujoco_version",
+    "ramp",
+    "settle",
+    "sweep",
+    "to_equilibrium_result",
+]

@@ -1,0 +1,549 @@
+r"""Optimal winch plans with ``casadi.Opti`` on the one symbolic model of the compliant actuator.
+
+Decision variables at N samples: the winch length ``lB0_k`` and the prediction unknowns
+``x_k = [C(3), lE, tB, tD, lA]`` of the model (:mod:`cdpr.actuator.model`). The equilibrium is a
+constraint at every sample, the model's own ``mode_residual("predict")`` mapped over the samples
+(the physics is not rewritten here), with EE1's pose per sample as a parameter:
+
+.. math::
+
+    r(x_k, [\text{pose}_k, l_{B0,k}]) = 0, \qquad
+    t_{min} \le t_{B,k} \le t_{B,max}, \quad t_{D,k} \ge t_{min}, \quad
+    0 \le l_{A,k} - l_{A0} \le 0.12, \quad 0 \le l_{E,k} \le l_{rod},
+
+    |l_{B0,k+1} - l_{B0,k}| \le v_{max} \Delta t, \qquad
+    |l_{B0,k+2} - 2 l_{B0,k+1} + l_{B0,k}| \le a_{max} \Delta t^2.
+
+Objectives (:data:`OBJECTIVES`): ``"track"`` (least squares to a desired lE profile),
+``"min-time"`` (between two lE values, free final time with N fixed samples) and ``"smooth"``
+(between two lE values in a given time, minimum winch acceleration or jerk). IPOPT starts from the
+inverse path of :func:`cdpr.planning.path.plan_path`; its answer is then *polished*: every sample is
+re-solved by the prediction rootfinder at the planned lB0, so the returned equilibria satisfy the
+model to the solver's tolerance, and every constraint is re-checked on those arrays.
+
+The problem is built once per (objective, N, options) and cached on the solver; profiles, poses,
+limits and durations are parameters.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from typing import TYPE_CHECKING, Any
+
+import casadi as ca
+import numpy as np
+
+from cdpr.errors import InvalidInputError, UnreachableError
+from cdpr.planning.path import PathPlan, _pose_rows, plan_path
+from cdpr.planning.profiles import LEProfile
+from cdpr.planning.results import WinchLimits, WinchPlan
+from cdpr.robot import Robot
+
+if TYPE_CHECKING:
+    from cdpr.actuator.results import EquilibriumResult
+    from cdpr.actuator.solver import ActuatorSolver
+
+__all__ = [
+    "CONSTRAINT_TOL",
+    "IPOPT_OK",
+    "IPOPT_OPTIONS",
+    "OBJECTIVES",
+    "OptimalPlanner",
+    "naive_duration",
+    "plan_optimal",
+    "robot_feasibility",
+]
+
+OBJECTIVES = ("track", "min-time", "smooth")
+
+#: IPOPT options, set explicitly (print level, tolerances, iteration cap).
+IPOPT_OPTIONS: dict[str, Any] = {
+    "print_level": 0, "sb": "yes", "tol": 1e-10, "constr_viol_tol": 1e-12,
+    "acceptable_tol": 1e-8, "acceptable_constr_viol_tol": 1e-9, "max_iter": 1000,
+}
+#: Largest accepted constraint violation of a returned plan, in each constraint's unit
+#: [m, m/s, m/s^2, N]; the equilibrium residual must meet the solver's ``tol``.
+CONSTRAINT_TOL = 1e-7
+#: Weight of the acceleration regulariser of "track" and "min-time" (normalised by a_max).
+_REG = 1e-6
+#: IPOPT statuses accepted when the polished plan passes every check: at a flat optimum (the
+#: jerk objective) IPOPT may stop on a step below machine precision at a converged iterate.
+IPOPT_OK = ("Solve_Succeeded", "Solved_To_Acceptable_Level", "Search_Direction_Becomes_Too_Small")
+
+
+# ----------------------------------------------------------------------------------------------
+# The Opti problem, built once
+
+
+class OptimalPlanner:
+    """One ``casadi.Opti`` problem for an objective and a number of samples (build once).
+
+    Parameters
+    ----------
+    solver
+        The actuator's solver; its model's ``mode_residual("predict")`` is the constraint.
+    objective
+        One of :data:`OBJECTIVES`.
+    samples
+        Number of samples N (>= 4).
+    smooth
+        ``"acceleration"`` or ``"jerk"``: what ``"smooth"`` minimises.
+    rest
+        Start and end with the winch at rest (first and last speed zero).
+
+    Raises
+    ------
+    InvalidInputError
+        Unknown objective or smooth order, ``samples < 4``.
+    """
+
+    def __init__(self, solver: ActuatorSolver, objective: str, samples: int, *,
+                 smooth: str = "acceleration", rest: bool = False,
+                 robot: Robot | None = None) -> None:
+        if objective not in OBJECTIVES:
+            raise InvalidInputError("objective", objective, f"one of {OBJECTIVES}")
+        if smooth not in ("acceleration", "jerk"):
+            raise InvalidInputError("smooth", smooth, "'acceleration' or 'jerk'")
+        if not isinstance(samples, (int, np.integer)) or samples < 4:
+            raise InvalidInputError("samples", samples, "an integer >= 4")
+        t0 = time.perf_counter()
+        self.solver, self.objective, self.n = solver, objective, int(samples)
+        self.smooth, self.rest = smooth, bool(rest)
+        a, n = solver.actuator, self.n
+        opti = ca.Opti()
+        self.opti = opti
+        self.lB0 = opti.variable(1, n)
+        self.X = opti.variable(7, n)
+        self.poses = opti.parameter(12, n)
+        self.lE_ref = opti.parameter(1, n)
+        self.lE_ends = opti.parameter(2)
+        self.limits = opti.parameter(5)  # v_max, a_max, tension_min, tension_max, T (fixed)
+        v_max, a_max, t_min, t_max = (self.limits[i] for i in range(4))
+        if objective == "min-time":
+            self.T = opti.variable()
+            opti.subject_to(self.T >= 1e-3)
+        else:
+            self.T = self.limits[4]
+        dt = self.T / (n - 1)
+        F = solver.model.mode_residual("predict").map(n)
+        opti.subject_to(F(self.X, ca.vertcat(self.poses, self.lB0)) == 0)  # the model, per sample
+        lE, tB, tD, lA = self.X[3, :], self.X[4, :], self.X[5, :], self.X[6, :]
+        lo, hi = a.lA_range
+        opti.subject_to(opti.bounded(t_min, tB, t_max))
+        opti.subject_to(tD >= t_min)
+        opti.subject_to(opti.bounded(lo, lA, hi))
+        opti.subject_to(opti.bounded(0.0, lE, a.rod_length))
+        opti.subject_to(self.lB0 > 0)
+        d1 = self.lB0[1:] - self.lB0[:-1]
+        d2 = d1[1:] - d1[:-1]
+        d3 = d2[1:] - d2[:-1]
+        opti.subject_to(opti.bounded(-v_max * dt, d1, v_max * dt))
+        opti.subject_to(opti.bounded(-a_max * dt**2, d2, a_max * dt**2))
+        if self.rest:
+            opti.subject_to(d1[0] == 0)
+            opti.subject_to(d1[-1] == 0)
+        self.robot = robot
+        if robot is not None:  # keep the whole robot tension-feasible at every sample
+            from cdpr.statics.wrench import balance_function
+
+            nc = len(robot.cables)
+            self.Tc = opti.variable(nc, n)
+            self.tc_bounds = opti.parameter(nc, 2)
+            balance = balance_function(robot).map(n)
+            opti.subject_to(balance(self.X, self.poses, self.Tc) == 0)  # eqs. 2-5, 33-36
+            opti.subject_to(opti.bounded(ca.repmat(self.tc_bounds[:, 0], 1, n), self.Tc,
+                                         ca.repmat(self.tc_bounds[:, 1], 1, n)))
+        acc = ca.sumsqr(d2 / (a_max * dt**2)) / (n - 2)
+        if objective == "track":
+            f = ca.sumsqr((lE - self.lE_ref) / 1e-3) / n + _REG * acc
+        else:
+            opti.subject_to(lE[0] == self.lE_ends[0])
+            opti.subject_to(lE[-1] == self.lE_ends[1])
+            if objective == "min-time":
+                f = self.T + _REG * acc
+            elif smooth == "acceleration":
+                f = acc
+            else:
+                f = ca.sumsqr(d3 / (a_max * dt**3)) / (n - 3)
+        if robot is not None:  # a tiny pull to mid-range makes the tensions unique
+            mid = ca.repmat(0.5 * (self.tc_bounds[:, 0] + self.tc_bounds[:, 1]), 1, n)
+            span = ca.repmat(self.tc_bounds[:, 1] - self.tc_bounds[:, 0] + 1.0, 1, n)
+            f += _REG * ca.sumsqr((self.Tc - mid) / span) / n
+        opti.minimize(f)
+        opti.solver("ipopt", {"print_time": False, "expand": True, "error_on_fail": False},
+                    dict(IPOPT_OPTIONS))
+        # one Function (parameters and initial guesses in, plan out): builds IPOPT here, once
+        ins = [self.poses, self.lE_ref, self.lE_ends, self.limits, self.lB0, self.X]
+        names = ["poses", "lE_ref", "lE_ends", "limits", "lB0_0", "X_0"]
+        outs, out_names = [self.lB0, self.X, self.T], ["lB0", "X", "T"]
+        if objective == "min-time":
+            ins.append(self.T)
+            names.append("T_0")
+        if robot is not None:
+            ins += [self.tc_bounds, self.Tc]
+            names += ["tension_bounds", "Tc_0"]
+            outs.append(self.Tc)
+            out_names.append("Tc")
+        self.function = opti.to_function("winch_plan_" + objective.replace("-", "_"), ins,
+                                         outs, names, out_names)
+        self.build_time_s = time.perf_counter() - t0
+
+    def solve(self, poses: np.ndarray, lB0: np.ndarray, X: np.ndarray, *, limits: WinchLimits,
+              lE_ref: np.ndarray | None = None, lE_ends: tuple[float, float] | None = None,
+              duration: float, tension_bounds: np.ndarray | None = None,
+              Tc: np.ndarray | None = None
+              ) -> tuple[np.ndarray, np.ndarray, float, dict[str, Any]]:
+        """Run IPOPT from an initial guess.
+
+        Parameters
+        ----------
+        poses
+            (N, 12) EE1 poses.
+        lB0, X
+            Initial winch lengths (N,) [m] and prediction unknowns (N, 7).
+        limits
+            The limits.
+        lE_ref
+            Reference lE (N,) [m] for "track".
+        lE_ends
+            End positions [m] for "min-time" and "smooth".
+        duration
+            Duration [s] (fixed, or the initial guess for "min-time").
+        tension_bounds, Tc
+            With a robot: (n_cables, 2) bounds [N] of the ordinary cables and their initial
+            tensions (N, n_cables) [N].
+
+        Returns
+        -------
+        lB0, X, T, stats
+            Numpy arrays (N,), (N, 7), the duration [s] and IPOPT's statistics (with a robot,
+            ``stats["cable_tensions"]`` holds the planned (N, n_cables) tensions [N]).
+        """
+        n = self.n
+        args = [poses.T, np.zeros(n) if lE_ref is None else lE_ref,
+                (0.0, 0.0) if lE_ends is None else lE_ends,
+                [limits.v_max, limits.a_max, limits.tension_min, limits.winch_max(self.solver),
+                 duration], lB0, X.T]
+        if self.objective == "min-time":
+            args.append(duration)
+        if self.robot is not None:
+            args += [tension_bounds, Tc.T]
+        out = self.function(*args)
+        stats = dict(self.function.stats())
+        if self.robot is not None:
+            stats["cable_tensions"] = np.asarray(out[3]).T
+        return (np.asarray(out[0]).ravel(), np.asarray(out[1]).T, float(out[2]), stats)
+
+
+def optimal_planner(solver: ActuatorSolver, objective: str, samples: int, *,
+                    smooth: str = "acceleration", rest: bool = False,
+                    robot: Robot | None = None) -> OptimalPlanner:
+    """The cached :class:`OptimalPlanner` of a solver (built on first use)."""
+    from cdpr.io.model_file import dumps
+
+    cache = solver.__dict__.setdefault("_optimal_planners", {})
+    key = (objective, int(samples), smooth, bool(rest), None if robot is None else dumps(robot))
+    if key not in cache:
+        cache[key] = OptimalPlanner(solver, objective, samples, smooth=smooth, rest=rest,
+                                    robot=robot)
+    return cache[key]
+
+
+# ----------------------------------------------------------------------------------------------
+# Entry point
+
+
+def naive_duration(path: PathPlan, v_max: float) -> float:
+    """Duration [s] of the constant-EE2-speed plan along ``path`` slowed to ``|dlB0/dt| <= v_max``.
+
+    The naive plan keeps lE(t) a straight ramp; its winch speed is largest where lB0(lE) is
+    steepest, which sets the duration.
+    """
+    s = np.linspace(0.0, 1.0, path.t.size)
+    return float(np.max(np.abs(np.diff(path.lB0)) / np.diff(s)) / v_max)
+
+
+def plan_optimal(solver: ActuatorSolver, objective: str = "track", *,
+                 profile: LEProfile | None = None, lE_from: float | None = None,
+                 lE_to: float | None = None, duration: float | None = None,
+                 samples: int = 100, limits: WinchLimits | None = None, poses: Any = None,
+                 smooth: str = "acceleration", rest: bool | None = None,
+                 robot: Robot | str | None = None, keep_feasible: bool = False,
+                 margin: float = 0.0, strict: bool = True) -> WinchPlan:
+    """Optimal winch plan lB0(t) on the model's equilibrium (IPOPT through ``casadi.Opti``).
+
+    Parameters
+    ----------
+    solver
+        The actuator's solver.
+    objective
+        ``"track"`` (``profile``: least squares to its lE, resampled to ``samples``),
+        ``"min-time"`` (``lE_from`` -> ``lE_to`` as fast as the limits allow; ``duration`` is only
+        the initial guess, default :func:`naive_duration`), or ``"smooth"`` (``lE_from`` ->
+        ``lE_to`` in ``duration`` [s], minimum winch acceleration or jerk).
+    profile
+        Desired EE2 motion for "track" (e.g. :func:`cdpr.planning.path.ramp`).
+    lE_from, lE_to
+        End positions of EE2 along the rod [m] ("min-time", "smooth").
+    duration
+        Duration [s] ("smooth"; initial guess for "min-time").
+    samples
+        Number of samples N (the problem is built once per N and cached).
+    limits
+        :class:`WinchLimits` (default ``WinchLimits()``).
+    poses
+        EE1's pose per sample (Pose objects or an (N, 12) array), default: the model's.
+    smooth
+        ``"acceleration"`` or ``"jerk"`` for "smooth".
+    rest
+        Winch at rest at both ends (default: True for "smooth" and "min-time", which then
+        accelerate within a_max from and to standstill; False for "track").
+    robot
+        A whole robot (e.g. ``"eight_cable"``) whose tension feasibility is checked at every
+        sample with the planned actuator state (:func:`robot_feasibility`); infeasible samples
+        are flagged (``robot_feasible``), unless ``keep_feasible``.
+    keep_feasible
+        With ``robot``: constrain the plan so the whole robot stays tension-feasible at every
+        sample: the ordinary cables' tensions become decision variables, bounded to
+        ``[tension_min + margin, tension_max - margin]``, and EE1's wrench balance with the
+        actuator's planned state (:func:`cdpr.statics.wrench.balance_function`) is a constraint.
+    margin
+        Clearance [N] kept from every ordinary cable's bounds with ``keep_feasible``.
+    strict
+        Raise when a target of the reference ("track") or of the straight lE ramp between the
+        ends cannot be reached; with False a "track" reference may be partly unreachable (its
+        unreachable samples start from the nearest reachable one and are approached in least
+        squares).
+
+    Returns
+    -------
+    WinchPlan
+
+    Raises
+    ------
+    InvalidInputError
+        Missing or bad arguments for the objective.
+    UnreachableError
+        An end position (or, for "track", every target) cannot be reached: from
+        :func:`cdpr.planning.path.plan_path`, naming the limit.
+    """
+    limits = WinchLimits() if limits is None else limits
+    if objective not in OBJECTIVES:
+        raise InvalidInputError("objective", objective, f"one of {OBJECTIVES}")
+    rest = (objective in ("smooth", "min-time")) if rest is None else bool(rest)
+    if objective == "track":
+        if profile is None:
+            raise InvalidInputError("profile", None, "an LEProfile to track")
+        t = np.linspace(profile.t[0], profile.t[-1], samples)
+        ref = np.interp(t, profile.t, profile.lE)
+        T = profile.duration
+    else:
+        if lE_from is None or lE_to is None:
+            raise InvalidInputError("lE_from", lE_from, f"lE_from and lE_to [m] for {objective}")
+        if objective == "smooth" and duration is None:
+            raise InvalidInputError("duration", None, "a duration [s] for 'smooth'")
+        ref = np.linspace(lE_from, lE_to, samples)
+        T = duration if duration is not None else 1.0
+        t = np.linspace(0.0, T, samples)
+    P = _pose_rows(solver, poses, samples)
+    init = _initial_path(solver, t, ref, P, strict=strict or objective != "track")
+    if objective == "min-time" and duration is None:
+        T = max(naive_duration(init, limits.v_max), 1e-2)
+    from cdpr.io.examples import load_model
+
+    robot = None if robot is None else load_model(robot)
+    if keep_feasible and robot is None:
+        raise InvalidInputError("keep_feasible", keep_feasible, "a robot= to keep feasible")
+    constrained = robot if keep_feasible else None
+    planner_cache = solver.__dict__.get("_optimal_planners", {})
+    n_before = len(planner_cache)
+    planner = optimal_planner(solver, objective, samples, smooth=smooth, rest=rest,
+                              robot=constrained)
+    fresh = len(solver.__dict__["_optimal_planners"]) > n_before
+    X0 = np.column_stack([init.result.C, init.result.lE, init.result.tension_B,
+                          init.result.tension_D, init.result.lA])
+    extra: dict[str, Any] = {}
+    if constrained is not None:
+        extra = _tension_start(constrained, P, init.result, margin)
+    t0 = time.perf_counter()
+    lB0, X, T, stats = planner.solve(P, init.lB0, X0, limits=limits,
+                                     lE_ref=ref if objective == "track" else None,
+                                     lE_ends=None if objective == "track" else (lE_from, lE_to),
+                                     duration=float(T), **extra)
+    t = np.linspace(0.0, T, samples) + (t[0] if objective == "track" else 0.0)
+    res = _polish(solver, lB0, X, P)
+    plan = _plan(solver, objective, smooth, t, res, ref, limits, stats, init,
+                 lE_ends=None if objective == "track" else (lE_from, lE_to),
+                 build=planner.build_time_s if fresh else 0.0,
+                 solve=time.perf_counter() - t0)
+    if robot is not None:
+        feas, robot_margin = robot_feasibility(robot, P, res)
+        plan = replace(plan, robot_feasible=feas, robot_margin=robot_margin,
+                       cable_tensions=stats.get("cable_tensions"))
+        if keep_feasible:
+            plan = replace(plan, success=plan.success and bool(np.all(feas)))
+    return plan
+
+
+def _tension_start(robot: Robot, P: np.ndarray, state: EquilibriumResult, margin: float
+                   ) -> dict[str, np.ndarray]:
+    """Bounds and initial ordinary-cable tensions for ``keep_feasible`` (segment mid-points)."""
+    from cdpr.statics.wrench import actuator_wrench, external_wrench, robot_wrench_matrices
+    from cdpr.tensions.segment import feasible_segment
+
+    lo = np.array([c.tension_min for c in robot.cables]) + margin
+    hi = np.array([c.tension_max for c in robot.cables]) - margin
+    if np.any(lo > hi):
+        raise InvalidInputError("margin", margin, "a clearance leaving tension_min <= tension_max")
+    a = robot.actuator()
+    W = robot_wrench_matrices(robot, P, np.asarray(state.C))
+    w = external_wrench(robot, P) + actuator_wrench(robot, P, state, a)
+    big = 1e9  # the spring's tension is fixed; its own bounds must not bind here
+    seg = feasible_segment(W, w, np.r_[lo, -big], np.r_[hi, big],
+                           (np.array([robot.m - 1]), np.asarray(state.tension_A).reshape(-1, 1)))
+    lam = np.where(np.asarray(seg.feasible),
+                   0.5 * (np.asarray(seg.lambda_min) + np.asarray(seg.lambda_max)), 0.0)
+    T0 = np.clip(np.asarray(seg.tensions(lam))[:, : len(robot.cables)], lo, hi)
+    return {"tension_bounds": np.column_stack([lo, hi]), "Tc": T0}
+
+
+def _initial_path(solver: ActuatorSolver, t: np.ndarray, ref: np.ndarray, P: np.ndarray,
+                  strict: bool) -> PathPlan:
+    """Inverse path of item 1 as IPOPT's start; unreachable samples take the nearest good one."""
+    path = plan_path(solver, ref, t, poses=P, branch="stay", strict=strict)
+    good = np.asarray(path.valid)
+    if good.all():
+        return path
+    if not good.any():
+        raise UnreachableError("no sample of the reference can be reached; nothing to track",
+                               limit="geometry", value=float(ref[0]))
+    idx = np.flatnonzero(good)
+    near = idx[np.argmin(np.abs(np.arange(t.size)[:, None] - idx[None, :]), axis=1)]
+    r = path.result
+    fields = {k: np.asarray(getattr(r, k))[near] for k in ("lB0", "lE", "C", "lA", "tension_B",
+                                                           "tension_D")}
+    X = np.column_stack([fields["C"], fields["tension_B"], fields["tension_D"], fields["lA"],
+                         fields["lB0"]])
+    res = solver.assemble("inverse", X, np.column_stack([P, fields["lE"]]), np.ones(t.size, bool),
+                          np.full(t.size, -1), method="newton", time_s=0.0)
+    return PathPlan(path.t, path.lE_target, res, path.branch, path.n_candidates, path.crossings,
+                    path.folds, path.branch_policy, path.time_s, path.extra)
+
+
+def _polish(solver: ActuatorSolver, lB0: np.ndarray, X: np.ndarray, P: np.ndarray
+            ) -> EquilibriumResult:
+    """Re-solve every sample with the prediction rootfinder at the planned winch length."""
+    rf = solver.model.rootfinder("predict", "newton")
+    res_f = solver.model.mode_residual("predict")
+    n = lB0.size
+    Xp = np.zeros((n, 7))
+    ok = np.zeros(n, bool)
+    for k in range(n):
+        p = np.r_[P[k], lB0[k]]
+        Xp[k] = np.asarray(rf(X[k], p)).ravel()
+        r = np.asarray(res_f(Xp[k], p)).ravel()
+        ok[k] = bool(np.all(np.isfinite(r)) and np.max(np.abs(r)) <= solver.tol)
+    return solver.assemble("predict", np.nan_to_num(Xp), np.column_stack([P, lB0]), ok,
+                           np.full(n, -1), method="ipopt+newton", time_s=0.0)
+
+
+def _plan(solver: ActuatorSolver, objective: str, smooth: str, t: np.ndarray,
+          res: EquilibriumResult, ref: np.ndarray, limits: WinchLimits, stats: dict[str, Any],
+          init: PathPlan, lE_ends: tuple[float, float] | None, build: float, solve: float
+          ) -> WinchPlan:
+    a = solver.actuator
+    n = t.size
+    dt = float(t[1] - t[0])
+    lB0 = np.asarray(res.lB0)
+    v = np.diff(lB0) / dt
+    acc = np.diff(lB0, 2) / dt**2
+    jerk = np.diff(lB0, 3) / dt**3
+    lE, lA, tB, tD = (np.asarray(getattr(res, k)) for k in ("lE", "lA", "tension_B", "tension_D"))
+    tmax = limits.winch_max(solver)
+    lo, hi = a.lA_range
+    viol = {
+        "equilibrium": float(np.max(res.residual)),
+        "speed": float(max(np.max(np.abs(v)) - limits.v_max, 0.0)),
+        "acceleration": float(max(np.max(np.abs(acc), initial=0.0) - limits.a_max, 0.0)),
+        "tension_B_min": float(max(np.max(limits.tension_min - tB), 0.0)),
+        "tension_B_max": float(max(np.max(tB - tmax), 0.0)),
+        "tension_D_min": float(max(np.max(limits.tension_min - tD), 0.0)),
+        "spring_range": float(max(np.max(lo - lA), np.max(lA - hi), 0.0)),
+        "rod": float(max(np.max(-lE), np.max(lE - a.rod_length), 0.0)),
+    }
+    if lE_ends is not None:
+        viol["end_positions"] = float(max(abs(lE[0] - lE_ends[0]), abs(lE[-1] - lE_ends[1])))
+    ok_viol = all(val <= (solver.tol if k == "equilibrium" else CONSTRAINT_TOL)
+                  for k, val in viol.items())
+    value = {"track": float(np.sqrt(np.mean((lE - ref) ** 2))), "min-time": float(t[-1] - t[0]),
+             "smooth": float(np.sqrt(np.mean(acc**2))) if smooth == "acceleration"
+             else float(np.sqrt(np.mean(jerk**2)))}[objective]
+    pad = np.full(n, np.nan)
+    plan = WinchPlan(
+        t=t, lB0=lB0, winch_speed=np.r_[v, pad[:1]], winch_acceleration=np.r_[acc, pad[:2]],
+        lE=lE, lE_ref=ref if objective == "track" else np.full(n, np.nan), lA=lA,
+        C=np.asarray(res.C), tension_A=np.asarray(res.tension_A), tension_B=tB, tension_D=tD,
+        residual=np.asarray(res.residual), objective=objective, objective_value=value,
+        status=str(stats.get("return_status", "")),
+        success=str(stats.get("return_status", "")) in IPOPT_OK and bool(np.all(res.valid))
+        and ok_viol,
+        violations=viol, limits=limits, iterations=int(stats.get("iter_count", -1)),
+        build_time_s=build, solve_time_s=solve, rod_length=a.rod_length, tension_B_max=tmax,
+        initial=init,
+    )
+    return plan
+
+
+# ----------------------------------------------------------------------------------------------
+# Whole-robot feasibility (EE1 moving)
+
+
+def robot_feasibility(robot: Robot | str, poses: Any, state: EquilibriumResult,
+                      actuator: str | int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Whole-robot tension feasibility of each planned sample (eqs. 2-5, 33-36).
+
+    EE1's equilibrium with the actuator's state of each sample: the spring branch's tension
+    ``tA`` fixed (eq. 4), EE2's rod reaction and EE1's weight as external wrench
+    (:mod:`cdpr.statics.equilibrium`), and the exact feasible segment of the one free redundancy
+    (:func:`cdpr.tensions.feasible_segment`, batched over the samples).
+
+    Parameters
+    ----------
+    robot
+        The whole robot (model, path or example name, e.g. ``"eight_cable"``); its compliant
+        actuator must be the planned one.
+    poses
+        EE1's poses, (N, 12) array or Pose objects.
+    state
+        The actuator's equilibria at those poses ((N,) fields: C, D, tension_A, tension_D).
+    actuator
+        The actuator's name or index (default: the only one).
+
+    Returns
+    -------
+    feasible, margin
+        (N,) bool and (N,) margin [N] (largest uniform clearance to the tension bounds; negative
+        when infeasible, NaN where singular).
+
+    Raises
+    ------
+    InvalidInputError
+        A robot with more than one remaining redundancy (the segment needs exactly one).
+    """
+    from cdpr.io.examples import load_model
+    from cdpr.statics.wrench import actuator_wrench, external_wrench, robot_wrench_matrices
+    from cdpr.tensions.segment import feasible_segment
+
+    robot = load_model(robot)
+    a = robot.actuator(actuator)
+    if len(robot.actuators) != 1:
+        raise InvalidInputError("robot", robot.name, "a robot with one compliant actuator")
+    P = np.asarray(poses, dtype=float)
+    W = robot_wrench_matrices(robot, P, np.asarray(state.C))
+    w = external_wrench(robot, P) + actuator_wrench(robot, P, state, a)
+    tmin = np.array([c.tension_min for c in robot.cables] + [float(a.tension_A(a.lA_range[0]))])
+    tmax = np.array([c.tension_max for c in robot.cables] + [float(a.tension_A(a.lA_range[1]))])
+    tA = np.asarray(state.tension_A, dtype=float).reshape(-1, 1)
+    seg = feasible_segment(W, w, tmin, tmax, (np.array([robot.m - 1]), tA))
+    return np.asarray(seg.feasible, bool), np.asarray(seg.margin, float)

@@ -1,0 +1,29 @@
+"""The whole robot's statics.
+
+Wrench matrices of cables and compliant actuators, and the equilibrium of EE1 + EE2 with a
+tension distribution.
+"""
+
+from __future__ import annotations
+
+from cdpr.statics.equilibrium import (
+    CableTension,
+    RobotEquilibrium,
+    solve_robot,
+)
+from cdpr.statics.wrench import (
+    actuator_wrench,
+    external_wrench,
+    pose_array,
+    robot_wrench_matrices,
+)
+
+__all__ = [
+    "CableTension",
+    "RobotEquilibrium",
+    "actuator_wrench",
+    "external_wrench",
+    "pose_array",
+    "robot_wrench_matrices",
+    "solve_robot",
+]

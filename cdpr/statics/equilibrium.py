@@ -1,0 +1,404 @@
+"""The whole robot's equilibrium: EE1 + EE2 under every cable, compliant actuators included.
+
+:func:`solve_robot` takes one EE1 pose and each compliant actuator's target (lE or lB0), solves the
+actuators' equilibria (:class:`~cdpr.actuator.solver.ActuatorSolver`), then distributes the tensions of
+all m cables with each spring branch fixed at its tension tau* (eqs. 2-5, 33-39) using the
+vectorised wrenches of :mod:`cdpr.statics.wrench` (re-exported here).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from cdpr.actuator.results import EquilibriumResult
+from cdpr.actuator.solver import ActuatorSolver
+from cdpr.errors import InfeasibleTensionError, InvalidInputError, UnknownMethodError
+from cdpr.robot import Pose, Robot
+from cdpr.statics.wrench import (
+    actuator_wrench,
+    external_wrench,
+    robot_wrench_matrices,
+)
+from cdpr.tensions._checks import DEFAULT_TOL, _solver_name
+from cdpr.tensions.qp import OBJECTIVES, TensionResult, distribute
+from cdpr.tensions.segment import TensionSegment, feasible_segment
+
+__all__ = ["CableTension", "RobotEquilibrium", "solve_robot"]
+
+
+# --------------------------------------------------------------------------------------------
+# One pose, end to end
+
+
+#: Kinds of :class:`CableTension`: an ordinary cable, and a compliant actuator's spring branch
+#: C-A (a column of W, tension fixed by eq. 4), winch cable B-C and plain cable C-D (internal to
+#: the actuator: they reach EE1 through node C's and EE2's equilibria).
+CABLE_KINDS = ("cable", "spring", "winch", "plain")
+
+
+@dataclass(frozen=True)
+class CableTension:
+    """One cable of the robot at an equilibrium.
+
+    Attributes
+    ----------
+    name
+        Ordinary cable's name, or ``"<actuator>/C-A"``, ``"<actuator>/B-C"``,
+        ``"<actuator>/C-D"`` for a compliant actuator's branches.
+    kind
+        One of :data:`CABLE_KINDS`.
+    length
+        Length [m]: straight line anchor-attachment for an ordinary cable, ``lA`` for the spring
+        branch, the stretched ``lB`` and ``lD`` for B-C and C-D.
+    tension
+        Tension [N].
+    tension_min, tension_max
+        Bounds [N]: the model's for an ordinary cable; the spring's linear range
+        ``F_enc + kA [low, high]`` for C-A; ``(0, tension_max of the winch]`` for B-C;
+        ``(0, inf)`` for C-D (a cable only pulls).
+    within_bounds
+        True when the tension respects the bounds (to :data:`cdpr.tensions.DEFAULT_TOL`; strictly
+        positive for B-C and C-D).
+    """
+
+    name: str
+    kind: str
+    length: float
+    tension: float
+    tension_min: float
+    tension_max: float
+    within_bounds: bool
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain dict with SI units in the key names (JSON)."""
+        return {
+            "name": self.name, "kind": self.kind, "length_m": self.length,
+            "tension_N": self.tension, "tension_bounds_N": [self.tension_min, self.tension_max],
+            "within_bounds": self.within_bounds,
+        }
+
+
+@dataclass(frozen=True)
+class RobotEquilibrium:
+    """Static equilibrium of the whole robot (EE1 + EE2) at one pose (:func:`solve_robot`).
+
+    Attributes
+    ----------
+    pose
+        EE1's pose.
+    cables
+        Every cable: the ordinary ones (model order), then per actuator its spring branch C-A,
+        winch cable B-C and plain cable C-D.
+    tensions
+        Tensions [N] of the columns of ``W``: ordinary cables then the spring branches, (m,).
+    W
+        Wrench matrix (6, m) of those columns (:func:`robot_wrench_matrices`).
+    w
+        External wrench on EE1 (6,) [N, N m] about O': EE1's weight plus every EE2's reaction
+        (:func:`external_wrench` + :func:`actuator_wrench`).
+    actuators
+        Each actuator's equilibrium (EE2's state, 0-d fields), model order.
+    feasible
+        True when every actuator's state is valid (:attr:`EquilibriumResult.valid`), no winch
+        exceeds its tension limit, and the tension distribution is admissible.
+    reason
+        ``""`` when feasible, otherwise every failed condition in words, separated by ``"; "``.
+    margin
+        Tension margin [N] (:attr:`cdpr.tensions.TensionResult.margin`; exact, the segment's,
+        when one redundancy remains). NaN when more remain and the QP found an answer.
+    residual
+        ``|W t + w|_inf`` [N, N m], recomputed here.
+    distribution
+        The QP's :class:`~cdpr.tensions.TensionResult`.
+    segment
+        The exact :class:`~cdpr.tensions.TensionSegment` when ``m - 6 - n_actuators == 1``,
+        else None.
+    """
+
+    pose: Pose
+    cables: tuple[CableTension, ...]
+    tensions: np.ndarray
+    W: np.ndarray
+    w: np.ndarray
+    actuators: tuple[EquilibriumResult, ...]
+    feasible: bool
+    reason: str
+    margin: float
+    residual: float
+    distribution: TensionResult
+    segment: TensionSegment | None
+
+    @property
+    def state(self) -> EquilibriumResult:
+        """EE2's state of the only actuator.
+
+        Raises
+        ------
+        InvalidInputError
+            If the robot has not exactly one actuator.
+
+        """
+        if len(self.actuators) != 1:
+            raise InvalidInputError("state", len(self.actuators),
+                                    "exactly one actuator (use .actuators)")
+        return self.actuators[0]
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Names of every cable in :attr:`cables`."""
+        return tuple(c.name for c in self.cables)
+
+    def cable(self, name: str) -> CableTension:
+        """The cable called ``name``.
+
+        Raises
+        ------
+        InvalidInputError
+            If there is none.
+
+        """
+        for c in self.cables:
+            if c.name == name:
+                return c
+        raise InvalidInputError("name", name, f"one of {list(self.names)}")
+
+    def require(self) -> RobotEquilibrium:
+        """Return self if feasible.
+
+        Raises
+        ------
+        InfeasibleTensionError
+            With :attr:`reason` attached, if not feasible.
+
+        """
+        if not self.feasible:
+            raise InfeasibleTensionError(f"no admissible equilibrium of the robot: {self.reason}",
+                                         reason=self.reason)
+        return self
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain dict for JSON: cables, feasibility, margin, residual, EE2 states, segment."""
+        from cdpr.cli.solve import summary
+
+        out: dict[str, Any] = {
+            "pose": {"position_m": self.pose.position.tolist(),
+                     "euler_rad": self.pose.euler.tolist()},
+            "feasible": self.feasible, "reason": self.reason, "margin_N": self.margin,
+            "residual": self.residual, "solver": self.distribution.solver,
+            "objective": self.distribution.objective,
+            "cables": [c.as_dict() for c in self.cables],
+            "actuators": [summary(s) for s in self.actuators],
+        }
+        if self.segment is not None:
+            seg = self.segment
+            out["segment"] = {
+                "lambda_min_N": float(seg.lambda_min), "lambda_max_N": float(seg.lambda_max),
+                "feasible": bool(seg.feasible), "margin_N": float(seg.margin),
+                "tensions_min_N": seg.tensions_min.tolist(),
+                "tensions_max_N": seg.tensions_max.tolist(),
+            }
+        return out
+
+
+def _per_actuator(name: str, value: Any, robot: Robot) -> list[float | None]:
+    """``lE`` / ``lB0`` as one value (or None) per actuator: scalar, sequence or mapping."""
+    names = [a.name for a in robot.actuators]
+    if value is None:
+        return [None] * len(names)
+    if isinstance(value, Mapping):
+        if set(value) != set(names):
+            raise InvalidInputError(name, dict(value), f"one value per actuator, keys {names}")
+        return [value[nm] for nm in names]
+    if np.ndim(value) == 0:
+        return [value] * len(names)
+    seq = list(np.asarray(value, dtype=object).ravel())
+    if len(seq) != len(names):
+        raise InvalidInputError(name, value, f"{len(names)} values, one per actuator {names}")
+    return seq
+
+
+def solve_robot(
+    robot: Robot | str,
+    pose: Pose | None = None,
+    *,
+    lE: Any = None,
+    lB0: Any = None,
+    solver: str = "osqp",
+    objective: str = "min-norm",
+    reference: Any = None,
+    weights: Any = None,
+    method: str = "newton",
+    tol: float = DEFAULT_TOL,
+    strict: bool = False,
+) -> RobotEquilibrium:
+    r"""The whole robot's static equilibrium at one pose: actuators, then tension distribution.
+
+    1. Each compliant actuator's equilibrium at ``pose`` (:class:`~cdpr.actuator.solver.ActuatorSolver`):
+       from ``lE`` (inverse: the winch length that puts EE2 there) or from ``lB0`` (prediction).
+       It gives node C, EE2's point D and the branch tensions ``tA, tB, tD``.
+    2. The spring branch's tension is imposed, ``t_A = \tau^* = F_{enc} + k_A (l_A - l_{A0})``
+       (eq. 4), EE2's reaction enters the external wrench (eqs. 33-36), and the remaining
+       tensions are distributed (eq. 5) by :func:`cdpr.tensions.distribute`:
+
+       .. math:: W t + w_{EE1} + \sum_j w_{EE2,j} = 0, \quad t_{min} \le t \le t_{max},
+                 \quad t_{A,j} = \tau^*_j
+
+    3. When one redundancy remains (``m - 6 - n_actuators == 1``), the exact feasible segment
+       (:func:`cdpr.tensions.feasible_segment`) and its margin.
+
+    Parameters
+    ----------
+    robot
+        The robot, a model file path or a built-in example name.
+    pose
+        EE1's pose (default: the model's nominal pose).
+    lE
+        EE2's position along the rod [m] (inverse mode): one value for every actuator, a
+        sequence in model order or a mapping ``{actuator name: lE}``.
+    lB0
+        Winch cable unstretched length [m] (prediction), same forms. Exactly one of ``lE`` and
+        ``lB0`` must be given (when the robot has actuators).
+    solver
+        QP solver, a name in :data:`qpsolvers.available_solvers`.
+    objective, reference, weights
+        Objective of the distribution (see :func:`cdpr.tensions.distribute`).
+    method
+        Rootfinder of the actuator's equilibrium (``"newton"``, ``"fast_newton"``...).
+    tol
+        Admissibility tolerance [N] (bounds) and [N, N m] (wrench residual).
+    strict
+        Raise instead of returning an infeasible answer.
+
+    Returns
+    -------
+    RobotEquilibrium
+        Infeasibility is an answer (``feasible=False`` with a ``reason``) unless ``strict``.
+
+    Raises
+    ------
+    InvalidInputError
+        Bad pose (e.g. NaN, or a rod not pointing down), both or neither of ``lE`` / ``lB0``,
+        non-finite or non-positive values, a bad ``tol``.
+    UnknownMethodError
+        Unknown or uninstalled QP ``solver``, unknown ``objective`` or ``method``.
+    UnreachableError
+        In inverse mode when ``lE`` is off the rod or no winch length gives it (whatever
+        ``strict``: there is no actuator state to report); with ``strict``, also any failed
+        validity check of an actuator (:meth:`ActuatorSolver.raise_if_invalid`; its subclass
+        :class:`~cdpr.errors.SlackCableError` for a slack branch).
+    ConvergenceError
+        With ``strict``, when an actuator's equilibrium does not converge.
+    InfeasibleTensionError
+        With ``strict``, when a winch exceeds its tension limit or no admissible distribution
+        exists (``reason`` attached).
+
+    """
+    from cdpr.io.examples import load_model
+
+    robot = load_model(robot)
+    if pose is None:
+        pose = robot.pose
+    if not isinstance(pose, Pose):
+        raise InvalidInputError("pose", pose, "a cdpr.Pose (or None for the model's pose)")
+    if not (isinstance(tol, (int, float)) and np.isfinite(tol) and tol > 0):
+        raise InvalidInputError("tol", tol, "a finite tolerance > 0 [N]")
+    if robot.actuators and (lE is None) == (lB0 is None):
+        raise InvalidInputError(
+            "lE" if lE is not None else "lE/lB0", lE if lE is not None else None,
+            "exactly one of lE (inverse) and lB0 (prediction) [m]")
+    if not robot.actuators and (lE is not None or lB0 is not None):
+        raise InvalidInputError("lE" if lE is not None else "lB0", lE if lB0 is None else lB0,
+                                "None: the robot has no compliant actuator")
+    # validate the QP solver / objective before the actuators' solves
+    _solver_name(solver)
+    if objective not in OBJECTIVES:
+        raise UnknownMethodError("objective", objective, f"one of {list(OBJECTIVES)}")
+
+    # 1. every actuator's equilibrium (EE2's state)
+    mode, values = ("inverse", _per_actuator("lE", lE, robot)) if lE is not None else (
+        "predict", _per_actuator("lB0", lB0, robot))
+    states: list[EquilibriumResult] = []
+    reasons: list[str] = []
+    for a, value in zip(robot.actuators, values, strict=True):
+        act = ActuatorSolver(robot, a.name)
+        run = act.inverse if mode == "inverse" else act.predict
+        st = run(value, pose=pose, method=method, strict=strict)
+        states.append(st)
+        if not bool(st.valid):
+            reasons.append(f"actuator {a.name!r}: failed checks {st.reasons()}"
+                           f" (lE = {float(st.lE):.6g} m, lB0 = {float(st.lB0):.6g} m)")
+        if float(st.tension_B) > a.tension_max + tol:
+            reasons.append(f"actuator {a.name!r}: winch cable tension {float(st.tension_B):.6g} N"
+                           f" above the winch's limit {a.tension_max:g} N")
+
+    # 2. tension distribution with the spring tensions fixed (eqs. 4-5)
+    P = pose.as_vector()[None, :]
+    C_all = [np.asarray(st.C, dtype=float)[None, :] for st in states]
+    W = robot_wrench_matrices(robot, P, C_all)[0]
+    w = external_wrench(robot, P)[0]
+    for a, st in zip(robot.actuators, states, strict=True):
+        w = w + actuator_wrench(robot, P, st, a)[0]
+    nc = len(robot.cables)
+    tmin = np.array([c.tension_min for c in robot.cables]
+                    + [float(a.tension_A(a.lA_range[0])) for a in robot.actuators])
+    tmax = np.array([c.tension_max for c in robot.cables]
+                    + [float(a.tension_A(a.lA_range[1])) for a in robot.actuators])
+    idx = np.arange(nc, robot.m)
+    tau = np.array([float(st.tension_A) for st in states])
+    columns = [c.name for c in robot.cables] + [f"{a.name}/C-A" for a in robot.actuators]
+    if not np.all(np.isfinite(W)) or not np.all(np.isfinite(w)) or not np.all(np.isfinite(tau)):
+        # an actuator gave no finite state (flagged, not strict): nothing to distribute
+        nan = np.full(robot.m, np.nan)
+        dist = TensionResult(nan, False, "no finite actuator state", np.nan, np.nan, np.nan,
+                             solver, objective, 0.0)
+        W = np.where(np.isfinite(W), W, np.nan)
+    else:
+        dist = distribute(W, w, tmin, tmax, (idx, tau), objective=objective, reference=reference,
+                          weights=weights, solver=solver, tol=tol, names=columns)
+    if not dist.feasible:
+        reasons.append(f"tension distribution: {dist.reason}")
+    segment = None
+    margin = dist.margin
+    if robot.m - 6 - len(robot.actuators) == 1 and np.all(np.isfinite(W)):
+        segment = feasible_segment(W, w, tmin, tmax, (idx, tau), tol=tol)
+        margin = float(segment.margin)
+    t = np.asarray(dist.tensions, dtype=float)
+    residual = float(np.abs(W @ t + w).max()) if np.all(np.isfinite(t)) else float("nan")
+
+    # every cable, with its bounds
+    lengths = np.linalg.norm(
+        np.array([c.anchor for c in robot.cables]).reshape(-1, 3)
+        - (pose.position + (pose.rotation @ np.array(
+            [c.attachment for c in robot.cables]).reshape(-1, 3).T).T), axis=1)
+    cables = [
+        CableTension(c.name, "cable", float(L), float(t[i]), c.tension_min, c.tension_max,
+                     _within(t[i], c.tension_min, c.tension_max, tol))
+        for i, (c, L) in enumerate(zip(robot.cables, lengths, strict=True))
+    ]
+    for j, (a, st) in enumerate(zip(robot.actuators, states, strict=True)):
+        tA, tB, tD = (float(x) for x in (t[nc + j], st.tension_B, st.tension_D))
+        cables += [
+            CableTension(f"{a.name}/C-A", "spring", float(st.lA), tA, tmin[nc + j],
+                         tmax[nc + j], _within(tA, tmin[nc + j], tmax[nc + j], tol)),
+            CableTension(f"{a.name}/B-C", "winch", float(st.lB), tB, 0.0, a.tension_max,
+                         bool(tB > 0.0) and _within(tB, 0.0, a.tension_max, tol)),
+            CableTension(f"{a.name}/C-D", "plain", float(st.lD), tD, 0.0, float("inf"),
+                         bool(tD > 0.0)),
+        ]
+    t.setflags(write=False)
+    W.setflags(write=False)
+    w.setflags(write=False)
+    out = RobotEquilibrium(
+        pose=pose, cables=tuple(cables), tensions=t, W=W, w=w, actuators=tuple(states),
+        feasible=not reasons, reason="; ".join(reasons), margin=float(margin),
+        residual=residual, distribution=dist, segment=segment,
+    )
+    return out.require() if strict else out
+
+
+def _within(t: float, lo: float, hi: float, tol: float) -> bool:
+    return bool(np.isfinite(t) and lo - tol <= t <= hi + tol)

@@ -1,0 +1,359 @@
+r"""Wrenches on EE1, vectorised over poses: cables, EE1's weight and EE2's push through the rod.
+
+Sign convention of :mod:`cdpr.kinematics`: unit vectors ``u`` from EE1 towards where a cable
+pulls, moments about O', and EE1's static equilibrium
+
+.. math:: W t + w_{ext} + \sum_j w_{EE2,j} = 0 \qquad (eqs. 2, 33)
+
+where ``W`` (:func:`robot_wrench_matrices`) holds the ordinary cables' columns followed by one
+column per compliant actuator for its spring branch, pulling EE1 at A towards C (tension
+``tA = tau*``, fixed by eq. 4); ``w_ext`` (:func:`external_wrench`) is EE1's weight (eq. 34);
+``w_EE2`` (:func:`actuator_wrench`) is the force EE2 exerts on EE1 through the rod (eq. 36).
+
+EE2 slides on the rod without friction: its equilibrium is
+``tD u_DC + m_2 g + N_rod = 0`` with the rod's reaction ``N_rod`` perpendicular to the rod
+(eqs. 35-39), so EE2 pushes on EE1 with ``-N_rod = tD u_DC + m_2 g`` applied at D. The plain cable
+C-D therefore does not appear as a column: its pull reaches EE1 only through EE2 and the rod.
+
+The building blocks are vectorised over N poses, given as an (N, 12) array
+``[O'(3), R(9, column-major)]`` (:meth:`cdpr.robot.Pose.as_vector`) or a list of
+:class:`~cdpr.robot.Pose`; :func:`cdpr.statics.equilibrium.solve_robot` solves one pose end to end.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from cdpr.actuator.results import EquilibriumResult
+from cdpr.errors import InvalidInputError
+from cdpr.robot import CompliantActuator, Pose, Robot
+
+__all__ = ["actuator_wrench", "external_wrench", "pose_array", "robot_wrench_matrices"]
+
+
+# --------------------------------------------------------------------------------------------
+# Inputs
+
+
+def pose_array(poses: Any) -> np.ndarray:
+    """Poses as an (N, 12) array ``[O'(3), R(9, column-major)]`` [m, -].
+
+    Parameters
+    ----------
+    poses
+        One :class:`~cdpr.robot.Pose`, a sequence of them, a (12,) vector or an (N, 12) array.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N, 12) float array (N = 1 for a single pose).
+
+    Raises
+    ------
+    InvalidInputError
+        If an entry is not finite, the shape is wrong, or a rotation is not proper orthonormal
+        (to 1e-9, as :class:`~cdpr.robot.Pose`).
+
+    """
+    if isinstance(poses, Pose):
+        return poses.as_vector()[None, :]
+    if isinstance(poses, Sequence) and poses and all(isinstance(p, Pose) for p in poses):
+        return np.array([p.as_vector() for p in poses])
+    try:
+        arr = np.array(poses, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInputError("poses", poses, "Pose objects or an (N, 12) array") from None
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != 12 or arr.shape[0] == 0:
+        raise InvalidInputError("poses", getattr(arr, "shape", poses),
+                                "Pose objects or an (N, 12) array [O'(3) m, R(9, column-major)]")
+    if not np.all(np.isfinite(arr)):
+        bad = int(np.flatnonzero(~np.all(np.isfinite(arr), axis=1))[0])
+        raise InvalidInputError("poses", arr[bad].tolist(), "finite poses (no NaN / inf)"
+                                f" (pose {bad})")
+    R = _rotations(arr)
+    err = np.abs(R.transpose(0, 2, 1) @ R - np.eye(3)).max(axis=(1, 2))
+    bad_R = (err > 1e-9) | (np.linalg.det(R) < 0)
+    if np.any(bad_R):
+        bad = int(np.flatnonzero(bad_R)[0])
+        raise InvalidInputError("poses", arr[bad].tolist(),
+                                f"proper rotation matrices (pose {bad} is not)")
+    return arr
+
+
+def _rotations(P: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) rotations from (N, 12) pose vectors (column-major R)."""
+    return P[:, 3:12].reshape(-1, 3, 3).transpose(0, 2, 1)
+
+
+def _to_frame(P: np.ndarray, point_M: np.ndarray) -> np.ndarray:
+    """Points given in {M} expressed in {F} for every pose (eq. 8): ``O' + R p`` (N, 3) [m]."""
+    return P[:, 0:3] + _rotations(P) @ np.asarray(point_M, dtype=float)
+
+
+def _points(name: str, value: Any, n: int) -> np.ndarray:
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInputError(name, value, f"points of shape ({n}, 3) [m]") from None
+    if a.shape == (3,):
+        a = np.broadcast_to(a, (n, 3))
+    if a.shape != (n, 3) or not np.all(np.isfinite(a)):
+        raise InvalidInputError(name, getattr(a, "shape", value),
+                                f"finite points of shape ({n}, 3) or (3,) [m]")
+    return a
+
+
+def _values(name: str, value: Any, n: int, unit: str) -> np.ndarray:
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInputError(name, value, f"values of shape ({n},) [{unit}]") from None
+    if a.shape == ():
+        a = np.broadcast_to(a, (n,))
+    if a.shape != (n,) or not np.all(np.isfinite(a)):
+        raise InvalidInputError(name, getattr(a, "shape", value),
+                                f"finite values of shape ({n},) or a scalar [{unit}]")
+    return a
+
+
+def _actuator(robot: Robot, actuator: str | int | CompliantActuator | None) -> CompliantActuator:
+    if isinstance(actuator, CompliantActuator):
+        if not any(actuator is a or actuator == a for a in robot.actuators):
+            raise InvalidInputError("actuator", actuator.name,
+                                    f"one of {[a.name for a in robot.actuators]}")
+        return actuator
+    return robot.actuator(actuator)
+
+
+def _wrench(points: np.ndarray, origin: np.ndarray, force: np.ndarray) -> np.ndarray:
+    """Wrenches (N, 6) of forces (N, 3) [N] applied at points (N, 3) [m], moments about origin."""
+    return np.concatenate([force, np.cross(points - origin, force)], axis=1)
+
+
+# --------------------------------------------------------------------------------------------
+# Vectorised building blocks
+
+
+def actuator_wrench(
+    robot: Robot,
+    poses: Any,
+    state: EquilibriumResult,
+    actuator: str | int | CompliantActuator | None = None,
+) -> np.ndarray:
+    r"""Wrench on EE1 of EE2's reaction on the rod, for N poses (eq. 36) [N, N m].
+
+    EE2 (point D, mass ``m_2``) is in equilibrium under the plain cable's pull ``tD u_DC``, its
+    weight and the rod's reaction (perpendicular to the rod: no friction, eqs. 35-38). The force
+    it exerts on EE1 and its moment about O' are
+
+    .. math:: f = t_D \frac{C - D}{|C - D|} + m_2 g, \qquad
+              w_{EE2} = [f;\ (D - O') \times f] \qquad (eq. 36)
+
+    The spring branch's pull at A is *not* included: it is a cable column of
+    :func:`robot_wrench_matrices` with a fixed tension ``tA``.
+
+    Parameters
+    ----------
+    robot
+        The robot (gravity, actuator data).
+    poses
+        N poses of EE1: an (N, 12) array ``[O'(3), R(9, column-major)]`` or a list of Pose.
+    state
+        The actuator's equilibrium at those poses (:class:`~cdpr.actuator.results.EquilibriumResult`
+        with (N,) fields, or 0-d fields for N = 1): uses ``C``, ``D`` [m] and ``tension_D`` [N].
+    actuator
+        Name, index or the :class:`~cdpr.robot.CompliantActuator` (default: the only one).
+
+    Returns
+    -------
+    numpy.ndarray
+        (N, 6) wrenches ``[f (N); moment about O' (N m)]`` in {F}.
+
+    Raises
+    ------
+    InvalidInputError
+        Bad poses, a state whose sample count differs from the poses', non-finite state entries,
+        C coinciding with D, or an unknown actuator.
+
+    """
+    P = pose_array(poses)
+    n = P.shape[0]
+    a = _actuator(robot, actuator)
+    C = _points("state.C", state.C, n)
+    D = _points("state.D", state.D, n)
+    tD = _values("state.tension_D", state.tension_D, n, "N")
+    CD = C - D
+    lD = np.linalg.norm(CD, axis=1)
+    if np.any(lD < 1e-12):
+        raise InvalidInputError("state.C", C.tolist(), "C distinct from D (|CD| > 0)")
+    f = tD[:, None] * CD / lD[:, None] + a.mass_EE2 * robot.gravity  # eq. 36: G - tau_C seen by EE1
+    return _wrench(D, P[:, 0:3], f)
+
+
+def _C_arrays(robot: Robot, C_by_actuator: Any, n: int) -> list[np.ndarray]:
+    """One (n, 3) array of node positions per actuator, in model order."""
+    k = len(robot.actuators)
+    if isinstance(C_by_actuator, EquilibriumResult):
+        C_by_actuator = [C_by_actuator.C]
+    if isinstance(C_by_actuator, Mapping):
+        names = [a.name for a in robot.actuators]
+        if set(C_by_actuator) != set(names):
+            raise InvalidInputError("C_by_actuator", sorted(C_by_actuator),
+                                    f"one entry per actuator, keys {names}")
+        seq = [C_by_actuator[nm] for nm in names]
+    elif k == 1 and np.ndim(C_by_actuator) in (1, 2) and np.shape(C_by_actuator)[-1:] == (3,):
+        seq = [C_by_actuator]
+    elif isinstance(C_by_actuator, Sequence) or isinstance(C_by_actuator, np.ndarray):
+        seq = list(C_by_actuator)
+        if len(seq) != k:
+            raise InvalidInputError("C_by_actuator", f"{len(seq)} entries",
+                                    f"{k} node positions, one per actuator")
+    elif C_by_actuator is None and k == 0:
+        seq = []
+    else:
+        raise InvalidInputError("C_by_actuator", C_by_actuator,
+                                "a mapping {actuator name: C (N, 3) [m]} or a sequence of them")
+    out = [_points(f"C_by_actuator[{a.name!r}]", c, n)
+           for a, c in zip(robot.actuators, seq, strict=True)]
+    return out
+
+
+def robot_wrench_matrices(robot: Robot, poses: Any, C_by_actuator: Any = None) -> np.ndarray:
+    r"""Wrench matrices (N, 6, m) of every cable pulling EE1 (eq. 3), vectorised over poses.
+
+    Columns: the ordinary cables in model order, ``u_i = (a_i - b_i) / |a_i - b_i|`` from the
+    attachment ``b_i = O' + R b_i^M`` towards the anchor, then one column per compliant actuator
+    (model order) for its spring branch at A pulling towards the node C:
+
+    .. math:: u_A = \frac{C - A}{|C - A|}, \qquad W_{:,j} = [u_j;\ (P_j - O') \times u_j]
+
+    Parameters
+    ----------
+    robot
+        The robot.
+    poses
+        N poses of EE1 ((N, 12) array or a list of Pose).
+    C_by_actuator
+        Node positions in {F} [m], (N, 3) per actuator: a mapping ``{name: C}``, a sequence in
+        model order, a single array (one actuator) or the actuator's EquilibriumResult. Ignored
+        (may be None) for a robot without actuators.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N, 6, m) with ``m = robot.m``.
+
+    Raises
+    ------
+    InvalidInputError
+        Bad poses or node positions, a cable of zero length, or C coinciding with A.
+
+    """
+    P = pose_array(poses)
+    n = P.shape[0]
+    origin = P[:, 0:3]
+    Cs = _C_arrays(robot, C_by_actuator, n)
+    points, targets, names = [], [], []
+    for c in robot.cables:
+        points.append(_to_frame(P, c.attachment))
+        targets.append(np.broadcast_to(c.anchor, (n, 3)))
+        names.append(c.name)
+    for a, C in zip(robot.actuators, Cs, strict=True):
+        points.append(_to_frame(P, a.A))
+        targets.append(C)
+        names.append(a.name)
+    pts = np.stack(points, axis=1)  # (n, m, 3)
+    v = np.stack(targets, axis=1) - pts
+    length = np.linalg.norm(v, axis=2)
+    if np.any(length < 1e-12):
+        i, j = (int(x) for x in np.argwhere(length < 1e-12)[0])
+        raise InvalidInputError("poses", P[i].tolist(), f"a pose where cable {names[j]!r} has a"
+                                " non-zero length (its two ends coincide)")
+    u = v / length[..., None]
+    moments = np.cross(pts - origin[:, None, :], u)
+    return np.concatenate([u, moments], axis=2).transpose(0, 2, 1)
+
+
+def external_wrench(robot: Robot, poses: Any) -> np.ndarray:
+    r"""EE1's weight as a wrench about O' for N poses (eq. 34) [N, N m].
+
+    .. math:: w_{ext} = [m_1 g;\ (R c) \times m_1 g]
+
+    (:func:`cdpr.kinematics.gravity_wrench`, vectorised; ``c`` the centre of mass in {M}).
+
+    Parameters
+    ----------
+    robot
+        The robot (platform mass and centre of mass, gravity).
+    poses
+        N poses of EE1 ((N, 12) array or a list of Pose).
+
+    Returns
+    -------
+    numpy.ndarray
+        (N, 6).
+
+    Raises
+    ------
+    InvalidInputError
+        Bad poses.
+
+    """
+    P = pose_array(poses)
+    f = np.broadcast_to(robot.platform.mass * robot.gravity, (P.shape[0], 3))
+    arm = _rotations(P) @ robot.platform.center_of_mass
+    return np.concatenate([f, np.cross(arm, f)], axis=1)
+
+
+def balance_function(robot: Robot, actuator: str | int | None = None) -> ca.Function:
+    r"""Symbolic whole-robot wrench balance of EE1 for optimisers (CasADi, SX).
+
+    ``balance(x, pose, t) -> r`` (6,) with ``x = [C(3), lE, tB, tD, lA]`` the compliant actuator's
+    prediction unknowns (:data:`cdpr.actuator.model.MODES`), ``pose`` the 12-vector of
+    :meth:`cdpr.robot.Pose.as_vector` and ``t`` the ordinary cables' tensions [N]:
+
+    .. math:: r = W_{cables}\,t + t_A\,[u_{AC};\ (A - O') \times u_{AC}] + w_{ext} + w_{EE2}
+
+    the same equilibrium as :func:`robot_wrench_matrices`, :func:`external_wrench` and
+    :func:`actuator_wrench` (a test checks they agree), written once more in CasADi so an
+    optimiser can constrain the tensions (:mod:`cdpr.planning.optimal`). Only robots with one
+    compliant actuator are supported.
+
+    Raises
+    ------
+    InvalidInputError
+        If the robot does not have exactly one compliant actuator.
+    """
+    from cdpr.kinematics import cable_kinematics, structure_matrix
+
+    if len(robot.actuators) != 1:
+        raise InvalidInputError("robot", robot.name, "a robot with exactly one compliant actuator")
+    a = _actuator(robot, actuator)
+    x = ca.SX.sym("x", 7)
+    pose = ca.SX.sym("pose", 12)
+    t = ca.SX.sym("t", len(robot.cables))
+    O, R = pose[0:3], ca.reshape(pose[3:12], 3, 3)
+    g = ca.DM(robot.gravity)
+    C, lE, tD, lA = x[0:3], x[3], x[5], x[6]
+    arms, units = [], []
+    for c in robot.cables:
+        p, _, u = cable_kinematics(ca.DM(c.anchor), ca.DM(c.attachment), O, R)
+        arms.append(p)
+        units.append(u)
+    r = ca.mtimes(structure_matrix(arms, units), t) if robot.cables else ca.DM.zeros(6)
+    A = O + ca.mtimes(R, ca.DM(a.A))
+    D = O + ca.mtimes(R, ca.DM(a.E)) + lE * ca.mtimes(R, ca.DM(a.rod_axis))
+    u_AC = (C - A) / ca.norm_2(C - A)
+    f_A = a.tension_A(lA) * u_AC  # spring branch at its tension tau* (eq. 4)
+    f_ext = robot.platform.mass * g  # eq. 34
+    f_EE2 = tD * (C - D) / ca.norm_2(C - D) + a.mass_EE2 * g  # eq. 36
+    com = ca.mtimes(R, ca.DM(robot.platform.center_of_mass))
+    r += ca.vertcat(f_A + f_ext + f_EE2,
+                    ca.cross(A - O, f_A) + ca.cross(com, f_ext) + ca.cross(D - O, f_EE2))
+    return ca.Function("robot_balance", [x, pose, t], [r], ["x", "pose", "t"], ["r"])

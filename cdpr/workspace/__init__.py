@@ -1,0 +1,29 @@
+"""Tension-feasibility maps over grids of poses."""
+
+from __future__ import annotations
+
+from cdpr.workspace.chunks import (
+    REASONS,
+    evaluate_chunk,
+)
+from cdpr.workspace.grid import (
+    PoseGrid,
+    WorkspaceSettings,
+)
+from cdpr.workspace.map import (
+    WorkspaceMap,
+    compute_map,
+)
+from cdpr.workspace.plots import (
+    plot_map,
+)
+
+__all__ = [
+    "REASONS",
+    "PoseGrid",
+    "WorkspaceMap",
+    "WorkspaceSettings",
+    "compute_map",
+    "evaluate_chunk",
+    "plot_map",
+]

@@ -1,0 +1,242 @@
+r"""One chunk of a workspace map: the picklable unit of work sent to executors.
+
+:func:`evaluate_chunk` decides, for a flat range of poses of a :class:`~cdpr.workspace.grid.PoseGrid`,
+the two conditions of :mod:`cdpr.workspace.map`: the compliant actuator's equilibrium (in batch,
+inverse mode) and the ordinary cables' tension feasibility with the spring branch fixed at
+``tau* = tension_A`` (exact segment for one redundancy, one LP per pose otherwise). It is a
+module-level function of plain arguments (the model as TOML text), so ``ProcessPoolExecutor``
+and ``dask`` pickle it by reference; each process builds the model once (:func:`_context`).
+The reason codes it writes are :data:`REASONS` (re-exported by :mod:`cdpr.workspace.map`).
+"""
+
+from __future__ import annotations
+
+import functools
+import threading
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from cdpr.actuator.results import VALIDITY_FLAGS
+from cdpr.errors import InvalidInputError
+from cdpr.io.model_file import dumps, loads, robot_from_dict
+from cdpr.robot import Robot
+from cdpr.workspace.grid import PoseGrid, WorkspaceSettings
+
+__all__ = ["REASONS", "evaluate_chunk"]
+
+REASONS = (
+    "feasible",
+    "rod points upwards at this orientation (eqs. 6, 29 need it downwards)",
+    "actuator: no equilibrium found (solver did not converge)",
+    "actuator: winch cable B-C slack",
+    "actuator: cable C-D slack",
+    "actuator: spring outside its linear range",
+    "actuator: EE2 off the rod",
+    "actuator: D not below C (eq. 6)",
+    "actuator: eq. 29 violated",
+    "tensions: lower bound of limit_cable cannot be met",
+    "tensions: upper bound of limit_cable cannot be met",
+    "tensions: wrench outside the span of the cables (rank < 6)",
+    "tensions: LP solver failed",
+    "geometry: a cable has zero length (EE1's attachment on its anchor)",
+)
+"""Meaning of the reason codes of :class:`~cdpr.workspace.map.WorkspaceMap` (0 = feasible)."""
+
+_ACTUATOR_CODE = {flag: 2 + i for i, flag in enumerate(VALIDITY_FLAGS)}  # converged -> 2 ...
+
+
+@functools.lru_cache(maxsize=8)
+def _context(model_text: str, thread: int, actuator_tol: float) -> tuple[Robot, Any]:
+    """Robot and actuator solver for a model text, built once per process and thread."""
+    del thread  # part of the cache key only: CasADi buffers are not shared between threads
+    robot = loads(model_text)
+    solver = None
+    if robot.actuators:
+        from cdpr.actuator.solver import ActuatorSolver
+
+        solver = ActuatorSolver(robot, tol=actuator_tol)
+    return robot, solver
+
+
+def _model_text(model: str | dict | Robot) -> str:
+    if isinstance(model, Robot):
+        return dumps(model)
+    if isinstance(model, dict):
+        return dumps(robot_from_dict(model))
+    if isinstance(model, str):
+        return model
+    raise InvalidInputError("model", type(model).__name__, "TOML text, a model dict or a Robot")
+
+
+def evaluate_chunk(model: str | dict, grid: PoseGrid, settings: WorkspaceSettings,
+                   start: int, stop: int) -> dict[str, np.ndarray]:
+    """Evaluate poses ``start..stop`` of ``grid``: the unit of work sent to executors.
+
+    Parameters
+    ----------
+    model
+        The robot as model-file TOML text (:func:`cdpr.io.model_file.dumps`) or dict.
+    grid, settings
+        The map's grid and settings.
+    start, stop
+        Flat pose indices (C order over ``grid.shape``).
+
+    Returns
+    -------
+    dict
+        Arrays of shape (n, K): ``feasible`` (bool), ``margin`` [N], ``reason`` (int8, see
+        :data:`REASONS`), ``limit_cable`` (int16, -1 when none), ``lB0`` [m] (winch length of the
+        actuator's equilibrium; NaN without actuator).
+    """
+    text = _model_text(model)
+    robot, solver = _context(text, threading.get_ident(), float(settings.actuator_tol))
+    if len(robot.actuators) > 1:
+        raise InvalidInputError("model", robot.name, "a robot with at most one compliant actuator")
+    P = grid.poses(start, stop)
+    n, K = len(P), settings.K
+    out = {"feasible": np.zeros((n, K), bool), "margin": np.full((n, K), np.nan),
+           "reason": np.zeros((n, K), np.int8), "limit_cable": np.full((n, K), -1, np.int16),
+           "lB0": np.full((n, K), np.nan)}
+    if solver is None:
+        _tensions(robot, P, None, None, settings, out, 0, np.arange(n))
+        return out
+    if not settings.lE:
+        raise InvalidInputError("lE", settings.lE, "at least one target lE [m] for a robot with a"
+                                " compliant actuator")
+    a = solver.actuator
+    V = P[:, 3:12].reshape(-1, 3, 3).transpose(0, 2, 1) @ a.rod_axis
+    down = V @ robot.gravity > 0.0
+    out["reason"][~down] = 1
+    idx = np.flatnonzero(down)
+    for k, lE in enumerate(settings.lE):
+        if idx.size == 0:
+            break
+        res = solver.batch(np.full(idx.size, lE), mode="inverse", poses=P[idx],
+                           retry=settings.retry)
+        code = np.zeros(idx.size, np.int8)
+        for flag in reversed(VALIDITY_FLAGS):  # the first failed check wins
+            code[~np.asarray(getattr(res, flag))] = _ACTUATOR_CODE[flag]
+        out["reason"][idx, k] = code
+        out["lB0"][idx, k] = res.lB0
+        ok = code == 0
+        if ok.any():
+            _tensions(robot, P[idx[ok]], res, ok, settings, out, k, idx[ok])
+    return out
+
+
+def _tensions(robot: Robot, P: np.ndarray, res: Any, sel: np.ndarray | None,
+              settings: WorkspaceSettings, out: dict[str, np.ndarray], k: int,
+              rows: np.ndarray) -> None:
+    """Tension feasibility of poses ``P`` (rows ``rows`` of the chunk) into ``out[rows, k]``.
+
+    ``res`` is the actuator's batch result (samples ``sel`` of it are the poses ``P``), or None
+    for a robot without actuators.
+    """
+    from cdpr.statics.wrench import actuator_wrench, external_wrench, robot_wrench_matrices
+    from cdpr.tensions.segment import feasible_segment
+
+    bad = _degenerate(robot, P, None if res is None else np.asarray(res.C)[sel])
+    if bad.any():  # a cable of zero length: no wrench matrix there
+        out["reason"][rows[bad], k] = 13
+        keep = ~bad
+        if keep.any():
+            sub = None if sel is None else np.flatnonzero(sel)[keep]
+            _tensions(robot, P[keep], res, sub, settings, out, k, rows[keep])
+        return
+    nc, m = len(robot.cables), robot.m
+    lo = np.array([c.tension_min for c in robot.cables] + [0.0] * (m - nc))
+    hi = np.array([c.tension_max for c in robot.cables] + [0.0] * (m - nc))
+    w = external_wrench(robot, P)
+    fixed_idx = np.arange(nc, m)
+    if res is not None:
+        C = np.asarray(res.C)[sel]
+        state = _Subset(C=C, D=np.asarray(res.D)[sel], tension_D=np.asarray(res.tension_D)[sel])
+        W = robot_wrench_matrices(robot, P, C)
+        w = w + actuator_wrench(robot, P, state)
+        tA = np.asarray(res.tension_A)[sel][:, None]
+        # the spring's range is checked by the actuator (spring_linear): its column gets bounds
+        # wider than any cable margin can be, so the margin is the ordinary cables' one, exactly
+        span = float(np.max(hi[:nc] - lo[:nc])) + 1.0
+        lo = np.broadcast_to(lo, (len(P), m)).copy()
+        hi = np.broadcast_to(hi, (len(P), m)).copy()
+        lo[:, nc:], hi[:, nc:] = tA - span, tA + span
+        fixed = (fixed_idx, tA)
+    else:
+        W = robot_wrench_matrices(robot, P, None)
+        fixed, tA = None, np.zeros((len(P), 0))
+    lo2, hi2 = np.broadcast_to(lo, (len(P), m)), np.broadcast_to(hi, (len(P), m))
+    if m - 6 - fixed_idx.size == 1:
+        seg = feasible_segment(W, w, lo, hi, fixed, tol=settings.tol)
+        t = seg.tensions(seg.lambda_margin)
+        margin, feas = seg.margin, seg.feasible
+        singular = seg.reason == 3
+    else:
+        margin, t, singular, failed = _lp_margins(W, w, lo2, hi2, fixed_idx, tA)
+        feas = ~singular & ~failed & (margin >= -settings.tol)
+    clear = np.minimum(t[:, :nc] - lo2[:, :nc], hi2[:, :nc] - t[:, :nc])
+    j = np.argmin(np.where(np.isfinite(clear), clear, np.inf), axis=1)
+    ar = np.arange(len(P))
+    upper = t[ar, j] - lo2[ar, j] > hi2[ar, j] - t[ar, j]
+    code = np.where(upper, 10, 9).astype(np.int8)
+    code = np.where(feas, np.int8(0), code)
+    code = np.where(singular, np.int8(11), code)
+    if m - 6 - fixed_idx.size != 1:
+        code = np.where(failed & ~singular, np.int8(12), code)
+    out["feasible"][rows, k] = feas
+    out["margin"][rows, k] = np.where(singular, np.nan, margin)
+    out["reason"][rows, k] = code
+    out["limit_cable"][rows, k] = np.where(feas | singular, -1, j)
+
+
+def _degenerate(robot: Robot, P: np.ndarray, C: np.ndarray | None) -> np.ndarray:
+    """Poses where a cable (or the spring branch A-C) has zero length, (n,) bool."""
+    R = P[:, 3:12].reshape(-1, 3, 3).transpose(0, 2, 1)
+    bad = np.zeros(len(P), bool)
+    for c in robot.cables:
+        bad |= np.linalg.norm(c.anchor - P[:, :3] - R @ c.attachment, axis=1) < 1e-12
+    if C is not None:
+        bad |= np.linalg.norm(C - P[:, :3] - R @ robot.actuators[0].A, axis=1) < 1e-12
+    return bad
+
+
+@dataclass(frozen=True)
+class _Subset:
+    """The fields of an actuator state that :func:`actuator_wrench` reads."""
+
+    C: np.ndarray
+    D: np.ndarray
+    tension_D: np.ndarray
+
+
+def _lp_margins(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                fixed_idx: np.ndarray, tK: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Largest uniform clearance per pose by an LP (HiGHS): ``max s`` s.t. ``lo + s <= t <= hi - s``.
+
+    Returns margins [N], tensions (n, m) at the optimum [N], and singular / failed flags.
+    """
+    from scipy.optimize import linprog
+
+    n, _, m = W.shape
+    free = np.setdiff1d(np.arange(m), fixed_idx)
+    nf = free.size
+    c = np.zeros(nf + 1)
+    c[-1] = -1.0
+    eye = np.eye(nf)
+    A_ub = np.block([[-eye, np.ones((nf, 1))], [eye, np.ones((nf, 1))]])
+    margin, t = np.full(n, np.nan), np.full((n, m), np.nan)
+    singular, failed = np.zeros(n, bool), np.zeros(n, bool)
+    for i in range(n):
+        b = -(w[i] + W[i][:, fixed_idx] @ tK[i])
+        res = linprog(c, A_ub=A_ub, b_ub=np.concatenate([-lo[i, free], hi[i, free]]),
+                      A_eq=np.hstack([W[i][:, free], np.zeros((6, 1))]), b_eq=b,
+                      bounds=[(None, None)] * (nf + 1), method="highs")
+        if res.status == 0:
+            margin[i] = res.x[-1]
+            t[i, free], t[i, fixed_idx] = res.x[:nf], tK[i]
+        elif res.status == 2:  # the equalities alone have no solution
+            singular[i] = True
+        else:
+            failed[i] = True
+    return margin, t, singular, failed

@@ -1,0 +1,202 @@
+"""Poses and settings of a workspace map: the grid of EE1 poses and what decides a map besides it.
+
+:class:`PoseGrid` is a product grid of EE1 poses (orientations x positions ``x x y x z``, numbered
+in C order) built over the frame's bounding box (:meth:`PoseGrid.slice`, :meth:`PoseGrid.box`);
+:class:`WorkspaceSettings` holds the target internal states (lE) and the tolerances. Both are
+frozen and picklable: :func:`cdpr.workspace.chunks.evaluate_chunk` receives them in any process.
+Re-exported by :mod:`cdpr.workspace.map`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from cdpr.actuator.solver import FORCE_TOL
+from cdpr.errors import InvalidInputError
+from cdpr.robot import Robot
+from cdpr.tensions._checks import DEFAULT_TOL
+
+__all__ = ["PoseGrid", "WorkspaceSettings"]
+
+
+def _axis(name: str, value: Any) -> np.ndarray:
+    a = np.atleast_1d(np.asarray(value, dtype=float))
+    if a.ndim != 1 or a.size == 0 or not np.all(np.isfinite(a)):
+        raise InvalidInputError(name, value, "a non-empty 1-D array of finite coordinates [m]")
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True)
+class PoseGrid:
+    """A product grid of EE1 poses: orientations x positions ``x x y x z``.
+
+    Poses are numbered in C order over :attr:`shape` ``(n_rot, nx, ny, nz)``.
+
+    Attributes
+    ----------
+    x, y, z
+        Coordinates of O' in {F} [m] (one value for a fixed axis).
+    rotations
+        Rotation matrices of {M} in {F}, (n_rot, 3, 3).
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    rotations: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name in ("x", "y", "z"):
+            object.__setattr__(self, name, _axis(name, getattr(self, name)))
+        R = np.asarray(self.rotations, dtype=float)
+        R = R[None] if R.shape == (3, 3) else R
+        if R.ndim != 3 or R.shape[1:] != (3, 3) or not np.all(np.isfinite(R)):
+            raise InvalidInputError("rotations", getattr(R, "shape", R), "(n, 3, 3) rotations")
+        err = np.abs(R.transpose(0, 2, 1) @ R - np.eye(3)).max(axis=(1, 2))
+        if np.any(err > 1e-9) or np.any(np.linalg.det(R) < 0):
+            raise InvalidInputError("rotations", R.tolist(), "proper rotation matrices")
+        R = R.copy()
+        R.setflags(write=False)
+        object.__setattr__(self, "rotations", R)
+
+    @classmethod
+    def slice(cls, robot: Robot, axis: str, value: float, step: float, rotation: Any = None,
+              margin: float = 0.0, bounds: Any = None) -> PoseGrid:
+        """A plane of positions at ``axis = value`` [m] over the frame's bounding box.
+
+        The two other coordinates run over the box of every anchor and winch exit (or
+        ``bounds``), shrunk by ``margin`` [m], at the centres of cells of size ``step`` centred
+        in the box (so no pose sits on an anchor and a symmetric box gives a symmetric grid).
+        The orientation is ``rotation`` (default: the model's).
+
+        Parameters
+        ----------
+        robot
+            The robot (its anchors give the box, its pose the default orientation).
+        axis, value
+            The fixed coordinate (``"x"``, ``"y"`` or ``"z"``) and its value [m].
+        step
+            Grid step [m].
+        rotation
+            3 x 3 rotation of {M} in {F}.
+        margin
+            Inset of the box on every side [m].
+        bounds
+            ``((x_lo, x_hi), (y_lo, y_hi), (z_lo, z_hi))`` [m] instead of the frame's box.
+
+        Raises
+        ------
+        InvalidInputError
+            Unknown axis, non-positive step, a box emptied by ``margin``.
+        """
+        if axis not in ("x", "y", "z"):
+            raise InvalidInputError("axis", axis, "one of 'x', 'y', 'z'")
+        axes = _box_axes(robot, step, margin, bounds, skip=axis)
+        axes[axis] = np.array([float(value)])
+        R = robot.pose.rotation if rotation is None else rotation
+        return cls(axes["x"], axes["y"], axes["z"], R)
+
+    @classmethod
+    def box(cls, robot: Robot, step: float, rotation: Any = None, margin: float = 0.0,
+            bounds: Any = None) -> PoseGrid:
+        """A 3-D grid of positions over the frame's bounding box or ``bounds`` (see :meth:`slice`).
+
+        Raises
+        ------
+        InvalidInputError
+            Non-positive step, or an empty box (e.g. a suspended robot's anchors all at one
+            height: give ``bounds``).
+        """
+        axes = _box_axes(robot, step, margin, bounds)
+        R = robot.pose.rotation if rotation is None else rotation
+        return cls(axes["x"], axes["y"], axes["z"], R)
+
+    @property
+    def shape(self) -> tuple[int, int, int, int]:
+        """``(n_rot, nx, ny, nz)``."""
+        return (len(self.rotations), self.x.size, self.y.size, self.z.size)
+
+    @property
+    def size(self) -> int:
+        """Number of poses."""
+        return int(np.prod(self.shape))
+
+    def poses(self, start: int = 0, stop: int | None = None) -> np.ndarray:
+        """Poses ``start..stop`` as an (n, 12) array ``[O'(3), R(9, column-major)]``."""
+        stop = self.size if stop is None else stop
+        r, i, j, k = np.unravel_index(np.arange(start, stop), self.shape)
+        P = np.empty((stop - start, 12))
+        P[:, 0], P[:, 1], P[:, 2] = self.x[i], self.y[j], self.z[k]
+        P[:, 3:] = self.rotations.transpose(0, 2, 1).reshape(-1, 9)[r]  # column-major R
+        return P
+
+    def as_dict(self) -> dict[str, list]:
+        """Plain lists (JSON)."""
+        return {k: getattr(self, k).tolist() for k in ("x", "y", "z", "rotations")}
+
+
+def _box_axes(robot: Robot, step: float, margin: float, bounds: Any = None,
+              skip: str = "") -> dict[str, np.ndarray]:
+    if not (isinstance(step, (int, float)) and np.isfinite(step) and step > 0):
+        raise InvalidInputError("step", step, "a finite grid step > 0 [m]")
+    if bounds is None:
+        pts = np.array([c.anchor for c in robot.cables] + [a.B for a in robot.actuators])
+        box = np.stack([pts.min(axis=0), pts.max(axis=0)], axis=1)
+    else:
+        box = np.asarray(bounds, dtype=float)
+        if box.shape != (3, 2) or not np.all(np.isfinite(box)):
+            raise InvalidInputError("bounds", bounds, "((x_lo, x_hi), (y_lo, y_hi), (z_lo, z_hi))"
+                                    " [m]")
+    out = {}
+    for d, name in enumerate("xyz"):
+        if name == skip:
+            continue
+        lo, hi = box[d, 0] + margin, box[d, 1] - margin
+        n = int(np.floor((hi - lo) / step + 1e-9))
+        if n < 1:
+            raise InvalidInputError("step", step, f"a step below the box's {name} extent"
+                                    f" {hi - lo:g} m")
+        out[name] = lo + 0.5 * (hi - lo - n * step) + step * (np.arange(n) + 0.5)  # centred
+    return out
+
+
+@dataclass(frozen=True)
+class WorkspaceSettings:
+    """Everything that decides a map besides the model and the grid (recorded with it).
+
+    Attributes
+    ----------
+    lE
+        Target positions of EE2 along the rod [m], ascending (empty without actuators).
+    tol
+        Tension feasibility tolerance on the margin [N].
+    actuator_tol
+        Residual tolerance of the actuator's equilibrium [N, m].
+    retry
+        Re-solve non-converged actuator samples one by one from a cold start (exact but slow
+        where lE is unreachable).
+    """
+
+    lE: tuple[float, ...] = ()
+    tol: float = DEFAULT_TOL
+    actuator_tol: float = FORCE_TOL
+    retry: bool = False
+
+    def __post_init__(self) -> None:
+        lE = tuple(sorted({float(v) for v in self.lE}))
+        if not all(np.isfinite(lE)):
+            raise InvalidInputError("lE", self.lE, "finite positions along the rod [m]")
+        object.__setattr__(self, "lE", lE)
+        for name in ("tol", "actuator_tol"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
+                raise InvalidInputError(name, v, "a finite tolerance > 0")
+
+    @property
+    def K(self) -> int:
+        """Number of internal states per pose (1 without actuators)."""
+        return max(len(self.lE), 1)

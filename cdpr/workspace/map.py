@@ -1,0 +1,347 @@
+r"""Tension-feasibility workspace maps of the whole robot, batched, chunked and distributable.
+
+At every pose of a :class:`PoseGrid` (2-D slices, 3-D position grids, sets of orientations) and for
+a target internal state of the compliant actuator (one ``lE`` or K values over a range), a pose is
+*feasible* when
+
+1. the compliant actuator has a valid equilibrium there (inverse mode, lE given, solved in batch by
+   :meth:`cdpr.actuator.solver.ActuatorSolver.batch`; every check of
+   :data:`cdpr.actuator.results.VALIDITY_FLAGS` holds), and
+2. the ordinary cables can balance EE1 within their bounds with the spring branch's tension fixed
+   at ``tau* = tension_A`` (paper eqs. 4-5):
+
+   .. math:: W t + w_{ext} + w_{EE2} = 0, \quad t_{min} \le t \le t_{max}, \quad t_A = \tau^*
+
+   with ``W``, ``w_ext``, ``w_EE2`` from :mod:`cdpr.statics.equilibrium`. With one redundancy left
+   (``m - 6 - k == 1``, the eight_cable example) the exact segment
+   :func:`cdpr.tensions.feasible_segment` decides it for a whole chunk at once; otherwise (e.g.
+   CoGiRo, r = 2 and no actuator) one exact LP per pose does (HiGHS: the largest uniform clearance
+   to the bounds).
+
+The **margin** [N] is the largest uniform clearance of the cables to their bounds,
+:math:`\max_t \min_j \min(t_j - t_{min,j}, t_{max,j} - t_j)`, over the ordinary cables only (the
+spring's own range is checked by the actuator's ``spring_linear`` flag); negative: minus the least
+worst violation. Every infeasible pose gets a reason code (:data:`REASONS`) and, for a bound, the
+cable (``limit_cable``).
+
+Layout
+------
+:mod:`cdpr.workspace.grid` holds the poses and settings (:class:`PoseGrid`,
+:class:`WorkspaceSettings`), :mod:`cdpr.workspace.chunks` the unit of work
+(:func:`evaluate_chunk`, :data:`REASONS`); this module the map and its driver
+(:class:`WorkspaceMap`, :func:`compute_map`) and re-exports the others.
+
+Chunks and executors
+--------------------
+The map is cut into chunks of ``chunk`` poses, each evaluated by :func:`evaluate_chunk`, a
+module-level function of plain, picklable arguments (the model as TOML text, the grid, the
+settings, a flat index range). ``compute_map(..., executor=ex)`` sends the chunks to anything with
+a ``concurrent.futures``-style ``submit`` (``ProcessPoolExecutor``, ``ThreadPoolExecutor``, a
+``dask.distributed.Client``...). Each worker process builds the model once (cached per model
+text and thread) and solves chunk after chunk. Results do not depend on the chunk size or the
+executor: every pose is solved independently from the same guess.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cdpr.actuator.solver import FORCE_TOL
+from cdpr.errors import InvalidInputError
+from cdpr.io.model_file import dumps, loads
+from cdpr.robot import Robot
+from cdpr.tensions._checks import DEFAULT_TOL
+from cdpr.workspace.chunks import REASONS, evaluate_chunk
+from cdpr.workspace.grid import PoseGrid, WorkspaceSettings
+
+__all__ = ["WorkspaceMap", "compute_map"]
+
+
+# --------------------------------------------------------------------------------------------
+# The map
+
+
+@dataclass(frozen=True)
+class WorkspaceMap:
+    """A tension-feasibility map: per pose (``grid.shape``) and per internal state (``+ (K,)``).
+
+    Attributes
+    ----------
+    model_name
+        The robot's name.
+    model_text
+        The robot as model-file TOML text (reload with :func:`cdpr.io.model_file.loads`).
+    grid
+        The poses.
+    settings
+        The internal states and tolerances.
+    feasible
+        The robot can hold the pose for at least one of the lE values (bool, ``grid.shape``).
+    margin
+        Best cable margin over the lE values [N] (NaN where no equilibrium or singular).
+    reason
+        Reason code (:data:`REASONS`), 0 where feasible; for an infeasible pose, the reason at the
+        lE value that came closest (largest margin, else the first lE).
+    limit_cable
+        Cable index of a bound reason (-1 otherwise), int16.
+    lE_min, lE_max
+        Smallest and largest feasible lE [m] among the samples (NaN where none).
+    lE_contiguous
+        The feasible lE samples form one run (no infeasible sample between them).
+    feasible_k, margin_k, reason_k, limit_cable_k, lB0_k
+        The same per lE sample, shape ``grid.shape + (K,)``; ``lB0_k`` is the winch length [m]
+        of the actuator's equilibrium.
+    stats
+        Timing and run information: ``time_s``, ``poses_per_s``, ``chunk``, ``n_chunks``,
+        ``executor``.
+    """
+
+    model_name: str
+    model_text: str
+    grid: PoseGrid
+    settings: WorkspaceSettings
+    feasible: np.ndarray
+    margin: np.ndarray
+    reason: np.ndarray
+    limit_cable: np.ndarray
+    lE_min: np.ndarray
+    lE_max: np.ndarray
+    lE_contiguous: np.ndarray
+    feasible_k: np.ndarray
+    margin_k: np.ndarray
+    reason_k: np.ndarray
+    limit_cable_k: np.ndarray
+    lB0_k: np.ndarray
+    stats: dict[str, Any] = field(default_factory=dict)
+
+    _ARRAYS = ("feasible", "margin", "reason", "limit_cable", "lE_min", "lE_max",
+               "lE_contiguous", "feasible_k", "margin_k", "reason_k", "limit_cable_k", "lB0_k")
+
+    @classmethod
+    def from_samples(cls, robot_text: str, grid: PoseGrid, settings: WorkspaceSettings,
+                     k_arrays: dict[str, np.ndarray], stats: dict[str, Any]) -> WorkspaceMap:
+        """Aggregate per-sample (N, K) arrays over the lE samples into a map."""
+        f, mg, rs = k_arrays["feasible"], k_arrays["margin"], k_arrays["reason"]
+        lE = np.array(settings.lE) if settings.lE else np.array([np.nan])
+        any_f = f.any(axis=1)
+        score = np.where(np.isnan(mg), -np.inf, mg)
+        best = np.argmax(score, axis=1)
+        ar = np.arange(len(f))
+        with np.errstate(invalid="ignore"):
+            lE_min = np.where(any_f, np.min(np.where(f, lE, np.inf), axis=1), np.nan)
+            lE_max = np.where(any_f, np.max(np.where(f, lE, -np.inf), axis=1), np.nan)
+        first = np.argmax(f, axis=1)
+        last = f.shape[1] - 1 - np.argmax(f[:, ::-1], axis=1)
+        runs = f.sum(axis=1)
+        contiguous = any_f & (runs == last - first + 1)
+        mg_best = mg[ar, best]
+        shape, K = grid.shape, f.shape[1]
+
+        def g(a: np.ndarray) -> np.ndarray:
+            return a.reshape(shape)
+
+        def gk(a: np.ndarray) -> np.ndarray:
+            return a.reshape((*shape, K))
+
+        return cls(
+            loads(robot_text).name, robot_text, grid, settings,
+            g(any_f), g(mg_best), g(rs[ar, best]), g(k_arrays["limit_cable"][ar, best]),
+            g(lE_min), g(lE_max), g(contiguous),
+            gk(f), gk(mg), gk(rs), gk(k_arrays["limit_cable"]), gk(k_arrays["lB0"]), stats)
+
+    @property
+    def fraction(self) -> float:
+        """Fraction of the grid's poses that are feasible."""
+        return float(np.mean(self.feasible))
+
+    def reason_counts(self) -> dict[str, int]:
+        """Number of poses per reason (text of :data:`REASONS`), non-zero counts only."""
+        codes, counts = np.unique(self.reason, return_counts=True)
+        return {REASONS[int(c)]: int(n) for c, n in zip(codes, counts, strict=True)}
+
+    def summary(self) -> dict[str, Any]:
+        """Plain summary (JSON): model, grid, settings, feasible fraction, reasons, stats."""
+        ok = self.feasible
+        return {
+            "model": self.model_name, "poses": self.grid.size, "grid_shape": self.grid.shape,
+            "lE_m": list(self.settings.lE), "feasible_poses": int(ok.sum()),
+            "feasible_fraction": self.fraction,
+            "margin_N": {"max": float(np.nanmax(self.margin)) if ok.any() else None,
+                         "median_feasible": float(np.median(self.margin[ok])) if ok.any()
+                         else None},
+            "reasons": self.reason_counts(),
+            "stats": self.stats,
+        }
+
+    def save(self, path: str | Path) -> Path:
+        """Write the map, grid, settings and the model's TOML text to an ``.npz`` archive."""
+        p = Path(path)
+        p.parent.mkdir(parents=True, exist_ok=True)
+        arrays = {k: getattr(self, k) for k in self._ARRAYS}
+        np.savez_compressed(
+            p, **arrays, grid_x=self.grid.x, grid_y=self.grid.y, grid_z=self.grid.z,
+            grid_rotations=self.grid.rotations, model_text=np.array(self.model_text),
+            settings=np.array(json.dumps(dataclasses.asdict(self.settings))),
+            stats=np.array(json.dumps(self.stats, default=str)),
+        )
+        return p
+
+    @classmethod
+    def load(cls, path: str | Path) -> WorkspaceMap:
+        """Read a map written by :meth:`save`.
+
+        Raises
+        ------
+        InvalidInputError
+            If the file is not a workspace map archive.
+        """
+        try:
+            with np.load(path) as z:
+                data = {k: z[k] for k in z.files}
+            grid = PoseGrid(data["grid_x"], data["grid_y"], data["grid_z"],
+                            data["grid_rotations"])
+            s = json.loads(str(data["settings"]))
+            settings = WorkspaceSettings(**{**s, "lE": tuple(s["lE"])})
+            text = str(data["model_text"])
+            arrays = {k: data[k] for k in cls._ARRAYS}
+        except (OSError, KeyError, ValueError) as err:
+            raise InvalidInputError("path", str(path), "a workspace map .npz") from err
+        return cls(loads(text).name, text, grid, settings, **arrays,
+                   stats=json.loads(str(data["stats"])))
+
+
+# --------------------------------------------------------------------------------------------
+# Driver
+
+
+def _lE_values(lE: Any, lE_range: Any, samples: int) -> tuple[float, ...]:
+    if lE is not None and lE_range is not None:
+        raise InvalidInputError("lE_range", lE_range, "None when lE is given (one or the other)")
+    if lE_range is not None:
+        try:
+            a, b = (float(v) for v in lE_range)
+        except (TypeError, ValueError):
+            raise InvalidInputError("lE_range", lE_range, "two positions (low, high) [m]") from None
+        if not (np.isfinite(a) and np.isfinite(b) and a <= b):
+            raise InvalidInputError("lE_range", lE_range, "finite low <= high [m]")
+        if not (isinstance(samples, int) and samples >= 1):
+            raise InvalidInputError("samples", samples, "an integer >= 1")
+        return tuple(np.linspace(a, b, samples).tolist())
+    if lE is None:
+        return ()
+    return tuple(np.atleast_1d(np.asarray(lE, dtype=float)).tolist())
+
+
+def _progress(total: int, enabled: bool | None) -> Any:
+    if enabled is False or (enabled is None and total < 100_000):
+        return None
+    try:
+        from tqdm import tqdm
+    except ImportError:  # optional: no bar
+        return None
+    return tqdm(total=total, unit="pose", desc="workspace", leave=False)
+
+
+def compute_map(
+    robot: Robot | str,
+    grid: PoseGrid,
+    *,
+    lE: float | Sequence[float] | None = None,
+    lE_range: tuple[float, float] | None = None,
+    samples: int = 8,
+    chunk: int = 8192,
+    executor: Any = None,
+    max_pending: int = 8,
+    progress: bool | None = None,
+    tol: float = DEFAULT_TOL,
+    actuator_tol: float = FORCE_TOL,
+    retry: bool = False,
+) -> WorkspaceMap:
+    """Tension-feasibility map of ``robot`` over ``grid`` for one or several lE values.
+
+    Parameters
+    ----------
+    robot
+        The robot, a model file path or an example name.
+    grid
+        The poses (:class:`PoseGrid`).
+    lE
+        One target position of EE2 along the rod [m] (or several).
+    lE_range, samples
+        ``(low, high)`` [m] sampled at ``samples`` values instead of ``lE``.
+    chunk
+        Poses per chunk (memory and work unit); results do not depend on it.
+    executor
+        None (serial, in this process) or anything with ``submit(fn, *args)`` returning futures
+        with ``.result()``: ``concurrent.futures.ProcessPoolExecutor`` / ``ThreadPoolExecutor``,
+        ``dask.distributed.Client``... Chunks are sent as :func:`evaluate_chunk` with the model's
+        TOML text.
+    max_pending
+        Chunks in flight at once with an executor (bounds the memory of pending results).
+    progress
+        Progress bar (tqdm, if installed): None shows it for maps of 100,000 poses or more.
+    tol, actuator_tol, retry
+        See :class:`WorkspaceSettings`.
+
+    Returns
+    -------
+    WorkspaceMap
+
+    Raises
+    ------
+    InvalidInputError
+        Bad lE inputs, chunk, or a robot with actuators but no lE (or more than one actuator).
+    """
+    from cdpr.io.examples import load_model
+
+    robot = load_model(robot)
+    settings = WorkspaceSettings(_lE_values(lE, lE_range, samples), tol, actuator_tol, retry)
+    if robot.actuators and not settings.lE:
+        raise InvalidInputError("lE", lE, "a target lE [m] or lE_range for a robot with a"
+                                " compliant actuator")
+    if not (isinstance(chunk, int) and chunk > 0):
+        raise InvalidInputError("chunk", chunk, "a positive integer number of poses")
+    text = dumps(robot)
+    N, K = grid.size, settings.K
+    bounds = [(s, min(s + chunk, N)) for s in range(0, N, chunk)]
+    acc = {"feasible": np.zeros((N, K), bool), "margin": np.empty((N, K)),
+           "reason": np.empty((N, K), np.int8), "limit_cable": np.empty((N, K), np.int16),
+           "lB0": np.empty((N, K))}
+    bar = _progress(N, progress)
+    t0 = time.perf_counter()
+
+    def store(s: int, e: int, part: dict[str, np.ndarray]) -> None:
+        for key, arr in part.items():
+            acc[key][s:e] = arr
+        if bar is not None:
+            bar.update(e - s)
+
+    try:
+        if executor is None:
+            for s, e in bounds:
+                store(s, e, evaluate_chunk(text, grid, settings, s, e))
+        else:
+            pending: list[tuple[int, int, Any]] = []
+            for s, e in bounds:
+                pending.append((s, e, executor.submit(evaluate_chunk, text, grid, settings, s, e)))
+                if len(pending) >= max_pending:
+                    s0, e0, fut = pending.pop(0)
+                    store(s0, e0, fut.result())
+            for s0, e0, fut in pending:
+                store(s0, e0, fut.result())
+    finally:
+        if bar is not None:
+            bar.close()
+    elapsed = time.perf_counter() - t0
+    stats = {"time_s": elapsed, "poses_per_s": N * K / elapsed if elapsed > 0 else float("inf"),
+             "chunk": chunk, "n_chunks": len(bounds),
+             "executor": "serial" if executor is None else type(executor).__name__}
+    return WorkspaceMap.from_samples(text, grid, settings, acc, stats)
