@@ -1,9 +1,14 @@
-"""cdpr: cable-driven parallel robots with a reconfigurable end effector and compliant actuators."""
+"""cdpr: cable-driven parallel robots with a reconfigurable end effector and compliant actuators.
 
-from __future__ import annotations
+This face re-exports the core (models, model files, kinematics, errors); each subpackage
+(:mod:`cdpr.actuator`, :mod:`cdpr.tensions`, :mod:`cdpr.statics`, :mod:`cdpr.planning`,
+:mod:`cdpr.workspace`, :mod:`cdpr.paper`, :mod:`cdpr.mujoco`, :mod:`cdpr.cli`) has its own face.
+Importing cdpr registers the paper's scheme as the solver methods ``"paper"`` and ``"fixed-point"``.
+"""
 
 __version__ = "0.1.0"
 
+import cdpr.paper  # noqa: F401  (the composition root: registers the paper's methods)
 from cdpr.errors import (
     CdprError,
     ConvergenceError,

@@ -108,6 +108,20 @@ class Pose:
         """Parameter vector ``[O'(3), R(9, column-major)]`` used by the symbolic model."""
         return np.concatenate([self.position, self.rotation.flatten(order="F")])
 
+    @classmethod
+    def from_vector(cls, vector: Any) -> Pose:
+        """The pose of a parameter vector ``[O'(3) [m], R(9, column-major)]`` (:meth:`as_vector`).
+
+        Raises
+        ------
+        InvalidInputError
+            If ``vector`` has not 12 finite entries or R is not a rotation.
+        """
+        v = np.asarray(vector, dtype=float)
+        if v.shape != (12,):
+            raise InvalidInputError("vector", vector, "12 numbers [O'(3) m, R(9) column-major]")
+        return cls(v[:3], v[3:12].reshape(3, 3, order="F"))
+
     def __eq__(self, other: object) -> bool:
         return (
             isinstance(other, Pose)

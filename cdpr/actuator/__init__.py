@@ -4,18 +4,31 @@ One symbolic model, its solver, batches, trajectories, compiled calls, sensitivi
 and plots.
 """
 
-from __future__ import annotations
-
 from cdpr.actuator.batch import (
-    Characteristic,
+    CHUNK,
+    WARM_START_ROD_FRACTION,
     batch,
-    characteristic,
+    chunk_sizes,
+    pose_rows,
     trajectory,
 )
-from cdpr.actuator.compiled import (
+from cdpr.actuator.buffered import (
     BufferedSolver,
+)
+from cdpr.actuator.call import (
+    SolveCall,
+    residual_ok,
+)
+from cdpr.actuator.compiled import (
     c_compiler,
+    cache_dir,
     compile_function,
+)
+from cdpr.actuator.core import (
+    FORCE_TOL,
+    SENSOR_SIGMA,
+    ActuatorCore,
+    check_scalar,
 )
 from cdpr.actuator.model import (
     EQUATIONS,
@@ -27,6 +40,13 @@ from cdpr.actuator.model import (
 from cdpr.actuator.plots import (
     plot_sweep,
 )
+from cdpr.actuator.registry import (
+    METHODS,
+    Method,
+    available_methods,
+    lookup,
+    register,
+)
 from cdpr.actuator.results import (
     VALIDITY_FLAGS,
     EquilibriumResult,
@@ -37,31 +57,67 @@ from cdpr.actuator.sensitivity import (
     Sensitivity,
     sensitivity,
 )
+from cdpr.actuator.single import (
+    DEFAULT_SIGMA,
+    IPOPT_LSQ_OK,
+    solve_ipopt,
+    solve_rootfinder,
+    start,
+)
 from cdpr.actuator.solver import (
-    FORCE_TOL,
     ActuatorSolver,
+)
+from cdpr.actuator.start import (
+    Characteristic,
+    characteristic,
+    cold_start,
+    continuation_step,
+    solve_one,
 )
 
 __all__ = [
+    "CHUNK",
+    "DEFAULT_SIGMA",
     "EQUATIONS",
     "FORCE_TOL",
+    "IPOPT_LSQ_OK",
+    "METHODS",
     "MODES",
     "SENSOR_COUNT",
+    "SENSOR_SIGMA",
     "STATE",
     "VALIDITY_FLAGS",
+    "WARM_START_ROD_FRACTION",
     "WINCH_COUNT",
+    "ActuatorCore",
     "ActuatorModel",
     "ActuatorSolver",
     "BufferedSolver",
     "Characteristic",
     "EquilibriumResult",
+    "Method",
     "Mode",
     "Sensitivity",
+    "SolveCall",
+    "available_methods",
     "batch",
     "c_compiler",
+    "cache_dir",
     "characteristic",
+    "check_scalar",
+    "chunk_sizes",
+    "cold_start",
     "compile_function",
+    "continuation_step",
+    "lookup",
     "plot_sweep",
+    "pose_rows",
+    "register",
+    "residual_ok",
     "sensitivity",
+    "solve_ipopt",
+    "solve_one",
+    "solve_rootfinder",
+    "start",
     "trajectory",
 ]

@@ -23,8 +23,9 @@ VALIDITY_FLAGS = (
     "taut_D",         # tension_D > 0
     "spring_linear",  # lA - lA0 inside the spring's linear range
     "on_rod",         # 0 <= lE <= rod_length
-    "hypothesis_1",   # paper eq. 6: D lower than C
+    "hypothesis_1",   # paper eq. 6: D lower than C (along gravity)
     "eq_29",          # paper eq. 29: (E->D) . (C->D) > 0
+    "rod_balance",    # EE2 in equilibrium on its rod (estimation: the sensor reading is consistent)
 )
 
 
@@ -55,7 +56,11 @@ class EquilibriumResult:
         to solver precision).
     misfit
         Weighted least-squares misfit (IPOPT estimation), NaN otherwise.
-    converged, taut_B, taut_D, spring_linear, on_rod, hypothesis_1, eq_29
+    lA_inconsistency
+        Estimation only: the sensor error [in sensor standard deviations] that would explain EE2's
+        rod imbalance, ``rod_residual / (d rod_residual / d lA) / sigma_lA``; the sample is flagged
+        (``rod_balance`` False) beyond the solver's ``n_sigma``. NaN in the other modes.
+    converged, taut_B, taut_D, spring_linear, on_rod, hypothesis_1, eq_29, rod_balance
         Validity checks, see :data:`VALIDITY_FLAGS`.
     iterations
         Solver iterations per sample (-1 when the backend does not report them).
@@ -88,6 +93,8 @@ class EquilibriumResult:
     hypothesis_1: np.ndarray
     eq_29: np.ndarray
     iterations: np.ndarray
+    rod_balance: np.ndarray = field(default_factory=lambda: np.array(True))
+    lA_inconsistency: np.ndarray = field(default_factory=lambda: np.array(np.nan))
     method: str = ""
     mode: str = ""
     time_s: float = 0.0
@@ -208,6 +215,8 @@ def validity_flags(
     E: Any,
     converged: Any,
     tension_tol: float = 0.0,
+    gravity: Any = (0.0, 0.0, -9.81),
+    rod_balance: Any = True,
 ) -> dict[str, np.ndarray]:
     """The validity checks of :data:`VALIDITY_FLAGS` for one or many samples.
 
@@ -225,19 +234,25 @@ def validity_flags(
         Solver convergence (bool, scalar or (N,)).
     tension_tol
         A tension must exceed this [N] to count as taut.
+    gravity
+        Gravity in {F} [m/s^2]: eq. 6's "D lower than C" is measured along it.
+    rod_balance
+        EE2's balance on the rod holds (bool, scalar or (N,)); see :data:`VALIDITY_FLAGS`.
     """
     C, D, E = (np.asarray(x, dtype=float) for x in (C, D, E))
     lo, hi = actuator.spring_range
     elong = np.asarray(lA, dtype=float) - actuator.lA0
     lE = np.asarray(lE, dtype=float)
+    down = np.asarray(gravity, dtype=float)
     return {
         "converged": np.asarray(converged, dtype=bool),
         "taut_B": np.asarray(tension_B) > tension_tol,
         "taut_D": np.asarray(tension_D) > tension_tol,
         "spring_linear": (elong >= lo) & (elong <= hi),
         "on_rod": (lE >= 0.0) & (lE <= actuator.rod_length),
-        # eq. 6 (Hypothesis 1): (C->A + A->O') . k < (D->E + E->O') . k  <=>  z_D < z_C
-        "hypothesis_1": D[..., 2] < C[..., 2],
+        # eq. 6 (Hypothesis 1): D lower than C, "lower" along gravity (z_D < z_C when g = -g k)
+        "hypothesis_1": np.einsum("...i,i->...", D - C, down) > 0.0,
         # eq. 29: (E->D) . (C->D) > 0
         "eq_29": np.einsum("...i,...i->...", D - E, D - C) > 0.0,
+        "rod_balance": np.broadcast_to(np.asarray(rod_balance, dtype=bool), lE.shape).copy(),
     }

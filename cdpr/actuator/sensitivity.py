@@ -8,16 +8,14 @@ the lE uncertainty a sensor reading implies.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
+from cdpr.actuator.core import ActuatorCore, check_scalar
 from cdpr.actuator.model import MODES
+from cdpr.actuator.single import solve_rootfinder
 from cdpr.robot import Pose
-
-if TYPE_CHECKING:
-    from cdpr.actuator.solver import ActuatorSolver
 
 __all__ = ["SENSOR_COUNT", "WINCH_COUNT", "Sensitivity", "sensitivity"]
 
@@ -53,7 +51,7 @@ class Sensitivity:
     jacobian: np.ndarray
 
 
-def sensitivity(solver: ActuatorSolver, lB0: float, lA: float | None = None,
+def sensitivity(solver: ActuatorCore, lB0: float, lA: float | None = None,
                 pose: Pose | None = None, sensor_count: float = SENSOR_COUNT,
                 winch_count: float = WINCH_COUNT) -> Sensitivity:
     """D lE / d lB0 and d lE / d lA at an equilibrium, by AD through the rootfinder.
@@ -68,12 +66,16 @@ def sensitivity(solver: ActuatorSolver, lB0: float, lA: float | None = None,
         Input resolutions [m/count] for the implied lE uncertainty.
     """
     mode = "predict" if lA is None else "estimate"
-    res = solver.predict(lB0, pose=pose) if lA is None else solver.estimate(lB0, lA, pose=pose)
+    lB0 = check_scalar("lB0", lB0, "m")
+    given = np.array([lB0]) if lA is None else np.array([check_scalar("lA", lA, "m"), lB0])
+    pose = solver.check_pose(pose)
+    res = solve_rootfinder(solver, mode, given, pose, None)
+    solver.raise_if_invalid(res)
     m = MODES[mode]
     x_sol = np.r_[res.C, res.lE, res.tension_B, res.tension_D] if mode == "estimate" else \
         np.r_[res.C, res.lE, res.tension_B, res.tension_D, res.lA]
     jac = _jacobian_function(solver, mode)
-    p = np.r_[solver._pose(pose).as_vector(), [] if lA is None else [lA], lB0]
+    p = np.r_[pose.as_vector(), given]
     J = np.asarray(jac(x_sol, p)).reshape(len(m.unknowns), -1)[:, 12:]
     i_lE = m.unknowns.index(3)
     if mode == "predict":
@@ -87,12 +89,11 @@ def sensitivity(solver: ActuatorSolver, lB0: float, lA: float | None = None,
     return Sensitivity(d_B, d_A, float(np.sqrt(var)), float(worst), J)
 
 
-def _jacobian_function(solver: ActuatorSolver, mode: str) -> ca.Function:
-    cache = solver.__dict__.setdefault("_jacobians", {})
-    if mode not in cache:
+def _jacobian_function(solver: ActuatorCore, mode: str) -> ca.Function:
+    def build() -> ca.Function:
         rf = solver.model.rootfinder(mode, "newton")
         x0 = ca.MX.sym("x0", rf.size1_in(0))
         p = ca.MX.sym("p", rf.size1_in(1))
-        x = rf(x0, p)
-        cache[mode] = ca.Function(f"jac_{mode}", [x0, p], [ca.jacobian(x, p)])
-    return cache[mode]
+        return ca.Function(f"jac_{mode}", [x0, p], [ca.jacobian(rf(x0, p), p)])
+
+    return solver.cached(("jacobian", mode), build)

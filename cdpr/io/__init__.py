@@ -1,7 +1,5 @@
 """Model files and the built-in examples: read, write, validate, load by name."""
 
-from __future__ import annotations
-
 from cdpr.io.examples import (
     example_names,
     load_example,

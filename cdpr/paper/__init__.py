@@ -3,8 +3,7 @@
 One geometric + wrench iteration per sample, its fixed point, and the 400-sample experiment.
 """
 
-from __future__ import annotations
-
+import cdpr.paper.methods  # noqa: F401  (registers the methods "paper", "fixed-point")
 from cdpr.paper.experiment import (
     ExperimentResult,
     paper_experiment,

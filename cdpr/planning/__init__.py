@@ -1,7 +1,5 @@
 """Path planning of EE2 along its rod: lE profiles, inverse paths with folds, optimal winch plans."""
 
-from __future__ import annotations
-
 from cdpr.planning.folds import (
     Branch,
     FoldStructure,

@@ -93,11 +93,12 @@ def fold_structure(solver: ActuatorSolver, pose: Pose | None = None) -> FoldStru
     refined by a bounded scalar search on the prediction lE(lB0) (Newton warm starts).
     Cached on the solver per pose.
     """
-    pose = solver._pose(pose)
-    key = pose.as_vector().tobytes()
-    cache = solver.__dict__.setdefault("_fold_structures", {})
-    if key in cache:
-        return cache[key]
+    pose = solver.check_pose(pose)
+    return solver.cached(("fold_structure", pose.as_vector().tobytes()),
+                         lambda: _fold_structure(solver, pose))
+
+
+def _fold_structure(solver: ActuatorSolver, pose: Pose) -> FoldStructure:
     r = solver.characteristic(pose).result
     ok = np.asarray(r.converged & r.taut_B & r.taut_D & r.hypothesis_1 & r.eq_29)
     idx = np.flatnonzero(ok)
@@ -127,9 +128,7 @@ def fold_structure(solver: ActuatorSolver, pose: Pose | None = None) -> FoldStru
             branches.append(Branch(b, bl, be, bg, bool(be[-1] > be[0])))
         folds = [(float(f[0]), float(f[1]), "max" if s[k - 1] > 0 else "min")
                  for f, k in zip(refined, cuts, strict=True)]
-    out = FoldStructure(tuple(branches), tuple(folds))
-    cache[key] = out
-    return out
+    return FoldStructure(tuple(branches), tuple(folds))
 
 
 def _refine_fold(solver: ActuatorSolver, pose: Pose, lB0: np.ndarray, X: np.ndarray, k: int,
@@ -137,21 +136,24 @@ def _refine_fold(solver: ActuatorSolver, pose: Pose, lB0: np.ndarray, X: np.ndar
     """Turning point between grid samples k-1 and k+1: ``(lB0, lE, inverse guess)``."""
     from scipy.optimize import minimize_scalar
 
-    rf = solver.model.rootfinder("predict", "newton")
+    call = solver.call("predict", "newton")
     pv = pose.as_vector()
     sign = -1.0 if is_max else 1.0
     state = {"x": X[k]}
 
-    def f(b: float) -> float:
-        x = np.asarray(rf(state["x"], np.r_[pv, b])).ravel()
+    def solve(b: float) -> np.ndarray:
+        x = call(state["x"][None, :], np.r_[pv, b][None, :])[0][0]
         if np.all(np.isfinite(x)):
             state["x"] = x
-        return sign * float(x[3])
+        return x
+
+    def f(b: float) -> float:
+        return sign * float(solve(b)[3])
 
     opt = minimize_scalar(f, bounds=(lB0[k - 1], lB0[k + 1]), method="bounded",
                           options={"xatol": 1e-12})
     b = float(opt.x)
-    x = np.asarray(rf(state["x"], np.r_[pv, b])).ravel()
+    x = solve(b)
     return b, float(x[3]), np.r_[x[0:3], x[4], x[5], x[6], b]
 
 
@@ -180,7 +182,7 @@ def _bracketed_guess(solver: ActuatorSolver, branch: Branch, pose_row: np.ndarra
     """
     from scipy.optimize import brentq
 
-    rf = solver.model.rootfinder("predict", "newton")
+    call = solver.call("predict", "newton")
     d = branch.lE - lE
     hit = np.flatnonzero(d[:-1] * d[1:] <= 0)
     if hit.size == 0:
@@ -190,7 +192,7 @@ def _bracketed_guess(solver: ActuatorSolver, branch: Branch, pose_row: np.ndarra
     state = {"x": np.r_[g[0:3], branch.lE[i], g[3], g[4], g[5]]}
 
     def f(b: float) -> float:
-        x = np.asarray(rf(state["x"], np.r_[pose_row, b])).ravel()
+        x = call(state["x"][None, :], np.r_[pose_row, b][None, :])[0][0]
         if np.all(np.isfinite(x)):
             state["x"] = x
         return float(x[3]) - lE
@@ -199,7 +201,7 @@ def _bracketed_guess(solver: ActuatorSolver, branch: Branch, pose_row: np.ndarra
     if f(lo) * f(hi) > 0:
         return branch.guess(lE)
     b = brentq(f, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200)
-    x = np.asarray(rf(state["x"], np.r_[pose_row, b])).ravel()
+    x = call(state["x"][None, :], np.r_[pose_row, b][None, :])[0][0]
     return np.r_[x[0:3], x[4], x[5], x[6], b]
 
 
@@ -220,7 +222,7 @@ def _structures(solver: ActuatorSolver, P: np.ndarray) -> list[FoldStructure]:
     for row in P:
         key = row.tobytes()
         if key != last_key or last is None:
-            last = fold_structure(solver, Pose(row[:3], row[3:12].reshape(3, 3, order="F")))
+            last = fold_structure(solver, Pose.from_vector(row))
             last_key = key
         out.append(last)
     return out

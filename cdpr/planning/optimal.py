@@ -34,8 +34,10 @@ from typing import TYPE_CHECKING, Any
 import casadi as ca
 import numpy as np
 
+from cdpr.actuator.batch import pose_rows
+from cdpr.actuator.start import solve_one
 from cdpr.errors import InvalidInputError, UnreachableError
-from cdpr.planning.path import PathPlan, _pose_rows, plan_path
+from cdpr.planning.path import PathPlan, plan_path
 from cdpr.planning.profiles import LEProfile
 from cdpr.planning.results import WinchLimits, WinchPlan
 from cdpr.robot import Robot
@@ -242,12 +244,10 @@ def optimal_planner(solver: ActuatorSolver, objective: str, samples: int, *,
     """The cached :class:`OptimalPlanner` of a solver (built on first use)."""
     from cdpr.io.model_file import dumps
 
-    cache = solver.__dict__.setdefault("_optimal_planners", {})
-    key = (objective, int(samples), smooth, bool(rest), None if robot is None else dumps(robot))
-    if key not in cache:
-        cache[key] = OptimalPlanner(solver, objective, samples, smooth=smooth, rest=rest,
-                                    robot=robot)
-    return cache[key]
+    key = ("optimal_planner", objective, int(samples), smooth, bool(rest),
+           None if robot is None else dumps(robot))
+    return solver.cached(key, lambda: OptimalPlanner(solver, objective, samples, smooth=smooth,
+                                                     rest=rest, robot=robot))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -346,7 +346,7 @@ def plan_optimal(solver: ActuatorSolver, objective: str = "track", *,
         ref = np.linspace(lE_from, lE_to, samples)
         T = duration if duration is not None else 1.0
         t = np.linspace(0.0, T, samples)
-    P = _pose_rows(solver, poses, samples)
+    P = pose_rows(solver, poses, samples)
     init = _initial_path(solver, t, ref, P, strict=strict or objective != "track")
     if objective == "min-time" and duration is None:
         T = max(naive_duration(init, limits.v_max), 1e-2)
@@ -356,11 +356,10 @@ def plan_optimal(solver: ActuatorSolver, objective: str = "track", *,
     if keep_feasible and robot is None:
         raise InvalidInputError("keep_feasible", keep_feasible, "a robot= to keep feasible")
     constrained = robot if keep_feasible else None
-    planner_cache = solver.__dict__.get("_optimal_planners", {})
-    n_before = len(planner_cache)
+    n_before = solver.cache_size()
     planner = optimal_planner(solver, objective, samples, smooth=smooth, rest=rest,
                               robot=constrained)
-    fresh = len(solver.__dict__["_optimal_planners"]) > n_before
+    fresh = solver.cache_size() > n_before
     X0 = np.column_stack([init.result.C, init.result.lE, init.result.tension_B,
                           init.result.tension_D, init.result.lA])
     extra: dict[str, Any] = {}
@@ -434,16 +433,12 @@ def _initial_path(solver: ActuatorSolver, t: np.ndarray, ref: np.ndarray, P: np.
 def _polish(solver: ActuatorSolver, lB0: np.ndarray, X: np.ndarray, P: np.ndarray
             ) -> EquilibriumResult:
     """Re-solve every sample with the prediction rootfinder at the planned winch length."""
-    rf = solver.model.rootfinder("predict", "newton")
-    res_f = solver.model.mode_residual("predict")
+    call = solver.call("predict", "newton")
     n = lB0.size
     Xp = np.zeros((n, 7))
     ok = np.zeros(n, bool)
     for k in range(n):
-        p = np.r_[P[k], lB0[k]]
-        Xp[k] = np.asarray(rf(X[k], p)).ravel()
-        r = np.asarray(res_f(Xp[k], p)).ravel()
-        ok[k] = bool(np.all(np.isfinite(r)) and np.max(np.abs(r)) <= solver.tol)
+        Xp[k], _, _, ok[k] = solve_one(call, solver.tol, X[k], np.r_[P[k], lB0[k]])
     return solver.assemble("predict", np.nan_to_num(Xp), np.column_stack([P, lB0]), ok,
                            np.full(n, -1), method="ipopt+newton", time_s=0.0)
 

@@ -41,6 +41,7 @@ import numpy as np
 
 from cdpr.actuator.batch import pose_rows
 from cdpr.actuator.results import EquilibriumResult
+from cdpr.actuator.start import solve_one
 from cdpr.errors import ConvergenceError, InvalidInputError, UnreachableError
 from cdpr.planning.folds import (
     FoldStructure,
@@ -228,7 +229,7 @@ def plan_path(solver: ActuatorSolver, lE_profile: LEProfile | Sequence[float] | 
     if pose is not None and poses is not None:
         raise InvalidInputError("pose", pose, "None when poses (one per sample) is given")
     n, a = prof.t.size, solver.actuator
-    P = _pose_rows(solver, poses if poses is not None else pose, n)
+    P = pose_rows(solver, poses if poses is not None else pose, n)
     off = np.flatnonzero((prof.lE < 0.0) | (prof.lE > a.rod_length))
     if off.size and strict:
         k = int(off[0])
@@ -291,15 +292,11 @@ def _solve_runs(solver: ActuatorSolver, lE: np.ndarray, P: np.ndarray, b: np.nda
         X[s:e] = np.column_stack([r.C, r.tension_B, r.tension_D, r.lA, r.lB0])
         ok[s:e] = np.asarray(r.converged)
     # a sample that left its branch (Newton hopped over a fold) or failed: alone from its guess
-    rf = solver.model.rootfinder("inverse", "newton")
-    res_f = solver.model.mode_residual("inverse")
+    call = solver.call("inverse", "newton")
     for k in range(n):
         fs_ok = ok[k] and _on_branch(structures[k], int(b[k]), float(X[k, 6]))
         if not fs_ok and np.all(np.isfinite(guesses[k])):
-            p = np.r_[P[k], lE[k]]
-            x = np.asarray(rf(guesses[k], p)).ravel()
-            r = np.asarray(res_f(x, p)).ravel()
-            X[k], ok[k] = x, bool(np.all(np.isfinite(r)) and np.max(np.abs(r)) <= solver.tol)
+            X[k], _, _, ok[k] = solve_one(call, solver.tol, guesses[k], np.r_[P[k], lE[k]])
     Pg = np.column_stack([P, lE])
     return solver.assemble("inverse", np.nan_to_num(X), Pg, ok, np.full(n, -1), method="newton",
                            time_s=0.0)
@@ -350,7 +347,7 @@ def _raise_first(res: EquilibriumResult, winch_ok: np.ndarray, prof: LEProfile,
 
 def _curve_limit(solver: ActuatorSolver, lE: float, pose_row: np.ndarray) -> str:
     """Name the limit beyond the end of the characteristic that ``lE`` lies past."""
-    pose = Pose(pose_row[:3], pose_row[3:12].reshape(3, 3, order="F"))
+    pose = Pose.from_vector(pose_row)
     try:
         solver.characteristic(pose).inverse_guess(lE)
     except UnreachableError as err:
@@ -367,4 +364,3 @@ def _error(text: str, limit: str, prof: LEProfile, k: int) -> UnreachableError:
 # Inputs
 
 
-_pose_rows = pose_rows  # the solver-checked pose parameters of cdpr.actuator.batch

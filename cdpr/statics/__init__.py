@@ -4,8 +4,6 @@ Wrench matrices of cables and compliant actuators, and the equilibrium of EE1 + 
 tension distribution.
 """
 
-from __future__ import annotations
-
 from cdpr.statics.equilibrium import (
     CableTension,
     RobotEquilibrium,

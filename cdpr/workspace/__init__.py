@@ -1,7 +1,5 @@
 """Tension-feasibility maps over grids of poses."""
 
-from __future__ import annotations
-
 from cdpr.workspace.chunks import (
     REASONS,
     evaluate_chunk,

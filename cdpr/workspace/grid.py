@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from cdpr.actuator.solver import FORCE_TOL
+from cdpr.actuator.core import FORCE_TOL
 from cdpr.errors import InvalidInputError
 from cdpr.robot import Robot
 from cdpr.tensions._checks import DEFAULT_TOL

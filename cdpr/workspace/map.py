@@ -54,7 +54,7 @@ from typing import Any
 
 import numpy as np
 
-from cdpr.actuator.solver import FORCE_TOL
+from cdpr.actuator.core import FORCE_TOL
 from cdpr.errors import InvalidInputError
 from cdpr.io.model_file import dumps, loads
 from cdpr.robot import Robot

@@ -87,11 +87,19 @@ def test_estimation_square_and_lsq_recover_the_state(solver):
     assert abs(sq.rod_residual) < 1e-9  # consistent data: the rod balance holds too
     lsq = solver.estimate(0.65, float(truth.lA), method="ipopt")
     assert abs(lsq.lE - truth.lE) < 1e-7 and lsq.misfit < 1e-2
-    # an inconsistent sensor reading: the square mode reports a rod residual, lsq a misfit
-    off = solver.estimate(0.65, float(truth.lA) + 1e-3)
+    assert sq.valid and lsq.valid
+    # an inconsistent sensor reading (1 mm = 8.7 sigma of the 0.4 mm encoder): the square mode
+    # reports a rod residual, lsq a misfit, and both flag it (issue 11: never valid)
+    off = solver.estimate(0.65, float(truth.lA) + 1e-3, strict=False)
     assert abs(off.rod_residual) > 1e-3
-    fused = solver.estimate(0.65, float(truth.lA) + 1e-3, method="ipopt")
-    assert fused.misfit > 1.0
+    assert not off.valid and off.reasons() == ["rod_balance"] and off.lA_inconsistency > 3
+    # IPOPT weighs lA by one count (0.4 mm): 1 mm is within 3 sigma there, 2 mm is not
+    fused = solver.estimate(0.65, float(truth.lA) + 2e-3, method="ipopt", strict=False)
+    assert fused.misfit > 3.0 and not fused.valid and "rod_balance" in fused.reasons()
+    for method in ("newton", "ipopt"):
+        with pytest.raises(UnreachableError) as err:
+            solver.estimate(0.65, float(truth.lA) + 2e-3, method=method)
+        assert err.value.limit == "rod_balance"
 
 
 def test_inverse_round_trip_and_fold(solver):

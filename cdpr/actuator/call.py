@@ -1,0 +1,114 @@
+"""The one way into the rootfinder: a compiled, buffered solve-and-check call.
+
+:class:`SolveCall` owns one ``solve_<mode>_<method>`` Function of the symbolic model
+(:meth:`cdpr.actuator.model.ActuatorModel.solve_and_check`: rootfinder, full state and every
+residual in one call), mapped over ``size`` samples and C-compiled where possible, with
+preallocated numpy buffers that CasADi reads and writes in place (a C-ordered (K, n) array is the
+column-major (n, K) matrix a mapped Function expects, so no ``DM`` conversion happens). Single
+solves, control-loop solves, batches, trajectories, continuation and the planner's polish all go
+through it; :func:`residual_ok` is the one "finite and within tolerance" check.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import casadi as ca
+import numpy as np
+
+from cdpr.actuator.compiled import compile_function
+from cdpr.actuator.model import EQUATIONS, MODES, STATE, ActuatorModel
+
+__all__ = ["SolveCall", "residual_ok"]
+
+
+def residual_ok(R: np.ndarray, mode: str, tol: float) -> np.ndarray:
+    """Per sample: every equation finite and every *solved* equation within ``tol``.
+
+    Parameters
+    ----------
+    R
+        Residuals of all equations, (N, 7) [N or m per equation].
+    mode
+        The mode whose solved equations are checked (:data:`cdpr.actuator.model.MODES`).
+    tol
+        Largest accepted residual [N, m].
+    """
+    R = np.atleast_2d(R)
+    solved = R[:, list(MODES[mode].equations)]
+    return np.all(np.isfinite(R), axis=1) & (np.max(np.abs(solved), axis=1) <= tol)
+
+
+class SolveCall:
+    """A solve-and-check Function of one mode with its own input/output buffers.
+
+    Parameters
+    ----------
+    model
+        The actuator's symbolic model.
+    mode
+        ``"predict"``, ``"estimate"`` or ``"inverse"``.
+    method
+        Rootfinder plugin (``"newton"``, ``"fast_newton"``, ``"kinsol"``).
+    size
+        Samples per call (``Function.map``).
+    compiled
+        C-compile the Function when the plugin supports code generation (``fast_newton``) and a
+        compiler is present; otherwise the interpreted Function is used (:attr:`compiled` says).
+
+    Attributes
+    ----------
+    x0, p
+        Input buffers: guesses (size, nx) and parameters ``[pose(12), given]`` (size, np).
+    x, w, r
+        Output buffers: solutions (size, nx), full states (size, 8), all residuals (size, 7).
+
+    Notes
+    -----
+    One call at a time: :meth:`__call__` holds the instance's lock while it fills the inputs,
+    evaluates and copies the outputs, so a call object shared between threads is safe.
+    """
+
+    def __init__(self, model: ActuatorModel, mode: str, method: str = "newton", *, size: int = 1,
+                 compiled: bool = False) -> None:
+        m = MODES[model.mode(mode).name]
+        f = model.solve_and_check(m.name, method)
+        if size > 1:
+            f = f.map(size)
+        fc = compile_function(f) if compiled else None
+        self.function: ca.Function = fc or f
+        self.compiled = fc is not None
+        self.mode, self.method, self.size = m.name, method, size
+        self.x0 = np.zeros((size, len(m.unknowns)))
+        self.p = np.zeros((size, 12 + len(m.given)))
+        self.x = np.zeros((size, len(m.unknowns)))
+        self.w = np.zeros((size, len(STATE)))
+        self.r = np.zeros((size, len(EQUATIONS)))
+        self._buf, self._eval = self.function.buffer()
+        for i, a in enumerate((self.x0, self.p)):
+            self._buf.set_arg(i, memoryview(a))
+        for i, a in enumerate((self.x, self.w, self.r)):
+            self._buf.set_res(i, memoryview(a))
+        self._lock = threading.Lock()
+
+    def eval(self) -> None:
+        """Evaluate in place: read :attr:`x0`, :attr:`p`, write :attr:`x`, :attr:`w`, :attr:`r`.
+
+        For a caller that owns this call object (one thread) and fills the buffers itself.
+        """
+        self._eval()
+
+    def __call__(self, X0: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Solve ``k <= size`` samples from guesses ``X0`` (k, nx) at parameters ``P`` (k, np).
+
+        Returns copies of the solutions (k, nx), full states (k, 8) and residuals (k, 7). Rows
+        beyond ``k`` (when ``k < size``) repeat the first sample and are discarded.
+        """
+        X0, P = np.atleast_2d(X0), np.atleast_2d(P)
+        k = X0.shape[0]
+        with self._lock:
+            self.x0[:k], self.p[:k] = X0, P
+            if k < self.size:
+                self.x0[k:], self.p[k:] = X0[0], P[0]
+            self._eval()
+            return self.x[:k].copy(), self.w[:k].copy(), self.r[:k].copy()

@@ -1,0 +1,315 @@
+"""What every solve of one compliant actuator shares: inputs, cold starts, calls, results, checks.
+
+:class:`ActuatorCore` holds the robot, the actuator's symbolic model, the tolerances, one lock and
+the cache of :class:`~cdpr.actuator.call.SolveCall` objects. The modules above it (cold starts and
+continuation, single solves, batches, sensitivities) take a core; the public
+:class:`~cdpr.actuator.solver.ActuatorSolver` is one.
+"""
+
+from __future__ import annotations
+
+import numbers
+import threading
+from collections.abc import Callable, Hashable
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from cdpr.actuator.call import SolveCall, residual_ok
+from cdpr.actuator.model import MODES, STATE, ActuatorModel, Mode
+from cdpr.actuator.registry import lookup
+from cdpr.actuator.results import EquilibriumResult, validity_flags
+from cdpr.errors import (
+    ConvergenceError,
+    InvalidInputError,
+    SingularGeometryError,
+    SlackCableError,
+    UnreachableError,
+)
+from cdpr.io.examples import load_model
+from cdpr.robot import Pose, Robot
+
+__all__ = ["FORCE_TOL", "SENSOR_SIGMA", "ActuatorCore", "check_scalar"]
+
+#: Largest accepted residual of the solved equations [N for forces, m for lengths].
+FORCE_TOL = 1e-9
+
+#: Default standard deviation of the spring-branch sensor [m]: the prototype's linear encoder
+#: counts 0.4 mm (paper Section 8), a uniform quantisation error of sd 0.4 mm / sqrt(12).
+SENSOR_SIGMA = 4e-4 / np.sqrt(12.0)
+
+
+def check_scalar(name: str, value: Any, unit: str, low: float = 0.0) -> float:
+    """``value`` as a float if it is a real number (not a bool or a string), finite and > ``low``.
+
+    Raises
+    ------
+    InvalidInputError
+        Naming ``name``, the value and what was expected.
+    """
+    ok = isinstance(value, numbers.Real | np.ndarray) and not isinstance(value, bool | np.bool_)
+    if ok and isinstance(value, np.ndarray):
+        ok = value.ndim == 0 and value.dtype.kind in "fiu"
+    v = float(value) if ok else float("nan")
+    if not ok or not np.isfinite(v) or v <= low:
+        raise InvalidInputError(name, value, f"a finite number > {low:g} [{unit}]")
+    return v
+
+
+class ActuatorCore:
+    """One compliant actuator of a robot, ready to solve.
+
+    Parameters
+    ----------
+    robot
+        The robot, a model file path or a built-in example name.
+    actuator
+        Name or index of the compliant actuator (default: the only one).
+    tol
+        Largest accepted residual of the solved equations [N, m].
+    sensor_sigma
+        Standard deviation of the spring-branch sensor reading lA [m] (estimation's consistency
+        check, see :data:`~cdpr.actuator.results.VALIDITY_FLAGS` ``rod_balance``).
+    n_sigma
+        An estimate is flagged when EE2's rod imbalance needs a sensor error beyond this many
+        ``sensor_sigma`` to be explained.
+
+    Notes
+    -----
+    Thread-safe: every public entry point of the solver holds :attr:`lock` (re-entrant), so one
+    solver may be shared by threads; calls are serialised (CasADi holds the GIL anyway), so use
+    processes for parallel speed.
+    """
+
+    def __init__(self, robot: Robot | str, actuator: str | int | None = None, *,
+                 tol: float = FORCE_TOL, sensor_sigma: float = SENSOR_SIGMA,
+                 n_sigma: float = 3.0) -> None:
+        self.robot = load_model(robot)
+        self.model = ActuatorModel(self.robot, actuator)
+        self.actuator = self.model.actuator
+        self.tol = check_scalar("tol", tol, "N or m")
+        self.sensor_sigma = check_scalar("sensor_sigma", sensor_sigma, "m")
+        self.n_sigma = check_scalar("n_sigma", n_sigma, "standard deviations")
+        if float(np.linalg.norm(self.robot.gravity)) == 0.0:
+            raise InvalidInputError("robot.gravity", self.robot.gravity.tolist(),
+                                    "a nonzero gravity vector [m/s^2]: EE2 hangs on its rod by it")
+        self.lock = threading.RLock()
+        self._calls: dict[tuple[str, str, int, bool], SolveCall] = {}
+        self._cache: dict[Hashable, Any] = {}
+
+    # -- inputs ----------------------------------------------------------------------------------
+
+    def check_pose(self, pose: Pose | None) -> Pose:
+        """EE1's pose (the model's for None), checked: rod downwards, B apart from A.
+
+        Raises
+        ------
+        InvalidInputError
+            If ``pose`` is not a Pose or the rod does not point downwards (eqs. 6, 29).
+        SingularGeometryError
+            If the winch exit B coincides with the spring's attachment A at this pose.
+        """
+        if pose is None:
+            pose = self.robot.pose
+        if not isinstance(pose, Pose):
+            raise InvalidInputError("pose", pose, "a cdpr.Pose (or None for the model's pose)")
+        a = self.actuator
+        if float(pose.rotation @ a.rod_axis @ self.robot.gravity) <= 0.0:
+            raise InvalidInputError(
+                "pose", pose.euler.tolist(),
+                "a pose where the rod points downwards (rod axis . gravity > 0; eqs. 6, 29)")
+        if float(np.linalg.norm(a.B - pose.to_frame(a.A))) < 1e-9:
+            raise SingularGeometryError(
+                f"the winch exit B = {a.B.tolist()} m coincides with the spring attachment A at this"
+                " pose: the branch directions at node C are undefined")
+        return pose
+
+    def check_mode(self, mode: Any) -> Mode:
+        """The :class:`~cdpr.actuator.model.Mode` called ``mode`` (UnknownMethodError otherwise)."""
+        return MODES[self.model.mode(mode).name]
+
+    def check_guess(self, mode: str, guess: Any) -> np.ndarray:
+        """A guess of a mode's unknowns as a finite float vector.
+
+        Raises
+        ------
+        InvalidInputError
+            Wrong length, not numbers, or NaN.
+        """
+        m = MODES[mode]
+        names = [STATE[i] for i in m.unknowns]
+        try:
+            g = np.asarray(guess, dtype=float).ravel()
+        except (TypeError, ValueError):
+            g = np.array([np.nan])
+        if g.shape != (len(m.unknowns),) or not np.all(np.isfinite(g)):
+            raise InvalidInputError("guess", guess, f"{len(names)} finite values {names}")
+        return g
+
+    def call(self, mode: str, method: str, size: int = 1, compiled: bool = False) -> SolveCall:
+        """The cached :class:`~cdpr.actuator.call.SolveCall` of a mode, method and size."""
+        key = (mode, method, size, compiled)
+        with self.lock:
+            if key not in self._calls:
+                lookup(method, mode, rootfinder_only=True)
+                self._calls[key] = SolveCall(self.model, mode, method, size=size, compiled=compiled)
+            return self._calls[key]
+
+    def cached(self, key: Hashable, build: Callable[[], Any]) -> Any:
+        """``build()`` once per ``key`` for this solver (characteristics, planners, Jacobians...).
+
+        The value lives as long as the solver; thread-safe (built under :attr:`lock`).
+        """
+        with self.lock:
+            if key not in self._cache:
+                self._cache[key] = build()
+            return self._cache[key]
+
+    def cache_size(self) -> int:
+        """Number of values :meth:`cached` holds (to tell whether a call built a new one)."""
+        with self.lock:
+            return len(self._cache)
+
+    # -- cold starts -----------------------------------------------------------------------------
+
+    def cold_guess(self, lB0: float, pose: Pose | None = None) -> np.ndarray:
+        """Physical-branch guess of the prediction unknowns ``[C, lE, tB, tD, lA]`` for ``lB0``.
+
+        Minimises the total potential energy with one-sided cables (IPOPT,
+        :attr:`ActuatorModel.energy_solver`): a stable equilibrium is a local minimum, so this
+        lands on the physical branch where a force balance that lets cables push has false roots.
+        """
+        a, pose = self.actuator, self.check_pose(pose)
+        A = pose.to_frame(a.A)
+        down = self.robot.gravity / np.linalg.norm(self.robot.gravity)
+        c0 = 0.5 * (a.B + A) + 0.1 * np.linalg.norm(a.B - A) * down
+        y0 = np.r_[c0, 0.5 * a.rod_length, 0.0, 0.0]
+        inf = np.inf
+        with self.lock:
+            sol = self.model.energy_solver(
+                x0=y0, p=np.r_[pose.as_vector(), lB0],
+                lbx=[-inf, -inf, -inf, 0.0, 0.0, 0.0], ubx=[inf, inf, inf, a.rod_length, inf, inf],
+                lbg=0.0, ubg=inf,
+            )
+        y = np.asarray(sol["x"]).ravel()
+        C, lE, sB, sD = y[0:3], y[3], y[4], y[5]
+        return np.r_[C, lE, a.EA_B * sB / lB0, a.EA_D * sD / a.lD0, np.linalg.norm(C - A)]
+
+    # -- results ---------------------------------------------------------------------------------
+
+    def assemble(self, mode: str, X: np.ndarray, P: np.ndarray, success: np.ndarray,
+                 iterations: np.ndarray, *, method: str, time_s: float, single: bool = False,
+                 lsq: bool = False, misfit: Any = float("nan"),
+                 W: np.ndarray | None = None, R_all: np.ndarray | None = None
+                 ) -> EquilibriumResult:
+        """Build an :class:`EquilibriumResult` from N solutions ``X`` (N, nx) and params ``P``.
+
+        Recomputes every equation's residual, the derived points and the validity flags (the
+        full states ``W`` (N, 8) and residuals ``R_all`` (N, 7) may be passed when a call already
+        evaluated them). In estimate mode EE2's rod balance is a check: a sample is flagged
+        ``rod_balance`` False when the sensor error needed to explain it exceeds
+        ``n_sigma * sensor_sigma``; for IPOPT's least squares (``lsq``) when the weighted misfit
+        exceeds ``n_sigma`` (one redundant equation).
+        """
+        m = MODES[mode]
+        a = self.actuator
+        n = X.shape[0]
+        with self.lock:
+            if W is None:
+                W = _evaluate(self.model.mode_state(mode), X, P).reshape(n, len(STATE))
+            if R_all is None:
+                R_all = _evaluate(self.model.all_residuals(mode), X, P).reshape(n, 7)
+            drod = (_evaluate(self.model.rod_sensitivity, X, P).reshape(n)
+                    if mode == "estimate" and not lsq else None)
+        O = P[:, 0:3]
+        Rm = P[:, 3:12].reshape(n, 3, 3).transpose(0, 2, 1)  # column-major -> R[i]
+        A = O + Rm @ a.A
+        E = O + Rm @ a.E
+        V = Rm @ a.rod_axis
+        C, lE, tB, tD, lA = W[:, 0:3], W[:, 3], W[:, 4], W[:, 5], W[:, 6]
+        D = E + lE[:, None] * V
+        finite = np.all(np.isfinite(W), axis=1) & np.all(np.isfinite(R_all), axis=1)
+        solved = R_all[:, list(m.equations)]
+        residual = np.where(finite, np.max(np.abs(solved), axis=1, initial=0.0), np.inf)
+        converged = np.asarray(success, bool) & finite
+        if not lsq:
+            converged &= residual_ok(R_all, mode, self.tol)
+        misfit = np.broadcast_to(np.asarray(misfit, dtype=float), (n,))
+        inconsistency = np.full(n, np.nan)
+        rod_ok = np.ones(n, bool)
+        if drod is not None:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                inconsistency = np.abs(R_all[:, 6] / drod) / self.sensor_sigma
+            rod_ok = (np.abs(R_all[:, 6]) <= self.tol) | (inconsistency <= self.n_sigma)
+        elif lsq:
+            rod_ok = misfit <= self.n_sigma
+        flags = validity_flags(a, lE=lE, lA=lA, tension_B=tB, tension_D=tD, C=C, D=D, E=E,
+                               converged=converged, gravity=self.robot.gravity, rod_balance=rod_ok)
+        fields = dict(
+            lB0=W[:, 7], lE=lE, lA=lA, lB=np.linalg.norm(C - a.B, axis=1),
+            lD=np.linalg.norm(D - C, axis=1), C=C, D=D, A=A, tension_A=a.tension_A(lA),
+            tension_B=tB, tension_D=tD, residual=residual, rod_residual=R_all[:, 6],
+            iterations=np.asarray(iterations), misfit=misfit, lA_inconsistency=inconsistency,
+            **flags,
+        )
+        if single:
+            fields = {k: v[0] for k, v in fields.items()}
+        return EquilibriumResult(**fields, method=method, mode=mode, time_s=time_s)
+
+    def raise_if_invalid(self, res: EquilibriumResult) -> None:
+        """Raise the typed error of the first failed validity check of a single-sample result.
+
+        Raises
+        ------
+        ConvergenceError, SlackCableError, UnreachableError
+            Naming the check, the values involved and the limit.
+        """
+        a = self.actuator
+        if not np.all(res.converged):
+            finite = bool(np.all(np.isfinite(res.residual)))
+            why = (f"residual {float(np.max(res.residual)):.3g} > tol {self.tol:g}"
+                   if finite and float(np.max(res.residual)) > self.tol else
+                   "the solver reported failure" if finite else "non-finite values")
+            raise ConvergenceError(
+                f"{res.method} did not converge in mode {res.mode!r} (lB0 = {res.lB0} m: {why});"
+                " try another method or a guess", residual=float(np.max(res.residual)))
+        if not np.all(res.taut_B):
+            raise SlackCableError(
+                f"the winch cable B-C would push (tension_B = {res.tension_B} N): lB0 = "
+                f"{res.lB0} m is too long, B-C is slack", limit="slack_B", value=res.lB0)
+        if not np.all(res.taut_D):
+            raise SlackCableError(
+                f"the cable C-D would push (tension_D = {res.tension_D} N)", limit="slack_D",
+                value=res.lB0)
+        if not np.all(res.on_rod):
+            raise UnreachableError(
+                f"EE2 would leave the rod: lE = {res.lE} m, expected 0 <= lE <= rod_length = "
+                f"{a.rod_length} m (lB0 = {res.lB0} m)", limit="rod_end", value=res.lE)
+        if not np.all(res.spring_linear):
+            lo, hi = a.lA_range
+            raise UnreachableError(
+                f"the spring would leave its linear range: lA = {res.lA} m, expected within "
+                f"[{lo:g}, {hi:g}] m (lB0 = {res.lB0} m)", limit="spring_range", value=res.lA)
+        for flag, text in (("hypothesis_1", "D above C (eq. 6)"), ("eq_29", "eq. 29 violated")):
+            if not np.all(getattr(res, flag)):
+                raise UnreachableError(f"non-physical branch: {text}", limit=flag)
+        if not np.all(res.rod_balance):
+            weight = a.mass_EE2 * float(np.linalg.norm(self.robot.gravity))
+            rel = float(np.max(np.abs(res.rod_residual))) / weight
+            explain = (f"a sensor error of {float(np.max(res.lA_inconsistency)):.3g} sigma "
+                       f"(sigma = {self.sensor_sigma:.3g} m) would explain it"
+                       if np.any(np.isfinite(res.lA_inconsistency)) else
+                       f"weighted misfit {float(np.max(res.misfit)):.3g} > {self.n_sigma:g}")
+            raise UnreachableError(
+                f"inconsistent sensor reading: EE2 is not in equilibrium on its rod (rod residual "
+                f"{float(np.max(np.abs(res.rod_residual))):.3g} N = {rel:.3g} x EE2's weight; "
+                f"{explain}, more than n_sigma = {self.n_sigma:g}); lA = {res.lA} m does not "
+                f"match lB0 = {res.lB0} m", limit="rod_balance", value=res.lA)
+
+
+def _evaluate(f: ca.Function, X: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """``f(x, p)`` per row of ``X``, ``P`` as an (n_out, N) -> (N, n_out) array."""
+    n = X.shape[0]
+    g = f if n == 1 else f.map(n)
+    return np.asarray(g(X.T, P.T)).T

@@ -1,0 +1,119 @@
+"""The core's methods for one sample, registered by name: rootfinders and IPOPT.
+
+- ``newton``, ``fast_newton``, ``kinsol``: the mode's square system through the one
+  solve-and-check call (:class:`~cdpr.actuator.call.SolveCall`), from a guess or a cold start;
+- ``ipopt``: the square system as IPOPT constraints with the cables one-sided by bounds
+  (prediction, inverse), or, for estimation, weighted least squares over all seven equations
+  (the misfit is reported and judged, see :data:`~cdpr.actuator.results.VALIDITY_FLAGS`).
+
+Each is a ``solve(core, mode, given, pose, guess, **options)`` registered in
+:mod:`cdpr.actuator.registry`.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from cdpr.actuator.core import ActuatorCore
+from cdpr.actuator.model import ROOTFINDERS
+from cdpr.actuator.registry import Method, register
+from cdpr.actuator.results import EquilibriumResult
+from cdpr.actuator.start import cold_start
+from cdpr.errors import InvalidInputError
+from cdpr.robot import Pose
+
+__all__ = ["DEFAULT_SIGMA", "IPOPT_LSQ_OK", "solve_ipopt", "solve_rootfinder", "start"]
+
+#: Default standard deviations of the equations in the IPOPT least-squares estimation: forces
+#: 1e-3 N, elastic lengths 1e-5 m (the winch encoder's 9.7 um count), the sensor's lA 0.4 mm
+#: (one count), the rod balance 1e-3 N.
+DEFAULT_SIGMA = (1e-3, 1e-3, 1e-3, 1e-5, 1e-5, 4e-4, 1e-3)
+
+#: IPOPT statuses accepted for the least-squares estimation: at a nonzero misfit the objective's
+#: gradient, not the equations, vanishes, and IPOPT may stop on a tiny step.
+IPOPT_LSQ_OK = ("Solve_Succeeded", "Solved_To_Acceptable_Level",
+                "Search_Direction_Becomes_Too_Small")
+
+
+def start(core: ActuatorCore, mode: str, given: np.ndarray, pose: Pose, method: str
+          ) -> tuple[np.ndarray, EquilibriumResult | None]:
+    """A cold start, and the flagged slack state when it shows B-C slack (else None).
+
+    At the minimum of the potential energy with one-sided cables, ``|BC| <= lB0`` means the winch
+    cable carries nothing: there is no equilibrium with the winch pulling, and the state is
+    reported flagged (``taut_B`` and ``converged`` False) instead of solved.
+    """
+    x0 = cold_start(core, mode, given, pose)
+    if mode == "inverse" or float(np.linalg.norm(x0[:3] - core.actuator.B)) > given[-1]:
+        return x0, None
+    x0[4] = 0.0
+    p = np.r_[pose.as_vector(), given]
+    return x0, core.assemble(mode, x0[None, :], p[None, :], np.array([False]), np.array([0]),
+                             method=method, time_s=0.0, single=True)
+
+
+def solve_rootfinder(core: ActuatorCore, mode: str, given: np.ndarray, pose: Pose, guess: Any,
+                     *, method: str = "newton") -> EquilibriumResult:
+    """One sample of a mode's square system by a rootfinder plugin, through the solve call."""
+    p = np.r_[pose.as_vector(), given]
+    t0 = time.perf_counter()
+    if guess is None:
+        guess, slack = start(core, mode, given, pose, method)
+        if slack is not None:
+            return slack
+    X, W, R = core.call(mode, method)(guess[None, :], p[None, :])
+    return core.assemble(mode, X, p[None, :], np.array([True]), np.array([-1]), method=method,
+                         time_s=time.perf_counter() - t0, single=True, W=W, R_all=R)
+
+
+def solve_ipopt(core: ActuatorCore, mode: str, given: np.ndarray, pose: Pose, guess: Any, *,
+                sigma: Sequence[float] = DEFAULT_SIGMA) -> EquilibriumResult:
+    """One sample by IPOPT: the square system as constraints, or least squares for estimation.
+
+    Parameters
+    ----------
+    sigma
+        Estimation only: standard deviations of the 7 equations [N, N, N, m, m, m, N].
+    """
+    p = np.r_[pose.as_vector(), given]
+    t0 = time.perf_counter()
+    x0 = guess
+    if x0 is None:
+        x0, slack = start(core, mode, given, pose, "ipopt")
+        if slack is not None and mode != "estimate":
+            return slack
+    lo, hi = core.model.tension_bounds(mode)
+    if mode != "estimate":
+        with core.lock:
+            solver = core.model.square_ipopt[mode]
+            sol = solver(x0=x0, p=p, lbx=lo, ubx=hi, lbg=0.0, ubg=0.0)
+            st = solver.stats()
+        return core.assemble(mode, np.asarray(sol["x"]).T, p[None, :],
+                             np.array([bool(st["success"])]), np.array([st.get("iter_count", -1)]),
+                             method="ipopt", time_s=time.perf_counter() - t0, single=True)
+    sig = np.asarray(sigma, dtype=float)
+    if sig.shape != (7,) or not np.all(np.isfinite(sig)) or np.any(sig <= 0):
+        raise InvalidInputError("sigma", sigma, "7 finite standard deviations > 0")
+    with core.lock:
+        solver = core.model.lsq_solver
+        sol = solver(x0=x0, p=np.r_[p, sig], lbx=lo, ubx=hi)
+        st = solver.stats()
+    misfit = float(np.sqrt(float(sol["f"])))
+    ok = st["return_status"] in IPOPT_LSQ_OK
+    return core.assemble("estimate", np.asarray(sol["x"]).T, p[None, :], np.array([ok]),
+                         np.array([st.get("iter_count", -1)]), method="ipopt",
+                         time_s=time.perf_counter() - t0, single=True, lsq=True, misfit=misfit)
+
+
+for _name in ROOTFINDERS:
+    register(Method(
+        _name, ("predict", "estimate", "inverse"),
+        lambda core, mode, given, pose, guess, _m=_name: solve_rootfinder(
+            core, mode, given, pose, guess, method=_m),
+        rootfinder=True, description=f"CasADi rootfinder {_name!r} on the mode's square system"))
+register(Method("ipopt", ("predict", "estimate", "inverse"), solve_ipopt,
+                description="IPOPT: square system with one-sided cables; estimation: least squares"))
