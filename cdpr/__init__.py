@@ -24,7 +24,8 @@ from cdpr.errors import (
 from cdpr.io.examples import example_names, load_example, load_model
 from cdpr.io.model_file import load, loads, save
 from cdpr.kinematics import robot_kinematics, structure_matrix
-from cdpr.robot import Cable, CompliantActuator, Platform, Pose, Robot
+from cdpr.pose import Pose
+from cdpr.robot import Cable, CompliantActuator, Platform, Robot
 
 __all__ = [
     "Cable",

@@ -27,7 +27,8 @@ import casadi as ca
 import numpy as np
 
 from cdpr.errors import InvalidInputError, SingularGeometryError
-from cdpr.robot import Pose, Robot
+from cdpr.pose import Pose
+from cdpr.robot import Robot
 
 __all__ = [
     "CableKinematics",

@@ -20,116 +20,11 @@ from typing import Any
 
 import numpy as np
 
+from cdpr.checks import real_array, scalar, text, vector
 from cdpr.errors import InvalidInputError
-from cdpr.rotations import euler_to_matrix, matrix_to_euler, quaternion_to_matrix
+from cdpr.pose import Pose
 
-__all__ = ["Cable", "CompliantActuator", "Platform", "Pose", "Robot"]
-
-
-def _numbers(value: Any) -> np.ndarray | None:
-    """``value`` as a float array if it holds only real numbers (no str, bool, None), else None."""
-    try:
-        a = np.array(value)
-    except (TypeError, ValueError):
-        return None
-    if a.dtype.kind not in "iuf":
-        return None
-    return a.astype(float)
-
-
-def _vector(name: str, value: Any, n: int = 3, unit: str = "m") -> np.ndarray:
-    a = _numbers(value)
-    if a is None or a.shape != (n,) or not np.all(np.isfinite(a)):
-        raise InvalidInputError(name, value, f"a vector of {n} finite numbers [{unit}]")
-    a.setflags(write=False)
-    return a
-
-
-def _scalar(
-    name: str, value: Any, unit: str, *, low: float | None = None, strict: bool = False
-) -> float:
-    bound = "" if low is None else (f" > {low:g}" if strict else f" >= {low:g}")
-    expected = f"a finite number{bound} [{unit}]"
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise InvalidInputError(name, value, expected)
-    v = float(value)
-    if not math.isfinite(v) or (low is not None and (v <= low if strict else v < low)):
-        raise InvalidInputError(name, value, expected)
-    return v
-
-
-def _name(name: str, value: Any) -> str:
-    if not isinstance(value, str) or not value.strip():
-        raise InvalidInputError(name, value, "a non-empty string")
-    return value
-
-
-@dataclass(frozen=True)
-class Pose:
-    """Pose of EE1: position of O' in {F} [m] and rotation matrix of {M} in {F} (paper eq. 7).
-
-    Build it with :meth:`from_euler` (``R = Rx Ry Rz``, see :mod:`cdpr.rotations`) or
-    :meth:`from_quaternion`.
-    """
-
-    position: np.ndarray
-    rotation: np.ndarray
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "position", _vector("pose.position", self.position))
-        R = np.array(self.rotation, dtype=float)
-        if R.shape != (3, 3) or not np.all(np.isfinite(R)):
-            raise InvalidInputError("pose.rotation", self.rotation, "a finite 3 x 3 matrix")
-        if np.abs(R.T @ R - np.eye(3)).max() > 1e-9 or np.linalg.det(R) < 0:
-            raise InvalidInputError("pose.rotation", self.rotation, "a proper rotation matrix")
-        R.setflags(write=False)
-        object.__setattr__(self, "rotation", R)
-
-    @classmethod
-    def from_euler(cls, position: Any, angles: Any = (0.0, 0.0, 0.0)) -> Pose:
-        """Pose from O' [m] and Euler angles ``(rx, ry, rz)`` [rad], ``R = Rx Ry Rz``."""
-        return cls(_vector("position", position), euler_to_matrix(angles))
-
-    @classmethod
-    def from_quaternion(cls, position: Any, quaternion: Any) -> Pose:
-        """Pose from O' [m] and a scalar-first quaternion ``(w, x, y, z)``."""
-        return cls(_vector("position", position), quaternion_to_matrix(quaternion))
-
-    @property
-    def euler(self) -> np.ndarray:
-        """Euler angles ``(rx, ry, rz)`` [rad] of the rotation, ``R = Rx Ry Rz``."""
-        return matrix_to_euler(self.rotation)
-
-    def to_frame(self, point_M: Any) -> np.ndarray:
-        """Express a point given in {M} in {F} [m] (paper eq. 8): ``O' + R p``."""
-        return self.position + self.rotation @ np.asarray(point_M, dtype=float)
-
-    def as_vector(self) -> np.ndarray:
-        """Parameter vector ``[O'(3), R(9, column-major)]`` used by the symbolic model."""
-        return np.concatenate([self.position, self.rotation.flatten(order="F")])
-
-    @classmethod
-    def from_vector(cls, vector: Any) -> Pose:
-        """The pose of a parameter vector ``[O'(3) [m], R(9, column-major)]`` (:meth:`as_vector`).
-
-        Raises
-        ------
-        InvalidInputError
-            If ``vector`` has not 12 finite entries or R is not a rotation.
-        """
-        v = np.asarray(vector, dtype=float)
-        if v.shape != (12,):
-            raise InvalidInputError("vector", vector, "12 numbers [O'(3) m, R(9) column-major]")
-        return cls(v[:3], v[3:12].reshape(3, 3, order="F"))
-
-    def __eq__(self, other: object) -> bool:
-        return (
-            isinstance(other, Pose)
-            and np.array_equal(self.position, other.position)
-            and np.allclose(self.rotation, other.rotation, atol=1e-14)
-        )
-
-    __hash__ = None  # type: ignore[assignment]
+__all__ = ["Cable", "CompliantActuator", "Platform", "Robot"]
 
 
 @dataclass(frozen=True)
@@ -162,18 +57,18 @@ class Cable:
 
     def __post_init__(self) -> None:
         p = f"cable {self.name!r}"
-        _name("cable.name", self.name)
-        object.__setattr__(self, "anchor", _vector(f"{p}.anchor", self.anchor))
-        object.__setattr__(self, "attachment", _vector(f"{p}.attachment", self.attachment))
-        tmin = _scalar(f"{p}.tension_min", self.tension_min, "N", low=0.0)
-        tmax = _scalar(f"{p}.tension_max", self.tension_max, "N", low=0.0, strict=True)
+        text("cable.name", self.name)
+        object.__setattr__(self, "anchor", vector(f"{p}.anchor", self.anchor))
+        object.__setattr__(self, "attachment", vector(f"{p}.attachment", self.attachment))
+        tmin = scalar(f"{p}.tension_min", self.tension_min, "N", low=0.0)
+        tmax = scalar(f"{p}.tension_max", self.tension_max, "N", low=0.0, strict=True)
         if tmin > tmax:
             raise InvalidInputError(f"{p}.tension_min", tmin, f"<= tension_max = {tmax:g} [N]")
         object.__setattr__(self, "tension_min", tmin)
         object.__setattr__(self, "tension_max", tmax)
-        object.__setattr__(self, "EA", _scalar(f"{p}.EA", self.EA, "N", low=0.0, strict=True))
+        object.__setattr__(self, "EA", scalar(f"{p}.EA", self.EA, "N", low=0.0, strict=True))
         object.__setattr__(
-            self, "pulley_radius", _scalar(f"{p}.pulley_radius", self.pulley_radius, "m", low=0.0)
+            self, "pulley_radius", scalar(f"{p}.pulley_radius", self.pulley_radius, "m", low=0.0)
         )
 
     def __eq__(self, other: object) -> bool:
@@ -246,10 +141,10 @@ class CompliantActuator:
 
     def __post_init__(self) -> None:
         p = f"actuator {self.name!r}"
-        _name("actuator.name", self.name)
+        text("actuator.name", self.name)
         for key in ("B", "A", "E"):
-            object.__setattr__(self, key, _vector(f"{p}.{key}", getattr(self, key)))
-        axis = _vector(f"{p}.rod_axis", self.rod_axis, unit="-")
+            object.__setattr__(self, key, vector(f"{p}.{key}", getattr(self, key)))
+        axis = vector(f"{p}.rod_axis", self.rod_axis, unit="-")
         norm = float(np.linalg.norm(axis))
         if norm < 1e-12:
             raise InvalidInputError(f"{p}.rod_axis", self.rod_axis, "a non-zero direction")
@@ -271,7 +166,7 @@ class CompliantActuator:
             "pulley_radius": ("m", 0.0, False),
         }
         for key, (unit, low, strict) in checks.items():
-            v = _scalar(f"{p}.{key}", getattr(self, key), unit, low=low, strict=strict)
+            v = scalar(f"{p}.{key}", getattr(self, key), unit, low=low, strict=strict)
             object.__setattr__(self, key, v)
         rng = self.spring_range
         try:
@@ -319,11 +214,11 @@ class Platform:
     pose: Pose
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "mass", _scalar("platform.mass", self.mass, "kg", low=0.0))
+        object.__setattr__(self, "mass", scalar("platform.mass", self.mass, "kg", low=0.0))
         object.__setattr__(
-            self, "center_of_mass", _vector("platform.center_of_mass", self.center_of_mass)
+            self, "center_of_mass", vector("platform.center_of_mass", self.center_of_mass)
         )
-        inertia = _numbers(self.inertia)
+        inertia = real_array(self.inertia)
         if inertia is not None and inertia.shape == (3,):
             inertia = np.diag(inertia)
         if (
@@ -378,7 +273,7 @@ class Robot:
     source: str = ""
 
     def __post_init__(self) -> None:
-        _name("name", self.name)
+        text("name", self.name)
         object.__setattr__(self, "cables", tuple(self.cables))
         object.__setattr__(self, "actuators", tuple(self.actuators))
         for kind, items, cls in (
@@ -399,7 +294,7 @@ class Robot:
             seen.add(item_name)
         if not self.cables and not self.actuators:
             raise InvalidInputError("cables", self.cables, "at least one cable or actuator")
-        g = _vector("gravity", self.gravity, unit="m/s^2")
+        g = vector("gravity", self.gravity, unit="m/s^2")
         object.__setattr__(self, "gravity", g)
         if not isinstance(self.platform, Platform):
             raise InvalidInputError("platform", self.platform, "a cdpr.Platform")

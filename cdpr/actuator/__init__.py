@@ -28,7 +28,6 @@ from cdpr.actuator.core import (
     FORCE_TOL,
     SENSOR_SIGMA,
     ActuatorCore,
-    check_scalar,
 )
 from cdpr.actuator.model import (
     EQUATIONS,
@@ -104,7 +103,6 @@ __all__ = [
     "c_compiler",
     "cache_dir",
     "characteristic",
-    "check_scalar",
     "chunk_sizes",
     "cold_start",
     "compile_function",

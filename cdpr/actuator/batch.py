@@ -26,7 +26,7 @@ from cdpr.actuator.registry import lookup
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.actuator.start import characteristic, cold_start, continuation_step
 from cdpr.errors import InvalidInputError, UnreachableError
-from cdpr.robot import Pose
+from cdpr.pose import Pose
 
 __all__ = ["CHUNK", "WARM_START_ROD_FRACTION", "batch", "chunk_sizes", "pose_rows", "trajectory"]
 

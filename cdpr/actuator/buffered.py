@@ -16,7 +16,7 @@ from cdpr.actuator.core import ActuatorCore
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.actuator.start import cold_start
 from cdpr.errors import InvalidInputError
-from cdpr.robot import Pose
+from cdpr.pose import Pose
 
 __all__ = ["BufferedSolver"]
 

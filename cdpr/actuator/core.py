@@ -8,7 +8,6 @@ continuation, single solves, batches, sensitivities) take a core; the public
 
 from __future__ import annotations
 
-import numbers
 import threading
 from collections.abc import Callable, Hashable
 from typing import Any
@@ -20,6 +19,7 @@ from cdpr.actuator.call import SolveCall, residual_ok
 from cdpr.actuator.model import MODES, STATE, ActuatorModel, Mode
 from cdpr.actuator.registry import lookup
 from cdpr.actuator.results import EquilibriumResult, validity_flags
+from cdpr.checks import scalar
 from cdpr.errors import (
     ConvergenceError,
     InvalidInputError,
@@ -28,9 +28,10 @@ from cdpr.errors import (
     UnreachableError,
 )
 from cdpr.io.examples import load_model
-from cdpr.robot import Pose, Robot
+from cdpr.pose import Pose
+from cdpr.robot import Robot
 
-__all__ = ["FORCE_TOL", "SENSOR_SIGMA", "ActuatorCore", "check_scalar"]
+__all__ = ["FORCE_TOL", "SENSOR_SIGMA", "ActuatorCore"]
 
 #: Largest accepted residual of the solved equations [N for forces, m for lengths].
 FORCE_TOL = 1e-9
@@ -38,23 +39,6 @@ FORCE_TOL = 1e-9
 #: Default standard deviation of the spring-branch sensor [m]: the prototype's linear encoder
 #: counts 0.4 mm (paper Section 8), a uniform quantisation error of sd 0.4 mm / sqrt(12).
 SENSOR_SIGMA = 4e-4 / np.sqrt(12.0)
-
-
-def check_scalar(name: str, value: Any, unit: str, low: float = 0.0) -> float:
-    """``value`` as a float if it is a real number (not a bool or a string), finite and > ``low``.
-
-    Raises
-    ------
-    InvalidInputError
-        Naming ``name``, the value and what was expected.
-    """
-    ok = isinstance(value, numbers.Real | np.ndarray) and not isinstance(value, bool | np.bool_)
-    if ok and isinstance(value, np.ndarray):
-        ok = value.ndim == 0 and value.dtype.kind in "fiu"
-    v = float(value) if ok else float("nan")
-    if not ok or not np.isfinite(v) or v <= low:
-        raise InvalidInputError(name, value, f"a finite number > {low:g} [{unit}]")
-    return v
 
 
 class ActuatorCore:
@@ -88,9 +72,9 @@ class ActuatorCore:
         self.robot = load_model(robot)
         self.model = ActuatorModel(self.robot, actuator)
         self.actuator = self.model.actuator
-        self.tol = check_scalar("tol", tol, "N or m")
-        self.sensor_sigma = check_scalar("sensor_sigma", sensor_sigma, "m")
-        self.n_sigma = check_scalar("n_sigma", n_sigma, "standard deviations")
+        self.tol = scalar("tol", tol, "N or m", low=0.0, strict=True)
+        self.sensor_sigma = scalar("sensor_sigma", sensor_sigma, "m", low=0.0, strict=True)
+        self.n_sigma = scalar("n_sigma", n_sigma, "standard deviations", low=0.0, strict=True)
         if float(np.linalg.norm(self.robot.gravity)) == 0.0:
             raise InvalidInputError("robot.gravity", self.robot.gravity.tolist(),
                                     "a nonzero gravity vector [m/s^2]: EE2 hangs on its rod by it")

@@ -12,10 +12,11 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from cdpr.actuator.core import ActuatorCore, check_scalar
+from cdpr.actuator.core import ActuatorCore
 from cdpr.actuator.model import MODES
 from cdpr.actuator.single import solve_rootfinder
-from cdpr.robot import Pose
+from cdpr.checks import scalar
+from cdpr.pose import Pose
 
 __all__ = ["SENSOR_COUNT", "WINCH_COUNT", "Sensitivity", "sensitivity"]
 
@@ -66,8 +67,8 @@ def sensitivity(solver: ActuatorCore, lB0: float, lA: float | None = None,
         Input resolutions [m/count] for the implied lE uncertainty.
     """
     mode = "predict" if lA is None else "estimate"
-    lB0 = check_scalar("lB0", lB0, "m")
-    given = np.array([lB0]) if lA is None else np.array([check_scalar("lA", lA, "m"), lB0])
+    lB0 = scalar("lB0", lB0, "m", low=0.0, strict=True)
+    given = np.array([lB0]) if lA is None else np.array([scalar("lA", lA, "m", low=0.0, strict=True), lB0])
     pose = solver.check_pose(pose)
     res = solve_rootfinder(solver, mode, given, pose, None)
     solver.raise_if_invalid(res)

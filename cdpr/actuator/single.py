@@ -24,7 +24,7 @@ from cdpr.actuator.registry import Method, register
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.actuator.start import cold_start
 from cdpr.errors import InvalidInputError
-from cdpr.robot import Pose
+from cdpr.pose import Pose
 
 __all__ = ["DEFAULT_SIGMA", "IPOPT_LSQ_OK", "solve_ipopt", "solve_rootfinder", "start"]
 

@@ -25,14 +25,15 @@ from typing import Any
 import numpy as np
 
 from cdpr.actuator.batch import batch, trajectory
-from cdpr.actuator.core import ActuatorCore, check_scalar
+from cdpr.actuator.core import ActuatorCore
 from cdpr.actuator.registry import lookup
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.actuator.sensitivity import Sensitivity, sensitivity
 from cdpr.actuator.single import start  # importing single registers the core's methods
 from cdpr.actuator.start import Characteristic, characteristic
+from cdpr.checks import scalar
 from cdpr.errors import InvalidInputError, SlackCableError, UnreachableError
-from cdpr.robot import Pose
+from cdpr.pose import Pose
 
 __all__ = ["ActuatorSolver"]
 
@@ -87,7 +88,7 @@ class ActuatorSolver(ActuatorCore):
         with self.lock:
             meth = lookup(method, m.name)
             pose = self.check_pose(pose)
-            g = np.array([check_scalar(f"given[{k}]", v, "m", low=-np.inf)
+            g = np.array([scalar(f"given[{k}]", v, "m")
                           for k, v in enumerate(np.atleast_1d(np.asarray(given, dtype=object)))])
             if g.shape != (len(m.given),):
                 raise InvalidInputError("given", given, f"{len(m.given)} value(s) for {m.name}")
@@ -141,7 +142,7 @@ class ActuatorSolver(ActuatorCore):
         ConvergenceError
             If the solver does not reach the residual tolerance (``strict``).
         """
-        lB0 = check_scalar("lB0", lB0, "m")
+        lB0 = scalar("lB0", lB0, "m", low=0.0, strict=True)
         return self.solve("predict", [lB0], pose=pose, method=method, guess=guess, strict=strict)
 
     def inverse(self, lE: float, *, pose: Pose | None = None, method: str = "newton",
@@ -162,7 +163,7 @@ class ActuatorSolver(ActuatorCore):
         InvalidInputError, UnknownMethodError, SlackCableError, UnreachableError, ConvergenceError
             As :meth:`predict`; ``UnreachableError`` also when no lB0 gives ``lE``.
         """
-        lE = check_scalar("lE", lE, "m", low=-np.inf)
+        lE = scalar("lE", lE, "m")
         if not 0.0 <= lE <= self.actuator.rod_length:
             raise UnreachableError(
                 f"lE = {lE!r} m is off the rod: expected 0 <= lE <= rod_length ="
@@ -197,8 +198,8 @@ class ActuatorSolver(ActuatorCore):
             As :meth:`predict`; ``UnreachableError`` with ``limit="rod_balance"`` (``strict``)
             when the reading is inconsistent: EE2 would not be in equilibrium on its rod.
         """
-        lB0 = check_scalar("lB0", lB0, "m")
-        lA = check_scalar("lA", lA, "m", low=-np.inf)
+        lB0 = scalar("lB0", lB0, "m", low=0.0, strict=True)
+        lA = scalar("lA", lA, "m")
         lo, hi = self.actuator.lA_range
         if strict and not lo <= lA <= hi:
             raise InvalidInputError("lA", lA, f"a sensor reading in the spring's linear range"

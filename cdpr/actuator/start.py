@@ -18,7 +18,7 @@ from cdpr.actuator.call import SolveCall, residual_ok
 from cdpr.actuator.core import ActuatorCore
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.errors import InvalidInputError, UnreachableError
-from cdpr.robot import Pose
+from cdpr.pose import Pose
 
 __all__ = ["Characteristic", "characteristic", "cold_start", "continuation_step", "solve_one"]
 

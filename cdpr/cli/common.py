@@ -17,7 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from cdpr.robot import Pose, Robot
+from cdpr.pose import Pose
+from cdpr.robot import Robot
 
 __all__ = ["COMMANDS", "add_actuator_argument", "add_pose_argument", "command", "jsonable", "pose_from_args",
            "text"]

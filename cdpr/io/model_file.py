@@ -49,7 +49,8 @@ from typing import Any
 import numpy as np
 
 from cdpr.errors import InvalidInputError, ModelFileError
-from cdpr.robot import Cable, CompliantActuator, Platform, Pose, Robot
+from cdpr.pose import Pose
+from cdpr.robot import Cable, CompliantActuator, Platform, Robot
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -14,7 +14,7 @@ from cdpr.actuator.core import ActuatorCore
 from cdpr.actuator.registry import Method, register
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.paper.scheme import paper_scheme
-from cdpr.robot import Pose
+from cdpr.pose import Pose
 
 __all__: list[str] = []
 

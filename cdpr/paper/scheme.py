@@ -33,7 +33,8 @@ from cdpr.paper.geometry import (
     geometric_resolution,
 )
 from cdpr.paper.wrench import WrenchSolution, _unit, wrench_resolution
-from cdpr.robot import Pose, Robot
+from cdpr.pose import Pose
+from cdpr.robot import Robot
 
 __all__ = ["METHODS", "PaperSchemeReport", "paper_scheme", "paper_scheme_report"]
 

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cdpr.robot import Pose
+from cdpr.pose import Pose
 
 if TYPE_CHECKING:
     from cdpr.actuator.solver import ActuatorSolver

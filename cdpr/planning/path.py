@@ -55,7 +55,7 @@ from cdpr.planning.profiles import (
     LEProfile,
     _profile,
 )
-from cdpr.robot import Pose
+from cdpr.pose import Pose
 
 if TYPE_CHECKING:
     from cdpr.actuator.solver import ActuatorSolver

@@ -13,7 +13,7 @@ from cdpr.errors import ConvergenceError, InvalidInputError
 
 if TYPE_CHECKING:
     from cdpr.actuator.solver import ActuatorSolver
-    from cdpr.robot import Pose
+    from cdpr.pose import Pose
 
 __all__ = ["DT", "PAPER_WINCH_SPEED", "LEProfile", "from_waypoints", "paper_sweep", "ramp"]
 

@@ -17,7 +17,8 @@ import numpy as np
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.actuator.solver import ActuatorSolver
 from cdpr.errors import InfeasibleTensionError, InvalidInputError, UnknownMethodError
-from cdpr.robot import Pose, Robot
+from cdpr.pose import Pose
+from cdpr.robot import Robot
 from cdpr.statics.wrench import (
     actuator_wrench,
     external_wrench,

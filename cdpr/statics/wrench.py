@@ -30,7 +30,8 @@ import numpy as np
 
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.errors import InvalidInputError
-from cdpr.robot import CompliantActuator, Pose, Robot
+from cdpr.pose import Pose
+from cdpr.robot import CompliantActuator, Robot
 
 __all__ = ["actuator_wrench", "external_wrench", "pose_array", "robot_wrench_matrices"]
 

@@ -1,0 +1,61 @@
+"""Checks of user input shared by the model classes and the solvers.
+
+Each returns the checked value or raises :class:`~cdpr.errors.InvalidInputError` naming the
+argument, its value and what was expected (with the unit).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from cdpr.errors import InvalidInputError
+
+__all__ = ["real_array", "scalar", "text", "vector"]
+
+
+def real_array(value: Any) -> np.ndarray | None:
+    """``value`` as a float array if it holds only real numbers (no str, bool, None), else None."""
+    try:
+        a = np.array(value)
+    except (TypeError, ValueError):
+        return None
+    if a.dtype.kind not in "iuf":
+        return None
+    return a.astype(float)
+
+
+def vector(name: str, value: Any, n: int = 3, unit: str = "m") -> np.ndarray:
+    """``value`` as a read-only vector of ``n`` finite numbers [unit] (InvalidInputError otherwise)."""
+    a = real_array(value)
+    if a is None or a.shape != (n,) or not np.all(np.isfinite(a)):
+        raise InvalidInputError(name, value, f"a vector of {n} finite numbers [{unit}]")
+    a.setflags(write=False)
+    return a
+
+
+def scalar(
+    name: str, value: Any, unit: str, *, low: float | None = None, strict: bool = False
+) -> float:
+    """``value`` as a float if it is a real number (not a bool or a string) in range.
+
+    Finite, ``>= low`` (``> low`` if ``strict``) [unit]; InvalidInputError naming ``name``
+    otherwise.
+    """
+    bound = "" if low is None else (f" > {low:g}" if strict else f" >= {low:g}")
+    expected = f"a finite number{bound} [{unit}]"
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise InvalidInputError(name, value, expected)
+    v = float(value)
+    if not math.isfinite(v) or (low is not None and (v <= low if strict else v < low)):
+        raise InvalidInputError(name, value, expected)
+    return v
+
+
+def text(name: str, value: Any) -> str:
+    """``value`` if it is a non-empty string (InvalidInputError otherwise)."""
+    if not isinstance(value, str) or not value.strip():
+        raise InvalidInputError(name, value, "a non-empty string")
+    return value
