@@ -157,14 +157,14 @@ def _refine_fold(solver: ActuatorSolver, pose: Pose, lB0: np.ndarray, X: np.ndar
     return b, float(x[3]), np.r_[x[0:3], x[4], x[5], x[6], b]
 
 
-def _is_jump(fs: FoldStructure, b_from: int, lE_prev: float, lE_now: float) -> bool:
+def is_jump(fs: FoldStructure, b_from: int, lE_prev: float, lE_now: float) -> bool:
     """Whether the path went past the turning point of branch ``b_from`` (lB0 discontinuous)."""
     if b_from >= len(fs.branches):
         return True
     return not fs.branches[b_from].covers(float(lE_now))
 
 
-def _end_guess(fs: FoldStructure, lE: float) -> tuple[np.ndarray, int]:
+def end_guess(fs: FoldStructure, lE: float) -> tuple[np.ndarray, int]:
     if not fs.branches:
         return np.full(7, np.nan), -1
     ends = [(abs(b.lE[i] - lE), b.index, b.guesses[i]) for b in fs.branches for i in (0, -1)]
@@ -172,7 +172,7 @@ def _end_guess(fs: FoldStructure, lE: float) -> tuple[np.ndarray, int]:
     return g.copy(), int(b)
 
 
-def _bracketed_guess(solver: ActuatorSolver, branch: Branch, pose_row: np.ndarray,
+def bracketed_guess(solver: ActuatorSolver, branch: Branch, pose_row: np.ndarray,
                      lE: float) -> np.ndarray:
     """Inverse unknowns at ``lE`` on one branch: bracketed root of the prediction lE(lB0).
 
@@ -205,7 +205,7 @@ def _bracketed_guess(solver: ActuatorSolver, branch: Branch, pose_row: np.ndarra
     return np.r_[x[0:3], x[4], x[5], x[6], b]
 
 
-def _on_branch(fs: FoldStructure, b: int, lB0: float, tol: float = 1e-7) -> bool:
+def on_branch(fs: FoldStructure, b: int, lB0: float, tol: float = 1e-7) -> bool:
     """``lB0`` lies on branch ``b`` (between its turning points; open at the curve's ends)."""
     if b < 0 or b >= len(fs.branches):
         return True
@@ -215,7 +215,7 @@ def _on_branch(fs: FoldStructure, b: int, lB0: float, tol: float = 1e-7) -> bool
     return bool(low_ok and high_ok)
 
 
-def _structures(solver: ActuatorSolver, P: np.ndarray) -> list[FoldStructure]:
+def fold_structures(solver: ActuatorSolver, P: np.ndarray) -> list[FoldStructure]:
     """Fold structure per sample, computed once per distinct pose."""
     out: list[FoldStructure] = []
     last_key, last = b"", None

@@ -45,15 +45,15 @@ from cdpr.actuator.start import solve_one
 from cdpr.errors import ConvergenceError, InvalidInputError, UnreachableError
 from cdpr.planning.folds import (
     FoldStructure,
-    _bracketed_guess,
-    _end_guess,
-    _is_jump,
-    _on_branch,
-    _structures,
+    bracketed_guess,
+    end_guess,
+    fold_structures,
+    is_jump,
+    on_branch,
 )
 from cdpr.planning.profiles import (
     LEProfile,
-    _profile,
+    as_profile,
 )
 from cdpr.pose import Pose
 
@@ -223,7 +223,7 @@ def plan_path(solver: ActuatorSolver, lE_profile: LEProfile | Sequence[float] | 
         A reachable target where the solver does not converge (``strict``).
     """
     t0 = time.perf_counter()
-    prof = _profile(lE_profile, t)
+    prof = as_profile(lE_profile, t)
     if branch not in BRANCH_POLICIES:
         raise InvalidInputError("branch", branch, f"one of {BRANCH_POLICIES}")
     if pose is not None and poses is not None:
@@ -235,7 +235,7 @@ def plan_path(solver: ActuatorSolver, lE_profile: LEProfile | Sequence[float] | 
         k = int(off[0])
         raise _error(f"lE = {prof.lE[k]:.6g} m is off the rod (0 <= lE <= rod_length ="
                      f" {a.rod_length:g} m)", "rod_end", prof, k)
-    structures = _structures(solver, P)
+    structures = fold_structures(solver, P)
     chosen_b = np.full(n, -1)
     ncand = np.zeros(n, int)
     guesses = np.zeros((n, 7))
@@ -245,10 +245,10 @@ def plan_path(solver: ActuatorSolver, lE_profile: LEProfile | Sequence[float] | 
         cands = fs.candidates(float(prof.lE[k]))
         ncand[k] = len(cands)
         if len(cands) > 1:  # the choice needs exact winch lengths: interpolation near a fold is not
-            cands = [(b, _bracketed_guess(solver, fs.branches[b], P[k], float(prof.lE[k])))
+            cands = [(b, bracketed_guess(solver, fs.branches[b], P[k], float(prof.lE[k])))
                      for b, _ in cands]
         if not cands:  # beyond the taut curve: extrapolate from its nearest end
-            guesses[k], chosen_b[k] = _end_guess(fs, float(prof.lE[k]))
+            guesses[k], chosen_b[k] = end_guess(fs, float(prof.lE[k]))
             continue
         if k == 0 or chosen_b[k - 1] < 0:
             j = min(max(start_branch, 0), len(cands) - 1)
@@ -267,7 +267,7 @@ def plan_path(solver: ActuatorSolver, lE_profile: LEProfile | Sequence[float] | 
             crossings.append(FoldCrossing(
                 k, float(prof.t[k]), float(prof.lE[k]), int(chosen_b[k - 1]), int(chosen_b[k]),
                 float(lB0[k - 1]), float(lB0[k]),
-                jump=_is_jump(structures[k], int(chosen_b[k - 1]), prof.lE[k - 1], prof.lE[k]),
+                jump=is_jump(structures[k], int(chosen_b[k - 1]), prof.lE[k - 1], prof.lE[k]),
             ))
     winch_ok = np.asarray(res.tension_B) <= a.tension_max
     if strict:
@@ -294,7 +294,7 @@ def _solve_runs(solver: ActuatorSolver, lE: np.ndarray, P: np.ndarray, b: np.nda
     # a sample that left its branch (Newton hopped over a fold) or failed: alone from its guess
     call = solver.call("inverse", "newton")
     for k in range(n):
-        fs_ok = ok[k] and _on_branch(structures[k], int(b[k]), float(X[k, 6]))
+        fs_ok = ok[k] and on_branch(structures[k], int(b[k]), float(X[k, 6]))
         if not fs_ok and np.all(np.isfinite(guesses[k])):
             X[k], _, _, ok[k] = solve_one(call, solver.tol, guesses[k], np.r_[P[k], lE[k]])
     Pg = np.column_stack([P, lE])

@@ -184,7 +184,7 @@ def paper_sweep(solver: ActuatorSolver, *, lB0_from: float | None = None,
     return LEProfile(t, np.asarray(res.lE), f"winch ramp {lo:.4g} -> {lB0[-1]:.4g} m at {v:g} m/s")
 
 
-def _profile(lE_profile: Any, t: Any) -> LEProfile:
+def as_profile(lE_profile: Any, t: Any) -> LEProfile:
     if isinstance(lE_profile, LEProfile):
         if t is not None:
             raise InvalidInputError("t", "given", "None with an LEProfile (it has its times)")
