@@ -14,7 +14,6 @@ same errors with the dotted path of the field.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -169,11 +168,11 @@ class CompliantActuator:
             v = scalar(f"{p}.{key}", getattr(self, key), unit, low=low, strict=strict)
             object.__setattr__(self, key, v)
         rng = self.spring_range
-        try:
-            lo, hi = (float(x) for x in rng)
-        except (TypeError, ValueError):
-            raise InvalidInputError(f"{p}.spring_range", rng, "two numbers (low, high) [m]") from None
-        if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo < hi):
+        a = real_array(rng)
+        if a is None or a.shape != (2,):
+            raise InvalidInputError(f"{p}.spring_range", rng, "two numbers (low, high) [m]")
+        lo, hi = float(a[0]), float(a[1])
+        if not (np.isfinite(lo) and np.isfinite(hi) and 0.0 <= lo < hi):
             raise InvalidInputError(f"{p}.spring_range", rng, "0 <= low < high, finite [m]")
         object.__setattr__(self, "spring_range", (lo, hi))
 

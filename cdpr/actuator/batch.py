@@ -24,7 +24,7 @@ from cdpr.actuator.core import ActuatorCore
 from cdpr.actuator.model import MODES
 from cdpr.actuator.registry import lookup
 from cdpr.actuator.results import EquilibriumResult
-from cdpr.actuator.start import characteristic, cold_start, continuation_step
+from cdpr.actuator.start import characteristic, cold_start, continuation_step, solve_one
 from cdpr.errors import InvalidInputError, UnreachableError
 from cdpr.pose import Pose
 
@@ -125,9 +125,10 @@ def trajectory(solver: ActuatorCore, values: Any, *, mode: str = "predict", lA: 
     Returns
     -------
     EquilibriumResult
-        (N,) fields; failed samples are flagged (``converged`` False). The next sample restarts
-        from the last physical solution or, after a failure, from a cold start. ``iterations``
-        is -1: the buffered call does not report them.
+        (N,) fields; failed samples are flagged (``converged`` False). A warm-started sample
+        that fails or lands on a non-physical root is retried once from a cold start; the next
+        sample restarts from the last physical solution or, after a failure, from a cold start.
+        ``iterations`` is -1: the buffered call does not report them.
     """
     mode, G, P = _prepare(solver, mode, method, values, lA, poses)
     call = solver.call(mode, method)
@@ -137,15 +138,25 @@ def trajectory(solver: ActuatorCore, values: Any, *, mode: str = "predict", lA: 
     X = np.zeros((len(G), len(MODES[mode].unknowns)))
     W, R = np.zeros((len(G), 8)), np.zeros((len(G), 7))
     ok = np.zeros(len(G), bool)
-    p_prev = P[0]
+    p_prev, cold = P[0], True
     for k in range(len(G)):
         X[k], W[k], R[k], ok[k] = continuation_step(call, solver.tol, x, p_prev, P[k])
-        if ok[k] and _physical(solver, W[k:k + 1], R[k:k + 1])[0]:
-            x, p_prev = X[k], P[k]
+        good = ok[k] and _physical(solver, W[k:k + 1], R[k:k + 1])[0]
+        if not good and not cold and guess is None:
+            # a warm start that failed or landed on a non-physical root: retry from a cold start
+            try:
+                x0 = cold_start(solver, mode, G[k], Pose.from_vector(P[k, :12]))
+                X[k], W[k], R[k], ok[k] = solve_one(call, solver.tol, x0, P[k])
+                good = ok[k] and _physical(solver, W[k:k + 1], R[k:k + 1])[0]
+            except UnreachableError:
+                pass
+        if good:
+            x, p_prev, cold = X[k], P[k], False
         elif guess is None and k + 1 < len(G):
             # a failed or non-physical root must not seed the next sample: cold-start it
             try:
-                x, p_prev = cold_start(solver, mode, G[k + 1], Pose.from_vector(P[k + 1, :12])), P[k + 1]
+                x = cold_start(solver, mode, G[k + 1], Pose.from_vector(P[k + 1, :12]))
+                p_prev, cold = P[k + 1], True
             except UnreachableError:
                 pass
     return solver.assemble(mode, X, P, ok, np.full(len(G), -1), method=method,
