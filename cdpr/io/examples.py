@@ -1,6 +1,7 @@
 """Built-in robot models, shipped as model files and loadable by name.
 
-- ``sensors2018``: the paper's prototype compliant actuator, EE1 fixed (MODEL.md's consistent data).
+- ``sensors2018``: the paper's prototype compliant actuator, EE1 fixed (the paper's data made consistent,
+  docs/model.md).
 - ``eight_cable``: an illustrative 8-cable robot around it (r = 2), not from the paper.
 - ``cogiro``: CoGiRo (LIRMM/Tecnalia), 8 cables, CASPR's "original" geometry.
 - further published geometries, each with its source in the file.

@@ -1,8 +1,9 @@
 r"""The folds of lE(lB0): monotone branches of the characteristic and their turning points.
 
-Near the slack end the compliant actuator's lE(lB0) has a local maximum and a local minimum
-(``shared/MODEL.md``): an lE between them is given by three winch lengths. This module cuts the
-characteristic (:func:`cdpr.actuator.batch.characteristic`) into monotone :class:`Branch` pieces, refines
+Near the slack end the compliant actuator's lE(lB0) has a local maximum and a local minimum (the
+prototype: lB0 = 0.711 and 0.719 m, found by the characteristic; docs/model.md): an lE between
+them is given by three winch lengths. This module cuts the characteristic
+(:func:`cdpr.actuator.start.characteristic`) into monotone :class:`Branch` pieces, refines
 the turning points, and gives per-branch inverse guesses for :func:`cdpr.planning.path.plan_path`.
 """
 
@@ -87,7 +88,7 @@ class FoldStructure:
 def fold_structure(solver: ActuatorSolver, pose: Pose | None = None) -> FoldStructure:
     """Split lE(lB0) at one pose into monotone branches, turning points refined to 1e-12 m.
 
-    The characteristic (:func:`cdpr.actuator.batch.characteristic`, cached on the solver) is cut where lE
+    The characteristic (:func:`cdpr.actuator.start.characteristic`, cached on the solver) is cut where lE
     changes direction, among samples with both cables taut (spring range not required: a spring
     out of range is reported as ``"spring_range"`` by the solve itself). Each turning point is
     refined by a bounded scalar search on the prediction lE(lB0) (Newton warm starts).

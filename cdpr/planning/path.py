@@ -7,10 +7,10 @@ three tensions), re-checked by the solver.
 
 Folds
 -----
-Near the slack end the relation lE(lB0) is not monotone (C passes close to A,
-``shared/MODEL.md``): it has a local maximum and a local minimum, so an lE between them is given
+Near the slack end the relation lE(lB0) is not monotone (C passes close to A; docs/model.md): it
+has a local maximum and a local minimum, so an lE between them is given
 by three winch lengths. :func:`fold_structure` splits the characteristic curve
-(:func:`cdpr.actuator.batch.characteristic`) into monotone *branches* (0 = the smallest lB0) with the exact
+(:func:`cdpr.actuator.start.characteristic`) into monotone *branches* (0 = the smallest lB0) with the exact
 turning points, and :func:`plan_path` picks one branch per sample consistently (``branch=``):
 
 - ``"stay"``: keep the current branch while it covers lE; when the path goes past the branch's

@@ -155,7 +155,7 @@ def paper_sweep(solver: ActuatorSolver, *, lB0_from: float | None = None,
     solver
         The actuator's solver.
     lB0_from, lB0_to
-        Winch range [m] (default: the valid range of :func:`cdpr.actuator.batch.characteristic`).
+        Winch range [m] (default: the valid range of :func:`cdpr.actuator.start.characteristic`).
     speed
         Winch speed [m/s].
     dt

@@ -55,7 +55,7 @@ def test_whole_reachable_range_cold_and_batch(solver):
 
 
 def test_prototype_behaviour_matches_model_md(prototype):
-    """MODEL.md: lE ~ 0.10 m at lB0 ~ 0.53 m, ~0.245 m near 0.73 m, spring linear above ~0.6 m."""
+    """docs/model.md: lE ~ 0.10 m at lB0 ~ 0.53 m, ~0.245 m near 0.73 m, spring linear above ~0.6 m."""
     solver = ActuatorSolver(prototype)
     low = solver.predict(0.53, strict=False)
     assert 0.09 < low.lE < 0.11 and not low.spring_linear
@@ -109,7 +109,7 @@ def test_inverse_round_trip_and_fold(solver):
         fwd = solver.predict(float(inv.lB0))
         assert abs(fwd.lE - lE) < TOL["solver_vs_solver"]
     curve = solver.characteristic()
-    # lE(lB0) turns back near the slack end (MODEL.md): a local max, then a local min
+    # lE(lB0) turns back near the slack end (docs/model.md): a local max, then a local min
     assert curve.fold_lB0.size == 2
     r = curve.result
     lE_at_folds = np.interp(curve.fold_lB0, r.lB0, r.lE)

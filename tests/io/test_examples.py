@@ -1,4 +1,4 @@
-"""Built-in examples against their published or stated data (MODEL.md, Sensors 2018, CASPR)."""
+"""Built-in examples against their published or stated data (docs/model.md, Sensors 2018, CASPR)."""
 
 import numpy as np
 import pytest
@@ -58,7 +58,7 @@ def test_eight_cable():
     assert np.linalg.matrix_rank(W) == 6
 
 
-# ---- sensors2018: MODEL.md / the paper's Tables 3 and 7 -----------------------------------------
+# ---- sensors2018: docs/model.md / the paper's Tables 3 and 7 -----------------------------------------
 
 
 def test_sensors2018_points_in_F():
@@ -93,7 +93,7 @@ def test_sensors2018_parameters():
     assert a.EA_D == a.EA_B
     np.testing.assert_allclose(a.rod_axis, [0, 0, -1], atol=0)
     # spring at the top of its linear range: kA * 0.12 m + F_enc = 7.632 N + 2.2 N (the paper
-    # rounds the spring's share to 7.5 N, MODEL.md)
+    # rounds the spring's share to 7.5 N)
     assert a.tension_A(a.lA_range[1]) == pytest.approx(63.6 * 0.12 + 2.2, abs=1e-12)
     assert a.tension_A(a.lA_range[1]) == pytest.approx(9.7, abs=0.2)
 

@@ -70,7 +70,7 @@ def test_lE_increases_with_lB0_and_matches_model_md(robot: cdpr.Robot) -> None:
     lE = np.array([s.lE for s in states])
     assert np.all(np.diff(lE) > 0)
     assert all(s.converged and s.stable for s in states)
-    # MODEL.md: lE ~ 0.10 m at lB0 ~ 0.53 m, ~ 0.245 m once B-C is slack (lB0 > ~0.73 m)
+    # docs/model.md: lE ~ 0.10 m at lB0 ~ 0.53 m, ~ 0.245 m once B-C is slack (lB0 > ~0.73 m)
     low, slack = mc.sweep(robot, [0.53, 0.75])
     assert low.lE == pytest.approx(0.10, abs=0.005)
     assert slack.tension_B == 0.0 and slack.lB < 0.75
@@ -91,7 +91,7 @@ def test_node_mass_effect_of_model_md_order(robot: cdpr.Robot) -> None:
     massless = mc.sweep(robot, values)
     heavy = mc.sweep(robot.replace_actuator(mass_C=0.01), values)
     delta = np.array([h.lE - m.lE for h, m in zip(heavy, massless, strict=True)])
-    # MODEL.md: 0.01 kg at C moves lE by up to about 1.5 mm (EE2 lower: lE larger)
+    # docs/model.md: 0.01 kg at C moves lE by about 1.2 mm (bound 1.5 mm) (EE2 lower: lE larger)
     assert np.all(delta > 0)
     assert delta.max() <= 1.5e-3
     assert delta.max() >= 0.3e-3
