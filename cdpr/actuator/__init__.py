@@ -30,11 +30,13 @@ from cdpr.actuator.core import (
     ActuatorCore,
 )
 from cdpr.actuator.model import (
+    EQ,
     EQUATIONS,
     MODES,
     STATE,
     ActuatorModel,
     Mode,
+    S,
 )
 from cdpr.actuator.plots import (
     plot_sweep,
@@ -77,6 +79,7 @@ from cdpr.actuator.start import (
 __all__ = [
     "CHUNK",
     "DEFAULT_SIGMA",
+    "EQ",
     "EQUATIONS",
     "FORCE_TOL",
     "IPOPT_LSQ_OK",
@@ -96,6 +99,7 @@ __all__ = [
     "EquilibriumResult",
     "Method",
     "Mode",
+    "S",
     "Sensitivity",
     "SolveCall",
     "available_methods",

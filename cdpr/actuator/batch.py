@@ -21,7 +21,7 @@ import numpy as np
 
 from cdpr.actuator.call import residual_ok
 from cdpr.actuator.core import ActuatorCore
-from cdpr.actuator.model import MODES
+from cdpr.actuator.model import EQ, MODES, S
 from cdpr.actuator.registry import lookup
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.actuator.start import characteristic, cold_start, continuation_step, solve_one
@@ -93,7 +93,8 @@ def _physical(solver: ActuatorCore, W: np.ndarray, R: np.ndarray) -> np.ndarray:
     """Samples fit to seed another: both cables taut, EE2 near balance on its rod."""
     a = solver.actuator
     rod_limit = WARM_START_ROD_FRACTION * a.mass_EE2 * float(np.linalg.norm(solver.robot.gravity))
-    return (W[:, 4] > 0) & (W[:, 5] > 0) & (np.abs(R[:, 6]) <= max(rod_limit, solver.tol))
+    return ((W[:, S["tB"]] > 0) & (W[:, S["tD"]] > 0)
+            & (np.abs(R[:, EQ["rod"]]) <= max(rod_limit, solver.tol)))
 
 
 def _prepare(solver: ActuatorCore, mode: Any, method: Any, values: Any, lA: Any, poses: Any

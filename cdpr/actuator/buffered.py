@@ -13,6 +13,7 @@ import numpy as np
 
 from cdpr.actuator.call import SolveCall
 from cdpr.actuator.core import ActuatorCore
+from cdpr.actuator.model import MODES
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.actuator.start import cold_start
 from cdpr.errors import InvalidInputError
@@ -56,6 +57,7 @@ class BufferedSolver:
         self.method = method
         self._x0, self._p, self._x = self.call.x0[0], self.call.p[0], self.call.x[0]
         self._n_given = self._p.size - 12
+        self._ilE = MODES[self.mode].x("lE") if self.mode != "inverse" else MODES[self.mode].x("lB0")
         self._warm = False
         self.set_pose(pose)
 
@@ -84,7 +86,7 @@ class BufferedSolver:
             self._x0[:] = cold_start(self.solver, self.mode, self._p[12:], Pose.from_vector(self._p[:12]))
             self._warm = True
         self.call.eval()
-        if math.isfinite(self._x[3]):  # a NaN solution must not seed the next solve
+        if math.isfinite(self._x[self._ilE]):  # a NaN solution must not seed the next solve
             self._x0[:] = self._x
         else:
             self._warm = False

@@ -16,7 +16,7 @@ import casadi as ca
 import numpy as np
 
 from cdpr.actuator.call import SolveCall, residual_ok
-from cdpr.actuator.model import MODES, STATE, ActuatorModel, Mode
+from cdpr.actuator.model import EQ, MODES, STATE, ActuatorModel, Mode, S
 from cdpr.actuator.registry import lookup
 from cdpr.actuator.results import EquilibriumResult, validity_flags
 from cdpr.checks import scalar
@@ -211,7 +211,8 @@ class ActuatorCore:
         A = O + Rm @ a.A
         E = O + Rm @ a.E
         V = Rm @ a.rod_axis
-        C, lE, tB, tD, lA = W[:, 0:3], W[:, 3], W[:, 4], W[:, 5], W[:, 6]
+        C, lE, tB, tD, lA = W[:, 0:3], W[:, S["lE"]], W[:, S["tB"]], W[:, S["tD"]], W[:, S["lA"]]
+        rod = R_all[:, EQ["rod"]]
         D = E + lE[:, None] * V
         finite = np.all(np.isfinite(W), axis=1) & np.all(np.isfinite(R_all), axis=1)
         solved = R_all[:, list(m.equations)]
@@ -224,16 +225,16 @@ class ActuatorCore:
         rod_ok = np.ones(n, bool)
         if drod is not None:
             with np.errstate(divide="ignore", invalid="ignore"):
-                inconsistency = np.abs(R_all[:, 6] / drod) / self.sensor_sigma
-            rod_ok = (np.abs(R_all[:, 6]) <= self.tol) | (inconsistency <= self.n_sigma)
+                inconsistency = np.abs(rod / drod) / self.sensor_sigma
+            rod_ok = (np.abs(rod) <= self.tol) | (inconsistency <= self.n_sigma)
         elif lsq:
             rod_ok = misfit <= self.n_sigma
         flags = validity_flags(a, lE=lE, lA=lA, tension_B=tB, tension_D=tD, C=C, D=D, E=E,
                                converged=converged, gravity=self.robot.gravity, rod_balance=rod_ok)
         fields = dict(
-            lB0=W[:, 7], lE=lE, lA=lA, lB=np.linalg.norm(C - a.B, axis=1),
+            lB0=W[:, S["lB0"]], lE=lE, lA=lA, lB=np.linalg.norm(C - a.B, axis=1),
             lD=np.linalg.norm(D - C, axis=1), C=C, D=D, A=A, tension_A=a.tension_A(lA),
-            tension_B=tB, tension_D=tD, residual=residual, rod_residual=R_all[:, 6],
+            tension_B=tB, tension_D=tD, residual=residual, rod_residual=rod,
             iterations=np.asarray(iterations), misfit=misfit, lA_inconsistency=inconsistency,
             **flags,
         )

@@ -39,11 +39,14 @@ import numpy as np
 from cdpr.errors import UnknownMethodError
 from cdpr.robot import CompliantActuator, Robot
 
-__all__ = ["EQUATIONS", "MODES", "STATE", "ActuatorModel", "Mode"]
+__all__ = ["EQ", "EQUATIONS", "MODES", "STATE", "ActuatorModel", "Mode", "S"]
 
 STATE = ("C_x", "C_y", "C_z", "lE", "tB", "tD", "lA", "lB0")
 EQUATIONS = ("force_x", "force_y", "force_z", "elastic_B", "elastic_D", "length_A", "rod")
-_I = {name: i for i, name in enumerate(STATE)}
+#: Column of each state entry in a full state row: ``W[:, S["lB0"]]`` rather than ``W[:, 7]``.
+S = {name: i for i, name in enumerate(STATE)}
+#: Column of each equation in a residual row: ``R[:, EQ["rod"]]`` rather than ``R[:, 6]``.
+EQ = {name: i for i, name in enumerate(EQUATIONS)}
 
 
 @dataclass(frozen=True)
@@ -64,6 +67,14 @@ class Mode:
     unknowns: tuple[int, ...]
     given: tuple[int, ...]
     equations: tuple[int, ...]
+
+    def x(self, name: str) -> int:
+        """Position of the state entry ``name`` among this mode's unknowns (``X[:, m.x("lB0")]``)."""
+        return self.unknowns.index(S[name])
+
+    def g(self, name: str) -> int:
+        """Position of the state entry ``name`` among this mode's given inputs."""
+        return self.given.index(S[name])
 
 
 MODES = {

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from cdpr.actuator.core import ActuatorCore
-from cdpr.actuator.model import ROOTFINDERS
+from cdpr.actuator.model import MODES, ROOTFINDERS
 from cdpr.actuator.registry import Method, register
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.actuator.start import cold_start
@@ -50,7 +50,7 @@ def start(core: ActuatorCore, mode: str, given: np.ndarray, pose: Pose, method: 
     x0 = cold_start(core, mode, given, pose)
     if mode == "inverse" or float(np.linalg.norm(x0[:3] - core.actuator.B)) > given[-1]:
         return x0, None
-    x0[4] = 0.0
+    x0[MODES[mode].x("tB")] = 0.0
     p = np.r_[pose.as_vector(), given]
     return x0, core.assemble(mode, x0[None, :], p[None, :], np.array([False]), np.array([0]),
                              method=method, time_s=0.0, single=True)

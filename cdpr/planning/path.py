@@ -40,6 +40,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from cdpr.actuator.batch import pose_rows
+from cdpr.actuator.model import MODES
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.actuator.start import solve_one
 from cdpr.errors import ConvergenceError, InvalidInputError, UnreachableError
@@ -64,6 +65,9 @@ __all__ = ["BRANCH_POLICIES", "FoldCrossing", "PathPlan", "plan_path"]
 
 #: Branch selection policies of :func:`plan_path`.
 BRANCH_POLICIES = ("stay", "continue")
+
+#: Column of lB0 among the inverse mode's unknowns [C(3), tB, tD, lA, lB0].
+LB0 = MODES["inverse"].x("lB0")
 
 
 # ----------------------------------------------------------------------------------------------
@@ -254,11 +258,12 @@ def plan_path(solver: ActuatorSolver, lE_profile: LEProfile | Sequence[float] | 
             j = min(max(start_branch, 0), len(cands) - 1)
         elif branch == "stay":
             same = [i for i, (b, _) in enumerate(cands) if b == chosen_b[k - 1]]
-            j = same[0] if same else int(np.argmin([abs(g[6] - guesses[k - 1, 6])
+            j = same[0] if same else int(np.argmin([abs(g[LB0] - guesses[k - 1, LB0])
                                                     for _, g in cands]))
         else:
-            prev = guesses[k - 1, 6] if k < 2 else 2 * guesses[k - 1, 6] - guesses[k - 2, 6]
-            j = int(np.argmin([abs(g[6] - prev) for _, g in cands]))
+            prev = (guesses[k - 1, LB0] if k < 2 else
+                    2 * guesses[k - 1, LB0] - guesses[k - 2, LB0])
+            j = int(np.argmin([abs(g[LB0] - prev) for _, g in cands]))
         chosen_b[k], guesses[k] = cands[j]
     res = _solve_runs(solver, prof.lE, P, chosen_b, guesses, structures)
     lB0 = np.asarray(res.lB0)
@@ -294,7 +299,7 @@ def _solve_runs(solver: ActuatorSolver, lE: np.ndarray, P: np.ndarray, b: np.nda
     # a sample that left its branch (Newton hopped over a fold) or failed: alone from its guess
     call = solver.call("inverse", "newton")
     for k in range(n):
-        fs_ok = ok[k] and on_branch(structures[k], int(b[k]), float(X[k, 6]))
+        fs_ok = ok[k] and on_branch(structures[k], int(b[k]), float(X[k, LB0]))
         if not fs_ok and np.all(np.isfinite(guesses[k])):
             X[k], _, _, ok[k] = solve_one(call, solver.tol, guesses[k], np.r_[P[k], lE[k]])
     Pg = np.column_stack([P, lE])
