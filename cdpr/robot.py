@@ -25,6 +25,9 @@ from cdpr.rotations import euler_to_matrix, matrix_to_euler, quaternion_to_matri
 
 __all__ = ["Cable", "CompliantActuator", "Platform", "Pose", "Robot"]
 
+#: Smallest cosine between the rod axis and gravity at the nominal pose (a horizontal rod is refused).
+_ROD_COS_MIN = 1e-9
+
 
 def _numbers(value: Any) -> np.ndarray | None:
     """``value`` as a float array if it holds only real numbers (no str, bool, None), else None."""
@@ -389,14 +392,22 @@ class Robot:
         object.__setattr__(self, "gravity", g)
         if not isinstance(self.platform, Platform):
             raise InvalidInputError("platform", self.platform, "a cdpr.Platform")
+        g_norm = float(np.linalg.norm(g))
+        if self.actuators and g_norm == 0.0:
+            raise InvalidInputError(
+                "gravity", g.tolist(), "a non-zero gravity vector [m/s^2] for a robot with a"
+                " compliant actuator (EE2 hangs on its weight: paper eqs. 6 and 29)")
         for i, a in enumerate(self.actuators):
             axis_F = self.platform.pose.rotation @ a.rod_axis
-            if float(axis_F @ g) <= 0.0 and np.linalg.norm(g) > 0:
+            # a margin well above the rotation's round-off, so that a model that is accepted
+            # still is after a save/load round trip (the pose is written as a quaternion)
+            if float(axis_F @ g) / g_norm <= _ROD_COS_MIN:
                 raise InvalidInputError(
                     f"actuators[{i}].rod_axis",
                     a.rod_axis.tolist(),
-                    "a rod pointing downwards at the nominal pose (rod_axis . gravity > 0 in {F};"
-                    " paper eqs. 6 and 29 need EE2's weight to pull D away from E)",
+                    "a rod pointing downwards at the nominal pose (rod_axis . gravity / |gravity|"
+                    f" > {_ROD_COS_MIN:g} in {{F}}; paper eqs. 6 and 29 need EE2's weight to pull D"
+                    " away from E)",
                 )
 
     @property

@@ -1,38 +1,12 @@
 """The cdpr model file: a TOML description of a robot, its loader, validator and writer.
 
-Format (SI units throughout; every key below is required unless a default is given)::
-
-    name = "sensors2018"                 # string
-    description = "..."                  # optional string
-    source = "..."                       # optional string
-    gravity = [0.0, 0.0, -9.81]          # optional [m/s^2], default shown
-
-    [platform]                           # EE1
-    mass = 0.4                           # [kg]
-    center_of_mass = [0.0, 0.0, -0.03]   # in {M} [m], default [0, 0, 0]
-    inertia = [1e-3, 1e-3, 1e-3]         # principal moments or 3 x 3 [kg m^2], default zeros
-    position = [0.355, 0.447, 0.622]     # O' in {F} [m]
-    euler = [0.0, 0.0, 0.0]              # (rx, ry, rz) [rad], R = Rx Ry Rz; or
-    # quaternion = [1.0, 0.0, 0.0, 0.0]  # (w, x, y, z) instead of euler
-
-    [[cables]]                           # any number of ordinary cables
-    name = "c1"
-    anchor = [0.0, 0.0, 1.0]             # exit point in {F} [m]
-    attachment = [-0.05, -0.05, 0.0]     # on EE1 in {M} [m]
-    tension_min = 1.0                    # [N], default 1
-    tension_max = 95.0                   # [N], default 100
-    EA = 1102.7                          # [N], default 1102.7 (0.6 mm nylon)
-    pulley_radius = 0.0025               # [m], default 0
-
-    [[actuators]]                        # compliant actuators, fields of cdpr.CompliantActuator
-    name = "compliant"
-    B = [0.023, 0.953, 0.902]            # {F} [m]
-    A = [-0.045, -0.07, -0.047]          # {M} [m]
-    E = [0.0, -0.03, -0.03]              # {M} [m]
-    rod_axis = [0.0, 0.0, -1.0]          # {M}, default shown
-    rod_length = 0.26                    # [m]
-    ...                                  # mass_EE2, mass_C, EA_B, EA_D, lD0, kA, lA0,
-                                         # spring_range, F_enc, tension_max, pulley_radius
+The format (SI units throughout) is described key by key in ``docs/model-file.md``, generated
+from :data:`cdpr.io.schema.SCHEMA`, the schema this loader checks against. In short: top-level
+``name`` (required), ``description``, ``source``, ``gravity``; a ``[platform]`` table (EE1: ``mass``
+and ``position`` required); any number of ``[[cables]]`` (``name``, ``anchor``, ``attachment``
+required; tension bounds, EA and pulley radius have stated defaults); any number of
+``[[actuators]]`` (every physical parameter required; only ``rod_axis`` and ``pulley_radius`` have
+defaults).
 
 Loading rejects unknown keys, missing keys, wrong types and lengths, NaN and out-of-range values
 with a :class:`~cdpr.errors.ModelFileError` naming the dotted field path (``cables[2].tension_min``).
@@ -49,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from cdpr.errors import InvalidInputError, ModelFileError
+from cdpr.io.schema import allowed_keys, required_keys
 from cdpr.robot import Cable, CompliantActuator, Platform, Pose, Robot
 
 if sys.version_info >= (3, 11):
@@ -58,12 +33,12 @@ else:  # pragma: no cover
 
 __all__ = ["dumps", "load", "loads", "robot_from_dict", "robot_to_dict", "save"]
 
-_TOP = {"name", "description", "source", "gravity", "platform", "cables", "actuators"}
-_PLATFORM = {"mass", "center_of_mass", "inertia", "position", "euler", "quaternion"}
-_CABLE = {f.name for f in dataclasses.fields(Cable)}
-_ACTUATOR = {f.name for f in dataclasses.fields(CompliantActuator)}
-_CABLE_REQUIRED = {"name", "anchor", "attachment"}
-_ACTUATOR_REQUIRED = {"name", "B", "A", "E"}
+_TOP = allowed_keys("")
+_PLATFORM = allowed_keys("platform")
+_CABLE = allowed_keys("cables")
+_ACTUATOR = allowed_keys("actuators")
+_CABLE_REQUIRED = required_keys("cables")
+_ACTUATOR_REQUIRED = required_keys("actuators")
 
 
 def _check_keys(path: str, table: Any, allowed: set[str], required: set[str]) -> None:
@@ -73,9 +48,14 @@ def _check_keys(path: str, table: Any, allowed: set[str], required: set[str]) ->
     for key in table:
         if key not in allowed:
             raise ModelFileError(f"{prefix}{key}", table[key], f"no such key; allowed: {sorted(allowed)}")
-    for key in sorted(required):
-        if key not in table:
-            raise ModelFileError(f"{prefix}{key}", None, "this key (it is missing)")
+    missing = sorted(k for k in required if k not in table)
+    if len(missing) == 1:
+        raise ModelFileError(f"{prefix}{missing[0]}", None, "this key (it is missing; it has no"
+                             " default, see docs/model-file.md)")
+    if missing:
+        raise ModelFileError(path or "<file>", f"missing keys {missing}",
+                             f"the required keys {missing} (they have no default, see"
+                             " docs/model-file.md)")
 
 
 def _tables(data: dict[str, Any], key: str, allowed: set[str], required: set[str]
@@ -106,9 +86,9 @@ def robot_from_dict(data: dict[str, Any]) -> Robot:
     ModelFileError
         For a missing or unknown key, a wrong type, length or value, or duplicate names.
     """
-    _check_keys("", data, _TOP, {"name", "platform"})
+    _check_keys("", data, _TOP, required_keys(""))
     pf = data["platform"]
-    _check_keys("platform", pf, _PLATFORM, {"mass", "position"})
+    _check_keys("platform", pf, _PLATFORM, required_keys("platform"))
     if "euler" in pf and "quaternion" in pf:
         raise ModelFileError("platform.quaternion", pf["quaternion"], "either euler or quaternion")
     try:
@@ -236,10 +216,29 @@ def _toml_value(v: Any) -> str:
             raise ModelFileError("value", v, "a finite number")
         return repr(f)
     if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+        return _toml_string(v)
     if isinstance(v, list):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     raise ModelFileError("value", v, "a number, string or list")
+
+
+def _toml_string(v: str) -> str:
+    """A TOML basic string: backslash, quote, control characters and DEL escaped."""
+    out = []
+    for ch in v:
+        code = ord(ch)
+        if 0xD800 <= code <= 0xDFFF:
+            raise ModelFileError("string", v, "text without lone surrogate code points (not"
+                                 " representable in TOML or UTF-8)")
+        if ch == "\\":
+            out.append("\\\\")
+        elif ch == '"':
+            out.append('\\"')
+        elif code < 0x20 or code == 0x7F:
+            out.append(f"\\u{code:04X}")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
 
 
 def dumps(robot: Robot) -> str:

@@ -38,7 +38,17 @@ B = [0.023, 0.953, 0.902]
 A = [-0.045, -0.07, -0.047]
 E = [0.0, -0.03, -0.03]
 rod_axis = [0.0, 0.0, -1.0]
+rod_length = 0.26
+mass_EE2 = 0.3
+mass_C = 0.0
+EA_B = 1102.7
+EA_D = 1102.7
+lD0 = 0.222
+kA = 63.6
+lA0 = 0.0
 spring_range = [0.0, 0.12]
+F_enc = 2.2
+tension_max = 95.0
 """
 
 
@@ -59,7 +69,8 @@ def test_base_is_valid():
     r = loads(BASE)
     assert r.m == 3
     assert [c.name for c in r.cables] == ["c0", "c1"]
-    assert r.actuators[0].lD0 == 0.222  # default
+    assert r.actuators[0].lD0 == 0.222
+    assert r.actuators[0].pulley_radius == 0.0  # one of the two actuator keys with a default
 
 
 @pytest.mark.parametrize("name", example_names())
@@ -146,7 +157,7 @@ def test_negative_mass():
 
 
 def test_negative_actuator_mass():
-    err = error_of(edit('spring_range', 'mass_EE2 = -0.1\nspring_range'))
+    err = error_of(edit('mass_EE2 = 0.3', 'mass_EE2 = -0.1'))
     assert err.name == "actuators[0].mass_EE2"
 
 
@@ -273,7 +284,7 @@ def test_bad_spring_range(bad):
 
 
 def test_non_positive_stiffness():
-    err = error_of(edit("spring_range", "kA = 0.0\nspring_range"))
+    err = error_of(edit("kA = 63.6", "kA = 0.0"))
     assert err.name == "actuators[0].kA"
 
 

@@ -1,0 +1,182 @@
+"""The model file's schema: every table and key, its type, unit, default or requirement, range.
+
+:data:`SCHEMA` is the single source of the model file's keys: :mod:`cdpr.io.model_file` takes its
+allowed and required keys from it, and :func:`reference_markdown` renders it as the key reference
+``docs/model-file.md`` (regenerate with ``python -m cdpr.io.schema > docs/model-file.md``; a test
+fails when the committed file differs). The value checks themselves are done by the constructors of
+:mod:`cdpr.robot` (whose error messages state the same ranges); a test checks that every optional
+key's default here is the constructor's default.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = ["REQUIRED", "SCHEMA", "Key", "allowed_keys", "reference_markdown", "required_keys"]
+
+#: Marker of a key without a default.
+REQUIRED = "required"
+
+
+@dataclass(frozen=True)
+class Key:
+    """One key of a model file table.
+
+    Attributes
+    ----------
+    table
+        ``""`` (top level), ``"platform"``, ``"cables"`` or ``"actuators"``.
+    key
+        The key's name.
+    type
+        TOML type in words (``"float"``, ``"3 floats"``...).
+    unit
+        SI unit (``"-"`` when dimensionless or not a quantity).
+    default
+        The default value, or :data:`REQUIRED`.
+    allowed
+        Allowed values in words.
+    meaning
+        What the key is (with the paper's symbol or equation).
+    """
+
+    table: str
+    key: str
+    type: str
+    unit: str
+    default: Any
+    allowed: str
+    meaning: str
+
+    @property
+    def required(self) -> bool:
+        """True if the key has no default."""
+        return isinstance(self.default, str) and self.default == REQUIRED
+
+
+_R = REQUIRED
+_V3 = "3 floats"
+_FIN = "finite"
+_POS = "finite, > 0"
+_NONNEG = "finite, >= 0"
+
+#: Every key of a model file, table by table.
+SCHEMA: tuple[Key, ...] = (
+    Key("", "name", "string", "-", _R, "non-empty", "model name"),
+    Key("", "description", "string", "-", "", "any", "what the model is"),
+    Key("", "source", "string", "-", "", "any", "where its data come from"),
+    Key("", "gravity", _V3, "m/s^2", [0.0, 0.0, -9.81], "finite; non-zero when there are actuators"
+        " (EE2 hangs on its weight)", "gravity vector in {F}"),
+    Key("platform", "mass", "float", "kg", _R, _NONNEG, "mass of EE1"),
+    Key("platform", "center_of_mass", _V3, "m", [0.0, 0.0, 0.0], _FIN, "EE1's centre of mass in {M}"),
+    Key("platform", "inertia", "3 floats or 3 x 3 floats", "kg m^2", [0.0, 0.0, 0.0],
+        "principal moments, or a symmetric positive semi-definite matrix",
+        "inertia about the centre of mass, in {M}"),
+    Key("platform", "position", _V3, "m", _R, _FIN, "O', origin of {M}, in {F} (EE1's nominal pose)"),
+    Key("platform", "euler", _V3, "rad", [0.0, 0.0, 0.0], "finite; not with quaternion",
+        "rotation of {M} in {F}, (rx, ry, rz) with R = Rx Ry Rz"),
+    Key("platform", "quaternion", "4 floats", "-", "(euler's)", "non-zero (normalised); not with euler",
+        "rotation of {M} in {F}, scalar first (w, x, y, z)"),
+    Key("cables", "name", "string", "-", _R, "non-empty, unique across cables and actuators",
+        "cable name"),
+    Key("cables", "anchor", _V3, "m", _R, _FIN, "exit point a_i in {F}"),
+    Key("cables", "attachment", _V3, "m", _R, _FIN, "attachment point b_i on EE1, in {M}"),
+    Key("cables", "tension_min", "float", "N", 1.0, "finite, >= 0, <= tension_max", "lowest tension"),
+    Key("cables", "tension_max", "float", "N", 100.0, _POS, "highest tension"),
+    Key("cables", "EA", "float", "N", 1102.7, _POS,
+        "axial stiffness (Young's modulus x section; default: 0.6 mm nylon, 1102.699 N rounded)"),
+    Key("cables", "pulley_radius", "float", "m", 0.0, _NONNEG,
+        "exit pulley radius (recorded; the exit is treated as a point)"),
+    Key("actuators", "name", "string", "-", _R, "non-empty, unique across cables and actuators",
+        "actuator name"),
+    Key("actuators", "B", _V3, "m", _R, _FIN, "winch cable exit B in {F}"),
+    Key("actuators", "A", _V3, "m", _R, _FIN, "spring/sensor attachment A on EE1, in {M}"),
+    Key("actuators", "E", _V3, "m", _R, _FIN, "top E of the rod, in {M}"),
+    Key("actuators", "rod_axis", _V3, "-", [0.0, 0.0, -1.0],
+        "non-zero (normalised); pointing downwards at the nominal pose (rod_axis . gravity > 0)",
+        "direction from E towards D along the rod, in {M}"),
+    Key("actuators", "rod_length", "float", "m", _R, _POS, "usable rod length: 0 <= lE <= rod_length"),
+    Key("actuators", "mass_EE2", "float", "kg", _R, _NONNEG, "mass of EE2"),
+    Key("actuators", "mass_C", "float", "kg", _R, _NONNEG,
+        "mass of node C (0: the paper's Hypothesis 2)"),
+    Key("actuators", "EA_B", "float", "N", _R, _POS, "axial stiffness of the winch cable B-C (eq. 32)"),
+    Key("actuators", "EA_D", "float", "N", _R, _POS, "axial stiffness of the branch C-D (eq. 32)"),
+    Key("actuators", "lD0", "float", "m", _R, _POS, "unstretched length of C-D"),
+    Key("actuators", "kA", "float", "N/m", _R, _POS, "spring stiffness of C-A (eq. 4)"),
+    Key("actuators", "lA0", "float", "m", _R, _NONNEG,
+        "sensor reading of the unstretched spring: tA = F_enc + kA (lA - lA0)"),
+    Key("actuators", "spring_range", "2 floats", "m", _R, "0 <= low < high, finite",
+        "linear range (low, high) of the spring elongation lA - lA0"),
+    Key("actuators", "F_enc", "float", "N", _R, _NONNEG, "constant pull of the linear encoder along C->A"),
+    Key("actuators", "tension_max", "float", "N", _R, _POS, "largest winch cable tension"),
+    Key("actuators", "pulley_radius", "float", "m", 0.0, _NONNEG,
+        "radius of the pulley at B (recorded; B is treated as a point)"),
+)
+
+_TITLES = {"": "Top level", "platform": "[platform] (EE1)",
+           "cables": "[[cables]] (any number of ordinary cables)",
+           "actuators": "[[actuators]] (compliant actuators)"}
+
+
+def allowed_keys(table: str) -> set[str]:
+    """Keys allowed in ``table`` (``""`` for the top level, which also holds the tables)."""
+    keys = {k.key for k in SCHEMA if k.table == table}
+    if table == "":
+        keys |= {"platform", "cables", "actuators"}
+    return keys
+
+
+def required_keys(table: str) -> set[str]:
+    """Keys without a default in ``table`` (``""``: top level, which also requires platform)."""
+    keys = {k.key for k in SCHEMA if k.table == table and k.required}
+    if table == "":
+        keys.add("platform")
+    return keys
+
+
+def _default_text(k: Key) -> str:
+    if k.required:
+        return "**required**"
+    if isinstance(k.default, str):
+        return f'"{k.default}"' if k.default == "" else k.default
+    return f"`{k.default}`"
+
+
+def reference_markdown() -> str:
+    """The key reference of the model file as Markdown (the content of ``docs/model-file.md``)."""
+    lines = [
+        "# Model file reference",
+        "",
+        "<!-- Generated by `python -m cdpr.io.schema > docs/model-file.md` from cdpr/io/schema.py;"
+        " do not edit by hand (tests/io/test_model_reference.py fails when it differs). -->",
+        "",
+        "A cdpr model file is TOML, SI units throughout. {F} is the fixed frame (z up in the"
+        " examples), {M} is EE1's frame with origin O'. Loading refuses unknown keys, missing"
+        " required keys (all of them named at once), wrong types and lengths, NaN or infinite"
+        " values and values outside the allowed range, with a `ModelFileError` naming the dotted"
+        " path of the field (`cables[2].tension_min`). A robot needs at least one cable or"
+        " actuator. Every physical parameter of a compliant actuator is required: there is no"
+        " silent prototype default. `cdpr export NAME FILE` writes a built-in example to start"
+        " from.",
+        "",
+    ]
+    for table, title in _TITLES.items():
+        lines += [f"## {title}", "", "| key | type | unit | default | allowed | meaning |",
+                  "|---|---|---|---|---|---|"]
+        for k in SCHEMA:
+            if k.table == table:
+                lines.append(f"| `{k.key}` | {k.type} | {k.unit} | {_default_text(k)} | {k.allowed}"
+                             f" | {k.meaning} |")
+        lines.append("")
+    lines += [
+        "Vectors are TOML arrays (`[0.0, 0.0, 1.0]`); integers are accepted where floats are,"
+        " booleans and strings are not numbers. Names may hold any printable text; control"
+        " characters are written as TOML escapes by `cdpr.save`.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":  # pragma: no cover - regenerates docs/model-file.md
+    print(reference_markdown(), end="")
