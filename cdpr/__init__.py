@@ -1,7 +1,5 @@
 """cdpr: cable-driven parallel robots with a reconfigurable end effector and compliant actuators."""
 
-from __future__ import annotations
-
 __version__ = "0.1.0"
 
 from cdpr.errors import (

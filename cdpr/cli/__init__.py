@@ -1,7 +1,5 @@
 """The ``cdpr`` command line."""
 
-from __future__ import annotations
-
 from cdpr.cli.common import (
     COMMANDS,
     add_actuator_argument,

@@ -11,16 +11,20 @@ Subcommands are registered in :data:`COMMANDS` with :func:`command`; each is a f
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
+import os
+import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from cdpr.errors import InvalidInputError
 from cdpr.robot import Pose, Robot
 
-__all__ = ["COMMANDS", "add_actuator_argument", "add_pose_argument", "command", "jsonable", "pose_from_args",
-           "text"]
+__all__ = ["COMMANDS", "add_actuator_argument", "add_pose_argument", "command", "jsonable",
+           "output_file", "output_folder", "pose_from_args", "progress", "text"]
 
 Runner = Callable[[argparse.Namespace], dict[str, Any]]
 COMMANDS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], None], Runner]] = {}
@@ -72,12 +76,96 @@ def text(x: Any, indent: int = 0) -> str:
     return pad + _scalar_text(x)
 
 
+def _number_text(v: float) -> str:
+    text = f"{v:.6g}"
+    return text[1:] if text == "-0" else text  # no "-0" for a tiny negative or a signed zero
+
+
 def _scalar_text(v: Any) -> str:
+    if v is None:
+        return "n/a"
     if isinstance(v, float):
-        return f"{v:.6g}"
-    if isinstance(v, list) and v and all(isinstance(e, (int, float)) for e in v):
-        return "[" + ", ".join(f"{e:.6g}" for e in v) + "]"
+        return _number_text(v)
+    if isinstance(v, list) and v and all(isinstance(e, (int, float)) or e is None for e in v):
+        return "[" + ", ".join("n/a" if e is None else _number_text(e) for e in v) + "]"
     return str(v)
+
+
+def output_folder(path: str | Path, option: str = "--out") -> Path:
+    """The folder ``path`` for a command's output files, created if missing.
+
+    Raises
+    ------
+    InvalidInputError
+        Naming ``option``: the path is an existing file, cannot be created, or is not writable.
+    """
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise InvalidInputError(option, str(path), "a folder for the output files (this path is an"
+                                " existing file)")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise InvalidInputError(option, str(path), f"a folder that can be created ({err.strerror})"
+                                ) from err
+    if not os.access(p, os.W_OK | os.X_OK):
+        raise InvalidInputError(option, str(path), "a writable folder (permission denied)")
+    return p
+
+
+def output_file(path: str | Path, option: str, *, force: bool = False,
+                suffix: str | None = None) -> Path:
+    """Check that a single output file can be written at ``path``.
+
+    Raises
+    ------
+    InvalidInputError
+        Naming ``option``: wrong suffix, a folder, a missing or unwritable parent folder, or an
+        existing file without ``force``.
+    """
+    p = Path(path)
+    if suffix is not None and p.suffix.lower() != suffix:
+        raise InvalidInputError(option, str(path), f"a file name ending in {suffix}")
+    if p.is_dir():
+        raise InvalidInputError(option, str(path), "a file name (this path is a folder)")
+    if not p.parent.is_dir():
+        raise InvalidInputError(option, str(path), f"a path in an existing folder ({p.parent} does"
+                                " not exist)")
+    if p.exists() and not force:
+        raise InvalidInputError(option, str(path), "a new file (it exists; --force overwrites it)")
+    if not os.access(p.parent, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
+        raise InvalidInputError(option, str(path), "a writable path (permission denied)")
+    return p
+
+
+class _NoBar:
+    def update(self, n: int = 1) -> None:
+        pass
+
+    def set_description(self, desc: str) -> None:
+        pass
+
+
+@contextmanager
+def progress(args: argparse.Namespace, total: int, desc: str) -> Iterator[Any]:
+    """A tqdm bar on stderr for ``total`` steps, or a silent stand-in.
+
+    The bar is shown only when stderr is a terminal, ``--quiet`` is not given and tqdm (the
+    optional ``progress`` extra) is installed; otherwise nothing is printed.
+    """
+    bar: Any = _NoBar()
+    if not getattr(args, "quiet", False) and sys.stderr.isatty():
+        try:
+            from tqdm import tqdm
+        except ImportError:  # the optional extra is missing: no bar
+            tqdm = None
+        if tqdm is not None:
+            bar = tqdm(total=total, desc=desc, file=sys.stderr, leave=False)
+    try:
+        yield bar
+    finally:
+        if hasattr(bar, "close"):
+            bar.close()
 
 
 def add_pose_argument(p: argparse.ArgumentParser, required: bool = False) -> None:

@@ -45,6 +45,8 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("model", help="model file path or built-in example name "
                            f"({', '.join(example_names())})")
         p.add_argument("--json", action="store_true", help="machine-readable output")
+        p.add_argument("--quiet", action="store_true",
+                       help="no progress bar (shown on stderr when it is a terminal)")
         adder(p)
     return parser
 
@@ -56,12 +58,13 @@ def main(argv: list[str] | None = None) -> int:
     _, _, run = COMMANDS[args.command]
     try:
         out = jsonable(run(args))
-    except CdprError as err:
-        msg = {"error": type(err).__name__, "message": str(err)}
+    except (CdprError, OSError) as err:  # a file system error is the caller's too: one line
+        message = " ".join(str(err).split())
+        msg = {"error": type(err).__name__, "message": message}
         if getattr(args, "json", False):
             print(json.dumps(msg, indent=2))
         else:
-            print(f"cdpr {args.command}: {type(err).__name__}: {err}", file=sys.stderr)
+            print(f"cdpr {args.command}: {type(err).__name__}: {message}", file=sys.stderr)
         return 2
     try:
         print(json.dumps(out, indent=2) if args.json else text(out))

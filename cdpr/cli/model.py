@@ -3,16 +3,25 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from cdpr.cli.common import add_pose_argument, command, pose_from_args
-from cdpr.io.examples import example_names, load_example, load_model
-from cdpr.io.model_file import save
+from cdpr.cli.common import add_pose_argument, command, output_file, pose_from_args
+from cdpr.io.examples import example_names, example_text, load_example, load_model
+from cdpr.io.model_file import dumps, loads
 from cdpr.kinematics import robot_kinematics
+from cdpr.robot import Robot
 
-__all__: list[str] = []
+__all__ = ["redundancy_text"]
+
+
+def redundancy_text(robot: Robot) -> int | str:
+    """``r = m - n`` (paper eq. 1), or what it means when EE1 has no ordinary cables."""
+    if not robot.cables:
+        return "EE1 fixed (no ordinary cables)"
+    return robot.redundancy
 
 
 def _show_arguments(p: argparse.ArgumentParser) -> None:
@@ -31,7 +40,7 @@ def run_show(args: argparse.Namespace) -> dict[str, Any]:
         "source": robot.source,
         "m": robot.m,
         "n": robot.n,
-        "redundancy": robot.redundancy,
+        "redundancy": redundancy_text(robot),
         "pose": {"position_m": pose.position, "euler_rad": pose.euler},
         "cables": [
             {"name": n, "length_m": float(L), "anchor_m": c.anchor,
@@ -77,14 +86,28 @@ def run_ik(args: argparse.Namespace) -> dict[str, Any]:
 run_ik.arguments = _ik_arguments  # type: ignore[attr-defined]
 
 
-@command("export", "write a built-in example to a model file")
+def _export_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("path", help="model file to write (.toml)")
+    p.add_argument("--force", action="store_true", help="overwrite an existing file")
+
+
+@command("export", "write a model (a built-in example or a model file) to a model file (.toml)")
 def run_export(args: argparse.Namespace) -> dict[str, Any]:
-    """Write the example MODEL to PATH."""
-    path = save(load_example(args.model), args.path)
-    return {"example": args.model, "path": path}
+    """Write MODEL to PATH: an example's or a file's own text (comments kept), checked first."""
+    target = output_file(args.path, "path", force=args.force, suffix=".toml")
+    robot = load_model(args.model)  # validates a file, or names the closest example
+    is_example = args.model in example_names()
+    if is_example:
+        text = example_text(args.model)
+    else:
+        text = Path(args.model).read_text(encoding="utf-8")
+    if loads(text) != robot:  # pragma: no cover - the text is the one just loaded
+        text = dumps(robot)
+    target.write_text(text, encoding="utf-8")
+    return {"example" if is_example else "model_file": args.model, "path": target}
 
 
-run_export.arguments = lambda p: p.add_argument("path", help="model file to write (.toml)")  # type: ignore[attr-defined]
+run_export.arguments = _export_arguments  # type: ignore[attr-defined]
 
 
 @command("examples", "list the built-in examples")

@@ -3,17 +3,24 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
 from cdpr.actuator.solver import ActuatorSolver
-from cdpr.cli.common import add_actuator_argument, add_pose_argument, command, pose_from_args
+from cdpr.cli.common import (
+    add_actuator_argument,
+    add_pose_argument,
+    command,
+    output_folder,
+    pose_from_args,
+    progress,
+)
 from cdpr.errors import InvalidInputError
 from cdpr.io.examples import load_model
 from cdpr.planning.optimal import OBJECTIVES, plan_optimal
 from cdpr.planning.plots import plot_plan
 from cdpr.planning.profiles import ramp
-from cdpr.planning.results import WinchLimits
+from cdpr.planning.results import WinchLimits, WinchPlan
+from cdpr.robot import Robot
 
 
 def _plan_arguments(p: argparse.ArgumentParser) -> None:
@@ -48,7 +55,24 @@ def run_plan(args: argparse.Namespace) -> dict[str, Any]:
     if args.samples < 4:
         raise InvalidInputError("--samples", args.samples, "an integer >= 4")
     robot = load_model(args.model)
-    solver = ActuatorSolver(robot, args.actuator)
+    out = output_folder(args.out)
+    with progress(args, 3, "plan: model") as bar:
+        solver = ActuatorSolver(robot, args.actuator)
+        bar.update()
+        bar.set_description(f"plan: {args.objective} (IPOPT)")
+        plan = _solve(solver, robot, args)
+        bar.update()
+        bar.set_description("plan: files")
+        files = {"csv": plan.save_csv(out / "plan.csv"), "figure": out / "plan.png"}
+        if plan.initial is not None:
+            files["inverse_path_csv"] = plan.initial.result.save_csv(out / "inverse_path.csv")
+        plot_plan(plan, files["figure"], title=f"{robot.name}: {args.objective} plan")
+        bar.update()
+    return {**plan.summary(), "files": files}
+
+
+def _solve(solver: ActuatorSolver, robot: Robot, args: argparse.Namespace) -> WinchPlan:
+    """The plan of the command line's arguments."""
     pose = pose_from_args(robot, args)
     profile = ramp(args.lE_from, args.lE_to, speed=args.speed, duration=args.time,
                    samples=args.samples)
@@ -63,14 +87,7 @@ def run_plan(args: argparse.Namespace) -> dict[str, Any]:
                       smooth="jerk" if args.jerk else "acceleration")
         if args.objective == "min-time" and args.speed is not None:
             kwargs["duration"] = None  # the naive constant-speed plan seeds the duration
-    plan = plan_optimal(solver, args.objective, **kwargs)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    files = {"csv": plan.save_csv(out / "plan.csv"), "figure": out / "plan.png"}
-    if plan.initial is not None:
-        files["inverse_path_csv"] = plan.initial.result.save_csv(out / "inverse_path.csv")
-    plot_plan(plan, files["figure"], title=f"{robot.name}: {args.objective} plan")
-    return {**plan.summary(), "files": files}
+    return plan_optimal(solver, args.objective, **kwargs)
 
 
 run_plan.arguments = _plan_arguments  # type: ignore[attr-defined]

@@ -3,17 +3,23 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from cdpr.actuator.plots import plot_sweep
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.actuator.solver import ActuatorSolver
-from cdpr.cli.common import add_actuator_argument, add_pose_argument, command, pose_from_args
+from cdpr.cli.common import (
+    add_actuator_argument,
+    add_pose_argument,
+    command,
+    output_folder,
+    pose_from_args,
+    progress,
+)
 from cdpr.errors import InvalidInputError
 from cdpr.io.examples import load_model
+from cdpr.paper.plots import plot_paper_sweep
 
 
 def summary(res: EquilibriumResult) -> dict[str, Any]:
@@ -27,7 +33,9 @@ def summary(res: EquilibriumResult) -> dict[str, Any]:
         "tension_A_N": float(res.tension_A), "tension_B_N": float(res.tension_B),
         "tension_D_N": float(res.tension_D),
         "residual": float(res.residual), "rod_residual_N": float(res.rod_residual),
-        "misfit": float(res.misfit), "iterations": int(res.iterations), "time_s": res.time_s,
+        "misfit": float(res.misfit),
+        "iterations": int(res.iterations) if int(res.iterations) >= 0 else "not reported",
+        "time_s": res.time_s,
     }
 
 
@@ -78,14 +86,19 @@ def run_sweep(args: argparse.Namespace) -> dict[str, Any]:
     if args.samples < 2:
         raise InvalidInputError("--samples", args.samples, "an integer >= 2")
     robot = load_model(args.model)
-    solver = ActuatorSolver(robot, args.actuator)
-    grid = np.linspace(args.lB0_from, args.lB0_to, args.samples)
-    res = solver.trajectory(grid, poses=pose_from_args(robot, args), method=args.method)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    files = {"csv": res.save_csv(out / "sweep.csv"), "npz": res.save_npz(out / "sweep.npz"),
-             "figure": out / "sweep.png"}
-    plot_sweep(res, files["figure"], title=f"{robot.name}: winch sweep")
+    out = output_folder(args.out)
+    with progress(args, 3, "sweep: model") as bar:
+        solver = ActuatorSolver(robot, args.actuator)
+        bar.update()
+        bar.set_description(f"sweep: {args.samples} samples")
+        grid = np.linspace(args.lB0_from, args.lB0_to, args.samples)
+        res = solver.trajectory(grid, poses=pose_from_args(robot, args), method=args.method)
+        bar.update()
+        bar.set_description("sweep: files")
+        files = {"csv": res.save_csv(out / "sweep.csv"), "npz": res.save_npz(out / "sweep.npz"),
+                 "figure": out / "sweep.png"}
+        plot_paper_sweep(res, files["figure"], title=f"{robot.name}: winch sweep")
+        bar.update()
     valid = res.valid
     return {
         "samples": res.n_samples, "valid_samples": int(valid.sum()),
@@ -108,15 +121,22 @@ def _demo_arguments(p: argparse.ArgumentParser) -> None:
 @command("demo", "the paper's simulated experiment on the built-in prototype (Figs. 12-15, Tables 4-6)")
 def run_demo(args: argparse.Namespace) -> dict[str, Any]:
     """Run :func:`cdpr.paper.experiment.paper_experiment` on MODEL (default sensors2018) and write files."""
-    from cdpr.paper.experiment import paper_experiment
+    from cdpr.paper.experiment import STAGES, paper_experiment
 
     if args.samples < 2:
         raise InvalidInputError("--samples", args.samples, "an integer >= 2")
-    res = paper_experiment(load_model(args.model), samples=args.samples, out=args.out)
-    out = Path(args.out)
+    robot = load_model(args.model)
+    out = output_folder(args.out)
+    with progress(args, len(STAGES), "demo") as bar:
+        def step(stage: str) -> None:
+            bar.set_description(f"demo: {stage}")
+            bar.update()
+
+        res = paper_experiment(robot, samples=args.samples, out=out, progress=step)
     return {"summary_table": res.table,
             "files": {"summary": out / "summary.md", "figure": out / "figures_12_15.png",
                       "simulation_csv": out / "simulation.csv",
+                      "methods_csv": out / "methods.csv",
                       "paper_scheme_csv": out / "paper_scheme.csv"}}
 
 

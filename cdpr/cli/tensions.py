@@ -10,6 +10,7 @@ import argparse
 from typing import Any
 
 from cdpr.cli.common import add_pose_argument, command, pose_from_args
+from cdpr.errors import InvalidInputError
 from cdpr.io.examples import load_model
 from cdpr.statics.equilibrium import solve_robot
 from cdpr.tensions.qp import OBJECTIVES
@@ -23,7 +24,11 @@ def _tensions_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--solver", default="osqp",
                    help="QP solver, one of qpsolvers.available_solvers (default osqp)")
     p.add_argument("--objective", default="min-norm", choices=OBJECTIVES,
-                   help="tension distribution objective (default min-norm)")
+                   help="tension distribution objective (default min-norm); weighted needs"
+                   " --weights")
+    p.add_argument("--weights", nargs="+", type=float, metavar="W",
+                   help="with --objective weighted: one positive weight per cable of EE1 (the"
+                   " ordinary cables in model order, then each actuator's spring branch)")
     p.add_argument("--method", default="newton",
                    help="rootfinder of the actuator's equilibrium (default newton)")
 
@@ -40,8 +45,15 @@ def run_tensions(args: argparse.Namespace) -> dict[str, Any]:
     """
     robot = load_model(args.model)
     pose = pose_from_args(robot, args)
+    if args.weights is not None and args.objective != "weighted":
+        raise InvalidInputError("--weights", args.weights, "no --weights without --objective"
+                                " weighted")
+    if args.objective == "weighted":
+        if args.weights is None or len(args.weights) != robot.m:
+            raise InvalidInputError("--weights", args.weights, f"{robot.m} positive weights for"
+                                    f" --objective weighted (one per cable of EE1, m = {robot.m})")
     eq = solve_robot(robot, pose, lE=args.lE, lB0=args.lB0, solver=args.solver,
-                     objective=args.objective, method=args.method)
+                     objective=args.objective, method=args.method, weights=args.weights)
     return {"model": robot.name, **eq.as_dict()}
 
 

@@ -1,9 +1,8 @@
 """Model files and the built-in examples: read, write, validate, load by name."""
 
-from __future__ import annotations
-
 from cdpr.io.examples import (
     example_names,
+    example_text,
     load_example,
     load_model,
 )
@@ -19,6 +18,7 @@ from cdpr.io.model_file import (
 __all__ = [
     "dumps",
     "example_names",
+    "example_text",
     "load",
     "load_example",
     "load_model",

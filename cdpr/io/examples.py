@@ -8,6 +8,7 @@
 
 from __future__ import annotations
 
+import difflib
 from importlib import resources
 from pathlib import Path
 
@@ -15,7 +16,7 @@ from cdpr.errors import InvalidInputError
 from cdpr.io.model_file import load, loads
 from cdpr.robot import Robot
 
-__all__ = ["example_names", "load_example", "load_model"]
+__all__ = ["example_names", "example_text", "load_example", "load_model"]
 
 
 def example_names() -> list[str]:
@@ -36,10 +37,28 @@ def load_example(name: str) -> Robot:
         If there is no example of that name.
 
     """
+    return loads(example_text(name))
+
+
+def example_text(name: str) -> str:
+    """The model file text of a built-in example, with its per-value source comments.
+
+    Raises
+    ------
+    InvalidInputError
+        If there is no example of that name (the closest name is suggested).
+    """
     names = example_names()
     if name not in names:
-        raise InvalidInputError("name", name, f"one of the built-in examples {names}")
-    return loads(resources.files("cdpr.io").joinpath("data", f"{name}.toml").read_text(encoding="utf-8"))
+        raise InvalidInputError("name", name, _unknown_example(name))
+    return resources.files("cdpr.io").joinpath("data", f"{name}.toml").read_text(encoding="utf-8")
+
+
+def _unknown_example(name: str) -> str:
+    close = difflib.get_close_matches(name, example_names(), n=1, cutoff=0.5)
+    hint = f"did you mean {close[0]!r}? " if close else ""
+    return (f"a built-in example name (unknown example {name!r}; {hint}examples: "
+            f"{', '.join(example_names())})")
 
 
 def load_model(model: str | Path | Robot) -> Robot:
@@ -61,6 +80,9 @@ def load_model(model: str | Path | Robot) -> Robot:
     path = Path(text)
     if path.is_file():
         return load(path)
-    raise InvalidInputError(
-        "model", text, f"a model file path or a built-in example name {example_names()}"
-    )
+    if path.is_dir():
+        raise InvalidInputError("model", text, "a model file (this path is a folder)")
+    if path.suffix or len(path.parts) > 1:  # written as a path: say the file is missing
+        raise InvalidInputError("model", text, f"an existing model file (file not found: {text})")
+    raise InvalidInputError("model", text, "a model file (no file of that name) or "
+                            + _unknown_example(text))

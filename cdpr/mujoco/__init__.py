@@ -1,7 +1,5 @@
 """An independent multibody check of the compliant actuator in MuJoCo (optional extra)."""
 
-from __future__ import annotations
-
 from cdpr.mujoco.check import (
     ramp,
     settle,

@@ -3,11 +3,14 @@
 One geometric + wrench iteration per sample, its fixed point, and the 400-sample experiment.
 """
 
-from __future__ import annotations
-
 from cdpr.paper.experiment import (
+    FINDINGS,
+    QUANTITIES,
+    STAGES,
     ExperimentResult,
+    error_statistics,
     paper_experiment,
+    rod_balance_tension,
 )
 from cdpr.paper.geometry import (
     CircleOfC,
@@ -15,6 +18,12 @@ from cdpr.paper.geometry import (
     candidate_roots,
     circle_of_C,
     geometric_resolution,
+)
+from cdpr.paper.plots import (
+    FAINT_NOTE,
+    physical,
+    plot_experiment,
+    plot_paper_sweep,
 )
 from cdpr.paper.scheme import (
     METHODS,
@@ -28,7 +37,11 @@ from cdpr.paper.wrench import (
 )
 
 __all__ = [
+    "FAINT_NOTE",
+    "FINDINGS",
     "METHODS",
+    "QUANTITIES",
+    "STAGES",
     "CircleOfC",
     "ExperimentResult",
     "GeometricSolution",
@@ -36,9 +49,14 @@ __all__ = [
     "WrenchSolution",
     "candidate_roots",
     "circle_of_C",
+    "error_statistics",
     "geometric_resolution",
     "paper_experiment",
     "paper_scheme",
     "paper_scheme_report",
+    "physical",
+    "plot_experiment",
+    "plot_paper_sweep",
+    "rod_balance_tension",
     "wrench_resolution",
 ]

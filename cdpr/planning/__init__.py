@@ -1,7 +1,11 @@
 """Path planning of EE2 along its rod: lE profiles, inverse paths with folds, optimal winch plans."""
 
-from __future__ import annotations
-
+from cdpr.planning.feasibility import (
+    cable_margin,
+    robot_feasibility,
+    spring_range_margin,
+    tension_start,
+)
 from cdpr.planning.folds import (
     Branch,
     FoldStructure,
@@ -12,10 +16,10 @@ from cdpr.planning.optimal import (
     IPOPT_OK,
     IPOPT_OPTIONS,
     OBJECTIVES,
+    TRACK_TOL,
     OptimalPlanner,
     naive_duration,
     plan_optimal,
-    robot_feasibility,
 )
 from cdpr.planning.path import (
     BRANCH_POLICIES,
@@ -35,8 +39,10 @@ from cdpr.planning.profiles import (
     ramp,
 )
 from cdpr.planning.results import (
+    IPOPT_STATUS_MEANINGS,
     WinchLimits,
     WinchPlan,
+    ipopt_status_meaning,
 )
 
 __all__ = [
@@ -45,8 +51,10 @@ __all__ = [
     "DT",
     "IPOPT_OK",
     "IPOPT_OPTIONS",
+    "IPOPT_STATUS_MEANINGS",
     "OBJECTIVES",
     "PAPER_WINCH_SPEED",
+    "TRACK_TOL",
     "Branch",
     "FoldCrossing",
     "FoldStructure",
@@ -55,8 +63,10 @@ __all__ = [
     "PathPlan",
     "WinchLimits",
     "WinchPlan",
+    "cable_margin",
     "fold_structure",
     "from_waypoints",
+    "ipopt_status_meaning",
     "naive_duration",
     "paper_sweep",
     "plan_optimal",
@@ -64,4 +74,6 @@ __all__ = [
     "plot_plan",
     "ramp",
     "robot_feasibility",
+    "spring_range_margin",
+    "tension_start",
 ]

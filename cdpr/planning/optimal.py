@@ -34,7 +34,8 @@ from typing import TYPE_CHECKING, Any
 import casadi as ca
 import numpy as np
 
-from cdpr.errors import InvalidInputError, UnreachableError
+from cdpr.errors import CdprError, InvalidInputError, UnreachableError
+from cdpr.planning.feasibility import cable_margin, robot_feasibility, spring_range_margin, tension_start
 from cdpr.planning.path import PathPlan, _pose_rows, plan_path
 from cdpr.planning.profiles import LEProfile
 from cdpr.planning.results import WinchLimits, WinchPlan
@@ -49,10 +50,10 @@ __all__ = [
     "IPOPT_OK",
     "IPOPT_OPTIONS",
     "OBJECTIVES",
+    "TRACK_TOL",
     "OptimalPlanner",
     "naive_duration",
     "plan_optimal",
-    "robot_feasibility",
 ]
 
 OBJECTIVES = ("track", "min-time", "smooth")
@@ -65,6 +66,13 @@ IPOPT_OPTIONS: dict[str, Any] = {
 #: Largest accepted constraint violation of a returned plan, in each constraint's unit
 #: [m, m/s, m/s^2, N]; the equilibrium residual must meet the solver's ``tol``.
 CONSTRAINT_TOL = 1e-7
+#: IPOPT options of a warm-started solve (:class:`OptimalPlanner` ``warm=True``).
+WARM_START_OPTIONS: dict[str, Any] = {
+    "mu_init": 1e-9, "warm_start_init_point": "yes", "warm_start_bound_push": 1e-9,
+    "warm_start_mult_bound_push": 1e-9, "bound_push": 1e-9, "bound_frac": 1e-9,
+}
+#: Largest accepted tracking error ``max |lE - lE_ref|`` [m] of a successful "track" plan.
+TRACK_TOL = 1e-4
 #: Weight of the acceleration regulariser of "track" and "min-time" (normalised by a_max).
 _REG = 1e-6
 #: IPOPT statuses accepted when the polished plan passes every check: at a flat optimum (the
@@ -91,6 +99,12 @@ class OptimalPlanner:
         ``"acceleration"`` or ``"jerk"``: what ``"smooth"`` minimises.
     rest
         Start and end with the winch at rest (first and last speed zero).
+    robot
+        A whole robot kept tension-feasible (its ordinary cables' tensions become variables).
+    warm
+        Keep IPOPT close to the initial guess (:data:`WARM_START_OPTIONS`): a small initial
+        barrier parameter, so a good start on another branch is not pulled to the centre of the
+        feasible set (used by "track"'s retries).
 
     Raises
     ------
@@ -100,7 +114,7 @@ class OptimalPlanner:
 
     def __init__(self, solver: ActuatorSolver, objective: str, samples: int, *,
                  smooth: str = "acceleration", rest: bool = False,
-                 robot: Robot | None = None) -> None:
+                 robot: Robot | None = None, warm: bool = False) -> None:
         if objective not in OBJECTIVES:
             raise InvalidInputError("objective", objective, f"one of {OBJECTIVES}")
         if smooth not in ("acceleration", "jerk"):
@@ -172,7 +186,7 @@ class OptimalPlanner:
             f += _REG * ca.sumsqr((self.Tc - mid) / span) / n
         opti.minimize(f)
         opti.solver("ipopt", {"print_time": False, "expand": True, "error_on_fail": False},
-                    dict(IPOPT_OPTIONS))
+                    {**IPOPT_OPTIONS, **(WARM_START_OPTIONS if warm else {})})
         # one Function (parameters and initial guesses in, plan out): builds IPOPT here, once
         ins = [self.poses, self.lE_ref, self.lE_ends, self.limits, self.lB0, self.X]
         names = ["poses", "lE_ref", "lE_ends", "limits", "lB0_0", "X_0"]
@@ -238,15 +252,16 @@ class OptimalPlanner:
 
 def optimal_planner(solver: ActuatorSolver, objective: str, samples: int, *,
                     smooth: str = "acceleration", rest: bool = False,
-                    robot: Robot | None = None) -> OptimalPlanner:
+                    robot: Robot | None = None, warm: bool = False) -> OptimalPlanner:
     """The cached :class:`OptimalPlanner` of a solver (built on first use)."""
     from cdpr.io.model_file import dumps
 
     cache = solver.__dict__.setdefault("_optimal_planners", {})
-    key = (objective, int(samples), smooth, bool(rest), None if robot is None else dumps(robot))
+    key = (objective, int(samples), smooth, bool(rest), None if robot is None else dumps(robot),
+           bool(warm))
     if key not in cache:
         cache[key] = OptimalPlanner(solver, objective, samples, smooth=smooth, rest=rest,
-                                    robot=robot)
+                                    robot=robot, warm=warm)
     return cache[key]
 
 
@@ -331,6 +346,8 @@ def plan_optimal(solver: ActuatorSolver, objective: str = "track", *,
     limits = WinchLimits() if limits is None else limits
     if objective not in OBJECTIVES:
         raise InvalidInputError("objective", objective, f"one of {OBJECTIVES}")
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 4:
+        raise InvalidInputError("samples", samples, "an integer >= 4 (samples of the plan)")
     rest = (objective in ("smooth", "min-time")) if rest is None else bool(rest)
     if objective == "track":
         if profile is None:
@@ -361,57 +378,59 @@ def plan_optimal(solver: ActuatorSolver, objective: str = "track", *,
     planner = optimal_planner(solver, objective, samples, smooth=smooth, rest=rest,
                               robot=constrained)
     fresh = len(solver.__dict__["_optimal_planners"]) > n_before
-    X0 = np.column_stack([init.result.C, init.result.lE, init.result.tension_B,
-                          init.result.tension_D, init.result.lA])
-    extra: dict[str, Any] = {}
-    if constrained is not None:
-        extra = _tension_start(constrained, P, init.result, margin)
-    t0 = time.perf_counter()
-    lB0, X, T, stats = planner.solve(P, init.lB0, X0, limits=limits,
-                                     lE_ref=ref if objective == "track" else None,
-                                     lE_ends=None if objective == "track" else (lE_from, lE_to),
-                                     duration=float(T), **extra)
-    t = np.linspace(0.0, T, samples) + (t[0] if objective == "track" else 0.0)
-    res = _polish(solver, lB0, X, P)
-    plan = _plan(solver, objective, smooth, t, res, ref, limits, stats, init,
-                 lE_ends=None if objective == "track" else (lE_from, lE_to),
-                 build=planner.build_time_s if fresh else 0.0,
-                 solve=time.perf_counter() - t0)
+    t_start = t[0] if objective == "track" else 0.0
+    lE_ends = None if objective == "track" else (lE_from, lE_to)
+
+    def attempt(init: PathPlan, planner: OptimalPlanner = planner
+                ) -> tuple[WinchPlan, dict[str, Any], EquilibriumResult]:
+        X0 = np.column_stack([init.result.C, init.result.lE, init.result.tension_B,
+                              init.result.tension_D, init.result.lA])
+        extra = {} if constrained is None else tension_start(constrained, P, init.result, margin)
+        t0 = time.perf_counter()
+        lB0, X, T_out, stats = planner.solve(P, init.lB0, X0, limits=limits,
+                                             lE_ref=ref if objective == "track" else None,
+                                             lE_ends=lE_ends, duration=float(T), **extra)
+        t_out = np.linspace(0.0, T_out, samples) + t_start
+        res = _polish(solver, lB0, X, P)
+        return _plan(solver, objective, smooth, t_out, res, ref, limits, stats, init,
+                     lE_ends=lE_ends, build=planner.build_time_s if fresh else 0.0,
+                     solve=time.perf_counter() - t0), stats, res
+
+    plan, stats, res = attempt(init)
+    if objective == "track" and plan.violations["tracking"] > TRACK_TOL:
+        # IPOPT may stop where lE(lB0) is flat near a fold (its barrier pulls the start away
+        # from a low-tension branch): retry warm-started from the inverse paths that start on
+        # each branch of the first sample, and keep the best plan
+        warm = optimal_planner(solver, objective, samples, smooth=smooth, rest=rest,
+                               robot=constrained, warm=True)
+        for branch in (0, 1, 2):
+            try:
+                other = init if branch == 0 else _initial_path(solver, t, ref, P, strict=False,
+                                                               start_branch=branch)
+            except CdprError:
+                continue
+            cand = attempt(other, warm)
+            if cand[0].violations["tracking"] < plan.violations["tracking"]:
+                plan, stats, res = cand
+            if plan.violations["tracking"] <= TRACK_TOL:
+                break
     if robot is not None:
         feas, robot_margin = robot_feasibility(robot, P, res)
+        tensions = stats.get("cable_tensions")
         plan = replace(plan, robot_feasible=feas, robot_margin=robot_margin,
-                       cable_tensions=stats.get("cable_tensions"))
+                       cable_tensions=tensions, cable_names=tuple(c.name for c in robot.cables),
+                       spring_range_margin=spring_range_margin(robot, plan.lA),
+                       cable_margin=None if tensions is None else cable_margin(robot, tensions))
         if keep_feasible:
             plan = replace(plan, success=plan.success and bool(np.all(feas)))
     return plan
 
 
-def _tension_start(robot: Robot, P: np.ndarray, state: EquilibriumResult, margin: float
-                   ) -> dict[str, np.ndarray]:
-    """Bounds and initial ordinary-cable tensions for ``keep_feasible`` (segment mid-points)."""
-    from cdpr.statics.wrench import actuator_wrench, external_wrench, robot_wrench_matrices
-    from cdpr.tensions.segment import feasible_segment
-
-    lo = np.array([c.tension_min for c in robot.cables]) + margin
-    hi = np.array([c.tension_max for c in robot.cables]) - margin
-    if np.any(lo > hi):
-        raise InvalidInputError("margin", margin, "a clearance leaving tension_min <= tension_max")
-    a = robot.actuator()
-    W = robot_wrench_matrices(robot, P, np.asarray(state.C))
-    w = external_wrench(robot, P) + actuator_wrench(robot, P, state, a)
-    big = 1e9  # the spring's tension is fixed; its own bounds must not bind here
-    seg = feasible_segment(W, w, np.r_[lo, -big], np.r_[hi, big],
-                           (np.array([robot.m - 1]), np.asarray(state.tension_A).reshape(-1, 1)))
-    lam = np.where(np.asarray(seg.feasible),
-                   0.5 * (np.asarray(seg.lambda_min) + np.asarray(seg.lambda_max)), 0.0)
-    T0 = np.clip(np.asarray(seg.tensions(lam))[:, : len(robot.cables)], lo, hi)
-    return {"tension_bounds": np.column_stack([lo, hi]), "Tc": T0}
-
-
 def _initial_path(solver: ActuatorSolver, t: np.ndarray, ref: np.ndarray, P: np.ndarray,
-                  strict: bool) -> PathPlan:
+                  strict: bool, start_branch: int = 0) -> PathPlan:
     """Inverse path of item 1 as IPOPT's start; unreachable samples take the nearest good one."""
-    path = plan_path(solver, ref, t, poses=P, branch="stay", strict=strict)
+    path = plan_path(solver, ref, t, poses=P, branch="stay", strict=strict,
+                     start_branch=start_branch)
     good = np.asarray(path.valid)
     if good.all():
         return path
@@ -472,10 +491,12 @@ def _plan(solver: ActuatorSolver, objective: str, smooth: str, t: np.ndarray,
         "spring_range": float(max(np.max(lo - lA), np.max(lA - hi), 0.0)),
         "rod": float(max(np.max(-lE), np.max(lE - a.rod_length), 0.0)),
     }
+    if objective == "track":
+        viol["tracking"] = float(np.max(np.abs(lE - ref)))
     if lE_ends is not None:
         viol["end_positions"] = float(max(abs(lE[0] - lE_ends[0]), abs(lE[-1] - lE_ends[1])))
-    ok_viol = all(val <= (solver.tol if k == "equilibrium" else CONSTRAINT_TOL)
-                  for k, val in viol.items())
+    tols = {"equilibrium": solver.tol, "tracking": TRACK_TOL}
+    ok_viol = all(val <= tols.get(k, CONSTRAINT_TOL) for k, val in viol.items())
     value = {"track": float(np.sqrt(np.mean((lE - ref) ** 2))), "min-time": float(t[-1] - t[0]),
              "smooth": float(np.sqrt(np.mean(acc**2))) if smooth == "acceleration"
              else float(np.sqrt(np.mean(jerk**2)))}[objective]
@@ -493,57 +514,3 @@ def _plan(solver: ActuatorSolver, objective: str, smooth: str, t: np.ndarray,
         initial=init,
     )
     return plan
-
-
-# ----------------------------------------------------------------------------------------------
-# Whole-robot feasibility (EE1 moving)
-
-
-def robot_feasibility(robot: Robot | str, poses: Any, state: EquilibriumResult,
-                      actuator: str | int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Whole-robot tension feasibility of each planned sample (eqs. 2-5, 33-36).
-
-    EE1's equilibrium with the actuator's state of each sample: the spring branch's tension
-    ``tA`` fixed (eq. 4), EE2's rod reaction and EE1's weight as external wrench
-    (:mod:`cdpr.statics.equilibrium`), and the exact feasible segment of the one free redundancy
-    (:func:`cdpr.tensions.feasible_segment`, batched over the samples).
-
-    Parameters
-    ----------
-    robot
-        The whole robot (model, path or example name, e.g. ``"eight_cable"``); its compliant
-        actuator must be the planned one.
-    poses
-        EE1's poses, (N, 12) array or Pose objects.
-    state
-        The actuator's equilibria at those poses ((N,) fields: C, D, tension_A, tension_D).
-    actuator
-        The actuator's name or index (default: the only one).
-
-    Returns
-    -------
-    feasible, margin
-        (N,) bool and (N,) margin [N] (largest uniform clearance to the tension bounds; negative
-        when infeasible, NaN where singular).
-
-    Raises
-    ------
-    InvalidInputError
-        A robot with more than one remaining redundancy (the segment needs exactly one).
-    """
-    from cdpr.io.examples import load_model
-    from cdpr.statics.wrench import actuator_wrench, external_wrench, robot_wrench_matrices
-    from cdpr.tensions.segment import feasible_segment
-
-    robot = load_model(robot)
-    a = robot.actuator(actuator)
-    if len(robot.actuators) != 1:
-        raise InvalidInputError("robot", robot.name, "a robot with one compliant actuator")
-    P = np.asarray(poses, dtype=float)
-    W = robot_wrench_matrices(robot, P, np.asarray(state.C))
-    w = external_wrench(robot, P) + actuator_wrench(robot, P, state, a)
-    tmin = np.array([c.tension_min for c in robot.cables] + [float(a.tension_A(a.lA_range[0]))])
-    tmax = np.array([c.tension_max for c in robot.cables] + [float(a.tension_A(a.lA_range[1]))])
-    tA = np.asarray(state.tension_A, dtype=float).reshape(-1, 1)
-    seg = feasible_segment(W, w, tmin, tmax, (np.array([robot.m - 1]), tA))
-    return np.asarray(seg.feasible, bool), np.asarray(seg.margin, float)

@@ -35,13 +35,15 @@ def plot_plan(plan: WinchPlan, path: str | Path | None = None, *, title: str = "
     ax[0, 0].set_ylabel("lB0 [mm]")
     ax[0, 1].plot(plan.t, plan.winch_speed * 1e3, label="dlB0/dt")
     for s in (-1, 1):
-        ax[0, 1].axhline(s * lim.v_max * 1e3, color="r", ls="--", lw=1)
+        ax[0, 1].axhline(s * lim.v_max * 1e3, color="r", ls="--", lw=1,
+                         label="speed limit v_max" if s > 0 else None)
     ax[0, 1].set_ylabel("winch speed [mm/s]")
     ax[1, 0].plot(plan.t, plan.lE * 1e3, label="lE (predicted)")
     if np.any(np.isfinite(plan.lE_ref)):
         ax[1, 0].plot(plan.t, plan.lE_ref * 1e3, "k:", label="lE reference")
-    for v in (0.0, plan.rod_length):
-        ax[1, 0].axhline(v * 1e3, color="r", ls="--", lw=1)
+    for v, label in ((0.0, "rod top E (lE = 0)"),
+                     (plan.rod_length, f"rod end (lE = {plan.rod_length * 1e3:g} mm)")):
+        ax[1, 0].axhline(v * 1e3, color="r", ls="--", lw=1, label=label)
     ax[1, 0].set_ylabel("lE [mm]")
     for name, label in (("tension_A", "tA"), ("tension_B", "tB"), ("tension_D", "tD")):
         ax[1, 1].plot(plan.t, getattr(plan, name), label=label)

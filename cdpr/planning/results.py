@@ -20,7 +20,26 @@ from cdpr.planning.path import PathPlan
 if TYPE_CHECKING:
     from cdpr.actuator.solver import ActuatorSolver
 
-__all__ = ["WinchLimits", "WinchPlan"]
+__all__ = ["IPOPT_STATUS_MEANINGS", "WinchLimits", "WinchPlan", "ipopt_status_meaning"]
+
+#: What IPOPT's return statuses mean for a plan (``success`` is decided by cdpr's own checks of
+#: the polished plan, so a converged IPOPT status alone does not make a plan successful).
+IPOPT_STATUS_MEANINGS = {
+    "Solve_Succeeded": "IPOPT converged to its tolerances",
+    "Solved_To_Acceptable_Level": "IPOPT stopped at its looser 'acceptable' tolerances",
+    "Search_Direction_Becomes_Too_Small": "IPOPT's step fell below machine precision (a flat"
+    " optimum; accepted when the polished plan passes every check)",
+    "Infeasible_Problem_Detected": "IPOPT found the constraints locally infeasible",
+    "Maximum_Iterations_Exceeded": "IPOPT hit its iteration cap",
+    "Restoration_Failed": "IPOPT could not recover feasibility",
+    "Error_In_Step_Computation": "IPOPT's linear solver failed",
+    "Invalid_Number_Detected": "the model returned NaN or inf during IPOPT's iterations",
+}
+
+
+def ipopt_status_meaning(status: str) -> str:
+    """One line explaining IPOPT's return ``status`` (``"unknown IPOPT status"`` otherwise)."""
+    return IPOPT_STATUS_MEANINGS.get(status, "unknown IPOPT status")
 
 
 @dataclass(frozen=True)
@@ -107,7 +126,15 @@ class WinchPlan:
         None when not checked.
     cable_tensions
         Planned tensions of the robot's ordinary cables (N, n_cables) [N] when the plan was kept
-        feasible (``keep_feasible``), else None.
+        feasible (``keep_feasible``), else None; written to the CSV as ``tension_<name>_N``.
+    cable_names
+        Names of the robot's ordinary cables (columns of ``cable_tensions``), when checked.
+    cable_margin
+        (N,) smallest clearance [N] of the planned ordinary-cable tensions to their bounds
+        (:func:`cdpr.planning.feasibility.cable_margin`), with ``cable_tensions``.
+    spring_range_margin
+        (N,) clearance [N] of the spring's tension to the ends of its linear range
+        (:func:`cdpr.planning.feasibility.spring_range_margin`), when a robot was checked.
     initial
         The inverse path used as initial guess.
     """
@@ -136,6 +163,9 @@ class WinchPlan:
     robot_feasible: np.ndarray | None = None
     robot_margin: np.ndarray | None = None
     cable_tensions: np.ndarray | None = None
+    cable_names: tuple[str, ...] | None = None
+    cable_margin: np.ndarray | None = None
+    spring_range_margin: np.ndarray | None = None
     rod_length: float = float("nan")
     tension_B_max: float = float("nan")
     initial: PathPlan | None = field(default=None, repr=False, compare=False)
@@ -158,7 +188,15 @@ class WinchPlan:
         }
         if self.robot_feasible is not None:
             cols["robot_feasible"] = np.asarray(self.robot_feasible, dtype=int)
-            cols["robot_margin_N"] = np.asarray(self.robot_margin)
+            cols["robot_segment_margin_N"] = np.asarray(self.robot_margin)
+        if self.spring_range_margin is not None:
+            cols["spring_range_margin_N"] = np.asarray(self.spring_range_margin)
+        if self.cable_margin is not None:
+            cols["cable_margin_N"] = np.asarray(self.cable_margin)
+        if self.cable_tensions is not None:
+            names = self.cable_names or tuple(f"cable{i}" for i in range(self.cable_tensions.shape[1]))
+            for i, name in enumerate(names):
+                cols[f"tension_{name}_N"] = np.asarray(self.cable_tensions)[:, i]
         return {k: np.asarray(v).reshape(n) for k, v in cols.items()}
 
     def save_csv(self, path: str | Path) -> Path:
@@ -171,8 +209,10 @@ class WinchPlan:
         """Scalars for reports and ``--json``."""
         out: dict[str, Any] = {
             "objective": self.objective, "objective_value": self.objective_value,
-            "status": self.status, "success": self.success, "samples": int(self.t.size),
-            "duration_s": self.duration, "iterations": self.iterations,
+            "success": self.success, "status": self.status,
+            "status_meaning": ipopt_status_meaning(self.status), "samples": int(self.t.size),
+            "duration_s": self.duration,
+            "iterations": self.iterations if self.iterations >= 0 else "not reported",
             "lB0_range_m": [float(self.lB0.min()), float(self.lB0.max())],
             "lE_range_m": [float(self.lE.min()), float(self.lE.max())],
             "max_winch_speed_m_per_s": float(np.nanmax(np.abs(self.winch_speed))),
@@ -184,7 +224,11 @@ class WinchPlan:
         }
         if self.robot_feasible is not None:
             out["robot_infeasible_samples"] = int(np.sum(~self.robot_feasible))
-            out["robot_min_margin_N"] = float(np.nanmin(self.robot_margin))
+            out["robot_segment_margin_N"] = float(np.nanmin(self.robot_margin))
+        if self.cable_margin is not None:
+            out["cable_min_margin_N"] = float(np.nanmin(self.cable_margin))
+        if self.spring_range_margin is not None:
+            out["spring_range_min_margin_N"] = float(np.nanmin(self.spring_range_margin))
         if self.initial is not None:
             out["fold_crossings_of_initial_path"] = [c.describe() for c in self.initial.crossings]
         return out

@@ -16,6 +16,8 @@ from cdpr import InvalidInputError, Pose, UnreachableError, load_example
 from cdpr.actuator import ActuatorSolver
 from cdpr.cli import main
 from cdpr.planning import (
+    IPOPT_OK,
+    TRACK_TOL,
     WinchLimits,
     fold_structure,
     from_waypoints,
@@ -211,7 +213,12 @@ def test_track_through_the_fold_with_a_speed_limit(solver):
     limits = WinchLimits(v_max=0.03, a_max=0.5)
     prof = ramp(0.2, 0.244, speed=0.01)
     plan = plan_optimal(solver, "track", profile=prof, samples=60, limits=limits)
-    assert plan.success
+    # IPOPT converges, but the winch cannot jump across the fold at 30 mm/s: lE lags the
+    # reference there, and a plan short of its target by more than TRACK_TOL is not a success
+    assert plan.status in IPOPT_OK
+    err = float(np.max(np.abs(plan.lE - plan.lE_ref)))
+    assert plan.violations["tracking"] == pytest.approx(err, abs=1e-15)
+    assert err > TRACK_TOL and not plan.success
     assert plan.initial.crosses_fold  # the exact inverse would need a winch jump
     _check_constraints(plan, solver, limits)
     res = _predict_lE(solver, plan.lB0)

@@ -7,7 +7,7 @@ import pytest
 
 import cdpr
 from cdpr.actuator import ActuatorSolver
-from cdpr.planning import LEProfile, plan_optimal
+from cdpr.planning import IPOPT_OK, TRACK_TOL, LEProfile, plan_optimal
 from cdpr.statics import solve_robot
 from cdpr.statics.wrench import (
     actuator_wrench,
@@ -48,7 +48,16 @@ def test_tracking_plan_is_flagged_then_kept_feasible(setting):
     assert np.sum(~free.robot_feasible) > 0  # holding lE = 0.2 m is infeasible near the end
     kept = plan_optimal(solver, "track", profile=profile, samples=N, poses=poses, robot=robot,
                         keep_feasible=True, margin=0.5)
-    assert kept.success and kept.robot_feasible.all()
+    assert kept.robot_feasible.all() and kept.status in IPOPT_OK
+    # EE2 has to leave the reference to keep the cables within bounds: the plan is feasible but
+    # does not track, so it is not a success, and the tracking error says by how much
+    assert not kept.success
+    assert kept.violations["tracking"] == pytest.approx(np.max(np.abs(kept.lE - 0.20)), abs=1e-15)
+    assert kept.violations["tracking"] > TRACK_TOL
+    np.testing.assert_allclose(kept.cable_margin, np.min(np.minimum(
+        kept.cable_tensions - [c.tension_min for c in robot.cables],
+        [c.tension_max for c in robot.cables] - kept.cable_tensions), axis=1), atol=1e-12)
+    assert np.min(kept.cable_margin) >= 0.5 - 1e-6
     assert np.min(kept.robot_margin) >= 0.5 - 1e-6  # the requested clearance, checked apart
     assert kept.lE[-1] > 0.21  # EE2 had to move to keep the cables within bounds
     # the planned cable tensions balance EE1 with the planned actuator state
