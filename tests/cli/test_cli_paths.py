@@ -177,3 +177,53 @@ def test_weighted_objective_takes_weights(capsys):
     for a, b in zip(weighted["cables"], plain["cables"], strict=True):
         assert a["tension_N"] == pytest.approx(b["tension_N"], abs=1e-4)
     one_line_error(capsys, [*argv[:-1], "--weights", "1", "2"], "8 positive weights")
+
+
+# ---- progress --------------------------------------------------------------------------------
+
+
+class _Tty:
+    def __init__(self):
+        self.written = []
+
+    def isatty(self):
+        return True
+
+    def write(self, s):
+        self.written.append(s)
+
+    def flush(self):
+        pass
+
+
+def _bar_output(monkeypatch, quiet, tqdm_installed=True):
+    import argparse
+    import sys
+
+    from cdpr.cli.common import progress
+
+    fake = _Tty()
+    monkeypatch.setattr(sys, "stderr", fake)
+    if not tqdm_installed:
+        monkeypatch.setitem(sys.modules, "tqdm", None)  # import tqdm -> ImportError
+    with progress(argparse.Namespace(quiet=quiet), 2, "job") as bar:
+        bar.update()
+        bar.set_description("job: next")
+        bar.update()
+    return "".join(fake.written)
+
+
+def test_progress_bar_on_a_terminal_and_off_with_quiet(monkeypatch):
+    pytest.importorskip("tqdm")
+    assert "job" in _bar_output(monkeypatch, quiet=False)
+    assert _bar_output(monkeypatch, quiet=True) == ""
+
+
+def test_progress_degrades_silently_without_tqdm(monkeypatch):
+    assert _bar_output(monkeypatch, quiet=False, tqdm_installed=False) == ""
+
+
+def test_no_progress_output_when_stderr_is_not_a_terminal(capsys, tmp_path):
+    assert main(["sweep", "sensors2018", "--lB0-from", "0.6", "--lB0-to", "0.62", "--samples",
+                 "5", "--out", str(tmp_path / "s")]) == 0
+    assert capsys.readouterr().err == ""
