@@ -3,8 +3,10 @@
 Two different margins are reported (never under one name): the *cable margin*, the smallest
 clearance of the ordinary cables' tensions to their bounds, and the *spring range margin*, the
 smallest clearance of the spring's tension ``tA`` to the tensions at the ends of its linear range
-(``kA * min(lA - lA_low, lA_high - lA)``). :func:`robot_feasibility`'s segment margin is the largest
-*uniform* clearance of all those bounds at once, so it is the smaller of the two in general.
+(``kA * min(lA - lA_low, lA_high - lA)``). :func:`robot_feasibility`'s *segment margin* is a
+third quantity: the best uniform clearance of all those bounds at once over the free redundancy
+(not at the planned tensions), so it never exceeds the spring range margin but may exceed the
+planned tensions' cable margin.
 """
 
 from __future__ import annotations

@@ -122,8 +122,10 @@ class WinchPlan:
     rod_length, tension_B_max
         The rod's length [m] and the winch tension limit [N] in force (drawn by :meth:`plot`).
     robot_feasible, robot_margin
-        Whole-robot tension feasibility per sample and its margin [N] (:func:`robot_feasibility`),
-        None when not checked.
+        Whole-robot tension feasibility per sample and its segment margin [N]: the best uniform
+        clearance to every bound, the spring's range included, over the free redundancy
+        (:func:`robot_feasibility`; ``robot_segment_margin_N`` in the CSV and summary), None when
+        not checked.
     cable_tensions
         Planned tensions of the robot's ordinary cables (N, n_cables) [N] when the plan was kept
         feasible (``keep_feasible``), else None; written to the CSV as ``tension_<name>_N``.
