@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cdpr import load_example
-from cdpr.actuator import ActuatorSolver
+from cdpr.actuator.solver import ActuatorSolver
+from cdpr.io.examples import load_example
 
 #: Tolerances, in one place. Physics checks against independent formulations use the issue's
 #: targets (1e-6 m, 1e-6 N); solver-vs-solver agreement is to solver precision.

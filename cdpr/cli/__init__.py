@@ -6,12 +6,18 @@ from cdpr.cli.common import (
     add_pose_argument,
     command,
     jsonable,
+    output_file,
+    output_folder,
     pose_from_args,
+    progress,
     text,
 )
 from cdpr.cli.main import (
     build_parser,
     main,
+)
+from cdpr.cli.model import (
+    redundancy_text,
 )
 
 __all__ = [
@@ -22,6 +28,10 @@ __all__ = [
     "command",
     "jsonable",
     "main",
+    "output_file",
+    "output_folder",
     "pose_from_args",
+    "progress",
+    "redundancy_text",
     "text",
 ]

@@ -2,6 +2,7 @@
 
 from cdpr.io.examples import (
     example_names,
+    example_text,
     load_example,
     load_model,
 )
@@ -13,14 +14,29 @@ from cdpr.io.model_file import (
     robot_to_dict,
     save,
 )
+from cdpr.io.schema import (
+    REQUIRED,
+    SCHEMA,
+    Key,
+    allowed_keys,
+    reference_markdown,
+    required_keys,
+)
 
 __all__ = [
+    "REQUIRED",
+    "SCHEMA",
+    "Key",
+    "allowed_keys",
     "dumps",
     "example_names",
+    "example_text",
     "load",
     "load_example",
     "load_model",
     "loads",
+    "reference_markdown",
+    "required_keys",
     "robot_from_dict",
     "robot_to_dict",
     "save",

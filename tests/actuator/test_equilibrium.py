@@ -7,8 +7,10 @@ import pytest
 from conftest import TOL
 from energy_reference import energy_equilibrium
 
-from cdpr import InvalidInputError, Pose, SlackCableError, UnknownMethodError, UnreachableError, load_example
-from cdpr.actuator import ActuatorSolver
+from cdpr.actuator.solver import ActuatorSolver
+from cdpr.errors import InvalidInputError, SlackCableError, UnknownMethodError, UnreachableError
+from cdpr.io.examples import load_example
+from cdpr.pose import Pose
 
 
 def _geometries():
@@ -183,7 +185,7 @@ def test_paper_fixed_point_agrees_with_newton_and_one_iteration_error_is_measure
     lB0 = 0.62 + 0.00045 * np.arange(100)
     truth = solver.trajectory(lB0)
     newton = solver.trajectory(lB0, mode="estimate", lA=truth.lA)
-    from cdpr.paper import paper_scheme
+    from cdpr.paper.scheme import paper_scheme
 
     fixed = paper_scheme(solver.robot, lB0, truth.lA, method="fixed-point")
     one = paper_scheme(solver.robot, lB0, truth.lA, method="paper")

@@ -17,8 +17,10 @@ from energy_reference import energy_equilibrium
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cdpr import CdprError, Pose, load_example
-from cdpr.actuator import ActuatorSolver
+from cdpr.actuator.solver import ActuatorSolver
+from cdpr.errors import CdprError
+from cdpr.io.examples import load_example
+from cdpr.pose import Pose
 
 BASE = load_example("sensors2018")
 SETTINGS = settings(max_examples=25, deadline=None, derandomize=True,

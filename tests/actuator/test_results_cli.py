@@ -8,8 +8,9 @@ import json
 import numpy as np
 import pytest
 
-from cdpr.actuator import EquilibriumResult, plot_sweep
-from cdpr.cli import main
+from cdpr.actuator.plots import plot_sweep
+from cdpr.actuator.results import EquilibriumResult
+from cdpr.cli.main import main
 
 
 def test_trajectory_saves_and_plots(solver, tmp_path):

@@ -13,15 +13,10 @@ import pytest
 from scipy.optimize import least_squares
 
 import cdpr
-from cdpr import InvalidInputError, UnknownMethodError, UnreachableError
-from cdpr.paper import (
-    candidate_roots,
-    circle_of_C,
-    geometric_resolution,
-    paper_scheme,
-    paper_scheme_report,
-    wrench_resolution,
-)
+from cdpr.errors import InvalidInputError, UnknownMethodError, UnreachableError
+from cdpr.paper.geometry import candidate_roots, circle_of_C, geometric_resolution
+from cdpr.paper.scheme import paper_scheme, paper_scheme_report
+from cdpr.paper.wrench import wrench_resolution
 
 ROBOT = cdpr.load_example("sensors2018")
 ACT = ROBOT.actuator()

@@ -12,20 +12,17 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from cdpr import InvalidInputError, Pose, UnreachableError, load_example
-from cdpr.actuator import ActuatorSolver
-from cdpr.cli import main
-from cdpr.planning import (
-    WinchLimits,
-    fold_structure,
-    from_waypoints,
-    naive_duration,
-    paper_sweep,
-    plan_optimal,
-    plan_path,
-    plot_plan,
-    ramp,
-)
+from cdpr.actuator.solver import ActuatorSolver
+from cdpr.cli.main import main
+from cdpr.errors import InvalidInputError, UnreachableError
+from cdpr.io.examples import load_example
+from cdpr.planning.folds import fold_structure
+from cdpr.planning.optimal import IPOPT_OK, TRACK_TOL, naive_duration, plan_optimal
+from cdpr.planning.path import plan_path
+from cdpr.planning.plots import plot_plan
+from cdpr.planning.profiles import from_waypoints, paper_sweep, ramp
+from cdpr.planning.results import WinchLimits
+from cdpr.pose import Pose
 
 #: lE reproduced by the prediction solver from a planned lB0 [m] (the issue's target).
 LE_TOL = 1e-6
@@ -211,7 +208,12 @@ def test_track_through_the_fold_with_a_speed_limit(solver):
     limits = WinchLimits(v_max=0.03, a_max=0.5)
     prof = ramp(0.2, 0.244, speed=0.01)
     plan = plan_optimal(solver, "track", profile=prof, samples=60, limits=limits)
-    assert plan.success
+    # IPOPT converges, but the winch cannot jump across the fold at 30 mm/s: lE lags the
+    # reference there, and a plan short of its target by more than TRACK_TOL is not a success
+    assert plan.status in IPOPT_OK
+    err = float(np.max(np.abs(plan.lE - plan.lE_ref)))
+    assert plan.violations["tracking"] == pytest.approx(err, abs=1e-15)
+    assert err > TRACK_TOL and not plan.success
     assert plan.initial.crosses_fold  # the exact inverse would need a winch jump
     _check_constraints(plan, solver, limits)
     res = _predict_lE(solver, plan.lB0)
@@ -253,7 +255,7 @@ def test_moving_EE1_plan_and_robot_feasibility():
     assert np.max(np.abs(res.lE - plan.lE)) <= LE_TOL
     assert plan.robot_feasible.shape == (n,) and plan.robot_margin.shape == (n,)
     # independent check of one sample with the whole-robot solver (QP + segment)
-    from cdpr.statics import solve_robot
+    from cdpr.statics.equilibrium import solve_robot
 
     k = n // 2
     full = solve_robot(robot, poses[k], lB0=float(plan.lB0[k]))

@@ -13,11 +13,15 @@ import numpy as np
 import pytest
 import qpsolvers
 
-from cdpr import InfeasibleTensionError, InvalidInputError, Pose, UnknownMethodError, load_example
-from cdpr.actuator import ActuatorSolver
-from cdpr.cli import COMMANDS, build_parser, main
+from cdpr.actuator.solver import ActuatorSolver
+from cdpr.cli.common import COMMANDS
+from cdpr.cli.main import build_parser, main
+from cdpr.errors import InfeasibleTensionError, InvalidInputError, UnknownMethodError
+from cdpr.io.examples import load_example
 from cdpr.kinematics import gravity_wrench, robot_kinematics
-from cdpr.statics import actuator_wrench, external_wrench, pose_array, robot_wrench_matrices, solve_robot
+from cdpr.pose import Pose
+from cdpr.statics.equilibrium import solve_robot
+from cdpr.statics.wrench import actuator_wrench, external_wrench, pose_array, robot_wrench_matrices
 from cdpr.tensions._checks import DEFAULT_TOL
 
 #: Net wrench on EE1 + EE2 and the rod reaction's axial part [N, N m] (the issue's target).

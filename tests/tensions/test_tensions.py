@@ -14,10 +14,14 @@ import qpsolvers
 from scipy.linalg import null_space as scipy_null_space
 from scipy.optimize import linprog
 
-from cdpr import InfeasibleTensionError, InvalidInputError, Pose, UnknownMethodError, load_example
+from cdpr.errors import InfeasibleTensionError, InvalidInputError, UnknownMethodError
+from cdpr.io.examples import load_example
 from cdpr.kinematics import gravity_wrench, robot_kinematics
-from cdpr.tensions import OBJECTIVES, closed_form, distribute, feasible_segment
+from cdpr.pose import Pose
 from cdpr.tensions._checks import DEFAULT_TOL
+from cdpr.tensions.closed_form import closed_form
+from cdpr.tensions.qp import OBJECTIVES, distribute
+from cdpr.tensions.segment import feasible_segment
 
 # One tolerance table for the whole file.
 TOL = {

@@ -15,13 +15,18 @@ from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 import numpy as np
 import pytest
 
-from cdpr import InvalidInputError, Pose, load_example
-from cdpr.actuator import ActuatorSolver
-from cdpr.cli import main
-from cdpr.io import robot_from_dict, robot_to_dict
+from cdpr.actuator.solver import ActuatorSolver
+from cdpr.cli.main import main
+from cdpr.errors import InvalidInputError
+from cdpr.io.examples import load_example
+from cdpr.io.model_file import robot_from_dict, robot_to_dict
 from cdpr.kinematics import gravity_wrench, robot_kinematics
-from cdpr.tensions import distribute
-from cdpr.workspace import REASONS, PoseGrid, WorkspaceMap, compute_map, plot_map
+from cdpr.pose import Pose
+from cdpr.tensions.qp import distribute
+from cdpr.workspace.chunks import REASONS
+from cdpr.workspace.grid import PoseGrid
+from cdpr.workspace.map import WorkspaceMap, compute_map
+from cdpr.workspace.plots import plot_map
 
 TOL = {
     "margin_vs_qp": 1e-6,  # [N] exact segment / LP margin vs distribute's exact diagnosis
