@@ -39,13 +39,17 @@ __all__ = ["actuator_wrench", "external_wrench", "pose_array", "robot_wrench_mat
 # Inputs
 
 
-def pose_array(poses: Any) -> np.ndarray:
+def pose_array(poses: Any, check: bool = True) -> np.ndarray:
     """Poses as an (N, 12) array ``[O'(3), R(9, column-major)]`` [m, -].
 
     Parameters
     ----------
     poses
         One :class:`~cdpr.robot.Pose`, a sequence of them, a (12,) vector or an (N, 12) array.
+    check
+        Check an array's entries (finite, proper rotations). False skips the checks for an
+        (N, 12) float array known to be valid (e.g. the poses of a
+        :class:`~cdpr.workspace.grid.PoseGrid`, whose rotations were checked when it was built).
 
     Returns
     -------
@@ -59,6 +63,8 @@ def pose_array(poses: Any) -> np.ndarray:
         (to 1e-9, as :class:`~cdpr.robot.Pose`).
 
     """
+    if not check and type(poses) is np.ndarray and poses.ndim == 2 and poses.shape[1] == 12:
+        return poses
     if isinstance(poses, Pose):
         return poses.as_vector()[None, :]
     if isinstance(poses, Sequence) and poses and all(isinstance(p, Pose) for p in poses):
@@ -145,6 +151,8 @@ def actuator_wrench(
     poses: Any,
     state: EquilibriumResult,
     actuator: str | int | CompliantActuator | None = None,
+    *,
+    check: bool = True,
 ) -> np.ndarray:
     r"""Wrench on EE1 of EE2's reaction on the rod, for N poses (eq. 36) [N, N m].
 
@@ -170,6 +178,9 @@ def actuator_wrench(
     actuator
         Name, index or the :class:`~cdpr.robot.CompliantActuator` (default: the only one).
 
+    check
+        Check the poses (False: trusted (N, 12) array, see :func:`pose_array`).
+
     Returns
     -------
     numpy.ndarray
@@ -182,7 +193,7 @@ def actuator_wrench(
         C coinciding with D, or an unknown actuator.
 
     """
-    P = pose_array(poses)
+    P = pose_array(poses, check)
     n = P.shape[0]
     a = _actuator(robot, actuator)
     C = _points("state.C", state.C, n)
@@ -224,7 +235,8 @@ def _C_arrays(robot: Robot, C_by_actuator: Any, n: int) -> list[np.ndarray]:
     return out
 
 
-def robot_wrench_matrices(robot: Robot, poses: Any, C_by_actuator: Any = None) -> np.ndarray:
+def robot_wrench_matrices(robot: Robot, poses: Any, C_by_actuator: Any = None, *,
+                          check: bool = True) -> np.ndarray:
     r"""Wrench matrices (N, 6, m) of every cable pulling EE1 (eq. 3), vectorised over poses.
 
     Columns: the ordinary cables in model order, ``u_i = (a_i - b_i) / |a_i - b_i|`` from the
@@ -255,7 +267,7 @@ def robot_wrench_matrices(robot: Robot, poses: Any, C_by_actuator: Any = None) -
         Bad poses or node positions, a cable of zero length, or C coinciding with A.
 
     """
-    P = pose_array(poses)
+    P = pose_array(poses, check)
     n = P.shape[0]
     origin = P[:, 0:3]
     Cs = _C_arrays(robot, C_by_actuator, n)
@@ -280,7 +292,7 @@ def robot_wrench_matrices(robot: Robot, poses: Any, C_by_actuator: Any = None) -
     return np.concatenate([u, moments], axis=2).transpose(0, 2, 1)
 
 
-def external_wrench(robot: Robot, poses: Any) -> np.ndarray:
+def external_wrench(robot: Robot, poses: Any, *, check: bool = True) -> np.ndarray:
     r"""EE1's weight as a wrench about O' for N poses (eq. 34) [N, N m].
 
     .. math:: w_{ext} = [m_1 g;\ (R c) \times m_1 g]
@@ -293,6 +305,8 @@ def external_wrench(robot: Robot, poses: Any) -> np.ndarray:
         The robot (platform mass and centre of mass, gravity).
     poses
         N poses of EE1 ((N, 12) array or a list of Pose).
+    check
+        Check the poses (False: trusted (N, 12) array, see :func:`pose_array`).
 
     Returns
     -------
@@ -305,7 +319,7 @@ def external_wrench(robot: Robot, poses: Any) -> np.ndarray:
         Bad poses.
 
     """
-    P = pose_array(poses)
+    P = pose_array(poses, check)
     f = np.broadcast_to(robot.platform.mass * robot.gravity, (P.shape[0], 3))
     arm = _rotations(P) @ robot.platform.center_of_mass
     return np.concatenate([f, np.cross(arm, f)], axis=1)

@@ -41,6 +41,11 @@ def _wrench_matrix(W: Any, batch: bool) -> np.ndarray:
 
 
 def _bounds(tmin: Any, tmax: Any, m: int, lead: tuple[int, ...] = ()) -> tuple:
+    if (not lead and type(tmin) is np.ndarray and type(tmax) is np.ndarray
+            and tmin.shape == tmax.shape == (m,) and tmin.dtype == tmax.dtype == np.float64):
+        # fast path (one pose, float arrays): one vectorised test for finiteness and order
+        if np.isfinite(tmin).all() and np.isfinite(tmax).all() and (tmin <= tmax).all():
+            return tmin, tmax
     shapes = ((m,), (*lead, m)) if lead else ((m,),)
     lo = _array("tmin", tmin, None, "finite lower tension bounds [N]")
     hi = _array("tmax", tmax, None, "finite upper tension bounds [N]")

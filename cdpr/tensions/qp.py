@@ -23,7 +23,8 @@ from cdpr.tensions._checks import (
     _wrench_matrix,
 )
 from cdpr.tensions.closed_form import _closed_form
-from cdpr.tensions.segment import _segment_single
+from cdpr.tensions.margin import capacity_margin
+from cdpr.tensions.segment import TensionSegment, _line_interval
 
 __all__ = ["OBJECTIVES", "SOLVER_OPTIONS", "TensionResult", "distribute"]
 
@@ -32,23 +33,27 @@ OBJECTIVES = ("min-norm", "reference", "weighted")
 SOLVER_OPTIONS: dict[str, dict[str, Any]] = {
     "osqp": {
         "eps_abs": 1e-10, "eps_rel": 1e-10, "eps_prim_inf": 1e-10, "eps_dual_inf": 1e-10,
-        "polish": True, "polish_refine_iter": 10, "max_iter": 200_000,
+        "polish": True, "polish_refine_iter": 10, "max_iter": 200_000, "time_limit": 2.0,
         # with OSQP's default rho = 0.1 (adaptive), ADMM stalled at "maximum iterations" on
         # about 1 in 400 feasible eight_cable poses; rho = 1 solves them in a few hundred
         "rho": 1.0,
     },
     "clarabel": {
         "tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10,
-        "tol_infeas_abs": 1e-10, "tol_infeas_rel": 1e-10, "max_iter": 500,
+        "tol_infeas_abs": 1e-10, "tol_infeas_rel": 1e-10, "max_iter": 500, "time_limit": 2.0,
     },
-    "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0, "max_iter": 100_000},
-    "daqp": {"primal_tol": 1e-10, "dual_tol": 1e-12},
-    "piqp": {"eps_abs": 1e-10, "eps_rel": 1e-10},
-    "scs": {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iters": 200_000},
-    "highs": {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10},
+    # proxqp has no time limit; its outer iterations are not bounded in time either (10,000 of
+    # them ran for minutes on an infeasible CoGiRo pose, 1,000 take 0.2 s): keep them few
+    "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0, "max_iter": 1_000},
+    "daqp": {"primal_tol": 1e-10, "dual_tol": 1e-12, "iter_limit": 1_000, "time_limit": 2.0},
+    "piqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 500},
+    "scs": {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iters": 200_000, "time_limit_secs": 2.0},
+    "highs": {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10,
+              "time_limit": 2.0},
     "quadprog": {},
 }
-"""Tight default options per qpsolvers backend (a backend not listed here gets none)."""
+"""Tight default options per qpsolvers backend, each with an iteration and (where the backend has
+one) a time budget, so that every call returns (a backend not listed here gets none)."""
 
 
 
@@ -73,11 +78,12 @@ class TensionResult:
     margin
         Largest, over the tension distributions satisfying the equalities, of the smallest
         distance of any tension (fixed ones included) to its bounds [N]; negative when infeasible
-        (minus the smallest achievable worst violation). Exact when at most one redundancy is
-        free (see :func:`feasible_segment`); for more, computed by an LP (scipy HiGHS) only when
-        the QP gave no admissible answer, NaN otherwise.
+        (minus the smallest achievable worst violation). Given by the exact path (at most one
+        free redundancy); on the QP path computed (:func:`cdpr.tensions.margin.capacity_margin`)
+        only when the QP gave no admissible answer, NaN otherwise (the whole-robot
+        :func:`cdpr.statics.equilibrium.solve_robot` always reports it).
     solver, objective
-        Names used.
+        Names used (``solver`` is ``"exact"`` when the exact path answered).
     time
         Wall-clock time of the whole call [s].
 
@@ -135,26 +141,6 @@ def _objective(objective, reference, weights, lo, hi, m):
     return ref, wts
 
 
-def _margin_lp(WF, b, loF, hiF, fixed_margin):
-    """Max over t_F of the smallest distance to the bounds (LP, scipy HiGHS); (margin, t_F)."""
-    from scipy.optimize import linprog
-
-    nf = WF.shape[1]
-    c = np.zeros(nf + 1)
-    c[-1] = -1.0
-    eye = np.eye(nf)
-    A_ub = np.block([[-eye, np.ones((nf, 1))], [eye, np.ones((nf, 1))]])
-    b_ub = np.concatenate([-loF, hiF])
-    A_eq = np.hstack([WF, np.zeros((6, 1))])
-    span = float(np.max(hiF - loF, initial=1.0)) + abs(fixed_margin if np.isfinite(fixed_margin)
-                                                       else 0.0)
-    bounds = [(None, None)] * nf + [(-1e3 * (span + 1.0), min(fixed_margin, span))]
-    res = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b, bounds=bounds, method="highs")
-    if res.status != 0:
-        return float("nan"), None
-    return float(res.x[-1]), res.x[:nf]
-
-
 def distribute(
     W: Any,
     w: Any,
@@ -170,17 +156,21 @@ def distribute(
     tol: float = DEFAULT_TOL,
     names: Sequence[str] | None = None,
     strict: bool = False,
+    exact: bool = True,
 ) -> TensionResult:
     r"""Tension distribution as a QP through :func:`qpsolvers.solve_problem` (eqs. 2-5).
 
     .. math:: \min_t \tfrac12 (t - t_{ref})^T D (t - t_{ref}) \quad \text{s.t.}\quad
               W t + w = 0,\ t_K = \tau^*_K,\ t_{min} \le t \le t_{max}
 
-    The fixed tensions are eliminated (``W_F t_F = -(w + W_K tau*_K)``) and the QP in ``t_F`` is
-    sent to the solver with the tight options of :data:`SOLVER_OPTIONS` (overridable). The answer
-    is re-checked here: it is admissible only when ``|W t + w|_inf <= tol`` and no bound is violated
-    by more than ``tol``. When it is not, the problem is diagnosed independently (exactly when at
-    most one redundancy is free, by an LP otherwise) to tell infeasibility from solver failure.
+    The fixed tensions are eliminated (``W_F t_F = -(w + W_K tau*_K)``); a cable whose bounds
+    coincide is fixed at that value. With at most one free redundancy the answer is exact and
+    needs no solver (``exact=True``, see below). Otherwise the QP in ``t_F``, its equality rows
+    scaled to unit norm, is sent to the solver with the tight options and budgets of
+    :data:`SOLVER_OPTIONS` (overridable). The answer is re-checked here: it is admissible only when
+    ``|W t + w|_inf <= tol`` and no bound is violated by more than ``tol`` (an answer off the
+    equalities by the solver's tolerance is projected back onto them first). When it is not, the
+    exact margin (:mod:`cdpr.tensions.margin`) tells infeasibility from solver failure.
 
     Parameters
     ----------
@@ -212,6 +202,11 @@ def distribute(
     strict
         Raise :class:`~cdpr.errors.InfeasibleTensionError` instead of returning an infeasible
         result.
+    exact
+        When at most one redundancy is free (and the free cables' wrench matrix has rank 6),
+        answer from the exact segment without calling the solver: the QP's minimiser on the
+        segment is the objective's minimiser along it, clipped to ``[lambda_min, lambda_max]``
+        (``solver`` is then reported as ``"exact"``). False always calls the QP solver.
 
     Returns
     -------
@@ -237,84 +232,90 @@ def distribute(
     if not (isinstance(tol, (int, float)) and np.isfinite(tol) and tol > 0):
         raise InvalidInputError("tol", tol, "a finite tolerance > 0 [N]")
     ref, wts = _objective(objective, reference, weights, lo, hi, m)
-    nm = _names(names, m)
+    if names is not None and len(names) != m:
+        _names(names, m)  # raises
 
-    def done(t, feasible, reason, margin):
-        t = np.asarray(t, dtype=float).copy()
+    def nm() -> tuple[str, ...]:
+        return _names(names, m)
+
+    def done(t, feasible, reason, margin, used=solver):
+        t = np.array(t, dtype=float)
         t.setflags(write=False)
-        ok = np.all(np.isfinite(t))
-        res = float(np.abs(W @ t + w).max()) if ok else float("nan")
-        viol = float(max(np.max(lo - t), np.max(t - hi), 0.0)) if ok else float("nan")
-        out = TensionResult(t, bool(feasible), reason, res, viol, float(margin), solver,
+        res = float(np.abs(W @ t + w).max())
+        viol = float(max((lo - t).max(), (t - hi).max(), 0.0))
+        out = TensionResult(t, bool(feasible), reason, res, viol, float(margin), used,
                             objective, _time.perf_counter() - start)
         return out.require() if strict else out
 
     # fixed tensions outside their own bounds: infeasible whatever the others do (eq. 5)
     fixed_dist = np.minimum(vals - lo[idx], hi[idx] - vals)
-    cf = _closed_form(W, w, idx, vals, ref if objective != "min-norm" else None)
-    free, nf = cf.free, cf.free.size
+    t0 = np.zeros(m)
+    t0[idx] = vals
+    if idx.size and fixed_dist.min() < -tol:
+        k = int(np.argmin(fixed_dist))
+        j = int(idx[k])
+        return done(t0, False, _bound_text(j, "fixed", float(vals[k]), nm())
+                    + f" outside [{lo[j]:g}, {hi[j]:g}] N", float(fixed_dist[k]))
+    # a cable whose bounds coincide is fixed at that tension (a QP bound lb == ub upsets
+    # active-set solvers such as quadprog)
+    pinned = np.flatnonzero(hi - lo <= 0.0)
+    if pinned.size:
+        pinned = np.setdiff1d(pinned, idx)
+        if pinned.size:
+            idx = np.concatenate([idx, pinned])
+            vals = np.concatenate([vals, lo[pinned]])
+            t0[pinned] = lo[pinned]
+    if idx.size:
+        keep = np.ones(m, bool)
+        keep[idx] = False
+        free = np.flatnonzero(keep)
+    else:
+        free = np.arange(m)
+    nf = free.size
+    WF = W[:, free]
+    b = -w - W[:, idx] @ vals if idx.size else -w
+    if exact and nf in (6, 7):
+        out = _exact(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm)
+        if out is not None:
+            return done(*out, used="exact")
+    # QP in the free tensions, equality rows equilibrated:
+    # 1/2 x^T P x + q^T x, A x = b, lb <= x <= ub
+    rows = np.sqrt(np.einsum("ij,ij->i", WF, WF))
+    rows[rows == 0.0] = 1.0
+    x, status = _qp(np.diag(wts[free]), -wts[free] * ref[free], WF / rows[:, None],
+                    b / rows, lo[free], hi[free], solver, solver_options)
+    t = t0.copy()
+    t[free] = x
+    if _admissible(W, w, t, lo, hi, tol) and not status:
+        return done(t, True, "", float("nan"))
+    # diagnosis: the exact decomposition (span, rank), then the exact margin
+    cf = _closed_form(W, w, idx, vals, None)
     if cf.residual > tol:
         return done(cf.particular, False, "wrench outside the span of the cables"
                     f" (least-squares residual {cf.residual:.3g} [N, N m])", float("-inf"))
-    rfree = cf.null_space.shape[1]
-    if np.any(fixed_dist < -tol):
-        j = int(idx[np.argmin(fixed_dist)])
-        return done(cf.particular, False, _bound_text(j, "fixed", float(vals[idx == j][0]), nm)
-                    + f" outside [{lo[j]:g}, {hi[j]:g}] N", float(np.min(fixed_dist)))
-    if rfree <= 1:  # exact answer available: the unique solution or the segment
-        seg = _segment_single(lo, hi, idx, vals, cf, tol, nm)
-        margin = seg[0]
-        if margin < -tol:
-            return done(cf.particular, False, seg[1], margin)
-    else:
-        margin = float("nan")
-    if nf == 0 or (rfree == 0):
-        return done(cf.particular, True, "", margin)
-
-    # QP in the free tensions: 1/2 x^T P x + q^T x, A x = b, lb <= x <= ub
-    WF = W[:, free]
-    b = -(w + W[:, idx] @ vals)
-    if cf.rank < 6:  # redundant rows would upset active-set solvers: keep an independent set
-        U = np.linalg.svd(WF)[0]
-        WF_eq, b_eq = U[:, : cf.rank].T @ WF, U[:, : cf.rank].T @ b
-    else:
-        WF_eq, b_eq = WF, b
-    P = np.diag(wts[free])
-    q = -wts[free] * ref[free]
-    problem = qpsolvers.Problem(P, q, A=WF_eq, b=b_eq, lb=lo[free], ub=hi[free])
-    opts = {**SOLVER_OPTIONS.get(solver, {}), **dict(solver_options or {})}
-    status = ""
-    x = np.full(nf, np.nan)
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            sol = qpsolvers.solve_problem(problem, solver=solver, **opts)
-        found = bool(sol.found) and sol.x is not None
-        if sol.x is not None and np.shape(sol.x) == (nf,):
-            x = np.asarray(sol.x, dtype=float)
-        status = "" if found else "reported no solution"
-    except Exception as err:  # a backend failure is a result, not a crash
-        found = False
-        status = f"raised {type(err).__name__}: {err}"
-    t = cf.particular.copy()
-    t[free] = x
-    admissible = bool(np.all(np.isfinite(x))) and (
-        np.abs(W @ t + w).max() <= tol and max(np.max(lo - t), np.max(t - hi)) <= tol
-    )
-    if found and admissible:
-        return done(t, True, "", margin)
-    # diagnosis: infeasible problem or solver failure?
-    if rfree >= 2:
-        margin, tF = _margin_lp(WF, b, lo[free], hi[free],
-                                float(np.min(fixed_dist, initial=np.inf)))
-        if np.isfinite(margin) and margin < -tol and tF is not None:
-            dist = np.minimum(tF - lo[free], hi[free] - tF)
-            k = int(np.argmin(dist))
-            j = int(free[k])
-            side = "lower" if tF[k] - lo[j] <= hi[j] - tF[k] else "upper"
-            return done(t, False, f"bound {j} ({nm[j]}): no distribution respects every bound;"
-                        f" the least worst violation is {-margin:.3g} N, at the {side} bound"
-                        f" {lo[j] if side == 'lower' else hi[j]:g} N of cable {j}", margin)
+    if np.all(np.isfinite(x)):  # polish: back onto the equalities (solver tolerances)
+        tp = t.copy()
+        tp[free] = x + np.linalg.lstsq(WF, b - WF @ x, rcond=None)[0]
+        if _admissible(W, w, tp, lo, hi, tol):
+            return done(tp, True, "", float("nan"))
+    if cf.rank < 6:  # redundant rows upset active-set solvers: keep an independent set
+        U = np.linalg.svd(WF)[0][:, : cf.rank]
+        x2, status2 = _qp(np.diag(wts[free]), -wts[free] * ref[free], U.T @ WF, U.T @ b,
+                          lo[free], hi[free], solver, solver_options)
+        t2 = t0.copy()
+        t2[free] = x2
+        if _admissible(W, w, t2, lo, hi, tol) and not status2:
+            return done(t2, True, "", float("nan"))
+    cap = capacity_margin(W[None], w[None], lo[None], hi[None], idx, vals[None])
+    margin = float(cap["margin"][0])
+    if np.isfinite(margin) and margin < -tol:
+        tF = cap["tensions"][0]
+        dist = np.minimum(tF - lo, hi - tF)
+        j = int(np.argmin(dist))
+        side = "lower" if tF[j] - lo[j] <= hi[j] - tF[j] else "upper"
+        return done(t, False, f"bound {j} ({nm()[j]}): no distribution respects every bound;"
+                    f" the least worst violation is {-margin:.3g} N, at the {side} bound"
+                    f" {lo[j] if side == 'lower' else hi[j]:g} N of cable {j}", margin)
     if not status:
         if np.all(np.isfinite(t)):
             res = float(np.abs(W @ t + w).max())
@@ -323,4 +324,79 @@ def distribute(
                       f" {viol:.3g} N, tol {tol:g})")
         else:
             status = "returned no finite tensions"
-    return done(t, False, f"solver failed: {solver} {status}", margin)
+    return done(t, False, f"solver failed: {solver} {status} (the problem is feasible:"
+                f" margin {margin:.3g} N)", margin)
+
+
+def _admissible(W, w, t, lo, hi, tol) -> bool:
+    """The independent check: finite, ``|W t + w|_inf <= tol`` and bounds to ``tol``."""
+    if not np.all(np.isfinite(t)):
+        return False
+    return bool(np.abs(W @ t + w).max() <= tol and (lo - t).max() <= tol
+                and (t - hi).max() <= tol)
+
+
+def _qp(P, q, A, b, lb, ub, solver, solver_options) -> tuple[np.ndarray, str]:
+    """One qpsolvers call: (x, status) with status "" on success, else what went wrong."""
+    nf = q.size
+    opts = {**SOLVER_OPTIONS.get(solver, {}), **dict(solver_options or {})}
+    x = np.full(nf, np.nan)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            sol = qpsolvers.solve_problem(qpsolvers.Problem(P, q, A=A, b=b, lb=lb, ub=ub),
+                                          solver=solver, **opts)
+        if sol.x is not None and np.shape(sol.x) == (nf,):
+            x = np.asarray(sol.x, dtype=float)
+        return x, "" if bool(sol.found) and sol.x is not None else "reported no solution"
+    except Exception as err:  # a backend failure is a result, not a crash
+        return x, f"raised {type(err).__name__}: {err}"
+
+
+def _exact(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm):
+    r"""The QP's answer without a QP when at most one redundancy is free (None if singular).
+
+    On the segment ``t_F = t_p + lambda n`` the objective
+    ``(t - t_ref)^T D (t - t_ref)`` is a parabola in ``lambda`` minimised at
+    ``n^T D (t_ref - t_p) / n^T D n``; the QP's answer is that value clipped to
+    ``[lambda_min, lambda_max]`` (a 1-D convex problem on an interval).
+    """
+    U, s, Vt = np.linalg.svd(WF)
+    if s[-1] <= 1e-10 * max(s[0], 1.0):
+        return None
+    t = t0.copy()
+    tF = Vt[:6].T @ ((U.T @ b) / s)
+    fmin = float(fixed_dist.min()) if fixed_dist.size else np.inf
+    loF, hiF = lo[free], hi[free]
+    if free.size == 6:
+        t[free] = tF
+        dist = np.minimum(t - lo, hi - t)
+        j = int(np.argmin(dist))
+        if dist[j] < -tol:
+            side = "lower" if t[j] - lo[j] <= hi[j] - t[j] else "upper"
+            return t, False, (_bound_text(j, "unique", float(t[j]), nm()) + f" violates its"
+                              f" {side} bound {lo[j] if side == 'lower' else hi[j]:g} N"), dist[j]
+        return t, True, "", float(dist[j])
+    n = Vt[6]
+    if n.sum() < 0:
+        n = -n
+    lam_min, lam_max, j_lo, j_hi, margin, _ = _line_interval(
+        tF[None], n[None], loF[None], hiF[None])
+    margin = min(float(margin[0]), fmin)
+    if margin < -tol:
+        seg = TensionSegment(lam_min[0], lam_max[0], np.bool_(False), np.float64(margin),
+                             np.float64(0.0), _embed(tF, free, t0), _embed(n, free, 0 * t0),
+                             np.int8(1), free[j_lo[0]], free[j_hi[0]], lo, hi)
+        t[free] = tF
+        return t, False, seg.reason_text(names=nm()), margin
+    d = wts[free]
+    lam = float(n @ (d * (ref[free] - tF)) / (n @ (d * n)))
+    lam = min(max(lam, float(lam_min[0])), float(lam_max[0]))
+    t[free] = tF + lam * n
+    return t, True, "", margin
+
+
+def _embed(v, free, base):
+    out = np.array(base, dtype=float)
+    out[free] = v
+    return out

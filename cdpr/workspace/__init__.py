@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from cdpr.workspace.chunks import (
     REASONS,
+    Reason,
     evaluate_chunk,
 )
 from cdpr.workspace.grid import (
@@ -20,6 +21,7 @@ from cdpr.workspace.plots import (
 
 __all__ = [
     "REASONS",
+    "Reason",
     "PoseGrid",
     "WorkspaceMap",
     "WorkspaceSettings",

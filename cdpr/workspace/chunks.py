@@ -3,7 +3,8 @@ r"""One chunk of a workspace map: the picklable unit of work sent to executors.
 :func:`evaluate_chunk` decides, for a flat range of poses of a :class:`~cdpr.workspace.grid.PoseGrid`,
 the two conditions of :mod:`cdpr.workspace.map`: the compliant actuator's equilibrium (in batch,
 inverse mode) and the ordinary cables' tension feasibility with the spring branch fixed at
-``tau* = tension_A`` (exact segment for one redundancy, one LP per pose otherwise). It is a
+``tau* = tension_A`` (exact segment for one redundancy, the batched active-set LP of
+:func:`cdpr.tensions.margin.capacity_margin` otherwise). It is a
 module-level function of plain arguments (the model as TOML text), so ``ProcessPoolExecutor``
 and ``dask`` pickle it by reference; each process builds the model once (:func:`_context`).
 The reason codes it writes are :data:`REASONS` (re-exported by :mod:`cdpr.workspace.map`).
@@ -14,6 +15,7 @@ from __future__ import annotations
 import functools
 import threading
 from dataclasses import dataclass
+from enum import IntEnum
 from typing import Any
 
 import numpy as np
@@ -24,7 +26,27 @@ from cdpr.io.model_file import dumps, loads, robot_from_dict
 from cdpr.robot import Robot
 from cdpr.workspace.grid import PoseGrid, WorkspaceSettings
 
-__all__ = ["REASONS", "evaluate_chunk"]
+__all__ = ["REASONS", "Reason", "evaluate_chunk"]
+
+
+class Reason(IntEnum):
+    """Reason codes of a workspace map (``reason`` arrays); 0 is feasible, text in :data:`REASONS`."""
+
+    FEASIBLE = 0
+    ROD_UPWARDS = 1
+    ACTUATOR_NOT_CONVERGED = 2
+    WINCH_SLACK = 3
+    PLAIN_SLACK = 4
+    SPRING_RANGE = 5
+    EE2_OFF_ROD = 6
+    D_NOT_BELOW_C = 7
+    EQ_29 = 8
+    LOWER_BOUND = 9
+    UPPER_BOUND = 10
+    SINGULAR = 11
+    LP_FAILED = 12
+    ZERO_LENGTH = 13
+
 
 REASONS = (
     "feasible",
@@ -36,15 +58,19 @@ REASONS = (
     "actuator: EE2 off the rod",
     "actuator: D not below C (eq. 6)",
     "actuator: eq. 29 violated",
-    "tensions: lower bound of limit_cable cannot be met",
-    "tensions: upper bound of limit_cable cannot be met",
+    "tensions: a cable's lower bound cannot be met",
+    "tensions: a cable's upper bound cannot be met",
     "tensions: wrench outside the span of the cables (rank < 6)",
     "tensions: LP solver failed",
     "geometry: a cable has zero length (EE1's attachment on its anchor)",
 )
-"""Meaning of the reason codes of :class:`~cdpr.workspace.map.WorkspaceMap` (0 = feasible)."""
+"""Meaning of the reason codes of :class:`~cdpr.workspace.map.WorkspaceMap`, indexed by
+:class:`Reason` (the bound reasons name their cable in :meth:`WorkspaceMap.reason_counts`)."""
 
-_ACTUATOR_CODE = {flag: 2 + i for i, flag in enumerate(VALIDITY_FLAGS)}  # converged -> 2 ...
+#: actuator validity flag -> the reason code of its failure, in the order of VALIDITY_FLAGS
+_ACTUATOR_CODE = dict(zip(VALIDITY_FLAGS, (
+    Reason.ACTUATOR_NOT_CONVERGED, Reason.WINCH_SLACK, Reason.PLAIN_SLACK, Reason.SPRING_RANGE,
+    Reason.EE2_OFF_ROD, Reason.D_NOT_BELOW_C, Reason.EQ_29), strict=True))
 
 
 @functools.lru_cache(maxsize=8)
@@ -108,7 +134,7 @@ def evaluate_chunk(model: str | dict, grid: PoseGrid, settings: WorkspaceSetting
     a = solver.actuator
     V = P[:, 3:12].reshape(-1, 3, 3).transpose(0, 2, 1) @ a.rod_axis
     down = V @ robot.gravity > 0.0
-    out["reason"][~down] = 1
+    out["reason"][~down] = Reason.ROD_UPWARDS
     idx = np.flatnonzero(down)
     for k, lE in enumerate(settings.lE):
         if idx.size == 0:
@@ -135,11 +161,12 @@ def _tensions(robot: Robot, P: np.ndarray, res: Any, sel: np.ndarray | None,
     for a robot without actuators.
     """
     from cdpr.statics.wrench import actuator_wrench, external_wrench, robot_wrench_matrices
+    from cdpr.tensions.margin import capacity_margin
     from cdpr.tensions.segment import feasible_segment
 
     bad = _degenerate(robot, P, None if res is None else np.asarray(res.C)[sel])
     if bad.any():  # a cable of zero length: no wrench matrix there
-        out["reason"][rows[bad], k] = 13
+        out["reason"][rows[bad], k] = Reason.ZERO_LENGTH
         keep = ~bad
         if keep.any():
             sub = None if sel is None else np.flatnonzero(sel)[keep]
@@ -148,13 +175,13 @@ def _tensions(robot: Robot, P: np.ndarray, res: Any, sel: np.ndarray | None,
     nc, m = len(robot.cables), robot.m
     lo = np.array([c.tension_min for c in robot.cables] + [0.0] * (m - nc))
     hi = np.array([c.tension_max for c in robot.cables] + [0.0] * (m - nc))
-    w = external_wrench(robot, P)
+    w = external_wrench(robot, P, check=False)
     fixed_idx = np.arange(nc, m)
     if res is not None:
         C = np.asarray(res.C)[sel]
         state = _Subset(C=C, D=np.asarray(res.D)[sel], tension_D=np.asarray(res.tension_D)[sel])
-        W = robot_wrench_matrices(robot, P, C)
-        w = w + actuator_wrench(robot, P, state)
+        W = robot_wrench_matrices(robot, P, C, check=False)
+        w = w + actuator_wrench(robot, P, state, check=False)
         tA = np.asarray(res.tension_A)[sel][:, None]
         # the spring's range is checked by the actuator (spring_linear): its column gets bounds
         # wider than any cable margin can be, so the margin is the ordinary cables' one, exactly
@@ -164,30 +191,31 @@ def _tensions(robot: Robot, P: np.ndarray, res: Any, sel: np.ndarray | None,
         lo[:, nc:], hi[:, nc:] = tA - span, tA + span
         fixed = (fixed_idx, tA)
     else:
-        W = robot_wrench_matrices(robot, P, None)
+        W = robot_wrench_matrices(robot, P, None, check=False)
         fixed, tA = None, np.zeros((len(P), 0))
     lo2, hi2 = np.broadcast_to(lo, (len(P), m)), np.broadcast_to(hi, (len(P), m))
+    failed = np.zeros(len(P), bool)
     if m - 6 - fixed_idx.size == 1:
         seg = feasible_segment(W, w, lo, hi, fixed, tol=settings.tol)
         t = seg.tensions(seg.lambda_margin)
         margin, feas = seg.margin, seg.feasible
         singular = seg.reason == 3
     else:
-        margin, t, singular, failed = _lp_margins(W, w, lo2, hi2, fixed_idx, tA)
+        cap = capacity_margin(W, w, lo2, hi2, fixed_idx, tA)
+        margin, t, singular, failed = cap["margin"], cap["tensions"], cap["singular"], cap["failed"]
         feas = ~singular & ~failed & (margin >= -settings.tol)
     clear = np.minimum(t[:, :nc] - lo2[:, :nc], hi2[:, :nc] - t[:, :nc])
     j = np.argmin(np.where(np.isfinite(clear), clear, np.inf), axis=1)
     ar = np.arange(len(P))
     upper = t[ar, j] - lo2[ar, j] > hi2[ar, j] - t[ar, j]
-    code = np.where(upper, 10, 9).astype(np.int8)
-    code = np.where(feas, np.int8(0), code)
-    code = np.where(singular, np.int8(11), code)
-    if m - 6 - fixed_idx.size != 1:
-        code = np.where(failed & ~singular, np.int8(12), code)
+    code = np.where(upper, Reason.UPPER_BOUND, Reason.LOWER_BOUND).astype(np.int8)
+    code[feas] = Reason.FEASIBLE
+    code[failed & ~singular] = Reason.LP_FAILED
+    code[singular] = Reason.SINGULAR
     out["feasible"][rows, k] = feas
     out["margin"][rows, k] = np.where(singular, np.nan, margin)
     out["reason"][rows, k] = code
-    out["limit_cable"][rows, k] = np.where(feas | singular, -1, j)
+    out["limit_cable"][rows, k] = np.where(feas | singular | failed, -1, j)
 
 
 def _degenerate(robot: Robot, P: np.ndarray, C: np.ndarray | None) -> np.ndarray:
@@ -208,35 +236,3 @@ class _Subset:
     C: np.ndarray
     D: np.ndarray
     tension_D: np.ndarray
-
-
-def _lp_margins(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-                fixed_idx: np.ndarray, tK: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Largest uniform clearance per pose by an LP (HiGHS): ``max s`` s.t. ``lo + s <= t <= hi - s``.
-
-    Returns margins [N], tensions (n, m) at the optimum [N], and singular / failed flags.
-    """
-    from scipy.optimize import linprog
-
-    n, _, m = W.shape
-    free = np.setdiff1d(np.arange(m), fixed_idx)
-    nf = free.size
-    c = np.zeros(nf + 1)
-    c[-1] = -1.0
-    eye = np.eye(nf)
-    A_ub = np.block([[-eye, np.ones((nf, 1))], [eye, np.ones((nf, 1))]])
-    margin, t = np.full(n, np.nan), np.full((n, m), np.nan)
-    singular, failed = np.zeros(n, bool), np.zeros(n, bool)
-    for i in range(n):
-        b = -(w[i] + W[i][:, fixed_idx] @ tK[i])
-        res = linprog(c, A_ub=A_ub, b_ub=np.concatenate([-lo[i, free], hi[i, free]]),
-                      A_eq=np.hstack([W[i][:, free], np.zeros((6, 1))]), b_eq=b,
-                      bounds=[(None, None)] * (nf + 1), method="highs")
-        if res.status == 0:
-            margin[i] = res.x[-1]
-            t[i, free], t[i, fixed_idx] = res.x[:nf], tK[i]
-        elif res.status == 2:  # the equalities alone have no solution
-            singular[i] = True
-        else:
-            failed[i] = True
-    return margin, t, singular, failed

@@ -45,6 +45,7 @@ executor: every pose is solved independently from the same guess.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import time
 from collections.abc import Sequence
@@ -59,7 +60,7 @@ from cdpr.errors import InvalidInputError
 from cdpr.io.model_file import dumps, loads
 from cdpr.robot import Robot
 from cdpr.tensions._checks import DEFAULT_TOL
-from cdpr.workspace.chunks import REASONS, evaluate_chunk
+from cdpr.workspace.chunks import REASONS, Reason, evaluate_chunk
 from cdpr.workspace.grid import PoseGrid, WorkspaceSettings
 
 __all__ = ["WorkspaceMap", "compute_map"]
@@ -162,10 +163,31 @@ class WorkspaceMap:
         """Fraction of the grid's poses that are feasible."""
         return float(np.mean(self.feasible))
 
-    def reason_counts(self) -> dict[str, int]:
-        """Number of poses per reason (text of :data:`REASONS`), non-zero counts only."""
-        codes, counts = np.unique(self.reason, return_counts=True)
-        return {REASONS[int(c)]: int(n) for c, n in zip(codes, counts, strict=True)}
+    def reason_counts(self, by_cable: bool = False) -> dict[str, int]:
+        """Number of poses per reason, non-zero counts only.
+
+        Parameters
+        ----------
+        by_cable
+            False: keys are the texts of :data:`REASONS`. True: a bound reason is split per
+            cable and names it, e.g. ``"tensions: lower bound of cable 3 'c3' cannot be met"``.
+        """
+        if not by_cable:
+            codes, counts = np.unique(self.reason, return_counts=True)
+            return {REASONS[int(c)]: int(n) for c, n in zip(codes, counts, strict=True)}
+        names = [c.name for c in loads(self.model_text).cables]
+        pairs, counts = np.unique(np.stack([self.reason.ravel().astype(int),
+                                            self.limit_cable.ravel().astype(int)]),
+                                  axis=1, return_counts=True)
+        out: dict[str, int] = {}
+        for (code, j), n in zip(pairs.T, counts, strict=True):
+            if code in (Reason.LOWER_BOUND, Reason.UPPER_BOUND) and 0 <= j < len(names):
+                side = "lower" if code == Reason.LOWER_BOUND else "upper"
+                key = f"tensions: {side} bound of cable {j} {names[j]!r} cannot be met"
+            else:
+                key = REASONS[int(code)]
+            out[key] = out.get(key, 0) + int(n)
+        return out
 
     def summary(self) -> dict[str, Any]:
         """Plain summary (JSON): model, grid, settings, feasible fraction, reasons, stats."""
@@ -177,7 +199,7 @@ class WorkspaceMap:
             "margin_N": {"max": float(np.nanmax(self.margin)) if ok.any() else None,
                          "median_feasible": float(np.median(self.margin[ok])) if ok.any()
                          else None},
-            "reasons": self.reason_counts(),
+            "reasons": self.reason_counts(by_cable=True),
             "stats": self.stats,
         }
 
@@ -240,14 +262,54 @@ def _lE_values(lE: Any, lE_range: Any, samples: int) -> tuple[float, ...]:
     return tuple(np.atleast_1d(np.asarray(lE, dtype=float)).tolist())
 
 
-def _progress(total: int, enabled: bool | None) -> Any:
-    if enabled is False or (enabled is None and total < 100_000):
+#: Rough single-core cost per pose and lE sample [s], used only to decide on a progress bar:
+#: the batched actuator + exact segment, the batched active-set LP (r - k >= 2).
+_COST_PER_POSE = {"segment": 1.5e-5, "active-set": 6e-5}
+
+
+def _estimated_seconds(robot: Robot, poses: int) -> float:
+    """A rough estimate [s] of a map's serial cost, from the robot's redundancy."""
+    kind = "segment" if robot.m - 6 - len(robot.actuators) == 1 else "active-set"
+    return poses * _COST_PER_POSE[kind]
+
+
+def _progress(total: int, enabled: bool | None, seconds: float = 0.0) -> Any:
+    """A tqdm bar, when asked for (True) or, with None, when the map should take over ~2 s."""
+    if enabled is False or (enabled is None and seconds < 2.0):
         return None
     try:
         from tqdm import tqdm
     except ImportError:  # optional: no bar
         return None
     return tqdm(total=total, unit="pose", desc="workspace", leave=False)
+
+
+def _warn_outside(robot: Robot, grid: PoseGrid) -> None:
+    """Warn when grid positions lie outside the box of the anchors and winch exits.
+
+    Along an axis where that box is flat (a suspended robot's anchors at one height), only
+    positions on the side away from gravity (above the anchors) count as outside.
+    """
+    import warnings
+
+    pts = np.array([c.anchor for c in robot.cables] + [a.B for a in robot.actuators])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    slack = 1e-9 * max(float(np.max(hi - lo)), 1.0)
+    flat = (hi - lo) < 0.01 * float(np.max(hi - lo))  # e.g. a suspended robot's anchor plane
+    g = np.asarray(robot.gravity, dtype=float)
+    out = []
+    for d, (name, ax) in enumerate(zip("xyz", (grid.x, grid.y, grid.z), strict=True)):
+        below, above = ax.min() < lo[d] - slack, ax.max() > hi[d] + slack
+        if flat[d]:  # only the side away from gravity is outside (above a suspended frame)
+            below, above = below and g[d] > 0, above and g[d] < 0
+        if below or above:
+            out.append(name)
+    if out:
+        box = ", ".join(f"{n} in [{lo[d]:g}, {hi[d]:g}]" for d, n in enumerate("xyz"))
+        warnings.warn(f"grid positions outside the frame's bounding box along {', '.join(out)}"
+                      f" (box of the anchors and winch exits: {box} m): check the grid's units"
+                      " and frame; poses outside the frame are rarely feasible",
+                      UserWarning, stacklevel=3)
 
 
 def compute_map(
@@ -287,7 +349,8 @@ def compute_map(
     max_pending
         Chunks in flight at once with an executor (bounds the memory of pending results).
     progress
-        Progress bar (tqdm, if installed): None shows it for maps of 100,000 poses or more.
+        Progress bar (tqdm, if installed): None shows it when the map's estimated cost (poses x
+        lE samples x a per-pose cost for the robot's redundancy) exceeds about 2 s.
     tol, actuator_tol, retry
         See :class:`WorkspaceSettings`.
 
@@ -298,7 +361,14 @@ def compute_map(
     Raises
     ------
     InvalidInputError
-        Bad lE inputs, chunk, or a robot with actuators but no lE (or more than one actuator).
+        Bad lE inputs, chunk, a robot without ordinary cables, or a robot with actuators but no
+        lE (or more than one actuator).
+
+    Warns
+    -----
+    UserWarning
+        When some poses of the grid lie outside the frame's bounding box (anchors and winch
+        exits): usually a grid in the wrong units or frame, and those poses are rarely feasible.
     """
     from cdpr.io.examples import load_model
 
@@ -309,13 +379,20 @@ def compute_map(
                                 " compliant actuator")
     if not (isinstance(chunk, int) and chunk > 0):
         raise InvalidInputError("chunk", chunk, "a positive integer number of poses")
+    if not robot.cables:
+        raise InvalidInputError("robot", robot.name, "a robot with ordinary cables (a map"
+                                " distributes their tensions; this one has none)")
+    _warn_outside(robot, grid)
     text = dumps(robot)
     N, K = grid.size, settings.K
-    bounds = [(s, min(s + chunk, N)) for s in range(0, N, chunk)]
+    # equal chunks (the last one is not a short remainder): n_chunks of size <= chunk
+    n_chunks = -(-N // chunk)
+    edges = np.linspace(0, N, n_chunks + 1).round().astype(int)
+    bounds = [(int(a), int(b)) for a, b in itertools.pairwise(edges)]
     acc = {"feasible": np.zeros((N, K), bool), "margin": np.empty((N, K)),
            "reason": np.empty((N, K), np.int8), "limit_cable": np.empty((N, K), np.int16),
            "lB0": np.empty((N, K))}
-    bar = _progress(N, progress)
+    bar = _progress(N, progress, _estimated_seconds(robot, N * K))
     t0 = time.perf_counter()
 
     def store(s: int, e: int, part: dict[str, np.ndarray]) -> None:

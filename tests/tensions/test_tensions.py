@@ -96,7 +96,7 @@ def test_qp_satisfies_equality_bounds_and_wrench(prob, solver, objective):
     W, w, tmin, tmax, names = prob
     weights = np.linspace(1.0, 3.0, 8) if objective == "weighted" else None
     r = distribute(W, w, tmin, tmax, FIXED, objective=objective, weights=weights,
-                   solver=solver, names=names)
+                   solver=solver, names=names, exact=False)
     assert r.feasible, r.reason
     assert r.reason == ""
     assert r.solver == solver and r.objective == objective
@@ -111,7 +111,7 @@ def test_solvers_agree(prob, objective, fixed):
     W, w, tmin, tmax, _ = prob
     weights = np.linspace(3.0, 1.0, 8) if objective == "weighted" else None
     sols = {
-        s: distribute(W, w, tmin, tmax, fixed, objective=objective, weights=weights, solver=s)
+        s: distribute(W, w, tmin, tmax, fixed, objective=objective, weights=weights, solver=s, exact=False)
         for s in SOLVERS
     }
     first = sols[SOLVERS[0]]
@@ -134,7 +134,7 @@ def test_mid_range_objective_equals_improved_closed_form(prob, solver):
     # premise: no bound active at the closed form (checked, not assumed)
     assert np.min(np.minimum(cf.particular - tmin, tmax - cf.particular)) > 1.0
     assert cf.particular[SPRING] == TAU_STAR
-    r = distribute(W, w, tmin, tmax, FIXED, objective="reference", solver=solver)
+    r = distribute(W, w, tmin, tmax, FIXED, objective="reference", solver=solver, exact=False)
     assert r.feasible, r.reason
     np.testing.assert_allclose(r.tensions, cf.particular, rtol=0, atol=TOL["exact"])
 
@@ -145,7 +145,7 @@ def test_min_norm_equals_pseudo_inverse_when_no_bound_active(prob, solver):
     tmin, tmax = np.full(8, -50.0), np.full(8, 50.0)
     for fixed in (FIXED, None):
         cf = closed_form(W, w, fixed)
-        r = distribute(W, w, tmin, tmax, fixed, solver=solver)
+        r = distribute(W, w, tmin, tmax, fixed, solver=solver, exact=False)
         assert r.feasible, r.reason
         np.testing.assert_allclose(r.tensions, cf.particular, rtol=0, atol=TOL["exact"])
     # without fixed tensions this is the paper's -A^+ W of eq. 2
@@ -195,7 +195,7 @@ def test_segment_ends_equal_qp_extremes(prob, solver):
     for lam, t_end in ((seg.lambda_min - 1e3, seg.tensions_min),
                        (seg.lambda_max + 1e3, seg.tensions_max)):
         r = distribute(W, w, tmin, tmax, FIXED, objective="reference",
-                       reference=seg.tensions(lam), solver=solver)
+                       reference=seg.tensions(lam), solver=solver, exact=False)
         assert r.feasible, r.reason
         np.testing.assert_allclose(r.tensions, t_end, rtol=0, atol=TOL["agree"])
 
@@ -251,10 +251,10 @@ def test_batch_per_pose_bounds():
 
 
 def _all_methods(W, w, tmin, tmax, fixed, names=None):
-    out = {s: distribute(W, w, tmin, tmax, fixed, solver=s, names=names).feasible
+    out = {s: distribute(W, w, tmin, tmax, fixed, solver=s, exact=False, names=names).feasible
            for s in SOLVERS}
     out |= {f"{s}/reference": distribute(W, w, tmin, tmax, fixed, objective="reference",
-                                         solver=s).feasible for s in SOLVERS}
+                                         solver=s, exact=False).feasible for s in SOLVERS}
     k = 0 if fixed is None else len(fixed)
     if W.shape[1] - 6 - k == 1:
         out["segment"] = bool(feasible_segment(W, w, tmin, tmax, fixed).feasible)
@@ -329,7 +329,7 @@ def test_near_boundary_two_free_redundancies(prob, sign):
     assert lp.status == 0
     s = -lp.fun - sign * TOL["near"]
     lo, hi = tmin + s, tmax - s
-    got = {sv: distribute(W, w, lo, hi, solver=sv) for sv in SOLVERS}
+    got = {sv: distribute(W, w, lo, hi, solver=sv, exact=False) for sv in SOLVERS}
     assert all(r.feasible == (sign > 0) for r in got.values()), {
         sv: r.reason for sv, r in got.items()}
     if sign < 0:
@@ -346,7 +346,7 @@ def test_wrench_outside_span_of_cables():
     w = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
     tmin, tmax = np.zeros(8), np.full(8, 100.0)
     for s in SOLVERS:
-        r = distribute(W, w, tmin, tmax, FIXED, solver=s)
+        r = distribute(W, w, tmin, tmax, FIXED, solver=s, exact=False)
         assert not r.feasible and "wrench outside the span" in r.reason
     cf = closed_form(W, w, FIXED)
     assert cf.rank == 3 and cf.residual > 0.5
