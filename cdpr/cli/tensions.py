@@ -7,12 +7,14 @@ module when the parser is built.
 from __future__ import annotations
 
 import argparse
+import warnings
 from typing import Any
 
 from cdpr.cli.common import add_pose_argument, command, pose_from_args
 from cdpr.io.examples import load_model
 from cdpr.statics.equilibrium import solve_robot
 from cdpr.tensions.qp import OBJECTIVES
+from cdpr.workspace.grid import outside_frame
 
 
 def _tensions_arguments(p: argparse.ArgumentParser) -> None:
@@ -40,6 +42,9 @@ def run_tensions(args: argparse.Namespace) -> dict[str, Any]:
     """
     robot = load_model(args.model)
     pose = pose_from_args(robot, args)
+    outside = outside_frame(robot, *pose.position)
+    if outside:
+        warnings.warn(f"pose {outside}", UserWarning, stacklevel=2)
     eq = solve_robot(robot, pose, lE=args.lE, lB0=args.lB0, solver=args.solver,
                      objective=args.objective, method=args.method)
     return {"model": robot.name, **eq.as_dict()}

@@ -34,27 +34,42 @@ def _parse_slice(text: str) -> tuple[str, float]:
 
 
 def _executor(spec: str | None) -> tuple[Any, Any]:
-    """(executor, closer) from ``dask://HOST:PORT``, ``processes[:N]``, ``threads[:N]``."""
+    """(executor, closer) from ``dask://HOST:PORT``, ``processes[:N]``, ``threads[:N]``.
+
+    Raises
+    ------
+    InvalidInputError
+        An unknown kind, a worker count that is not a positive integer, a missing
+        dask.distributed or a scheduler that cannot be reached.
+    """
     if spec is None:
         return None, None
+    expected = "dask://HOST:PORT, processes[:N] or threads[:N] with N a positive integer"
     if spec.startswith("dask://"):
         try:
             from distributed import Client
         except ImportError as err:
             raise InvalidInputError("--executor", spec, "an installed dask.distributed"
                                     ' (pip install "dask[distributed]")') from err
-        client = Client(spec[len("dask://"):])
+        try:
+            client = Client(spec[len("dask://"):], timeout="5s")
+        except (OSError, TimeoutError, ValueError) as err:
+            raise InvalidInputError("--executor", spec, "the address of a running dask"
+                                    f" scheduler (could not connect: {type(err).__name__})"
+                                    ) from None
         return client, client.close
     from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
-    name, _, count = spec.partition(":")
-    workers = int(count) if count.isdigit() else (os.cpu_count() or 1)
-    if name == "processes":
-        ex = ProcessPoolExecutor(workers)
-    elif name == "threads":
-        ex = ThreadPoolExecutor(workers)
+    name, sep, count = spec.partition(":")
+    if name not in ("processes", "threads"):
+        raise InvalidInputError("--executor", spec, expected)
+    if sep:
+        if not (count.isdigit() and int(count) > 0):
+            raise InvalidInputError("--executor", spec, expected)
+        workers = int(count)
     else:
-        raise InvalidInputError("--executor", spec, "dask://HOST:PORT, processes[:N] or threads[:N]")
+        workers = os.cpu_count() or 1
+    ex = ProcessPoolExecutor(workers) if name == "processes" else ThreadPoolExecutor(workers)
     return ex, ex.shutdown
 
 

@@ -24,6 +24,7 @@ from cdpr.statics.wrench import (
     robot_wrench_matrices,
 )
 from cdpr.tensions._checks import DEFAULT_TOL, _solver_name
+from cdpr.tensions.margin import capacity_margin
 from cdpr.tensions.qp import OBJECTIVES, TensionResult, distribute
 from cdpr.tensions.segment import TensionSegment, feasible_segment
 
@@ -108,8 +109,10 @@ class RobotEquilibrium:
     reason
         ``""`` when feasible, otherwise every failed condition in words, separated by ``"; "``.
     margin
-        Tension margin [N] (:attr:`cdpr.tensions.TensionResult.margin`; exact, the segment's,
-        when one redundancy remains). NaN when more remain and the QP found an answer.
+        Tension margin [N] for any redundancy: the largest uniform clearance of every column's
+        tension to its bounds over the admissible distributions (the segment's when one
+        redundancy remains, :func:`cdpr.tensions.margin.capacity_margin` for more); negative:
+        minus the least worst violation. NaN when an actuator gave no finite state.
     residual
         ``|W t + w|_inf`` [N, N m], recomputed here.
     distribution
@@ -366,6 +369,10 @@ def solve_robot(
     if robot.m - 6 - len(robot.actuators) == 1 and np.all(np.isfinite(W)):
         segment = feasible_segment(W, w, tmin, tmax, (idx, tau), tol=tol)
         margin = float(segment.margin)
+    elif robot.m - 6 - len(robot.actuators) >= 2 and np.all(np.isfinite(W)):
+        # two or more free redundancies: the exact capacity margin (batched active-set LP)
+        margin = float(capacity_margin(W[None], w[None], tmin[None], tmax[None], idx,
+                                       tau[None])["margin"][0])
     t = np.asarray(dist.tensions, dtype=float)
     residual = float(np.abs(W @ t + w).max()) if np.all(np.isfinite(t)) else float("nan")
 

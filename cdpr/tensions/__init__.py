@@ -18,7 +18,11 @@ Three tools, one convention:
   eqs. 2/5 (or the projection of a reference tension onto the solution set, Pott's *improved closed
   form*).
 - :func:`distribute`: a QP through :mod:`qpsolvers` (minimum 2-norm, closest to a reference
-  tension, or weighted 2-norm), every answer re-checked here (wrench residual, bounds).
+  tension, or weighted 2-norm), every answer re-checked here (wrench residual, bounds); with one
+  free redundancy the same answer from the exact segment, without a solver.
+- :func:`capacity_margin`: feasibility and capacity margin for any number of free redundancies,
+  vectorised over poses (a batched active-set LP with an optimality certificate, scipy's LP as
+  the fallback).
 - :func:`feasible_segment`: when one redundancy remains (``m - 6 - k == 1``, the paper's 8-cable
   robot with the spring tension fixed) the exact feasible interval of ``lambda``, vectorised over
   many poses.
@@ -29,13 +33,15 @@ Feasibility is decided everywhere by the same criterion: a tension vector is *ad
 exception, unless the caller asks for one (``strict=True`` / :meth:`TensionResult.require`).
 
 The package: :mod:`~cdpr.tensions.closed_form`, :mod:`~cdpr.tensions.qp`,
-:mod:`~cdpr.tensions.segment` and the shared input checks in :mod:`~cdpr.tensions._checks`.
+:mod:`~cdpr.tensions.segment`, :mod:`~cdpr.tensions.margin`, :mod:`~cdpr.tensions.nullspace`
+and the shared input checks in :mod:`~cdpr.tensions._checks`.
 """
 
 from __future__ import annotations
 
 from cdpr.tensions._checks import DEFAULT_TOL
 from cdpr.tensions.closed_form import ClosedForm, closed_form
+from cdpr.tensions.margin import capacity_margin
 from cdpr.tensions.qp import OBJECTIVES, SOLVER_OPTIONS, TensionResult, distribute
 from cdpr.tensions.segment import SEGMENT_REASONS, TensionSegment, feasible_segment
 
@@ -47,6 +53,7 @@ __all__ = [
     "ClosedForm",
     "TensionResult",
     "TensionSegment",
+    "capacity_margin",
     "closed_form",
     "distribute",
     "feasible_segment",

@@ -314,8 +314,8 @@ def distribute(
         j = int(np.argmin(dist))
         side = "lower" if tF[j] - lo[j] <= hi[j] - tF[j] else "upper"
         return done(t, False, f"bound {j} ({nm()[j]}): no distribution respects every bound;"
-                    f" the least worst violation is {-margin:.3g} N, at the {side} bound"
-                    f" {lo[j] if side == 'lower' else hi[j]:g} N of cable {j}", margin)
+                    f" the least worst violation is {-margin:.3g} N, at its {side} bound"
+                    f" {lo[j] if side == 'lower' else hi[j]:g} N", margin)
     if not status:
         if np.all(np.isfinite(t)):
             res = float(np.abs(W @ t + w).max())

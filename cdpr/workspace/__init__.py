@@ -10,6 +10,7 @@ from cdpr.workspace.chunks import (
 from cdpr.workspace.grid import (
     PoseGrid,
     WorkspaceSettings,
+    outside_frame,
 )
 from cdpr.workspace.map import (
     WorkspaceMap,
@@ -21,11 +22,12 @@ from cdpr.workspace.plots import (
 
 __all__ = [
     "REASONS",
-    "Reason",
     "PoseGrid",
+    "Reason",
     "WorkspaceMap",
     "WorkspaceSettings",
     "compute_map",
     "evaluate_chunk",
+    "outside_frame",
     "plot_map",
 ]

@@ -19,7 +19,7 @@ from cdpr.errors import InvalidInputError
 from cdpr.robot import Robot
 from cdpr.tensions._checks import DEFAULT_TOL
 
-__all__ = ["PoseGrid", "WorkspaceSettings"]
+__all__ = ["PoseGrid", "WorkspaceSettings", "outside_frame"]
 
 
 def _axis(name: str, value: Any) -> np.ndarray:
@@ -200,3 +200,44 @@ class WorkspaceSettings:
     def K(self) -> int:
         """Number of internal states per pose (1 without actuators)."""
         return max(len(self.lE), 1)
+
+
+def outside_frame(robot: Robot, x: Any, y: Any, z: Any) -> str:
+    """Why positions lie outside the frame's bounding box, or ``""`` when none does.
+
+    The box is that of the anchors and winch exits. Along an axis where it is flat (a suspended
+    robot's anchors at one height) only the side away from gravity (above the anchors) counts.
+
+    Parameters
+    ----------
+    robot
+        The robot.
+    x, y, z
+        Coordinates of O' in {F} [m] (arrays or scalars).
+
+    Returns
+    -------
+    str
+        ``"positions outside the frame's bounding box along ... (box ...)"`` or ``""``.
+    """
+    pts = np.array([c.anchor for c in robot.cables] + [a.B for a in robot.actuators])
+    if pts.size == 0:
+        return ""
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    slack = 1e-9 * max(float(np.max(hi - lo)), 1.0)
+    flat = (hi - lo) < 0.01 * float(np.max(hi - lo))
+    g = np.asarray(robot.gravity, dtype=float)
+    out = []
+    for d, (name, v) in enumerate(zip("xyz", (x, y, z), strict=True)):
+        ax = np.atleast_1d(np.asarray(v, dtype=float))
+        below, above = ax.min() < lo[d] - slack, ax.max() > hi[d] + slack
+        if flat[d]:
+            below, above = below and g[d] > 0, above and g[d] < 0
+        if below or above:
+            out.append(name)
+    if not out:
+        return ""
+    box = ", ".join(f"{n} in [{lo[d]:g}, {hi[d]:g}]" for d, n in enumerate("xyz"))
+    return (f"positions outside the frame's bounding box along {', '.join(out)} (box of the"
+            f" anchors and winch exits: {box} m): check the units and frame; poses outside the"
+            " frame are rarely feasible")

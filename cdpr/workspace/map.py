@@ -61,7 +61,7 @@ from cdpr.io.model_file import dumps, loads
 from cdpr.robot import Robot
 from cdpr.tensions._checks import DEFAULT_TOL
 from cdpr.workspace.chunks import REASONS, Reason, evaluate_chunk
-from cdpr.workspace.grid import PoseGrid, WorkspaceSettings
+from cdpr.workspace.grid import PoseGrid, WorkspaceSettings, outside_frame
 
 __all__ = ["WorkspaceMap", "compute_map"]
 
@@ -285,31 +285,11 @@ def _progress(total: int, enabled: bool | None, seconds: float = 0.0) -> Any:
 
 
 def _warn_outside(robot: Robot, grid: PoseGrid) -> None:
-    """Warn when grid positions lie outside the box of the anchors and winch exits.
-
-    Along an axis where that box is flat (a suspended robot's anchors at one height), only
-    positions on the side away from gravity (above the anchors) count as outside.
-    """
     import warnings
 
-    pts = np.array([c.anchor for c in robot.cables] + [a.B for a in robot.actuators])
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    slack = 1e-9 * max(float(np.max(hi - lo)), 1.0)
-    flat = (hi - lo) < 0.01 * float(np.max(hi - lo))  # e.g. a suspended robot's anchor plane
-    g = np.asarray(robot.gravity, dtype=float)
-    out = []
-    for d, (name, ax) in enumerate(zip("xyz", (grid.x, grid.y, grid.z), strict=True)):
-        below, above = ax.min() < lo[d] - slack, ax.max() > hi[d] + slack
-        if flat[d]:  # only the side away from gravity is outside (above a suspended frame)
-            below, above = below and g[d] > 0, above and g[d] < 0
-        if below or above:
-            out.append(name)
-    if out:
-        box = ", ".join(f"{n} in [{lo[d]:g}, {hi[d]:g}]" for d, n in enumerate("xyz"))
-        warnings.warn(f"grid positions outside the frame's bounding box along {', '.join(out)}"
-                      f" (box of the anchors and winch exits: {box} m): check the grid's units"
-                      " and frame; poses outside the frame are rarely feasible",
-                      UserWarning, stacklevel=3)
+    text = outside_frame(robot, grid.x, grid.y, grid.z)
+    if text:
+        warnings.warn(f"grid {text}", UserWarning, stacklevel=3)
 
 
 def compute_map(
