@@ -1,16 +1,27 @@
-"""Benchmark of the tension distribution (cdpr.tensions), every method side by side in one run.
+"""Benchmark of the tension distribution (cdpr.tensions): each public path against its baseline.
 
-Problem: the eight_cable example at 2,000 random poses near its nominal one (position +-3 cm,
-Euler angles +-0.1 rad, seeded), 7 ordinary cables + the compliant actuator's spring branch
-towards C = (0.193, 0.358, 0.642) m (paper Table 3), spring tension fixed at 5 N: one redundancy
-left (eq. 5). The wrench matrices are built once, before any timing (build apart from solve).
+Each path is compared with the raw call it wraps, on the same problems, timed the same way, in
+one process.
 
-Methods: ``distribute`` (minimum 2-norm QP) with every installed qpsolvers backend, and the exact
-segment ``feasible_segment`` per pose and batched (also on 200,000 tiled poses, the workspace-map
-use). Reported: time per pose (best of repeats for the fast methods), ratio to the batched segment,
-how many poses each method finds feasible and how often it disagrees with the exact segment.
+Problems (wrench matrices built once, before any timing):
 
-Run from the repository root::
+- **eight_cable**, 1,000 random poses near the nominal one (position +-3 cm, Euler angles
+  +-0.1 rad, seed 0): 7 ordinary cables + the compliant actuator's spring branch towards
+  C = (0.193, 0.358, 0.642) m (paper Table 3) fixed at 5 N: one free redundancy (eq. 5).
+- **cogiro**, 300 random poses around (0, 0, 2) m (+-1 m, +-0.1 rad, seed 0): 8 cables, no
+  actuator, two free redundancies.
+
+Pairs compared (same QP, same solver options, same poses):
+
+- raw ``qpsolvers.solve_problem`` on the already-eliminated QP (free tensions, equality rows
+  scaled to unit norm, the options of ``cdpr.tensions.SOLVER_OPTIONS``) vs ``distribute(...,
+  exact=False)`` (input checks, elimination, the call, the independent admissibility check);
+- ``distribute`` default (eight_cable: the exact path, no QP) vs the segment per pose/batched;
+- cogiro's margin: ``capacity_margin`` batched (active-set LP) vs one scipy HiGHS LP per pose
+  (the same LP).
+
+Timing: every row is the best of ``ROUNDS`` rounds over the whole set of poses, rounds
+interleaved between the two members of a pair. Run from the repository root::
 
     python benchmarks/bench_tensions.py
 
@@ -20,37 +31,38 @@ Writes ``benchmarks/results/tensions.md`` and ``benchmarks/results/tensions.csv`
 from __future__ import annotations
 
 import csv
+import os
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
 import qpsolvers
-from _common import best_of, cpu_label, environment_lines, version
+from _common import cpu_label, environment_lines, version
+from scipy.optimize import linprog
 
 from cdpr import Pose, load_example
 from cdpr.kinematics import gravity_wrench, robot_kinematics
-from cdpr.tensions import distribute, feasible_segment
+from cdpr.statics import external_wrench, robot_wrench_matrices
+from cdpr.tensions import SOLVER_OPTIONS, capacity_margin, distribute, feasible_segment
 
-N_POSES = 2000
-N_TILED = 200_000
+N_EIGHT, N_COGIRO, ROUNDS = 1000, 300, 3
 C_NODE = np.array([0.193, 0.358, 0.642])
 SPRING, TAU_STAR = 7, 5.0
 OUT = Path(__file__).resolve().parent / "results"
 PACKAGES = {
     "osqp": "osqp", "clarabel": "clarabel", "daqp": "daqp", "quadprog": "quadprog",
     "proxqp": "proxsuite", "piqp": "piqp", "scs": "scs", "highs": "highspy", "ecos": "ecos",
-    "cvxopt": "cvxopt", "qpalm": "qpalm", "gurobi": "gurobipy", "mosek": "mosek",
 }
 
 
-def build(n: int, seed: int = 0):
+def eight(n: int, seed: int = 0):
     robot = load_example("eight_cable")
     act = robot.actuator()
     rng = np.random.default_rng(seed)
     p0 = robot.pose.position
-    W = np.empty((n, 6, 8))
-    w = np.empty((n, 6))
+    W, w = np.empty((n, 6, 8)), np.empty((n, 6))
     for i in range(n):
         pose = Pose.from_euler(p0 + rng.uniform(-0.03, 0.03, 3), rng.uniform(-0.1, 0.1, 3))
         A = pose.to_frame(act.A)
@@ -64,51 +76,136 @@ def build(n: int, seed: int = 0):
     return W, w, tmin, tmax
 
 
-def tiled_segment(W, w, tmin, tmax, reps: int) -> float:
-    Wt, wt = np.tile(W, (reps, 1, 1)), np.tile(w, (reps, 1))
-    ft = ([SPRING], np.full((Wt.shape[0], 1), TAU_STAR))
-    return best_of(lambda: feasible_segment(Wt, wt, tmin, tmax, ft), 2)[0]
+def cogiro(n: int, seed: int = 0):
+    robot = load_example("cogiro")
+    rng = np.random.default_rng(seed)
+    P = np.array([Pose.from_euler(np.array([0, 0, 2.0]) + rng.uniform(-1, 1, 3),
+                                  rng.uniform(-0.1, 0.1, 3)).as_vector() for _ in range(n)])
+    W = robot_wrench_matrices(robot, P, None)
+    w = external_wrench(robot, P)
+    tmin = np.array([c.tension_min for c in robot.cables])
+    tmax = np.array([c.tension_max for c in robot.cables])
+    return W, w, tmin, tmax
+
+
+def raw_problems(W, w, tmin, tmax, fixed_idx):
+    """The eliminated, row-scaled QPs distribute sends (built here, outside the timing)."""
+    m = W.shape[2]
+    free = np.setdiff1d(np.arange(m), fixed_idx)
+    out = []
+    for i in range(len(W)):
+        WF = W[i][:, free]
+        b = -w[i] - (W[i][:, fixed_idx] @ np.full(len(fixed_idx), TAU_STAR) if len(fixed_idx)
+                     else 0.0)
+        rows = np.sqrt((WF * WF).sum(axis=1))
+        out.append(qpsolvers.Problem(np.eye(free.size), np.zeros(free.size), A=WF / rows[:, None],
+                                     b=b / rows, lb=tmin[free], ub=tmax[free]))
+    return out
+
+
+def interleaved(fns: dict, rounds: int = ROUNDS) -> dict:
+    """Best-of-``rounds`` seconds of each function, the rounds interleaved."""
+    best = dict.fromkeys(fns, np.inf)
+    outs = {}
+    for _ in range(rounds):
+        for k, fn in fns.items():
+            t0 = time.perf_counter()
+            outs[k] = fn()
+            best[k] = min(best[k], time.perf_counter() - t0)
+    return best, outs
+
+
+def lp_margin(W, w, lo, hi):
+    nf = W.shape[1]
+    c = np.zeros(nf + 1)
+    c[-1] = -1.0
+    A_ub = np.block([[-np.eye(nf), np.ones((nf, 1))], [np.eye(nf), np.ones((nf, 1))]])
+    res = linprog(c, A_ub=A_ub, b_ub=np.concatenate([-lo, hi]),
+                  A_eq=np.hstack([W, np.zeros((6, 1))]), b_eq=-w,
+                  bounds=[(None, None)] * (nf + 1), method="highs")
+    return res.x[-1] if res.status == 0 else np.nan
 
 
 def main() -> None:
-    t_build = time.perf_counter()
-    W, w, tmin, tmax = build(N_POSES)
-    t_build = time.perf_counter() - t_build
-    fixed_batch = ([SPRING], np.full((N_POSES, 1), TAU_STAR))
-    fixed_one = {SPRING: TAU_STAR}
-
-    ref = feasible_segment(W, w, tmin, tmax, fixed_batch)
     rows = []
+    load0 = os.getloadavg()
 
-    t = best_of(lambda: feasible_segment(W, w, tmin, tmax, fixed_batch), 5)[0]
-    rows.append(("segment, batched", t / N_POSES, int(ref.feasible.sum()), 0, 0.0))
+    # ---- eight_cable: one free redundancy
+    W, w, tmin, tmax = eight(N_EIGHT)
+    n = len(W)
+    fixed_one = {SPRING: TAU_STAR}
+    fixed_batch = ([SPRING], np.full((n, 1), TAU_STAR))
+    ref = feasible_segment(W, w, tmin, tmax, fixed_batch)
+    probs = raw_problems(W, w, tmin, tmax, [SPRING])
 
-    reps = N_TILED // N_POSES
-    t = tiled_segment(W, w, tmin, tmax, reps)
-    rows.append((f"segment, batched ({N_POSES * reps:,} tiled poses)", t / (N_POSES * reps),
-                 int(ref.feasible.sum()) * reps, 0, 0.0))
+    def loop_raw(solver):
+        def run():
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                return [qpsolvers.solve_problem(p, solver=solver, **SOLVER_OPTIONS[solver])
+                        for p in probs]
+        return run
 
-    t0 = time.perf_counter()
-    flags = [bool(feasible_segment(W[i], w[i], tmin, tmax, fixed_one).feasible)
-             for i in range(N_POSES)]
-    t = time.perf_counter() - t0
-    rows.append(("segment, per pose", t / N_POSES, sum(flags),
-                 int(np.sum(np.array(flags) != ref.feasible)), 0.0))
-
+    best, outs = interleaved({
+        "exact": lambda: [distribute(W[i], w[i], tmin, tmax, fixed_one) for i in range(n)],
+        "segment_pose": lambda: [feasible_segment(W[i], w[i], tmin, tmax, fixed_one)
+                                 for i in range(n)],
+        "segment_batch": lambda: feasible_segment(W, w, tmin, tmax, fixed_batch),
+    })
+    feas = np.array([r.feasible for r in outs["exact"]])
+    rows.append(("eight_cable", "distribute, exact path (default; no QP)", best["exact"] / n,
+                 "", int(feas.sum()), int(np.sum(feas != ref.feasible))))
+    rows.append(("eight_cable", "feasible_segment, per pose", best["segment_pose"] / n, "",
+                 int(ref.feasible.sum()), 0))
+    rows.append(("eight_cable", "feasible_segment, batched", best["segment_batch"] / n, "",
+                 int(ref.feasible.sum()), 0))
     for solver in qpsolvers.available_solvers:
-        t0 = time.perf_counter()
-        res = [distribute(W[i], w[i], tmin, tmax, fixed_one, solver=solver)
-               for i in range(N_POSES)]
-        t = time.perf_counter() - t0
-        feas = np.array([r.feasible for r in res])
-        # the min-norm answer lies on the segment: its lambda must be inside [lambda_min, max]
-        lam = np.array([(r.tensions - ref.particular[i]) @ ref.direction[i]
-                        for i, r in enumerate(res)])
-        out = np.where(feas, np.maximum(ref.lambda_min - lam, lam - ref.lambda_max), 0.0)
-        rows.append((f"QP {solver}", t / N_POSES, int(feas.sum()),
-                     int(np.sum(feas != ref.feasible)), float(np.max(out, initial=0.0))))
+        best, outs = interleaved({
+            "raw": loop_raw(solver),
+            "dist": lambda s=solver: [distribute(W[i], w[i], tmin, tmax, fixed_one, solver=s,
+                                                 exact=False) for i in range(n)],
+        })
+        feas = np.array([r.feasible for r in outs["dist"]])
+        exact = [distribute(W[i], w[i], tmin, tmax, fixed_one) for i in range(n)]
+        dev = max((np.abs(a.tensions - b.tensions).max() for a, b in zip(exact, outs["dist"],
+                                                                          strict=True)
+                   if a.feasible and b.feasible), default=0.0)
+        rows.append(("eight_cable", f"raw qpsolvers call, {solver}", best["raw"] / n, "",
+                     int(sum(bool(s.found) for s in outs["raw"])), ""))
+        rows.append(("eight_cable", f"distribute(exact=False), {solver}", best["dist"] / n,
+                     best["dist"] / best["raw"], int(feas.sum()),
+                     f"{int(np.sum(feas != ref.feasible))} (max |t - exact| {dev:.1e} N)"))
 
-    base = rows[0][1]
+    # ---- cogiro: two free redundancies
+    W, w, tmin, tmax = cogiro(N_COGIRO)
+    n = len(W)
+    probs = raw_problems(W, w, tmin, tmax, [])
+    lo, hi = np.tile(tmin, (n, 1)), np.tile(tmax, (n, 1))
+    best, outs = interleaved({
+        "batched": lambda: capacity_margin(W, w, lo, hi),
+        "lp": lambda: np.array([lp_margin(W[i], w[i], tmin, tmax) for i in range(n)]),
+    })
+    mg, lp = outs["batched"]["margin"], outs["lp"]
+    rows.append(("cogiro", "margin: per-pose scipy HiGHS LP", best["lp"] / n, "",
+                 int(np.sum(lp >= -1e-7)), ""))
+    rows.append(("cogiro", "margin: capacity_margin, batched active-set", best["batched"] / n,
+                 best["batched"] / best["lp"], int(np.sum(mg >= -1e-7)),
+                 f"{int(np.sum((mg >= -1e-7) != (lp >= -1e-7)))} (max |margin - LP|"
+                 f" {np.nanmax(np.abs(mg - lp)):.1e} N)"))
+    for solver in qpsolvers.available_solvers:
+        best, outs = interleaved({
+            "raw": loop_raw(solver),
+            "dist": lambda s=solver: [distribute(W[i], w[i], tmin, tmax, solver=s)
+                                      for i in range(n)],
+        })
+        feas = np.array([r.feasible for r in outs["dist"]])
+        rows.append(("cogiro", f"raw qpsolvers call, {solver}", best["raw"] / n, "",
+                     int(sum(bool(s.found) for s in outs["raw"])), ""))
+        rows.append(("cogiro", f"distribute, {solver}", best["dist"] / n,
+                     best["dist"] / best["raw"], int(feas.sum()),
+                     int(np.sum(feas != (lp >= -1e-7)))))
+    load1 = os.getloadavg()
+
     versions = {
         "Python": sys.version.split()[0], "numpy": np.__version__,
         "qpsolvers": qpsolvers.__version__,
@@ -118,30 +215,36 @@ def main() -> None:
     OUT.mkdir(parents=True, exist_ok=True)
     with open(OUT / "tensions.csv", "w", newline="") as f:
         wr = csv.writer(f)
-        wr.writerow(["method", "time_per_pose_us", "ratio_to_batched_segment", "feasible",
-                     "disagree_with_segment", "max_lambda_outside_segment_N"])
-        for name, tp, nf, nd, lo in rows:
-            wr.writerow([name, f"{tp * 1e6:.3f}", f"{tp / base:.1f}", nf, nd, f"{lo:.3g}"])
+        wr.writerow(["problem", "method", "time_per_pose_us", "ratio_to_its_baseline",
+                     "feasible", "disagree_with_exact"])
+        for p, name, tp, ratio, nf, nd in rows:
+            wr.writerow([p, name, f"{tp * 1e6:.3f}", "" if ratio == "" else f"{ratio:.2f}", nf,
+                         nd])
     lines = [
         "# Tension distribution benchmark (`python benchmarks/bench_tensions.py`)",
         "",
-        f"{N_POSES} random poses of `eight_cable` near the nominal one (+-3 cm, +-0.1 rad,"
-        " seed 0), 7 cables + spring branch to C (Table 3) fixed at 5 N, bounds [1, 95] N and"
-        " [0, 9.7] N for the spring: one free redundancy. Minimum 2-norm QP per pose for each"
-        " solver (tolerances of `cdpr.tensions.SOLVER_OPTIONS`, every answer re-checked),"
-        " exact segment per pose and batched. Wrench matrices built once beforehand"
-        f" ({t_build:.2f} s, not counted).",
+        f"eight_cable: {N_EIGHT} random poses near the nominal one (+-3 cm, +-0.1 rad, seed 0),"
+        " 7 cables + the spring branch to C (Table 3) fixed at 5 N, bounds [1, 95] N and"
+        " [0, 9.7] N for the spring: one free redundancy. cogiro: "
+        f"{N_COGIRO} random poses around (0, 0, 2) m (+-1 m, +-0.1 rad), 8 cables, bounds"
+        " [100, 5000] N: two free redundancies. Wrench matrices built beforehand, not timed.",
+        "",
+        "Columns: *time per pose*: best of"
+        f" {ROUNDS} interleaved rounds over all poses, divided by the number of poses (every row"
+        " the same statistic); *ratio*: the row's time over its baseline, the row just above it"
+        " (the raw qpsolvers call on the same eliminated, row-scaled QP with the same options,"
+        " or the per-pose LP for the margin); *feasible*: poses called feasible (for a raw call:"
+        " solver reported success); *disagree*: poses whose verdict differs from the exact one"
+        " (the segment for eight_cable, the per-pose LP for cogiro).",
         "",
         *environment_lines({"CPU": cpu_label(), **versions}),
+        f"- load average (1 min) before / after: {load0[0]:.2f} / {load1[0]:.2f}"
+        f" on {os.cpu_count()} logical cores (other jobs share this machine)",
         "",
-        "| method | time per pose [us] | ratio to batched segment | feasible poses |"
-        " disagree with segment | max lambda outside segment [N] |",
-        "|---|---:|---:|---:|---:|---:|",
-        *[f"| {n} | {tp * 1e6:.2f} | {tp / base:.1f} | {nf} | {nd} | {lo:.3g} |"
-          for n, tp, nf, nd, lo in rows],
-        "",
-        "Fast methods: best of repeated runs; per-pose loops: one run. Ratios, not absolute"
-        " times, are what carries over to another machine.",
+        "| problem | method | time per pose [us] | ratio | feasible | disagree |",
+        "|---|---|---:|---:|---:|---|",
+        *[f"| {p} | {name} | {tp * 1e6:.2f} | {'' if ratio == '' else f'{ratio:.2f}'} | {nf} |"
+          f" {nd} |" for p, name, tp, ratio, nf, nd in rows],
         "",
     ]
     (OUT / "tensions.md").write_text("\n".join(lines))

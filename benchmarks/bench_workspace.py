@@ -1,21 +1,35 @@
-"""Workspace maps: batched pipeline vs a per-pose loop, serial vs 2 processes, 10^6-pose memory.
+"""Workspace maps: cdpr's map against a minimal pipeline of the same method, and more.
+
+Also serial vs 2 processes, and CoGiRo (two free redundancies) against one LP per pose.
+
+Pairs compared, each on the same robot, the same poses, timed the same way (best of ``ROUNDS``
+interleaved rounds, one process), with identical feasibility checked on every pose:
+
+1. eight_cable (7 cables + compliant actuator, lE = 0.2 m), a 3-D box grid: ``compute_map``
+   against a **minimal pipeline written here** with the same method and no checks: the rod-down
+   test, the same ``ActuatorSolver.batch`` inverse call, the wrench matrices and wrenches in
+   plain numpy, then two batched 6 x 6 solves per pose (normal equations for the minimum-norm
+   solution and the null direction) and the feasible interval of lambda, in the same chunks
+   of at most 8,192 poses. cdpr additionally computes the capacity margin (49-pair
+   max-min), the limiting cable and reason codes.
+2. The same map with ``ProcessPoolExecutor(2)`` against serial (the machine's load average is
+   reported with it: the figure means little when other jobs use the cores).
+3. cogiro (8 cables, no actuator, r = 2), a z = 2 m slice: ``compute_map`` (batched active-set
+   LP with certificates) against one scipy HiGHS LP per pose of the same margin LP.
 
 Run from the repository root::
 
     python benchmarks/bench_workspace.py [--quick]
 
-Writes ``benchmarks/results/workspace.md`` and ``.csv``. Times are wall-clock on this machine;
-compare the ratios. The per-pose loop is what a straightforward implementation does: for each
-pose ``ActuatorSolver.inverse`` (cold start at that pose) then ``cdpr.tensions.distribute`` (QP)
-with the spring tension fixed; it runs on a small sample only.
+Writes ``benchmarks/results/workspace.md`` and ``.csv``.
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import platform
-import resource
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -24,59 +38,103 @@ from pathlib import Path
 import casadi
 import numpy as np
 from _common import cpu_name, write_rows_csv
+from scipy.optimize import linprog
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # run from a checkout without installing
 
-from cdpr import (
-    Pose,
-    load_example,
-)
+from cdpr import load_example
 from cdpr.actuator import ActuatorSolver
-from cdpr.statics import actuator_wrench, external_wrench, robot_wrench_matrices
-from cdpr.tensions import distribute
 from cdpr.workspace import PoseGrid, compute_map
 
 LE = 0.2  # [m]
+ROUNDS = 3
+TOL = 1e-7  # [N], cdpr's default feasibility tolerance
 
 
-def _rss_mb() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+def minimal_pipeline(robot, solver, P: np.ndarray, chunk: int = 8192) -> np.ndarray:
+    """Feasibility of eight_cable poses (N, 12) at lE = LE, in equal chunks as cdpr's map."""
+    k = -(-len(P) // chunk)
+    edges = np.linspace(0, len(P), k + 1).round().astype(int)
+    return np.concatenate([_minimal_chunk(robot, solver, P[a:b])
+                           for a, b in itertools.pairwise(edges)])
 
 
-def _loop(robot, grid: PoseGrid, n: int, seed: int = 0) -> tuple[float, np.ndarray]:
-    """Per-pose loop on n random poses of grid: seconds per pose and feasibility."""
-    solver = ActuatorSolver(robot)
-    rng = np.random.default_rng(seed)
-    P = grid.poses()[rng.choice(grid.size, n, replace=False)]
-    nc = len(robot.cables)
-    span = max(c.tension_max - c.tension_min for c in robot.cables) + 1.0
-    feas = np.zeros(n, bool)
-    t0 = time.perf_counter()
-    for i, p in enumerate(P):
-        pose = Pose(p[:3], p[3:].reshape(3, 3, order="F"))
-        if robot.actuators:
-            try:
-                res = solver.inverse(LE, pose=pose, strict=False)
-            except Exception:  # unreachable lE, slack...: an infeasible pose
-                continue
-            if not bool(res.valid):
-                continue
-            W = robot_wrench_matrices(robot, p[None], np.asarray(res.C)[None])[0]
-            w = external_wrench(robot, p[None])[0] + actuator_wrench(
-                robot, p[None], _One(res))[0]
-            tA = float(res.tension_A)
-            lo = [c.tension_min for c in robot.cables] + [tA - span]
-            hi = [c.tension_max for c in robot.cables] + [tA + span]
-            feas[i] = distribute(W, w, lo, hi, fixed={nc: tA}).feasible
-    return (time.perf_counter() - t0) / n, feas
+def _minimal_chunk(robot, solver, P: np.ndarray) -> np.ndarray:
+    """The same method, nothing else: no input checks, no margin, no reasons."""
+    a = robot.actuator()
+    R = P[:, 3:12].reshape(-1, 3, 3).transpose(0, 2, 1)
+    O = P[:, :3]
+    g = np.asarray(robot.gravity)
+    feasible = np.zeros(len(P), bool)
+    idx = np.flatnonzero((R @ a.rod_axis) @ g > 0.0)
+    res = solver.batch(np.full(idx.size, LE), mode="inverse", poses=P[idx])
+    ok = np.asarray(res.valid)
+    idx = idx[ok]
+    R, O = R[idx], O[idx]
+    C, D = np.asarray(res.C)[ok], np.asarray(res.D)[ok]
+    tD, tA = np.asarray(res.tension_D)[ok], np.asarray(res.tension_A)[ok]
+    # wrench matrix of the 7 cables, the spring column (fixed at tA) and the wrench
+    att = np.array([c.attachment for c in robot.cables])
+    anc = np.array([c.anchor for c in robot.cables])
+    arm = np.einsum("nij,cj->nci", R, att)
+    v = anc[None] - O[:, None] - arm
+    u = v / np.linalg.norm(v, axis=2, keepdims=True)
+    WF = np.concatenate([u, np.cross(arm, u)], axis=2).transpose(0, 2, 1)  # (n, 6, 7)
+    armA = R @ a.A
+    uA = C - O - armA
+    uA /= np.linalg.norm(uA, axis=1, keepdims=True)
+    f1 = robot.platform.mass * g
+    f2 = tD[:, None] * (C - D) / np.linalg.norm(C - D, axis=1, keepdims=True) + a.mass_EE2 * g
+    w = np.concatenate([f1 + f2 + tA[:, None] * uA,
+                        np.cross(R @ robot.platform.center_of_mass, f1) + np.cross(D - O, f2)
+                        + tA[:, None] * np.cross(armA, uA)], axis=1)
+    # two batched 6 x 6 solves: minimum-norm solution and the null direction
+    G = WF @ WF.transpose(0, 2, 1)
+    y = np.linalg.solve(G, -w[..., None])[..., 0]
+    z = np.linalg.solve(G, WF[:, :, 0:1])[..., 0]
+    tp = np.einsum("nij,ni->nj", WF, y)
+    n = -np.einsum("nij,ni->nj", WF, z)
+    n[:, 0] += 1.0
+    lo = np.array([c.tension_min for c in robot.cables]) - TOL
+    hi = np.array([c.tension_max for c in robot.cables]) + TOL
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a1, a2 = (lo - tp) / n, (hi - tp) / n
+    lam_min = np.max(np.minimum(a1, a2), axis=1)
+    lam_max = np.min(np.maximum(a1, a2), axis=1)
+    feasible[idx] = lam_min <= lam_max
+    return feasible
 
 
-class _One:
-    def __init__(self, res) -> None:
-        self.C = np.asarray(res.C)[None]
-        self.D = np.asarray(res.D)[None]
-        self.tension_D = np.asarray(res.tension_D)[None]
+def lp_loop(robot, P: np.ndarray) -> np.ndarray:
+    """cogiro: the margin LP of every pose by scipy HiGHS (no actuator, no fixed tensions)."""
+    from cdpr.statics import external_wrench, robot_wrench_matrices
+
+    W = robot_wrench_matrices(robot, P, None)
+    w = external_wrench(robot, P)
+    lo = np.array([c.tension_min for c in robot.cables])
+    hi = np.array([c.tension_max for c in robot.cables])
+    nf = len(lo)
+    c = np.zeros(nf + 1)
+    c[-1] = -1.0
+    A_ub = np.block([[-np.eye(nf), np.ones((nf, 1))], [np.eye(nf), np.ones((nf, 1))]])
+    out = np.full(len(P), np.nan)
+    for i in range(len(P)):
+        r = linprog(c, A_ub=A_ub, b_ub=np.concatenate([-lo, hi]),
+                    A_eq=np.hstack([W[i], np.zeros((6, 1))]), b_eq=-w[i],
+                    bounds=[(None, None)] * (nf + 1), method="highs")
+        out[i] = r.x[-1] if r.status == 0 else np.nan
+    return out
+
+
+def interleaved(fns: dict) -> tuple[dict, dict]:
+    best, outs = dict.fromkeys(fns, np.inf), {}
+    for _ in range(ROUNDS):
+        for k, fn in fns.items():
+            t0 = time.perf_counter()
+            outs[k] = fn()
+            best[k] = min(best[k], time.perf_counter() - t0)
+    return best, outs
 
 
 def main() -> None:
@@ -85,81 +143,98 @@ def main() -> None:
     args = ap.parse_args()
     rows: list[dict] = []
     robot = load_example("eight_cable")
-    rss0 = _rss_mb()
-
-    t0 = time.perf_counter()
-    compute_map(robot, PoseGrid.slice(robot, "z", 0.6, 0.1), lE=LE)
-    build = time.perf_counter() - t0
-    rows.append({"case": "model build + compile/load + characteristic (first map)",
-                 "poses": 0, "seconds": build, "poses_per_s": float("nan"), "peak_rss_MB": _rss_mb()})
-
-    step = 0.02 if args.quick else 0.012
+    solver = ActuatorSolver(robot)
+    compute_map(robot, PoseGrid.slice(robot, "z", 0.6, 0.1), lE=LE)  # build, compile/load
+    step = 0.03 if args.quick else 0.02
     grid = PoseGrid.box(robot, step)
-    m = compute_map(robot, grid, lE=LE, progress=False)
-    serial = m.stats["poses_per_s"]
-    rows.append({"case": f"batched, serial, 3-D box step {step} m", "poses": grid.size,
-                 "seconds": m.stats["time_s"], "poses_per_s": serial, "peak_rss_MB": _rss_mb(),
-                 "feasible_fraction": m.fraction})
-    workers = min(2, os.cpu_count() or 1)
+    P = grid.poses()
+    minimal_pipeline(robot, solver, P[:100])  # warm the batch's buffers of this solver
+    load0 = os.getloadavg()
+    best, outs = interleaved({
+        "cdpr": lambda: compute_map(robot, grid, lE=LE, progress=False),
+        "minimal": lambda: minimal_pipeline(robot, solver, P),
+    })
+    f_cdpr = outs["cdpr"].feasible.ravel()
+    f_min = outs["minimal"]
+    n = grid.size
+    rows.append({"case": f"eight_cable, minimal pipeline (this file), 3-D box step {step} m",
+                 "poses": n, "best_s": best["minimal"], "poses_per_s": n / best["minimal"],
+                 "ratio": 1.0, "feasible_fraction": float(f_min.mean()), "disagree": 0})
+    rows.append({"case": "eight_cable, cdpr compute_map, serial, same grid", "poses": n,
+                 "best_s": best["cdpr"], "poses_per_s": n / best["cdpr"],
+                 "ratio": best["cdpr"] / best["minimal"],
+                 "feasible_fraction": float(f_cdpr.mean()),
+                 "disagree": int(np.sum(f_cdpr != f_min))})
+    workers = 2
     with ProcessPoolExecutor(workers) as ex:
         compute_map(robot, PoseGrid.slice(robot, "z", 0.6, 0.05), lE=LE, executor=ex, chunk=500)
-        mp = compute_map(robot, grid, lE=LE, executor=ex, chunk=4096, progress=False)
-    assert np.array_equal(mp.feasible, m.feasible)
-    rows.append({"case": f"batched, ProcessPoolExecutor({workers}), chunk 4096, same grid",
-                 "poses": grid.size,
-                 "seconds": mp.stats["time_s"], "poses_per_s": mp.stats["poses_per_s"],
-                 "peak_rss_MB": _rss_mb()})
-
-    n_loop = 20 if args.quick else 60
-    per_pose, feas = _loop(robot, grid, n_loop)
-    rows.append({"case": f"per-pose loop (inverse + QP), {n_loop} random poses", "poses": n_loop,
-                 "seconds": per_pose * n_loop, "poses_per_s": 1.0 / per_pose,
-                 "peak_rss_MB": _rss_mb(), "feasible_fraction": float(feas.mean())})
-
-    big_step = 0.02 if args.quick else 0.0088
-    big = PoseGrid.box(robot, big_step)
-    before = _rss_mb()
-    mb = compute_map(robot, big, lE=LE, progress=False)
-    rows.append({"case": f"10^6-scale map, serial, step {big_step} m (peak RSS of this process)",
-                 "poses": big.size, "seconds": mb.stats["time_s"],
-                 "poses_per_s": mb.stats["poses_per_s"], "peak_rss_MB": _rss_mb(),
-                 "rss_before_MB": before, "feasible_fraction": mb.fraction})
+        best_p, outs_p = interleaved({
+            "serial": lambda: compute_map(robot, grid, lE=LE, progress=False, chunk=4096),
+            "processes": lambda: compute_map(robot, grid, lE=LE, executor=ex, chunk=4096,
+                                             progress=False),
+        })
+    load1 = os.getloadavg()
+    assert np.array_equal(outs_p["processes"].feasible, outs_p["serial"].feasible)
+    rows.append({"case": "eight_cable, compute_map serial, chunk 4096", "poses": n,
+                 "best_s": best_p["serial"], "poses_per_s": n / best_p["serial"], "ratio": 1.0})
+    rows.append({"case": f"eight_cable, compute_map ProcessPoolExecutor({workers}), chunk 4096",
+                 "poses": n, "best_s": best_p["processes"],
+                 "poses_per_s": n / best_p["processes"],
+                 "ratio": best_p["processes"] / best_p["serial"]})
 
     cog = load_example("cogiro")
-    cg = PoseGrid.slice(cog, "z", 2.0, 0.5 if args.quick else 0.25)
-    mc = compute_map(cog, cg)
-    rows.append({"case": "CoGiRo (no actuator, r = 2): LP per pose, z = 2 m slice", "poses": cg.size,
-                 "seconds": mc.stats["time_s"], "poses_per_s": mc.stats["poses_per_s"],
-                 "peak_rss_MB": _rss_mb(), "feasible_fraction": mc.fraction})
+    cg = PoseGrid.slice(cog, "z", 2.0, 0.8 if args.quick else 0.5)
+    Pc = cg.poses()
+    best_c, outs_c = interleaved({
+        "map": lambda: compute_map(cog, cg, progress=False),
+        "lp": lambda: lp_loop(cog, Pc),
+    })
+    mg, lp = outs_c["map"].margin.ravel(), outs_c["lp"]
+    rows.append({"case": "cogiro (r = 2), one scipy HiGHS LP per pose, z = 2 m slice",
+                 "poses": cg.size, "best_s": best_c["lp"], "poses_per_s": cg.size / best_c["lp"],
+                 "ratio": 1.0, "feasible_fraction": float(np.mean(lp >= -TOL)), "disagree": 0})
+    rows.append({"case": "cogiro, cdpr compute_map (batched active-set LP), same slice",
+                 "poses": cg.size, "best_s": best_c["map"],
+                 "poses_per_s": cg.size / best_c["map"], "ratio": best_c["map"] / best_c["lp"],
+                 "feasible_fraction": float(outs_c["map"].fraction),
+                 "disagree": int(np.sum(outs_c["map"].feasible.ravel() != (lp >= -TOL))),
+                 "max_margin_diff_N": float(np.nanmax(np.abs(mg - lp)))})
+    load2 = os.getloadavg()
 
     out = ROOT / "benchmarks" / "results"
-    keys = ["case", "poses", "seconds", "poses_per_s", "peak_rss_MB", "rss_before_MB",
-            "feasible_fraction"]
+    keys = ["case", "poses", "best_s", "poses_per_s", "ratio", "feasible_fraction", "disagree",
+            "max_margin_diff_N"]
     write_rows_csv(out / "workspace.csv", rows, fieldnames=keys)
-    loop_rate = rows[3]["poses_per_s"]
     lines = [
-        "# Workspace maps: batched pipeline vs per-pose loop",
+        "# Workspace maps: cdpr against a minimal pipeline of the same method",
         "",
-        f"CPU: {cpu_name()} ({os.cpu_count()} logical cores); Python {platform.python_version()};"
-        f" numpy {np.__version__}; CasADi {casadi.__version__}; model eight_cable (7 cables +"
-        f" compliant actuator, lE = {LE} m) unless stated. Baseline RSS after imports:"
-        f" {rss0:.0f} MB.",
+        f"CPU: {cpu_name()} ({os.cpu_count()} logical cores); Python"
+        f" {platform.python_version()}; numpy {np.__version__}; CasADi {casadi.__version__}."
+        f" Load average (1 min) at the start / after the process runs / at the end:"
+        f" {load0[0]:.2f} / {load1[0]:.2f} / {load2[0]:.2f} (other jobs share this machine).",
         "",
-        "| case | poses | time [s] | poses/s | ratio vs loop | peak RSS [MB] | feasible |",
+        "Columns: *time*: best of"
+        f" {ROUNDS} interleaved rounds of the whole grid [s]; *poses/s*: poses over that time;"
+        " *ratio*: the row's time over the first row of its group (minimal pipeline; serial;"
+        " per-pose LP); *feasible*: fraction of feasible poses; *disagree*: poses whose"
+        " feasibility differs from the group's first row.",
+        "",
+        "| case | poses | time [s] | poses/s | ratio | feasible | disagree |",
         "|---|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
-        ratio = r["poses_per_s"] / loop_rate if np.isfinite(r["poses_per_s"]) else float("nan")
         ff = r.get("feasible_fraction")
-        lines.append(f"| {r['case']} | {r['poses']} | {r['seconds']:.3g} | {r['poses_per_s']:.4g}"
-                     f" | {ratio:.3g} | {r['peak_rss_MB']:.0f} |"
-                     f" {'' if ff is None else f'{100 * ff:.1f} %'} |")
+        lines.append(f"| {r['case']} | {r['poses']} | {r['best_s']:.3g} | {r['poses_per_s']:.4g}"
+                     f" | {r['ratio']:.3g} | {'' if ff is None else f'{100 * ff:.1f} %'} |"
+                     f" {r.get('disagree', '')} |")
     lines += [
         "",
-        f"Serial batched / per-pose loop: {serial / loop_rate:.0f}x;"
-        f" 2 processes / serial: {mp.stats['poses_per_s'] / serial:.2f}x.",
-        "For scale: CASPR's published wrench-feasible workspace of IPAnema 2 took 89-455 s for"
-        " 14,823 poses (33-167 poses/s), on other hardware and without a compliant actuator.",
+        f"cdpr's eight_cable map costs {rows[1]['ratio']:.2f}x the minimal pipeline (it also"
+        " computes the margin, the limiting cable and the reasons); 2 processes give a speed-up"
+        f" (serial time / parallel time) of {best_p['serial'] / best_p['processes']:.2f} at the"
+        " load above;"
+        f" cogiro's batched map is {best_c['lp'] / best_c['map']:.0f}x faster than one LP per"
+        f" pose, same verdict on every pose, margins within {rows[-1]['max_margin_diff_N']:.1e} N.",
         "",
     ]
     (out / "workspace.md").write_text("\n".join(lines))

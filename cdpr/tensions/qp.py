@@ -306,8 +306,14 @@ def distribute(
         t2[free] = x2
         if _admissible(W, w, t2, lo, hi, tol) and not status2:
             return done(t2, True, "", float("nan"))
-    cap = capacity_margin(W[None], w[None], lo[None], hi[None], idx, vals[None])
-    margin = float(cap["margin"][0])
+    if nf in (6, 7):  # at most one free redundancy: the exact segment decides
+        ex = _exact(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm)
+        if ex is not None and not ex[1]:
+            return done(t, False, ex[2], ex[3])
+        margin = float("nan") if ex is None else float(ex[3])
+    if nf not in (6, 7) or not np.isfinite(margin):
+        cap = capacity_margin(W[None], w[None], lo[None], hi[None], idx, vals[None])
+        margin = float(cap["margin"][0])
     if np.isfinite(margin) and margin < -tol:
         tF = cap["tensions"][0]
         dist = np.minimum(tF - lo, hi - tF)
