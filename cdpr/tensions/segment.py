@@ -289,31 +289,3 @@ def feasible_segment(
     if single:
         outs = [o[0] for o in outs]
     return TensionSegment(*outs, tmin=lo, tmax=hi)
-
-
-def _segment_single(lo, hi, idx, vals, cf, tol, nm):
-    """Margin [N] and reason text for one pose with r_free <= 1 (used by :func:`distribute`)."""
-    t = cf.particular
-    fdist = np.minimum(vals - lo[idx], hi[idx] - vals)
-    fmin = float(np.min(fdist, initial=np.inf))
-    if cf.null_space.shape[1] == 0:  # unique solution: check it
-        dist = np.minimum(t - lo, hi - t)
-        j = int(np.argmin(dist))
-        side = "lower" if t[j] - lo[j] <= hi[j] - t[j] else "upper"
-        return float(dist[j]), (
-            _bound_text(j, "unique", float(t[j]), nm)
-            + f" violates its {side} bound {lo[j] if side == 'lower' else hi[j]:g} N"
-        )
-    free = cf.free
-    n = cf.null_space[:, 0]
-    n = -n if n.sum() < 0 else n
-    lam_min, lam_max, j_lo, j_hi, margin, lam_margin = _line_interval(
-        t[None, free], n[None, free], lo[None, free], hi[None, free]
-    )
-    margin = min(float(margin[0]), fmin)
-    code = 0 if margin >= -tol else (2 if fmin < -tol else 1)
-    segment = TensionSegment(
-        lam_min[0], lam_max[0], np.bool_(code == 0), np.float64(margin), lam_margin[0], t, n,
-        np.int8(code), free[j_lo[0]], free[j_hi[0]], lo, hi,
-    )
-    return margin, segment.reason_text(names=nm)

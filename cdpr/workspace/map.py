@@ -15,8 +15,9 @@ a target internal state of the compliant actuator (one ``lE`` or K values over a
    with ``W``, ``w_ext``, ``w_EE2`` from :mod:`cdpr.statics.equilibrium`. With one redundancy left
    (``m - 6 - k == 1``, the eight_cable example) the exact segment
    :func:`cdpr.tensions.feasible_segment` decides it for a whole chunk at once; otherwise (e.g.
-   CoGiRo, r = 2 and no actuator) one exact LP per pose does (HiGHS: the largest uniform clearance
-   to the bounds).
+   CoGiRo, r = 2 and no actuator) the largest uniform clearance to the bounds is an LP, solved
+   for the whole chunk at once by :func:`cdpr.tensions.capacity_margin` (batched active set,
+   each pose certified optimal, scipy HiGHS per pose where no certificate is found).
 
 The **margin** [N] is the largest uniform clearance of the cables to their bounds,
 :math:`\max_t \min_j \min(t_j - t_{min,j}, t_{max,j} - t_j)`, over the ordinary cables only (the
