@@ -288,7 +288,12 @@ def distribute(
     t[free] = x
     if _admissible(W, w, t, lo, hi, tol) and not status:
         return done(t, True, "", float("nan"))
-    # diagnosis: the exact decomposition (span, rank), then the exact margin
+    # diagnosis: with at most one free redundancy the exact segment decides at once
+    ex = _exact(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm) if nf in (6, 7) \
+        else None
+    if ex is not None and not ex[1]:
+        return done(t, False, ex[2], ex[3])
+    # otherwise the exact decomposition (span, rank), then the exact margin
     cf = _closed_form(W, w, idx, vals, None)
     if cf.residual > tol:
         return done(cf.particular, False, "wrench outside the span of the cables"
@@ -306,12 +311,8 @@ def distribute(
         t2[free] = x2
         if _admissible(W, w, t2, lo, hi, tol) and not status2:
             return done(t2, True, "", float("nan"))
-    if nf in (6, 7):  # at most one free redundancy: the exact segment decides
-        ex = _exact(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm)
-        if ex is not None and not ex[1]:
-            return done(t, False, ex[2], ex[3])
-        margin = float("nan") if ex is None else float(ex[3])
-    if nf not in (6, 7) or not np.isfinite(margin):
+    margin = float("nan") if ex is None else float(ex[3])
+    if not np.isfinite(margin):
         cap = capacity_margin(W[None], w[None], lo[None], hi[None], idx, vals[None])
         margin = float(cap["margin"][0])
     if np.isfinite(margin) and margin < -tol:
