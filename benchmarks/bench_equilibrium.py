@@ -342,8 +342,7 @@ def score(run: Run, truth: Truth, ref: Run, mask: np.ndarray | None = None) -> d
 
 # ------------------------------------------------------------------------------------ build
 def build(robot: Any) -> tuple[Context, list[tuple[str, float]]]:
-    from cdpr.actuator import BufferedSolver
-    from cdpr.actuator.solver import DEFAULT_SIGMA, ActuatorSolver
+    from cdpr.actuator import DEFAULT_SIGMA, ActuatorSolver, BufferedSolver
     from cdpr.mujoco import MujocoActuatorModel
 
     times: list[tuple[str, float]] = []

@@ -7,6 +7,7 @@ module when the parser is built.
 from __future__ import annotations
 
 import argparse
+import warnings
 from typing import Any
 
 from cdpr.cli.common import add_pose_argument, command, pose_from_args
@@ -14,6 +15,7 @@ from cdpr.errors import InvalidInputError
 from cdpr.io.examples import load_model
 from cdpr.statics.equilibrium import solve_robot
 from cdpr.tensions.qp import OBJECTIVES
+from cdpr.workspace.grid import outside_frame
 
 
 def _tensions_arguments(p: argparse.ArgumentParser) -> None:
@@ -52,6 +54,9 @@ def run_tensions(args: argparse.Namespace) -> dict[str, Any]:
         if args.weights is None or len(args.weights) != robot.m:
             raise InvalidInputError("--weights", args.weights, f"{robot.m} positive weights for"
                                     f" --objective weighted (one per cable of EE1, m = {robot.m})")
+    outside = outside_frame(robot, *pose.position)
+    if outside:
+        warnings.warn(f"pose {outside}", UserWarning, stacklevel=2)
     eq = solve_robot(robot, pose, lE=args.lE, lB0=args.lB0, solver=args.solver,
                      objective=args.objective, method=args.method, weights=args.weights)
     return {"model": robot.name, **eq.as_dict()}

@@ -2,11 +2,13 @@
 
 from cdpr.workspace.chunks import (
     REASONS,
+    Reason,
     evaluate_chunk,
 )
 from cdpr.workspace.grid import (
     PoseGrid,
     WorkspaceSettings,
+    outside_frame,
 )
 from cdpr.workspace.map import (
     WorkspaceMap,
@@ -19,9 +21,11 @@ from cdpr.workspace.plots import (
 __all__ = [
     "REASONS",
     "PoseGrid",
+    "Reason",
     "WorkspaceMap",
     "WorkspaceSettings",
     "compute_map",
     "evaluate_chunk",
+    "outside_frame",
     "plot_map",
 ]

@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cdpr.actuator.buffered import BufferedSolver
-from cdpr.actuator.compiled import c_compiler
+from cdpr.actuator import BufferedSolver, c_compiler
 
 
 @pytest.mark.parametrize("compiled", [False, True])

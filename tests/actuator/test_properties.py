@@ -17,10 +17,8 @@ from energy_reference import energy_equilibrium
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cdpr.actuator.solver import ActuatorSolver
-from cdpr.errors import CdprError
-from cdpr.io.examples import load_example
-from cdpr.pose import Pose
+from cdpr import CdprError, Pose, load_example
+from cdpr.actuator import ActuatorSolver
 
 BASE = load_example("sensors2018")
 SETTINGS = settings(max_examples=25, deadline=None, derandomize=True,

@@ -16,10 +16,8 @@ import pytest
 from conftest import rz
 
 import cdpr
-from cdpr.actuator.compiled import c_compiler
-from cdpr.actuator.solver import ActuatorSolver
-from cdpr.errors import CdprError, InvalidInputError, SingularGeometryError, UnreachableError
-from cdpr.pose import Pose
+from cdpr import CdprError, InvalidInputError, Pose, SingularGeometryError, UnreachableError
+from cdpr.actuator import ActuatorSolver, c_compiler
 
 # -- estimation: valid means EE2 is in equilibrium -------------------------------------------
 
@@ -120,7 +118,7 @@ def test_one_solver_shared_by_threads_gives_the_serial_answers(prototype):
 
 _CHILD = textwrap.dedent("""
     import warnings, numpy as np
-    from cdpr.actuator.solver import ActuatorSolver
+    from cdpr.actuator import ActuatorSolver
     s = ActuatorSolver("sensors2018")
     with warnings.catch_warnings(record=True) as w:
         warnings.simplefilter("always")

@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from cdpr.cli.main import main
-from cdpr.io.examples import example_names, load_example
-from cdpr.io.model_file import load
+from cdpr import example_names, load, load_example
+from cdpr.cli import main
 
 
 def run_json(capsys, argv):

@@ -5,10 +5,9 @@ import re
 
 import pytest
 
-from cdpr.cli.common import text
-from cdpr.cli.main import build_parser, main
-from cdpr.io.examples import example_text, load_example
-from cdpr.io.model_file import load
+from cdpr import load
+from cdpr.cli import build_parser, main, text
+from cdpr.io import example_text, load_example
 
 
 def one_line_error(capsys, argv, *must):
@@ -201,7 +200,7 @@ def _bar_output(monkeypatch, quiet, tqdm_installed=True):
     import argparse
     import sys
 
-    from cdpr.cli.common import progress
+    from cdpr.cli import progress
 
     fake = _Tty()
     monkeypatch.setattr(sys, "stderr", fake)

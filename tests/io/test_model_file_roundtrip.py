@@ -6,10 +6,8 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from cdpr.errors import CdprError, InvalidInputError
-from cdpr.io.model_file import dumps, load, loads, save
-from cdpr.pose import Pose
-from cdpr.robot import Cable, CompliantActuator, Platform, Robot
+from cdpr import Cable, CdprError, CompliantActuator, InvalidInputError, Platform, Pose, Robot
+from cdpr.io import dumps, load, loads, save
 
 # any text but lone surrogates (not representable in UTF-8): control characters included
 TEXT = st.text(st.characters(blacklist_categories=("Cs",)), max_size=12)

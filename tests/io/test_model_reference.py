@@ -6,10 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cdpr.errors import ModelFileError
-from cdpr.io.model_file import loads
-from cdpr.io.schema import SCHEMA, reference_markdown, required_keys
-from cdpr.robot import Cable, CompliantActuator
+from cdpr import Cable, CompliantActuator, ModelFileError, loads
+from cdpr.io import SCHEMA, reference_markdown, required_keys
 
 ROOT = Path(__file__).resolve().parents[2]
 

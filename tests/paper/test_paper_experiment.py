@@ -6,12 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from cdpr.actuator.solver import ActuatorSolver
-from cdpr.errors import UnreachableError
-from cdpr.io.examples import load_example
-from cdpr.paper.experiment import paper_experiment
-from cdpr.paper.plots import FAINT_NOTE, plot_paper_sweep
-from cdpr.paper.scheme import paper_scheme
+from cdpr import UnreachableError, load_example
+from cdpr.actuator import ActuatorSolver
+from cdpr.paper import FAINT_NOTE, paper_experiment, paper_scheme, plot_paper_sweep
 
 ROBOT = load_example("sensors2018")
 
@@ -98,7 +95,7 @@ def test_sweep_figure_draws_no_negative_tension_past_slack():
 
 def test_demo_figure_draws_errors_not_the_shared_input(demo):
     res, out = demo
-    from cdpr.paper.plots import plot_experiment
+    from cdpr.paper import plot_experiment
 
     fig = plot_experiment(res.lB0, res.reference, res.estimates)
     assert (out / "figures_12_15.png").stat().st_size > 0

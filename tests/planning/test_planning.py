@@ -12,17 +12,22 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from cdpr.actuator.solver import ActuatorSolver
-from cdpr.cli.main import main
-from cdpr.errors import InvalidInputError, UnreachableError
-from cdpr.io.examples import load_example
-from cdpr.planning.folds import fold_structure
-from cdpr.planning.optimal import IPOPT_OK, TRACK_TOL, naive_duration, plan_optimal
-from cdpr.planning.path import plan_path
-from cdpr.planning.plots import plot_plan
-from cdpr.planning.profiles import from_waypoints, paper_sweep, ramp
-from cdpr.planning.results import WinchLimits
-from cdpr.pose import Pose
+from cdpr import InvalidInputError, Pose, UnreachableError, load_example
+from cdpr.actuator import ActuatorSolver
+from cdpr.cli import main
+from cdpr.planning import (
+    IPOPT_OK,
+    TRACK_TOL,
+    WinchLimits,
+    fold_structure,
+    from_waypoints,
+    naive_duration,
+    paper_sweep,
+    plan_optimal,
+    plan_path,
+    plot_plan,
+    ramp,
+)
 
 #: lE reproduced by the prediction solver from a planned lB0 [m] (the issue's target).
 LE_TOL = 1e-6
@@ -255,7 +260,7 @@ def test_moving_EE1_plan_and_robot_feasibility():
     assert np.max(np.abs(res.lE - plan.lE)) <= LE_TOL
     assert plan.robot_feasible.shape == (n,) and plan.robot_margin.shape == (n,)
     # independent check of one sample with the whole-robot solver (QP + segment)
-    from cdpr.statics.equilibrium import solve_robot
+    from cdpr.statics import solve_robot
 
     k = n // 2
     full = solve_robot(robot, poses[k], lB0=float(plan.lB0[k]))

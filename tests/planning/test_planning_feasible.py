@@ -6,10 +6,9 @@ import numpy as np
 import pytest
 
 import cdpr
-from cdpr.actuator.solver import ActuatorSolver
-from cdpr.planning.optimal import IPOPT_OK, TRACK_TOL, plan_optimal
-from cdpr.planning.profiles import LEProfile
-from cdpr.statics.equilibrium import solve_robot
+from cdpr.actuator import ActuatorSolver
+from cdpr.planning import IPOPT_OK, TRACK_TOL, LEProfile, plan_optimal
+from cdpr.statics import solve_robot
 from cdpr.statics.wrench import (
     actuator_wrench,
     balance_function,

@@ -5,12 +5,10 @@ import csv
 import numpy as np
 import pytest
 
-from cdpr.actuator.solver import ActuatorSolver
-from cdpr.cli.main import main
-from cdpr.errors import InvalidInputError
-from cdpr.io.examples import load_example
-from cdpr.planning.optimal import TRACK_TOL, plan_optimal
-from cdpr.planning.profiles import ramp
+from cdpr import InvalidInputError, load_example
+from cdpr.actuator import ActuatorSolver
+from cdpr.cli import main
+from cdpr.planning import TRACK_TOL, plan_optimal, ramp
 
 
 @pytest.fixture(scope="module")
@@ -32,7 +30,7 @@ def test_track_past_the_fold_reaches_the_target(solver):
 
 def test_plan_success_is_never_claimed_short_of_the_target(solver):
     # the target end is unreachable at this winch speed limit within the duration
-    from cdpr.planning.results import WinchLimits
+    from cdpr.planning import WinchLimits
 
     plan = plan_optimal(solver, "track", profile=ramp(0.2, 0.244, speed=0.01), samples=40,
                         limits=WinchLimits(v_max=0.005, a_max=0.5))
