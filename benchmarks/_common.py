@@ -172,3 +172,36 @@ def write_rows_csv(path: Path, rows: Sequence[Mapping[str, Any]],
                      for k, v in r.items()}
             w.writerow(r)
     return path
+
+
+def interleaved(fns: Mapping[Any, Callable[[], Any] | tuple[Callable[[], Any], Callable[[], Any]]],
+                rounds: int) -> dict[Any, tuple[float, Any]]:
+    """Best wall-clock time of each function over interleaved rounds.
+
+    Every round calls each function once, in turn (so a slow-down of the machine hits all of
+    them alike); the statistic is the best of ``rounds`` calls for every function.
+
+    Parameters
+    ----------
+    fns : mapping of a name to callable or (setup, callable)
+        Functions of no argument to time; a ``(setup, fn)`` pair runs ``setup()`` untimed
+        before each timed call of ``fn``.
+    rounds : int
+        Number of rounds (calls per function), at least 1.
+
+    Returns
+    -------
+    dict of name to (float, object)
+        Per name: the best time [s] and the last call's return value.
+    """
+    best = {k: np.inf for k in fns}
+    out: dict[str, Any] = {}
+    for _ in range(max(int(rounds), 1)):
+        for name, item in fns.items():
+            setup, fn = item if isinstance(item, tuple) else (None, item)
+            if setup is not None:
+                setup()
+            t0 = time.perf_counter()
+            out[name] = fn()
+            best[name] = min(best[name], time.perf_counter() - t0)
+    return {k: (best[k], out[k]) for k in fns}

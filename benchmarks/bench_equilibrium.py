@@ -2,35 +2,24 @@
 
 Problem: the paper's simulated experiment (Section 7) on the built-in ``sensors2018`` prototype:
 400 samples 0.025 s apart, winch paying out at 18 mm/s (lB0 from 0.545 m in steps of 0.45 mm).
-The *simulation* (truth) is the independent MuJoCo model of :mod:`cdpr.mujoco.check` with the
-paper's ADAMS node mass (0.01 kg), settled at every lB0 (static), and also run dynamically along the
-18 mm/s ramp (the quasi-static assumption). The methods under test get (lB0, lA) as the paper's did
-and use its massless-node model:
+Every method gets (lB0, lA) as the paper's did and uses its massless-node model. Two errors are
+kept apart: the *solver* error against the exact solution of the same model and inputs (cdpr's
+Newton, every sample cold-started, residual ~1e-12 N), and the *model* error against the
+higher-fidelity truth, the independent MuJoCo model of :mod:`cdpr.mujoco.check` with the paper's
+ADAMS node mass (0.01 kg), settled at every lB0 (also run dynamically along the 18 mm/s ramp).
 
-- ``paper``: the paper's scheme, one geometric + one wrench iteration per sample (Section 4);
-- ``fixed-point``: the same iterated to convergence per sample;
-- ``newton``, ``fast_newton``, ``kinsol``: the square estimation system, warm-started trajectory
-  (:func:`cdpr.actuator.batch.trajectory`, with step halving);
-- ``ipopt (square)``: IPOPT on the same square system; ``ipopt (lsq)``: least squares fusing all 7
-  equations (the rod balance too), both warm-started from the previous sample;
-- ``buffered``: :class:`cdpr.actuator.compiled.BufferedSolver` (fast_newton, C-compiled and interpreted), one
-  warm-started call per sample, the control-loop path;
-- ``batch``: :func:`cdpr.actuator.batch.batch` (one mapped fast_newton call, C-compiled and interpreted);
-- ``newton-predict``: prediction from lB0 alone (no sensor), for reference.
+Headline (methods compared, not implementations): the paper's one-iteration scheme, its fixed
+point and Newton (buffered warm loop; batch map), each in two tiers of equal quality:
+C-compiled CasADi through buffers, and the same Functions interpreted. All rows of a table are
+timed in interleaved rounds (best of N) in this one process; a ratio only divides rows of the
+same tier and problem. The paper's scheme is :class:`cdpr.paper.FastPaperScheme`; its reference
+implementation (:func:`cdpr.paper.reference_paper_scheme`, the test oracle) is timed once and
+checked to give the same answers.
 
-Errors are means over the samples where the simulation has both cables taut and EE2 on the rod.
-"Numerical lag" is the distance from the converged solution of the *same* model and inputs (cdpr
-Newton, massless node): the scheme's own error, apart from the model's (node mass). A sample is
-*flagged* when the method reports failure, *silent* when it reports success but is more than
-1 mm from the converged solution (a false root or a lagging estimate).
-
-Then stress tests: sample spacing 0.45 .. 40 mm; cold starts (every sample alone) over a wider
-lB0 range, with and without the paper's pre-tension; Gaussian noise and 0.4 mm/count quantisation of
-the sensor's lA.
-
-Model build (symbolic model, rootfinders, IPOPT solvers, C compilation in a fresh cache folder,
-characteristic curve, MuJoCo model) is timed apart from the solves. Fast methods: best of several
-repeats; all timings in one run, reported as ratios to the warm-started ``newton`` trajectory.
+Then: the stress cases in the compiled tier (sample spacing 0.45 .. 40 mm, Gaussian noise and
+0.4 mm/count quantisation of the sensor's lA), every other method on the experiment (rootfinder
+plugins, IPOPT square and least squares, prediction; no ratios), cold starts (every sample
+alone, wider lB0 range). Model build is timed apart from the solves.
 
 Run from the repository root::
 
@@ -54,7 +43,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from _common import cpu_name, environment_lines, timed, version, write_rows_csv
+from _common import (
+    cpu_name,
+    environment_lines,
+    interleaved,
+    timed,
+    version,
+    write_rows_csv,
+)
 
 OUT = Path(__file__).resolve().parent / "results"
 LB0_START, SAMPLES, DT, SPEED = 0.545, 400, 0.025, 0.018
@@ -138,6 +134,7 @@ class Context:
     solver: Any
     buffered: dict[bool, Any]
     sigma: tuple[float, ...]
+    fast: dict[bool, Any]  # FastPaperScheme, compiled / interpreted
 
 
 def x_of(res: Any) -> np.ndarray:
@@ -146,20 +143,23 @@ def x_of(res: Any) -> np.ndarray:
 
 
 def run_paper(ctx: Context, lB0: np.ndarray, lA: np.ndarray, warm: bool, method: str,
-              pretension: tuple[float, float] | None = None) -> Run:
-    from cdpr.paper import paper_scheme
+              pretension: tuple[float, float] | None = None, impl: str = "compiled") -> Run:
+    """The paper's scheme: ``impl`` "compiled" / "interpreted" (fast path) or "reference"."""
+    from cdpr.paper import reference_paper_scheme
 
+    if impl == "reference":
+        def solve(b: Any, a: Any) -> Any:
+            return reference_paper_scheme(ctx.robot, b, a, method=method, pretension=pretension)
+    else:
+        fs = ctx.fast[impl == "compiled"]
+
+        def solve(b: Any, a: Any) -> Any:
+            return fs.run(b, a, method=method, pretension=pretension)
     if warm:
-        res, t = timed(lambda: paper_scheme(ctx.robot, lB0, lA, method=method,
-                                            pretension=pretension),
-                       max_repeats=3 if method == "paper" else 1)
+        res, t = timed(lambda: solve(lB0, lA), max_repeats=1 if impl == "reference" else 3)
         return as_run(res, t)
-
-    def each() -> list[Any]:
-        return [paper_scheme(ctx.robot, float(b), float(a), method=method,
-                             pretension=pretension) for b, a in zip(lB0, lA, strict=True)]
-
-    out, t = timed(each, max_repeats=1)
+    out, t = timed(lambda: [solve(float(b), float(a)) for b, a in zip(lB0, lA, strict=True)],
+                   max_repeats=1)
     return stack(out, t)
 
 
@@ -239,6 +239,44 @@ def run_buffered(ctx: Context, lB0: np.ndarray, lA: np.ndarray, compiled: bool) 
     return as_run(res, best, iterations=False, median_call_us=float(np.median(per_call) * 1e6))
 
 
+def buffered_pair(ctx: Context, lB0: np.ndarray, lA: np.ndarray, compiled: bool
+                  ) -> tuple[Callable[[], Any], Callable[[], Any], Callable[[Any], Any]]:
+    """(setup, run, finish) of the warm buffered Newton loop.
+
+    setup (untimed) solves the first sample cold; run (timed) loops over every sample,
+    warm-started from the previous one; finish (untimed) assembles and checks the
+    :class:`EquilibriumResult`. The paper's fast path times its own assembly: the comparison
+    favours Newton by :func:`assemble_cost`.
+    """
+    bs, s = ctx.buffered[compiled], ctx.solver
+    P = np.column_stack([np.tile(ctx.robot.pose.as_vector(), (len(lB0), 1)), lA, lB0])
+
+    def setup() -> None:
+        bs.set_pose(None)
+        bs.solve(float(lA[0]), float(lB0[0]))
+
+    def run() -> np.ndarray:
+        X = np.empty((len(lB0), 6))
+        for k in range(len(lB0)):
+            X[k] = bs.solve(lA[k], lB0[k])
+        return X
+
+    def finish(X: np.ndarray) -> Any:
+        return s.assemble("estimate", np.nan_to_num(X), P, np.all(np.isfinite(X), axis=1),
+                          np.full(len(lB0), -1), method="buffered", time_s=0.0)
+
+    return setup, run, finish
+
+
+def assemble_cost(ctx: Context, lB0: np.ndarray, lA: np.ndarray) -> float:
+    """Time per sample [s] of the Newton loop's untimed result assembly (best of 3)."""
+    setup, run, finish = buffered_pair(ctx, lB0, lA, True)
+    setup()
+    X = run()
+    _, t = timed(lambda: finish(X), min_repeats=3, max_repeats=3)
+    return t / len(lB0)
+
+
 def run_batch(ctx: Context, lB0: np.ndarray, lA: np.ndarray, compiled: bool) -> Run:
     s = ctx.solver
     res, t = timed(lambda: s.batch(lB0, mode="estimate", lA=lA, compiled=compiled),
@@ -303,7 +341,9 @@ def converged_reference(ctx: Context, lB0: np.ndarray, lA: np.ndarray) -> Run:
     """Newton on the same (massless) model and inputs, every sample cold (energy minimum)."""
     s = ctx.solver
     out = [s.solve("estimate", [a, b], strict=False) for b, a in zip(lB0, lA, strict=True)]
-    return stack(out, 0.0)
+    run = stack(out, 0.0)
+    run.extra["residual_max"] = float(np.nanmax([float(r.residual) for r in out]))
+    return run
 
 
 def score(run: Run, truth: Truth, ref: Run, mask: np.ndarray | None = None) -> dict[str, Any]:
@@ -330,6 +370,7 @@ def score(run: Run, truth: Truth, ref: Run, mask: np.ndarray | None = None) -> d
         "tD_abs_N": mean_abs((run.tD - truth.tD)[ok]),
         "lag_lE_max_mm": float(np.max(lag[have_ref]) * 1e3) if have_ref.any() else np.nan,
         "lag_lE_median_mm": float(np.median(lag[have_ref]) * 1e3) if have_ref.any() else np.nan,
+        "lag_lE_mean_mm": float(np.mean(lag[have_ref]) * 1e3) if have_ref.any() else np.nan,
         "lag_tB_max_N": float(np.max(np.abs(run.tB - ref.tB)[have_ref])) if have_ref.any()
         else np.nan,
         "iter_mean": float(np.mean(it)) if it.size else np.nan,
@@ -380,15 +421,67 @@ def build(robot: Any) -> tuple[Context, list[tuple[str, float]]]:
           lambda: solver.batch(lB0, mode="estimate", lA=lA, compiled=False))
     clock("MuJoCo model (MJCF from the robot, compile)",
           lambda: MujocoActuatorModel(robot.replace_actuator(mass_C=MASS_C_SIM)))
-    return Context(robot, solver, buffered, tuple(DEFAULT_SIGMA)), times
+    from cdpr.paper import FastPaperScheme
+
+    fast = {
+        True: clock("paper scheme step + 16-sample chunk, C-compiled (code generation + cc -O3)",
+                    lambda: FastPaperScheme(robot, compiled=True)),
+        False: clock("paper scheme step + chunk, interpreted (SX build)",
+                     lambda: FastPaperScheme(robot, compiled=False)),
+    }
+    return Context(robot, solver, buffered, tuple(DEFAULT_SIGMA), fast), times
 
 
 # ------------------------------------------------------------------------------------ scenarios
+#: Headline methods, each in both tiers; ratios are to "Newton, buffered warm loop" of the tier.
+HEAD = ("paper (1 iteration)", "fixed-point", "Newton, buffered warm loop", "Newton, batch map")
+TIER = {True: "compiled + buffered", False: "interpreted"}
+BASE = HEAD[2]
+ROUNDS_MAIN, ROUNDS_STRESS = 5, 3
+
+
+def compare(ctx: Context, lB0: np.ndarray, lA: np.ndarray, rounds: int,
+            tiers: tuple[bool, ...] = (True, False)) -> dict[tuple[bool, str], Run]:
+    """The headline methods in each tier, timed in interleaved rounds (best of ``rounds``).
+
+    Every function returns a checked :class:`EquilibriumResult` of the whole sequence.
+    """
+    fns: dict[Any, Any] = {}
+    finish: dict[Any, Callable[[Any], Any]] = {}
+    for c in tiers:
+        fs = ctx.fast[c]
+        fns[(c, HEAD[0])] = lambda fs=fs: fs.run(lB0, lA, method="paper")
+        fns[(c, HEAD[1])] = lambda fs=fs: fs.run(lB0, lA, method="fixed-point")
+        setup, run, finish[(c, HEAD[2])] = buffered_pair(ctx, lB0, lA, c)
+        fns[(c, HEAD[2])] = (setup, run)
+        fns[(c, HEAD[3])] = lambda c=c: ctx.solver.batch(lB0, mode="estimate", lA=lA,
+                                                         compiled=c)
+    with quiet():
+        out = interleaved(fns, rounds)
+        out = {k: (t, finish[k](res) if k in finish else res) for k, (t, res) in out.items()}
+    return {k: as_run(res, t, iterations=k[1] in HEAD[:2]) for k, (t, res) in out.items()}
+
+
+def compare_rows(runs: dict[tuple[bool, str], Run], truth: Truth, ref: Run, scenario: str,
+                 **extra: Any) -> list[dict[str, Any]]:
+    rows = []
+    for (c, name), run in runs.items():
+        sc = score(run, truth, ref)
+        sc["ratio"] = run.time_s / runs[(c, BASE)].time_s
+        rows.append({"scenario": scenario, "tier": TIER[c], "method": name, **extra, **sc})
+    return rows
+
+
 def warm_methods(ctx: Context, lB0: np.ndarray, lA: np.ndarray, guess0: np.ndarray,
                  full: bool = True) -> dict[str, Run]:
     runs: dict[str, Run] = {}
-    runs["paper (1 iteration)"] = run_paper(ctx, lB0, lA, True, "paper")
-    runs["fixed-point"] = run_paper(ctx, lB0, lA, True, "fixed-point")
+    runs["paper (1 iteration), compiled"] = run_paper(ctx, lB0, lA, True, "paper")
+    runs["fixed-point, compiled"] = run_paper(ctx, lB0, lA, True, "fixed-point")
+    if full:
+        runs["paper (1 iteration), reference"] = run_paper(ctx, lB0, lA, True, "paper",
+                                                           impl="reference")
+        runs["fixed-point, reference"] = run_paper(ctx, lB0, lA, True, "fixed-point",
+                                                   impl="reference")
     for m in ("newton", "fast_newton", "kinsol") if full else ("newton",):
         with quiet():
             runs[m] = run_rootfinder(ctx, lB0, lA, True, m, guess0)
@@ -399,13 +492,18 @@ def warm_methods(ctx: Context, lB0: np.ndarray, lA: np.ndarray, guess0: np.ndarr
     with quiet():
         runs["ipopt (lsq, 7 eqs)"] = run_ipopt(ctx, lB0, lA, True, True, guess0)
     runs["buffered fast_newton, compiled"] = run_buffered(ctx, lB0, lA, True)
-    if full:
-        runs["buffered fast_newton, interpreted"] = run_buffered(ctx, lB0, lA, False)
     with quiet():
         runs["batch fast_newton, compiled"] = run_batch(ctx, lB0, lA, True)
-        if full:
-            runs["batch fast_newton, interpreted"] = run_batch(ctx, lB0, lA, False)
     return runs
+
+
+#: Implementation tier of each row of the "all methods" and cold-start tables.
+def tier_of(name: str) -> str:
+    if "compiled" in name:
+        return "compiled + buffered"
+    if "reference" in name:
+        return "Python + numpy/scipy"
+    return "interpreted CasADi"
 
 
 def first_guess(ctx: Context, lB0: float, lA: float) -> np.ndarray:
@@ -425,7 +523,7 @@ def _main() -> None:
     import casadi as ca
 
     from cdpr import load_example
-    from cdpr.actuator import c_compiler
+    from cdpr.actuator import ActuatorSolver, c_compiler
     from cdpr.mujoco import ramp
 
     t_start = time.perf_counter()
@@ -439,8 +537,6 @@ def _main() -> None:
     t0 = time.perf_counter()
     truth = mujoco_truth(sim, lB0)
     t_mj = time.perf_counter() - t0
-    from cdpr.actuator import ActuatorSolver
-
     with quiet():
         cdpr_sim = ActuatorSolver(sim).trajectory(lB0)
     cdpr_vs_mj = {
@@ -462,26 +558,34 @@ def _main() -> None:
     g0 = first_guess(ctx, float(lB0[0]), float(lA[0]))
     with quiet():
         ref = converged_reference(ctx, lB0, lA)
+    exact_residual = ref.extra["residual_max"]
+    # headline: the three methods in both tiers, interleaved rounds
+    head_runs = compare(ctx, lB0, lA, ROUNDS_MAIN)
+    head_rows = compare_rows(head_runs, truth, ref, "paper experiment")
+    assemble_us = assemble_cost(ctx, lB0, lA) * 1e6
+    rows += head_rows
+    # the fast paper scheme against its reference implementation (same answers, tested)
     runs = warm_methods(ctx, lB0, lA, g0)
+    same = {m: (float(np.nanmax(np.abs(runs[f"{m}, compiled"].lE - runs[f"{m}, reference"].lE))),
+                float(np.nanmax(np.abs(runs[f"{m}, compiled"].tB - runs[f"{m}, reference"].tB))))
+            for m in ("paper (1 iteration)", "fixed-point")}
     with quiet():
         p0 = ctx.solver.solve("predict", [lB0[0]], strict=False)
     runs["newton-predict (lB0 only)"] = run_predict(ctx, lB0, np.r_[x_of(p0), p0.lA])
-    # the same methods fed the dynamic ramp's inputs, scored against the dynamic states
     gd = first_guess(ctx, float(dyn_lB0[0]), float(dyn.lA[0]))
     with quiet():
         ref_dyn = converged_reference(ctx, dyn_lB0, dyn.lA)
     dyn_runs = warm_methods(ctx, dyn_lB0, dyn.lA, gd, full=False)
-    base = runs["newton"].time_s / SAMPLES
     main_rows = []
     for name, run in runs.items():
         sc = score(run, truth, ref) if "predict" not in name else score(
             run, truth, Run(truth.lE, truth.tB, truth.tD, truth.mask, None, 0.0))
-        sc["ratio"] = sc["time_us"] / (base * 1e6)
         if name in dyn_runs:
             sd = score(dyn_runs[name], dyn_truth, ref_dyn)
             sc["dyn_lE_abs_mm"], sc["dyn_lE_max_mm"] = sd["lE_abs_mm"], sd["lE_max_mm"]
             sc["dyn_flagged"] = sd["flagged"]
-        main_rows.append({"scenario": "paper experiment", "method": name, **sc})
+        main_rows.append({"scenario": "paper experiment, all methods", "tier": tier_of(name),
+                          "method": name, **sc})
     rows += main_rows
 
     # throughput of the batch path on many samples (the workspace-map use)
@@ -494,22 +598,28 @@ def _main() -> None:
     big_us = t_big / n_big * 1e6
     big_ok = int(np.sum(big.converged))
 
-    # -- 2. sample spacing
+    # -- 2. stress cases, compiled tier: sample spacing, sensor noise and quantisation
     span = float(lB0[-1] - lB0[0])
-    spacing_rows = []
-    for mm in SPACINGS_MM:
+    stress_rows = [dict(r, case="spacing 0.45 mm (the experiment)")
+                   for r in head_rows if r["tier"] == TIER[True]]
+    for mm in SPACINGS_MM[1:]:
         n = int(np.floor(span / (mm * 1e-3) + 1e-9)) + 1
         x = lB0[0] + mm * 1e-3 * np.arange(n)
-        tr = truth if mm == 0.45 else mujoco_truth(sim, x)
-        r0 = ref if mm == 0.45 else converged_reference(ctx, x, tr.lA)
-        g = first_guess(ctx, float(x[0]), float(tr.lA[0]))
-        sruns = runs if mm == 0.45 else warm_methods(ctx, x, tr.lA, g, full=False)
-        for name in ("paper (1 iteration)", "fixed-point", "newton", "ipopt (lsq, 7 eqs)",
-                     "buffered fast_newton, compiled", "batch fast_newton, compiled"):
-            sc = score(sruns[name], tr, r0)
-            spacing_rows.append({"scenario": f"spacing {mm:g} mm", "method": name,
-                                 "spacing_mm": mm, **sc})
-    rows += spacing_rows
+        tr = mujoco_truth(sim, x)
+        with quiet():
+            r0 = converged_reference(ctx, x, tr.lA)
+        stress_rows += [dict(r, case=f"spacing {mm:g} mm") for r in compare_rows(
+            compare(ctx, x, tr.lA, ROUNDS_STRESS, (True,)), tr, r0, f"spacing {mm:g} mm")]
+    rng = np.random.default_rng(SEED)
+    inputs = {f"Gaussian noise {s:g} mm": lA + rng.normal(0.0, s * 1e-3, lA.shape)
+              for s in NOISE_MM}
+    inputs["quantised 0.4 mm/count"] = np.round(lA / COUNT) * COUNT
+    for label, lA_n in inputs.items():
+        with quiet():
+            r0 = converged_reference(ctx, lB0, lA_n)
+        stress_rows += [dict(r, case=label) for r in compare_rows(
+            compare(ctx, lB0, lA_n, ROUNDS_STRESS, (True,)), truth, r0, label)]
+    rows += [r for r in stress_rows if r["case"] != "spacing 0.45 mm (the experiment)"]
 
     # -- 3. cold starts over a wider lB0 range (every sample alone)
     cold_truth = mujoco_truth(sim, COLD_GRID)
@@ -523,12 +633,11 @@ def _main() -> None:
     g_geo = np.r_[0.5 * (a.B + A), 0.5 * a.rod_length, 0.0, 0.0]
     cold: dict[str, Run] = {}
     X, LA = COLD_GRID, cold_truth.lA
-    cold["paper (1 iteration), default pre-tension"] = run_paper(ctx, X, LA, False, "paper")
-    cold["paper (1 iteration), no pre-tension (0, 0)"] = run_paper(ctx, X, LA, False, "paper",
-                                                                   (0.0, 0.0))
-    cold["fixed-point, default pre-tension"] = run_paper(ctx, X, LA, False, "fixed-point")
-    cold["fixed-point, no pre-tension (0, 0)"] = run_paper(ctx, X, LA, False, "fixed-point",
-                                                           (0.0, 0.0))
+    for m in ("paper (1 iteration)", "fixed-point"):
+        key = "paper" if m.startswith("paper") else m
+        cold[f"{m}, compiled, default pre-tension"] = run_paper(ctx, X, LA, False, key)
+        cold[f"{m}, compiled, no pre-tension (0, 0)"] = run_paper(ctx, X, LA, False, key,
+                                                                  (0.0, 0.0))
     with quiet():
         for m in ("newton", "fast_newton", "kinsol"):
             cold[f"{m}, energy cold start"] = run_rootfinder(ctx, X, LA, False, m, None)
@@ -543,38 +652,30 @@ def _main() -> None:
         sc["flagged_lB0"] = ranges(X[cold_truth.mask & ~run.ok])
         sc["silent_lB0"] = ranges(X[cold_truth.mask & run.ok & cref.ok
                                     & (np.abs(run.lE - cref.lE) > SILENT)])
-        cold_rows.append({"scenario": "cold start", "method": name, **sc})
+        cold_rows.append({"scenario": "cold start", "tier": tier_of(name), "method": name,
+                          **sc})
     rows += cold_rows
     taut_range = ranges(X[cold_truth.mask])
-
-    # -- 4. sensor noise and quantisation (the paper's ramp, warm methods)
-    rng = np.random.default_rng(SEED)
-    noise_rows = []
-    inputs = {f"Gaussian {s:g} mm": lA + rng.normal(0.0, s * 1e-3, lA.shape) for s in NOISE_MM}
-    inputs["quantised 0.4 mm/count"] = np.round(lA / COUNT) * COUNT
-    for label, lA_n in inputs.items():
-        with quiet():
-            r0 = converged_reference(ctx, lB0, lA_n)
-        g = first_guess(ctx, float(lB0[0]), float(lA_n[0]))
-        nruns = warm_methods(ctx, lB0, lA_n, g, full=False)
-        for name, run in nruns.items():
-            noise_rows.append({"scenario": label, "method": name, **score(run, truth, r0)})
-    rows += noise_rows
 
     total = time.perf_counter() - t_start
     env = {
         "CPU": cpu_name(), "Python": platform.python_version(), "numpy": np.__version__,
         "CasADi": ca.__version__, "qpsolvers": version("qpsolvers"), "scipy": version("scipy"),
         "MuJoCo": version("mujoco"),
-        "C compiler": f"{c_compiler()} (used: buffered "
-                      f"{'yes' if ctx.buffered[True].compiled else 'no'})"
-                      if c_compiler() else "none (interpreted fallbacks)",
+        "C compiler": (f"{c_compiler()} (used: Newton {yes(ctx.buffered[True].compiled)}, "
+                       f"paper scheme {yes(ctx.fast[True].chunk_compiled)})")
+                      if c_compiler() else "none (the compiled tier runs interpreted)",
+        "load average": ", ".join(f"{x:.2f}" for x in os.getloadavg()) + " (1, 5, 15 min)",
     }
     write_csv(rows)
-    write_md(env, build_times, main_rows, spacing_rows, cold_rows, noise_rows, cdpr_vs_mj,
-             quasi_static, t_mj, t_ramp, big_us, big_ok, n_big, taut_range, total,
-             runs["buffered fast_newton, compiled"].extra["median_call_us"])
+    write_md(env, build_times, head_rows, main_rows, stress_rows, cold_rows, cdpr_vs_mj,
+             quasi_static, t_mj, t_ramp, big_us, big_ok, n_big, taut_range, total, same,
+             exact_residual, assemble_us)
     print(f"wrote {OUT / 'equilibrium.md'} and .csv in {total:.0f} s")
+
+
+def yes(flag: bool) -> str:
+    return "yes" if flag else "no"
 
 
 def ranges(x: np.ndarray, step: float = 0.0051) -> str:
@@ -602,75 +703,124 @@ def f(v: Any, fmt: str = ".3f") -> str:
     return format(v, fmt) if isinstance(v, float) else str(v)
 
 
-def write_md(env: dict[str, str], build_times: list[tuple[str, float]], main_rows: list,
-             spacing_rows: list, cold_rows: list, noise_rows: list, cdpr_vs_mj: dict,
+def write_md(env: dict[str, str], build_times: list[tuple[str, float]], head_rows: list,
+             main_rows: list, stress_rows: list, cold_rows: list, cdpr_vs_mj: dict,
              quasi_static: dict, t_mj: float, t_ramp: float, big_us: float, big_ok: int,
-             n_big: int, taut_range: str, total: float, median_call_us: float) -> None:
+             n_big: int, taut_range: str, total: float, same: dict, exact_residual: float,
+             assemble_us: float) -> None:
     by = {r["method"]: r for r in main_rows}
     L: list[str] = []
     L.append("# Compliant actuator estimation benchmark (`python benchmarks/bench_equilibrium.py`)"
              "\n")
     L.append("The paper's simulated experiment (Section 7): 400 samples, 0.025 s apart, winch at "
              f"18 mm/s (lB0 {LB0_START} -> {LB0_START + SPEED * DT * (SAMPLES - 1):.4f} m, "
-             "0.45 mm steps), `sensors2018` prototype. Truth: the independent MuJoCo model "
-             f"(`cdpr.mujoco.check`) with the ADAMS node mass {MASS_C_SIM} kg, settled at every "
-             "lB0 (residual <= 1e-9 N). Methods get (lB0, lA) and use the paper's massless-node "
-             "model. Errors: mean over the "
-             f"{by['newton']['samples']} samples where the simulation has both cables taut and "
-             "EE2 on the rod (the first ~117 have the spring beyond its 120 mm linear range, as "
-             "the paper's sweep down to lE = 100 mm must have).\n")
-    L.append("## Headline: the paper's scheme vs Newton\n")
-    L.append("| method | mean abs lE err [mm] | max lE err [mm] | mean abs tB err [N] | "
-             "mean abs tD err [N] | numerical lag, max lE [mm] | time/sample [us] | "
-             "ratio to Newton | flagged |")
-    L.append("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
-    for name in ("paper (1 iteration)", "fixed-point", "newton", "ipopt (lsq, 7 eqs)",
-                 "buffered fast_newton, compiled", "batch fast_newton, compiled"):
-        r = by[name]
-        L.append(f"| {name} | {f(r['lE_abs_mm'])} | {f(r['lE_max_mm'])} | "
-                 f"{f(r['tB_abs_N'], '.4f')} | {f(r['tD_abs_N'], '.4f')} | "
-                 f"{f(r['lag_lE_max_mm'], '.2e')} | {f(r['time_us'], '.1f')} | "
-                 f"{f(r['ratio'], '.3f')} | {r['flagged']} |")
+             "0.45 mm steps), `sensors2018` prototype. Every method gets (lB0, lA) and uses the "
+             "paper's massless-node model. Two errors, kept apart:\n")
+    L.append("- **solver error**: distance from the exact solution of the *same* massless-node "
+             "model and inputs (cdpr's Newton, every sample cold-started from the energy "
+             f"minimum; largest force residual {exact_residual:.1e} N): what the method itself "
+             "leaves; the one-iteration scheme's lag.")
+    L.append("- **model error**: distance from the higher-fidelity truth, the independent MuJoCo "
+             f"model (`cdpr.mujoco.check`) with the paper's ADAMS node mass {MASS_C_SIM} kg, "
+             "settled at every lB0 (residual <= 1e-9 N): the massless-node model's error plus "
+             "the solver's.\n")
+    L.append(f"Errors are over the {by['newton']['samples']} samples where the truth has both "
+             "cables taut and EE2 on the rod (the first ~117 have the spring beyond its 120 mm "
+             "linear range).\n")
+    L.append(f"CPU: {env['CPU']}; load average at the end {env['load average']}. Ratios, not "
+             "absolute times, carry over to another machine.\n")
+    L.append("## Headline: per-sample cost and error, paper experiment\n")
+    L.append("Columns: *tier* = implementation quality (compiled + buffered: C-compiled CasADi "
+             "Functions called through preallocated buffers; interpreted: the same CasADi "
+             "Functions interpreted, same buffers); *time/sample* = best of "
+             f"{ROUNDS_MAIN} interleaved rounds (every round runs every row once) of the whole "
+             "400-sample sequence, divided by 400; "
+             f"*ratio* = time over that of *{BASE}* in the **same tier** (never across tiers); "
+             "*solver err* = |lE - exact| max and mean [mm], |tB - exact| max [N]; *model err* = "
+             "|lE - truth| mean and max [mm], |tB|, |tD - truth| mean [N]; *flagged* = reported "
+             "failure or a failed physical check, *silent* = accepted but > 1 mm from exact.\n")
+    L.append("Rows: *paper (1 iteration)* and *fixed-point* are `cdpr.paper.FastPaperScheme` "
+             "(warm Newton in theta from the previous sample, closed-form force triangle, one "
+             "CasADi step Function, 16 samples or iterations per call, the reference's full "
+             "root search as fallback), timed with its own cold start of the first sample "
+             "and its assembly of the checked `EquilibriumResult`; "
+             f"*{BASE}* is `BufferedSolver` (fast_newton) looped over the samples, each from the "
+             "previous solution (first sample solved untimed), its result assembly "
+             f"(`solver.assemble`, {assemble_us:.1f} us/sample) untimed: the ratios favour "
+             "Newton by that much; *Newton, batch map* is `solver.batch` (guesses from the "
+             "characteristic curve, one mapped call, assembly included).\n")
+    L.append("| tier | method | time/sample [us] | ratio | solver err lE max [mm] | "
+             "solver err lE mean [mm] | solver err tB max [N] | model err lE mean [mm] | "
+             "model err lE max [mm] | model err tB mean [N] | model err tD mean [N] | "
+             "iter mean | flagged | silent |")
+    L.append("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for r in head_rows:
+        L.append(f"| {r['tier']} | {r['method']} | {f(r['time_us'], '.2f')} | "
+                 f"{f(r['ratio'], '.2f')} | {f(r['lag_lE_max_mm'], '.2e')} | "
+                 f"{f(r['lag_lE_mean_mm'], '.2e')} | {f(r['lag_tB_max_N'], '.2e')} | "
+                 f"{f(r['lE_abs_mm'])} | {f(r['lE_max_mm'])} | {f(r['tB_abs_N'], '.4f')} | "
+                 f"{f(r['tD_abs_N'], '.4f')} | {f(r['iter_mean'], '.1f')} | {r['flagged']} | "
+                 f"{r['silent']} |")
     L.append("")
-    L.append("Paper (Tables 5-6, its model vs ADAMS): mean |error| lE 2.09 mm, tB 0.24 N, "
-             "tD 0.01 N. Here the remaining error of every converged method (~0.3 mm) is the "
-             "model's, not the solver's: the massless-node model vs the 0.01 kg node of the "
-             "simulation; the *numerical lag* column is each method's distance from the "
-             "converged solution of the same model and inputs.\n")
+    ref_p, ref_f = by["paper (1 iteration), reference"], by["fixed-point, reference"]
+    L.append(f"- Reference implementation (`cdpr.paper.reference_paper_scheme`, Python + "
+             f"numpy/scipy: a 1440-angle scan, brentq, minimize_scalar and lstsq on every root "
+             f"of every sample; the test oracle, timed once, no ratio: it has no Newton "
+             f"counterpart of its quality): {ref_p['time_us']:.0f} us/sample one iteration, "
+             f"{ref_f['time_us']:.0f} us/sample fixed point. The fast path gives the same "
+             f"answers: max |dlE| {same['paper (1 iteration)'][0]:.1e} m, |dtB| "
+             f"{same['paper (1 iteration)'][1]:.1e} N (one iteration), "
+             f"{same['fixed-point'][0]:.1e} m, {same['fixed-point'][1]:.1e} N (fixed point).")
+    L.append("- Paper (Tables 5-6, its model vs ADAMS): mean |error| lE 2.09 mm, tB 0.24 N, tD "
+             "0.01 N. The model error of every converged method here (~0.29 mm) is the "
+             "massless-node model's, not the solver's.\n")
+    L.append("## Stress cases, compiled + buffered tier\n")
+    L.append("Same methods, columns and timing as the headline (best of "
+             f"{ROUNDS_STRESS} interleaved rounds; ratio to {BASE} of the same case). Spacing: "
+             "the experiment's lB0 range sampled every 0.45-40 mm (truth: MuJoCo at each lB0). "
+             "Noise / quantisation: the experiment's lA with Gaussian noise or 0.4 mm/count "
+             "rounding; model error against the noise-free truth, solver error against the exact"
+             " solution of the same noisy inputs.\n")
+    L.append("| case | samples | method | time/sample [us] | ratio | solver err lE max [mm] | "
+             "solver err lE median [mm] | model err lE mean [mm] | model err lE max [mm] | "
+             "iter mean | flagged | silent |")
+    L.append("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for r in stress_rows:
+        L.append(f"| {r['case']} | {r['samples']} | {r['method']} | {f(r['time_us'], '.2f')} | "
+                 f"{f(r['ratio'], '.2f')} | {f(r['lag_lE_max_mm'], '.2e')} | "
+                 f"{f(r['lag_lE_median_mm'], '.2e')} | {f(r['lE_abs_mm'])} | "
+                 f"{f(r['lE_max_mm'])} | {f(r['iter_mean'], '.1f')} | {r['flagged']} | "
+                 f"{r['silent']} |")
+    L.append("")
+    L.append("Near the ramp's start (lB0 ~ 0.545 m, spring stretched to ~170 mm) lB + lA is "
+             "within a fraction of a millimetre of |BA|: C lies almost on the segment BA and a "
+             "small sensor error makes the spheres of eq. 14 miss, so every sensor-based method "
+             "loses such samples. The warm buffered Newton loop whose first sample fails can then "
+             "follow a second, physical-looking root of the square estimation system for the "
+             "whole ramp (its rod-balance residual, several N, betrays it); the batch map "
+             "(independent guesses) and the paper's scheme (restart from the pre-tension after a "
+             "flagged sample) do not suffer from it.\n")
     L.append("## Environment\n")
     L += environment_lines(env)
     L.append(f"- whole benchmark: {total:.0f} s\n")
-    L.append("## Speed targets of the issue (reported, not asserted)\n")
-    b = by["buffered fast_newton, compiled"]
-    L.append(f"- one Newton solve from Python, buffered (compiled fast_newton, warm): "
-             f"{b['time_us']:.1f} us per sample in the 400-sample loop, median call "
-             f"{median_call_us:.1f} us; target <= {TARGET_BUFFERED_US:g} us: "
-             f"{'met' if b['time_us'] <= TARGET_BUFFERED_US else 'NOT met'}.")
-    bi = by["buffered fast_newton, interpreted"]
-    L.append(f"  Interpreted (no C compiler): {bi['time_us']:.1f} us; single checked "
-             f"`solver.estimate`-style calls (trajectory, Newton): {by['newton']['time_us']:.1f}"
-             " us.")
-    bb = by["batch fast_newton, compiled"]
-    L.append(f"- batch (compiled map, API incl. guesses and checks): {bb['time_us']:.2f} us per "
-             f"sample at 400 samples, {big_us:.2f} us at {n_big:,} samples ({big_ok:,} "
-             f"converged); target <= {TARGET_BATCH_US:g} us: "
-             f"{'met' if big_us <= TARGET_BATCH_US else 'NOT met'} at {n_big:,}.\n")
-    L.append("## All methods, paper experiment (one run; ratios to the warm Newton trajectory)\n")
-    L.append("Static truth: MuJoCo settled. Dynamic: the same methods fed the inputs of the "
-             "MuJoCo 18 mm/s ramp (no damping), scored against the dynamic states.\n")
-    L.append("| method | lE abs [mm] | lE max [mm] | rel. lE [%] | tB abs [N] | tD abs [N] | "
-             "lag lE max [mm] | lag tB max [N] | iter mean/max | time/sample [us] | ratio | "
-             "flagged | silent | dynamic lE abs / max [mm] |")
-    L.append("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    L.append("## All methods, paper experiment (one run each, no ratios)\n")
+    L.append("Times: best of up to 3 runs (fast paths) or one run (per-sample loops, IPOPT, the "
+             "reference); *tier* says what is timed, so compare times only within a tier. "
+             "*lag* = solver error (vs the exact massless-node solution); *lE abs / max*, *tB*, "
+             "*tD* = model error (vs the MuJoCo truth). Dynamic: the same methods fed the inputs "
+             "of the MuJoCo 18 mm/s ramp (no damping), scored against the dynamic states.\n")
+    L.append("| tier | method | lE abs [mm] | lE max [mm] | rel. lE [%] | tB abs [N] | tD abs [N] "
+             "| lag lE max [mm] | lag tB max [N] | iter mean/max | time/sample [us] | flagged | "
+             "silent | dynamic lE abs / max [mm] |")
+    L.append("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in main_rows:
         dynamic = (f"{f(r['dyn_lE_abs_mm'])} / {f(r['dyn_lE_max_mm'])}"
                    if "dyn_lE_abs_mm" in r else "-")
-        L.append(f"| {r['method']} | {f(r['lE_abs_mm'])} | {f(r['lE_max_mm'])} | "
+        L.append(f"| {r['tier']} | {r['method']} | {f(r['lE_abs_mm'])} | {f(r['lE_max_mm'])} | "
                  f"{f(r['lE_rel_pct'])} | {f(r['tB_abs_N'], '.4f')} | {f(r['tD_abs_N'], '.4f')}"
                  f" | {f(r['lag_lE_max_mm'], '.2e')} | {f(r['lag_tB_max_N'], '.2e')} | "
                  f"{f(r['iter_mean'], '.2f')}/{r['iter_max'] if r['iter_max'] >= 0 else '-'} | "
-                 f"{f(r['time_us'], '.1f')} | {f(r['ratio'], '.3f')} | {r['flagged']} | "
-                 f"{r['silent']} | {dynamic} |")
+                 f"{f(r['time_us'], '.1f')} | {r['flagged']} | {r['silent']} | {dynamic} |")
     L.append("")
     L.append(f"- cdpr's own 0.01 kg equilibrium (Newton predict) vs MuJoCo: max |diff| lE "
              f"{cdpr_vs_mj['lE']:.2e} m, tB {cdpr_vs_mj['tB']:.2e} N, tD {cdpr_vs_mj['tD']:.2e} N"
@@ -684,75 +834,33 @@ def write_md(env: dict[str, str], build_times: list[tuple[str, float]], main_row
              "is the same thing (no converged reference of its own).")
     if "misfit_median" in by["ipopt (lsq, 7 eqs)"]:
         L.append(f"- ipopt (lsq) median weighted misfit: "
-                 f"{by['ipopt (lsq, 7 eqs)']['misfit_median']:.3g} (the rod balance cannot be "
-                 "met exactly by a massless-node model of a 0.01 kg-node simulation).")
-    L.append("- ipopt (lsq) fuses the rod balance (7 equations, 6 unknowns): a different "
-             "estimator, so its lag and silent counts are its distance from the square "
-             "solution, not failures; it trades lE accuracy for tB/tD accuracy.")
+                 f"{by['ipopt (lsq, 7 eqs)']['misfit_median']:.3g}; it fuses the rod balance "
+                 "(7 equations, 6 unknowns): a different estimator, so its lag and silent counts "
+                 "are its distance from the square solution, not failures.")
     L.append("- iterations of newton / fast_newton / kinsol: each sample re-solved from the "
              "previous converged sample outside the timings (the trajectory does not record "
-             "them); the buffered path is fast_newton's, the batch starts from guesses "
-             "interpolated on the characteristic curve.")
+             "them).")
+    L.append(f"- batch (compiled map, incl. guesses and checks): {big_us:.2f} us per sample at "
+             f"{n_big:,} samples ({big_ok:,} converged).")
     L.append("")
     L.append("## Model build (apart from solve)\n")
     L.append("| step | time [s] |\n|---|---:|")
     L += [f"| {name} | {t:.3f} |" for name, t in build_times]
     L.append("")
-    L.append("## Stress 1: sample spacing (same lB0 range, warm-started sequences)\n")
-    L.append("Cells: mean abs lE error vs MuJoCo [mm] / median numerical lag [mm] / flagged + "
-             "silent samples. The paper scheme's first samples lag by ~5 mm at every spacing "
-             "(its pre-tension start), hence the median.\n")
-    meths = list(dict.fromkeys(r["method"] for r in spacing_rows))
-    L.append("| spacing [mm] | samples | " + " | ".join(meths) + " |")
-    L.append("|---:|---:|" + "---|" * len(meths))
-    for mm in SPACINGS_MM:
-        rs = {r["method"]: r for r in spacing_rows if r["spacing_mm"] == mm}
-        cells = [f"{f(rs[m]['lE_abs_mm'], '.2f')} / {f(rs[m]['lag_lE_median_mm'], '.2g')} / "
-                 f"{rs[m]['flagged'] + rs[m]['silent']}" for m in meths]
-        L.append(f"| {mm:g} | {rs[meths[0]]['samples']} | " + " | ".join(cells) + " |")
-    L.append("")
-    L.append("Mean iterations per sample: " + "; ".join(
-        f"{mm:g} mm: " + ", ".join(f"{r['method'].split(' ')[0]} {f(r['iter_mean'], '.1f')}"
-                                   for r in spacing_rows if r["spacing_mm"] == mm
-                                   and np.isfinite(r["iter_mean"]))
-        for mm in SPACINGS_MM) + "\n")
-    L.append("## Stress 2: cold starts (every sample alone, lB0 0.480-0.740 m by 5 mm)\n")
+    L.append("## Cold starts (every sample alone, lB0 0.480-0.740 m by 5 mm)\n")
     L.append(f"Truth has both cables taut and EE2 on the rod for lB0 in {taut_range}; beyond, "
              "B-C is slack and a method should refuse. *flagged*: refused although the truth "
-             "is taut; *silent*: accepted but > 1 mm from the converged solution (false root); "
-             "*accepted outside*: accepted where the truth is slack.\n")
-    L.append("| method | time/sample [us] | lE abs err [mm] | flagged | flagged at lB0 [m] | "
-             "silent | silent at lB0 [m] | accepted outside |")
-    L.append("|---|---:|---:|---:|---|---:|---|---:|")
+             "is taut; *silent*: accepted but > 1 mm from the exact solution (false root); "
+             "*accepted outside*: accepted where the truth is slack; *lE abs err* = model error "
+             "(vs MuJoCo). One run per row; compare times only within a tier.\n")
+    L.append("| tier | method | time/sample [us] | lE abs err [mm] | flagged | flagged at lB0 [m] "
+             "| silent | silent at lB0 [m] | accepted outside |")
+    L.append("|---|---|---:|---:|---:|---|---:|---|---:|")
     for r in cold_rows:
-        L.append(f"| {r['method']} | {f(r['time_us'], '.0f')} | {f(r['lE_abs_mm'])} | "
-                 f"{r['flagged']} | {r['flagged_lB0']} | {r['silent']} | {r['silent_lB0']} | "
-                 f"{r['accepted_outside']} |")
+        L.append(f"| {r['tier']} | {r['method']} | {f(r['time_us'], '.0f')} | "
+                 f"{f(r['lE_abs_mm'])} | {r['flagged']} | {r['flagged_lB0']} | {r['silent']} | "
+                 f"{r['silent_lB0']} | {r['accepted_outside']} |")
     L.append("")
-    L.append("## Stress 3: sensor noise and quantisation of lA (paper's ramp, warm-started)\n")
-    L.append("Errors against the noise-free MuJoCo truth; lag against the converged solution of "
-             "the same noisy inputs.\n")
-    L.append("| lA input | method | lE abs [mm] | lE max [mm] | tB abs [N] | tD abs [N] | "
-             "lag lE max [mm] | flagged | silent |")
-    L.append("|---|---|---:|---:|---:|---:|---:|---:|---:|")
-    for r in noise_rows:
-        L.append(f"| {r['scenario']} | {r['method']} | {f(r['lE_abs_mm'])} | "
-                 f"{f(r['lE_max_mm'])} | {f(r['tB_abs_N'], '.4f')} | {f(r['tD_abs_N'], '.4f')}"
-                 f" | {f(r['lag_lE_max_mm'], '.2e')} | {r['flagged']} | {r['silent']} |")
-    L.append("")
-    L.append("A sample counts as *flagged* when the method reports failure or its answer fails a "
-             "physical check (slack cable, off the rod, eq. 6, eq. 29). Near the ramp's start "
-             "(lB0 ~ 0.545 m, spring stretched to ~170 mm) lB + lA is within a fraction of a "
-             "millimetre of |BA|: C lies almost on the segment BA and a small sensor error makes "
-             "the spheres of eq. 14 miss, so every sensor-based method loses such samples. A "
-             "warm-started sequence (trajectory, buffered) whose first sample fails can then "
-             "follow a second, physical-looking root of the square estimation system for the "
-             "whole ramp; its rod-balance residual (`rod_residual`, several N) betrays it, the "
-             "batch (independent guesses) and the fixed point do not suffer from it.\n")
-    L.append("Timings: fast methods best of up to 5 repeats, per-sample loops (paper scheme "
-             "cold, fixed point, IPOPT, cold starts) one run. The first sample's guess of every "
-             "warm run is a converged solution computed outside the timing. Ratios, not absolute"
-             " times, carry over to another machine.")
     (OUT / "equilibrium.md").write_text("\n".join(L) + "\n")
 
 

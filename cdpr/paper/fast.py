@@ -167,15 +167,20 @@ class FastPaperScheme:
         while it < max_iter:
             self._s0[:] = (t[0], t[1], theta)
             self._ceval()
-            O = self._O
-            for j in range(min(CHUNK, max_iter - it)):
-                o = O[j]
-                if o[_ACC] != 1.0:
-                    return None, it, (t, theta)
-                it += 1
-                t, theta = (float(o[_TB]), float(o[_TD])), float(o[_TH])
-                if o[_CH] < tol:
-                    return o.copy(), it, (t, theta)
+            m = min(CHUNK, max_iter - it)
+            O = self._O[:m]
+            bad = O[:, _ACC] != 1.0  # this iteration needs the per-iteration path
+            conv = ~bad & (O[:, _CH] < tol)
+            j_bad = int(np.argmax(bad)) if bad.any() else m
+            j_conv = int(np.argmax(conv)) if conv.any() else m
+            j = min(j_bad, j_conv + 1)  # iterations of this chunk that count
+            if j > 0:
+                t, theta = (float(O[j - 1, _TB]), float(O[j - 1, _TD])), float(O[j - 1, _TH])
+            it += j
+            if j_conv < j_bad:
+                return O[j_conv].copy(), it, (t, theta)
+            if j_bad < m:
+                return None, it, (t, theta)
         return None, it, (t, theta)
 
     def _cold_starts(self, lB0: float, lA: float, t: tuple[float, float]) -> np.ndarray:
