@@ -563,6 +563,9 @@ def _main() -> None:
     head_runs = compare(ctx, lB0, lA, ROUNDS_MAIN)
     head_rows = compare_rows(head_runs, truth, ref, "paper experiment")
     assemble_us = assemble_cost(ctx, lB0, lA) * 1e6
+    with quiet():  # the paper path's fixed cost per call: cold first sample, checks, assembly
+        paper_fixed_us = interleaved({"one": lambda: ctx.fast[True].run(lB0[:1], lA[:1])},
+                                     ROUNDS_MAIN)["one"][0] * 1e6
     rows += head_rows
     # the fast paper scheme against its reference implementation (same answers, tested)
     runs = warm_methods(ctx, lB0, lA, g0)
@@ -670,7 +673,7 @@ def _main() -> None:
     write_csv(rows)
     write_md(env, build_times, head_rows, main_rows, stress_rows, cold_rows, cdpr_vs_mj,
              quasi_static, t_mj, t_ramp, big_us, big_ok, n_big, taut_range, total, same,
-             exact_residual, assemble_us)
+             exact_residual, assemble_us, paper_fixed_us)
     print(f"wrote {OUT / 'equilibrium.md'} and .csv in {total:.0f} s")
 
 
@@ -707,7 +710,7 @@ def write_md(env: dict[str, str], build_times: list[tuple[str, float]], head_row
              main_rows: list, stress_rows: list, cold_rows: list, cdpr_vs_mj: dict,
              quasi_static: dict, t_mj: float, t_ramp: float, big_us: float, big_ok: int,
              n_big: int, taut_range: str, total: float, same: dict, exact_residual: float,
-             assemble_us: float) -> None:
+             assemble_us: float, paper_fixed_us: float) -> None:
     by = {r["method"]: r for r in main_rows}
     L: list[str] = []
     L.append("# Compliant actuator estimation benchmark (`python benchmarks/bench_equilibrium.py`)"
@@ -781,6 +784,11 @@ def write_md(env: dict[str, str], build_times: list[tuple[str, float]], head_row
              "Noise / quantisation: the experiment's lA with Gaussian noise or 0.4 mm/count "
              "rounding; model error against the noise-free truth, solver error against the exact"
              " solution of the same noisy inputs.\n")
+    L.append(f"The paper rows carry a fixed cost per call (cold start of the first sample, input "
+             f"checks, result assembly: {paper_fixed_us:.0f} us for a 1-sample call) that "
+             "Newton's rows do not (their first sample and assembly are untimed): on the short "
+             "sequences (5-36 samples) it dominates the paper's time per sample; the 400-sample "
+             "rows measure the per-sample cost.\n")
     L.append("| case | samples | method | time/sample [us] | ratio | solver err lE max [mm] | "
              "solver err lE median [mm] | model err lE mean [mm] | model err lE max [mm] | "
              "iter mean | flagged | silent |")
