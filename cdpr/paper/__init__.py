@@ -13,6 +13,10 @@ from cdpr.paper.experiment import (
     paper_experiment,
     rod_balance_tension,
 )
+from cdpr.paper.fast import (
+    FastPaperScheme,
+    fast_paper_scheme,
+)
 from cdpr.paper.geometry import (
     CircleOfC,
     GeometricSolution,
@@ -26,11 +30,18 @@ from cdpr.paper.plots import (
     plot_experiment,
     plot_paper_sweep,
 )
-from cdpr.paper.scheme import (
+from cdpr.paper.reference import (
     METHODS,
     PaperSchemeReport,
-    paper_scheme,
     paper_scheme_report,
+    reference_paper_scheme,
+)
+from cdpr.paper.scheme import (
+    paper_scheme,
+)
+from cdpr.paper.step import (
+    step_function,
+    step_parameters,
 )
 from cdpr.paper.wrench import (
     WrenchSolution,
@@ -45,12 +56,14 @@ __all__ = [
     "STAGES",
     "CircleOfC",
     "ExperimentResult",
+    "FastPaperScheme",
     "GeometricSolution",
     "PaperSchemeReport",
     "WrenchSolution",
     "candidate_roots",
     "circle_of_C",
     "error_statistics",
+    "fast_paper_scheme",
     "geometric_resolution",
     "paper_experiment",
     "paper_scheme",
@@ -58,6 +71,9 @@ __all__ = [
     "physical",
     "plot_experiment",
     "plot_paper_sweep",
+    "reference_paper_scheme",
     "rod_balance_tension",
+    "step_function",
+    "step_parameters",
     "wrench_resolution",
 ]

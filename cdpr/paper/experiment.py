@@ -210,7 +210,7 @@ def paper_experiment(robot: Robot | None = None, *, lB0_start: float = 0.545,
     progress
         Called with each stage's name (:data:`STAGES`) when it is done (optional).
     """
-    from cdpr.paper.scheme import paper_scheme_report
+    from cdpr.paper.reference import paper_scheme_report
 
     done = progress if progress is not None else (lambda _stage: None)
     robot = load_example("sensors2018") if robot is None else robot
