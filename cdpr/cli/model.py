@@ -17,6 +17,11 @@ __all__: list[str] = []
 
 def _show_arguments(p: argparse.ArgumentParser) -> None:
     add_pose_argument(p)
+    p.add_argument("--plot", default=None, metavar="PATH",
+                   help="also write a 3-D view of the robot at the pose (PNG/PDF), cables"
+                   " coloured by tension")
+    p.add_argument("--lE", type=float, default=None,
+                   help="EE2's position along each rod for --plot [m] (default: mid-rod)")
 
 
 @command("show", "readable summary of a model: cables, lengths at the pose, redundancy")
@@ -25,7 +30,7 @@ def run_show(args: argparse.Namespace) -> dict[str, Any]:
     robot = load_model(args.model)
     pose = pose_from_args(robot, args)
     kin = robot_kinematics(robot, pose)
-    return {
+    out = {
         "name": robot.name,
         "description": robot.description,
         "source": robot.source,
@@ -46,6 +51,14 @@ def run_show(args: argparse.Namespace) -> dict[str, Any]:
             for a in robot.actuators
         ],
     }
+    if getattr(args, "plot", None):
+        from cdpr.figures import plt
+        from cdpr.view.robot3d import plot_robot
+
+        fig = plot_robot(robot, pose, lE=args.lE if robot.actuators else None, path=args.plot)
+        plt.close(fig)
+        out["plot"] = args.plot
+    return out
 
 
 run_show.arguments = _show_arguments  # type: ignore[attr-defined]

@@ -1,0 +1,92 @@
+"""The 3-D view: drawn coordinates are the kinematics', colours follow the tensions, CLI PNG."""
+
+import numpy as np
+import pytest
+from matplotlib.colors import to_rgba
+
+from cdpr import Pose
+from cdpr.cli import main
+from cdpr.errors import InvalidInputError
+from cdpr.figures import plt
+from cdpr.io import load_example
+from cdpr.kinematics import robot_kinematics
+from cdpr.statics import solve_robot
+from cdpr.view import overlay_robot, plot_robot
+
+
+def _lines(fig):
+    ax = fig.axes[0]
+    return {ln.get_gid(): ln for ln in ax.get_lines() if ln.get_gid()}
+
+
+def test_cable_segments_are_the_kinematics_anchors_and_attachments():
+    robot = load_example("eight_cable")
+    pose = Pose.from_euler([0.36, 0.45, 0.6], [0.05, -0.03, 0.1])
+    fig = plot_robot(robot, pose, lE=0.15)
+    lines = _lines(fig)
+    kin = robot_kinematics(robot, pose)
+    for i, c in enumerate(robot.cables):
+        xs, ys, zs = lines[f"cable:{c.name}"].get_data_3d()
+        start, end = np.array([xs[0], ys[0], zs[0]]), np.array([xs[1], ys[1], zs[1]])
+        np.testing.assert_allclose(start, c.anchor, atol=1e-12)
+        # the attachment is O' + p_i, with p_i the kinematics' moment arm
+        np.testing.assert_allclose(end, pose.position + kin.moment_arms[i], atol=1e-12)
+        assert np.linalg.norm(start - end) == pytest.approx(kin.lengths[i], abs=1e-12)
+    eq = solve_robot(robot, pose, lE=0.15)
+    st = eq.state
+    a = robot.actuators[0]
+    xs, ys, zs = lines["winch:compliant"].get_data_3d()
+    np.testing.assert_allclose([xs[0], ys[0], zs[0]], a.B, atol=1e-12)
+    np.testing.assert_allclose([xs[1], ys[1], zs[1]], np.ravel(st.C), atol=1e-9)
+    xs, ys, zs = lines["spring:compliant"].get_data_3d()
+    np.testing.assert_allclose([xs[1], ys[1], zs[1]], pose.to_frame(a.A), atol=1e-12)
+    # the plain cable ends at D = E + lE V on the rod
+    xs, ys, zs = lines["plain:compliant"].get_data_3d()
+    D = pose.to_frame(a.E) + 0.15 * (pose.rotation @ a.rod_axis)
+    np.testing.assert_allclose([xs[1], ys[1], zs[1]], D, atol=1e-9)
+    xs, ys, zs = lines["rod:compliant"].get_data_3d()
+    assert np.hypot.reduce(np.diff([xs, ys, zs], axis=1).ravel()) == pytest.approx(a.rod_length)
+    plt.close(fig)
+
+
+def test_colours_map_tensions_monotonically():
+    robot = load_example("cogiro")
+    fig = plot_robot(robot)
+    sm = fig.tension_mappable
+    eq = solve_robot(robot)
+    lines = _lines(fig)
+    t = np.array([eq.cable(c.name).tension for c in robot.cables])
+    assert np.all(np.isfinite(t))
+    for c, ti in zip(robot.cables, t, strict=True):
+        assert to_rgba(lines[f"cable:{c.name}"].get_color()) == pytest.approx(sm.to_rgba(ti))
+    # the colour bar's normalisation is increasing in the tension and spans the tensions
+    order = np.argsort(t)
+    s = sm.norm(t[order])
+    assert np.all(np.diff(s) >= 0) and s[0] == pytest.approx(0) and s[-1] == pytest.approx(1)
+    assert len(fig.axes) == 2  # the 3-D axes and the colour bar
+    plt.close(fig)
+
+
+def test_actuator_only_robot_and_overlay():
+    robot = load_example("sensors2018")
+    fig = plot_robot(robot, lE=0.2)
+    gids = set(_lines(fig))
+    assert {"winch:compliant", "spring:compliant", "plain:compliant", "rod:compliant"} <= gids
+    plt.close(fig)
+    fig, ax = plt.subplots()
+    segs = overlay_robot(ax, "eight_cable", plane="xz", lE=0.15)
+    lines = {ln.get_gid(): ln for ln in ax.get_lines()}
+    c = load_example("eight_cable").cables[0]
+    x, z = lines[f"cable:{c.name}"].get_data()
+    assert (x[0], z[0]) == (c.anchor[0], c.anchor[2])
+    assert len(segs.segments) == 7 + 3 and "EE1" in lines
+    with pytest.raises(InvalidInputError, match="plane"):
+        overlay_robot(ax, "eight_cable", plane="xx")
+    plt.close(fig)
+
+
+def test_cli_show_plot_writes_png(tmp_path, capsys):
+    out = tmp_path / "robot.png"
+    assert main(["show", "eight_cable", "--plot", str(out), "--lE", "0.15"]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert str(out) in capsys.readouterr().out
