@@ -1,0 +1,218 @@
+r"""Elasto-geometric forward kinematics: EE1's pose and every tension from unstretched lengths.
+
+Given each ordinary cable's unstretched length :math:`L_{0,i}` (its winch) and the compliant
+actuator's winch length :math:`l_{B0}`, the unknowns are EE1's pose, the ordinary cables'
+tensions :math:`t_i` and the actuator's state :math:`[C, l_E, t_B, t_D, l_A]` (EE1, node C and
+EE2 together). The square system is
+
+- per ordinary cable, its elastic law (eq. 32): :math:`\lVert a_i - O' - R b_i\rVert -
+  L_{0,i}(1 + t_i/EA_i) = 0` (the length is :func:`cdpr.kinematics.cable_kinematics`'s);
+- the compliant actuator's 7 equations, exactly :meth:`cdpr.actuator.model.ActuatorModel.residual`
+  at the full state ``[C, lE, tB, tD, lA, lB0]`` (not rewritten here);
+- EE1's wrench balance (eqs. 33-36): :func:`cdpr.statics.wrench.balance_function` (the spring
+  branch at its tension, EE2's reaction at D, EE1's weight); without an actuator
+  :math:`W t + w_{EE1} = 0`.
+
+It is solved by damped Gauss-Newton (:func:`cdpr.fk.common.solve_least_squares`) from a start
+built with the rigid forward kinematics (lengths = unstretched lengths), the least-squares
+tensions at that pose and the actuator's prediction there. That start suits cables that stretch
+by a few per cent; with soft cables under a heavy platform pass ``start`` near the answer (the
+elastic system may have several solutions, e.g. a flipped platform with pushing cables).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from cdpr.actuator.model import ActuatorModel
+from cdpr.actuator.results import EquilibriumResult
+from cdpr.actuator.solver import ActuatorSolver
+from cdpr.checks import scalar
+from cdpr.errors import InvalidInputError, UnreachableError
+from cdpr.fk.common import Iteration, pose_symbols, solve_least_squares
+from cdpr.fk.rigid import rigid_fk
+from cdpr.kinematics import cable_kinematics, gravity_wrench, robot_kinematics, structure_matrix
+from cdpr.pose import Pose
+from cdpr.robot import Robot
+from cdpr.statics.wrench import balance_function
+
+__all__ = ["ElasticFK", "elastic_fk"]
+
+
+@dataclass(frozen=True)
+class ElasticFK:
+    """Pose, tensions and the actuator's state from unstretched lengths.
+
+    Attributes
+    ----------
+    pose
+        EE1's pose.
+    tensions
+        Ordinary cables' tensions [N], model order.
+    lengths
+        Their stretched lengths at the pose [m].
+    actuator
+        ``[C_x, C_y, C_z, lE, tB, tD, lA]`` [m, N] of the compliant actuator (empty without one).
+    residual
+        Every equation's residual at the solution: elastic laws [m], the actuator's 7
+        (:data:`cdpr.actuator.model.EQUATIONS`), EE1's balance [N, N m].
+    iterations
+        Gauss-Newton iterations taken.
+    """
+
+    pose: Pose
+    tensions: np.ndarray
+    lengths: np.ndarray
+    actuator: np.ndarray
+    residual: np.ndarray
+    iterations: int
+
+    @property
+    def max_residual(self) -> float:
+        """Largest absolute residual (mixed units: m and N)."""
+        return float(np.abs(self.residual).max())
+
+
+def _function(robot: Robot) -> ca.Function:
+    z, Rk, O, R = pose_symbols()
+    nc = len(robot.cables)
+    na = len(robot.actuators)
+    t = ca.SX.sym("t", nc)
+    x = ca.SX.sym("x", 7 * na)
+    L0 = ca.SX.sym("L0", nc + na)  # the cables' then the winch's unstretched lengths
+    zz = ca.vertcat(z, t, x)
+    pose12 = ca.vertcat(O, ca.reshape(R, 9, 1))
+    arms, units, eqs = [], [], []
+    for i, c in enumerate(robot.cables):
+        p, length, u = cable_kinematics(ca.DM(c.anchor), ca.DM(c.attachment), O, R)
+        arms.append(p)
+        units.append(u)
+        eqs.append(length - L0[i] * (1 + t[i] / c.EA))  # eq. 32
+    if na:
+        model = ActuatorModel(robot, 0)
+        w_full = ca.vertcat(x[0:7], L0[nc])
+        eqs.append(model.residual(w_full, pose12))
+        eqs.append(balance_function(robot)(x[0:7], pose12, t))
+    else:
+        W = structure_matrix(arms, units)
+        g = ca.DM(robot.gravity) * robot.platform.mass
+        com = ca.mtimes(R, ca.DM(robot.platform.center_of_mass))
+        eqs.append(ca.mtimes(W, t) + ca.vertcat(g, ca.cross(com, g)))
+    r = ca.vertcat(*eqs)
+    return ca.Function("elastic_fk", [zz, Rk, L0], [r, ca.jacobian(r, zz)])
+
+
+_CACHE: dict[int, tuple[Robot, ca.Function]] = {}
+
+
+def _cached(robot: Robot) -> ca.Function:
+    hit = _CACHE.get(id(robot))
+    if hit is None or hit[0] is not robot:
+        if len(_CACHE) > 32:
+            _CACHE.clear()
+        hit = (robot, _function(robot))
+        _CACHE[id(robot)] = hit
+    return hit[1]
+
+
+def _start(robot: Robot, L0: np.ndarray, lB0: float | None, start: Pose | None
+           ) -> tuple[Pose, np.ndarray, np.ndarray]:
+    nc = len(robot.cables)
+    if start is None:
+        start = rigid_fk(robot, L0[:nc], reach_tol=1e3).pose if nc >= 6 else robot.pose
+    x = np.zeros(0)
+    w = gravity_wrench(robot.platform.mass, robot.platform.center_of_mass, start, robot.gravity)
+    if robot.actuators:
+        st: EquilibriumResult = ActuatorSolver(robot, 0).predict(lB0, pose=start, strict=False)
+        x = np.array([*np.ravel(st.C), st.lE, st.tension_B, st.tension_D, st.lA], dtype=float)
+        bal = balance_function(robot)(x, start.as_vector(), np.zeros(nc))
+        w = np.asarray(bal, dtype=float).ravel()
+    W = robot_kinematics(robot, start).W
+    t = -np.linalg.lstsq(W, w, rcond=None)[0] if nc else np.zeros(0)
+    return start, t, x
+
+
+def elastic_fk(
+    robot: Robot,
+    unstretched: Any,
+    lB0: float | None = None,
+    *,
+    start: Pose | None = None,
+    tol: float = 1e-11,
+    reach_tol: float = 1e-7,
+    max_iter: int = 200,
+) -> ElasticFK:
+    """EE1's pose, the tensions and the actuator's state from unstretched lengths and EA.
+
+    Parameters
+    ----------
+    robot
+        The robot: its ordinary cables (EA from the model) and at most one compliant actuator.
+    unstretched
+        Unstretched length of every ordinary cable [m], model order.
+    lB0
+        The compliant actuator's winch length [m] (required when the robot has one).
+    start
+        Start pose (default: the rigid forward kinematics of the unstretched lengths).
+    tol
+        Residual tolerance of the iteration [N]: the length equations are weighted by their
+        stiffness (EA / L0, eq. 32; kA for the spring branch) so every row is a force.
+    reach_tol
+        Largest residual accepted as an equilibrium (unweighted: m for lengths, N for forces).
+    max_iter
+        Iteration limit.
+
+    Returns
+    -------
+    ElasticFK
+        Tensions may come out negative: a cable that would have to push is reported, not
+        hidden (check ``tensions``).
+
+    Raises
+    ------
+    InvalidInputError
+        Bad lengths, a missing or superfluous ``lB0``, more than one actuator.
+    SingularGeometryError
+        If the equations do not determine the pose (rank-deficient Jacobian).
+    UnreachableError
+        ``limit="lengths"``: no equilibrium has these lengths; ``value`` is the residual.
+    """
+    nc, na = len(robot.cables), len(robot.actuators)
+    if na > 1:
+        raise InvalidInputError("robot", robot.name, "at most one compliant actuator")
+    L0 = np.asarray(unstretched, dtype=float) if np.ndim(unstretched) == 1 else None
+    if L0 is None or L0.shape != (nc,) or not np.all(np.isfinite(L0)) or np.any(L0 <= 0):
+        raise InvalidInputError("unstretched", unstretched,
+                                f"{nc} finite lengths > 0 [m], one per ordinary cable")
+    if na and lB0 is None:
+        raise InvalidInputError("lB0", lB0, "the compliant actuator's winch length [m]")
+    if not na and lB0 is not None:
+        raise InvalidInputError("lB0", lB0, "None: the robot has no compliant actuator")
+    if na:
+        lB0 = scalar("lB0", lB0, "m", low=0.0, strict=True)
+    if start is not None and not isinstance(start, Pose):
+        raise InvalidInputError("start", start, "a cdpr.Pose or None")
+    pose0, t0, x0 = _start(robot, L0, lB0, start)
+    params = np.concatenate([L0, [lB0] if na else []])
+    # rows as forces [N]: elastic laws times their stiffness EA / L0 (eq. 32)
+    scale = [c.EA / L for c, L in zip(robot.cables, L0, strict=True)]
+    if na:
+        a = robot.actuators[0]
+        scale += [1.0, 1.0, 1.0, a.EA_B / lB0, a.EA_D / a.lD0, a.kA, 1.0]
+    scale += [1.0] * 6
+    it, r, n = solve_least_squares(_cached(robot), Iteration(pose0.position, pose0.rotation,
+                                                             np.concatenate([t0, x0])),
+                                   params, tol=tol, max_iter=max_iter, scale=np.array(scale))
+    worst = float(np.abs(r).max())
+    if worst > reach_tol:
+        raise UnreachableError(
+            f"elasto-geometric forward kinematics: no equilibrium has these lengths: the best"
+            f" state found leaves a residual of {worst:.3g} (m / N; tolerance {reach_tol:g})",
+            limit="lengths", value=worst)
+    pose = it.pose()
+    lengths = robot_kinematics(robot, pose).lengths
+    return ElasticFK(pose, it.rest[:nc].copy(), lengths, it.rest[nc:].copy(), r, n)
