@@ -13,7 +13,7 @@ import numpy as np
 
 from cdpr.errors import InvalidInputError
 
-__all__ = ["real_array", "scalar", "text", "vector"]
+__all__ = ["optional_axis", "real_array", "scalar", "text", "vector"]
 
 
 def real_array(value: Any) -> np.ndarray | None:
@@ -34,6 +34,20 @@ def vector(name: str, value: Any, n: int = 3, unit: str = "m") -> np.ndarray:
         raise InvalidInputError(name, value, f"a vector of {n} finite numbers [{unit}]")
     a.setflags(write=False)
     return a
+
+
+def optional_axis(name: str, value: Any) -> np.ndarray | None:
+    """None, or ``value`` as a read-only unit 3-vector (a non-zero direction, normalised)."""
+    if value is None:
+        return None
+    axis = vector(name, value, unit="-")
+    norm = float(np.linalg.norm(axis))
+    if norm < 1e-12:
+        raise InvalidInputError(name, value, "a non-zero direction, or None")
+    if abs(norm - 1.0) > 1e-14:  # keep a unit axis bit-exact
+        axis = axis / norm
+        axis.setflags(write=False)
+    return axis
 
 
 def scalar(

@@ -36,6 +36,7 @@ __all__ = [
     "gravity_wrench",
     "null_space",
     "particular_solution",
+    "pulley_exit",
     "robot_kinematics",
     "structure_matrix",
 ]
@@ -45,7 +46,70 @@ def _symbolic(*xs: Any) -> bool:
     return any(isinstance(x, (ca.SX, ca.MX)) for x in xs)
 
 
-def cable_kinematics(anchor: Any, attachment_M: Any, position: Any, rotation: Any) -> tuple:
+def pulley_exit(anchor: Any, axis: Any, radius: float, point: Any) -> tuple:
+    r"""Exit point and lengths of a cable over a swivel pulley towards ``point`` (docs/model.md 2.2).
+
+    The cable arrives along the swivel axis ``k`` and enters the pulley at ``anchor`` (on the
+    axis). The pulley turns about the axis into the plane of ``k`` and ``point``; its centre is
+    ``M = anchor + r e`` with ``e`` the unit direction of ``point - anchor`` normal to ``k``. In
+    that plane, with ``(x, y)`` the coordinates of ``point - M`` along ``(e, k)``,
+    ``d = |point - M|`` and :math:`\psi = \mathrm{atan2}(y, x)`, the cable leaves tangentially at
+    the angle :math:`arphi = \psi - rccos(r/d)`:
+
+    .. math:: P = M + r(\cosarphi\, e + \sinarphi\, k), \quad
+              eta = arphi + \pi, \quad l = reta + \sqrt{d^2 - r^2}
+
+    Parameters
+    ----------
+    anchor
+        Entry point on the swivel axis, {F} [m].
+    axis
+        Unit swivel axis, pointing towards where the cable comes from.
+    radius
+        Pulley radius [m], > 0.
+    point
+        Where the free cable goes (EE1's attachment, or the node C), {F} [m]: a 3-vector or an
+        (n, 3) array (numpy), or a CasADi 3-vector.
+
+    Returns
+    -------
+    exit, wrapped, free
+        Exit point P [m], wrapped arc length ``r beta`` [m] and free length ``|point - P|`` [m].
+    """
+    r = radius
+    if _symbolic(anchor, axis, point):
+        k = ca.DM(axis) if not _symbolic(axis) else axis
+        v0 = point - anchor
+        h = v0 - ca.dot(v0, k) * k
+        e = h / ca.norm_2(h)
+        M = anchor + r * e
+        v = point - M
+        x, y = ca.dot(v, e), ca.dot(v, k)
+        d = ca.sqrt(x**2 + y**2)
+        phi = ca.atan2(y, x) - ca.acos(r / d)
+        return M + r * (ca.cos(phi) * e + ca.sin(phi) * k), r * (phi + np.pi), ca.sqrt(d**2 - r**2)
+    k = np.asarray(axis, dtype=float)
+    pt = np.asarray(point, dtype=float)
+    v0 = pt - np.asarray(anchor, dtype=float)
+    h = v0 - (v0 @ k)[..., None] * k
+    hn = np.linalg.norm(h, axis=-1)
+    if np.any(hn < 1e-12):
+        raise SingularGeometryError("a cable runs along its pulley's swivel axis: the pulley's"
+                                    " plane is undetermined")
+    e = h / hn[..., None]
+    M = np.asarray(anchor, dtype=float) + r * e
+    v = pt - M
+    x, y = (v * e).sum(-1), v @ k
+    d = np.hypot(x, y)
+    if np.any(d <= r):
+        raise SingularGeometryError("a cable's free end lies inside its pulley")
+    phi = np.arctan2(y, x) - np.arccos(r / d)
+    exit_ = M + r * (np.cos(phi)[..., None] * e + np.sin(phi)[..., None] * k)
+    return exit_, r * (phi + np.pi), np.sqrt(d**2 - r**2)
+
+
+def cable_kinematics(anchor: Any, attachment_M: Any, position: Any, rotation: Any,
+                     pulley: tuple[Any, float] | None = None) -> tuple:
     """Vector, length and unit vector of one cable (inverse kinematics of eq. 7-8).
 
     Parameters
@@ -58,19 +122,34 @@ def cable_kinematics(anchor: Any, attachment_M: Any, position: Any, rotation: An
         O' in {F} [m].
     rotation
         3 x 3 rotation of {M} in {F}.
+    pulley
+        ``(axis, radius)`` of a swivel pulley at the anchor (:attr:`cdpr.robot.Cable.pulley`),
+        or None for the point model.
 
     Returns
     -------
     p, length, u
-        ``p = R b`` (moment arm about O') [m], cable length ``|a - O' - R b|`` [m], and the unit
-        vector from the attachment towards the anchor.
+        ``p = R b`` (moment arm about O') [m], cable length ``|a - O' - R b|`` [m] (with a pulley:
+        wrapped arc + free length, :func:`pulley_exit`), and the unit vector from the attachment
+        towards the anchor (the pulley's exit point).
     """
     if _symbolic(anchor, attachment_M, position, rotation):
         p = ca.mtimes(rotation, attachment_M)
+        if pulley is not None:
+            exit_, wrapped, _ = pulley_exit(anchor, pulley[0], pulley[1], position + p)
+            v = exit_ - position - p
+            free = ca.norm_2(v)
+            return p, wrapped + free, v / free
         v = anchor - position - p
         length = ca.norm_2(v)
         return p, length, v / length
     p = np.asarray(rotation) @ np.asarray(attachment_M, dtype=float)
+    if pulley is not None:
+        b = np.asarray(position, dtype=float) + p
+        exit_, wrapped, _ = pulley_exit(anchor, pulley[0], pulley[1], b)
+        v = exit_ - b
+        free = float(np.linalg.norm(v))
+        return p, float(wrapped) + free, v / free
     v = np.asarray(anchor, dtype=float) - np.asarray(position, dtype=float) - p
     length = float(np.linalg.norm(v))
     if length < 1e-12:
@@ -110,6 +189,8 @@ class CableKinematics:
         Attachment points relative to O' in {F} [m], shape (m, 3).
     W
         Wrench matrix (6 x m) of those cables, eq. 3.
+    exits
+        Where each cable leaves the frame [m], (m, 3): the anchor, or its pulley's exit point.
     """
 
     names: tuple[str, ...]
@@ -117,24 +198,33 @@ class CableKinematics:
     unit_vectors: np.ndarray
     moment_arms: np.ndarray
     W: np.ndarray
+    exits: np.ndarray | None = None
 
 
-def robot_kinematics(robot: Robot, pose: Pose | None = None) -> CableKinematics:
+def robot_kinematics(robot: Robot, pose: Pose | None = None, *,
+                     pulleys: bool = True) -> CableKinematics:
     """Inverse kinematics of the robot's ordinary cables at ``pose`` (default: the nominal pose).
 
+    Cables with a swivel pulley (:attr:`cdpr.robot.Cable.pulley`) leave from its exit point and
+    their length includes the wrapped arc, unless ``pulleys=False`` (the point model for all).
     The compliant actuators are not included: their pull on EE1 at A is along A->C, which depends
     on the actuator's equilibrium (:mod:`cdpr.actuator.solver`).
     """
     pose = robot.pose if pose is None else pose
-    rows = [cable_kinematics(c.anchor, c.attachment, pose.position, pose.rotation)
-            for c in robot.cables]
+    rows = [cable_kinematics(c.anchor, c.attachment, pose.position, pose.rotation,
+                             c.pulley if pulleys else None) for c in robot.cables]
     if not rows:
         empty = np.zeros((0, 3))
-        return CableKinematics((), np.zeros(0), empty, empty, np.zeros((6, 0)))
+        return CableKinematics((), np.zeros(0), empty, empty, np.zeros((6, 0)), empty)
     P = np.array([r[0] for r in rows])
     L = np.array([r[1] for r in rows])
     U = np.array([r[2] for r in rows])
-    return CableKinematics(tuple(c.name for c in robot.cables), L, U, P, structure_matrix(P, U))
+    exits = np.array([c.anchor if (c.pulley is None or not pulleys) else
+                      pulley_exit(c.anchor, *c.pulley, pose.position + r[0])[0]
+                      for c, r in zip(robot.cables, rows, strict=True)])
+    return CableKinematics(tuple(c.name for c in robot.cables), L, U, P, structure_matrix(P, U),
+                           exits)
+
 
 
 def gravity_wrench(mass: float, center_of_mass_M: Any, pose: Pose, gravity: Any) -> np.ndarray:

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from cdpr.checks import real_array, scalar, text, vector
+from cdpr.checks import optional_axis, real_array, scalar, text, vector
 from cdpr.errors import InvalidInputError
 from cdpr.pose import Pose
 
@@ -35,15 +35,17 @@ class Cable:
     name
         Unique name.
     anchor
-        Exit point a_i in {F} [m] (pulley exit, treated as a point).
+        Exit point a_i in {F} [m] (the pulley's entry point, see below).
     attachment
         Attachment point b_i on EE1, in {M} [m].
     tension_min, tension_max
         Tension bounds [N], ``0 <= tension_min <= tension_max``.
     EA
         Axial stiffness [N] (Young's modulus times section).
-    pulley_radius
-        Radius of the exit pulley [m]; recorded, the kinematics treats the exit as a point.
+    pulley_radius, pulley_axis
+        Radius [m] and swivel axis in {F} (unit, towards where the cable arrives from its winch)
+        of the exit pulley; modelled only with an axis (``None``: the point model; docs/model.md
+        section 2.2), ``anchor`` is then the cable's entry into the pulley on its axis.
     """
 
     name: str
@@ -53,6 +55,7 @@ class Cable:
     tension_max: float = 100.0
     EA: float = 1102.7
     pulley_radius: float = 0.0
+    pulley_axis: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         p = f"cable {self.name!r}"
@@ -69,6 +72,13 @@ class Cable:
         object.__setattr__(
             self, "pulley_radius", scalar(f"{p}.pulley_radius", self.pulley_radius, "m", low=0.0)
         )
+        object.__setattr__(self, "pulley_axis", optional_axis(f"{p}.pulley_axis", self.pulley_axis))
+
+    @property
+    def pulley(self) -> tuple[np.ndarray, float] | None:
+        """``(axis, radius)`` of the swivel pulley when modelled (axis set, radius > 0), else None."""
+        on = self.pulley_axis is not None and self.pulley_radius > 0
+        return (self.pulley_axis, self.pulley_radius) if on else None
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Cable) and _fields_equal(self, other)
@@ -117,7 +127,11 @@ class CompliantActuator:
     tension_max
         Largest winch cable tension the winch can hold [N] (95 N nominal in the paper).
     pulley_radius
-        Radius of the pulley at B [m]; recorded, the model treats B as a point.
+        Radius of the pulley at B [m] (the paper's: 5 mm). Used only with ``pulley_axis``: B is
+        then the cable's entry into the swivel pulley; the model uses its exit towards C and the
+        wrapped length (docs/model.md section 2.2).
+    pulley_axis
+        Swivel axis at B in {F}, as :attr:`Cable.pulley_axis`; ``None`` (default): B is a point.
     """
 
     name: str
@@ -137,6 +151,7 @@ class CompliantActuator:
     F_enc: float = 2.2
     tension_max: float = 95.0
     pulley_radius: float = 0.0
+    pulley_axis: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         p = f"actuator {self.name!r}"
@@ -175,6 +190,13 @@ class CompliantActuator:
         if not (np.isfinite(lo) and np.isfinite(hi) and 0.0 <= lo < hi):
             raise InvalidInputError(f"{p}.spring_range", rng, "0 <= low < high, finite [m]")
         object.__setattr__(self, "spring_range", (lo, hi))
+        object.__setattr__(self, "pulley_axis", optional_axis(f"{p}.pulley_axis", self.pulley_axis))
+
+    @property
+    def pulley(self) -> tuple[np.ndarray, float] | None:
+        """``(axis, radius)`` of the swivel pulley at B when modelled, else None (B a point)."""
+        on = self.pulley_axis is not None and self.pulley_radius > 0
+        return (self.pulley_axis, self.pulley_radius) if on else None
 
     @property
     def lA_range(self) -> tuple[float, float]:

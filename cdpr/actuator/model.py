@@ -37,6 +37,7 @@ import casadi as ca
 import numpy as np
 
 from cdpr.errors import UnknownMethodError
+from cdpr.kinematics import pulley_exit
 from cdpr.robot import CompliantActuator, Robot
 
 __all__ = ["EQUATIONS", "MODES", "STATE", "ActuatorModel", "Mode"]
@@ -111,11 +112,16 @@ class ActuatorModel:
         V = ca.mtimes(R, ca.DM(a.rod_axis))
         C, lE, tB, tD, lA, lB0 = w[0:3], w[3], w[4], w[5], w[6], w[7]
         B = ca.DM(a.B)
+        if a.pulley is not None:  # swivel pulley at B: B-C leaves from its exit point, wrapped
+            B, wrapped, _ = pulley_exit(B, ca.DM(a.pulley[0]), a.pulley[1], C)
         D = E + lE * V
         vCB, vCD, vCA = B - C, D - C, A - C
         LB, LD, LA = ca.norm_2(vCB), ca.norm_2(vCD), ca.norm_2(vCA)
+        free_B = LB  # the free part of B-C gives its direction at C
+        if a.pulley is not None:
+            LB = free_B + wrapped  # the whole B-C, arc on the pulley included
         tA = a.F_enc + a.kA * (lA - a.lA0)  # eq. 4 plus the encoder's constant pull
-        force = tB * vCB / LB + tA * vCA / LA + tD * vCD / LD + a.mass_C * g  # eq. 30 (+ m_C g)
+        force = tB * vCB / free_B + tA * vCA / LA + tD * vCD / LD + a.mass_C * g  # eq. 30 (+ m_C g)
         r = ca.vertcat(
             force,
             LB - lB0 * (1 + tB / a.EA_B),  # eqs. 4, 32: k = EA / L

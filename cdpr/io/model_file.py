@@ -23,6 +23,7 @@ Format (SI units throughout; every key below is required unless a default is giv
     tension_max = 95.0                   # [N], default 100
     EA = 1102.7                          # [N], default 1102.7 (0.6 mm nylon)
     pulley_radius = 0.0025               # [m], default 0
+    pulley_axis = [0.0, 0.0, 1.0]        # optional swivel axis in {F}: models the pulley
 
     [[actuators]]                        # compliant actuators, fields of cdpr.CompliantActuator
     name = "compliant"
@@ -220,6 +221,8 @@ def _as_plain(obj: Any) -> dict[str, Any]:
     out = {}
     for f in dataclasses.fields(obj):
         v = getattr(obj, f.name)
+        if v is None:  # an optional field left unset (pulley_axis): no key
+            continue
         if isinstance(v, np.ndarray):
             v = v.tolist()
         elif isinstance(v, tuple):

@@ -17,6 +17,7 @@ import numpy as np
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.actuator.solver import ActuatorSolver
 from cdpr.errors import InfeasibleTensionError, InvalidInputError, UnknownMethodError
+from cdpr.kinematics import robot_kinematics
 from cdpr.pose import Pose
 from cdpr.robot import Robot
 from cdpr.statics.wrench import (
@@ -371,10 +372,7 @@ def solve_robot(
     residual = float(np.abs(W @ t + w).max()) if np.all(np.isfinite(t)) else float("nan")
 
     # every cable, with its bounds
-    lengths = np.linalg.norm(
-        np.array([c.anchor for c in robot.cables]).reshape(-1, 3)
-        - (pose.position + (pose.rotation @ np.array(
-            [c.attachment for c in robot.cables]).reshape(-1, 3).T).T), axis=1)
+    lengths = robot_kinematics(robot, pose).lengths  # with the pulleys' wrapped arcs
     cables = [
         CableTension(c.name, "cable", float(L), float(t[i]), c.tension_min, c.tension_max,
                      _within(t[i], c.tension_min, c.tension_max, tol))

@@ -30,6 +30,7 @@ import numpy as np
 
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.errors import InvalidInputError
+from cdpr.kinematics import pulley_exit
 from cdpr.pose import Pose
 from cdpr.robot import CompliantActuator, Robot
 
@@ -229,7 +230,8 @@ def robot_wrench_matrices(robot: Robot, poses: Any, C_by_actuator: Any = None) -
     r"""Wrench matrices (N, 6, m) of every cable pulling EE1 (eq. 3), vectorised over poses.
 
     Columns: the ordinary cables in model order, ``u_i = (a_i - b_i) / |a_i - b_i|`` from the
-    attachment ``b_i = O' + R b_i^M`` towards the anchor, then one column per compliant actuator
+    attachment ``b_i = O' + R b_i^M`` towards the anchor (its pulley's exit point when the cable
+    has a swivel pulley, :func:`cdpr.kinematics.pulley_exit`), then one column per compliant actuator
     (model order) for its spring branch at A pulling towards the node C:
 
     .. math:: u_A = \frac{C - A}{|C - A|}, \qquad W_{:,j} = [u_j;\ (P_j - O') \times u_j]
@@ -263,7 +265,10 @@ def robot_wrench_matrices(robot: Robot, poses: Any, C_by_actuator: Any = None) -
     points, targets, names = [], [], []
     for c in robot.cables:
         points.append(_to_frame(P, c.attachment))
-        targets.append(np.broadcast_to(c.anchor, (n, 3)))
+        if c.pulley is None:
+            targets.append(np.broadcast_to(c.anchor, (n, 3)))
+        else:  # a swivel pulley: the cable leaves from its exit point
+            targets.append(pulley_exit(c.anchor, *c.pulley, points[-1])[0])
         names.append(c.name)
     for a, C in zip(robot.actuators, Cs, strict=True):
         points.append(_to_frame(P, a.A))
@@ -344,7 +349,7 @@ def balance_function(robot: Robot, actuator: str | int | None = None) -> ca.Func
     C, lE, tD, lA = x[0:3], x[3], x[5], x[6]
     arms, units = [], []
     for c in robot.cables:
-        p, _, u = cable_kinematics(ca.DM(c.anchor), ca.DM(c.attachment), O, R)
+        p, _, u = cable_kinematics(ca.DM(c.anchor), ca.DM(c.attachment), O, R, c.pulley)
         arms.append(p)
         units.append(u)
     r = ca.mtimes(structure_matrix(arms, units), t) if robot.cables else ca.DM.zeros(6)
