@@ -1,0 +1,46 @@
+"""``cdpr import``: a CASPR model (bodies + cables XML) or a WireX ``.wcrfx`` file to a model file."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from cdpr.cli.common import command
+from cdpr.errors import InvalidInputError
+from cdpr.interop.caspr import read_caspr
+from cdpr.interop.wirex import read_wcrfx
+from cdpr.io.model_file import save
+
+__all__: list[str] = []
+
+
+def _arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--format", choices=("caspr", "wirex"), default=None,
+                   help="input format (default: wirex for .wcrfx, caspr for .xml)")
+    p.add_argument("--cables", default=None,
+                   help="CASPR: the cables XML (MODEL is then the bodies XML)")
+    p.add_argument("--cable-set", default=None, help="CASPR: cable set id (default: the file's)")
+    p.add_argument("--name", default=None, help="model name (default: the file's)")
+    p.add_argument("--out", default=None, help="cdpr model file to write (.toml)")
+
+
+@command("import", "read a CASPR model (bodies + --cables XML) or a WireX .wcrfx into cdpr TOML")
+def run_import(args: argparse.Namespace) -> dict[str, Any]:
+    """Import MODEL (a foreign file) and write it as a cdpr model file with ``--out``."""
+    src = Path(args.model)
+    fmt = args.format or ("wirex" if src.suffix.lower() == ".wcrfx" else "caspr")
+    if fmt == "caspr":
+        if args.cables is None:
+            raise InvalidInputError("--cables", None, "the CASPR cables XML file")
+        robot = read_caspr(src, args.cables, args.cable_set, name=args.name)
+    else:
+        robot = read_wcrfx(src, name=args.name)
+    out: dict[str, Any] = {"name": robot.name, "format": fmt, "m": robot.m,
+                           "cables": [c.name for c in robot.cables], "source": robot.source}
+    if args.out:
+        out["path"] = save(robot, args.out)
+    return out
+
+
+run_import.arguments = _arguments  # type: ignore[attr-defined]
