@@ -88,7 +88,7 @@ def _function(robot: Robot) -> ca.Function:
     pose12 = ca.vertcat(O, ca.reshape(R, 9, 1))
     arms, units, eqs = [], [], []
     for i, c in enumerate(robot.cables):
-        p, length, u = cable_kinematics(ca.DM(c.anchor), ca.DM(c.attachment), O, R)
+        p, length, u = cable_kinematics(ca.DM(c.anchor), ca.DM(c.attachment), O, R, c.pulley)
         arms.append(p)
         units.append(u)
         eqs.append(length - L0[i] * (1 + t[i] / c.EA))  # eq. 32

@@ -1,7 +1,8 @@
 """Rigid forward kinematics: EE1's pose from measured cable lengths (all cables or a subset).
 
 The lengths are the inverse kinematics of :func:`cdpr.kinematics.cable_kinematics` (the same
-CasADi expression, straight cables, no stretch). The pose solves the least-squares problem
+CasADi expression, straight cables, no stretch, swivel pulleys included where modelled).
+The pose solves the least-squares problem
 ``min sum_i (L_i(pose) - L_i^meas)^2`` by Levenberg-Marquardt from a good start: the given pose,
 or the model's nominal rotation with the position from the linearised sphere intersection
 (``|a_i - R b_i - O'|^2 = L_i^2`` differenced pairwise, linear in O').
@@ -83,8 +84,9 @@ def select_cables(robot: Robot, cables: Sequence[str | int] | None) -> list[int]
 def _function(robot: Robot, idx: tuple[int, ...]) -> ca.Function:
     z, Rk, O, R = pose_symbols()
     L = ca.SX.sym("L", len(idx))
-    lengths = [cable_kinematics(ca.DM(robot.cables[i].anchor), ca.DM(robot.cables[i].attachment),
-                                O, R)[1] for i in idx]
+    cables = [robot.cables[i] for i in idx]
+    lengths = [cable_kinematics(ca.DM(c.anchor), ca.DM(c.attachment), O, R, c.pulley)[1]
+               for c in cables]  # with the swivel pulleys' exit points and arcs
     r = ca.vertcat(*lengths) - L
     return ca.Function("rigid_fk", [z, Rk, L], [r, ca.jacobian(r, z)])
 

@@ -45,6 +45,22 @@ def test_rigid_round_trip_subset_and_start():
         assert len(fk.cables) == 6
 
 
+def test_rigid_round_trip_with_swivel_pulleys():
+    base = load_example("cogiro")
+    axis = {True: (0.0, 0.0, 1.0), False: (0.0, 0.0, -1.0)}  # top pulleys up, bottom ones down
+    robot = dataclasses.replace(base, cables=tuple(
+        dataclasses.replace(c, pulley_radius=0.05, pulley_axis=axis[c.anchor[2] > 2.0])
+        for c in base.cables))
+    for pose in _random_poses(robot, 6, seed=5, dp=0.8, da=0.1):
+        L = robot_kinematics(robot, pose).lengths
+        assert np.abs(L - robot_kinematics(base, pose).lengths).max() > 1e-3  # pulleys matter
+        fk = rigid_fk(robot, L)
+        assert np.abs(fk.pose.position - pose.position).max() < 1e-10
+        for c in robot.cables:
+            assert np.linalg.norm(fk.pose.to_frame(c.attachment)
+                                  - pose.to_frame(c.attachment)) < 1e-10
+
+
 def test_rigid_typed_errors():
     robot = load_example("cogiro")
     L = robot_kinematics(robot).lengths
