@@ -115,3 +115,17 @@ def test_cli_import(tmp_path, capsys):
     assert load(out2).m == 8
     assert main(["import", str(BODIES)]) == 2  # CASPR needs --cables
     capsys.readouterr()
+
+
+def test_wirex_cogiro_agrees_with_casprs_cogiro():
+    # two publications of the same prototype: WireX's (CableCon 2014 data) and CASPR's (cdpr's
+    # cogiro example): the platform points agree to their rounding, the frame to 0.3 m (the same cable order)
+    w = read_wcrfx(DATA / "CoGiRo.wcrfx")
+    c = load_example("cogiro")
+    att_w = np.array([x.attachment for x in w.cables])
+    att_c = np.array([x.attachment for x in c.cables])
+    assert np.abs(att_w - att_c).max() < 5e-3
+    anc_w = np.array([x.anchor for x in w.cables])
+    anc_c = np.array([x.anchor for x in c.cables])
+    assert np.abs(anc_w - anc_c).max() < 0.3  # the two frames differ by up to 0.26 m
+    np.testing.assert_array_equal(anc_w[0], [-7.175, -5.244, 5.462])
