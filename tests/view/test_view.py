@@ -90,3 +90,22 @@ def test_cli_show_plot_writes_png(tmp_path, capsys):
     assert main(["show", "eight_cable", "--plot", str(out), "--lE", "0.15"]) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert str(out) in capsys.readouterr().out
+
+
+def test_overlay_on_a_workspace_slice(tmp_path):
+    from cdpr.workspace import PoseGrid, compute_map, plot_map
+
+    robot = load_example("cogiro")
+    wmap = compute_map(robot, PoseGrid.slice(robot, "z", 2.0, 2.0))
+    fig = plot_map(wmap)
+    ax = fig.axes[0]
+    segs = overlay_robot(ax, robot, plane="xy")
+    lines = {ln.get_gid(): ln for ln in ax.get_lines() if ln.get_gid()}
+    kin = robot_kinematics(robot)
+    for i, c in enumerate(robot.cables):
+        x, y = lines[f"cable:{c.name}"].get_data()
+        np.testing.assert_allclose([x[1], y[1]], (robot.pose.position + kin.moment_arms[i])[:2],
+                                   atol=1e-12)
+    assert len(segs.segments) == 8
+    fig.savefig(tmp_path / "slice.png")
+    plt.close(fig)
