@@ -200,6 +200,8 @@ def _as_plain(obj: Any) -> dict[str, Any]:
     out = {}
     for f in dataclasses.fields(obj):
         v = getattr(obj, f.name)
+        if v is None:  # an optional field left unset (pulley_axis): no key
+            continue
         if isinstance(v, np.ndarray):
             v = v.tolist()
         elif isinstance(v, tuple):

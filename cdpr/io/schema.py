@@ -87,7 +87,10 @@ SCHEMA: tuple[Key, ...] = (
     Key("cables", "EA", "float", "N", 1102.7, _POS,
         "axial stiffness (Young's modulus x section; default: 0.6 mm nylon, 1102.699 N rounded)"),
     Key("cables", "pulley_radius", "float", "m", 0.0, _NONNEG,
-        "exit pulley radius (recorded; the exit is treated as a point)"),
+        "radius of the swivel pulley at the anchor (modelled when pulley_axis is given)"),
+    Key("cables", "pulley_axis", _V3, "-", None, "non-zero, finite; absent: a point exit",
+        "swivel axis of the anchor's pulley in {F}: with pulley_radius > 0 the exit point and the"
+        " wrapped length enter the kinematics"),
     Key("actuators", "name", "string", "-", _R, "non-empty, unique across cables and actuators",
         "actuator name"),
     Key("actuators", "B", _V3, "m", _R, _FIN, "winch cable exit B in {F}"),
@@ -111,7 +114,10 @@ SCHEMA: tuple[Key, ...] = (
     Key("actuators", "F_enc", "float", "N", _R, _NONNEG, "constant pull of the linear encoder along C->A"),
     Key("actuators", "tension_max", "float", "N", _R, _POS, "largest winch cable tension"),
     Key("actuators", "pulley_radius", "float", "m", 0.0, _NONNEG,
-        "radius of the pulley at B (recorded; B is treated as a point)"),
+        "radius of the swivel pulley at B (modelled when pulley_axis is given)"),
+    Key("actuators", "pulley_axis", _V3, "-", None, "non-zero, finite; absent: a point exit",
+        "swivel axis of B's pulley in {F}: with pulley_radius > 0 the winch cable leaves from the"
+        " pulley's exit point and its wrapped length counts in eq. 32"),
 )
 
 _TITLES = {"": "Top level", "platform": "[platform] (EE1)",
@@ -140,6 +146,8 @@ def _default_text(k: Key) -> str:
         return "**required**"
     if isinstance(k.default, str):
         return f'"{k.default}"' if k.default == "" else k.default
+    if k.default is None:
+        return "absent"
     return f"`{k.default}`"
 
 
