@@ -9,6 +9,7 @@ Importing cdpr registers the paper's scheme as the solver methods ``"paper"`` an
 __version__ = "0.1.0"
 
 import cdpr.paper  # noqa: F401  (the composition root: registers the paper's methods)
+from cdpr.cable import Cable
 from cdpr.errors import (
     CdprError,
     ConvergenceError,
@@ -25,7 +26,7 @@ from cdpr.io.examples import example_names, load_example, load_model
 from cdpr.io.model_file import load, loads, save
 from cdpr.kinematics import robot_kinematics, structure_matrix
 from cdpr.pose import Pose
-from cdpr.robot import Cable, CompliantActuator, Platform, Robot
+from cdpr.robot import CompliantActuator, Platform, Robot
 
 __all__ = [
     "Cable",

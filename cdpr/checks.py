@@ -73,3 +73,15 @@ def text(name: str, value: Any) -> str:
     if not isinstance(value, str) or not value.strip():
         raise InvalidInputError(name, value, "a non-empty string")
     return value
+
+
+def fields_equal(a: Any, b: Any) -> bool:
+    """Whether two dataclasses of the same kind have equal fields (arrays compared element-wise)."""
+    for f in a.__dataclass_fields__:
+        x, y = getattr(a, f), getattr(b, f)
+        if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
+            if not np.array_equal(np.asarray(x), np.asarray(y)):
+                return False
+        elif x != y:
+            return False
+    return True

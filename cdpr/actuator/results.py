@@ -135,6 +135,23 @@ class EquilibriumResult:
         out["valid"] = self.valid.tolist()
         return out
 
+    def summary(self) -> dict[str, Any]:
+        """One sample as a JSON/text summary, SI units in the key names (CLI, whole-robot output)."""
+        return {
+            "mode": self.mode, "method": self.method, "valid": bool(self.valid),
+            "failed_checks": self.reasons(),
+            "lB0_m": float(self.lB0), "lE_m": float(self.lE), "lA_m": float(self.lA),
+            "lB_stretched_m": float(self.lB), "lD_stretched_m": float(self.lD),
+            "C_m": self.C, "D_m": self.D,
+            "tension_A_N": float(self.tension_A), "tension_B_N": float(self.tension_B),
+            "tension_D_N": float(self.tension_D),
+            "residual": float(self.residual), "rod_residual_N": float(self.rod_residual),
+            "lA_inconsistency_sigma": float(self.lA_inconsistency),
+            "misfit": float(self.misfit),
+            "iterations": int(self.iterations) if int(self.iterations) >= 0 else "not reported",
+            "time_s": self.time_s,
+        }
+
     def columns(self) -> dict[str, np.ndarray]:
         """Per-sample columns for tables: scalars as (N,), points split into x/y/z."""
         n = self.n_samples

@@ -16,8 +16,9 @@ from cdpr.cli.common import (
 )
 from cdpr.errors import InvalidInputError
 from cdpr.io.examples import load_model
-from cdpr.planning.optimal import OBJECTIVES, plan_optimal
+from cdpr.planning.optimal import plan_optimal
 from cdpr.planning.plots import plot_plan
+from cdpr.planning.problem import OBJECTIVES
 from cdpr.planning.profiles import ramp
 from cdpr.planning.results import WinchLimits, WinchPlan
 from cdpr.robot import Robot

@@ -7,7 +7,6 @@ from typing import Any
 
 import numpy as np
 
-from cdpr.actuator.results import EquilibriumResult
 from cdpr.actuator.solver import ActuatorSolver
 from cdpr.cli.common import (
     add_actuator_argument,
@@ -20,23 +19,6 @@ from cdpr.cli.common import (
 from cdpr.errors import InvalidInputError
 from cdpr.io.examples import load_model
 from cdpr.paper.plots import plot_paper_sweep
-
-
-def summary(res: EquilibriumResult) -> dict[str, Any]:
-    """The JSON/text summary of one equilibrium (SI units in the key names)."""
-    return {
-        "mode": res.mode, "method": res.method, "valid": bool(res.valid),
-        "failed_checks": res.reasons(),
-        "lB0_m": float(res.lB0), "lE_m": float(res.lE), "lA_m": float(res.lA),
-        "lB_stretched_m": float(res.lB), "lD_stretched_m": float(res.lD),
-        "C_m": res.C, "D_m": res.D,
-        "tension_A_N": float(res.tension_A), "tension_B_N": float(res.tension_B),
-        "tension_D_N": float(res.tension_D),
-        "residual": float(res.residual), "rod_residual_N": float(res.rod_residual),
-        "misfit": float(res.misfit),
-        "iterations": int(res.iterations) if int(res.iterations) >= 0 else "not reported",
-        "time_s": res.time_s,
-    }
 
 
 def _solve_arguments(p: argparse.ArgumentParser) -> None:
@@ -64,7 +46,7 @@ def run_solve(args: argparse.Namespace) -> dict[str, Any]:
         res = solver.estimate(args.lB0, args.lA, pose=pose, method=args.method)
     else:
         res = solver.predict(args.lB0, pose=pose, method=args.method)
-    return summary(res)
+    return res.summary()
 
 
 run_solve.arguments = _solve_arguments  # type: ignore[attr-defined]

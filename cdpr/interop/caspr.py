@@ -19,9 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
+from cdpr.cable import Cable
 from cdpr.errors import InvalidInputError, ModelFileError
 from cdpr.pose import Pose
-from cdpr.robot import Cable, Platform, Robot
+from cdpr.robot import Platform, Robot
 
 __all__ = ["read_caspr", "write_caspr"]
 

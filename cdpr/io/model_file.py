@@ -22,10 +22,11 @@ from typing import Any
 
 import numpy as np
 
+from cdpr.cable import Cable
 from cdpr.errors import InvalidInputError, ModelFileError
 from cdpr.io.schema import allowed_keys, required_keys
 from cdpr.pose import Pose
-from cdpr.robot import Cable, CompliantActuator, Platform, Robot
+from cdpr.robot import CompliantActuator, Platform, Robot
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -8,13 +8,18 @@ from cdpr.mujoco.check import (
 from cdpr.mujoco.model import (
     DEFAULT_TOLERANCE,
     MujocoActuatorModel,
-    MujocoNotInstalledError,
-    mujoco_version,
 )
 from cdpr.mujoco.results import (
     MujocoEquilibrium,
     RampResult,
     to_equilibrium_result,
+)
+from cdpr.mujoco.runtime import (
+    MujocoNotInstalledError,
+    import_mujoco,
+    mjcf_number,
+    mjcf_vector,
+    mujoco_version,
 )
 
 __all__ = [
@@ -23,6 +28,9 @@ __all__ = [
     "MujocoEquilibrium",
     "MujocoNotInstalledError",
     "RampResult",
+    "import_mujoco",
+    "mjcf_number",
+    "mjcf_vector",
     "mujoco_version",
     "ramp",
     "settle",

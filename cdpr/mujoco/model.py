@@ -36,53 +36,18 @@ MuJoCo is an optional dependency: ``pip install "cdpr[mujoco]"``.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
-from typing import Any
 
 import numpy as np
 
-from cdpr.errors import CdprError, ConvergenceError, InvalidInputError
+from cdpr.errors import ConvergenceError, InvalidInputError
 from cdpr.mujoco.results import MujocoEquilibrium, branch_tensions
+from cdpr.mujoco.runtime import import_mujoco, mjcf_number, mjcf_vector
 from cdpr.robot import CompliantActuator, Robot
 
-__all__ = ["DEFAULT_TOLERANCE", "MujocoActuatorModel", "MujocoNotInstalledError", "mujoco_version"]
+__all__ = ["DEFAULT_TOLERANCE", "MujocoActuatorModel"]
 
 #: Default tolerance on the generalised-force residual of the settled state [N].
 DEFAULT_TOLERANCE = 1e-9
-
-
-class MujocoNotInstalledError(CdprError, ImportError):
-    """MuJoCo (the optional ``mujoco`` extra) is not installed."""
-
-
-def _import_mujoco() -> Any:
-    try:
-        import mujoco
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise MujocoNotInstalledError(
-            'cdpr.mujoco.check needs MuJoCo: pip install "cdpr[mujoco]"'
-        ) from exc
-    return mujoco
-
-
-def mujoco_version() -> str:
-    """Version string of the installed MuJoCo.
-
-    Raises
-    ------
-    MujocoNotInstalledError
-        If MuJoCo is not installed.
-
-    """
-    return str(_import_mujoco().__version__)
-
-
-def _fmt(x: float) -> str:
-    return repr(float(x))
-
-
-def _vec(v: Iterable[float]) -> str:
-    return " ".join(_fmt(x) for x in v)
 
 
 class MujocoActuatorModel:
@@ -130,7 +95,7 @@ class MujocoActuatorModel:
         damping_C: float = 2.0,
         damping_EE2: float = 5.0,
     ) -> None:
-        self._mj = _import_mujoco()
+        self._mj = import_mujoco()
         if not (tiny_mass > 0 and math.isfinite(tiny_mass)):
             raise InvalidInputError("tiny_mass", tiny_mass, "a finite number > 0 [kg]")
         if not (lB0_min > 0 and math.isfinite(lB0_min)):
@@ -161,37 +126,37 @@ class MujocoActuatorModel:
         inertia_E = max(self.mass_EE2_model * 1e-4, 1e-12)
         xml = f"""
 <mujoco model="cdpr_compliant_actuator">
-  <option gravity="{_vec(self.gravity)}" timestep="{_fmt(timestep)}" integrator="implicitfast"/>
+  <option gravity="{mjcf_vector(self.gravity)}" timestep="{mjcf_number(timestep)}" integrator="implicitfast"/>
   <worldbody>
-    <site name="B" pos="{_vec(self.B)}"/>
+    <site name="B" pos="{mjcf_vector(self.B)}"/>
     <body name="C" pos="0 0 0" gravcomp="{gc_C}">
-      <joint name="Cx" type="slide" axis="1 0 0" damping="{_fmt(damping_C)}"/>
-      <joint name="Cy" type="slide" axis="0 1 0" damping="{_fmt(damping_C)}"/>
-      <joint name="Cz" type="slide" axis="0 0 1" damping="{_fmt(damping_C)}"/>
-      <inertial pos="0 0 0" mass="{_fmt(self.mass_C_model)}"
-                diaginertia="{_fmt(inertia_C)} {_fmt(inertia_C)} {_fmt(inertia_C)}"/>
+      <joint name="Cx" type="slide" axis="1 0 0" damping="{mjcf_number(damping_C)}"/>
+      <joint name="Cy" type="slide" axis="0 1 0" damping="{mjcf_number(damping_C)}"/>
+      <joint name="Cz" type="slide" axis="0 0 1" damping="{mjcf_number(damping_C)}"/>
+      <inertial pos="0 0 0" mass="{mjcf_number(self.mass_C_model)}"
+                diaginertia="{mjcf_number(inertia_C)} {mjcf_number(inertia_C)} {mjcf_number(inertia_C)}"/>
       <site name="C"/>
     </body>
-    <body name="EE1" pos="{_vec(pose.position)}" quat="{_vec(quat)}">
-      <site name="A" pos="{_vec(a.A)}"/>
-      <site name="E" pos="{_vec(a.E)}"/>
-      <body name="EE2" pos="{_vec(a.E)}" gravcomp="{gc_E}">
-        <joint name="lE" type="slide" axis="{_vec(a.rod_axis)}" limited="true"
-               range="0 {_fmt(a.rod_length)}" damping="{_fmt(damping_EE2)}"/>
-        <inertial pos="0 0 0" mass="{_fmt(self.mass_EE2_model)}"
-                  diaginertia="{_fmt(inertia_E)} {_fmt(inertia_E)} {_fmt(inertia_E)}"/>
+    <body name="EE1" pos="{mjcf_vector(pose.position)}" quat="{mjcf_vector(quat)}">
+      <site name="A" pos="{mjcf_vector(a.A)}"/>
+      <site name="E" pos="{mjcf_vector(a.E)}"/>
+      <body name="EE2" pos="{mjcf_vector(a.E)}" gravcomp="{gc_E}">
+        <joint name="lE" type="slide" axis="{mjcf_vector(a.rod_axis)}" limited="true"
+               range="0 {mjcf_number(a.rod_length)}" damping="{mjcf_number(damping_EE2)}"/>
+        <inertial pos="0 0 0" mass="{mjcf_number(self.mass_EE2_model)}"
+                  diaginertia="{mjcf_number(inertia_E)} {mjcf_number(inertia_E)} {mjcf_number(inertia_E)}"/>
         <site name="D"/>
       </body>
     </body>
   </worldbody>
   <tendon>
-    <spatial name="BC" stiffness="{_fmt(a.EA_B / 1.0)}" springlength="0 1.0">
+    <spatial name="BC" stiffness="{mjcf_number(a.EA_B / 1.0)}" springlength="0 1.0">
       <site site="B"/><site site="C"/>
     </spatial>
-    <spatial name="CD" stiffness="{_fmt(a.EA_D / a.lD0)}" springlength="0 {_fmt(a.lD0)}">
+    <spatial name="CD" stiffness="{mjcf_number(a.EA_D / a.lD0)}" springlength="0 {mjcf_number(a.lD0)}">
       <site site="C"/><site site="D"/>
     </spatial>
-    <spatial name="CA" stiffness="{_fmt(a.kA)}" springlength="{_fmt(a.lA0)}">
+    <spatial name="CA" stiffness="{mjcf_number(a.kA)}" springlength="{mjcf_number(a.lA0)}">
       <site site="C"/><site site="A"/>
     </spatial>
   </tendon>

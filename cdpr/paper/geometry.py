@@ -27,7 +27,7 @@ import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
 from cdpr.errors import UnreachableError
-from cdpr.paper.wrench import _unit, wrench_resolution
+from cdpr.paper.wrench import unit, wrench_resolution
 
 __all__ = [
     "CircleOfC", "GeometricSolution", "candidate_roots", "circle_of_C", "geometric_resolution",
@@ -231,7 +231,7 @@ def geometric_resolution(
 
     """
     B, A, E = (np.asarray(x, dtype=float) for x in (B, A, E))
-    V = _unit(np.asarray(V, dtype=float))
+    V = unit(np.asarray(V, dtype=float))
     circle = circle_of_C(B, A, l_B, l_A)
     roots = candidate_roots(circle, E, V, l_D, n_scan=n_scan)
     C = circle.point(roots).reshape(-1, 3)

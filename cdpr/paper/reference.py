@@ -36,7 +36,7 @@ from cdpr.errors import InvalidInputError, UnknownMethodError, UnreachableError
 from cdpr.paper.geometry import (
     geometric_resolution,
 )
-from cdpr.paper.wrench import WrenchSolution, _unit, wrench_resolution
+from cdpr.paper.wrench import WrenchSolution, unit, wrench_resolution
 from cdpr.pose import Pose
 from cdpr.robot import Robot
 
@@ -270,7 +270,7 @@ def assemble(
         iters[i] = it
         if st is not None:
             w = st.wrench
-            u = [_unit(p - st.C) for p in (s.B, st.D, s.A)]
+            u = [unit(p - st.C) for p in (s.B, st.D, s.A)]
             force = w.tension_B * u[0] + w.tension_D * u[1] + tA[i] * u[2]  # eq. 30
             elastic = max(abs(st.l_B - l_B0[i] * (1 + w.tension_B / s.act.EA_B)),
                           abs(st.l_D - s.act.lD0 * (1 + w.tension_D / s.act.EA_D)))

@@ -17,7 +17,7 @@ import numpy as np
 __all__ = ["WrenchSolution", "wrench_resolution"]
 
 
-def _unit(v: np.ndarray) -> np.ndarray:
+def unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
@@ -59,7 +59,7 @@ def wrench_resolution(
 
     """
     B, A, C, D, V, G, O_ = (np.asarray(x, dtype=float) for x in (B, A, C, D, V, weight_EE2, origin))
-    u_CB, u_CD, u_CA = _unit(B - C), _unit(D - C), _unit(A - C)
+    u_CB, u_CD, u_CA = unit(B - C), unit(D - C), unit(A - C)
     M = np.column_stack([u_CB, u_CD])
     t, *_ = np.linalg.lstsq(M, -tension_A * u_CA, rcond=None)  # eq. 30
     tB, tD = float(t[0]), float(t[1])

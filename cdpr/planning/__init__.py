@@ -14,10 +14,7 @@ from cdpr.planning.folds import (
 from cdpr.planning.optimal import (
     CONSTRAINT_TOL,
     IPOPT_OK,
-    IPOPT_OPTIONS,
-    OBJECTIVES,
     TRACK_TOL,
-    OptimalPlanner,
     naive_duration,
     plan_optimal,
 )
@@ -29,6 +26,13 @@ from cdpr.planning.path import (
 )
 from cdpr.planning.plots import (
     plot_plan,
+)
+from cdpr.planning.problem import (
+    IPOPT_OPTIONS,
+    OBJECTIVES,
+    WARM_START_OPTIONS,
+    OptimalPlanner,
+    optimal_planner,
 )
 from cdpr.planning.profiles import (
     DT,
@@ -55,6 +59,7 @@ __all__ = [
     "OBJECTIVES",
     "PAPER_WINCH_SPEED",
     "TRACK_TOL",
+    "WARM_START_OPTIONS",
     "Branch",
     "FoldCrossing",
     "FoldStructure",
@@ -68,6 +73,7 @@ __all__ = [
     "from_waypoints",
     "ipopt_status_meaning",
     "naive_duration",
+    "optimal_planner",
     "paper_sweep",
     "plan_optimal",
     "plan_path",

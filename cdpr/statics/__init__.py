@@ -5,9 +5,12 @@ tension distribution.
 """
 
 from cdpr.statics.equilibrium import (
+    solve_robot,
+)
+from cdpr.statics.results import (
+    CABLE_KINDS,
     CableTension,
     RobotEquilibrium,
-    solve_robot,
 )
 from cdpr.statics.wrench import (
     actuator_wrench,
@@ -17,6 +20,7 @@ from cdpr.statics.wrench import (
 )
 
 __all__ = [
+    "CABLE_KINDS",
     "CableTension",
     "RobotEquilibrium",
     "actuator_wrench",

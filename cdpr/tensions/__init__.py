@@ -34,15 +34,14 @@ exception, unless the caller asks for one (``strict=True`` / :meth:`TensionResul
 
 The package: :mod:`~cdpr.tensions.closed_form`, :mod:`~cdpr.tensions.qp`,
 :mod:`~cdpr.tensions.segment`, :mod:`~cdpr.tensions.margin`, :mod:`~cdpr.tensions.nullspace`
-and the shared input checks in :mod:`~cdpr.tensions._checks`.
+and the shared input checks in :mod:`~cdpr.tensions.inputs`.
 """
 
-from __future__ import annotations
-
-from cdpr.tensions._checks import DEFAULT_TOL
 from cdpr.tensions.closed_form import ClosedForm, closed_form
+from cdpr.tensions.inputs import DEFAULT_TOL
 from cdpr.tensions.margin import capacity_margin
-from cdpr.tensions.qp import OBJECTIVES, SOLVER_OPTIONS, TensionResult, distribute
+from cdpr.tensions.qp import OBJECTIVES, SOLVER_OPTIONS, distribute
+from cdpr.tensions.result import TensionResult
 from cdpr.tensions.segment import SEGMENT_REASONS, TensionSegment, feasible_segment
 
 __all__ = [

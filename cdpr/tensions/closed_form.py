@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from cdpr.tensions._checks import _array, _fixed, _wrench_matrix
+from cdpr.tensions.inputs import checked_array, checked_fixed, checked_wrench_matrix
 
 __all__ = ["ClosedForm", "closed_form"]
 
@@ -46,7 +46,7 @@ class ClosedForm:
         return self.particular + self.null_space @ np.asarray(lam, dtype=float)
 
 
-def _closed_form(W, w, idx, vals, reference, rtol=1e-10) -> ClosedForm:
+def closed_form_solution(W, w, idx, vals, reference, rtol=1e-10) -> ClosedForm:
     m = W.shape[1]
     free = np.setdiff1d(np.arange(m), idx)
     WF = W[:, free]
@@ -101,9 +101,9 @@ def closed_form(
         Wrong shapes, non-finite entries, fixed index out of range.
 
     """
-    W = _wrench_matrix(W, batch=False)
+    W = checked_wrench_matrix(W, batch=False)
     m = W.shape[1]
-    w = _array("w", w, (6,), "a finite external wrench [N, N m]")
-    idx, vals = _fixed(fixed, m)
-    ref = None if reference is None else _array("reference", reference, (m,), "tensions [N]")
-    return _closed_form(W, w, idx, vals, ref)
+    w = checked_array("w", w, (6,), "a finite external wrench [N, N m]")
+    idx, vals = checked_fixed(fixed, m)
+    ref = None if reference is None else checked_array("reference", reference, (m,), "tensions [N]")
+    return closed_form_solution(W, w, idx, vals, ref)

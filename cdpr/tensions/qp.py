@@ -5,28 +5,28 @@ from __future__ import annotations
 import time as _time
 import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import qpsolvers
 
-from cdpr.errors import InfeasibleTensionError, InvalidInputError, UnknownMethodError
-from cdpr.tensions._checks import (
+from cdpr.errors import InvalidInputError, UnknownMethodError
+from cdpr.tensions.closed_form import closed_form_solution
+from cdpr.tensions.inputs import (
     DEFAULT_TOL,
-    _array,
-    _bound_text,
-    _bounds,
-    _fixed,
-    _names,
-    _solver_name,
-    _wrench_matrix,
+    bound_text,
+    checked_array,
+    checked_bounds,
+    checked_fixed,
+    checked_names,
+    checked_solver,
+    checked_wrench_matrix,
 )
-from cdpr.tensions.closed_form import _closed_form
 from cdpr.tensions.margin import capacity_margin
-from cdpr.tensions.segment import TensionSegment, _line_interval
+from cdpr.tensions.result import TensionResult
+from cdpr.tensions.segment import TensionSegment, line_interval
 
-__all__ = ["OBJECTIVES", "SOLVER_OPTIONS", "TensionResult", "distribute"]
+__all__ = ["OBJECTIVES", "SOLVER_OPTIONS", "distribute"]
 
 OBJECTIVES = ("min-norm", "reference", "weighted")
 
@@ -56,82 +56,22 @@ SOLVER_OPTIONS: dict[str, dict[str, Any]] = {
 one) a time budget, so that every call returns (a backend not listed here gets none)."""
 
 
-
-@dataclass(frozen=True)
-class TensionResult:
-    """Outcome of :func:`distribute` at one pose.
-
-    Attributes
-    ----------
-    tensions
-        Tensions (m,) [N] (the solver's answer, NaN when it gave none). Read-only.
-    feasible
-        True when the tensions are admissible (wrench residual and bound violation <= ``tol``)
-        and the solver reported success.
-    reason
-        ``""`` when feasible, else ``"bound i (name) ..."``, ``"wrench outside the span of the
-        cables"`` or ``"solver failed ..."``.
-    residual
-        ``|W t + w|_inf`` [N, N m] (NaN when no tensions).
-    violation
-        Largest bound violation ``max(tmin - t, t - tmax, 0)`` [N].
-    margin
-        Largest, over the tension distributions satisfying the equalities, of the smallest
-        distance of any tension (fixed ones included) to its bounds [N]; negative when infeasible
-        (minus the smallest achievable worst violation). Given by the exact path (at most one
-        free redundancy); on the QP path computed (:func:`cdpr.tensions.margin.capacity_margin`)
-        only when the QP gave no admissible answer, NaN otherwise (the whole-robot
-        :func:`cdpr.statics.equilibrium.solve_robot` always reports it).
-    solver, objective
-        Names used (``solver`` is ``"exact"`` when the exact path answered).
-    time
-        Wall-clock time of the whole call [s].
-
-    """
-
-    tensions: np.ndarray
-    feasible: bool
-    reason: str
-    residual: float
-    violation: float
-    margin: float
-    solver: str
-    objective: str
-    time: float
-
-    def require(self) -> TensionResult:
-        """Return self if feasible.
-
-        Raises
-        ------
-        InfeasibleTensionError
-            If no admissible tensions were found (``reason`` attached).
-
-        """
-        if not self.feasible:
-            raise InfeasibleTensionError(
-                f"no admissible tension distribution ({self.solver}, {self.objective}):"
-                f" {self.reason}", reason=self.reason
-            )
-        return self
-
-
 def _objective(objective, reference, weights, lo, hi, m):
     if objective not in OBJECTIVES:
         raise UnknownMethodError("objective", objective, f"one of {list(OBJECTIVES)}")
     wts = np.ones(m)
     ref = np.zeros(m)
     if objective == "reference":
-        ref = (lo + hi) / 2 if reference is None else _array(
+        ref = (lo + hi) / 2 if reference is None else checked_array(
             "reference", reference, (m,), "finite reference tensions [N]")
     elif objective == "weighted":
         if weights is None:
             raise InvalidInputError("weights", None, "positive weights (m,) for 'weighted'")
-        wts = _array("weights", weights, (m,), "finite weights > 0")
+        wts = checked_array("weights", weights, (m,), "finite weights > 0")
         if np.any(wts <= 0):
             raise InvalidInputError("weights", weights, "weights > 0 (a positive-definite norm)")
         if reference is not None:
-            ref = _array("reference", reference, (m,), "finite reference tensions [N]")
+            ref = checked_array("reference", reference, (m,), "finite reference tensions [N]")
     elif reference is not None or weights is not None:
         raise InvalidInputError(
             "reference" if reference is not None else "weights",
@@ -223,20 +163,20 @@ def distribute(
 
     """
     start = _time.perf_counter()
-    W = _wrench_matrix(W, batch=False)
+    W = checked_wrench_matrix(W, batch=False)
     m = W.shape[1]
-    w = _array("w", w, (6,), "a finite external wrench [N, N m]")
-    lo, hi = _bounds(tmin, tmax, m)
-    idx, vals = _fixed(fixed, m)
-    solver = _solver_name(solver)
+    w = checked_array("w", w, (6,), "a finite external wrench [N, N m]")
+    lo, hi = checked_bounds(tmin, tmax, m)
+    idx, vals = checked_fixed(fixed, m)
+    solver = checked_solver(solver)
     if not (isinstance(tol, (int, float)) and np.isfinite(tol) and tol > 0):
         raise InvalidInputError("tol", tol, "a finite tolerance > 0 [N]")
     ref, wts = _objective(objective, reference, weights, lo, hi, m)
     if names is not None and len(names) != m:
-        _names(names, m)  # raises
+        checked_names(names, m)  # raises
 
     def nm() -> tuple[str, ...]:
-        return _names(names, m)
+        return checked_names(names, m)
 
     def done(t, feasible, reason, margin, used=solver):
         t = np.array(t, dtype=float)
@@ -254,7 +194,7 @@ def distribute(
     if idx.size and fixed_dist.min() < -tol:
         k = int(np.argmin(fixed_dist))
         j = int(idx[k])
-        return done(t0, False, _bound_text(j, "fixed", float(vals[k]), nm())
+        return done(t0, False, bound_text(j, "fixed", float(vals[k]), nm())
                     + f" outside [{lo[j]:g}, {hi[j]:g}] N", float(fixed_dist[k]))
     # a cable whose bounds coincide is fixed at that tension (a QP bound lb == ub upsets
     # active-set solvers such as quadprog)
@@ -294,7 +234,7 @@ def distribute(
     if ex is not None and not ex[1]:
         return done(t, False, ex[2], ex[3])
     # otherwise the exact decomposition (span, rank), then the exact margin
-    cf = _closed_form(W, w, idx, vals, None)
+    cf = closed_form_solution(W, w, idx, vals, None)
     if cf.residual > tol:
         return done(cf.particular, False, "wrench outside the span of the cables"
                     f" (least-squares residual {cf.residual:.3g} [N, N m])", float("-inf"))
@@ -381,13 +321,13 @@ def _exact(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm):
         j = int(np.argmin(dist))
         if dist[j] < -tol:
             side = "lower" if t[j] - lo[j] <= hi[j] - t[j] else "upper"
-            return t, False, (_bound_text(j, "unique", float(t[j]), nm()) + f" violates its"
+            return t, False, (bound_text(j, "unique", float(t[j]), nm()) + f" violates its"
                               f" {side} bound {lo[j] if side == 'lower' else hi[j]:g} N"), dist[j]
         return t, True, "", float(dist[j])
     n = Vt[6]
     if n.sum() < 0:
         n = -n
-    lam_min, lam_max, j_lo, j_hi, margin, _ = _line_interval(
+    lam_min, lam_max, j_lo, j_hi, margin, _ = line_interval(
         tF[None], n[None], loF[None], hiF[None])
     margin = min(float(margin[0]), fmin)
     if margin < -tol:

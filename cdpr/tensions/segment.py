@@ -9,14 +9,14 @@ from typing import Any
 import numpy as np
 
 from cdpr.errors import InvalidInputError
-from cdpr.tensions._checks import (
+from cdpr.tensions.inputs import (
     DEFAULT_TOL,
-    _array,
-    _bound_text,
-    _bounds,
-    _fixed,
-    _names,
-    _wrench_matrix,
+    bound_text,
+    checked_array,
+    checked_bounds,
+    checked_fixed,
+    checked_names,
+    checked_wrench_matrix,
 )
 
 __all__ = ["SEGMENT_REASONS", "TensionSegment", "feasible_segment"]
@@ -101,14 +101,14 @@ class TensionSegment:
         sel = () if i is None else (i,)
         code = int(self.reason[sel])
         m = self.particular.shape[-1]
-        nm = _names(names, m)
+        nm = checked_names(names, m)
         tmin = np.broadcast_to(self.tmin, self.particular.shape)[sel]
         tmax = np.broadcast_to(self.tmax, self.particular.shape)[sel]
         if code == 2:  # the fixed cables are those off the null direction
             t = self.particular[sel]
             viol = np.where(self.direction[sel] == 0, np.maximum(tmin - t, t - tmax), -np.inf)
             j = int(np.argmax(viol))
-            return _bound_text(j, "fixed", float(t[j]), nm) + (
+            return bound_text(j, "fixed", float(t[j]), nm) + (
                 f" outside [{tmin[j]:g}, {tmax[j]:g}] N")
         if code != 1:
             return "" if code == 0 else SEGMENT_REASONS[code]
@@ -145,7 +145,7 @@ def _segment_chunk(W, w, lo, hi, idx, vals, tol, rtol):
     nF = Q[:, :, 6]
     sign = np.where(nF.sum(axis=1) < 0, -1.0, 1.0)
     nF *= sign[:, None]
-    lam_min, lam_max, j_lo, j_hi, margin, lam_margin = _line_interval(
+    lam_min, lam_max, j_lo, j_hi, margin, lam_margin = line_interval(
         tF, nF, lo[:, free], hi[:, free]
     )
     reason = np.where(lam_min <= lam_max, 0, 1).astype(np.int8)
@@ -169,7 +169,7 @@ def _segment_chunk(W, w, lo, hi, idx, vals, tol, rtol):
             free[j_lo], free[j_hi])
 
 
-def _line_interval(tF, nF, loF, hiF):
+def line_interval(tF, nF, loF, hiF):
     """Feasible interval and margin along lines ``tF + lambda nF`` (n, f), bounds (n|1, f).
 
     Returns ``lambda_min, lambda_max`` [N], the (local) indices of the cables setting them, the
@@ -257,18 +257,18 @@ def feasible_segment(
         ``m - 6 - k != 1``.
 
     """
-    W = _wrench_matrix(W, batch=True)
+    W = checked_wrench_matrix(W, batch=True)
     single = W.ndim == 2
     Wb = W[None] if single else W
     n_pose, _, m = Wb.shape
-    w = _array("w", w, None, "finite external wrenches [N, N m]")
+    w = checked_array("w", w, None, "finite external wrenches [N, N m]")
     if w.shape not in ((6,), (n_pose, 6)) or (single and w.shape != (6,)):
         raise InvalidInputError("w", w, f"wrenches of shape (6,) or ({n_pose}, 6) [N, N m]"
                                 f" (got {w.shape})")
     wb = np.broadcast_to(w, (n_pose, 6))
     lead = () if single else (n_pose,)
-    lo, hi = _bounds(tmin, tmax, m, lead)
-    idx, vals = _fixed(fixed, m, lead)
+    lo, hi = checked_bounds(tmin, tmax, m, lead)
+    idx, vals = checked_fixed(fixed, m, lead)
     if m - 6 - idx.size != 1:
         raise InvalidInputError(
             "fixed", idx.tolist(), f"m - 6 - k == 1 free redundancy (m = {m}, k = {idx.size});"

@@ -24,7 +24,8 @@ from cdpr.errors import InvalidInputError
 from cdpr.figures import plt, save_figure
 from cdpr.pose import Pose
 from cdpr.robot import Robot
-from cdpr.statics.equilibrium import RobotEquilibrium, solve_robot
+from cdpr.statics.equilibrium import solve_robot
+from cdpr.statics.results import RobotEquilibrium
 
 __all__ = ["RobotSegments", "overlay_robot", "plot_robot", "robot_segments"]
 

@@ -11,11 +11,13 @@ from cdpr.workspace.grid import (
     outside_frame,
 )
 from cdpr.workspace.map import (
-    WorkspaceMap,
     compute_map,
 )
 from cdpr.workspace.plots import (
     plot_map,
+)
+from cdpr.workspace.result import (
+    WorkspaceMap,
 )
 
 __all__ = [

@@ -17,7 +17,7 @@ import numpy as np
 from cdpr.actuator.core import FORCE_TOL
 from cdpr.errors import InvalidInputError
 from cdpr.robot import Robot
-from cdpr.tensions._checks import DEFAULT_TOL
+from cdpr.tensions.inputs import DEFAULT_TOL
 
 __all__ = ["PoseGrid", "WorkspaceSettings", "outside_frame"]
 

@@ -15,7 +15,7 @@ import numpy as np
 from cdpr.figures import plt, save_figure
 
 if TYPE_CHECKING:
-    from cdpr.workspace.map import WorkspaceMap
+    from cdpr.workspace.result import WorkspaceMap
 
 __all__ = ["plot_map"]
 

@@ -109,8 +109,15 @@ def test_batches_agree_with_single_solves(robot, us):
     if lB0[0] is None:
         return
     res = solver.batch(np.array(lB0), compiled=False)  # compiled = interpreted: tests/actuator/test_fast.py
+    a = solver.actuator
     for k, b in enumerate(lB0):
         single = solver.predict(b, strict=False)
+        # a sample on a validity boundary (to solver precision) may fall either side of it
+        margins = [float(single.lA) - a.lA_range[0], a.lA_range[1] - float(single.lA),
+                   float(single.tension_B), float(single.tension_D), float(single.lE),
+                   a.rod_length - float(single.lE)]
+        if min(abs(m) for m in margins) < 1e-8:
+            continue
         assert bool(res.valid[k]) == bool(single.valid)
         if single.valid:
             assert abs(res.lE[k] - float(single.lE)) < TOL["solver_vs_solver"]

@@ -18,8 +18,7 @@ from scipy.optimize import linprog
 
 from cdpr import Pose, load_example
 from cdpr.statics import external_wrench, robot_wrench_matrices
-from cdpr.tensions import capacity_margin, distribute, feasible_segment
-from cdpr.tensions._checks import DEFAULT_TOL
+from cdpr.tensions import DEFAULT_TOL, capacity_margin, distribute, feasible_segment
 from cdpr.workspace import PoseGrid
 
 SOLVERS = list(qpsolvers.available_solvers)

@@ -22,8 +22,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from cdpr import CdprError, InfeasibleTensionError
-from cdpr.tensions import capacity_margin, distribute
-from cdpr.tensions._checks import DEFAULT_TOL
+from cdpr.tensions import DEFAULT_TOL, capacity_margin, distribute
 
 SOLVERS = list(qpsolvers.available_solvers)
 DEADLINE_S = 60.0  # generous: a call that hangs (minutes) fails, a slow machine does not

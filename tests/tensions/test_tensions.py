@@ -16,8 +16,7 @@ from scipy.optimize import linprog
 
 from cdpr import InfeasibleTensionError, InvalidInputError, Pose, UnknownMethodError, load_example
 from cdpr.kinematics import gravity_wrench, robot_kinematics
-from cdpr.tensions import OBJECTIVES, closed_form, distribute, feasible_segment
-from cdpr.tensions._checks import DEFAULT_TOL
+from cdpr.tensions import DEFAULT_TOL, OBJECTIVES, closed_form, distribute, feasible_segment
 
 # One tolerance table for the whole file.
 TOL = {

@@ -14,7 +14,8 @@ DEFAULT_TOL = 1e-7
 """Admissibility tolerance [N] (bounds) and [N, N m] (wrench residual)."""
 
 
-def _array(name: str, value: Any, shape: tuple[int, ...] | None, what: str) -> np.ndarray:
+def checked_array(name: str, value: Any, shape: tuple[int, ...] | None, what: str) -> np.ndarray:
+    """``value`` as a finite float array of ``shape`` (any if None); InvalidInputError naming ``name``."""
     try:
         a = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -26,7 +27,8 @@ def _array(name: str, value: Any, shape: tuple[int, ...] | None, what: str) -> n
     return a
 
 
-def _wrench_matrix(W: Any, batch: bool) -> np.ndarray:
+def checked_wrench_matrix(W: Any, batch: bool) -> np.ndarray:
+    """``W`` as a finite (6, m) wrench matrix, or (N, 6, m) with ``batch``; InvalidInputError otherwise."""
     what = "a finite wrench matrix W, 6 x m" + (" or N x 6 x m" if batch else "")
     try:
         a = np.asarray(W, dtype=float)
@@ -40,15 +42,16 @@ def _wrench_matrix(W: Any, batch: bool) -> np.ndarray:
     return a
 
 
-def _bounds(tmin: Any, tmax: Any, m: int, lead: tuple[int, ...] = ()) -> tuple:
+def checked_bounds(tmin: Any, tmax: Any, m: int, lead: tuple[int, ...] = ()) -> tuple:
+    """Tension bounds [N] broadcast to ``lead + (m,)``, checked finite with ``tmin <= tmax``."""
     if (not lead and type(tmin) is np.ndarray and type(tmax) is np.ndarray
             and tmin.shape == tmax.shape == (m,) and tmin.dtype == tmax.dtype == np.float64):
         # fast path (one pose, float arrays): one vectorised test for finiteness and order
         if np.isfinite(tmin).all() and np.isfinite(tmax).all() and (tmin <= tmax).all():
             return tmin, tmax
     shapes = ((m,), (*lead, m)) if lead else ((m,),)
-    lo = _array("tmin", tmin, None, "finite lower tension bounds [N]")
-    hi = _array("tmax", tmax, None, "finite upper tension bounds [N]")
+    lo = checked_array("tmin", tmin, None, "finite lower tension bounds [N]")
+    hi = checked_array("tmax", tmax, None, "finite upper tension bounds [N]")
     for name, a, raw in (("tmin", lo, tmin), ("tmax", hi, tmax)):
         if a.shape not in shapes:
             raise InvalidInputError(
@@ -66,7 +69,7 @@ def _bounds(tmin: Any, tmax: Any, m: int, lead: tuple[int, ...] = ()) -> tuple:
     return lo, hi
 
 
-def _fixed(fixed: Any, m: int, lead: tuple[int, ...] = ()) -> tuple[np.ndarray, np.ndarray]:
+def checked_fixed(fixed: Any, m: int, lead: tuple[int, ...] = ()) -> tuple[np.ndarray, np.ndarray]:
     """Parse ``fixed`` into indices (k,) and values (k,) or (N, k) [N]."""
     expected = (
         "None, a mapping {cable index: tension [N]} or a tuple (indices, values [N])"
@@ -93,7 +96,7 @@ def _fixed(fixed: Any, m: int, lead: tuple[int, ...] = ()) -> tuple[np.ndarray, 
     if len(set(idx.tolist())) != idx.size:
         raise InvalidInputError("fixed", idx.tolist(), "distinct cable indices")
     k = idx.size
-    vals = _array("fixed", val_raw, None, "finite fixed tensions [N]")
+    vals = checked_array("fixed", val_raw, None, "finite fixed tensions [N]")
     if vals.shape == (k,) or (k == 1 and vals.shape == ()):
         vals = np.broadcast_to(vals.reshape(k), (*lead, k))
     elif not (lead and vals.shape == (*lead, k)):
@@ -105,7 +108,8 @@ def _fixed(fixed: Any, m: int, lead: tuple[int, ...] = ()) -> tuple[np.ndarray, 
     return idx[order], vals[..., order]
 
 
-def _names(names: Sequence[str] | None, m: int) -> tuple[str, ...]:
+def checked_names(names: Sequence[str] | None, m: int) -> tuple[str, ...]:
+    """``m`` cable names (``cable i`` by default) for reasons and errors."""
     if names is None:
         return tuple(f"cable {i}" for i in range(m))
     names = tuple(str(n) for n in names)
@@ -114,7 +118,8 @@ def _names(names: Sequence[str] | None, m: int) -> tuple[str, ...]:
     return names
 
 
-def _solver_name(solver: Any) -> str:
+def checked_solver(solver: Any) -> str:
+    """``solver`` if it is an installed qpsolvers backend (UnknownMethodError listing them otherwise)."""
     installed = list(qpsolvers.available_solvers)
     if not isinstance(solver, str) or solver not in installed:
         raise UnknownMethodError(
@@ -126,5 +131,6 @@ def _solver_name(solver: Any) -> str:
     return solver
 
 
-def _bound_text(j: int, side: str, value: float, names: Sequence[str]) -> str:
+def bound_text(j: int, side: str, value: float, names: Sequence[str]) -> str:
+    """A reason's words for cable ``j`` at a ``side`` ("lower"/"upper"/"fixed") tension [N]."""
     return f"bound {j} ({names[j]}): {side} tension {value:.6g} N"
