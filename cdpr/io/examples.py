@@ -1,7 +1,9 @@
 """Built-in robot models, shipped as model files and loadable by name.
 
-- ``sensors2018``: the paper's prototype compliant actuator, EE1 fixed (the paper's data made consistent,
-  docs/model.md).
+- ``sensors2018``: the paper's compliant actuator with its simulation masses, EE1 fixed (the paper's
+  data made consistent, docs/model.md).
+- ``sensors2018_prototype``: the paper's physical prototype (Section 8): the same with the
+  prototype's masses (EE2 plus its encoder's pull, node C).
 - ``eight_cable``: an illustrative 8-cable robot around it (r = 2), not from the paper.
 - ``cogiro``: CoGiRo (LIRMM/Tecnalia), 8 cables, CASPR's "original" geometry.
 - further published geometries, each with its source in the file.
