@@ -12,6 +12,7 @@ import cdpr.paper  # noqa: F401  (the composition root: registers the paper's me
 from cdpr.errors import (
     CdprError,
     ConvergenceError,
+    DataFileError,
     InfeasibleTensionError,
     InvalidInputError,
     ModelFileError,
@@ -32,6 +33,7 @@ __all__ = [
     "CdprError",
     "CompliantActuator",
     "ConvergenceError",
+    "DataFileError",
     "InfeasibleTensionError",
     "InvalidInputError",
     "ModelFileError",

@@ -41,6 +41,39 @@ class ModelFileError(InvalidInputError):
     """
 
 
+class DataFileError(InvalidInputError):
+    """A measurement file (an experiment's CSV or NPZ) is malformed.
+
+    ``name`` says where: the file, and the column and row when one applies.
+
+    Attributes
+    ----------
+    path
+        The file, or ``"<data>"`` for arrays given directly.
+    column
+        The offending column's header (e.g. ``"lA [m]"``), or None.
+    row
+        The offending sample's index (0-based, data rows only), or None.
+    line
+        Its line in a CSV file (1-based), or None.
+    """
+
+    def __init__(self, path: str, value: Any, expected: str, *, column: str | None = None,
+                 row: int | None = None, line: int | None = None) -> None:
+        self.path = path
+        self.column = column
+        self.row = row
+        self.line = line
+        where = path
+        if line is not None:
+            where += f":{line}"
+        if row is not None:
+            where += f" row {row}"
+        if column is not None:
+            where += f" column {column!r}"
+        super().__init__(where, value, expected)
+
+
 class UnknownMethodError(InvalidInputError):
     """A ``method=`` or ``solver=`` name is not known or its backend is not installed."""
 
