@@ -29,6 +29,7 @@ paper), inverse from lE (7 x 7, lB0 unknown). The pose enters as a 12-vector
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
@@ -36,7 +37,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from cdpr.errors import UnknownMethodError
+from cdpr.errors import InvalidInputError, UnknownMethodError
 from cdpr.robot import CompliantActuator, Robot
 
 __all__ = ["EQUATIONS", "MODES", "STATE", "ActuatorModel", "Mode"]
@@ -101,7 +102,39 @@ class ActuatorModel:
 
     @cached_property
     def _symbols(self) -> dict[str, Any]:
+        return self.expressions()
+
+    def expressions(self, parameters: Mapping[str, Any] | None = None) -> dict[str, Any]:
+        """The state and pose symbols, the residual and derived expressions of the system.
+
+        Parameters
+        ----------
+        parameters
+            Actuator fields to replace, by name, among ``EA_B``, ``EA_D``, ``lD0``, ``kA``,
+            ``lA0``, ``F_enc``, ``mass_EE2``, ``mass_C``: each a number or a CasADi SX
+            expression (for instance a symbol, to make the residual a function of it, as the
+            parameter identification does). The other fields keep the actuator's values. None
+            gives the model's own system.
+
+        Returns
+        -------
+        dict
+            ``w`` (state, SX 8), ``pose`` (SX 12), ``r`` (the 7 residuals) and the derived
+            ``A, D, E, V, tA, LB, LD, LA``.
+
+        Raises
+        ------
+        InvalidInputError
+            If a name is not one of the fields above.
+        """
         a = self.actuator
+        names = ("EA_B", "EA_D", "lD0", "kA", "lA0", "F_enc", "mass_EE2", "mass_C")
+        values = {k: getattr(a, k) for k in names}
+        for k, v in (parameters or {}).items():
+            if k not in values:
+                raise InvalidInputError("parameters", k, f"one of {list(names)}")
+            values[k] = v
+        EA_B, EA_D, lD0, kA, lA0, F_enc, mass_EE2, mass_C = (values[k] for k in names)
         g = ca.DM(self.robot.gravity)
         w = ca.SX.sym("w", len(STATE))
         pose = ca.SX.sym("pose", 12)
@@ -114,14 +147,14 @@ class ActuatorModel:
         D = E + lE * V
         vCB, vCD, vCA = B - C, D - C, A - C
         LB, LD, LA = ca.norm_2(vCB), ca.norm_2(vCD), ca.norm_2(vCA)
-        tA = a.F_enc + a.kA * (lA - a.lA0)  # eq. 4 plus the encoder's constant pull
-        force = tB * vCB / LB + tA * vCA / LA + tD * vCD / LD + a.mass_C * g  # eq. 30 (+ m_C g)
+        tA = F_enc + kA * (lA - lA0)  # eq. 4 plus the encoder's constant pull
+        force = tB * vCB / LB + tA * vCA / LA + tD * vCD / LD + mass_C * g  # eq. 30 (+ m_C g)
         r = ca.vertcat(
             force,
-            LB - lB0 * (1 + tB / a.EA_B),  # eqs. 4, 32: k = EA / L
-            LD - a.lD0 * (1 + tD / a.EA_D),
+            LB - lB0 * (1 + tB / EA_B),  # eqs. 4, 32: k = EA / L
+            LD - lD0 * (1 + tD / EA_D),
             LA - lA,
-            ca.dot(-tD * vCD / LD + a.mass_EE2 * g, V),  # eqs. 35-39: EE2 along the rod
+            ca.dot(-tD * vCD / LD + mass_EE2 * g, V),  # eqs. 35-39: EE2 along the rod
         )
         return {"w": w, "pose": pose, "r": r, "A": A, "D": D, "E": E, "V": V, "tA": tA,
                 "LB": LB, "LD": LD, "LA": LA}

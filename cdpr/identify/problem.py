@@ -1,0 +1,270 @@
+"""Parameter identification as one IPOPT least-squares problem over every sample's equilibrium.
+
+For experiments with N samples in all and a chosen set of p parameters theta, the decision
+variables are theta and every sample's full actuator state ``w_k`` (8 entries, docs/model.md
+section 2.5), and the problem is::
+
+    min   sum_k sum_c ((y_kc - h_c(w_k, theta)) / sigma_c)^2
+    s.t.  r(w_k, pose_k; theta) = 0        (the 7 equations of the actuator model, each k)
+          tB_k, tD_k >= 0
+
+where the channels c are the winch (lB0), the spring-branch encoder (lA) and, when recorded, the
+EE2 encoder (lE); ``h_c = (1 + scale_error_c) x_c + offset_c`` is the encoder model of
+:mod:`cdpr.sensors.encoder` and ``sigma_c`` its reading sd. The residual ``r`` is the actuator
+model's own (:meth:`cdpr.actuator.model.ActuatorModel.expressions`, with the fitted fields as
+symbols), so there is no second copy of the equations. The true lB0 of each sample is a nuisance
+unknown, measured by the winch encoder.
+
+Uncertainty: the Gauss-Newton (Fisher) matrix of the whitened residuals, with each sample's
+state eliminated through the implicit function theorem (``dw/dtheta`` from ``r = 0``) and each
+sample's lB0 eliminated as a nuisance (a Schur complement), gives the covariance of theta.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from cdpr.actuator.model import ActuatorModel
+from cdpr.actuator.solver import ActuatorSolver
+from cdpr.errors import ConvergenceError, InvalidInputError, UnreachableError
+from cdpr.identify.diagnosis import fisher_diagnosis
+from cdpr.identify.parameters import FITTABLE, MODEL_PARAMETERS, check_fit
+from cdpr.identify.results import IdentificationResult, ParameterEstimate
+from cdpr.pose import Pose
+from cdpr.robot import Robot
+from cdpr.sensors.data import Experiment
+from cdpr.sensors.encoder import Sensors
+
+__all__ = ["CHANNELS", "Identifier", "identify"]
+
+#: Measured channels and their index in the actuator state (docs/model.md section 2.5).
+CHANNELS = {"lB0": 7, "lA": 6, "lE": 3}
+
+
+class Identifier:
+    """Fits a chosen set of parameters of one robot's compliant actuator and its encoders.
+
+    Parameters
+    ----------
+    robot
+        The starting model (its values are the fit's starting point and the values of every
+        parameter not fitted).
+    fit
+        Names to fit (:data:`cdpr.identify.parameters.FITTABLE`), a sequence or ``"kA,EA_B"``.
+    sensors
+        The encoders with their starting offsets and scale errors, whose reading sd weight the
+        residuals (default: :meth:`cdpr.sensors.encoder.Sensors.prototype`).
+    actuator
+        Name or index of the compliant actuator (default: the only one).
+
+    Notes
+    -----
+    The NLP is built once per total number of samples and reused, so repeated fits (many seeded
+    experiments of one size) cost one IPOPT solve each.
+    """
+
+    def __init__(self, robot: Robot, fit: str | Sequence[str], sensors: Sensors | None = None,
+                 actuator: str | int | None = None) -> None:
+        self.robot = robot
+        self.names = check_fit(fit)
+        self.sensors = Sensors.prototype() if sensors is None else sensors
+        if not isinstance(self.sensors, Sensors):
+            raise InvalidInputError("sensors", sensors, "a cdpr.sensors.Sensors")
+        self.model = ActuatorModel(robot, actuator)
+        self.solver = ActuatorSolver(robot, actuator)
+        self.start = np.array([self._start_value(n) for n in self.names])
+        self.scale = np.array([FITTABLE[n].scale for n in self.names])
+        z = ca.SX.sym("z", len(self.names))
+        value = {n: self.start[i] + self.scale[i] * z[i] for i, n in enumerate(self.names)}
+        s = self.model.expressions({n: v for n, v in value.items() if n in MODEL_PARAMETERS})
+        w, pose = s["w"], s["pose"]
+        h = []
+        for ch, idx in CHANNELS.items():
+            enc = self._encoder(ch)
+            offset = value.get(f"{ch}_offset", enc.offset if enc else 0.0)
+            gain = 1 + value.get(f"{ch}_scale", enc.scale_error if enc else 0.0)
+            h.append(gain * w[idx] + offset)
+        self._r = ca.Function("r_fit", [w, pose, z], [s["r"]])
+        self._h = ca.Function("h_fit", [w, z], [ca.vertcat(*h)])
+        self._jac = ca.Function("jac_fit", [w, pose, z], [
+            ca.jacobian(s["r"], w), ca.jacobian(s["r"], z),
+            ca.jacobian(ca.vertcat(*h), w), ca.jacobian(ca.vertcat(*h), z)])
+        self._nlps: dict[int, ca.Function] = {}
+
+    def _encoder(self, channel: str) -> Any:
+        return self.sensors.channels().get(channel)
+
+    def _start_value(self, name: str) -> float:
+        par = FITTABLE[name]
+        if par.channel is None:
+            return float(getattr(self.model.actuator, name))
+        enc = self._encoder(par.channel)
+        return float(getattr(enc, par.field)) if enc is not None else 0.0
+
+    def _nlp(self, n: int) -> ca.Function:
+        if n not in self._nlps:
+            p = len(self.names)
+            z = ca.SX.sym("z", p)
+            W = ca.SX.sym("W", 8, n)
+            Y = ca.SX.sym("Y", 3, n)
+            P = ca.SX.sym("P", 12, n)
+            winv = ca.SX.sym("winv", 3, n)
+            Z = ca.repmat(z, 1, n)
+            R = self._r.map(n)(W, P, Z)
+            H = self._h.map(n)(W, Z)
+            f = ca.sumsqr((Y - H) * winv)
+            nlp = {"x": ca.vertcat(z, ca.vec(W)), "p": ca.vertcat(ca.vec(Y), ca.vec(P),
+                                                                  ca.vec(winv)),
+                   "f": f, "g": ca.vec(R)}
+            opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+                    "ipopt.tol": 1e-10, "ipopt.max_iter": 300, "error_on_fail": False,
+                    # the winch's 3e-6 m sd makes gradient-based NLP scaling drown the
+                    # objective; the variables are scaled by hand (theta) or are SI lengths and
+                    # tensions of order 0.01-10
+                    "ipopt.nlp_scaling_method": "none", "ipopt.mu_strategy": "adaptive"}
+            self._nlps[n] = ca.nlpsol(f"identify_{n}", "ipopt", nlp, opts)
+        return self._nlps[n]
+
+    def _data(self, experiments: Sequence[Experiment]) -> tuple[np.ndarray, ...]:
+        """Readings Y (3, N), weights 1/sd (3, N) (0 where not recorded), poses (12, N)."""
+        Y, Winv, P = [], [], []
+        base = self.robot.pose.as_vector()
+        for e in experiments:
+            n = e.n_samples
+            y = np.zeros((3, n))
+            wi = np.zeros((3, n))
+            for i, ch in enumerate(CHANNELS):
+                data = getattr(e, ch)
+                enc = self._encoder(ch)
+                if data is None:
+                    continue
+                if enc is None:
+                    raise InvalidInputError("sensors", self.sensors,
+                                            f"an encoder for the {ch} recorded in {e.name}")
+                y[i], wi[i] = data, 1.0 / enc.reading_sd
+            Y.append(y)
+            Winv.append(wi)
+            if e.poses is None:
+                P.append(np.tile(base[:, None], (1, n)))
+            else:
+                P.append(np.column_stack([Pose.from_euler(q[:3], q[3:]).as_vector() for q in e.poses]))
+        return np.hstack(Y), np.hstack(Winv), np.hstack(P)
+
+    def _initial_states(self, Y: np.ndarray, P: np.ndarray) -> np.ndarray:
+        """Every sample's equilibrium at the starting values, from the winch readings."""
+        enc = self.sensors.lB0
+        lB0 = (Y[0] - enc.offset) / enc.gain
+        poses = [Pose.from_vector(P[:, k]) for k in range(P.shape[1])]
+        res = self.solver.trajectory(lB0, poses=poses)
+        bad = np.flatnonzero(~np.asarray(res.converged) | ~np.asarray(res.taut_B)
+                             | ~np.asarray(res.taut_D))
+        if bad.size:
+            raise UnreachableError(
+                f"the starting model has no equilibrium with both cables taut at {bad.size} "
+                f"sample(s) (first: sample {bad[0]}, lB0 = {lB0[bad[0]]:.6g} m); nothing is "
+                "dropped: remove those samples or start from a closer model", "slack_B",
+                float(lB0[bad[0]]), index=int(bad[0]))
+        C = np.asarray(res.C)
+        return np.column_stack([C, res.lE, res.tension_B, res.tension_D, res.lA, res.lB0]).T
+
+    def fisher(self, W: np.ndarray, P: np.ndarray, z: np.ndarray, winv: np.ndarray
+               ) -> np.ndarray:
+        """Fisher matrix of the fitted variables ``z`` with states and lB0 eliminated.
+
+        Parameters
+        ----------
+        W, P
+            States (8, N) at equilibrium and poses (12, N).
+        z
+            Scaled parameters ``(theta - start) / scale``.
+        winv
+            Weights 1/sd (3, N).
+        """
+        p, n = len(z), W.shape[1]
+        out = self._jac.map(n)(W, P, np.tile(z[:, None], (1, n)))
+        Jrw, Jrz, Jhw, Jhz = (np.asarray(o) for o in out)
+        Jrw = Jrw.reshape(7, n, 8).transpose(1, 0, 2)
+        Jrz = Jrz.reshape(7, n, p).transpose(1, 0, 2)
+        Jhw = Jhw.reshape(3, n, 8).transpose(1, 0, 2)
+        Jhz = Jhz.reshape(3, n, p).transpose(1, 0, 2)
+        F = np.zeros((p, p))
+        for k in range(n):
+            rhs = np.column_stack([Jrz[k], Jrw[k][:, 7]])
+            dx = -np.linalg.solve(Jrw[k][:, :7], rhs)
+            dh = Jhw[k][:, :7] @ dx
+            A = (dh[:, :p] + Jhz[k]) * winv[:, k, None]
+            b = (dh[:, p] + Jhw[k][:, 7]) * winv[:, k]
+            F += A.T @ A
+            bb = float(b @ b)
+            if bb > 0:
+                Ab = A.T @ b
+                F -= np.outer(Ab, Ab) / bb
+        return 0.5 * (F + F.T)
+
+    def fit(self, experiments: Experiment | Sequence[Experiment]) -> IdentificationResult:
+        """Fit the parameters to one or several experiments.
+
+        Returns
+        -------
+        IdentificationResult
+            Estimates with standard errors and 95 % intervals, correlations, residuals and the
+            identifiability diagnosis. If the data cannot separate some parameters (at the
+            start or at the optimum), those are named and no estimate is returned.
+
+        Raises
+        ------
+        UnreachableError
+            If the starting model has no taut equilibrium at some sample.
+        ConvergenceError
+            If IPOPT fails.
+        """
+        exps = [experiments] if isinstance(experiments, Experiment) else list(experiments)
+        if not exps or not all(isinstance(e, Experiment) for e in exps):
+            raise InvalidInputError("experiments", experiments, "one or more Experiment")
+        Y, winv, P = self._data(exps)
+        W0 = self._initial_states(Y, P)
+        p = len(self.names)
+        z0 = np.zeros(p)
+        diag0 = fisher_diagnosis(self.names, self.fisher(W0, P, z0, winv))
+        if not diag0.identifiable:
+            return IdentificationResult.unidentifiable(self, exps, diag0, "start")
+        n = Y.shape[1]
+        lbx = np.full((8, n), -np.inf)
+        lbx[4:6] = 0.0
+        nlp = self._nlp(n)
+        sol = nlp(x0=np.concatenate([z0, W0.ravel(order="F")]),
+                  p=np.concatenate([Y.ravel(order="F"), P.ravel(order="F"),
+                                    winv.ravel(order="F")]),
+                  lbx=np.concatenate([np.full(p, -np.inf), lbx.ravel(order="F")]),
+                  lbg=0.0, ubg=0.0)
+        stats = nlp.stats()
+        if not stats["success"]:
+            raise ConvergenceError(f"identification: IPOPT stopped with "
+                                   f"{stats['return_status']}", float(np.max(np.abs(sol["g"]))))
+        x = np.asarray(sol["x"]).ravel()
+        z, W = x[:p], x[p:].reshape(8, n, order="F")
+        F = self.fisher(W, P, z, winv)
+        diag = fisher_diagnosis(self.names, F)
+        if not diag.identifiable:
+            return IdentificationResult.unidentifiable(self, exps, diag, "optimum")
+        cov_z = np.linalg.inv(F)
+        cov = cov_z * np.outer(self.scale, self.scale)
+        theta = self.start + self.scale * z
+        se = np.sqrt(np.diag(cov))
+        est = tuple(ParameterEstimate(nm, FITTABLE[nm].unit, float(self.start[i]),
+                                      float(theta[i]), float(se[i]))
+                    for i, nm in enumerate(self.names))
+        H = np.asarray(self._h.map(n)(W, np.tile(z[:, None], (1, n))))
+        return IdentificationResult.fitted(self, exps, est, cov, diag, W, H, Y, winv,
+                                           float(sol["f"]), int(stats["iter_count"]))
+
+
+def identify(robot: Robot, experiments: Experiment | Sequence[Experiment],
+             fit: str | Sequence[str], sensors: Sensors | None = None,
+             actuator: str | int | None = None) -> IdentificationResult:
+    """One-call identification: ``Identifier(robot, fit, sensors, actuator).fit(experiments)``."""
+    return Identifier(robot, fit, sensors, actuator).fit(experiments)

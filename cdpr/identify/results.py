@@ -1,0 +1,188 @@
+"""Results of a parameter identification: estimates, uncertainty, residuals, identifiability."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from cdpr.errors import InvalidInputError
+from cdpr.identify.diagnosis import Diagnosis
+from cdpr.identify.parameters import FITTABLE, MODEL_PARAMETERS
+from cdpr.robot import Robot
+from cdpr.sensors.encoder import Sensors
+
+if TYPE_CHECKING:  # pragma: no cover
+    from cdpr.identify.problem import Identifier
+    from cdpr.sensors.data import Experiment
+
+__all__ = ["Z95", "IdentificationResult", "ParameterEstimate"]
+
+#: Two-sided 95 % quantile of the standard normal distribution.
+Z95 = 1.959963984540054
+
+
+@dataclass(frozen=True)
+class ParameterEstimate:
+    """One fitted parameter.
+
+    Attributes
+    ----------
+    name, unit
+        The parameter and its SI unit.
+    start
+        The starting (model or sensor) value [unit].
+    value
+        The estimate [unit].
+    se
+        Its standard error from the Fisher matrix [unit].
+    """
+
+    name: str
+    unit: str
+    start: float
+    value: float
+    se: float
+
+    @property
+    def ci95(self) -> tuple[float, float]:
+        """The 95 % confidence interval ``value -+ 1.96 se`` [unit] (linearised, Gaussian)."""
+        return (self.value - Z95 * self.se, self.value + Z95 * self.se)
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain dict for JSON."""
+        lo, hi = self.ci95
+        return {"name": self.name, "unit": self.unit, "start": self.start, "value": self.value,
+                "se": self.se, "ci95": [lo, hi]}
+
+
+@dataclass(frozen=True, eq=False)
+class IdentificationResult:
+    """The outcome of :meth:`cdpr.identify.problem.Identifier.fit`.
+
+    Attributes
+    ----------
+    names
+        The parameters asked for.
+    identifiable
+        False when the data cannot separate some of them; then ``estimates`` is empty and
+        :attr:`diagnosis` names them.
+    diagnosis
+        The identifiability diagnosis (:class:`cdpr.identify.diagnosis.Diagnosis`).
+    checked_at
+        ``"start"`` or ``"optimum"``: where the Fisher matrix was diagnosed last.
+    estimates
+        One :class:`ParameterEstimate` per name, in order (empty if not identifiable).
+    covariance, correlation
+        (p, p) covariance [units of the parameters] and correlation matrices (NaN if not
+        identifiable).
+    robot, sensors
+        The starting model and encoders with the fitted values in (None if not identifiable;
+        ``robot`` is also None if a fitted value is outside its field's valid range).
+    chi2, dof
+        Weighted sum of squared residuals at the optimum and its degrees of freedom
+        (readings - parameters - samples). ``chi2 / dof`` near 1 means the sensor sd explain the
+        misfit.
+    residuals
+        Per experiment name and channel, measured minus predicted reading [m].
+    predicted
+        Per experiment name and channel, the fitted model's reading [m].
+    states
+        The fitted equilibrium states (8, N) of all samples.
+    iterations
+        IPOPT iterations.
+    """
+
+    names: tuple[str, ...]
+    identifiable: bool
+    diagnosis: Diagnosis
+    checked_at: str
+    estimates: tuple[ParameterEstimate, ...] = ()
+    covariance: np.ndarray = field(default_factory=lambda: np.array(np.nan))
+    correlation: np.ndarray = field(default_factory=lambda: np.array(np.nan))
+    robot: Robot | None = None
+    sensors: Sensors | None = None
+    chi2: float = float("nan")
+    dof: int = 0
+    residuals: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    predicted: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    states: np.ndarray = field(default_factory=lambda: np.zeros((8, 0)))
+    iterations: int = 0
+
+    def __getitem__(self, name: str) -> ParameterEstimate:
+        for e in self.estimates:
+            if e.name == name:
+                return e
+        if name in self.names:
+            raise InvalidInputError("name", name, "an identifiable parameter: "
+                                    + self.diagnosis.message())
+        raise InvalidInputError("name", name, f"one of the fitted {list(self.names)}")
+
+    @classmethod
+    def unidentifiable(cls, ident: Identifier, experiments: list[Experiment], diag: Diagnosis,
+                       where: str) -> IdentificationResult:
+        """A result that names what cannot be identified, with no estimate."""
+        return cls(ident.names, False, diag, where)
+
+    @classmethod
+    def fitted(cls, ident: Identifier, experiments: list[Experiment],
+               estimates: tuple[ParameterEstimate, ...], cov: np.ndarray, diag: Diagnosis,
+               W: np.ndarray, H: np.ndarray, Y: np.ndarray, winv: np.ndarray, chi2: float,
+               iterations: int) -> IdentificationResult:
+        """A result with estimates (built by the identifier)."""
+        s = np.sqrt(np.diag(cov))
+        corr = cov / np.outer(s, s)
+        values = {e.name: e.value for e in estimates}
+        model = {k: v for k, v in values.items() if k in MODEL_PARAMETERS}
+        try:
+            robot = ident.robot.replace_actuator(ident.model.actuator.name, **model)
+        except InvalidInputError:
+            robot = None
+        chans = dict(ident.sensors.channels())
+        for k, v in values.items():
+            par = FITTABLE[k]
+            if par.channel is not None and par.channel in chans:
+                chans[par.channel] = chans[par.channel].with_errors(**{par.field: v})
+        sensors = Sensors(chans["lB0"], chans["lA"], chans.get("lE"))
+        res: dict[str, dict[str, np.ndarray]] = {}
+        pred: dict[str, dict[str, np.ndarray]] = {}
+        k0 = 0
+        for i, e in enumerate(experiments):
+            key = e.name if e.name not in res else f"{e.name}#{i}"
+            sl = slice(k0, k0 + e.n_samples)
+            k0 += e.n_samples
+            res[key], pred[key] = {}, {}
+            for j, ch in enumerate(("lB0", "lA", "lE")):
+                if getattr(e, ch) is not None:
+                    res[key][ch] = Y[j, sl] - H[j, sl]
+                    pred[key][ch] = H[j, sl]
+        n_readings = int(np.count_nonzero(winv))
+        dof = n_readings - len(estimates) - W.shape[1]
+        return cls(ident.names, True, diag, "optimum", estimates, cov, corr, robot, sensors,
+                   chi2, dof, res, pred, W, iterations)
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain dict for JSON (the report of ``cdpr identify``)."""
+        out: dict[str, Any] = {
+            "fit": list(self.names), "identifiable": self.identifiable,
+            "diagnosis": {
+                "message": self.diagnosis.message(), "checked_at": self.checked_at,
+                "unidentifiable": list(self.diagnosis.unidentifiable),
+                "groups": [{"eigenvalue": lam, "weights": m} for lam, m in self.diagnosis.groups],
+                "eigenvalues": list(self.diagnosis.eigenvalues),
+                "condition": self.diagnosis.condition, "rank": self.diagnosis.rank},
+        }
+        if not self.identifiable:
+            return out
+        out.update({
+            "estimates": [e.as_dict() for e in self.estimates],
+            "correlation": self.correlation.tolist(),
+            "chi2": self.chi2, "dof": self.dof,
+            "chi2_per_dof": self.chi2 / self.dof if self.dof > 0 else float("nan"),
+            "iterations": self.iterations,
+            "residual_rms_m": {name: {ch: float(np.sqrt(np.mean(r**2))) for ch, r in chans.items()}
+                               for name, chans in self.residuals.items()},
+            "model_file_written": self.robot is not None,
+        })
+        return out
