@@ -11,6 +11,7 @@ import json
 import sys
 from importlib.metadata import PackageNotFoundError, version
 
+import cdpr.cli.identify
 import cdpr.cli.model
 import cdpr.cli.plan
 import cdpr.cli.solve

@@ -13,6 +13,9 @@ from cdpr.identify.parameters import (
     Parameter,
     check_fit,
 )
+from cdpr.identify.plots import (
+    plot_residuals,
+)
 from cdpr.identify.problem import (
     CHANNELS,
     Identifier,
@@ -32,6 +35,11 @@ from cdpr.identify.synthetic import (
     simulate,
     synthetic_experiment,
 )
+from cdpr.identify.tables import (
+    deviation_table,
+    predict_readings,
+    repeatability_table,
+)
 
 __all__ = [
     "CHANNELS",
@@ -50,10 +58,14 @@ __all__ = [
     "ParameterEstimate",
     "SyntheticExperiment",
     "check_fit",
+    "deviation_table",
     "fisher_diagnosis",
     "identify",
     "measure",
     "paper_sweep",
+    "plot_residuals",
+    "predict_readings",
+    "repeatability_table",
     "simulate",
     "synthetic_experiment",
 ]

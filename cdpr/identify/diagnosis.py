@@ -64,7 +64,7 @@ class Diagnosis:
             return f"all of {', '.join(self.names)} are identifiable (rank {self.rank})"
         parts = []
         for lam, members in self.groups:
-            combo = " + ".join(f"{w:+.3g} {n}" for n, w in members.items())
+            combo = " ".join(f"{w:+.3g} {n}" for n, w in members.items())
             parts.append(f"{', '.join(members)} (combination {combo} in scaled units, "
                          f"eigenvalue {lam:.2g})")
         return ("the data cannot separate " + "; ".join(parts) + ": fix some of them or "

@@ -109,22 +109,25 @@ class Identifier:
         if n not in self._nlps:
             p = len(self.names)
             z = ca.SX.sym("z", p)
-            W = ca.SX.sym("W", 8, n)
+            X = ca.SX.sym("X", 7, n)  # C, lE, tB, tD, lA of every sample
+            U = ca.SX.sym("U", 1, n)  # lB0 = L0 + sB U: the winch length in winch-sd units
+            L0 = ca.SX.sym("L0", 1, n)
+            sB = ca.SX.sym("sB")
             Y = ca.SX.sym("Y", 3, n)
             P = ca.SX.sym("P", 12, n)
             winv = ca.SX.sym("winv", 3, n)
+            W = ca.vertcat(X, L0 + sB * U)
             Z = ca.repmat(z, 1, n)
             R = self._r.map(n)(W, P, Z)
             H = self._h.map(n)(W, Z)
             f = ca.sumsqr((Y - H) * winv)
-            nlp = {"x": ca.vertcat(z, ca.vec(W)), "p": ca.vertcat(ca.vec(Y), ca.vec(P),
-                                                                  ca.vec(winv)),
+            nlp = {"x": ca.vertcat(z, ca.vec(X), ca.vec(U)),
+                   "p": ca.vertcat(ca.vec(Y), ca.vec(P), ca.vec(winv), ca.vec(L0), sB),
                    "f": f, "g": ca.vec(R)}
             opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
                     "ipopt.tol": 1e-10, "ipopt.max_iter": 300, "error_on_fail": False,
-                    # the winch's 3e-6 m sd makes gradient-based NLP scaling drown the
-                    # objective; the variables are scaled by hand (theta) or are SI lengths and
-                    # tensions of order 0.01-10
+                    # variables scaled by hand: theta by its scale, lB0 by the winch's sd, the
+                    # rest are SI lengths and tensions of order 0.01-10
                     "ipopt.nlp_scaling_method": "none", "ipopt.mu_strategy": "adaptive"}
             self._nlps[n] = ca.nlpsol(f"identify_{n}", "ipopt", nlp, opts)
         return self._nlps[n]
@@ -233,20 +236,23 @@ class Identifier:
         if not diag0.identifiable:
             return IdentificationResult.unidentifiable(self, exps, diag0, "start")
         n = Y.shape[1]
-        lbx = np.full((8, n), -np.inf)
-        lbx[4:6] = 0.0
+        lbx = np.full((7, n), -np.inf)
+        lbx[4:6] = 0.0  # cables only pull
+        sB = self.sensors.lB0.sd
         nlp = self._nlp(n)
-        sol = nlp(x0=np.concatenate([z0, W0.ravel(order="F")]),
+        sol = nlp(x0=np.concatenate([z0, W0[:7].ravel(order="F"), np.zeros(n)]),
                   p=np.concatenate([Y.ravel(order="F"), P.ravel(order="F"),
-                                    winv.ravel(order="F")]),
-                  lbx=np.concatenate([np.full(p, -np.inf), lbx.ravel(order="F")]),
+                                    winv.ravel(order="F"), W0[7], [sB]]),
+                  lbx=np.concatenate([np.full(p, -np.inf), lbx.ravel(order="F"),
+                                      np.full(n, -np.inf)]),
                   lbg=0.0, ubg=0.0)
         stats = nlp.stats()
         if not stats["success"]:
             raise ConvergenceError(f"identification: IPOPT stopped with "
                                    f"{stats['return_status']}", float(np.max(np.abs(sol["g"]))))
         x = np.asarray(sol["x"]).ravel()
-        z, W = x[:p], x[p:].reshape(8, n, order="F")
+        z = x[:p]
+        W = np.vstack([x[p:p + 7 * n].reshape(7, n, order="F"), W0[7] + sB * x[p + 7 * n:]])
         F = self.fisher(W, P, z, winv)
         diag = fisher_diagnosis(self.names, F)
         if not diag.identifiable:

@@ -1,0 +1,66 @@
+"""``cdpr identify``: fit model and encoder parameters to recorded experiments.
+
+``cdpr identify MODEL DATA... --fit EA_B,kA [--out fitted.toml] [--report report.json]
+[--plot residuals.png] [--lA-noise SD] [--lE-noise SD] [--no-lE] --json``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from cdpr.cli.common import add_actuator_argument, command, jsonable
+from cdpr.identify.plots import plot_residuals
+from cdpr.identify.problem import Identifier
+from cdpr.identify.tables import deviation_table
+from cdpr.io.examples import load_model
+from cdpr.io.model_file import save
+from cdpr.sensors.data import load_experiment
+from cdpr.sensors.encoder import Sensors, lx_ep_40, winch_encoder
+
+
+def _identify_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("data", nargs="+", help="experiment files (.csv or .npz, see the README)")
+    p.add_argument("--fit", required=True,
+                   help="comma-separated parameters, e.g. EA_B,kA,lA_offset")
+    p.add_argument("--out", help="write the fitted model file here (TOML)")
+    p.add_argument("--report", help="write the JSON report here")
+    p.add_argument("--plot", help="write the residual plot here (PNG/PDF)")
+    p.add_argument("--lA-noise", type=float, default=0.0,
+                   help="white-noise sd of the lA encoder [m], besides its quantisation")
+    p.add_argument("--lE-noise", type=float, default=0.0,
+                   help="white-noise sd of the lE encoder [m], besides its quantisation")
+    p.add_argument("--allow-gaps", action="store_true", help="accept dropped samples")
+    add_actuator_argument(p)
+
+
+@command("identify", "fit model and encoder parameters to experiments (CSV/NPZ)")
+def run_identify(args: argparse.Namespace) -> dict[str, Any]:
+    """Estimates, 95 % intervals, correlations, identifiability and the deviation tables."""
+    robot = load_model(args.model)
+    exps = [load_experiment(d, allow_gaps=args.allow_gaps) for d in args.data]
+    has_lE = any(e.lE is not None for e in exps)
+    sensors = Sensors(winch_encoder(), lx_ep_40("lA", noise_sd=args.lA_noise),
+                      lx_ep_40("lE", noise_sd=args.lE_noise) if has_lE else None)
+    res = Identifier(robot, args.fit, sensors, args.actuator).fit(exps)
+    out: dict[str, Any] = {"model": robot.name, "data": list(args.data), **res.as_dict()}
+    if res.identifiable:
+        tables = {}
+        for e, (name, pred) in zip(exps, res.predicted.items(), strict=True):
+            tables[name] = {ch: deviation_table(getattr(e, ch), p) for ch, p in pred.items()
+                            if ch != "lB0"}
+        out["deviation_tables_m"] = tables
+        if args.out and res.robot is not None:
+            out["model_file"] = str(save(res.robot, args.out))
+        if args.plot:
+            plot_residuals(res, args.plot)
+            out["plot"] = args.plot
+    if args.report:
+        Path(args.report).write_text(json.dumps(jsonable(out), indent=2), encoding="utf-8")
+        out["report"] = args.report
+    return out
+
+
+run_identify.arguments = _identify_arguments  # type: ignore[attr-defined]
