@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from cdpr.cli.common import add_actuator_argument, command, jsonable
+from cdpr.identify.parameters import FITTABLE
 from cdpr.identify.plots import plot_residuals
 from cdpr.identify.problem import Identifier
 from cdpr.identify.tables import deviation_table
@@ -24,7 +25,7 @@ from cdpr.sensors.encoder import Sensors, lx_ep_40, winch_encoder
 def _identify_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("data", nargs="+", help="experiment files (.csv or .npz, see the README)")
     p.add_argument("--fit", required=True,
-                   help="comma-separated parameters, e.g. EA_B,kA,lA_offset")
+                   help="comma-separated parameters among " + ", ".join(FITTABLE))
     p.add_argument("--out", help="write the fitted model file here (TOML)")
     p.add_argument("--report", help="write the JSON report here")
     p.add_argument("--plot", help="write the residual plot here (PNG/PDF)")

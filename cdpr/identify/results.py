@@ -184,5 +184,9 @@ class IdentificationResult:
             "residual_rms_m": {name: {ch: float(np.sqrt(np.mean(r**2))) for ch, r in chans.items()}
                                for name, chans in self.residuals.items()},
             "model_file_written": self.robot is not None,
+            "sensors": {ch: {"count_m": enc.count, "offset_m": enc.offset,
+                             "scale_error": enc.scale_error, "noise_sd_m": enc.noise_sd,
+                             "reading_sd_m": enc.reading_sd}
+                        for ch, enc in (self.sensors.channels().items() if self.sensors else ())},
         })
         return out

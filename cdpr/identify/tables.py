@@ -104,7 +104,8 @@ def predict_readings(robot: Robot, experiment: Experiment, sensors: Sensors | No
     The winch reading is converted to lB0 with the winch encoder's offset and scale, the
     equilibrium is solved along the samples (a trajectory), and the lengths are mapped through
     the lA and lE encoders' offset and scale. Returns ``{"lA": ..., "lE": ...}`` (``lE`` when
-    recorded).
+    recorded) and, if the model has no valid equilibrium at some samples, their indices as
+    ``"invalid_samples"`` (their predictions are kept, flagged, not dropped).
     """
     sensors = Sensors.prototype() if sensors is None else sensors
     enc = sensors.lB0
