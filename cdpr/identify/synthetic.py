@@ -7,6 +7,11 @@ encoder reads 54 to 94 mm. :func:`paper_sweep` gives those winch lengths for
 equilibrium of every sample (``ActuatorSolver.trajectory``, quasi-static: no dynamics, no
 friction), and :func:`measure` reads the true lengths with the encoders (offsets, scale errors,
 white noise, quantisation).
+
+For dynamic data, :func:`measure` also reads a ``cdpr.mujoco`` ramp (the optional ``mujoco``
+extra): ``measure(ramp(robot, 0.6742, 0.6276, damping_EE2=2.0), sensors, seed)`` gives an "up"
+sweep with EE2's inertia and viscous damping, which the quasi-static identification must then
+explain.
 """
 
 from __future__ import annotations
@@ -75,14 +80,15 @@ def simulate(robot: Robot, lB0: Any, *, actuator: str | int | None = None) -> Eq
     return res
 
 
-def measure(truth: EquilibriumResult, sensors: Sensors, seed: int | None, *,
+def measure(truth: EquilibriumResult | Any, sensors: Sensors, seed: int | None, *,
             dt: float = PAPER_DT, name: str = "synthetic") -> Experiment:
     """Read a simulated sweep with the sensors: quantised, noisy readings, seeded.
 
     Parameters
     ----------
     truth
-        True states (:func:`simulate`).
+        True states: anything with arrays ``lB0``, ``lA``, ``lE`` [m] of one length, e.g. a
+        :func:`simulate` result or a ``cdpr.mujoco`` ``RampResult``.
     sensors
         The true encoders (their offsets, scale errors and noise are the truth).
     seed
@@ -94,6 +100,9 @@ def measure(truth: EquilibriumResult, sensors: Sensors, seed: int | None, *,
     """
     if not isinstance(sensors, Sensors):
         raise InvalidInputError("sensors", sensors, "a cdpr.sensors.Sensors")
+    for key in ("lB0", "lA", "lE"):
+        if not hasattr(truth, key):
+            raise InvalidInputError("truth", type(truth).__name__, "states with lB0, lA, lE [m]")
     rng = np.random.default_rng(seed)
     lE = None if sensors.lE is None else sensors.lE.read(truth.lE, rng)
     n = np.asarray(truth.lB0).shape[0]
