@@ -13,6 +13,7 @@ from cdpr.cable import Cable
 from cdpr.errors import (
     CdprError,
     ConvergenceError,
+    DataFileError,
     InfeasibleTensionError,
     InvalidInputError,
     ModelFileError,
@@ -33,6 +34,7 @@ __all__ = [
     "CdprError",
     "CompliantActuator",
     "ConvergenceError",
+    "DataFileError",
     "InfeasibleTensionError",
     "InvalidInputError",
     "ModelFileError",

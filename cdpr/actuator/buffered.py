@@ -7,8 +7,6 @@ the call's buffers, evaluates, and warm-starts the next call from the solution.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from cdpr.actuator.call import SolveCall
@@ -56,6 +54,7 @@ class BufferedSolver:
         self.compiled = self.call.compiled
         self.method = method
         self._x0, self._p, self._x = self.call.x0[0], self.call.p[0], self.call.x[0]
+        self._eval = self.call.eval  # one attribute lookup less per solve
         self._n_given = self._p.size - 12
         self._ilE = MODES[self.mode].x("lE") if self.mode != "inverse" else MODES[self.mode].x("lB0")
         self._warm = False
@@ -81,16 +80,19 @@ class BufferedSolver:
         """
         if len(given) != self._n_given:
             raise InvalidInputError("given", given, f"{self._n_given} value(s) for {self.mode}")
-        self._p[12:] = given
+        p = self._p
+        for k, v in enumerate(given):  # scalar stores: cheaper than a slice from a tuple
+            p[12 + k] = v
         if not self._warm:
-            self._x0[:] = cold_start(self.solver, self.mode, self._p[12:], Pose.from_vector(self._p[:12]))
+            self._x0[:] = cold_start(self.solver, self.mode, p[12:], Pose.from_vector(p[:12]))
             self._warm = True
-        self.call.eval()
-        if math.isfinite(self._x[self._ilE]):  # a NaN solution must not seed the next solve
-            self._x0[:] = self._x
+        self._eval()
+        x = self._x
+        if x[self._ilE] == x[self._ilE]:  # not NaN: a NaN solution must not seed the next solve
+            self._x0[:] = x
         else:
             self._warm = False
-        return self._x
+        return x
 
     def result(self) -> EquilibriumResult:
         """The checked :class:`~cdpr.actuator.results.EquilibriumResult` of the last solve."""

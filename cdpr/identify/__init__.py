@@ -1,0 +1,71 @@
+"""Parameter identification of the compliant actuator and its encoders from experiments."""
+
+from cdpr.identify.diagnosis import (
+    MEMBER_TOL,
+    RANK_TOL,
+    Diagnosis,
+    fisher_diagnosis,
+)
+from cdpr.identify.parameters import (
+    FITTABLE,
+    MODEL_PARAMETERS,
+    SENSOR_PARAMETERS,
+    Parameter,
+    check_fit,
+)
+from cdpr.identify.plots import (
+    plot_residuals,
+)
+from cdpr.identify.problem import (
+    CHANNELS,
+    Identifier,
+    identify,
+)
+from cdpr.identify.results import (
+    Z95,
+    IdentificationResult,
+    ParameterEstimate,
+)
+from cdpr.identify.synthetic import (
+    PAPER_DT,
+    PAPER_SPEED,
+    SyntheticExperiment,
+    measure,
+    paper_sweep,
+    simulate,
+    synthetic_experiment,
+)
+from cdpr.identify.tables import (
+    deviation_table,
+    predict_readings,
+    repeatability_table,
+)
+
+__all__ = [
+    "CHANNELS",
+    "FITTABLE",
+    "MEMBER_TOL",
+    "MODEL_PARAMETERS",
+    "PAPER_DT",
+    "PAPER_SPEED",
+    "RANK_TOL",
+    "SENSOR_PARAMETERS",
+    "Z95",
+    "Diagnosis",
+    "IdentificationResult",
+    "Identifier",
+    "Parameter",
+    "ParameterEstimate",
+    "SyntheticExperiment",
+    "check_fit",
+    "deviation_table",
+    "fisher_diagnosis",
+    "identify",
+    "measure",
+    "paper_sweep",
+    "plot_residuals",
+    "predict_readings",
+    "repeatability_table",
+    "simulate",
+    "synthetic_experiment",
+]
