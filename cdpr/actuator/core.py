@@ -36,9 +36,11 @@ __all__ = ["FORCE_TOL", "SENSOR_SIGMA", "ActuatorCore"]
 #: Largest accepted residual of the solved equations [N for forces, m for lengths].
 FORCE_TOL = 1e-9
 
-#: Default standard deviation of the spring-branch sensor [m]: the prototype's linear encoder
-#: counts 0.4 mm (paper Section 8), a uniform quantisation error of sd 0.4 mm / sqrt(12).
-SENSOR_SIGMA = 4e-4 / np.sqrt(12.0)
+#: Default standard deviation of the spring-branch sensor reading lA [m]: one count of the
+#: prototype's linear encoder (0.4 mm, paper Section 8), the sigma IPOPT's least-squares estimation
+#: also uses. Quantisation alone is 0.4 mm / sqrt(12); one count also covers the encoder's noise
+#: and a part of a count of offset. Pass the sensor's own (``cdpr.sensors``) for a real setup.
+SENSOR_SIGMA = 4e-4
 
 
 class ActuatorCore:

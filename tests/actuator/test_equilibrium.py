@@ -88,12 +88,14 @@ def test_estimation_square_and_lsq_recover_the_state(solver):
     lsq = solver.estimate(0.65, float(truth.lA), method="ipopt")
     assert abs(lsq.lE - truth.lE) < 1e-7 and lsq.misfit < 1e-2
     assert sq.valid and lsq.valid
-    # an inconsistent sensor reading (1 mm = 8.7 sigma of the 0.4 mm encoder): the square mode
+    # an inconsistent sensor reading (2 mm = 5 sigma of the 0.4 mm encoder): the square mode
     # reports a rod residual, lsq a misfit, and both flag it (issue 11: never valid)
-    off = solver.estimate(0.65, float(truth.lA) + 1e-3, strict=False)
+    off = solver.estimate(0.65, float(truth.lA) + 2e-3, strict=False)
     assert abs(off.rod_residual) > 1e-3
     assert not off.valid and off.reasons() == ["rod_balance"] and off.lA_inconsistency > 3
-    # IPOPT weighs lA by one count (0.4 mm): 1 mm is within 3 sigma there, 2 mm is not
+    near = solver.estimate(0.65, float(truth.lA) + 4e-4)  # one count off: consistent, valid
+    assert near.valid and near.lA_inconsistency < 3
+    # IPOPT weighs lA by one count (0.4 mm) too: 2 mm is beyond 3 sigma for both
     fused = solver.estimate(0.65, float(truth.lA) + 2e-3, method="ipopt", strict=False)
     assert fused.misfit > 3.0 and not fused.valid and "rod_balance" in fused.reasons()
     for method in ("newton", "ipopt"):

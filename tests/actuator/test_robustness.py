@@ -25,7 +25,7 @@ def test_inconsistent_reading_is_flagged_not_valid(solver):
     truth = solver.predict(0.65)
     res = solver.estimate(0.65, 0.09, strict=False)  # the case: truth lA = 0.0709 m
     assert not res.valid and "rod_balance" in res.reasons()
-    assert float(res.lA_inconsistency) > 100  # 19 mm off = ~160 sigma of the 0.4 mm encoder
+    assert float(res.lA_inconsistency) > 40  # 19 mm off = ~47 counts of the 0.4 mm encoder
     with pytest.raises(UnreachableError, match="inconsistent sensor reading") as err:
         solver.estimate(0.65, 0.09)
     assert err.value.limit == "rod_balance"
