@@ -26,7 +26,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from cdpr.errors import InvalidInputError, SingularGeometryError
+from cdpr.errors import SingularGeometryError
 from cdpr.pose import Pose
 from cdpr.robot import Robot
 
@@ -34,8 +34,6 @@ __all__ = [
     "CableKinematics",
     "cable_kinematics",
     "gravity_wrench",
-    "null_space",
-    "particular_solution",
     "pulley_exit",
     "robot_kinematics",
     "structure_matrix",
@@ -231,39 +229,3 @@ def gravity_wrench(mass: float, center_of_mass_M: Any, pose: Pose, gravity: Any)
     """Wrench of a body's weight about O' in {F}: ``[m g; (R c) x m g]`` [N, N m] (eq. 34)."""
     f = mass * np.asarray(gravity, dtype=float)
     return np.concatenate([f, np.cross(pose.rotation @ np.asarray(center_of_mass_M), f)])
-
-
-def null_space(W: np.ndarray, rtol: float = 1e-10) -> np.ndarray:
-    """Orthonormal basis N (m x r) of the null space of W (eq. 2), from the SVD.
-
-    Raises
-    ------
-    SingularGeometryError
-        If W has rank below its row count (the cables do not span the wrench space).
-    """
-    W = np.asarray(W, dtype=float)
-    if W.ndim != 2 or not np.all(np.isfinite(W)):
-        raise InvalidInputError("W", W, "a finite 2-D wrench matrix")
-    _, s, vt = np.linalg.svd(W)
-    rank = int(np.sum(s > rtol * max(s.max(initial=0.0), 1.0)))
-    if rank < W.shape[0]:
-        raise SingularGeometryError(
-            f"the wrench matrix has rank {rank} < {W.shape[0]}: the cables do not span the wrench"
-            f" space (singular values {np.array2string(s, precision=3)})"
-        )
-    return vt[rank:].T
-
-
-def particular_solution(W: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """Minimum 2-norm tensions ``-W^+ w`` solving ``W t + w = 0`` (left term of eq. 2) [N].
-
-    Raises
-    ------
-    InvalidInputError
-        If ``w`` is not a finite vector matching W's rows.
-    """
-    W = np.asarray(W, dtype=float)
-    w = np.asarray(w, dtype=float)
-    if w.shape != (W.shape[0],) or not np.all(np.isfinite(w)):
-        raise InvalidInputError("w", w, f"a finite wrench of length {W.shape[0]} [N, N m]")
-    return -np.linalg.pinv(W) @ w

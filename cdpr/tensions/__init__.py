@@ -37,7 +37,7 @@ The package: :mod:`~cdpr.tensions.closed_form`, :mod:`~cdpr.tensions.qp`,
 and the shared input checks in :mod:`~cdpr.tensions.inputs`.
 """
 
-from cdpr.tensions.closed_form import ClosedForm, closed_form
+from cdpr.tensions.closed_form import ClosedForm, closed_form, null_space, particular_solution
 from cdpr.tensions.inputs import DEFAULT_TOL
 from cdpr.tensions.margin import capacity_margin
 from cdpr.tensions.qp import OBJECTIVES, SOLVER_OPTIONS, distribute
@@ -56,4 +56,6 @@ __all__ = [
     "closed_form",
     "distribute",
     "feasible_segment",
+    "null_space",
+    "particular_solution",
 ]

@@ -7,9 +7,10 @@ from typing import Any
 
 import numpy as np
 
+from cdpr.errors import InvalidInputError, SingularGeometryError
 from cdpr.tensions.inputs import checked_array, checked_fixed, checked_wrench_matrix
 
-__all__ = ["ClosedForm", "closed_form"]
+__all__ = ["ClosedForm", "closed_form", "null_space", "particular_solution"]
 
 
 @dataclass(frozen=True)
@@ -107,3 +108,51 @@ def closed_form(
     idx, vals = checked_fixed(fixed, m)
     ref = None if reference is None else checked_array("reference", reference, (m,), "tensions [N]")
     return closed_form_solution(W, w, idx, vals, ref)
+
+
+def null_space(W: Any, rtol: float = 1e-10) -> np.ndarray:
+    """Orthonormal basis N (m x r) of the null space of a full-rank W (eq. 2), from its SVD.
+
+    The same computation as :func:`closed_form` with no fixed tensions (one eq. 2 in cdpr).
+
+    Raises
+    ------
+    InvalidInputError
+        If W is not a finite 2-D matrix.
+    SingularGeometryError
+        If W has rank below its row count (the cables do not span the wrench space).
+    """
+    cf = _no_fixed(W, None, rtol)
+    return cf.null_space
+
+
+def particular_solution(W: Any, w: Any) -> np.ndarray:
+    """Minimum 2-norm tensions ``-W^+ w`` solving ``W t + w = 0`` (left term of eq. 2) [N].
+
+    Raises
+    ------
+    InvalidInputError
+        If W is not a finite 2-D matrix or ``w`` not a finite vector matching W's rows.
+    SingularGeometryError
+        If W has rank below its row count.
+    """
+    return _no_fixed(W, w, 1e-10).particular
+
+
+def _no_fixed(W: Any, w: Any, rtol: float) -> ClosedForm:
+    W = np.asarray(W, dtype=float)
+    if W.ndim != 2 or not np.all(np.isfinite(W)):
+        raise InvalidInputError("W", W, "a finite 2-D wrench matrix")
+    if w is None:
+        w = np.zeros(W.shape[0])
+    w = np.asarray(w, dtype=float)
+    if w.shape != (W.shape[0],) or not np.all(np.isfinite(w)):
+        raise InvalidInputError("w", w, f"a finite wrench of length {W.shape[0]} [N, N m]")
+    none = np.zeros(0, dtype=int)
+    cf = closed_form_solution(W, w, none, np.zeros(0), None, rtol)
+    if cf.rank < W.shape[0]:
+        s = np.linalg.svd(W, compute_uv=False)
+        raise SingularGeometryError(
+            f"the wrench matrix has rank {cf.rank} < {W.shape[0]}: the cables do not span the"
+            f" wrench space (singular values {np.array2string(s, precision=3)})")
+    return cf

@@ -11,12 +11,11 @@ from cdpr import Cable, Platform, Pose, Robot, SingularGeometryError, load_examp
 from cdpr.kinematics import (
     cable_kinematics,
     gravity_wrench,
-    null_space,
-    particular_solution,
     robot_kinematics,
     structure_matrix,
 )
 from cdpr.rotations import euler_to_matrix
+from cdpr.tensions import null_space, particular_solution
 
 CORNERS = [(sx, sy, sz) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
 
