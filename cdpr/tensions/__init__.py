@@ -23,6 +23,9 @@ Three tools, one convention:
 - :func:`capacity_margin`: feasibility and capacity margin for any number of free redundancies,
   vectorised over poses (a batched active-set LP with an optimality certificate, scipy's LP as
   the fallback).
+- :func:`wrench_feasible` (a convex set of extra wrenches, exact over its vertices) and
+  :func:`wrench_closure` (positive spanning), vectorised over poses
+  (:mod:`~cdpr.tensions.wrench_set`).
 - :func:`feasible_segment`: when one redundancy remains (``m - 6 - k == 1``, the paper's 8-cable
   robot with the spring tension fixed) the exact feasible interval of ``lambda``, vectorised over
   many poses.
@@ -44,6 +47,12 @@ from cdpr.tensions.closed_form import ClosedForm, closed_form
 from cdpr.tensions.margin import capacity_margin
 from cdpr.tensions.qp import OBJECTIVES, SOLVER_OPTIONS, TensionResult, distribute
 from cdpr.tensions.segment import SEGMENT_REASONS, TensionSegment, feasible_segment
+from cdpr.tensions.wrench_set import (
+    box_wrench_set,
+    polytope_wrench_set,
+    wrench_closure,
+    wrench_feasible,
+)
 
 __all__ = [
     "DEFAULT_TOL",
@@ -53,8 +62,12 @@ __all__ = [
     "ClosedForm",
     "TensionResult",
     "TensionSegment",
+    "box_wrench_set",
     "capacity_margin",
     "closed_form",
     "distribute",
     "feasible_segment",
+    "polytope_wrench_set",
+    "wrench_closure",
+    "wrench_feasible",
 ]

@@ -27,13 +27,14 @@ def _array(name: str, value: Any, shape: tuple[int, ...] | None, what: str) -> n
 
 
 def _wrench_matrix(W: Any, batch: bool) -> np.ndarray:
-    what = "a finite wrench matrix W, 6 x m" + (" or N x 6 x m" if batch else "")
+    what = ("a finite wrench matrix W, d x m" + (" or N x d x m" if batch else "")
+            + " (d = 6 rows, or 1..5 in a reduced motion pattern)")
     try:
         a = np.asarray(W, dtype=float)
     except (TypeError, ValueError):
         raise InvalidInputError("W", W, what) from None
     ok_dims = (2, 3) if batch else (2,)
-    if a.ndim not in ok_dims or a.shape[-2] != 6 or a.shape[-1] < 1:
+    if a.ndim not in ok_dims or not 1 <= a.shape[-2] <= 6 or a.shape[-1] < 1:
         raise InvalidInputError("W", W, f"{what} (got shape {a.shape})")
     if not np.all(np.isfinite(a)):
         raise InvalidInputError("W", W, f"{what} with finite entries (no NaN / inf)")

@@ -1,6 +1,7 @@
 r"""Tension feasibility and capacity margin for any number of free redundancies, vectorised.
 
-With ``r = f - 6 >= 1`` free redundancies the solutions of eq. 5 are ``t_F = t_p + N lambda``
+With ``r = f - d >= 1`` free redundancies (``d`` the rows of ``W``: 6, or fewer in a reduced
+motion pattern) the solutions of eq. 5 are ``t_F = t_p + N lambda``
 (``N`` an orthonormal null-space basis, :mod:`cdpr.tensions.nullspace`) and the capacity margin
 is the linear programme in ``x = (lambda, s)`` (dimension ``r + 1``)
 
@@ -12,7 +13,7 @@ working set of at most ``r + 1`` constraints; numpy over the pose axis). A pose'
 accepted only with an optimality certificate: the point satisfies every constraint (to
 ``1e-9`` relative) and the multipliers of its working set are non-negative with ``C_A^T y = e``
 (so ``s`` is the LP optimum by duality). Poses without a certificate within the iteration
-budget, and singular poses (rank of ``W_F`` below 6), are solved one by one by scipy's HiGHS
+budget, and singular poses (rank of ``W_F`` below d), are solved one by one by scipy's HiGHS
 LP, the reference formulation; a test checks the two agree on grids of CoGiRo poses.
 """
 
@@ -97,7 +98,7 @@ def _lp_margin(WF: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray
     eye = np.eye(nf)
     A_ub = np.block([[-eye, np.ones((nf, 1))], [eye, np.ones((nf, 1))]])
     res = linprog(c, A_ub=A_ub, b_ub=np.concatenate([-lo, hi]),
-                  A_eq=np.hstack([WF, np.zeros((6, 1))]), b_eq=b,
+                  A_eq=np.hstack([WF, np.zeros((WF.shape[0], 1))]), b_eq=b,
                   bounds=[(None, None)] * (nf + 1), method="highs")
     if res.status == 0:
         return float(res.x[-1]), res.x[:nf], False
@@ -117,9 +118,10 @@ def capacity_margin(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray
     Parameters
     ----------
     W
-        Wrench matrices (N, 6, m), already checked (finite).
+        Wrench matrices (N, d, m), already checked (finite); d = 6, or fewer in a reduced
+        motion pattern.
     w
-        External wrenches (N, 6) [N, N m].
+        External wrenches (N, d) [N, N m].
     lo, hi
         Bounds (N, m) [N].
     fixed_idx, fixed_values

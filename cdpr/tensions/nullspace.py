@@ -1,9 +1,10 @@
 r"""Minimum-norm solution and null space of many small wrench matrices at once (eqs. 2, 5).
 
-For N free-cable wrench matrices ``W_F`` (6 x f, f >= 6) and right-hand sides ``b`` this computes
+For N free-cable wrench matrices ``W_F`` (d x f, f >= d; d = 6 for a spatial robot, fewer in a
+reduced motion pattern) and right-hand sides ``b`` this computes
 the minimum 2-norm solution ``t_p = W_F^T (W_F W_F^T)^{-1} b`` of ``W_F t = b`` (eq. 2), refined
 once against its own residual, and an orthonormal basis of the null space of ``W_F`` (``r = f -
-6`` columns), from the normal equations. The 6 x 6 Cholesky factorisation and the substitutions
+d`` columns), from the normal equations. The d x d Cholesky factorisation and the substitutions
 are written out entry by entry with numpy operating along the pose axis: for matrices this small
 that is several times cheaper than numpy's batched LAPACK calls (one library call per pose).
 
@@ -62,9 +63,9 @@ def min_norm_null_space(WF: np.ndarray, b: np.ndarray, rtol: float = 1e-7
     Parameters
     ----------
     WF
-        Free cables' wrench matrices (N, 6, f), f >= 6.
+        Free cables' wrench matrices (N, d, f), f >= d (with f < d every pose is irregular).
     b
-        Right-hand sides (N, 6) [N, N m].
+        Right-hand sides (N, d) [N, N m].
     rtol
         Threshold on the Cholesky pivots of the row-equilibrated Gram matrix ``W_F W_F^T``.
 
@@ -73,12 +74,12 @@ def min_norm_null_space(WF: np.ndarray, b: np.ndarray, rtol: float = 1e-7
     t_p : numpy.ndarray
         (N, f) minimum 2-norm solutions of ``W_F t = b`` [N].
     basis : numpy.ndarray
-        (N, f, f - 6) orthonormal null-space bases (columns).
+        (N, f, max(f - d, 0)) orthonormal null-space bases (columns).
     regular : numpy.ndarray
-        (N,) bool: rank 6 to ``rtol``.
+        (N,) bool: rank d to ``rtol``.
     """
     n_pose, _, f = WF.shape
-    A = np.ascontiguousarray(WF.transpose(1, 2, 0))  # (6, f, N)
+    A = np.ascontiguousarray(WF.transpose(1, 2, 0))  # (d, f, N)
     scale = np.sqrt(np.einsum("ikn,ikn->in", A, A))  # row norms (6, N)
     scale = np.where(scale > 0, scale, 1.0)
     A = A / scale[:, None, :]
@@ -93,7 +94,7 @@ def min_norm_null_space(WF: np.ndarray, b: np.ndarray, rtol: float = 1e-7
     tp = tp + np.einsum("ikn,in->kn", A, _solve(L, res[:, None, :])[:, 0])
     # projector onto the null space, then pivoted Gram-Schmidt of its columns
     P = np.eye(f)[:, :, None] - np.einsum("ikn,ijn->kjn", A, X[:, 1:], optimize=True)
-    r = f - 6
+    r = max(f - WF.shape[1], 0)
     basis = np.empty((f, r, n_pose))
     ar = np.arange(n_pose)
     for k in range(r):
