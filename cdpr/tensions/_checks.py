@@ -26,15 +26,19 @@ def _array(name: str, value: Any, shape: tuple[int, ...] | None, what: str) -> n
     return a
 
 
-def _wrench_matrix(W: Any, batch: bool) -> np.ndarray:
-    what = ("a finite wrench matrix W, d x m" + (" or N x d x m" if batch else "")
-            + " (d = 6 rows, or 1..5 in a reduced motion pattern)")
+def _wrench_matrix(W: Any, batch: bool, rows: int | None = 6) -> np.ndarray:
+    """Checked wrench matrix: ``rows`` rows (6; a reduced motion pattern's n), None: 1..6."""
+    d = "d" if rows is None else str(rows)
+    what = (f"a finite wrench matrix W, {d} x m" + (f" or N x {d} x m" if batch else "")
+            + (" (d = 1..6 rows)" if rows is None else ""))
     try:
         a = np.asarray(W, dtype=float)
     except (TypeError, ValueError):
         raise InvalidInputError("W", W, what) from None
     ok_dims = (2, 3) if batch else (2,)
-    if a.ndim not in ok_dims or not 1 <= a.shape[-2] <= 6 or a.shape[-1] < 1:
+    ok_rows = 1 <= a.shape[-2] <= 6 if rows is None and a.ndim >= 2 else \
+        a.ndim >= 2 and a.shape[-2] == rows
+    if a.ndim not in ok_dims or not ok_rows or a.shape[-1] < 1:
         raise InvalidInputError("W", W, f"{what} (got shape {a.shape})")
     if not np.all(np.isfinite(a)):
         raise InvalidInputError("W", W, f"{what} with finite entries (no NaN / inf)")

@@ -92,7 +92,7 @@ def polytope_wrench_set(vertices: Any, dim: int | None = None) -> np.ndarray:
 
 
 def _batch(W: Any, w: Any) -> tuple[np.ndarray, np.ndarray, bool]:
-    W = _wrench_matrix(W, batch=True)
+    W = _wrench_matrix(W, batch=True, rows=None)
     single = W.ndim == 2
     Wb = W[None] if single else W
     n, d, _ = Wb.shape
@@ -179,7 +179,7 @@ def wrench_closure(W: Any, *, rtol: float = 1e-9, tol: float = 1e-9) -> dict[str
         :math:`\max \min_j \min(t_j, 1 - t_j)` s.t. ``W t = 0`` (0 when only ``t = 0`` is
         balanced, NaN where the LP failed). A single pose gives scalars.
     """
-    Wb, _, single = _batch(W, np.zeros(_wrench_matrix(W, batch=True).shape[-2]))
+    Wb, _, single = _batch(W, np.zeros(_wrench_matrix(W, batch=True, rows=None).shape[-2]))
     n, d, m = Wb.shape
     s = np.linalg.svd(Wb, compute_uv=False)
     rank = (s > rtol * np.maximum(s[:, :1], 1e-300)).sum(axis=1)
