@@ -1,14 +1,33 @@
-"""Tension-feasibility maps over grids of poses."""
+"""Tension-feasibility maps over grids of poses, criteria, hulls and orientation workspaces."""
 
 from cdpr.workspace.chunks import (
     REASONS,
     Reason,
     evaluate_chunk,
 )
+from cdpr.workspace.criteria import (
+    CableInterference,
+    PlatformInterference,
+    WrenchClosure,
+    WrenchFeasible,
+    cable_segments,
+    check_criteria,
+    first_failure,
+    segment_distance,
+)
 from cdpr.workspace.grid import (
     PoseGrid,
     WorkspaceSettings,
     outside_frame,
+)
+from cdpr.workspace.hull import (
+    Hull,
+    OrientationWorkspace,
+    orientation_workspace,
+    ray_hull,
+    robot_hull,
+    sphere_directions,
+    total_workspace,
 )
 from cdpr.workspace.map import (
     WorkspaceMap,
@@ -20,12 +39,27 @@ from cdpr.workspace.plots import (
 
 __all__ = [
     "REASONS",
+    "CableInterference",
+    "Hull",
+    "OrientationWorkspace",
+    "PlatformInterference",
     "PoseGrid",
     "Reason",
     "WorkspaceMap",
     "WorkspaceSettings",
+    "WrenchClosure",
+    "WrenchFeasible",
+    "cable_segments",
+    "check_criteria",
     "compute_map",
     "evaluate_chunk",
+    "first_failure",
+    "orientation_workspace",
     "outside_frame",
     "plot_map",
+    "ray_hull",
+    "robot_hull",
+    "segment_distance",
+    "sphere_directions",
+    "total_workspace",
 ]

@@ -47,6 +47,7 @@ class Reason(IntEnum):
     LP_FAILED = 12
     ZERO_LENGTH = 13
     ROD_BALANCE = 14
+    CRITERION = 15
 
 
 REASONS = (
@@ -65,6 +66,7 @@ REASONS = (
     "tensions: LP solver failed",
     "geometry: a cable has zero length (EE1's attachment on its anchor)",
     "actuator: EE2 not in equilibrium on its rod",
+    "criterion: an extra criterion of compute_map(criteria=...) failed (see the map's criterion)",
 )
 """Meaning of the reason codes of :class:`~cdpr.workspace.map.WorkspaceMap`, indexed by
 :class:`Reason` (the bound reasons name their cable in :meth:`WorkspaceMap.reason_counts`)."""

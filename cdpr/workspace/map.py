@@ -62,6 +62,7 @@ from cdpr.io.model_file import dumps, loads
 from cdpr.robot import Robot
 from cdpr.tensions._checks import DEFAULT_TOL
 from cdpr.workspace.chunks import REASONS, Reason, evaluate_chunk
+from cdpr.workspace.criteria import check_criteria, first_failure
 from cdpr.workspace.grid import PoseGrid, WorkspaceSettings, outside_frame
 
 __all__ = ["WorkspaceMap", "compute_map"]
@@ -104,6 +105,11 @@ class WorkspaceMap:
     stats
         Timing and run information: ``time_s``, ``poses_per_s``, ``chunk``, ``n_chunks``,
         ``executor``.
+    criterion, criteria_names
+        With ``compute_map(criteria=...)``: which check decided each pose (``grid.shape``,
+        int16): -1 feasible, 0 the map's own (actuator and tensions, see ``reason``), ``i + 1``
+        the criterion ``criteria_names[i]`` (``reason`` is then ``Reason.CRITERION``); None and
+        () without criteria.
     """
 
     model_name: str
@@ -123,6 +129,8 @@ class WorkspaceMap:
     limit_cable_k: np.ndarray
     lB0_k: np.ndarray
     stats: dict[str, Any] = field(default_factory=dict)
+    criterion: np.ndarray | None = None
+    criteria_names: tuple[str, ...] = ()
 
     _ARRAYS = ("feasible", "margin", "reason", "limit_cable", "lE_min", "lE_max",
                "lE_contiguous", "feasible_k", "margin_k", "reason_k", "limit_cable_k", "lB0_k")
@@ -214,6 +222,8 @@ class WorkspaceMap:
             grid_rotations=self.grid.rotations, model_text=np.array(self.model_text),
             settings=np.array(json.dumps(dataclasses.asdict(self.settings))),
             stats=np.array(json.dumps(self.stats, default=str)),
+            **({} if self.criterion is None else {
+                "criterion": self.criterion, "criteria_names": np.array(self.criteria_names)}),
         )
         return p
 
@@ -235,6 +245,9 @@ class WorkspaceMap:
             settings = WorkspaceSettings(**{**s, "lE": tuple(s["lE"])})
             text = str(data["model_text"])
             arrays = {k: data[k] for k in cls._ARRAYS}
+            if "criterion" in data:
+                arrays["criterion"] = data["criterion"]
+                arrays["criteria_names"] = tuple(str(v) for v in data["criteria_names"])
         except (OSError, KeyError, ValueError) as err:
             raise InvalidInputError("path", str(path), "a workspace map .npz") from err
         return cls(loads(text).name, text, grid, settings, **arrays,
@@ -307,6 +320,7 @@ def compute_map(
     tol: float = DEFAULT_TOL,
     actuator_tol: float = FORCE_TOL,
     retry: bool = False,
+    criteria: Any = None,
 ) -> WorkspaceMap:
     """Tension-feasibility map of ``robot`` over ``grid`` for one or several lE values.
 
@@ -334,6 +348,10 @@ def compute_map(
         lE samples x a per-pose cost for the robot's redundancy) exceeds about 2 s.
     tol, actuator_tol, retry
         See :class:`WorkspaceSettings`.
+    criteria
+        Extra criteria (:mod:`cdpr.workspace.criteria`), checked in order on the poses the map
+        finds feasible; the map records which one decided each pose (``criterion``). None: the
+        map alone (the same results as without the argument).
 
     Returns
     -------
@@ -363,6 +381,7 @@ def compute_map(
     if not robot.cables:
         raise InvalidInputError("robot", robot.name, "a robot with ordinary cables (a map"
                                 " distributes their tensions; this one has none)")
+    crit = None if criteria is None else check_criteria(criteria)
     _warn_outside(robot, grid)
     text = dumps(robot)
     N, K = grid.size, settings.K
@@ -402,4 +421,13 @@ def compute_map(
     stats = {"time_s": elapsed, "poses_per_s": N * K / elapsed if elapsed > 0 else float("inf"),
              "chunk": chunk, "n_chunks": len(bounds),
              "executor": "serial" if executor is None else type(executor).__name__}
-    return WorkspaceMap.from_samples(text, grid, settings, acc, stats)
+    mp = WorkspaceMap.from_samples(text, grid, settings, acc, stats)
+    if crit is None:
+        return mp
+    first = first_failure(robot, grid.poses(), crit, mp.feasible.ravel())
+    code = np.where(~mp.feasible.ravel(), 0, np.where(first < 0, -1, first + 1)).astype(np.int16)
+    reason = np.where(code > 0, np.int8(Reason.CRITERION), mp.reason.ravel())
+    return dataclasses.replace(mp, feasible=(code < 0).reshape(grid.shape),
+                               reason=reason.reshape(grid.shape).astype(np.int8),
+                               criterion=code.reshape(grid.shape),
+                               criteria_names=tuple(c.name for c in crit))

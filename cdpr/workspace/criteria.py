@@ -1,0 +1,241 @@
+r"""Workspace criteria beyond the map's own tension check: wrench sets, closure, interference.
+
+A criterion is an object with a ``name`` and ``evaluate(robot, P) -> (n,) bool`` (True:
+the pose passes) for poses ``P`` (n, 12) ``[O'(3), R(9, column-major)]``; every criterion here is
+exact and vectorised over the poses. :func:`cdpr.workspace.map.compute_map` (``criteria=``),
+:func:`cdpr.workspace.hull.robot_hull` and the orientation workspaces take a list of them and
+record which one decided each pose.
+
+- :class:`WrenchFeasible`: the ordinary cables hold gravity plus every wrench of a convex set
+  (:func:`cdpr.tensions.wrench_set.wrench_feasible`: exact over the set's vertices); without a
+  set, today's tension feasibility of a robot without actuators.
+- :class:`WrenchClosure`: the cables positively span the wrench space (fully constrained).
+- :class:`CableInterference`: every pair of cable segments (exit point to attachment) stays at
+  least ``diameter`` apart (two cylinders of that diameter do not touch).
+- :class:`PlatformInterference`: no cable comes within ``diameter / 2`` of an edge of EE1 (edges
+  given in {M}; edges through the cable's own attachment are skipped).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from cdpr.errors import InvalidInputError
+from cdpr.kinematics import pulley_exit
+from cdpr.robot import Robot
+from cdpr.tensions._checks import DEFAULT_TOL
+
+__all__ = ["CableInterference", "PlatformInterference", "WrenchClosure", "WrenchFeasible",
+           "cable_segments", "check_criteria", "first_failure", "segment_distance"]
+
+
+def segment_distance(p1: Any, q1: Any, p2: Any, q2: Any) -> np.ndarray:
+    """Smallest distance [m] between segments ``p1-q1`` and ``p2-q2``, vectorised (..., 3).
+
+    The closest points of two segments (Ericson, *Real-Time Collision Detection*, 5.1.9):
+    the unconstrained line parameters clamped to [0, 1] in turn; degenerate (point) segments
+    and parallel segments included.
+    """
+    p1, q1, p2, q2 = (np.asarray(a, dtype=float) for a in (p1, q1, p2, q2))
+    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
+    a = (d1 * d1).sum(-1)
+    e = (d2 * d2).sum(-1)
+    f = (d2 * r).sum(-1)
+    c = (d1 * r).sum(-1)
+    b = (d1 * d2).sum(-1)
+    tiny = 1e-300
+    denom = a * e - b * b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(denom > 1e-14 * np.maximum(a * e, tiny),
+                     np.clip((b * f - c * e) / np.where(denom > 0, denom, 1.0), 0.0, 1.0), 0.0)
+        s = np.where(e <= tiny, np.clip(-c / np.where(a > tiny, a, 1.0), 0.0, 1.0), s)
+        s = np.where(a <= tiny, 0.0, s)
+        t = np.where(e > tiny, (b * s + f) / np.where(e > tiny, e, 1.0), 0.0)
+        # t outside [0, 1]: clamp it and recompute s for that end
+        t_c = np.clip(t, 0.0, 1.0)
+        s_new = np.where(a > tiny, np.clip((t_c * b - c) / np.where(a > tiny, a, 1.0), 0.0, 1.0),
+                         0.0)
+        s = np.where(t != t_c, s_new, s)
+    c1 = p1 + s[..., None] * d1
+    c2 = p2 + t_c[..., None] * d2
+    return np.linalg.norm(c1 - c2, axis=-1)
+
+
+def cable_segments(robot: Robot, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Exit points and attachments {F} (n, m, 3) [m] of the ordinary cables at poses ``P``."""
+    R = P[:, 3:12].reshape(-1, 3, 3).transpose(0, 2, 1)
+    ends = np.stack([P[:, :3] + R @ c.attachment for c in robot.cables], axis=1)
+    starts = []
+    for j, c in enumerate(robot.cables):
+        if c.pulley_axis is not None and c.pulley_radius > 0:
+            starts.append(pulley_exit(c.anchor, c.pulley_axis, c.pulley_radius, ends[:, j])[0])
+        else:
+            starts.append(np.broadcast_to(c.anchor, ends[:, j].shape))
+    return np.stack(starts, axis=1), ends
+
+
+def _ordinary(robot: Robot, what: str) -> None:
+    if robot.actuators:
+        raise InvalidInputError("robot", robot.name, f"a robot without compliant actuators for"
+                                f" {what} (the map's own check covers the actuator's tensions)")
+    if not robot.cables:
+        raise InvalidInputError("robot", robot.name, f"a robot with ordinary cables for {what}")
+
+
+@dataclass(frozen=True)
+class WrenchFeasible:
+    """Gravity plus every wrench of a convex set is held within the bounds (exact).
+
+    Attributes
+    ----------
+    wrench_set
+        Vertices (K, 6) of the extra wrenches [N, N m] (:func:`cdpr.tensions.box_wrench_set`),
+        or None: gravity alone.
+    tol
+        Feasibility tolerance on the margin [N].
+    name
+        Label recorded in maps and hulls.
+    """
+
+    wrench_set: Any = None
+    tol: float = DEFAULT_TOL
+    name: str = "wrench-feasible"
+
+    def evaluate(self, robot: Robot, P: np.ndarray) -> np.ndarray:
+        """(n,) bool: True where the pose is wrench-feasible."""
+        from cdpr.statics.wrench import external_wrench, robot_wrench_matrices
+        from cdpr.tensions.wrench_set import wrench_feasible
+
+        _ordinary(robot, "a wrench-feasibility criterion")
+        W = robot_wrench_matrices(robot, P, check=False)
+        w = external_wrench(robot, P, check=False)
+        lo = np.array([c.tension_min for c in robot.cables])
+        hi = np.array([c.tension_max for c in robot.cables])
+        return wrench_feasible(W, w, lo, hi, self.wrench_set, tol=self.tol)["feasible"]
+
+
+@dataclass(frozen=True)
+class WrenchClosure:
+    """The ordinary cables positively span the wrench space (:func:`cdpr.tensions.wrench_closure`)."""
+
+    name: str = "wrench-closure"
+
+    def evaluate(self, robot: Robot, P: np.ndarray) -> np.ndarray:
+        """(n,) bool: True where the pose is in wrench closure."""
+        from cdpr.statics.wrench import robot_wrench_matrices
+        from cdpr.tensions.wrench_set import wrench_closure
+
+        _ordinary(robot, "a wrench-closure criterion")
+        return wrench_closure(robot_wrench_matrices(robot, P, check=False))["closed"]
+
+
+def _diameter(value: Any) -> float:
+    if not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
+        raise InvalidInputError("diameter", value, "a finite cable diameter >= 0 [m]")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class CableInterference:
+    """No two cables (segments exit point to attachment) come closer than ``diameter`` [m].
+
+    Pairs of cables sharing an end point (same anchor or same attachment) are skipped: they
+    meet there by design.
+    """
+
+    diameter: float
+    name: str = "cable-cable interference"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "diameter", _diameter(self.diameter))
+
+    def distances(self, robot: Robot, P: np.ndarray) -> np.ndarray:
+        """(n, m, m) distances [m] between cable pairs (inf on the diagonal and skipped pairs)."""
+        a, b = cable_segments(robot, P)
+        m = a.shape[1]
+        D = segment_distance(a[:, :, None], b[:, :, None], a[:, None, :], b[:, None, :])
+        share = (np.linalg.norm(a[:, :, None] - a[:, None, :], axis=-1) < 1e-12) | (
+            np.linalg.norm(b[:, :, None] - b[:, None, :], axis=-1) < 1e-12)
+        return np.where(share | np.eye(m, dtype=bool), np.inf, D)
+
+    def evaluate(self, robot: Robot, P: np.ndarray) -> np.ndarray:
+        """(n,) bool: True where no pair interferes."""
+        if len(robot.cables) < 2:
+            return np.ones(len(P), bool)
+        return self.distances(robot, P).min(axis=(1, 2)) >= self.diameter
+
+
+@dataclass(frozen=True)
+class PlatformInterference:
+    """No cable comes within ``diameter / 2`` [m] of an edge of EE1.
+
+    Attributes
+    ----------
+    edges
+        Edges of EE1 in {M}, (E, 2, 3) [m] (e.g. the 12 edges of its box). An edge through a
+        cable's own attachment point is skipped for that cable.
+    diameter
+        Cable diameter [m].
+    """
+
+    edges: Any
+    diameter: float = 0.0
+    name: str = "cable-platform interference"
+
+    def __post_init__(self) -> None:
+        e = np.asarray(self.edges, dtype=float)
+        if e.ndim != 3 or e.shape[1:] != (2, 3) or not np.all(np.isfinite(e)):
+            raise InvalidInputError("edges", self.edges, "finite edges (E, 2, 3) in {M} [m]")
+        object.__setattr__(self, "edges", e)
+        object.__setattr__(self, "diameter", _diameter(self.diameter))
+
+    def evaluate(self, robot: Robot, P: np.ndarray) -> np.ndarray:
+        """(n,) bool: True where no cable touches an edge."""
+        a, b = cable_segments(robot, P)
+        R = P[:, 3:12].reshape(-1, 3, 3).transpose(0, 2, 1)
+        E = self.edges
+        e0 = P[:, None, :3] + np.einsum("nij,ej->nei", R, E[:, 0])
+        e1 = P[:, None, :3] + np.einsum("nij,ej->nei", R, E[:, 1])
+        D = segment_distance(a[:, :, None], b[:, :, None], e0[:, None], e1[:, None])  # (n,m,E)
+        att = np.array([c.attachment for c in robot.cables])
+        own = segment_distance(att[:, None], att[:, None], E[None, :, 0], E[None, :, 1]) < 1e-9
+        D = np.where(own[None], np.inf, D)
+        return D.min(axis=(1, 2), initial=np.inf) >= 0.5 * self.diameter
+
+
+def check_criteria(criteria: Any) -> tuple[Any, ...]:
+    """A tuple of criteria (objects with ``name`` and ``evaluate``), checked.
+
+    Raises
+    ------
+    InvalidInputError
+        Not a sequence of criteria.
+    """
+    items = (criteria,) if hasattr(criteria, "evaluate") else tuple(criteria)
+    for i, c in enumerate(items):
+        if not (hasattr(c, "evaluate") and isinstance(getattr(c, "name", None), str)):
+            raise InvalidInputError(f"criteria[{i}]", c, "a criterion: an object with a name and"
+                                    " evaluate(robot, poses) -> (n,) bool")
+    return items
+
+
+def first_failure(robot: Robot, P: np.ndarray, criteria: tuple[Any, ...],
+                  passed: np.ndarray | None = None) -> np.ndarray:
+    """Index (n,) int of the first criterion each pose fails (-1: passes all).
+
+    Only poses with ``passed`` True (default: all) are evaluated; each criterion sees only the
+    poses that passed the ones before it.
+    """
+    out = np.full(len(P), -1, np.int16)
+    live = np.ones(len(P), bool) if passed is None else np.asarray(passed, bool).copy()
+    for i, c in enumerate(criteria):
+        idx = np.flatnonzero(live)
+        if idx.size == 0:
+            break
+        ok = np.asarray(c.evaluate(robot, P[idx]), bool)
+        out[idx[~ok]] = i
+        live[idx[~ok]] = False
+    return out
