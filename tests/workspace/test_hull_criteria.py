@@ -8,6 +8,8 @@ with criteria (no criteria = today's map bit for bit; a criterion only removes p
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -78,7 +80,7 @@ def test_ball_hull_converges_from_inside():
         errs.append(exact - h.volume)
         assert np.allclose(np.linalg.norm(h.vertices - off, axis=1), r0, atol=2e-6)
     # second order in the ray spacing: each subdivision divides the error by about 4
-    assert all(3.5 < a / b < 4.5 for a, b in zip(errs, errs[1:], strict=False))
+    assert all(3.5 < a / b < 4.5 for a, b in itertools.pairwise(errs))
     assert errs[-1] / exact < 2e-3
     assert np.allclose(h.centroid, off, atol=2e-4)
     assert abs(h.surface - 4 * np.pi * r0**2) / (4 * np.pi * r0**2) < 2e-3
@@ -247,6 +249,7 @@ def test_orientation_and_total_workspace():
     each = [compute_map(robot, PoseGrid(grid.x, grid.y, grid.z, R), progress=False).feasible[0]
             for R in Rs]
     assert np.array_equal(total, each[0] & each[1] & each[2])
+    assert np.array_equal(mp.feasible, np.stack(each))
     assert total.any() and not total.all()
 
 
