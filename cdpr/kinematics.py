@@ -28,12 +28,13 @@ import numpy as np
 
 from cdpr.errors import InvalidInputError, SingularGeometryError
 from cdpr.pose import Pose
-from cdpr.robot import Robot
+from cdpr.robot import MOTION_PATTERNS, Robot
 
 __all__ = [
     "CableKinematics",
     "cable_kinematics",
     "gravity_wrench",
+    "motion_selection",
     "null_space",
     "particular_solution",
     "pulley_exit",
@@ -171,6 +172,48 @@ def structure_matrix(p: Any, u: Any) -> Any:
         return ca.horzcat(*cols)
     P, U = np.atleast_2d(p), np.atleast_2d(u)
     return np.vstack([U.T, np.cross(P, U).T])
+
+
+def motion_selection(pattern: str, rotation: Any = None) -> np.ndarray:
+    r"""Rows S (n x 6) keeping a motion pattern's wrench components: ``W_r = S W``, ``w_r = S w``.
+
+    With wrenches ``[f; m]`` in {F} (moments about O'): ``1T`` keeps ``f_x``; ``2T``
+    ``(f_x, f_y)``; ``3T`` ``f``; ``1R2T`` ``(f_x, f_y, m_z)`` (planar in the x-y plane,
+    rotation about z, the rows of WireX / cdpyr); ``2R3T`` ``f`` and the moment's components
+    along {M}'s x and y axes (``R^T m`` without its z row: a beam along {M}'s z axis, whose spin
+    about itself is not controlled); ``3R3T`` everything (S = I).
+
+    Parameters
+    ----------
+    pattern
+        One of :data:`cdpr.robot.MOTION_PATTERNS`.
+    rotation
+        EE1's rotation (3, 3) or (N, 3, 3); only ``2R3T`` depends on it (default: identity).
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 6), or (N, n, 6) for N rotations.
+
+    Raises
+    ------
+    InvalidInputError
+        Unknown pattern.
+    """
+    if pattern not in MOTION_PATTERNS:
+        raise InvalidInputError("motion_pattern", pattern, f"one of {list(MOTION_PATTERNS)}")
+    rows = {"1T": [0], "2T": [0, 1], "3T": [0, 1, 2], "1R2T": [0, 1, 5],
+            "3R3T": [0, 1, 2, 3, 4, 5]}
+    if pattern != "2R3T":
+        S = np.eye(6)[rows[pattern]]
+        if rotation is not None and np.ndim(rotation) == 3:
+            S = np.broadcast_to(S, (len(rotation), *S.shape)).copy()
+        return S
+    R = np.eye(3) if rotation is None else np.asarray(rotation, dtype=float)
+    S = np.zeros((*R.shape[:-2], 5, 6))
+    S[..., :3, :3] = np.eye(3)
+    S[..., 3:, 3:] = np.swapaxes(R, -1, -2)[..., :2, :]  # rows: {M}'s x and y axes in {F}
+    return S
 
 
 @dataclass(frozen=True)

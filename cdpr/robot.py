@@ -23,7 +23,11 @@ from cdpr.checks import optional_axis, real_array, scalar, text, vector
 from cdpr.errors import InvalidInputError
 from cdpr.pose import Pose
 
-__all__ = ["Cable", "CompliantActuator", "Platform", "Robot"]
+__all__ = ["MOTION_PATTERNS", "Cable", "CompliantActuator", "Platform", "Robot"]
+
+#: Motion patterns as in WireX / cdpyr: name -> degrees of freedom n of EE1 (the rows of the
+#: reduced structure matrix, :func:`cdpr.kinematics.reduce_wrench`).
+MOTION_PATTERNS = {"1T": 1, "2T": 2, "3T": 3, "1R2T": 3, "2R3T": 5, "3R3T": 6}
 
 #: Smallest cosine between the rod axis and gravity at the nominal pose (a horizontal rod is refused).
 ROD_COS_MIN = 1e-9
@@ -286,6 +290,11 @@ class Robot:
         Gravity vector in {F} [m/s^2].
     description, source
         Free text: what the model is and where its data come from.
+    motion_pattern
+        EE1's motion pattern (:data:`MOTION_PATTERNS`): ``"3R3T"`` spatial (6 DoF), ``"2R3T"``
+        (a beam along {M}'s z axis, whose spin is not controlled), ``"3T"`` a point mass,
+        ``"1R2T"`` planar in {F}'s x-y plane with rotation about z, ``"2T"`` a point in the x-y
+        plane, ``"1T"`` along x.
     """
 
     name: str
@@ -295,9 +304,13 @@ class Robot:
     gravity: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, -9.81]))
     description: str = ""
     source: str = ""
+    motion_pattern: str = "3R3T"
 
     def __post_init__(self) -> None:
         text("name", self.name)
+        if not isinstance(self.motion_pattern, str) or self.motion_pattern not in MOTION_PATTERNS:
+            raise InvalidInputError("motion_pattern", self.motion_pattern,
+                                    f"one of {list(MOTION_PATTERNS)}")
         object.__setattr__(self, "cables", tuple(self.cables))
         object.__setattr__(self, "actuators", tuple(self.actuators))
         for kind, items, cls in (
@@ -347,8 +360,8 @@ class Robot:
 
     @property
     def n(self) -> int:
-        """Degrees of freedom of EE1 (6)."""
-        return 6
+        """Degrees of freedom of EE1: 6, or fewer for a reduced :attr:`motion_pattern`."""
+        return MOTION_PATTERNS[self.motion_pattern]
 
     @property
     def redundancy(self) -> int:

@@ -121,7 +121,7 @@ def robot_from_dict(data: dict[str, Any]) -> Robot:
                 raise ModelFileError(f"actuators[{i}].spring_range", rng, "two numbers [m]")
             kwargs["spring_range"] = tuple(rng)
         actuators.append(_build(f"actuators[{i}]", CompliantActuator, kwargs))
-    for key in ("description", "source"):
+    for key in ("description", "source", "motion_pattern"):
         if key in data and not isinstance(data[key], str):
             raise ModelFileError(key, data[key], "a string")
     try:
@@ -133,6 +133,7 @@ def robot_from_dict(data: dict[str, Any]) -> Robot:
             gravity=data.get("gravity", [0.0, 0.0, -9.81]),
             description=data.get("description", ""),
             source=data.get("source", ""),
+            motion_pattern=data.get("motion_pattern", "3R3T"),
         )
     except InvalidInputError as err:
         raise ModelFileError(err.name, err.value, err.expected) from err
@@ -177,6 +178,8 @@ def robot_to_dict(robot: Robot) -> dict[str, Any]:
         out["description"] = robot.description
     if robot.source:
         out["source"] = robot.source
+    if robot.motion_pattern != "3R3T":
+        out["motion_pattern"] = robot.motion_pattern
     out["gravity"] = robot.gravity.tolist()
     out["platform"] = {
         "mass": pf.mass,
@@ -248,7 +251,7 @@ def dumps(robot: Robot) -> str:
     """TOML text of a robot; ``loads(dumps(r)) == r`` up to the rotation's round-off."""
     d = robot_to_dict(robot)
     lines = []
-    for key in ("name", "description", "source", "gravity"):
+    for key in ("name", "description", "source", "motion_pattern", "gravity"):
         if key in d:
             lines.append(f"{key} = {_toml_value(d[key])}")
     lines += ["", "[platform]"]

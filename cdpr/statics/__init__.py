@@ -13,6 +13,7 @@ from cdpr.statics.wrench import (
     actuator_wrench,
     external_wrench,
     pose_array,
+    reduce_to_pattern,
     robot_wrench_matrices,
 )
 
@@ -22,6 +23,7 @@ __all__ = [
     "actuator_wrench",
     "external_wrench",
     "pose_array",
+    "reduce_to_pattern",
     "robot_wrench_matrices",
     "solve_robot",
 ]

@@ -23,6 +23,7 @@ from cdpr.robot import Robot
 from cdpr.statics.wrench import (
     actuator_wrench,
     external_wrench,
+    reduce_to_pattern,
     robot_wrench_matrices,
 )
 from cdpr.tensions._checks import DEFAULT_TOL, _solver_name
@@ -347,6 +348,8 @@ def solve_robot(
     w = external_wrench(robot, P)[0]
     for a, st in zip(robot.actuators, states, strict=True):
         w = w + actuator_wrench(robot, P, st, a)[0]
+    Wr, wr = reduce_to_pattern(robot, P, W[None], w[None])  # the motion pattern's n rows
+    W, w = Wr[0], wr[0]
     nc = len(robot.cables)
     tmin = np.array([c.tension_min for c in robot.cables]
                     + [float(a.tension_A(a.lA_range[0])) for a in robot.actuators])
@@ -363,15 +366,16 @@ def solve_robot(
         W = np.where(np.isfinite(W), W, np.nan)
     else:
         dist = distribute(W, w, tmin, tmax, (idx, tau), objective=objective, reference=reference,
-                          weights=weights, solver=solver, tol=tol, names=columns)
+                          weights=weights, solver=solver, tol=tol, names=columns, dof=robot.n)
     if not dist.feasible:
         reasons.append(f"tension distribution: {dist.reason}")
     segment = None
     margin = dist.margin
-    if robot.m - 6 - len(robot.actuators) == 1 and np.all(np.isfinite(W)):
+    free_r = robot.m - robot.n - len(robot.actuators)
+    if robot.n == 6 and free_r == 1 and np.all(np.isfinite(W)):
         segment = feasible_segment(W, w, tmin, tmax, (idx, tau), tol=tol)
         margin = float(segment.margin)
-    elif robot.m - 6 - len(robot.actuators) >= 2 and np.all(np.isfinite(W)):
+    elif free_r >= (2 if robot.n == 6 else 1) and np.all(np.isfinite(W)):
         # two or more free redundancies: the exact capacity margin (batched active-set LP)
         margin = float(capacity_margin(W[None], w[None], tmin[None], tmax[None], idx,
                                        tau[None])["margin"][0])

@@ -30,11 +30,12 @@ import numpy as np
 
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.errors import InvalidInputError
-from cdpr.kinematics import pulley_exit
+from cdpr.kinematics import motion_selection, pulley_exit
 from cdpr.pose import Pose
 from cdpr.robot import CompliantActuator, Robot
 
-__all__ = ["actuator_wrench", "external_wrench", "pose_array", "robot_wrench_matrices"]
+__all__ = ["actuator_wrench", "external_wrench", "pose_array", "reduce_to_pattern",
+           "robot_wrench_matrices"]
 
 
 # --------------------------------------------------------------------------------------------
@@ -377,3 +378,16 @@ def balance_function(robot: Robot, actuator: str | int | None = None) -> ca.Func
     r += ca.vertcat(f_A + f_ext + f_EE2,
                     ca.cross(A - O, f_A) + ca.cross(com, f_ext) + ca.cross(D - O, f_EE2))
     return ca.Function("robot_balance", [x, pose, t], [r], ["x", "pose", "t"], ["r"])
+
+
+def reduce_to_pattern(robot: Robot, poses: Any, W: np.ndarray, w: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """Wrench matrices (N, 6, m) and wrenches (N, 6) in the robot's motion pattern's rows.
+
+    ``W_r = S W`` and ``w_r = S w`` with S of :func:`cdpr.kinematics.motion_selection`: (N, n, m)
+    and (N, n), the structure matrix and the wrench of the reduced space (unchanged for 3R3T).
+    """
+    if robot.motion_pattern == "3R3T":
+        return W, w
+    S = motion_selection(robot.motion_pattern, _rotations(pose_array(poses, check=False)))
+    return S @ W, np.einsum("nij,nj->ni", S, w)

@@ -157,6 +157,7 @@ def distribute(
     names: Sequence[str] | None = None,
     strict: bool = False,
     exact: bool = True,
+    dof: int = 6,
 ) -> TensionResult:
     r"""Tension distribution as a QP through :func:`qpsolvers.solve_problem` (eqs. 2-5).
 
@@ -207,6 +208,9 @@ def distribute(
         answer from the exact segment without calling the solver: the QP's minimiser on the
         segment is the objective's minimiser along it, clipped to ``[lambda_min, lambda_max]``
         (``solver`` is then reported as ``"exact"``). False always calls the QP solver.
+    dof
+        Rows of ``W`` and ``w``: 6, or a reduced motion pattern's n
+        (:func:`cdpr.kinematics.motion_selection`; e.g. 2 for a planar point robot).
 
     Returns
     -------
@@ -223,9 +227,11 @@ def distribute(
 
     """
     start = _time.perf_counter()
-    W = _wrench_matrix(W, batch=False)
+    if dof not in range(1, 7):
+        raise InvalidInputError("dof", dof, "the wrench's rows, an integer in 1..6")
+    W = _wrench_matrix(W, batch=False, rows=dof)
     m = W.shape[1]
-    w = _array("w", w, (6,), "a finite external wrench [N, N m]")
+    w = _array("w", w, (dof,), "a finite external wrench [N, N m]")
     lo, hi = _bounds(tmin, tmax, m)
     idx, vals = _fixed(fixed, m)
     solver = _solver_name(solver)
@@ -274,7 +280,7 @@ def distribute(
     nf = free.size
     WF = W[:, free]
     b = -w - W[:, idx] @ vals if idx.size else -w
-    if exact and nf in (6, 7):
+    if exact and nf in (dof, dof + 1):
         out = _exact(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm)
         if out is not None:
             return done(*out, used="exact")
@@ -289,8 +295,8 @@ def distribute(
     if _admissible(W, w, t, lo, hi, tol) and not status:
         return done(t, True, "", float("nan"))
     # diagnosis: with at most one free redundancy the exact segment decides at once
-    ex = _exact(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm) if nf in (6, 7) \
-        else None
+    ex = _exact(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm) \
+        if nf in (dof, dof + 1) else None
     if ex is not None and not ex[1]:
         return done(t, False, ex[2], ex[3])
     # otherwise the exact decomposition (span, rank), then the exact margin
@@ -303,7 +309,7 @@ def distribute(
         tp[free] = x + np.linalg.lstsq(WF, b - WF @ x, rcond=None)[0]
         if _admissible(W, w, tp, lo, hi, tol):
             return done(tp, True, "", float("nan"))
-    if cf.rank < 6:  # redundant rows upset active-set solvers: keep an independent set
+    if cf.rank < dof:  # redundant rows upset active-set solvers: keep an independent set
         U = np.linalg.svd(WF)[0][:, : cf.rank]
         x2, status2 = _qp(np.diag(wts[free]), -wts[free] * ref[free], U.T @ WF, U.T @ b,
                           lo[free], hi[free], solver, solver_options)
@@ -372,10 +378,11 @@ def _exact(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm):
     if s[-1] <= 1e-10 * max(s[0], 1.0):
         return None
     t = t0.copy()
-    tF = Vt[:6].T @ ((U.T @ b) / s)
+    d = WF.shape[0]
+    tF = Vt[:d].T @ ((U.T @ b) / s)
     fmin = float(fixed_dist.min()) if fixed_dist.size else np.inf
     loF, hiF = lo[free], hi[free]
-    if free.size == 6:
+    if free.size == d:
         t[free] = tF
         dist = np.minimum(t - lo, hi - t)
         j = int(np.argmin(dist))
@@ -384,7 +391,7 @@ def _exact(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm):
             return t, False, (_bound_text(j, "unique", float(t[j]), nm()) + f" violates its"
                               f" {side} bound {lo[j] if side == 'lower' else hi[j]:g} N"), dist[j]
         return t, True, "", float(dist[j])
-    n = Vt[6]
+    n = Vt[d]
     if n.sum() < 0:
         n = -n
     lam_min, lam_max, j_lo, j_hi, margin, _ = _line_interval(
@@ -396,8 +403,8 @@ def _exact(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm):
                              np.int8(1), free[j_lo[0]], free[j_hi[0]], lo, hi)
         t[free] = tF
         return t, False, seg.reason_text(names=nm()), margin
-    d = wts[free]
-    lam = float(n @ (d * (ref[free] - tF)) / (n @ (d * n)))
+    dw = wts[free]
+    lam = float(n @ (dw * (ref[free] - tF)) / (n @ (dw * n)))
     lam = min(max(lam, float(lam_min[0])), float(lam_max[0]))
     t[free] = tF + lam * n
     return t, True, "", margin

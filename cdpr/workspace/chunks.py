@@ -164,7 +164,12 @@ def _tensions(robot: Robot, P: np.ndarray, res: Any, sel: np.ndarray | None,
     ``res`` is the actuator's batch result (samples ``sel`` of it are the poses ``P``), or None
     for a robot without actuators.
     """
-    from cdpr.statics.wrench import actuator_wrench, external_wrench, robot_wrench_matrices
+    from cdpr.statics.wrench import (
+        actuator_wrench,
+        external_wrench,
+        reduce_to_pattern,
+        robot_wrench_matrices,
+    )
     from cdpr.tensions.margin import capacity_margin
     from cdpr.tensions.segment import feasible_segment
 
@@ -197,9 +202,10 @@ def _tensions(robot: Robot, P: np.ndarray, res: Any, sel: np.ndarray | None,
     else:
         W = robot_wrench_matrices(robot, P, None, check=False)
         fixed, tA = None, np.zeros((len(P), 0))
+    W, w = reduce_to_pattern(robot, P, W, w)  # the motion pattern's n rows (3R3T: all six)
     lo2, hi2 = np.broadcast_to(lo, (len(P), m)), np.broadcast_to(hi, (len(P), m))
     failed = np.zeros(len(P), bool)
-    if m - 6 - fixed_idx.size == 1:
+    if robot.n == 6 and m - 6 - fixed_idx.size == 1:
         seg = feasible_segment(W, w, lo, hi, fixed, tol=settings.tol)
         t = seg.tensions(seg.lambda_margin)
         margin, feas = seg.margin, seg.feasible

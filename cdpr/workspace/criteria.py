@@ -106,15 +106,22 @@ class WrenchFeasible:
 
     def evaluate(self, robot: Robot, P: np.ndarray) -> np.ndarray:
         """(n,) bool: True where the pose is wrench-feasible."""
-        from cdpr.statics.wrench import external_wrench, robot_wrench_matrices
+        from cdpr.kinematics import motion_selection
+        from cdpr.statics.wrench import external_wrench, reduce_to_pattern, robot_wrench_matrices
         from cdpr.tensions.wrench_set import wrench_feasible
 
         _ordinary(robot, "a wrench-feasibility criterion")
-        W = robot_wrench_matrices(robot, P, check=False)
-        w = external_wrench(robot, P, check=False)
+        W, w = reduce_to_pattern(robot, P, robot_wrench_matrices(robot, P, check=False),
+                                 external_wrench(robot, P, check=False))
+        V = self.wrench_set
+        if V is not None and robot.n != 6 and np.shape(V)[-1] == 6:  # a 6-D set: its rows
+            if robot.motion_pattern == "2R3T":
+                raise InvalidInputError("wrench_set", np.shape(V), "a set of 5-D wrenches for"
+                                        " a 2R3T robot (its moment rows turn with EE1)")
+            V = np.asarray(V, dtype=float) @ motion_selection(robot.motion_pattern).T
         lo = np.array([c.tension_min for c in robot.cables])
         hi = np.array([c.tension_max for c in robot.cables])
-        return wrench_feasible(W, w, lo, hi, self.wrench_set, tol=self.tol)["feasible"]
+        return wrench_feasible(W, w, lo, hi, V, tol=self.tol)["feasible"]
 
 
 @dataclass(frozen=True)
@@ -125,11 +132,13 @@ class WrenchClosure:
 
     def evaluate(self, robot: Robot, P: np.ndarray) -> np.ndarray:
         """(n,) bool: True where the pose is in wrench closure."""
-        from cdpr.statics.wrench import robot_wrench_matrices
+        from cdpr.statics.wrench import reduce_to_pattern, robot_wrench_matrices
         from cdpr.tensions.wrench_set import wrench_closure
 
         _ordinary(robot, "a wrench-closure criterion")
-        return wrench_closure(robot_wrench_matrices(robot, P, check=False))["closed"]
+        W = robot_wrench_matrices(robot, P, check=False)
+        W, _ = reduce_to_pattern(robot, P, W, np.zeros((len(P), 6)))
+        return wrench_closure(W)["closed"]
 
 
 def _diameter(value: Any) -> float:
