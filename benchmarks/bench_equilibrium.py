@@ -199,8 +199,9 @@ def run_ipopt(ctx: Context, lB0: np.ndarray, lA: np.ndarray, warm: bool, lsq: bo
     def each() -> list[Any]:
         out, g = [], guess0 if warm else None
         for b, a in zip(lB0, lA, strict=True):
-            if lsq:  # the private entry: estimate() refuses lA outside the spring's range
-                r = s._estimate_lsq(float(b), float(a), pose, ctx.sigma, g, False)
+            if lsq:  # IPOPT least squares; strict=False: lA outside the spring's range is flagged
+                r = s.estimate(float(b), float(a), pose=pose, method="ipopt", sigma=ctx.sigma,
+                               guess=g, strict=False)
             else:
                 r = s.solve("estimate", [a, b], method="ipopt", guess=g, strict=False)
             out.append(r)

@@ -5,10 +5,29 @@ from cdpr.workspace.chunks import (
     Reason,
     evaluate_chunk,
 )
+from cdpr.workspace.criteria import (
+    CableInterference,
+    PlatformInterference,
+    WrenchClosure,
+    WrenchFeasible,
+    cable_segments,
+    check_criteria,
+    first_failure,
+    segment_distance,
+)
 from cdpr.workspace.grid import (
     PoseGrid,
     WorkspaceSettings,
     outside_frame,
+)
+from cdpr.workspace.hull import (
+    Hull,
+    OrientationWorkspace,
+    orientation_workspace,
+    ray_hull,
+    robot_hull,
+    sphere_directions,
+    total_workspace,
 )
 from cdpr.workspace.map import (
     compute_map,
@@ -22,12 +41,27 @@ from cdpr.workspace.result import (
 
 __all__ = [
     "REASONS",
+    "CableInterference",
+    "Hull",
+    "OrientationWorkspace",
+    "PlatformInterference",
     "PoseGrid",
     "Reason",
     "WorkspaceMap",
     "WorkspaceSettings",
+    "WrenchClosure",
+    "WrenchFeasible",
+    "cable_segments",
+    "check_criteria",
     "compute_map",
     "evaluate_chunk",
+    "first_failure",
+    "orientation_workspace",
     "outside_frame",
     "plot_map",
+    "ray_hull",
+    "robot_hull",
+    "segment_distance",
+    "sphere_directions",
+    "total_workspace",
 ]

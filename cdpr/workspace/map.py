@@ -45,6 +45,7 @@ executor: every pose is solved independently from the same guess.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import time
 from collections.abc import Sequence
@@ -57,7 +58,8 @@ from cdpr.errors import InvalidInputError
 from cdpr.io.model_file import dumps
 from cdpr.robot import Robot
 from cdpr.tensions.inputs import DEFAULT_TOL
-from cdpr.workspace.chunks import evaluate_chunk
+from cdpr.workspace.chunks import Reason, evaluate_chunk
+from cdpr.workspace.criteria import check_criteria, first_failure
 from cdpr.workspace.grid import PoseGrid, WorkspaceSettings, outside_frame
 from cdpr.workspace.result import WorkspaceMap
 
@@ -134,6 +136,7 @@ def compute_map(
     tol: float = DEFAULT_TOL,
     actuator_tol: float = FORCE_TOL,
     retry: bool = False,
+    criteria: Any = None,
 ) -> WorkspaceMap:
     """Tension-feasibility map of ``robot`` over ``grid`` for one or several lE values.
 
@@ -161,6 +164,10 @@ def compute_map(
         lE samples x a per-pose cost for the robot's redundancy) exceeds about 2 s.
     tol, actuator_tol, retry
         See :class:`WorkspaceSettings`.
+    criteria
+        Extra criteria (:mod:`cdpr.workspace.criteria`), checked in order on the poses the map
+        finds feasible; the map records which one decided each pose (``criterion``). None: the
+        map alone (the same results as without the argument).
 
     Returns
     -------
@@ -190,6 +197,7 @@ def compute_map(
     if not robot.cables:
         raise InvalidInputError("robot", robot.name, "a robot with ordinary cables (a map"
                                 " distributes their tensions; this one has none)")
+    crit = None if criteria is None else check_criteria(criteria)
     _warn_outside(robot, grid)
     text = dumps(robot)
     N, K = grid.size, settings.K
@@ -229,4 +237,13 @@ def compute_map(
     stats = {"time_s": elapsed, "poses_per_s": N * K / elapsed if elapsed > 0 else float("inf"),
              "chunk": chunk, "n_chunks": len(bounds),
              "executor": "serial" if executor is None else type(executor).__name__}
-    return WorkspaceMap.from_samples(text, grid, settings, acc, stats)
+    mp = WorkspaceMap.from_samples(text, grid, settings, acc, stats)
+    if crit is None:
+        return mp
+    first = first_failure(robot, grid.poses(), crit, mp.feasible.ravel())
+    code = np.where(~mp.feasible.ravel(), 0, np.where(first < 0, -1, first + 1)).astype(np.int16)
+    reason = np.where(code > 0, np.int8(Reason.CRITERION), mp.reason.ravel())
+    return dataclasses.replace(mp, feasible=(code < 0).reshape(grid.shape),
+                               reason=reason.reshape(grid.shape).astype(np.int8),
+                               criterion=code.reshape(grid.shape),
+                               criteria_names=tuple(c.name for c in crit))

@@ -51,6 +51,11 @@ class WorkspaceMap:
     stats
         Timing and run information: ``time_s``, ``poses_per_s``, ``chunk``, ``n_chunks``,
         ``executor``.
+    criterion, criteria_names
+        With ``compute_map(criteria=...)``: which check decided each pose (``grid.shape``,
+        int16): -1 feasible, 0 the map's own (actuator and tensions, see ``reason``), ``i + 1``
+        the criterion ``criteria_names[i]`` (``reason`` is then ``Reason.CRITERION``); None and
+        () without criteria.
     """
 
     model_name: str
@@ -70,6 +75,8 @@ class WorkspaceMap:
     limit_cable_k: np.ndarray
     lB0_k: np.ndarray
     stats: dict[str, Any] = field(default_factory=dict)
+    criterion: np.ndarray | None = None
+    criteria_names: tuple[str, ...] = ()
 
     _ARRAYS = ("feasible", "margin", "reason", "limit_cable", "lE_min", "lE_max",
                "lE_contiguous", "feasible_k", "margin_k", "reason_k", "limit_cable_k", "lB0_k")
@@ -161,6 +168,8 @@ class WorkspaceMap:
             grid_rotations=self.grid.rotations, model_text=np.array(self.model_text),
             settings=np.array(json.dumps(dataclasses.asdict(self.settings))),
             stats=np.array(json.dumps(self.stats, default=str)),
+            **({} if self.criterion is None else {
+                "criterion": self.criterion, "criteria_names": np.array(self.criteria_names)}),
         )
         return p
 
@@ -182,6 +191,9 @@ class WorkspaceMap:
             settings = WorkspaceSettings(**{**s, "lE": tuple(s["lE"])})
             text = str(data["model_text"])
             arrays = {k: data[k] for k in cls._ARRAYS}
+            if "criterion" in data:
+                arrays["criterion"] = data["criterion"]
+                arrays["criteria_names"] = tuple(str(v) for v in data["criteria_names"])
         except (OSError, KeyError, ValueError) as err:
             raise InvalidInputError("path", str(path), "a workspace map .npz") from err
         return cls(loads(text).name, text, grid, settings, **arrays,
