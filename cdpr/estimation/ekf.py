@@ -1,0 +1,198 @@
+"""Extended Kalman filter over time on the quasi-static actuator model (issue 14, part 2).
+
+State ``x = [lB0, e]`` [m]: the winch's true unstretched length and the departure ``e`` of EE2
+from the static model, ``lE = lE_static(lB0) + e``. Process: a random walk on both, standard
+deviations ``q_lB0`` and ``q_e`` [m] per sample. Measurements ``z = [lB0_enc, lA_enc]``: the motor
+encoder reads lB0, the spring-branch encoder reads ``lA(lB0, lE)``.
+
+Both functions come from the one model, :class:`cdpr.actuator.model.ActuatorModel`:
+``lE_static`` from the ``predict`` rootfinder, ``lA(lB0, lE)`` from a rootfinder on the same
+residual with lE and lB0 given (equations r0-r5: force balance, elastic B-C and C-D, ``|CA| =
+lA``; unknowns C, tB, tD, lA). The measurement Jacobian is CasADi's AD through both rootfinders
+(the implicit function theorem). Where d lE / d lA is large (lB0 ~ 0.55-0.60 m) the sensor
+carries little information on ``e``: its variance grows by the random walk and the reported sigma
+of lE grows, while the encoder keeps the estimate bounded.
+
+The outputs (lE, C, tA, tB, tD) and their standard deviations are linearised about the predicted
+state: ``y(x+) ~ y(x-) + J (x+ - x-)``, ``sigma = sqrt(diag(J P+ J^T))``.
+One update is one CasADi Function call (:attr:`QuasiStaticEKF.step`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+
+from cdpr.actuator.model import EQ, ActuatorModel, S
+from cdpr.actuator.solver import ActuatorSolver
+from cdpr.errors import ConvergenceError, InvalidInputError
+from cdpr.estimation.sensors import LA_COUNT, LB0_COUNT, Reading
+from cdpr.pose import Pose
+from cdpr.robot import Robot
+
+__all__ = ["OUTPUTS", "FilterResult", "QuasiStaticEKF"]
+
+#: The filter's outputs per sample, in the order of ``FilterResult.y`` columns.
+OUTPUTS = ("lE", "C_x", "C_y", "C_z", "tension_A", "tension_B", "tension_D")
+_FIXED_UNKNOWNS = (S["C_x"], S["C_y"], S["C_z"], S["tB"], S["tD"], S["lA"])
+
+
+@dataclass(frozen=True)
+class FilterResult:
+    """Per-sample estimates of a filter run (SI units, one row per sample).
+
+    Attributes
+    ----------
+    y, sigma
+        Estimates and standard deviations of :data:`OUTPUTS` [m, N], shape (n, 7).
+    x, P
+        Filter state ``[lB0, e]`` [m] (n, 2) and covariance [m^2] (n, 2, 2).
+    nis
+        Normalised innovation squared per sample (2 degrees of freedom).
+    """
+
+    y: np.ndarray
+    sigma: np.ndarray
+    x: np.ndarray
+    P: np.ndarray
+    nis: np.ndarray
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        if name.startswith("sigma_") and name[6:] in OUTPUTS:
+            return self.sigma[:, OUTPUTS.index(name[6:])]
+        if name in OUTPUTS:
+            return self.y[:, OUTPUTS.index(name)]
+        raise AttributeError(name)
+
+
+class QuasiStaticEKF:
+    """EKF on the quasi-static model, fusing the motor encoder's lB0 and the sensor's lA.
+
+    Parameters
+    ----------
+    robot
+        The robot; EE1 held at ``pose`` (default ``robot.pose``).
+    actuator
+        Name or index of the compliant actuator.
+    lB0_sensor, lA_sensor
+        The readings' models (resolution and noise, :class:`Reading`); default 9.7e-6 m/count
+        without noise and 0.4 mm/count with 0.4 mm of noise.
+    q_lB0, q_e
+        Random-walk standard deviations per sample of lB0 and of EE2's departure ``e`` from the
+        static model [m].
+    sigma_e0
+        Initial standard deviation of ``e`` [m].
+    pose
+        EE1's pose.
+    """
+
+    def __init__(self, robot: Robot, actuator: str | int | None = None, *,
+                 lB0_sensor: Reading | None = None, lA_sensor: Reading | None = None,
+                 q_lB0: float = 1e-3, q_e: float = 2e-5, sigma_e0: float = 1e-3,
+                 pose: Pose | None = None) -> None:
+        for name, v in (("q_lB0", q_lB0), ("q_e", q_e), ("sigma_e0", sigma_e0)):
+            if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
+                raise InvalidInputError(name, v, "a finite number > 0 [m]")
+        self.robot = robot
+        self.solver = ActuatorSolver(robot, actuator)
+        self.model: ActuatorModel = self.solver.model
+        self.pose = pose if pose is not None else robot.pose
+        self.lB0_sensor = lB0_sensor if lB0_sensor is not None else Reading(LB0_COUNT)
+        self.lA_sensor = lA_sensor if lA_sensor is not None else Reading(LA_COUNT, LA_COUNT)
+        self.Q = np.array([q_lB0**2, q_e**2])
+        self.R = np.array([self.lB0_sensor.sigma**2, self.lA_sensor.sigma**2])
+        self.sigma_e0 = float(sigma_e0)
+
+    @cached_property
+    def _fixed_rootfinder(self) -> ca.Function:
+        """Rootfinder of r0-r5 with lE and lB0 given: ``rf([C, tB, tD, lA], [pose, lE, lB0])``."""
+        y = ca.SX.sym("y", len(_FIXED_UNKNOWNS))
+        p = ca.SX.sym("p", 14)
+        parts = [None] * len(S)
+        for k, i in enumerate(_FIXED_UNKNOWNS):
+            parts[i] = y[k]
+        parts[S["lE"]], parts[S["lB0"]] = p[12], p[13]
+        r = self.model.residual(ca.vertcat(*parts), p[0:12])[: EQ["length_A"] + 1]
+        f = ca.Function("residual_fixed_lE", [y, p], [r])
+        opts = {"abstol": 1e-12, "abstolStep": 1e-14, "max_iter": 60, "error_on_fail": False,
+                "print_iteration": False}
+        return ca.rootfinder("rf_fixed_lE", "newton", f, opts)
+
+    @cached_property
+    def step(self) -> ca.Function:
+        """One EKF update: ``(x, P, z, guess, pose) -> (x+, P+, y, sigma, guess+, nis)``.
+
+        ``guess`` is the predict-mode unknowns ``[C, lE, tB, tD, lA]`` of the last sample (the
+        rootfinders' warm start); Q and R are the filter's.
+        """
+        rf_p = self.model.rootfinder("predict", "newton")
+        rf_f = self._fixed_rootfinder
+        x, z = ca.MX.sym("x", 2), ca.MX.sym("z", 2)
+        P = ca.MX.sym("P", 2, 2)
+        guess, pose = ca.MX.sym("guess", 7), ca.MX.sym("pose", 12)
+        Pm = P + ca.diag(ca.DM(self.Q))
+        ys = rf_p(guess, ca.vertcat(pose, x[0]))
+        lE = ys[3] + x[1]
+        yf = rf_f(ca.vertcat(ys[0:3], ys[4:7]), ca.vertcat(pose, lE, x[0]))
+        h = ca.vertcat(x[0], yf[5])
+        H = ca.jacobian(h, x)
+        Sm = ca.mtimes([H, Pm, H.T]) + ca.diag(ca.DM(self.R))
+        K = ca.mtimes([Pm, H.T, ca.inv(Sm)])
+        nu = z - h
+        xn = x + ca.mtimes(K, nu)
+        IKH = ca.DM.eye(2) - ca.mtimes(K, H)
+        Pn = ca.mtimes([IKH, Pm, IKH.T]) + ca.mtimes([K, ca.diag(ca.DM(self.R)), K.T])  # Joseph
+        w = ca.vertcat(yf[0:3], lE, yf[3], yf[4], yf[5], x[0])
+        tA = self.model.points(w, pose)[4]
+        y = ca.vertcat(lE, yf[0:3], tA, yf[3], yf[4])
+        J = ca.jacobian(y, x)
+        yn = y + ca.mtimes(J, xn - x)
+        sig = ca.sqrt(ca.diag(ca.mtimes([J, Pn, J.T])))
+        nis = ca.mtimes([nu.T, ca.inv(Sm), nu])
+        return ca.Function("ekf_step", [x, P, z, guess, pose], [xn, Pn, yn, sig, ys, nis],
+                           ["x", "P", "z", "guess", "pose"],
+                           ["x_next", "P_next", "y", "sigma", "guess_next", "nis"])
+
+    def initial(self, lB0: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """State, covariance and rootfinder guess at a first reading ``lB0`` [m]."""
+        res = self.solver.predict(lB0, pose=self.pose, strict=False)
+        if not bool(res.converged):
+            raise ConvergenceError(f"no static equilibrium at lB0 = {lB0} m to start the filter")
+        guess = np.r_[np.asarray(res.C).ravel(), res.lE, res.tension_B, res.tension_D, res.lA]
+        x = np.array([lB0, 0.0])
+        P = np.diag([self.R[0], self.sigma_e0**2])
+        return x, P, guess
+
+    def run(self, lB0_readings: np.ndarray, lA_readings: np.ndarray) -> FilterResult:
+        """Filter a sequence of readings (lB0 [m], lA [m]), one update per sample.
+
+        Raises
+        ------
+        InvalidInputError
+            If the readings are not two finite sequences of the same length.
+        ConvergenceError
+            If a rootfinder fails (non-finite update).
+        """
+        zB = np.asarray(lB0_readings, dtype=float).ravel()
+        zA = np.asarray(lA_readings, dtype=float).ravel()
+        if zB.shape != zA.shape or zB.size == 0 or not np.all(np.isfinite(np.r_[zB, zA])):
+            raise InvalidInputError("lA_readings", lA_readings,
+                                    "finite readings, as many as lB0_readings")
+        x, P, guess = self.initial(float(zB[0]))
+        pose = self.pose.as_vector()
+        n = zB.size
+        Y, Sg, X = np.zeros((n, 7)), np.zeros((n, 7)), np.zeros((n, 2))
+        PP, nis = np.zeros((n, 2, 2)), np.zeros(n)
+        step = self.step
+        for k in range(n):
+            out = step(x, P, np.array([zB[k], zA[k]]), guess, pose)
+            x, P = np.array(out[0]).ravel(), np.array(out[1])
+            if not np.all(np.isfinite(x)):
+                raise ConvergenceError(f"the EKF update failed at sample {k}")
+            Y[k], Sg[k] = np.array(out[2]).ravel(), np.array(out[3]).ravel()
+            guess, nis[k] = np.array(out[4]).ravel(), float(out[5])
+            X[k], PP[k] = x, P
+        return FilterResult(y=Y, sigma=Sg, x=X, P=PP, nis=nis)

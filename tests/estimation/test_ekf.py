@@ -1,0 +1,112 @@
+"""The quasi-static EKF (cdpr.estimation) on seeded synthetic runs.
+
+Truth: ActuatorSolver.trajectory along a winch ramp; readings: the truth quantised (and noisy for
+lA) by cdpr.estimation.Reading with a seed. Consistency is the classical NEES test over Monte
+Carlo runs (Bar-Shalom): the run-averaged NEES at each sample inside its 95 % chi-square band.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.stats import chi2
+
+import cdpr
+from cdpr.actuator import ActuatorSolver
+from cdpr.errors import InvalidInputError
+from cdpr.estimation import LA_COUNT, QuasiStaticEKF, Reading
+
+RUNS = 10
+
+
+@pytest.fixture(scope="module")
+def robot() -> cdpr.Robot:
+    return cdpr.load_example("sensors2018")
+
+
+@pytest.fixture(scope="module")
+def ramp_runs(robot: cdpr.Robot) -> dict:
+    """Winch paying in from 0.70 m into the ill-conditioned region (0.545 m), 10 seeded runs.
+
+    Each run starts at a random fraction of a winch count, so that the encoder's rounding errors
+    differ between runs (as they do between real runs).
+    """
+    f = QuasiStaticEKF(robot)
+    solver = ActuatorSolver(robot)
+    runs = []
+    for seed in range(RUNS):
+        rng = np.random.default_rng(seed)
+        lB0 = 0.70 - rng.uniform(0, f.lB0_sensor.count) - 0.00045 * np.arange(340)
+        truth = solver.trajectory(lB0)
+        assert np.all(truth.converged)
+        zB = f.lB0_sensor.read(lB0, rng)
+        zA = f.lA_sensor.read(np.asarray(truth.lA), rng)
+        runs.append((lB0, truth, zB, zA, f.run(zB, zA)))
+    return {"lB0": runs[0][0], "truth": runs[0][1], "filter": f, "runs": runs}
+
+
+def test_nees_inside_95_band(ramp_runs: dict) -> None:
+    nees = []
+    for lB0, _, _, _, res in ramp_runs["runs"]:
+        err = np.c_[lB0 - res.x[:, 0], -res.x[:, 1]]  # truth: e = 0 (the static model)
+        nees.append(np.einsum("ki,kij,kj->k", err, np.linalg.inv(res.P), err))
+    avg = np.mean(nees, axis=0)
+    lo, hi = chi2.ppf([0.025, 0.975], 2 * RUNS) / RUNS
+    inside = (avg >= lo) & (avg <= hi)
+    assert inside.mean() >= 0.9, f"only {inside.mean():.2%} of samples inside [{lo:.2f}, {hi:.2f}]"
+
+
+def test_bounded_and_sigma_grows_in_ill_conditioned_region(ramp_runs: dict,
+                                                            robot: cdpr.Robot) -> None:
+    lB0, truth = ramp_runs["lB0"], ramp_runs["truth"]
+    well = np.argmin(np.abs(lB0 - 0.68))
+    ill = np.argmin(np.abs(lB0 - 0.60))
+    deep = np.argmin(np.abs(lB0 - 0.55))  # the spring beyond its linear range (flagged, modelled)
+    # the problem: d lE / d lA grows threefold between 0.68 and 0.60 m (sensitivities by AD)
+    s = ActuatorSolver(robot)
+    gain = [s.sensitivity(float(lB0[k]), float(truth.lA[k])).dlE_dlA for k in (well, ill)]
+    assert abs(gain[1]) > 2 * abs(gain[0])
+    for k, (_, truth, zB, zA, res) in enumerate(ramp_runs["runs"]):
+        err = res.lE - np.asarray(truth.lE)
+        assert res.sigma_lE[deep] > res.sigma_lE[ill] > 1.2 * res.sigma_lE[well]
+        assert np.all(np.abs(err) <= 5 * res.sigma_lE)  # bounded by its own sigma
+        if k >= 2:
+            continue
+        # per-sample Newton estimation on the same readings: worse in the ill-conditioned region
+        newton = s.trajectory(zB, mode="estimate", lA=zA)
+        late = slice(ill, deep + 1)
+        e_newton = np.abs(np.asarray(newton.lE)[late] - np.asarray(truth.lE)[late])
+        assert np.nanmean(np.abs(err[late])) < np.nanmean(e_newton)
+
+
+def test_tension_outputs_consistent_with_model(ramp_runs: dict, robot: cdpr.Robot) -> None:
+    # the outputs at the filter's last state are the equilibrium of its own lB0 (e ~ 0):
+    # tensions within a few sigma of the truth, and tA by the spring law of the estimated C
+    res = ramp_runs["runs"][0][-1]
+    truth = ramp_runs["truth"]
+    a = robot.actuator()
+    A = robot.pose.to_frame(a.A)
+    C = np.c_[res.C_x, res.C_y, res.C_z]
+    lA = np.linalg.norm(C - A, axis=1)
+    assert np.allclose(res.tension_A, a.F_enc + a.kA * (lA - a.lA0), atol=1e-3)
+    for name in ("tension_B", "tension_D"):
+        err = getattr(res, name) - np.asarray(getattr(truth, name))
+        assert np.all(np.abs(err[20:]) <= 5 * getattr(res, "sigma_" + name)[20:] + 1e-6)
+
+
+def test_reading_quantises() -> None:
+    rng = np.random.default_rng(0)
+    truth = np.linspace(0.0, 0.1, 1001)
+    z = Reading(LA_COUNT).read(truth, rng)
+    assert np.allclose(z / LA_COUNT, np.round(z / LA_COUNT))
+    assert np.all(np.abs(z - truth) <= LA_COUNT / 2 + 1e-15)
+    assert Reading(LA_COUNT, 3e-4).sigma == pytest.approx(np.hypot(3e-4, LA_COUNT / np.sqrt(12)))
+
+
+def test_bad_inputs(robot: cdpr.Robot) -> None:
+    with pytest.raises(InvalidInputError, match="count"):
+        Reading(0.0)
+    with pytest.raises(InvalidInputError, match="q_e"):
+        QuasiStaticEKF(robot, q_e=-1.0)
+    with pytest.raises(InvalidInputError, match="lA_readings"):
+        QuasiStaticEKF(robot).run([0.6, 0.61], [0.1])
