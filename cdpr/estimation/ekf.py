@@ -117,9 +117,8 @@ class QuasiStaticEKF:
         parts[S["lE"]], parts[S["lB0"]] = p[12], p[13]
         r = self.model.residual(ca.vertcat(*parts), p[0:12])[: EQ["length_A"] + 1]
         f = ca.Function("residual_fixed_lE", [y, p], [r])
-        opts = {"abstol": 1e-12, "abstolStep": 1e-14, "max_iter": 60, "error_on_fail": False,
-                "print_iteration": False}
-        return ca.rootfinder("rf_fixed_lE", "newton", f, opts)
+        opts = {"abstol": 1e-12, "abstolStep": 1e-14, "max_iter": 60, "error_on_fail": False}
+        return ca.rootfinder("rf_fixed_lE", "fast_newton", f, opts)
 
     @cached_property
     def step(self) -> ca.Function:
@@ -128,7 +127,7 @@ class QuasiStaticEKF:
         ``guess`` is the predict-mode unknowns ``[C, lE, tB, tD, lA]`` of the last sample (the
         rootfinders' warm start); Q and R are the filter's.
         """
-        rf_p = self.model.rootfinder("predict", "newton")
+        rf_p = self.model.rootfinder("predict", "fast_newton")
         rf_f = self._fixed_rootfinder
         x, z = ca.MX.sym("x", 2), ca.MX.sym("z", 2)
         P = ca.MX.sym("P", 2, 2)
