@@ -54,15 +54,16 @@ def main() -> None:
             for q in QUANTITIES:
                 e = np.asarray(getattr(res, q), float) - np.asarray(getattr(truth, q), float)
                 errs.setdefault(name, {}).setdefault(q, []).append(e)
-    # per-update cost of the EKF: one Function call with numpy inputs
-    x, P, guess = f.initial(float(LB0[200]))
-    pose, z = robot.pose.as_vector(), np.array([LB0[200], float(truth.lA[200])])
-    step = f.step
-    n = 2000
-    t0 = time.perf_counter()
-    for _ in range(n):
-        step(x, P, z, guess, pose)
-    us = (time.perf_counter() - t0) / n * 1e6
+    # per-update cost of the EKF from Python: whole runs / samples (buffers, loop included)
+    rng = np.random.default_rng(0)
+    zB, zA = f.lB0_sensor.read(LB0, rng), f.lA_sensor.read(np.asarray(truth.lA), rng)
+    cost = {}
+    for compiled in (True, False):
+        f.run(zB[:5], zA[:5], compiled=compiled)  # build (and compile) first
+        t0 = time.perf_counter()
+        for _ in range(3):
+            f.run(zB, zA, compiled=compiled)
+        cost[compiled] = (time.perf_counter() - t0) / (3 * LB0.size) * 1e6
     total = time.perf_counter() - t_all
     rows = []
     for name, d in errs.items():
@@ -80,12 +81,10 @@ def main() -> None:
          f"{len(SEEDS)} seeds; errors pooled over seeds and samples.\n",
          f"- CasADi {casadi.__version__}, Python {platform.python_version()}, "
          f"{platform.machine()}; whole benchmark {total:.1f} s\n",
-         f"- EKF per-update cost from Python: **{us:.0f} us** (one CasADi Function call, "
-         "interpreted, two `fast_newton` rootfinders and their AD Jacobians inside). The 50 us "
-         "target is not met: C code generation of the same Function (CasADi CodeGenerator, "
-         "gcc -O2) measured ~260 us, so the cost is the rootfinders' derivatives, not Python; "
-         "the Jacobian by the implicit function theorem from the converged states would avoid "
-         "re-solving inside the AD.\n"]
+         f"- EKF per-update cost from Python (`QuasiStaticEKF.run`, loop and copies included): "
+         f"**{cost[True]:.0f} us** compiled to C, {cost[False]:.0f} us interpreted (one CasADi "
+         "Function per update through in-place numpy buffers: two warm `fast_newton` solves and "
+         "the Jacobians by the implicit function theorem at their solutions); target 50 us.\n"]
     units = {"lE": ("mm", 1e3), "tension_A": ("N", 1.0), "tension_B": ("N", 1.0),
              "tension_D": ("N", 1.0)}
     for q in QUANTITIES:

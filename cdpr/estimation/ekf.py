@@ -26,7 +26,8 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from cdpr.actuator.model import EQ, ActuatorModel, S
+from cdpr.actuator.compiled import compile_function
+from cdpr.actuator.model import EQ, MODES, ActuatorModel, S
 from cdpr.actuator.solver import ActuatorSolver
 from cdpr.errors import ConvergenceError, InvalidInputError
 from cdpr.estimation.sensors import LA_COUNT, LB0_COUNT, Reading
@@ -107,8 +108,8 @@ class QuasiStaticEKF:
         self.sigma_e0 = float(sigma_e0)
 
     @cached_property
-    def _fixed_rootfinder(self) -> ca.Function:
-        """Rootfinder of r0-r5 with lE and lB0 given: ``rf([C, tB, tD, lA], [pose, lE, lB0])``."""
+    def _fixed_residual(self) -> ca.Function:
+        """r0-r5 with lE and lB0 given: ``f([C, tB, tD, lA], [pose, lE, lB0]) -> r[6]``."""
         y = ca.SX.sym("y", len(_FIXED_UNKNOWNS))
         p = ca.SX.sym("p", 14)
         parts = [None] * len(S)
@@ -116,9 +117,40 @@ class QuasiStaticEKF:
             parts[i] = y[k]
         parts[S["lE"]], parts[S["lB0"]] = p[12], p[13]
         r = self.model.residual(ca.vertcat(*parts), p[0:12])[: EQ["length_A"] + 1]
-        f = ca.Function("residual_fixed_lE", [y, p], [r])
+        return ca.Function("residual_fixed_lE", [y, p], [r])
+
+    @cached_property
+    def _fixed_rootfinder(self) -> ca.Function:
+        """Rootfinder of :attr:`_fixed_residual`: ``rf([C, tB, tD, lA], [pose, lE, lB0])``."""
         opts = {"abstol": 1e-12, "abstolStep": 1e-14, "max_iter": 60, "error_on_fail": False}
-        return ca.rootfinder("rf_fixed_lE", "fast_newton", f, opts)
+        return ca.rootfinder("rf_fixed_lE", "fast_newton", self._fixed_residual, opts)
+
+    @cached_property
+    def linearisation(self) -> ca.Function:
+        """``lin(ys, yf, lE, lB0, pose) -> (y, H, J)`` at converged solutions (SX).
+
+        The implicit function theorem on the two square systems gives ``g = d lE_static / d lB0``
+        (predict mode) and ``d yf / d (lE, lB0)`` (fixed lE); with ``d (lE, lB0) / d x =
+        [[g, 1], [1, 0]]`` they give the measurement Jacobian ``H = d [lB0, lA] / d x`` and the
+        outputs' ``J = d y / d x``, without differentiating through the rootfinders.
+        """
+        ys, yf = ca.SX.sym("ys", 7), ca.SX.sym("yf", len(_FIXED_UNKNOWNS))
+        lE, lB0, pose = ca.SX.sym("lE"), ca.SX.sym("lB0"), ca.SX.sym("pose", 12)
+        rp = self.model.mode_residual("predict")(ys, ca.vertcat(pose, lB0))
+        g = -ca.solve(ca.jacobian(rp, ys), ca.jacobian(rp, lB0))[MODES["predict"].x("lE")]
+        q = ca.vertcat(lE, lB0)
+        rf = self._fixed_residual(yf, ca.vertcat(pose, q))
+        dyf_dq = -ca.solve(ca.jacobian(rf, yf), ca.jacobian(rf, q))
+        dq_dx = ca.vertcat(ca.horzcat(g, 1), ca.horzcat(1, 0))
+        dyf_dx = ca.mtimes(dyf_dq, dq_dx)
+        w = ca.vertcat(yf[0:3], lE, yf[3], yf[4], yf[5], lB0)
+        tA = self.model.points(w, pose)[4]
+        y = ca.vertcat(lE, yf[0:3], tA, yf[3], yf[4])
+        v = ca.vertcat(lE, yf, lB0)
+        dv_dx = ca.vertcat(dq_dx[0, :], dyf_dx, dq_dx[1, :])
+        J = ca.mtimes(ca.jacobian(y, v), dv_dx)
+        H = ca.vertcat(dq_dx[1, :], dyf_dx[5, :])
+        return ca.Function("ekflinearisation", [ys, yf, lE, lB0, pose], [y, H, J])
 
     @cached_property
     def step(self) -> ca.Function:
@@ -136,18 +168,14 @@ class QuasiStaticEKF:
         ys = rf_p(guess, ca.vertcat(pose, x[0]))
         lE = ys[3] + x[1]
         yf = rf_f(ca.vertcat(ys[0:3], ys[4:7]), ca.vertcat(pose, lE, x[0]))
+        y, H, J = self.linearisation(ys, yf, lE, x[0], pose)
         h = ca.vertcat(x[0], yf[5])
-        H = ca.jacobian(h, x)
         Sm = ca.mtimes([H, Pm, H.T]) + ca.diag(ca.DM(self.R))
         K = ca.mtimes([Pm, H.T, ca.inv(Sm)])
         nu = z - h
         xn = x + ca.mtimes(K, nu)
         IKH = ca.DM.eye(2) - ca.mtimes(K, H)
         Pn = ca.mtimes([IKH, Pm, IKH.T]) + ca.mtimes([K, ca.diag(ca.DM(self.R)), K.T])  # Joseph
-        w = ca.vertcat(yf[0:3], lE, yf[3], yf[4], yf[5], x[0])
-        tA = self.model.points(w, pose)[4]
-        y = ca.vertcat(lE, yf[0:3], tA, yf[3], yf[4])
-        J = ca.jacobian(y, x)
         yn = y + ca.mtimes(J, xn - x)
         sig = ca.sqrt(ca.diag(ca.mtimes([J, Pn, J.T])))
         nis = ca.mtimes([nu.T, ca.inv(Sm), nu])
@@ -165,8 +193,20 @@ class QuasiStaticEKF:
         P = np.diag([self.R[0], self.sigma_e0**2])
         return x, P, guess
 
-    def run(self, lB0_readings: np.ndarray, lA_readings: np.ndarray) -> FilterResult:
+    @cached_property
+    def compiled_step(self) -> ca.Function:
+        """The EKF step compiled to C, or :attr:`step` itself without a compiler or cache.
+
+        Compiled by :func:`cdpr.actuator.compiled.compile_function` (cached on disk).
+        """
+        return compile_function(self.step) or self.step
+
+    def run(self, lB0_readings: np.ndarray, lA_readings: np.ndarray, *,
+            compiled: bool = True) -> FilterResult:
         """Filter a sequence of readings (lB0 [m], lA [m]), one update per sample.
+
+        Each update is one call of :attr:`step` (compiled by default) through preallocated
+        numpy buffers that CasADi reads and writes in place.
 
         Raises
         ------
@@ -180,18 +220,41 @@ class QuasiStaticEKF:
         if zB.shape != zA.shape or zB.size == 0 or not np.all(np.isfinite(np.r_[zB, zA])):
             raise InvalidInputError("lA_readings", lA_readings,
                                     "finite readings, as many as lB0_readings")
-        x, P, guess = self.initial(float(zB[0]))
-        pose = self.pose.as_vector()
+        x0, P0, guess0 = self.initial(float(zB[0]))
         n = zB.size
         Y, Sg, X = np.zeros((n, 7)), np.zeros((n, 7)), np.zeros((n, 2))
         PP, nis = np.zeros((n, 2, 2)), np.zeros(n)
-        step = self.step
+        buffers = _StepBuffers(self.compiled_step if compiled else self.step)
+        buffers.x[:], buffers.P[:], buffers.guess[:] = x0, P0, guess0
+        buffers.pose[:] = self.pose.as_vector()
         for k in range(n):
-            out = step(x, P, np.array([zB[k], zA[k]]), guess, pose)
-            x, P = np.array(out[0]).ravel(), np.array(out[1])
-            if not np.all(np.isfinite(x)):
+            buffers.z[0], buffers.z[1] = zB[k], zA[k]
+            buffers.update()
+            if not np.all(np.isfinite(buffers.x_next)):
                 raise ConvergenceError(f"the EKF update failed at sample {k}")
-            Y[k], Sg[k] = np.array(out[2]).ravel(), np.array(out[3]).ravel()
-            guess, nis[k] = np.array(out[4]).ravel(), float(out[5])
-            X[k], PP[k] = x, P
+            X[k], PP[k], Y[k], Sg[k] = buffers.x_next, buffers.P_next, buffers.y, buffers.sigma
+            nis[k] = buffers.nis[0]
+            buffers.x[:], buffers.P[:], buffers.guess[:] = (buffers.x_next, buffers.P_next,
+                                                           buffers.guess_next)
         return FilterResult(y=Y, sigma=Sg, x=X, P=PP, nis=nis)
+
+
+class _StepBuffers:
+    """Input and output buffers of one EKF step Function, evaluated in place (one thread)."""
+
+    def __init__(self, step: ca.Function) -> None:
+        self.x, self.P, self.z = np.zeros(2), np.zeros((2, 2)), np.zeros(2)
+        self.guess, self.pose = np.zeros(7), np.zeros(12)
+        self.x_next, self.P_next = np.zeros(2), np.zeros((2, 2))
+        self.y, self.sigma, self.guess_next, self.nis = (np.zeros(7), np.zeros(7), np.zeros(7),
+                                                         np.zeros(1))
+        self._buf, self._eval = step.buffer()
+        for i, a in enumerate((self.x, self.P, self.z, self.guess, self.pose)):
+            self._buf.set_arg(i, memoryview(a))  # P is symmetric: its memory order is irrelevant
+        for i, a in enumerate((self.x_next, self.P_next, self.y, self.sigma, self.guess_next,
+                               self.nis)):
+            self._buf.set_res(i, memoryview(a))
+
+    def update(self) -> None:
+        """Evaluate the step on the input buffers, writing the output buffers."""
+        self._eval()

@@ -94,6 +94,33 @@ def test_tension_outputs_consistent_with_model(ramp_runs: dict, robot: cdpr.Robo
         assert np.all(np.abs(err[20:]) <= 5 * getattr(res, "sigma_" + name)[20:] + 1e-6)
 
 
+@pytest.mark.parametrize("lB0", [0.62, 0.68])
+def test_measurement_jacobian_by_ift_matches_finite_differences(robot: cdpr.Robot,
+                                                                lB0: float) -> None:
+    # H = d [lB0, lA] / d [lB0, e] at e = 0: column 1 is d lA / d lB0 along the static solutions
+    # (finite differences of predict), column 2 is d lA / d lE at fixed lB0, i.e. the inverse of
+    # the estimation mode's d lE / d lA (AD through the public sensitivity)
+    f = QuasiStaticEKF(robot)
+    s = ActuatorSolver(robot)
+    st = s.predict(lB0)
+    ys = np.r_[np.asarray(st.C).ravel(), st.lE, st.tension_B, st.tension_D, st.lA]
+    yf = np.r_[np.asarray(st.C).ravel(), st.tension_B, st.tension_D, st.lA]
+    y, H, J = (np.array(v) for v in f.linearisation(ys, yf, st.lE, lB0, robot.pose.as_vector()))
+    h = 1e-6
+    dlA = (float(s.predict(lB0 + h).lA) - float(s.predict(lB0 - h).lA)) / (2 * h)
+    assert H[0] == pytest.approx([1.0, 0.0])
+    assert H[1, 0] == pytest.approx(dlA, rel=1e-6)
+    assert H[1, 1] == pytest.approx(1.0 / s.sensitivity(lB0, float(st.lA)).dlE_dlA, rel=1e-9)
+    assert y.ravel()[0] == pytest.approx(float(st.lE)) and J[0, 1] == pytest.approx(1.0)
+
+
+def test_compiled_and_interpreted_agree(ramp_runs: dict) -> None:
+    _, _, zB, zA, res = ramp_runs["runs"][0]
+    other = ramp_runs["filter"].run(zB[:50], zA[:50], compiled=False)
+    assert np.allclose(other.y, res.y[:50], rtol=0, atol=1e-9)
+    assert np.allclose(other.P, res.P[:50], rtol=1e-9, atol=0)
+
+
 def test_reading_quantises() -> None:
     rng = np.random.default_rng(0)
     truth = np.linspace(0.0, 0.1, 1001)
