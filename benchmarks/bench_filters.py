@@ -27,7 +27,7 @@ from _common import write_rows_csv
 
 from cdpr import load_example
 from cdpr.actuator import ActuatorSolver
-from cdpr.estimation import QuasiStaticEKF
+from cdpr.estimation import QuasiStaticEKF, QuasiStaticUKF
 from cdpr.paper import paper_scheme
 
 OUT = Path(__file__).resolve().parent / "results"
@@ -41,6 +41,7 @@ def main() -> None:
     solver = ActuatorSolver(robot)
     truth = solver.trajectory(LB0)
     f = QuasiStaticEKF(robot)
+    u = QuasiStaticUKF(robot)
     errs: dict[str, dict[str, list[np.ndarray]]] = {}
     t_all = time.perf_counter()
     for seed in SEEDS:
@@ -49,7 +50,7 @@ def main() -> None:
         zA = f.lA_sensor.read(np.asarray(truth.lA), rng)
         est = {"Newton per sample": solver.trajectory(zB, mode="estimate", lA=zA),
                "paper (one iteration)": paper_scheme(robot, zB, zA, method="paper"),
-               "EKF": f.run(zB, zA)}
+               "EKF": f.run(zB, zA), "UKF": u.run(zB, zA)}
         for name, res in est.items():
             for q in QUANTITIES:
                 e = np.asarray(getattr(res, q), float) - np.asarray(getattr(truth, q), float)
@@ -58,12 +59,13 @@ def main() -> None:
     rng = np.random.default_rng(0)
     zB, zA = f.lB0_sensor.read(LB0, rng), f.lA_sensor.read(np.asarray(truth.lA), rng)
     cost = {}
-    for compiled in (True, False):
-        f.run(zB[:5], zA[:5], compiled=compiled)  # build (and compile) first
-        t0 = time.perf_counter()
-        for _ in range(3):
-            f.run(zB, zA, compiled=compiled)
-        cost[compiled] = (time.perf_counter() - t0) / (3 * LB0.size) * 1e6
+    for name, flt in (("EKF", f), ("UKF", u)):
+        for compiled in (True, False):
+            flt.run(zB[:5], zA[:5], compiled=compiled)  # build (and compile) first
+            t0 = time.perf_counter()
+            for _ in range(3):
+                flt.run(zB, zA, compiled=compiled)
+            cost[name, compiled] = (time.perf_counter() - t0) / (3 * LB0.size) * 1e6
     total = time.perf_counter() - t_all
     rows = []
     for name, d in errs.items():
@@ -81,10 +83,13 @@ def main() -> None:
          f"{len(SEEDS)} seeds; errors pooled over seeds and samples.\n",
          f"- CasADi {casadi.__version__}, Python {platform.python_version()}, "
          f"{platform.machine()}; whole benchmark {total:.1f} s\n",
-         f"- EKF per-update cost from Python (`QuasiStaticEKF.run`, loop and copies included): "
-         f"**{cost[True]:.0f} us** compiled to C, {cost[False]:.0f} us interpreted (one CasADi "
-         "Function per update through in-place numpy buffers: two warm `fast_newton` solves and "
-         "the Jacobians by the implicit function theorem at their solutions); target 50 us.\n"]
+         f"- Per-update cost from Python (`run`, loop and copies included): EKF "
+         f"**{cost['EKF', True]:.0f} us** compiled to C, {cost['EKF', False]:.0f} us interpreted "
+         "(one CasADi Function per update through in-place numpy buffers: two warm `fast_newton` "
+         "solves and the Jacobians by the implicit function theorem at their solutions); UKF "
+         f"{cost['UKF', True]:.0f} us compiled, {cost['UKF', False]:.0f} us interpreted (five "
+         "sigma points, ten solves). Target 50 us; this machine's 2 cores are shared, so the "
+         "figures vary by about 2x between runs.\n"]
     units = {"lE": ("mm", 1e3), "tension_A": ("N", 1.0), "tension_B": ("N", 1.0),
              "tension_D": ("N", 1.0)}
     for q in QUANTITIES:

@@ -14,7 +14,7 @@ from scipy.stats import chi2
 import cdpr
 from cdpr.actuator import ActuatorSolver
 from cdpr.errors import InvalidInputError
-from cdpr.estimation import LA_COUNT, QuasiStaticEKF, Reading
+from cdpr.estimation import LA_COUNT, QuasiStaticEKF, QuasiStaticUKF, Reading
 
 RUNS = 10
 
@@ -32,8 +32,9 @@ def ramp_runs(robot: cdpr.Robot) -> dict:
     differ between runs (as they do between real runs).
     """
     f = QuasiStaticEKF(robot)
+    u = QuasiStaticUKF(robot)
     solver = ActuatorSolver(robot)
-    runs = []
+    runs, unscented = [], []
     for seed in range(RUNS):
         rng = np.random.default_rng(seed)
         lB0 = 0.70 - rng.uniform(0, f.lB0_sensor.count) - 0.00045 * np.arange(340)
@@ -42,12 +43,15 @@ def ramp_runs(robot: cdpr.Robot) -> dict:
         zB = f.lB0_sensor.read(lB0, rng)
         zA = f.lA_sensor.read(np.asarray(truth.lA), rng)
         runs.append((lB0, truth, zB, zA, f.run(zB, zA)))
-    return {"lB0": runs[0][0], "truth": runs[0][1], "filter": f, "runs": runs}
+        unscented.append((lB0, truth, zB, zA, u.run(zB, zA)))
+    return {"lB0": runs[0][0], "truth": runs[0][1], "filter": f, "runs": runs,
+            "ukf": unscented}
 
 
-def test_nees_inside_95_band(ramp_runs: dict) -> None:
+@pytest.mark.parametrize("kind", ["runs", "ukf"])
+def test_nees_inside_95_band(ramp_runs: dict, kind: str) -> None:
     nees = []
-    for lB0, _, _, _, res in ramp_runs["runs"]:
+    for lB0, _, _, _, res in ramp_runs[kind]:
         err = np.c_[lB0 - res.x[:, 0], -res.x[:, 1]]  # truth: e = 0 (the static model)
         nees.append(np.einsum("ki,kij,kj->k", err, np.linalg.inv(res.P), err))
     avg = np.mean(nees, axis=0)
@@ -119,6 +123,15 @@ def test_compiled_and_interpreted_agree(ramp_runs: dict) -> None:
     other = ramp_runs["filter"].run(zB[:50], zA[:50], compiled=False)
     assert np.allclose(other.y, res.y[:50], rtol=0, atol=1e-9)
     assert np.allclose(other.P, res.P[:50], rtol=1e-9, atol=0)
+
+
+def test_ukf_agrees_with_ekf_within_sigma(ramp_runs: dict) -> None:
+    # two different approximations of the same posterior: far closer than either's sigma
+    for (_, truth, _, _, a), (_, _, _, _, b) in zip(ramp_runs["runs"], ramp_runs["ukf"],
+                                                    strict=True):
+        assert np.all(np.abs(a.lE - b.lE) <= 0.2 * a.sigma_lE)
+        assert np.allclose(b.sigma_lE, a.sigma_lE, rtol=0.05)
+        assert np.all(np.abs(b.lE - np.asarray(truth.lE)) <= 5 * b.sigma_lE)
 
 
 def test_reading_quantises() -> None:

@@ -1,0 +1,79 @@
+"""Unscented Kalman filter on the same quasi-static model and readings as the EKF.
+
+Same state ``x = [lB0, e]``, random walk, readings and outputs as
+:class:`cdpr.estimation.ekf.QuasiStaticEKF` (see there); only the update differs. The five
+sigma points ``x``, ``x +- sqrt(n + kappa) L_i`` (``P- = L L^T``, n = 2, Julier's ``kappa = 3 - n``;
+weights ``kappa / (n + kappa)`` and ``1 / (2 (n + kappa))``) are each solved exactly on the model
+(the predict rootfinder for ``lE_static(lB0)``, the fixed-lE rootfinder for ``lA``, C and the
+tensions), with no Jacobian. The outputs are conditioned on the innovation jointly with the state:
+``y+ = y_mean + P_yz S^-1 nu``, ``P_yy+ = P_yy - P_yz S^-1 P_yz^T``.
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+
+import casadi as ca
+
+from cdpr.estimation.ekf import QuasiStaticEKF
+
+__all__ = ["QuasiStaticUKF"]
+
+#: Julier's scaling for a Gaussian state of dimension 2: n + kappa = 3.
+_KAPPA = 1.0
+
+
+class QuasiStaticUKF(QuasiStaticEKF):
+    """UKF on the quasi-static model, fusing the motor encoder's lB0 and the sensor's lA.
+
+    Parameters are those of :class:`~cdpr.estimation.ekf.QuasiStaticEKF`; :meth:`run` is
+    inherited (one compiled step Function per update).
+    """
+
+    @cached_property
+    def step(self) -> ca.Function:
+        """One UKF update: ``(x, P, z, guess, pose) -> (x+, P+, y, sigma, guess+, nis)``."""
+        rf_p = self.model.rootfinder("predict", "fast_newton")
+        rf_f = self._fixed_rootfinder
+        lin = self.linearisation
+        x, z = ca.MX.sym("x", 2), ca.MX.sym("z", 2)
+        P = ca.MX.sym("P", 2, 2)
+        guess, pose = ca.MX.sym("guess", 7), ca.MX.sym("pose", 12)
+        Pm = P + ca.diag(ca.DM(self.Q))
+        l11 = ca.sqrt(Pm[0, 0])  # Cholesky factor of the 2 x 2 prior
+        l21 = Pm[1, 0] / l11
+        l22 = ca.sqrt(Pm[1, 1] - l21**2)
+        c = ca.sqrt(2 + _KAPPA)
+        cols = [ca.vertcat(l11, l21), ca.vertcat(0, l22)]
+        points = [x] + [x + c * v for v in cols] + [x - c * v for v in cols]
+        weights = [_KAPPA / (2 + _KAPPA)] + [1 / (2 * (2 + _KAPPA))] * 4
+        hs, ys, ys_centre = [], [], None
+        for chi in points:
+            yp = rf_p(guess, ca.vertcat(pose, chi[0]))
+            ys_centre = yp if ys_centre is None else ys_centre
+            lE = yp[3] + chi[1]
+            yf = rf_f(ca.vertcat(yp[0:3], yp[4:7]), ca.vertcat(pose, lE, chi[0]))
+            hs.append(ca.vertcat(chi[0], yf[5]))
+            ys.append(lin(yp, yf, lE, chi[0], pose)[0])
+        zm = sum(w * h for w, h in zip(weights, hs, strict=True))
+        ym = sum(w * y for w, y in zip(weights, ys, strict=True))
+        dz = [h - zm for h in hs]
+        dx = [chi - x for chi in points]
+        dy = [y - ym for y in ys]
+        R = ca.diag(ca.DM(self.R))
+        Sm = sum(w * ca.mtimes(d, d.T) for w, d in zip(weights, dz, strict=True)) + R
+        Pxz = sum(w * ca.mtimes(a, b.T) for w, a, b in zip(weights, dx, dz, strict=True))
+        Pyz = sum(w * ca.mtimes(a, b.T) for w, a, b in zip(weights, dy, dz, strict=True))
+        Pyy = sum(w * ca.mtimes(a, a.T) for w, a in zip(weights, dy, strict=True))
+        Si = ca.inv(Sm)
+        nu = z - zm
+        K = ca.mtimes(Pxz, Si)
+        xn = x + ca.mtimes(K, nu)
+        Pn = Pm - ca.mtimes([K, Sm, K.T])
+        Pn = 0.5 * (Pn + Pn.T)
+        yn = ym + ca.mtimes([Pyz, Si, nu])
+        sig = ca.sqrt(ca.fmax(0, ca.diag(Pyy - ca.mtimes([Pyz, Si, Pyz.T]))))
+        nis = ca.mtimes([nu.T, Si, nu])
+        return ca.Function("ukf_step", [x, P, z, guess, pose], [xn, Pn, yn, sig, ys_centre, nis],
+                           ["x", "P", "z", "guess", "pose"],
+                           ["x_next", "P_next", "y", "sigma", "guess_next", "nis"])
