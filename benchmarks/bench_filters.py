@@ -5,8 +5,8 @@ at 18 mm/s from lB0 = 0.545 m. Truth: ``ActuatorSolver.trajectory`` (quasi-stati
 the truth rounded to the motor encoder's 9.7e-6 m/count, and lA with 0.4 mm of Gaussian noise
 rounded to 0.4 mm/count, seeded (5 seeds). Methods: per-sample Newton estimation from (lB0, lA)
 (``trajectory(mode="estimate")``), the paper's one-iteration scheme (``paper_scheme``), and the
-quasi-static EKF (``cdpr.estimation.QuasiStaticEKF``). Errors against the truth of lE, tA, tB,
-tD over the samples where a method returns a value; the per-update cost of the EKF from Python.
+quasi-static EKF and UKF (``cdpr.estimation``). Errors against the truth of lE, tA, tB,
+tD over the samples where a method returns a value; the per-update cost of both filters from Python.
 
 Run from the repository root::
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.optimize import minimize
 
 import cdpr
 from cdpr.actuator import ActuatorSolver
@@ -77,3 +78,57 @@ def test_one_sided_cable(robot: cdpr.Robot) -> None:
 def test_bad_options(name: str, value: float) -> None:
     with pytest.raises(InvalidInputError, match=name):
         DynamicsOptions(**{name: value})
+
+
+def _energy(robot: cdpr.Robot, dyn: ActuatorDynamics, x: np.ndarray) -> float:
+    """Total energy [J], written here in plain numpy (kinetic + one-sided elastic + gravity)."""
+    a, pose, g = robot.actuator(), robot.pose, np.asarray(robot.gravity)
+    A, E, V = pose.to_frame(a.A), pose.to_frame(a.E), pose.rotation @ a.rod_axis
+    C, lE, vC, vE, lB0 = x[0:3], x[3], x[4:7], x[7], x[8]
+    D = E + lE * V
+    LB, LD, LA = (np.linalg.norm(P - C) for P in (np.asarray(a.B), D, A))
+    elastic = (a.EA_B / (2 * lB0) * max(0.0, LB - lB0) ** 2
+               + a.EA_D / (2 * a.lD0) * max(0.0, LD - a.lD0) ** 2
+               + a.kA / 2 * (LA - a.lA0) ** 2 + a.F_enc * LA)
+    kinetic = 0.5 * dyn.mass_C * vC @ vC + 0.5 * a.mass_EE2 * vE**2
+    return float(kinetic + elastic - a.mass_EE2 * g @ D - a.mass_C * g @ C)
+
+
+def _released(robot: cdpr.Robot, dyn: ActuatorDynamics, offset: float) -> np.ndarray:
+    """At rest, EE2 ``offset`` [m] off its equilibrium at lB0 = 0.65 m, C relaxed (numpy/scipy)."""
+    st = ActuatorSolver(robot).predict(0.65)
+    lE = float(st.lE) + offset
+    x = dyn.rest_state(0.65, lE, np.asarray(st.C))
+
+    def energy_of_C(C: np.ndarray) -> float:
+        return _energy(robot, dyn, np.r_[C, x[3:]])
+
+    C = minimize(energy_of_C, x[0:3], method="BFGS", options={"gtol": 1e-10}).x
+    return np.r_[C, x[3:]]
+
+
+def test_undamped_free_motion_conserves_energy(robot: cdpr.Robot) -> None:
+    # winch held, EE2 released 5 mm off its equilibrium: no damping, so the energy is constant
+    dyn = ActuatorDynamics(robot)
+    x0 = _released(robot, dyn, 0.005)
+    grid = np.linspace(0.0, 0.5, 51)
+    F = dyn.integrator(grid)
+    X = np.array(F(x0=x0, p=np.r_[0.0, robot.pose.as_vector()])["xf"]).T
+    energies = np.array([_energy(robot, dyn, x) for x in X])
+    swing = max(0.5 * robot.actuator().mass_EE2 * x[7] ** 2 for x in X)  # kinetic energy scale
+    assert swing > 1e-4  # it does move
+    assert np.abs(energies - _energy(robot, dyn, x0)).max() <= 1e-6 * swing
+
+
+def test_viscous_and_coulomb_friction_dissipate(robot: cdpr.Robot) -> None:
+    grid = np.linspace(0.0, 0.5, 11)
+    out = {}
+    for name, opts in (("none", DynamicsOptions()),
+                       ("viscous", DynamicsOptions(friction_viscous=1.0)),
+                       ("coulomb", DynamicsOptions(friction_coulomb=0.05))):
+        dyn = ActuatorDynamics(robot, options=opts)
+        x0 = _released(robot, dyn, 0.005)
+        X = np.array(dyn.integrator(grid)(x0=x0, p=np.r_[0.0, robot.pose.as_vector()])["xf"]).T
+        out[name] = _energy(robot, dyn, X[-1]) - _energy(robot, dyn, x0)
+    assert out["viscous"] < -1e-4 and out["coulomb"] < -1e-4
+    assert abs(out["none"]) < 1e-3 * min(-out["viscous"], -out["coulomb"])
