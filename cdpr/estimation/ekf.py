@@ -108,7 +108,7 @@ class QuasiStaticEKF:
         self.sigma_e0 = float(sigma_e0)
 
     @cached_property
-    def _fixed_residual(self) -> ca.Function:
+    def fixed_residual(self) -> ca.Function:
         """r0-r5 with lE and lB0 given: ``f([C, tB, tD, lA], [pose, lE, lB0]) -> r[6]``."""
         y = ca.SX.sym("y", len(_FIXED_UNKNOWNS))
         p = ca.SX.sym("p", 14)
@@ -120,10 +120,10 @@ class QuasiStaticEKF:
         return ca.Function("residual_fixed_lE", [y, p], [r])
 
     @cached_property
-    def _fixed_rootfinder(self) -> ca.Function:
-        """Rootfinder of :attr:`_fixed_residual`: ``rf([C, tB, tD, lA], [pose, lE, lB0])``."""
+    def fixed_rootfinder(self) -> ca.Function:
+        """Rootfinder of :attr:`fixed_residual`: ``rf([C, tB, tD, lA], [pose, lE, lB0])``."""
         opts = {"abstol": 1e-12, "abstolStep": 1e-14, "max_iter": 60, "error_on_fail": False}
-        return ca.rootfinder("rf_fixed_lE", "fast_newton", self._fixed_residual, opts)
+        return ca.rootfinder("rf_fixed_lE", "fast_newton", self.fixed_residual, opts)
 
     @cached_property
     def linearisation(self) -> ca.Function:
@@ -139,7 +139,7 @@ class QuasiStaticEKF:
         rp = self.model.mode_residual("predict")(ys, ca.vertcat(pose, lB0))
         g = -ca.solve(ca.jacobian(rp, ys), ca.jacobian(rp, lB0))[MODES["predict"].x("lE")]
         q = ca.vertcat(lE, lB0)
-        rf = self._fixed_residual(yf, ca.vertcat(pose, q))
+        rf = self.fixed_residual(yf, ca.vertcat(pose, q))
         dyf_dq = -ca.solve(ca.jacobian(rf, yf), ca.jacobian(rf, q))
         dq_dx = ca.vertcat(ca.horzcat(g, 1), ca.horzcat(1, 0))
         dyf_dx = ca.mtimes(dyf_dq, dq_dx)
@@ -160,7 +160,7 @@ class QuasiStaticEKF:
         rootfinders' warm start); Q and R are the filter's.
         """
         rf_p = self.model.rootfinder("predict", "fast_newton")
-        rf_f = self._fixed_rootfinder
+        rf_f = self.fixed_rootfinder
         x, z = ca.MX.sym("x", 2), ca.MX.sym("z", 2)
         P = ca.MX.sym("P", 2, 2)
         guess, pose = ca.MX.sym("guess", 7), ca.MX.sym("pose", 12)

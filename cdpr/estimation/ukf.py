@@ -34,7 +34,7 @@ class QuasiStaticUKF(QuasiStaticEKF):
     def step(self) -> ca.Function:
         """One UKF update: ``(x, P, z, guess, pose) -> (x+, P+, y, sigma, guess+, nis)``."""
         rf_p = self.model.rootfinder("predict", "fast_newton")
-        rf_f = self._fixed_rootfinder
+        rf_f = self.fixed_rootfinder
         lin = self.linearisation
         x, z = ca.MX.sym("x", 2), ca.MX.sym("z", 2)
         P = ca.MX.sym("P", 2, 2)
