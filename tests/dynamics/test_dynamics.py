@@ -11,9 +11,10 @@ import pytest
 from scipy.optimize import minimize
 
 import cdpr
+from cdpr import InvalidInputError
 from cdpr.actuator import ActuatorSolver
-from cdpr.dynamics import ActuatorDynamics, DynamicsOptions, simulate_ramp
-from cdpr.errors import InvalidInputError
+from cdpr.dynamics.model import ActuatorDynamics, DynamicsOptions
+from cdpr.dynamics.simulate import simulate_ramp
 
 
 @pytest.fixture(scope="module")

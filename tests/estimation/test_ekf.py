@@ -12,9 +12,11 @@ import pytest
 from scipy.stats import chi2
 
 import cdpr
+from cdpr import InvalidInputError
 from cdpr.actuator import ActuatorSolver
-from cdpr.errors import InvalidInputError
-from cdpr.estimation import LA_COUNT, QuasiStaticEKF, QuasiStaticUKF, Reading
+from cdpr.estimation.ekf import QuasiStaticEKF
+from cdpr.estimation.sensors import LA_COUNT, Reading
+from cdpr.estimation.ukf import QuasiStaticUKF
 
 RUNS = 10
 
