@@ -28,7 +28,8 @@ import numpy as np
 from _common import write_rows_csv
 
 from cdpr import load_example
-from cdpr.dynamics import ActuatorDynamics, DynamicsOptions, simulate_ramp
+from cdpr.dynamics.model import ActuatorDynamics, DynamicsOptions
+from cdpr.dynamics.simulate import simulate_ramp
 
 OUT = Path(__file__).resolve().parent / "results"
 START = 0.60

@@ -27,7 +27,8 @@ from _common import write_rows_csv
 
 from cdpr import load_example
 from cdpr.actuator import ActuatorSolver
-from cdpr.estimation import QuasiStaticEKF, QuasiStaticUKF
+from cdpr.estimation.ekf import QuasiStaticEKF
+from cdpr.estimation.ukf import QuasiStaticUKF
 from cdpr.paper import paper_scheme
 
 OUT = Path(__file__).resolve().parent / "results"

@@ -162,14 +162,14 @@ def structure_matrix(p: Any, u: Any) -> Any:
     Parameters
     ----------
     p, u
-        Moment arms about O' [m] and unit vectors, as m x 3 numpy arrays, or lists of CasADi
-        3-vectors.
+        Moment arms about O' [m] and unit vectors, as (m, 3) numpy arrays (or (N, m, 3) for N
+        poses: W is then (N, 6, m)), or lists of CasADi 3-vectors.
     """
     if isinstance(p, (list, tuple)) and p and _symbolic(*p, *u):
         cols = [ca.vertcat(ui, ca.cross(pi, ui)) for pi, ui in zip(p, u, strict=True)]
         return ca.horzcat(*cols)
-    P, U = np.atleast_2d(p), np.atleast_2d(u)
-    return np.vstack([U.T, np.cross(P, U).T])
+    P, U = np.atleast_2d(p), np.atleast_2d(u)  # (m, 3), or (N, m, 3) for N poses at once
+    return np.concatenate([U, np.cross(P, U)], axis=-1).swapaxes(-1, -2)
 
 
 def motion_selection(pattern: str, rotation: Any = None) -> np.ndarray:

@@ -39,6 +39,10 @@ from cdpr.actuator.model import (
     S,
 )
 from cdpr.actuator.plots import (
+    FAINT_NOTE,
+    draw_masked,
+    faint_legend,
+    physical,
     plot_sweep,
 )
 from cdpr.actuator.registry import (
@@ -81,6 +85,7 @@ __all__ = [
     "DEFAULT_SIGMA",
     "EQ",
     "EQUATIONS",
+    "FAINT_NOTE",
     "FORCE_TOL",
     "IPOPT_LSQ_OK",
     "METHODS",
@@ -111,7 +116,10 @@ __all__ = [
     "cold_start",
     "compile_function",
     "continuation_step",
+    "draw_masked",
+    "faint_legend",
     "lookup",
+    "physical",
     "plot_sweep",
     "pose_rows",
     "register",

@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from cdpr.actuator.plots import plot_sweep
 from cdpr.actuator.solver import ActuatorSolver
 from cdpr.cli.common import (
     add_actuator_argument,
@@ -18,7 +19,6 @@ from cdpr.cli.common import (
 )
 from cdpr.errors import InvalidInputError
 from cdpr.io.examples import load_model
-from cdpr.paper.plots import plot_paper_sweep
 
 
 def _solve_arguments(p: argparse.ArgumentParser) -> None:
@@ -79,7 +79,7 @@ def run_sweep(args: argparse.Namespace) -> dict[str, Any]:
         bar.set_description("sweep: files")
         files = {"csv": res.save_csv(out / "sweep.csv"), "npz": res.save_npz(out / "sweep.npz"),
                  "figure": out / "sweep.png"}
-        plot_paper_sweep(res, files["figure"], title=f"{robot.name}: winch sweep")
+        plot_sweep(res, files["figure"], title=f"{robot.name}: winch sweep")
         bar.update()
     valid = res.valid
     return {

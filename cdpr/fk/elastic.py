@@ -38,7 +38,7 @@ from cdpr.fk.rigid import rigid_fk
 from cdpr.kinematics import cable_kinematics, gravity_wrench, robot_kinematics, structure_matrix
 from cdpr.pose import Pose
 from cdpr.robot import Robot
-from cdpr.statics.wrench import balance_function
+from cdpr.statics.balance import balance_function
 
 __all__ = ["ElasticFK", "elastic_fk"]
 

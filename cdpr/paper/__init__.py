@@ -25,10 +25,7 @@ from cdpr.paper.geometry import (
     geometric_resolution,
 )
 from cdpr.paper.plots import (
-    FAINT_NOTE,
-    physical,
     plot_experiment,
-    plot_paper_sweep,
 )
 from cdpr.paper.reference import (
     METHODS,
@@ -49,7 +46,6 @@ from cdpr.paper.wrench import (
 )
 
 __all__ = [
-    "FAINT_NOTE",
     "FINDINGS",
     "METHODS",
     "QUANTITIES",
@@ -68,9 +64,7 @@ __all__ = [
     "paper_experiment",
     "paper_scheme",
     "paper_scheme_report",
-    "physical",
     "plot_experiment",
-    "plot_paper_sweep",
     "reference_paper_scheme",
     "rod_balance_tension",
     "step_function",

@@ -1,4 +1,4 @@
-"""Figures of the paper's analogues: a winch sweep (Figs. 12-15) and the simulated experiment.
+"""Figure of the paper's simulated experiment: the estimators' errors against the truth.
 
 Non-physical samples (not converged, a cable pushing, EE2 off its rod) are not drawn at all:
 past the slack point a tension would otherwise be drawn negative. Physical samples flagged by a
@@ -14,75 +14,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from cdpr.actuator.plots import draw_masked, faint_legend, physical
 from cdpr.figures import plt, save_figure
 
 if TYPE_CHECKING:
     from cdpr.actuator.results import EquilibriumResult
 
-__all__ = ["FAINT_NOTE", "physical", "plot_experiment", "plot_paper_sweep"]
-
-#: Legend entry of the faint segments.
-FAINT_NOTE = "faint: flagged (spring beyond its linear range...); past slack / off the rod: not drawn"
-
-
-def physical(res: EquilibriumResult) -> np.ndarray:
-    """Samples that exist physically: converged, both cables taut, EE2 on its rod, (N,) bool."""
-    return (np.asarray(res.converged, bool) & np.asarray(res.taut_B, bool)
-            & np.asarray(res.taut_D, bool) & np.asarray(res.on_rod, bool)).reshape(-1)
-
-
-def _draw(ax: Any, xs: np.ndarray, ys: np.ndarray, ok: np.ndarray, flagged: np.ndarray,
-          label: str, **style: Any) -> None:
-    line, = ax.plot(xs, np.where(ok, ys, np.nan), label=label, **style)
-    ax.plot(xs, np.where(flagged, ys, np.nan), color=line.get_color(), alpha=0.25, lw=1,
-            ls=style.get("ls", "-"))
-
-
-def _faint_legend(ax: Any) -> None:
-    ax.plot([], [], color="0.5", alpha=0.25, lw=1, label=FAINT_NOTE)
-    ax.legend(fontsize=7)
-
-
-def plot_paper_sweep(result: EquilibriumResult | Mapping[str, EquilibriumResult],
-                     path: str | Path | None = None, *, x: str = "lB0", title: str = "") -> Any:
-    """Figures 12-15 analogues of a sweep: lE, lA, tB and tD against ``x``.
-
-    Parameters
-    ----------
-    result
-        One result (N samples) or ``{label: result}`` to overlay several.
-    path
-        File to save to (optional).
-    x
-        Field on the horizontal axis (``"lB0"`` [m] or ``"lE"`` [m]), drawn in mm.
-    title
-        Figure title; the faint-segment note stays in the legend.
-    """
-    results = {"": result} if not isinstance(result, Mapping) else dict(result)
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
-    panels = [
-        ("lE", "lE: EE2 along the rod [mm]", 1e3, "Fig. 12 analogue"),
-        ("lA", "lA: spring/sensor length [mm]", 1e3, "Fig. 13a analogue"),
-        ("tension_B", "tB: winch cable tension [N]", 1.0, "Fig. 14 analogue"),
-        ("tension_D", "tD: cable C-D tension [N]", 1.0, "Fig. 15 analogue"),
-    ]
-    for ax, (field, label, scale, fig_name) in zip(axes.flat, panels, strict=True):
-        for name, res in results.items():
-            phys = physical(res)
-            valid = np.asarray(res.valid, bool).reshape(-1) & phys
-            xs = np.asarray(getattr(res, x), float).reshape(-1) * 1e3
-            ys = np.asarray(getattr(res, field), float).reshape(-1) * scale
-            _draw(ax, xs, ys, valid, phys & ~valid, name or res.method)
-        ax.set_ylabel(label)
-        ax.set_title(fig_name, fontsize=9)
-        ax.grid(alpha=0.3)
-    for ax in axes[1]:
-        ax.set_xlabel(f"{x} [mm]")
-    _faint_legend(axes[0, 0])
-    fig.suptitle(title or "Compliant actuator sweep")
-    fig.tight_layout()
-    return save_figure(fig, path)
-
+__all__ = ["plot_experiment"]
 
 def plot_experiment(lB0: np.ndarray, reference: EquilibriumResult,
                     estimates: Mapping[str, dict[str, np.ndarray]], path: str | Path | None = None,
@@ -114,11 +52,11 @@ def plot_experiment(lB0: np.ndarray, reference: EquilibriumResult,
     phys = physical(reference)
     valid_ref = np.asarray(reference.valid, bool).reshape(-1) & phys
     fig, axes = plt.subplots(2, 2, figsize=(11, 7.5), sharex=True)
-    _draw(axes[0, 0], x, np.asarray(reference.lE, float) * 1e3, valid_ref, phys & ~valid_ref,
+    draw_masked(axes[0, 0], x, np.asarray(reference.lE, float) * 1e3, valid_ref, phys & ~valid_ref,
           "simulation (truth)", color="k")
     axes[0, 0].set_ylabel("lE [mm]")
     axes[0, 0].set_title("(a) the truth's lE (Fig. 12 context)", fontsize=9)
-    _faint_legend(axes[0, 0])
+    faint_legend(axes[0, 0])
     panels = [(axes[0, 1], "lE", 1e3, "lE error [mm]", "(b) lE error (Fig. 12 / Table 4)"),
               (axes[1, 0], "tension_B", 1.0, "tB error [N]", "(c) tB error (Fig. 14 / Table 5)"),
               (axes[1, 1], "tension_D", 1.0, "tD error [N]", "(d) tD error (Fig. 15 / Table 6)")]

@@ -114,7 +114,7 @@ class OptimalPlanner:
             opti.subject_to(d1[-1] == 0)
         self.robot = robot
         if robot is not None:  # keep the whole robot tension-feasible at every sample
-            from cdpr.statics.wrench import balance_function
+            from cdpr.statics.balance import balance_function
 
             nc = len(robot.cables)
             self.Tc = opti.variable(nc, n)

@@ -4,6 +4,9 @@ Wrench matrices of cables and compliant actuators, and the equilibrium of EE1 + 
 tension distribution.
 """
 
+from cdpr.statics.balance import (
+    balance_function,
+)
 from cdpr.statics.equilibrium import (
     solve_robot,
 )
@@ -14,7 +17,9 @@ from cdpr.statics.results import (
 )
 from cdpr.statics.wrench import (
     actuator_wrench,
+    ee2_force,
     external_wrench,
+    point_wrench,
     pose_array,
     reduce_to_pattern,
     robot_wrench_matrices,
@@ -25,7 +30,10 @@ __all__ = [
     "CableTension",
     "RobotEquilibrium",
     "actuator_wrench",
+    "balance_function",
+    "ee2_force",
     "external_wrench",
+    "point_wrench",
     "pose_array",
     "reduce_to_pattern",
     "robot_wrench_matrices",

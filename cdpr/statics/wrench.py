@@ -30,12 +30,19 @@ import numpy as np
 
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.errors import InvalidInputError
-from cdpr.kinematics import motion_selection, pulley_exit
+from cdpr.kinematics import motion_selection, pulley_exit, structure_matrix
 from cdpr.pose import Pose
 from cdpr.robot import CompliantActuator, Robot
 
-__all__ = ["actuator_wrench", "external_wrench", "pose_array", "reduce_to_pattern",
-           "robot_wrench_matrices"]
+__all__ = [
+    "actuator_wrench",
+    "ee2_force",
+    "external_wrench",
+    "point_wrench",
+    "pose_array",
+    "reduce_to_pattern",
+    "robot_wrench_matrices",
+]
 
 
 # --------------------------------------------------------------------------------------------
@@ -131,7 +138,8 @@ def _values(name: str, value: Any, n: int, unit: str) -> np.ndarray:
     return a
 
 
-def _actuator(robot: Robot, actuator: str | int | CompliantActuator | None) -> CompliantActuator:
+def robot_actuator(robot: Robot, actuator: str | int | CompliantActuator | None) -> CompliantActuator:
+    """The actuator given by name, index or itself (the robot's only one for None)."""
     if isinstance(actuator, CompliantActuator):
         if not any(actuator is a or actuator == a for a in robot.actuators):
             raise InvalidInputError("actuator", actuator.name,
@@ -140,9 +148,28 @@ def _actuator(robot: Robot, actuator: str | int | CompliantActuator | None) -> C
     return robot.actuator(actuator)
 
 
-def _wrench(points: np.ndarray, origin: np.ndarray, force: np.ndarray) -> np.ndarray:
-    """Wrenches (N, 6) of forces (N, 3) [N] applied at points (N, 3) [m], moments about origin."""
-    return np.concatenate([force, np.cross(points - origin, force)], axis=1)
+def point_wrench(point: Any, origin: Any, force: Any) -> Any:
+    """Wrench ``[f; (p - O') x f]`` of a force [N] at a point [m], moment about ``origin`` [N m].
+
+    numpy (N, 3) arrays give (N, 6); CasADi 3-vectors give a 6-vector (the planner's balance).
+    """
+    if any(isinstance(x, (ca.SX, ca.MX, ca.DM)) for x in (point, origin, force)):
+        return ca.vertcat(force, ca.cross(point - origin, force))
+    return np.concatenate([force, np.cross(point - origin, force)], axis=-1)
+
+
+def ee2_force(tD: Any, C: Any, D: Any, mass_EE2: float, gravity: Any) -> Any:
+    """Force of EE2 on EE1 through the rod [N] (eq. 36): ``tD (C - D)/|C - D| + m_2 g``.
+
+    EE2 is in equilibrium on the frictionless rod under the plain cable and its weight, so the rod
+    passes that force on to EE1. numpy: ``tD`` (N,), ``C``, ``D`` (N, 3) [m] give (N, 3); CasADi
+    symbols give a 3-vector.
+    """
+    if any(isinstance(x, (ca.SX, ca.MX, ca.DM)) for x in (tD, C, D)):
+        return tD * (C - D) / ca.norm_2(C - D) + mass_EE2 * ca.DM(gravity)
+    CD = C - D
+    return (np.asarray(tD)[..., None] * CD / np.linalg.norm(CD, axis=-1, keepdims=True)
+            + mass_EE2 * np.asarray(gravity))
 
 
 # --------------------------------------------------------------------------------------------
@@ -198,16 +225,14 @@ def actuator_wrench(
     """
     P = pose_array(poses, check)
     n = P.shape[0]
-    a = _actuator(robot, actuator)
+    a = robot_actuator(robot, actuator)
     C = _points("state.C", state.C, n)
     D = _points("state.D", state.D, n)
     tD = _values("state.tension_D", state.tension_D, n, "N")
-    CD = C - D
-    lD = np.linalg.norm(CD, axis=1)
-    if np.any(lD < 1e-12):
+    if np.any(np.linalg.norm(C - D, axis=1) < 1e-12):
         raise InvalidInputError("state.C", C.tolist(), "C distinct from D (|CD| > 0)")
-    f = tD[:, None] * CD / lD[:, None] + a.mass_EE2 * robot.gravity  # eq. 36: G - tau_C seen by EE1
-    return _wrench(D, P[:, 0:3], f)
+    f = ee2_force(tD, C, D, a.mass_EE2, robot.gravity)
+    return point_wrench(D, P[:, 0:3], f)
 
 
 def _C_arrays(robot: Robot, C_by_actuator: Any, n: int) -> list[np.ndarray]:
@@ -294,9 +319,7 @@ def robot_wrench_matrices(robot: Robot, poses: Any, C_by_actuator: Any = None, *
         i, j = (int(x) for x in np.argwhere(length < 1e-12)[0])
         raise InvalidInputError("poses", P[i].tolist(), f"a pose where cable {names[j]!r} has a"
                                 " non-zero length (its two ends coincide)")
-    u = v / length[..., None]
-    moments = np.cross(pts - origin[:, None, :], u)
-    return np.concatenate([u, moments], axis=2).transpose(0, 2, 1)
+    return structure_matrix(pts - origin[:, None, :], v / length[..., None])  # eq. 3
 
 
 def external_wrench(robot: Robot, poses: Any, *, check: bool = True) -> np.ndarray:
@@ -329,55 +352,7 @@ def external_wrench(robot: Robot, poses: Any, *, check: bool = True) -> np.ndarr
     P = pose_array(poses, check)
     f = np.broadcast_to(robot.platform.mass * robot.gravity, (P.shape[0], 3))
     arm = _rotations(P) @ robot.platform.center_of_mass
-    return np.concatenate([f, np.cross(arm, f)], axis=1)
-
-
-def balance_function(robot: Robot, actuator: str | int | None = None) -> ca.Function:
-    r"""Symbolic whole-robot wrench balance of EE1 for optimisers (CasADi, SX).
-
-    ``balance(x, pose, t) -> r`` (6,) with ``x = [C(3), lE, tB, tD, lA]`` the compliant actuator's
-    prediction unknowns (:data:`cdpr.actuator.model.MODES`), ``pose`` the 12-vector of
-    :meth:`cdpr.robot.Pose.as_vector` and ``t`` the ordinary cables' tensions [N]:
-
-    .. math:: r = W_{cables}\,t + t_A\,[u_{AC};\ (A - O') \times u_{AC}] + w_{ext} + w_{EE2}
-
-    the same equilibrium as :func:`robot_wrench_matrices`, :func:`external_wrench` and
-    :func:`actuator_wrench` (a test checks they agree), written once more in CasADi so an
-    optimiser can constrain the tensions (:mod:`cdpr.planning.optimal`). Only robots with one
-    compliant actuator are supported.
-
-    Raises
-    ------
-    InvalidInputError
-        If the robot does not have exactly one compliant actuator.
-    """
-    from cdpr.kinematics import cable_kinematics, structure_matrix
-
-    if len(robot.actuators) != 1:
-        raise InvalidInputError("robot", robot.name, "a robot with exactly one compliant actuator")
-    a = _actuator(robot, actuator)
-    x = ca.SX.sym("x", 7)
-    pose = ca.SX.sym("pose", 12)
-    t = ca.SX.sym("t", len(robot.cables))
-    O, R = pose[0:3], ca.reshape(pose[3:12], 3, 3)
-    g = ca.DM(robot.gravity)
-    C, lE, tD, lA = x[0:3], x[3], x[5], x[6]
-    arms, units = [], []
-    for c in robot.cables:
-        p, _, u = cable_kinematics(ca.DM(c.anchor), ca.DM(c.attachment), O, R, c.pulley)
-        arms.append(p)
-        units.append(u)
-    r = ca.mtimes(structure_matrix(arms, units), t) if robot.cables else ca.DM.zeros(6)
-    A = O + ca.mtimes(R, ca.DM(a.A))
-    D = O + ca.mtimes(R, ca.DM(a.E)) + lE * ca.mtimes(R, ca.DM(a.rod_axis))
-    u_AC = (C - A) / ca.norm_2(C - A)
-    f_A = a.tension_A(lA) * u_AC  # spring branch at its tension tau* (eq. 4)
-    f_ext = robot.platform.mass * g  # eq. 34
-    f_EE2 = tD * (C - D) / ca.norm_2(C - D) + a.mass_EE2 * g  # eq. 36
-    com = ca.mtimes(R, ca.DM(robot.platform.center_of_mass))
-    r += ca.vertcat(f_A + f_ext + f_EE2,
-                    ca.cross(A - O, f_A) + ca.cross(com, f_ext) + ca.cross(D - O, f_EE2))
-    return ca.Function("robot_balance", [x, pose, t], [r], ["x", "pose", "t"], ["r"])
+    return point_wrench(arm, np.zeros(3), f)  # eq. 34, about O' (arm from O')
 
 
 def reduce_to_pattern(robot: Robot, poses: Any, W: np.ndarray, w: np.ndarray

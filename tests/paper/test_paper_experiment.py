@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from cdpr import UnreachableError, load_example
-from cdpr.actuator import ActuatorSolver
-from cdpr.paper import FAINT_NOTE, paper_experiment, paper_scheme, plot_paper_sweep
+from cdpr.actuator import FAINT_NOTE, ActuatorSolver, plot_sweep
+from cdpr.paper import paper_experiment, paper_scheme
 
 ROBOT = load_example("sensors2018")
 
@@ -77,7 +77,7 @@ def test_sweep_figure_draws_no_negative_tension_past_slack():
     s = ActuatorSolver(ROBOT)
     res = s.trajectory(np.linspace(0.70, 0.74, 60))  # B-C goes slack near 0.727 m
     assert np.nanmin(res.tension_B) < 0  # the solver's samples past slack do have tB < 0
-    fig = plot_paper_sweep(res, title="a title that must not hide the legend's note")
+    fig = plot_sweep(res, title="a title that must not hide the legend's note")
     tB_ax = fig.axes[2]
     assert "tB" in tB_ax.get_ylabel()
     drawn = np.concatenate([np.asarray(line.get_ydata(), float) for line in tB_ax.get_lines()])

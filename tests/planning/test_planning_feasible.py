@@ -8,12 +8,12 @@ import pytest
 import cdpr
 from cdpr.actuator import ActuatorSolver
 from cdpr.planning import IPOPT_OK, TRACK_TOL, LEProfile, plan_optimal
-from cdpr.statics import solve_robot
-from cdpr.statics.wrench import (
+from cdpr.statics import (
     actuator_wrench,
     balance_function,
     external_wrench,
     robot_wrench_matrices,
+    solve_robot,
 )
 
 N = 30
