@@ -23,6 +23,7 @@ from cdpr.cable import Cable
 from cdpr.checks import fields_equal, optional_axis, real_array, scalar, text, vector
 from cdpr.errors import InvalidInputError
 from cdpr.pose import Pose
+from cdpr.spring import check_curve, curve_force
 
 __all__ = ["CompliantActuator", "Platform", "Robot"]
 
@@ -80,6 +81,12 @@ class CompliantActuator:
         wrapped length (docs/model.md section 2.2).
     pulley_axis
         Swivel axis at B in {F}, as :attr:`Cable.pulley_axis`; ``None`` (default): B is a point.
+    spring_curve
+        Optional force-extension table of the spring, rows ``(lA - lA0 [m], force [N])``
+        (:mod:`cdpr.spring`: piecewise linear, monotone, continued linearly). When given it
+        replaces ``kA (lA - lA0)`` in the equilibrium, the dynamics and the identification
+        (``kA`` stays the nominal stiffness of the paper's scheme, MuJoCo and scalings);
+        ``None`` (default): the linear law.
     """
 
     name: str
@@ -100,6 +107,7 @@ class CompliantActuator:
     tension_max: float = 95.0
     pulley_radius: float = 0.0
     pulley_axis: np.ndarray | None = None
+    spring_curve: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         p = f"actuator {self.name!r}"
@@ -139,6 +147,7 @@ class CompliantActuator:
             raise InvalidInputError(f"{p}.spring_range", rng, "0 <= low < high, finite [m]")
         object.__setattr__(self, "spring_range", (lo, hi))
         object.__setattr__(self, "pulley_axis", optional_axis(f"{p}.pulley_axis", self.pulley_axis))
+        object.__setattr__(self, "spring_curve", check_curve(f"{p}.spring_curve", self.spring_curve))
 
     @property
     def pulley(self) -> tuple[np.ndarray, float] | None:
@@ -153,7 +162,16 @@ class CompliantActuator:
 
     def tension_A(self, lA: Any) -> Any:
         """Tension of the spring/sensor branch [N] at length ``lA`` [m] (paper eq. 4 + F_enc)."""
-        return self.F_enc + self.kA * (lA - self.lA0)
+        return self.F_enc + self.spring_force(lA - self.lA0)
+
+    def spring_force(self, x: Any) -> Any:
+        """Spring force [N] at the extension ``x = lA - lA0`` [m] (numpy or CasADi).
+
+        ``kA x``, or the :attr:`spring_curve` (:func:`cdpr.spring.curve_force`) when given.
+        """
+        if self.spring_curve is None:
+            return self.kA * x
+        return curve_force(x, self.spring_curve[:, 0], self.spring_curve[:, 1])
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, CompliantActuator) and fields_equal(self, other)

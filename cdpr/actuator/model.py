@@ -14,7 +14,8 @@ tensions tB, tD [N], the spring branch length lA [m] and the winch's unstretched
 The 7 equations, :data:`EQUATIONS`, are
 
 - ``r[0:3]`` force balance at C [N] (paper eq. 30, plus C's weight when ``mass_C > 0``):
-  ``tB u_CB + tA u_CA + tD u_CD + m_C g = 0`` with ``tA = F_enc + kA (lA - lA0)`` (eq. 4);
+  ``tB u_CB + tA u_CA + tD u_CD + m_C g = 0`` with ``tA = F_enc + kA (lA - lA0)`` (eq. 4), or
+  ``tA = F_enc + F(lA - lA0)`` with the actuator's ``spring_curve`` (the spring-law hook);
 - ``r[3]`` winch cable elasticity [m] (eqs. 4, 32): ``|BC| - lB0 (1 + tB / EA_B) = 0``;
 - ``r[4]`` plain cable elasticity [m]: ``|CD| - lD0 (1 + tD / EA_D) = 0``;
 - ``r[5]`` spring branch length [m]: ``|CA| - lA = 0``;
@@ -40,6 +41,7 @@ import numpy as np
 from cdpr.errors import InvalidInputError, UnknownMethodError
 from cdpr.kinematics import pulley_exit
 from cdpr.robot import CompliantActuator, Robot
+from cdpr.spring import curve_energy
 
 __all__ = ["EQ", "EQUATIONS", "MODES", "STATE", "ActuatorModel", "Mode", "S"]
 
@@ -126,7 +128,11 @@ class ActuatorModel:
             ``lA0``, ``F_enc``, ``mass_EE2``, ``mass_C``: each a number or a CasADi SX
             expression (for instance a symbol, to make the residual a function of it, as the
             parameter identification does). The other fields keep the actuator's values. None
-            gives the model's own system.
+            gives the model's own system. The key ``"spring"`` replaces the spring's
+            force-extension law: a callable ``F(x)`` on the CasADi extension ``x = lA - lA0``
+            [m] returning the force [N] (``tA = F_enc + F(x)``); without it the law is the
+            actuator's (:meth:`cdpr.robot.CompliantActuator.spring_force`: ``kA x``, or its
+            ``spring_curve``).
 
         Returns
         -------
@@ -142,7 +148,11 @@ class ActuatorModel:
         a = self.actuator
         names = ("EA_B", "EA_D", "lD0", "kA", "lA0", "F_enc", "mass_EE2", "mass_C")
         values = {k: getattr(a, k) for k in names}
-        for k, v in (parameters or {}).items():
+        parameters = dict(parameters or {})
+        law = parameters.pop("spring", None)
+        if law is not None and not callable(law):
+            raise InvalidInputError("parameters['spring']", law, "a callable F(x) -> force [N]")
+        for k, v in parameters.items():
             if k not in values:
                 raise InvalidInputError("parameters", k, f"one of {list(names)}")
             values[k] = v
@@ -164,7 +174,10 @@ class ActuatorModel:
         free_B = LB  # the free part of B-C gives its direction at C
         if a.pulley is not None:
             LB = free_B + wrapped  # the whole B-C, arc on the pulley included
-        tA = F_enc + kA * (lA - lA0)  # eq. 4 plus the encoder's constant pull
+        if law is None and a.spring_curve is None:
+            tA = F_enc + kA * (lA - lA0)  # eq. 4 plus the encoder's constant pull
+        else:  # the spring-law hook: a nonlinear force-extension law F(lA - lA0)
+            tA = F_enc + (law or a.spring_force)(lA - lA0)
         force = tB * vCB / free_B + tA * vCA / LA + tD * vCD / LD + mass_C * g  # eq. 30 (+ m_C g)
         r = ca.vertcat(
             force,
@@ -276,7 +289,8 @@ class ActuatorModel:
         Decision variables ``[C(3), lE, sB, sD]``, with the stretches ``sB >= |BC| - lB0``,
         ``sB >= 0`` (likewise sD): the cables' energy ``EA / (2 L0) s^2`` is then exactly the
         one-sided elastic energy, and smooth. Parameters ``[pose(12), lB0]``. Potential:
-        elastic energy of B-C and C-D, spring ``kA/2 (lA - lA0)^2 + F_enc lA``, and the weights of
+        elastic energy of B-C and C-D, spring ``kA/2 (lA - lA0)^2 + F_enc lA`` (or the
+        spring curve's potential, :func:`cdpr.spring.curve_energy`), and the weights of
         EE2 and C. Bounds ``0 <= lE <= rod_length``.
         """
         a = self.actuator
@@ -290,7 +304,8 @@ class ActuatorModel:
         V = (
             a.EA_B / (2 * lB0) * sB**2
             + a.EA_D / (2 * a.lD0) * sD**2
-            + a.kA / 2 * (LA - a.lA0) ** 2
+            + (a.kA / 2 * (LA - a.lA0) ** 2 if a.spring_curve is None else
+               curve_energy(LA - a.lA0, a.spring_curve[:, 0], a.spring_curve[:, 1]))
             + a.F_enc * LA
             - a.mass_EE2 * ca.dot(g, D)
             - a.mass_C * ca.dot(g, C)

@@ -47,6 +47,7 @@ from cdpr.checks import scalar
 from cdpr.errors import InvalidInputError
 from cdpr.pose import Pose
 from cdpr.robot import Robot
+from cdpr.spring import curve_slope
 
 __all__ = ["NX", "ActuatorDynamics", "DynamicsOptions"]
 
@@ -148,8 +149,11 @@ class ActuatorDynamics:
         rate = {k: ca.jtimes(e, q, qd) for k, e in (("B", sB), ("D", sD), ("A", LA))}
         tB_v = ca.fmax(0, tB_el + o.damping_B * rate["B"])  # cables only pull
         tD_v = ca.fmax(0, tD_el + o.damping_D * rate["D"])
-        # the spring's tension is affine in lA: its damping enters as an equivalent length
-        lA_v = LA + o.damping_A * rate["A"] / a.kA
+        # the spring's damping enters as an equivalent length (exact for the linear law; to
+        # first order, with the local slope, for a spring curve)
+        k_loc = a.kA if a.spring_curve is None else curve_slope(
+            LA - a.lA0, a.spring_curve[:, 0], a.spring_curve[:, 1])  # local dF/dlA [N/m]
+        lA_v = LA + o.damping_A * rate["A"] / k_loc
         r_dyn = ca.substitute(r, ca.vertcat(tB, tD, lA), ca.vertcat(tB_v, tD_v, lA_v))
         f_C = r_dyn[EQ["force_x"]:EQ["force_z"] + 1] - o.damping_C * vC
         f_rod = (r_dyn[EQ["rod"]] - o.friction_viscous * vE

@@ -121,6 +121,11 @@ def robot_from_dict(data: dict[str, Any]) -> Robot:
             if not isinstance(rng, list) or len(rng) != 2:
                 raise ModelFileError(f"actuators[{i}].spring_range", rng, "two numbers [m]")
             kwargs["spring_range"] = tuple(rng)
+        rows = kwargs.get("spring_curve")
+        if rows is not None and (not isinstance(rows, list)
+                                 or not all(isinstance(r, list) and len(r) == 2 for r in rows)):
+            raise ModelFileError(f"actuators[{i}].spring_curve", rows,
+                                 "an array of [extension, force] pairs [m, N]")
         actuators.append(_build(f"actuators[{i}]", CompliantActuator, kwargs))
     for key in ("description", "source", "motion_pattern"):
         if key in data and not isinstance(data[key], str):

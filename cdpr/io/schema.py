@@ -123,6 +123,13 @@ SCHEMA: tuple[Key, ...] = (
     Key("actuators", "pulley_axis", _V3, "-", None, "non-zero, finite; absent: a point exit",
         "swivel axis of B's pulley in {F}: with pulley_radius > 0 the winch cable leaves from the"
         " pulley's exit point and its wrapped length counts in eq. 32"),
+    Key("actuators", "spring_curve", "n x 2 floats", "m, N", None,
+        "n >= 2 rows [extension, force], finite, extensions strictly increasing, forces"
+        " non-decreasing; absent: the linear law",
+        "nonlinear force-extension law of the spring: rows (lA - lA0, spring force without F_enc),"
+        " interpolated piecewise linearly and continued linearly beyond the first and last rows;"
+        " it replaces kA (lA - lA0) in the equilibrium, the dynamics and the identification, so"
+        " tA = F_enc + F(lA - lA0)"),
 )
 
 _TITLES = {"": "Top level", "platform": "[platform] (EE1)",
