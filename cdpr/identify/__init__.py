@@ -34,6 +34,7 @@ from cdpr.identify.synthetic import (
     paper_sweep,
     simulate,
     synthetic_experiment,
+    with_spring_curve,
 )
 from cdpr.identify.tables import (
     deviation_table,
@@ -68,4 +69,5 @@ __all__ = [
     "repeatability_table",
     "simulate",
     "synthetic_experiment",
+    "with_spring_curve",
 ]
