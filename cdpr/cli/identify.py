@@ -1,7 +1,8 @@
 """``cdpr identify``: fit model and encoder parameters to recorded experiments.
 
 ``cdpr identify MODEL DATA... --fit EA_B,kA [--out fitted.toml] [--report report.json]
-[--plot residuals.png] [--lA-noise SD] [--lE-noise SD] [--no-lE] --json``
+[--plot residuals.png] [--lA-noise SD] [--lE-noise SD] [--no-lE] --json``; ``--fit spring_curve
+[--knots K]`` fits the spring's monotone force table at K knots (written into ``--out``).
 """
 
 from __future__ import annotations
@@ -25,7 +26,10 @@ from cdpr.sensors.encoder import Sensors, lx_ep_40, winch_encoder
 def _identify_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("data", nargs="+", help="experiment files (.csv or .npz, see the README)")
     p.add_argument("--fit", required=True,
-                   help="comma-separated parameters among " + ", ".join(FITTABLE))
+                   help="comma-separated parameters among " + ", ".join(FITTABLE)
+                   + ", spring_curve (the spring's monotone force table, see --knots)")
+    p.add_argument("--knots", type=int, default=5,
+                   help="knots of spring_curve, spread over the lA readings' range (default 5)")
     p.add_argument("--out", help="write the fitted model file here (TOML)")
     p.add_argument("--report", help="write the JSON report here")
     p.add_argument("--plot", help="write the residual plot here (PNG/PDF)")
@@ -45,7 +49,7 @@ def run_identify(args: argparse.Namespace) -> dict[str, Any]:
     has_lE = any(e.lE is not None for e in exps)
     sensors = Sensors(winch_encoder(), lx_ep_40("lA", noise_sd=args.lA_noise),
                       lx_ep_40("lE", noise_sd=args.lE_noise) if has_lE else None)
-    res = Identifier(robot, args.fit, sensors, args.actuator).fit(exps)
+    res = Identifier(robot, args.fit, sensors, args.actuator, knots=args.knots).fit(exps)
     out: dict[str, Any] = {"model": robot.name, "data": list(args.data), **res.as_dict()}
     if res.identifiable:
         tables = {}

@@ -55,6 +55,9 @@ SENSOR_PARAMETERS = tuple(p.name for p in _ALL if p.channel is not None)
 def check_fit(fit: str | Sequence[str]) -> tuple[str, ...]:
     """The names to fit, from a sequence or a comma-separated string, checked and de-duplicated.
 
+    Besides :data:`FITTABLE`, ``"spring_curve"`` asks for the spring's force table
+    (:mod:`cdpr.identify.spring_fit`).
+
     Raises
     ------
     InvalidInputError
@@ -64,8 +67,8 @@ def check_fit(fit: str | Sequence[str]) -> tuple[str, ...]:
     if not names or any(not isinstance(n, str) or not n for n in names):
         raise InvalidInputError("fit", fit, f"one or more names among {sorted(FITTABLE)}")
     for n in names:
-        if n not in FITTABLE:
-            raise InvalidInputError("fit", n, f"a name among {sorted(FITTABLE)}")
+        if n not in FITTABLE and n != "spring_curve":
+            raise InvalidInputError("fit", n, f"a name among {sorted(FITTABLE)} or spring_curve")
     if len(set(names)) != len(names):
         raise InvalidInputError("fit", fit, "each name once")
     return tuple(names)

@@ -34,6 +34,14 @@ from cdpr.errors import ConvergenceError, InvalidInputError, UnreachableError
 from cdpr.identify.diagnosis import fisher_diagnosis
 from cdpr.identify.parameters import FITTABLE, MODEL_PARAMETERS, check_fit
 from cdpr.identify.results import IdentificationResult, ParameterEstimate
+from cdpr.identify.spring_fit import (
+    FORCE_SCALE,
+    SPRING_CURVE,
+    CurveParameters,
+    SpringCurveEstimate,
+    check_knots,
+    knots_from_readings,
+)
 from cdpr.pose import Pose
 from cdpr.robot import Robot
 from cdpr.sensors.data import Experiment
@@ -54,12 +62,17 @@ class Identifier:
         The starting model (its values are the fit's starting point and the values of every
         parameter not fitted).
     fit
-        Names to fit (:data:`cdpr.identify.parameters.FITTABLE`), a sequence or ``"kA,EA_B"``.
+        Names to fit (:data:`cdpr.identify.parameters.FITTABLE`, or ``spring_curve`` for the
+        spring's monotone force table, :mod:`cdpr.identify.spring_fit`), a sequence or
+        ``"kA,EA_B"``.
     sensors
         The encoders with their starting offsets and scale errors, whose reading sd weight the
         residuals (default: :meth:`cdpr.sensors.encoder.Sensors.prototype`).
     actuator
         Name or index of the compliant actuator (default: the only one).
+    knots
+        For ``spring_curve``: the number of knots, spread evenly over the extensions
+        ``lA - lA0`` the lA readings cover, or the knot extensions [m] themselves.
 
     Notes
     -----
@@ -68,7 +81,7 @@ class Identifier:
     """
 
     def __init__(self, robot: Robot, fit: str | Sequence[str], sensors: Sensors | None = None,
-                 actuator: str | int | None = None) -> None:
+                 actuator: str | int | None = None, knots: int | Sequence[float] = 5) -> None:
         self.robot = robot
         self.names = check_fit(fit)
         self.sensors = Sensors.prototype() if sensors is None else sensors
@@ -76,24 +89,67 @@ class Identifier:
             raise InvalidInputError("sensors", sensors, "a cdpr.sensors.Sensors")
         self.model = ActuatorModel(robot, actuator)
         self.solver = ActuatorSolver(robot, actuator)
-        self.start = np.array([self._start_value(n) for n in self.names])
-        self.scale = np.array([FITTABLE[n].scale for n in self.names])
-        z = ca.SX.sym("z", len(self.names))
-        value = {n: self.start[i] + self.scale[i] * z[i] for i, n in enumerate(self.names)}
-        s = self.model.expressions({n: v for n, v in value.items() if n in MODEL_PARAMETERS})
-        w, pose = s["w"], s["pose"]
-        h = []
-        for ch, idx in CHANNELS.items():
-            enc = self._encoder(ch)
-            offset = value.get(f"{ch}_offset", enc.offset if enc else 0.0)
-            gain = 1 + value.get(f"{ch}_scale", enc.scale_error if enc else 0.0)
-            h.append(gain * w[idx] + offset)
-        self._r = ca.Function("r_fit", [w, pose, z], [s["r"]])
-        self._h = ca.Function("h_fit", [w, z], [ca.vertcat(*h)])
-        self._jac = ca.Function("jac_fit", [w, pose, z], [
-            ca.jacobian(s["r"], w), ca.jacobian(s["r"], z),
-            ca.jacobian(ca.vertcat(*h), w), ca.jacobian(ca.vertcat(*h), z)])
-        self._nlps: dict[int, ca.Function] = {}
+        self.knots = check_knots(knots)
+        self._built: dict[tuple[float, ...], dict[str, Any]] = {}
+        if SPRING_CURVE not in self.names:
+            self._build(None)
+        else:  # the curve's knots may come from the data: built in fit()
+            self._build(self.knots if isinstance(self.knots, np.ndarray) else
+                        np.linspace(*self.model.actuator.spring_range, self.knots))
+
+    def _build(self, knots: np.ndarray | None) -> None:
+        """The fit's variables and symbolic functions (with the spring curve at ``knots``).
+
+        Sets ``variables`` (the fitted scalars, the curve expanded into its variables),
+        ``start``, ``scale``, ``lower`` (bounds of the scaled variables) and ``curve``; cached
+        per knot set.
+        """
+        key = () if knots is None else tuple(float(k) for k in knots)
+        if key not in self._built:
+            curve = None if knots is None else CurveParameters.from_actuator(
+                self.model.actuator, np.asarray(knots, float))
+            names: list[str] = []
+            start: list[float] = []
+            scale: list[float] = []
+            lower: list[float] = []
+            for n in self.names:
+                if n == SPRING_CURVE and curve is not None:
+                    names += curve.names
+                    start += list(curve.start)
+                    scale += [FORCE_SCALE] * len(curve.names)
+                    lower += list(curve.lower)
+                else:
+                    names.append(n)
+                    start.append(self._start_value(n))
+                    scale.append(FITTABLE[n].scale)
+                    lower.append(-np.inf)
+            st, sc = np.array(start), np.array(scale)
+            z = ca.SX.sym("z", len(names))
+            value = {n: st[i] + sc[i] * z[i] for i, n in enumerate(names)}
+            params: dict[str, Any] = {n: v for n, v in value.items() if n in MODEL_PARAMETERS}
+            if curve is not None:  # the spring-law hook of the one model
+                params["spring"] = curve.law([value[n] for n in curve.names])
+            s = self.model.expressions(params)
+            w, pose = s["w"], s["pose"]
+            h = []
+            for ch, idx in CHANNELS.items():
+                enc = self._encoder(ch)
+                offset = value.get(f"{ch}_offset", enc.offset if enc else 0.0)
+                gain = 1 + value.get(f"{ch}_scale", enc.scale_error if enc else 0.0)
+                h.append(gain * w[idx] + offset)
+            self._built[key] = {
+                "variables": tuple(names), "start": st, "scale": sc, "lower": np.array(lower),
+                "curve": curve, "_nlps": {},
+                "_r": ca.Function("r_fit", [w, pose, z], [s["r"]]),
+                "_h": ca.Function("h_fit", [w, z], [ca.vertcat(*h)]),
+                "_jac": ca.Function("jac_fit", [w, pose, z], [
+                    ca.jacobian(s["r"], w), ca.jacobian(s["r"], z),
+                    ca.jacobian(ca.vertcat(*h), w), ca.jacobian(ca.vertcat(*h), z)])}
+        b = self._built[key]
+        self.variables: tuple[str, ...] = b["variables"]
+        self.start, self.scale, self.lower = b["start"], b["scale"], b["lower"]
+        self.curve: CurveParameters | None = b["curve"]
+        self._r, self._h, self._jac, self._nlps = b["_r"], b["_h"], b["_jac"], b["_nlps"]
 
     def _encoder(self, channel: str) -> Any:
         return self.sensors.channels().get(channel)
@@ -107,7 +163,7 @@ class Identifier:
 
     def _nlp(self, n: int) -> ca.Function:
         if n not in self._nlps:
-            p = len(self.names)
+            p = len(self.variables)
             z = ca.SX.sym("z", p)
             X = ca.SX.sym("X", 7, n)  # C, lE, tB, tD, lA of every sample
             U = ca.SX.sym("U", 1, n)  # lB0 = L0 + sB U: the winch length in winch-sd units
@@ -229,10 +285,14 @@ class Identifier:
         if not exps or not all(isinstance(e, Experiment) for e in exps):
             raise InvalidInputError("experiments", experiments, "one or more Experiment")
         Y, winv, P = self._data(exps)
+        if SPRING_CURVE in self.names and not isinstance(self.knots, np.ndarray):
+            enc = self.sensors.lA
+            self._build(knots_from_readings((Y[1] - enc.offset) / enc.gain,
+                                            self.model.actuator.lA0, self.knots))
         W0 = self._initial_states(Y, P)
-        p = len(self.names)
+        p = len(self.variables)
         z0 = np.zeros(p)
-        diag0 = fisher_diagnosis(self.names, self.fisher(W0, P, z0, winv))
+        diag0 = fisher_diagnosis(self.variables, self.fisher(W0, P, z0, winv))
         if not diag0.identifiable:
             return IdentificationResult.unidentifiable(self, exps, diag0, "start")
         n = Y.shape[1]
@@ -243,7 +303,7 @@ class Identifier:
         sol = nlp(x0=np.concatenate([z0, W0[:7].ravel(order="F"), np.zeros(n)]),
                   p=np.concatenate([Y.ravel(order="F"), P.ravel(order="F"),
                                     winv.ravel(order="F"), W0[7], [sB]]),
-                  lbx=np.concatenate([np.full(p, -np.inf), lbx.ravel(order="F"),
+                  lbx=np.concatenate([self.lower, lbx.ravel(order="F"),
                                       np.full(n, -np.inf)]),
                   lbg=0.0, ubg=0.0)
         stats = nlp.stats()
@@ -254,23 +314,30 @@ class Identifier:
         z = x[:p]
         W = np.vstack([x[p:p + 7 * n].reshape(7, n, order="F"), W0[7] + sB * x[p + 7 * n:]])
         F = self.fisher(W, P, z, winv)
-        diag = fisher_diagnosis(self.names, F)
+        diag = fisher_diagnosis(self.variables, F)
         if not diag.identifiable:
             return IdentificationResult.unidentifiable(self, exps, diag, "optimum")
         cov_z = np.linalg.inv(F)
         cov = cov_z * np.outer(self.scale, self.scale)
         theta = self.start + self.scale * z
         se = np.sqrt(np.diag(cov))
-        est = tuple(ParameterEstimate(nm, FITTABLE[nm].unit, float(self.start[i]),
-                                      float(theta[i]), float(se[i]))
-                    for i, nm in enumerate(self.names))
+        est = tuple(ParameterEstimate(nm, FITTABLE[nm].unit if nm in FITTABLE else "N",
+                                      float(self.start[i]), float(theta[i]), float(se[i]))
+                    for i, nm in enumerate(self.variables))
+        curve = None
+        if self.curve is not None:
+            idx = [self.variables.index(nm) for nm in self.curve.names]
+            T = self.curve.transform
+            curve = SpringCurveEstimate(self.curve.knots, T @ theta[idx],
+                                        T @ cov[np.ix_(idx, idx)] @ T.T, T @ self.curve.start)
         H = np.asarray(self._h.map(n)(W, np.tile(z[:, None], (1, n))))
         return IdentificationResult.fitted(self, exps, est, cov, diag, W, H, Y, winv,
-                                           float(sol["f"]), int(stats["iter_count"]))
+                                           float(sol["f"]), int(stats["iter_count"]), curve)
 
 
 def identify(robot: Robot, experiments: Experiment | Sequence[Experiment],
              fit: str | Sequence[str], sensors: Sensors | None = None,
-             actuator: str | int | None = None) -> IdentificationResult:
-    """One-call identification: ``Identifier(robot, fit, sensors, actuator).fit(experiments)``."""
-    return Identifier(robot, fit, sensors, actuator).fit(experiments)
+             actuator: str | int | None = None,
+             knots: int | Sequence[float] = 5) -> IdentificationResult:
+    """One-call identification: ``Identifier(robot, fit, sensors, actuator, knots).fit(...)``."""
+    return Identifier(robot, fit, sensors, actuator, knots).fit(experiments)

@@ -15,6 +15,7 @@ from cdpr.sensors.encoder import Sensors
 
 if TYPE_CHECKING:  # pragma: no cover
     from cdpr.identify.problem import Identifier
+    from cdpr.identify.spring_fit import SpringCurveEstimate
     from cdpr.sensors.data import Experiment
 
 __all__ = ["Z95", "IdentificationResult", "ParameterEstimate"]
@@ -92,6 +93,10 @@ class IdentificationResult:
         The fitted equilibrium states (8, N) of all samples.
     iterations
         IPOPT iterations.
+    spring_curve
+        With ``spring_curve`` fitted: the knot forces and their band
+        (:class:`cdpr.identify.spring_fit.SpringCurveEstimate`), else None. ``names`` then
+        holds the curve's variables (``spring_curve.F0``, ``spring_curve.dF1``...).
     """
 
     names: tuple[str, ...]
@@ -109,6 +114,7 @@ class IdentificationResult:
     predicted: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
     states: np.ndarray = field(default_factory=lambda: np.zeros((8, 0)))
     iterations: int = 0
+    spring_curve: SpringCurveEstimate | None = None
 
     def __getitem__(self, name: str) -> ParameterEstimate:
         for e in self.estimates:
@@ -123,26 +129,29 @@ class IdentificationResult:
     def unidentifiable(cls, ident: Identifier, experiments: list[Experiment], diag: Diagnosis,
                        where: str) -> IdentificationResult:
         """A result that names what cannot be identified, with no estimate."""
-        return cls(ident.names, False, diag, where)
+        return cls(ident.variables, False, diag, where)
 
     @classmethod
     def fitted(cls, ident: Identifier, experiments: list[Experiment],
                estimates: tuple[ParameterEstimate, ...], cov: np.ndarray, diag: Diagnosis,
                W: np.ndarray, H: np.ndarray, Y: np.ndarray, winv: np.ndarray, chi2: float,
-               iterations: int) -> IdentificationResult:
+               iterations: int, curve: SpringCurveEstimate | None = None
+               ) -> IdentificationResult:
         """A result with estimates (built by the identifier)."""
         s = np.sqrt(np.diag(cov))
         corr = cov / np.outer(s, s)
         values = {e.name: e.value for e in estimates}
-        model = {k: v for k, v in values.items() if k in MODEL_PARAMETERS}
+        model: dict[str, Any] = {k: v for k, v in values.items() if k in MODEL_PARAMETERS}
+        if curve is not None:
+            model["spring_curve"] = curve.table
         try:
             robot = ident.robot.replace_actuator(ident.model.actuator.name, **model)
         except InvalidInputError:
             robot = None
         chans = dict(ident.sensors.channels())
         for k, v in values.items():
-            par = FITTABLE[k]
-            if par.channel is not None and par.channel in chans:
+            par = FITTABLE.get(k)
+            if par is not None and par.channel is not None and par.channel in chans:
                 chans[par.channel] = chans[par.channel].with_errors(**{par.field: v})
         sensors = Sensors(chans["lB0"], chans["lA"], chans.get("lE"))
         res: dict[str, dict[str, np.ndarray]] = {}
@@ -159,8 +168,8 @@ class IdentificationResult:
                     pred[key][ch] = H[j, sl]
         n_readings = int(np.count_nonzero(winv))
         dof = n_readings - len(estimates) - W.shape[1]
-        return cls(ident.names, True, diag, "optimum", estimates, cov, corr, robot, sensors,
-                   chi2, dof, res, pred, W, iterations)
+        return cls(ident.variables, True, diag, "optimum", estimates, cov, corr, robot, sensors,
+                   chi2, dof, res, pred, W, iterations, curve)
 
     def as_dict(self) -> dict[str, Any]:
         """Plain dict for JSON (the report of ``cdpr identify``)."""
@@ -181,6 +190,7 @@ class IdentificationResult:
             "chi2": self.chi2, "dof": self.dof,
             "chi2_per_dof": self.chi2 / self.dof if self.dof > 0 else float("nan"),
             "iterations": self.iterations,
+            "spring_curve": self.spring_curve.as_dict() if self.spring_curve else None,
             "residual_rms_m": {name: {ch: float(np.sqrt(np.mean(r**2))) for ch, r in chans.items()}
                                for name, chans in self.residuals.items()},
             "model_file_written": self.robot is not None,
