@@ -15,6 +15,7 @@ from cdpr.identify.parameters import (
 )
 from cdpr.identify.plots import (
     plot_residuals,
+    plot_spring_curve,
 )
 from cdpr.identify.problem import (
     CHANNELS,
@@ -79,6 +80,7 @@ __all__ = [
     "measure",
     "paper_sweep",
     "plot_residuals",
+    "plot_spring_curve",
     "predict_readings",
     "repeatability_table",
     "simulate",

@@ -99,3 +99,18 @@ def test_model_file_round_trip_and_bad_rows():
         loads(text.replace("spring_curve = [[0.0, 0.0],", "spring_curve = [0.0,"))
     with pytest.raises(ModelFileError, match="spring_curve"):
         loads(text.replace("spring_curve = [[0.0, 0.0], [0.06,", "spring_curve = [[0.0, 9.0], [0.06,"))
+
+
+def test_the_static_equilibrium_of_a_curved_spring_is_a_rest_point_of_its_dynamics():
+    stiff = BASE.replace_actuator(spring_curve=STIFF)
+    dyn = ActuatorDynamics(stiff, options=DynamicsOptions(damping_A=0.5, friction_coulomb=0.1))
+    for lB0 in (0.63, 0.645):
+        st = ActuatorSolver(stiff).predict(lB0)
+        assert float(st.lA) > 0.06  # on the stiffer part of the curve
+        x = dyn.rest_state(lB0, float(st.lE), np.asarray(st.C))
+        xdot = np.array(dyn.rhs(x, 0.0, stiff.pose.as_vector())).ravel()
+        assert np.abs(xdot).max() <= 1e-6  # as tests/dynamics: 1e-10 N on a 1e-2 kg node
+        # and the linear spring's equilibrium is not one
+        lin = ActuatorSolver(BASE).predict(lB0)
+        x = dyn.rest_state(lB0, float(lin.lE), np.asarray(lin.C))
+        assert np.abs(np.array(dyn.rhs(x, 0.0, stiff.pose.as_vector()))).max() > 1e-3

@@ -9,7 +9,14 @@ import pytest
 
 from cdpr import InvalidInputError, load, load_example, save
 from cdpr.cli import main
-from cdpr.identify import Identifier, SpringCurveEstimate, measure, paper_sweep, simulate
+from cdpr.identify import (
+    Identifier,
+    SpringCurveEstimate,
+    measure,
+    paper_sweep,
+    plot_spring_curve,
+    simulate,
+)
 from cdpr.sensors import Sensors, lx_ep_40, winch_encoder
 
 BASE = load_example("sensors2018_prototype")
@@ -72,6 +79,10 @@ def test_curve_result_band_table_and_model_file(sweeps, tmp_path):
     save(res.robot, path)
     assert load(path) == res.robot
     json.dumps(res.as_dict())  # plain JSON
+    plot_spring_curve(res, TRUE.actuator().spring_force, tmp_path / "curve.png")
+    assert (tmp_path / "curve.png").is_file()
+    with pytest.raises(InvalidInputError, match="result"):
+        plot_spring_curve(Identifier(BASE, "EA_B", SENSORS).fit(measure(up, SENSORS, 5)))
 
 
 @pytest.mark.parametrize("fit, named", [("spring_curve,kA", {"kA"}),
