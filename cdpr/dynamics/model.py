@@ -123,6 +123,10 @@ class ActuatorDynamics:
         self.mass_C = a.mass_C if a.mass_C > 0 else self.options.mass_C_reg
         if not a.mass_EE2 > 0:
             raise InvalidInputError("mass_EE2", a.mass_EE2, "a mass > 0 [kg] for the dynamics")
+        curve = a.spring_curve
+        if self.options.damping_A > 0 and curve is not None and np.any(np.diff(curve[:, 1]) <= 0):
+            raise InvalidInputError("damping_A", self.options.damping_A, "0 with a spring_curve"
+                                    " that has a flat segment (the damping acts through its slope)")
 
     @cached_property
     def _expressions(self) -> dict[str, Any]:

@@ -114,3 +114,10 @@ def test_the_static_equilibrium_of_a_curved_spring_is_a_rest_point_of_its_dynami
         lin = ActuatorSolver(BASE).predict(lB0)
         x = dyn.rest_state(lB0, float(lin.lE), np.asarray(lin.C))
         assert np.abs(np.array(dyn.rhs(x, 0.0, stiff.pose.as_vector()))).max() > 1e-3
+
+
+def test_spring_damping_needs_a_rising_curve():
+    flat = BASE.replace_actuator(spring_curve=[[0.0, 0.0], [0.05, 3.0], [0.08, 3.0], [0.12, 6.0]])
+    with pytest.raises(InvalidInputError, match="damping_A"):
+        ActuatorDynamics(flat, options=DynamicsOptions(damping_A=0.5))
+    ActuatorDynamics(flat, options=DynamicsOptions(friction_coulomb=0.1))  # no spring damping: fine
