@@ -47,6 +47,7 @@ from cdpr.checks import scalar
 from cdpr.errors import InvalidInputError
 from cdpr.pose import Pose
 from cdpr.robot import Robot
+from cdpr.spring import curve_slope
 
 __all__ = ["NX", "ActuatorDynamics", "DynamicsOptions"]
 
@@ -122,6 +123,10 @@ class ActuatorDynamics:
         self.mass_C = a.mass_C if a.mass_C > 0 else self.options.mass_C_reg
         if not a.mass_EE2 > 0:
             raise InvalidInputError("mass_EE2", a.mass_EE2, "a mass > 0 [kg] for the dynamics")
+        curve = a.spring_curve
+        if self.options.damping_A > 0 and curve is not None and np.any(np.diff(curve[:, 1]) <= 0):
+            raise InvalidInputError("damping_A", self.options.damping_A, "0 with a spring_curve"
+                                    " that has a flat segment (the damping acts through its slope)")
 
     @cached_property
     def _expressions(self) -> dict[str, Any]:
@@ -148,8 +153,11 @@ class ActuatorDynamics:
         rate = {k: ca.jtimes(e, q, qd) for k, e in (("B", sB), ("D", sD), ("A", LA))}
         tB_v = ca.fmax(0, tB_el + o.damping_B * rate["B"])  # cables only pull
         tD_v = ca.fmax(0, tD_el + o.damping_D * rate["D"])
-        # the spring's tension is affine in lA: its damping enters as an equivalent length
-        lA_v = LA + o.damping_A * rate["A"] / a.kA
+        # the spring's damping enters as an equivalent length (exact for the linear law; to
+        # first order, with the local slope, for a spring curve)
+        k_loc = a.kA if a.spring_curve is None else curve_slope(
+            LA - a.lA0, a.spring_curve[:, 0], a.spring_curve[:, 1])  # local dF/dlA [N/m]
+        lA_v = LA + o.damping_A * rate["A"] / k_loc
         r_dyn = ca.substitute(r, ca.vertcat(tB, tD, lA), ca.vertcat(tB_v, tD_v, lA_v))
         f_C = r_dyn[EQ["force_x"]:EQ["force_z"] + 1] - o.damping_C * vC
         f_rod = (r_dyn[EQ["rod"]] - o.friction_viscous * vE

@@ -15,6 +15,7 @@ from cdpr.identify.parameters import (
 )
 from cdpr.identify.plots import (
     plot_residuals,
+    plot_spring_curve,
 )
 from cdpr.identify.problem import (
     CHANNELS,
@@ -26,6 +27,14 @@ from cdpr.identify.results import (
     IdentificationResult,
     ParameterEstimate,
 )
+from cdpr.identify.spring_fit import (
+    FORCE_SCALE,
+    SPRING_CURVE,
+    CurveParameters,
+    SpringCurveEstimate,
+    check_knots,
+    knots_from_readings,
+)
 from cdpr.identify.synthetic import (
     PAPER_DT,
     PAPER_SPEED,
@@ -34,6 +43,7 @@ from cdpr.identify.synthetic import (
     paper_sweep,
     simulate,
     synthetic_experiment,
+    with_spring_curve,
 )
 from cdpr.identify.tables import (
     deviation_table,
@@ -44,28 +54,36 @@ from cdpr.identify.tables import (
 __all__ = [
     "CHANNELS",
     "FITTABLE",
+    "FORCE_SCALE",
     "MEMBER_TOL",
     "MODEL_PARAMETERS",
     "PAPER_DT",
     "PAPER_SPEED",
     "RANK_TOL",
     "SENSOR_PARAMETERS",
+    "SPRING_CURVE",
     "Z95",
+    "CurveParameters",
     "Diagnosis",
     "IdentificationResult",
     "Identifier",
     "Parameter",
     "ParameterEstimate",
+    "SpringCurveEstimate",
     "SyntheticExperiment",
     "check_fit",
+    "check_knots",
     "deviation_table",
     "fisher_diagnosis",
     "identify",
+    "knots_from_readings",
     "measure",
     "paper_sweep",
     "plot_residuals",
+    "plot_spring_curve",
     "predict_readings",
     "repeatability_table",
     "simulate",
     "synthetic_experiment",
+    "with_spring_curve",
 ]
