@@ -1,7 +1,6 @@
-"""Estimation over time: an EKF and a UKF on the quasi-static actuator model and the readings it fuses."""
+"""Estimation over time: an EKF and a UKF on the quasi-static actuator model (readings: cdpr.sensors)."""
 
-from cdpr.estimation.ekf import OUTPUTS, FilterResult, QuasiStaticEKF
-from cdpr.estimation.sensors import LA_COUNT, LB0_COUNT, Reading
+from cdpr.estimation.ekf import OUTPUTS, FilterResult, FilterStepper, QuasiStaticEKF
 from cdpr.estimation.ukf import QuasiStaticUKF
 
-__all__ = ["LA_COUNT", "LB0_COUNT", "OUTPUTS", "FilterResult", "QuasiStaticEKF", "QuasiStaticUKF", "Reading"]
+__all__ = ["OUTPUTS", "FilterResult", "FilterStepper", "QuasiStaticEKF", "QuasiStaticUKF"]

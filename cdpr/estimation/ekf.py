@@ -15,7 +15,10 @@ of lE grows, while the encoder keeps the estimate bounded.
 
 The outputs (lE, C, tA, tB, tD) and their standard deviations are linearised about the predicted
 state: ``y(x+) ~ y(x-) + J (x+ - x-)``, ``sigma = sqrt(diag(J P+ J^T))``.
-One update is one CasADi Function call (:attr:`QuasiStaticEKF.step`).
+One update is one CasADi Function call (:attr:`QuasiStaticEKF.step`) through preallocated buffers
+(:class:`FilterStepper`, two slots used in turn so that no state is copied between updates).
+The readings' models are :class:`cdpr.sensors.encoder.Encoder` objects (the prototype's winch
+encoder and LX-EP-40 by default); a filter uses their standard deviation :attr:`Encoder.sd`.
 """
 
 from __future__ import annotations
@@ -30,11 +33,11 @@ from cdpr.actuator.compiled import compile_function
 from cdpr.actuator.model import EQ, MODES, ActuatorModel, S
 from cdpr.actuator.solver import ActuatorSolver
 from cdpr.errors import ConvergenceError, InvalidInputError
-from cdpr.estimation.sensors import LA_COUNT, LB0_COUNT, Reading
 from cdpr.pose import Pose
 from cdpr.robot import Robot
+from cdpr.sensors.encoder import Encoder, lx_ep_40, winch_encoder
 
-__all__ = ["OUTPUTS", "FilterResult", "QuasiStaticEKF"]
+__all__ = ["OUTPUTS", "FilterResult", "FilterStepper", "QuasiStaticEKF"]
 
 #: The filter's outputs per sample, in the order of ``FilterResult.y`` columns.
 OUTPUTS = ("lE", "C_x", "C_y", "C_z", "tension_A", "tension_B", "tension_D")
@@ -79,8 +82,10 @@ class QuasiStaticEKF:
     actuator
         Name or index of the compliant actuator.
     lB0_sensor, lA_sensor
-        The readings' models (resolution and noise, :class:`Reading`); default 9.7e-6 m/count
-        without noise and 0.4 mm/count with 0.4 mm of noise.
+        The readings' models (:class:`cdpr.sensors.encoder.Encoder`: resolution and noise);
+        default the prototype's winch encoder (:func:`~cdpr.sensors.encoder.winch_encoder`,
+        9.996e-6 m/count, no noise) and LX-EP-40 (:func:`~cdpr.sensors.encoder.lx_ep_40`,
+        0.408 mm/count) with 0.4 mm of noise.
     q_lB0, q_e
         Random-walk standard deviations per sample of lB0 and of EE2's departure ``e`` from the
         static model [m].
@@ -91,7 +96,7 @@ class QuasiStaticEKF:
     """
 
     def __init__(self, robot: Robot, actuator: str | int | None = None, *,
-                 lB0_sensor: Reading | None = None, lA_sensor: Reading | None = None,
+                 lB0_sensor: Encoder | None = None, lA_sensor: Encoder | None = None,
                  q_lB0: float = 1e-3, q_e: float = 2e-5, sigma_e0: float = 1e-3,
                  pose: Pose | None = None) -> None:
         for name, v in (("q_lB0", q_lB0), ("q_e", q_e), ("sigma_e0", sigma_e0)):
@@ -101,10 +106,13 @@ class QuasiStaticEKF:
         self.solver = ActuatorSolver(robot, actuator)
         self.model: ActuatorModel = self.solver.model
         self.pose = pose if pose is not None else robot.pose
-        self.lB0_sensor = lB0_sensor if lB0_sensor is not None else Reading(LB0_COUNT)
-        self.lA_sensor = lA_sensor if lA_sensor is not None else Reading(LA_COUNT, LA_COUNT)
+        for name, v in (("lB0_sensor", lB0_sensor), ("lA_sensor", lA_sensor)):
+            if v is not None and not isinstance(v, Encoder):
+                raise InvalidInputError(name, v, "a cdpr.sensors.Encoder or None")
+        self.lB0_sensor = lB0_sensor if lB0_sensor is not None else winch_encoder()
+        self.lA_sensor = lA_sensor if lA_sensor is not None else lx_ep_40("lA", noise_sd=4e-4)
         self.Q = np.array([q_lB0**2, q_e**2])
-        self.R = np.array([self.lB0_sensor.sigma**2, self.lA_sensor.sigma**2])
+        self.R = np.array([self.lB0_sensor.sd**2, self.lA_sensor.sd**2])
         self.sigma_e0 = float(sigma_e0)
 
     @cached_property
@@ -220,41 +228,89 @@ class QuasiStaticEKF:
         if zB.shape != zA.shape or zB.size == 0 or not np.all(np.isfinite(np.r_[zB, zA])):
             raise InvalidInputError("lA_readings", lA_readings,
                                     "finite readings, as many as lB0_readings")
-        x0, P0, guess0 = self.initial(float(zB[0]))
         n = zB.size
         Y, Sg, X = np.zeros((n, 7)), np.zeros((n, 7)), np.zeros((n, 2))
         PP, nis = np.zeros((n, 2, 2)), np.zeros(n)
-        buffers = _StepBuffers(self.compiled_step if compiled else self.step)
-        buffers.x[:], buffers.P[:], buffers.guess[:] = x0, P0, guess0
-        buffers.pose[:] = self.pose.as_vector()
+        st = self.stepper(float(zB[0]), compiled=compiled)
+        z = st.z
         for k in range(n):
-            buffers.z[0], buffers.z[1] = zB[k], zA[k]
-            buffers.update()
-            if not np.all(np.isfinite(buffers.x_next)):
-                raise ConvergenceError(f"the EKF update failed at sample {k}")
-            X[k], PP[k], Y[k], Sg[k] = buffers.x_next, buffers.P_next, buffers.y, buffers.sigma
-            nis[k] = buffers.nis[0]
-            buffers.x[:], buffers.P[:], buffers.guess[:] = (buffers.x_next, buffers.P_next,
-                                                           buffers.guess_next)
+            z[0] = zB[k]
+            z[1] = zA[k]
+            st.update()
+            X[k], PP[k], Y[k], Sg[k] = st.x, st.P, st.y, st.sigma
+            nis[k] = st.nis[0]
+        bad = ~np.isfinite(X).all(axis=1)
+        if bad.any():  # a failed update propagates NaN: report the first one
+            raise ConvergenceError(f"the EKF update failed at sample {int(np.argmax(bad))}")
         return FilterResult(y=Y, sigma=Sg, x=X, P=PP, nis=nis)
 
+    def stepper(self, lB0: float, *, compiled: bool = True, pose: Pose | None = None
+                ) -> FilterStepper:
+        """A :class:`FilterStepper` started at a first winch reading ``lB0`` [m].
 
-class _StepBuffers:
-    """Input and output buffers of one EKF step Function, evaluated in place (one thread)."""
+        Parameters
+        ----------
+        lB0
+            First reading of the winch encoder [m] (the filter's initial state, :meth:`initial`).
+        compiled
+            Use :attr:`compiled_step` (default) or the interpreted :attr:`step`.
+        pose
+            EE1's pose (default the filter's); change ``stepper.pose`` in place when EE1 moves.
+        """
+        x0, P0, guess0 = self.initial(float(lB0))
+        st = FilterStepper(self.compiled_step if compiled else self.step)
+        st.reset(x0, P0, guess0, (pose if pose is not None else self.pose).as_vector())
+        return st
+
+
+class FilterStepper:
+    """One filter's updates through preallocated buffers, evaluated in place (one thread).
+
+    Two buffer slots are used in turn: the outputs ``x+, P+, guess+`` of one update are written
+    straight into the inputs of the next, so an update is one compiled Function call and no
+    copy. Between updates write the readings into :attr:`z` (and EE1's pose into :attr:`pose`
+    when it moves); read :attr:`x`, :attr:`P`, :attr:`y`, :attr:`sigma`, :attr:`nis`.
+
+    Parameters
+    ----------
+    step
+        The filter's step Function ``(x, P, z, guess, pose) -> (x+, P+, y, sigma, guess+, nis)``.
+    """
 
     def __init__(self, step: ca.Function) -> None:
-        self.x, self.P, self.z = np.zeros(2), np.zeros((2, 2)), np.zeros(2)
-        self.guess, self.pose = np.zeros(7), np.zeros(12)
-        self.x_next, self.P_next = np.zeros(2), np.zeros((2, 2))
-        self.y, self.sigma, self.guess_next, self.nis = (np.zeros(7), np.zeros(7), np.zeros(7),
-                                                         np.zeros(1))
-        self._buf, self._eval = step.buffer()
-        for i, a in enumerate((self.x, self.P, self.z, self.guess, self.pose)):
-            self._buf.set_arg(i, memoryview(a))  # P is symmetric: its memory order is irrelevant
-        for i, a in enumerate((self.x_next, self.P_next, self.y, self.sigma, self.guess_next,
-                               self.nis)):
-            self._buf.set_res(i, memoryview(a))
+        self._x = (np.zeros(2), np.zeros(2))
+        self._P = (np.zeros((2, 2)), np.zeros((2, 2)))
+        self._guess = (np.zeros(7), np.zeros(7))
+        self.z, self.pose = np.zeros(2), np.zeros(12)
+        self.y, self.sigma, self.nis = np.zeros(7), np.zeros(7), np.zeros(1)
+        self._evals = []
+        for s in (0, 1):
+            buf, ev = step.buffer()
+            for i, a in enumerate((self._x[s], self._P[s], self.z, self._guess[s], self.pose)):
+                buf.set_arg(i, memoryview(a))  # P is symmetric: its memory order is irrelevant
+            for i, a in enumerate((self._x[1 - s], self._P[1 - s], self.y, self.sigma,
+                                   self._guess[1 - s], self.nis)):
+                buf.set_res(i, memoryview(a))
+            self._evals.append((buf, ev))
+        self._slot = 0
+
+    def reset(self, x: np.ndarray, P: np.ndarray, guess: np.ndarray, pose: np.ndarray) -> None:
+        """Set the state ``x`` [m], covariance ``P`` [m^2], rootfinder guess and EE1's pose."""
+        s = self._slot
+        self._x[s][:], self._P[s][:], self._guess[s][:] = x, P, guess
+        self.pose[:] = pose
+
+    @property
+    def x(self) -> np.ndarray:
+        """The current state ``[lB0, e]`` [m] (after the last update)."""
+        return self._x[self._slot]
+
+    @property
+    def P(self) -> np.ndarray:
+        """The current covariance [m^2]."""
+        return self._P[self._slot]
 
     def update(self) -> None:
-        """Evaluate the step on the input buffers, writing the output buffers."""
-        self._eval()
+        """One update on :attr:`z`: one call of the step Function, no copy."""
+        self._evals[self._slot][1]()
+        self._slot ^= 1

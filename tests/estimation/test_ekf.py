@@ -1,7 +1,7 @@
 """The quasi-static EKF (cdpr.estimation) on seeded synthetic runs.
 
 Truth: ActuatorSolver.trajectory along a winch ramp; readings: the truth quantised (and noisy for
-lA) by cdpr.estimation.Reading with a seed. Consistency is the classical NEES test over Monte
+lA) by the cdpr.sensors encoders with a seed. Consistency is the classical NEES test over Monte
 Carlo runs (Bar-Shalom): the run-averaged NEES at each sample inside its 95 % chi-square band.
 """
 
@@ -15,8 +15,8 @@ import cdpr
 from cdpr import InvalidInputError
 from cdpr.actuator import ActuatorSolver
 from cdpr.estimation.ekf import QuasiStaticEKF
-from cdpr.estimation.sensors import LA_COUNT, Reading
 from cdpr.estimation.ukf import QuasiStaticUKF
+from cdpr.sensors import Encoder, lx_ep_40
 
 RUNS = 10
 
@@ -136,18 +136,25 @@ def test_ukf_agrees_with_ekf_within_sigma(ramp_runs: dict) -> None:
         assert np.all(np.abs(b.lE - np.asarray(truth.lE)) <= 5 * b.sigma_lE)
 
 
-def test_reading_quantises() -> None:
+def test_reading_quantises(robot: cdpr.Robot) -> None:
+    # the filters' readings are cdpr.sensors encoders; R is their sd (noise and rounding)
     rng = np.random.default_rng(0)
     truth = np.linspace(0.0, 0.1, 1001)
-    z = Reading(LA_COUNT).read(truth, rng)
-    assert np.allclose(z / LA_COUNT, np.round(z / LA_COUNT))
-    assert np.all(np.abs(z - truth) <= LA_COUNT / 2 + 1e-15)
-    assert Reading(LA_COUNT, 3e-4).sigma == pytest.approx(np.hypot(3e-4, LA_COUNT / np.sqrt(12)))
+    enc = lx_ep_40("lA")
+    count = enc.count
+    z = enc.read(truth, rng)
+    assert np.allclose(z / count, np.round(z / count))
+    assert np.all(np.abs(z - truth) <= count / 2 + 1e-15)
+    assert lx_ep_40("lA", noise_sd=3e-4).sd == pytest.approx(np.hypot(3e-4, count / np.sqrt(12)))
+    f = QuasiStaticEKF(robot, lA_sensor=lx_ep_40("lA", noise_sd=3e-4))
+    assert f.R[1] == pytest.approx(3e-4**2 + count**2 / 12)
 
 
 def test_bad_inputs(robot: cdpr.Robot) -> None:
     with pytest.raises(InvalidInputError, match="count"):
-        Reading(0.0)
+        Encoder("lA", 0.0)
+    with pytest.raises(InvalidInputError, match="lA_sensor"):
+        QuasiStaticEKF(robot, lA_sensor=4e-4)
     with pytest.raises(InvalidInputError, match="q_e"):
         QuasiStaticEKF(robot, q_e=-1.0)
     with pytest.raises(InvalidInputError, match="lA_readings"):
