@@ -11,6 +11,7 @@ import json
 import sys
 from importlib.metadata import PackageNotFoundError, version
 
+import cdpr.cli.control
 import cdpr.cli.identify
 import cdpr.cli.importers
 import cdpr.cli.model

@@ -1,0 +1,67 @@
+"""``cdpr control``: EE2 tracking an lE ramp in closed loop on the dynamic model (issue 14)."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from cdpr.cli.common import add_actuator_argument, command, output_file, progress
+from cdpr.control.options import ANTI_WINDUP, ControlOptions
+from cdpr.control.simulate import simulate_control
+from cdpr.io.examples import load_model
+
+
+def _control_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--lE-from", type=float, required=True, help="EE2's start along the rod [m]")
+    p.add_argument("--lE-to", type=float, required=True, help="EE2's end along the rod [m]")
+    p.add_argument("--speed", type=float, required=True, help="EE2's speed along the rod [m/s]")
+    p.add_argument("--seed", type=int, default=0,
+                   help="seed of the sensors' noise (default 0); -1: no noise (quantisation only)")
+    p.add_argument("--hold", type=float, default=ControlOptions.hold,
+                   help=f"time simulated after the ramp [s] (default {ControlOptions.hold})")
+    p.add_argument("--dt", type=float, default=ControlOptions.dt,
+                   help=f"sample period of the loop [s] (default {ControlOptions.dt})")
+    p.add_argument("--v-max", type=float, default=ControlOptions.v_max,
+                   help=f"winch speed limit [m/s] (default {ControlOptions.v_max})")
+    p.add_argument("--a-max", type=float, default=ControlOptions.a_max,
+                   help=f"winch acceleration limit [m/s^2] (default {ControlOptions.a_max})")
+    p.add_argument("--tension-max", type=float, default=None,
+                   help="winch tension limit [N] (default: the actuator's, 95 N)")
+    p.add_argument("--anti-windup", choices=ANTI_WINDUP, default=ControlOptions.anti_windup,
+                   help="anti-windup of both integrators")
+    p.add_argument("--plot", default=None, help="figure file (PNG/PDF): command, estimate, "
+                   "truth and tensions with their limits")
+    p.add_argument("--csv", default=None, help="CSV file of every sample")
+    p.add_argument("--force", action="store_true", help="overwrite existing output files")
+    add_actuator_argument(p)
+
+
+@command("control", "EE2 tracking --lE-from -> --lE-to at --speed in closed loop "
+         "(dynamics, encoders, EKF, limits)")
+def run_control(args: argparse.Namespace) -> dict[str, Any]:
+    """Closed-loop simulation; the summary, and the figure / CSV when asked."""
+    plot = output_file(args.plot, "--plot", force=args.force) if args.plot else None
+    csv = output_file(args.csv, "--csv", force=args.force, suffix=".csv") if args.csv else None
+    opts = ControlOptions(dt=args.dt, hold=args.hold, v_max=args.v_max, a_max=args.a_max,
+                          tension_max=args.tension_max, anti_windup=args.anti_windup)
+    robot = load_model(args.model)
+    with progress(args, 1, "control: closed loop") as bar:
+        res = simulate_control(robot, args.lE_from, args.lE_to, args.speed, options=opts,
+                               seed=None if args.seed < 0 else args.seed,
+                               actuator=args.actuator)
+        bar.update()
+    out: dict[str, Any] = {"model": robot.name, "lE_from_m": args.lE_from,
+                           "lE_to_m": args.lE_to, "speed_m_s": args.speed, **res.summary()}
+    files = {}
+    if csv is not None:
+        files["csv"] = res.save_csv(csv)
+    if plot is not None:
+        res.plot(plot, title=f"{robot.name}: lE {args.lE_from} -> {args.lE_to} m at "
+                 f"{args.speed} m/s")
+        files["figure"] = plot
+    if files:
+        out["files"] = files
+    return out
+
+
+run_control.arguments = _control_arguments  # type: ignore[attr-defined]

@@ -1,0 +1,171 @@
+"""The closed loop's samples: command, estimate, truth, tensions, active limits, EE1 feasibility."""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cdpr.figures import plt, save_figure
+
+__all__ = ["ControlResult"]
+
+_FLAGS = ("tension_limited", "speed_limited", "accel_limited", "ee1_limited")
+
+
+@dataclass(frozen=True)
+class ControlResult:
+    """A closed-loop run, one row per sample (SI units).
+
+    Attributes
+    ----------
+    t
+        Sample times [s].
+    lE_ref, lE_true, lE_est, lE_sigma
+        Desired, true (dynamic model), estimated (EKF) lE and the estimate's sd [m].
+    lB0_ff, lB0_cmd, lB0_true
+        Feedforward, commanded (after the limits) and true winch length [m].
+    u
+        Winch speed applied after the sample [m/s].
+    tension_B, tension_A, tension_D
+        True branch tensions of the dynamic model [N].
+    tension_B_predicted
+        The model's predicted tB at the command (the clamped quantity) [N].
+    tension_limited, speed_limited, accel_limited, ee1_limited
+        Per sample: the winch tension clamp, the speed limit, the acceleration limit, EE1's
+        feasibility limited the command.
+    ee1_feasible, ee1_margin
+        EE1's tension feasibility and margin [N] at the command (``solve_robot``); True / NaN when
+        the robot has no ordinary cables.
+    tension_max, v_max, a_max
+        The limits in force [N, m/s, m/s^2].
+    lE_sensor_sd
+        The lA encoder's lE uncertainty at the end state, ``|d lE / d lA| sd(lA)`` [m].
+    """
+
+    t: np.ndarray
+    lE_ref: np.ndarray
+    lE_true: np.ndarray
+    lE_est: np.ndarray
+    lE_sigma: np.ndarray
+    lB0_ff: np.ndarray
+    lB0_cmd: np.ndarray
+    lB0_true: np.ndarray
+    u: np.ndarray
+    tension_B: np.ndarray
+    tension_A: np.ndarray
+    tension_D: np.ndarray
+    tension_B_predicted: np.ndarray
+    tension_limited: np.ndarray
+    speed_limited: np.ndarray
+    accel_limited: np.ndarray
+    ee1_limited: np.ndarray
+    ee1_feasible: np.ndarray
+    ee1_margin: np.ndarray
+    tension_max: float
+    v_max: float
+    a_max: float
+    lE_sensor_sd: float
+
+    @property
+    def error(self) -> np.ndarray:
+        """Tracking error ``lE_true - lE_ref`` [m]."""
+        return self.lE_true - self.lE_ref
+
+    @property
+    def rms_error(self) -> float:
+        """RMS tracking error [m]."""
+        return float(np.sqrt(np.mean(self.error**2)))
+
+    @property
+    def max_error(self) -> float:
+        """Largest absolute tracking error [m]."""
+        return float(np.max(np.abs(self.error)))
+
+    @property
+    def estimation_error(self) -> np.ndarray:
+        """``lE_est - lE_true`` [m]."""
+        return self.lE_est - self.lE_true
+
+    def limit_counts(self) -> dict[str, int]:
+        """Number of samples on which each limit was active."""
+        return {name: int(np.sum(getattr(self, name))) for name in _FLAGS}
+
+    def violations(self, tension_tol: float = 1e-6) -> dict[str, int]:
+        """Samples breaking a limit (all zero when the limits held).
+
+        Predicted tB above the limit (+ ``tension_tol`` [N]), ``|u| > v_max``, acceleration above
+        ``a_max``, EE1 infeasible at the command.
+        """
+        dt = np.diff(self.t)
+        acc = np.abs(np.diff(np.r_[0.0, self.u])) / np.r_[dt[:1], dt] if self.t.size > 1 else \
+            np.zeros(self.t.size)
+        return {"tension_B_predicted": int(np.sum(self.tension_B_predicted
+                                                  > self.tension_max + tension_tol)),
+                "speed": int(np.sum(np.abs(self.u) > self.v_max * (1 + 1e-12))),
+                "acceleration": int(np.sum(acc > self.a_max * (1 + 1e-9))),
+                "ee1": int(np.sum(~self.ee1_feasible))}
+
+    def summary(self) -> dict[str, Any]:
+        """Headline numbers (errors in m, tensions in N)."""
+        return {"samples": int(self.t.size), "duration_s": float(self.t[-1]),
+                "rms_error_m": self.rms_error, "max_error_m": self.max_error,
+                "final_error_m": float(self.error[-1]),
+                "rms_estimation_error_m": float(np.sqrt(np.mean(self.estimation_error**2))),
+                "lE_sensor_sd_m": self.lE_sensor_sd,
+                "max_tension_B_N": float(np.max(self.tension_B)),
+                "tension_max_N": self.tension_max,
+                "max_speed_m_s": float(np.max(np.abs(self.u))), "v_max_m_s": self.v_max,
+                "limit_active_samples": self.limit_counts(), "violations": self.violations(),
+                "ee1_infeasible_samples": int(np.sum(~self.ee1_feasible))}
+
+    def save_csv(self, path: str | Path) -> Path:
+        """Every per-sample field as a CSV column (SI units); returns the path."""
+        path = Path(path)
+        cols = [f.name for f in fields(self) if isinstance(getattr(self, f.name), np.ndarray)]
+        with path.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(cols)
+            for k in range(self.t.size):
+                w.writerow([repr(float(getattr(self, c)[k])) for c in cols])
+        return path
+
+    def plot(self, path: str | Path | None = None, *, title: str = "") -> Any:
+        """Command, estimate, truth and tensions with their limits; saved when ``path`` is given.
+
+        Returns the matplotlib Figure.
+        """
+        fig, ax = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
+        mm = 1e3
+        ax[0].plot(self.t, self.lE_ref * mm, "k--", label="lE reference")
+        ax[0].plot(self.t, self.lE_true * mm, label="lE true")
+        ax[0].plot(self.t, self.lE_est * mm, label="lE estimate (EKF)")
+        ax[0].fill_between(self.t, (self.lE_est - 2 * self.lE_sigma) * mm,
+                           (self.lE_est + 2 * self.lE_sigma) * mm, alpha=0.2, label="+-2 sigma")
+        ax[0].set_ylabel("lE [mm]")
+        ax[0].legend(fontsize=8)
+        ax[1].plot(self.t, self.lB0_ff * mm, "k--", label="lB0 feedforward")
+        ax[1].plot(self.t, self.lB0_cmd * mm, label="lB0 command")
+        ax[1].plot(self.t, self.lB0_true * mm, label="lB0 true")
+        flagged = self.tension_limited | self.speed_limited | self.accel_limited | self.ee1_limited
+        if flagged.any():
+            ax[1].plot(self.t[flagged], self.lB0_cmd[flagged] * mm, "r.", ms=3,
+                       label="a limit active")
+        ax[1].set_ylabel("lB0 [mm]")
+        ax[1].legend(fontsize=8)
+        ax[2].plot(self.t, self.tension_B, label="tB")
+        ax[2].plot(self.t, self.tension_A, label="tA")
+        ax[2].plot(self.t, self.tension_D, label="tD")
+        ax[2].axhline(self.tension_max, color="r", ls=":", label=f"tB limit {self.tension_max:g} N")
+        ax[2].set_ylabel("tension [N]")
+        ax[2].set_xlabel("t [s]")
+        ax[2].legend(fontsize=8)
+        if title:
+            fig.suptitle(title)
+        fig.tight_layout()
+        if path is not None:
+            save_figure(fig, path)
+        return fig

@@ -1,0 +1,185 @@
+"""Closed-loop control of EE2 simulated on the dynamic model with the sensors in the loop.
+
+At every sample ``t_k`` (period ``options.dt``):
+
+1. the encoders (:class:`cdpr.sensors.encoder.Encoder`, seeded noise) read the true lB0 and lA of
+   the dynamic state (:class:`cdpr.dynamics.model.ActuatorDynamics`);
+2. the EKF (:class:`cdpr.estimation.ekf.QuasiStaticEKF`, one compiled update through its
+   :class:`~cdpr.estimation.ekf.FilterStepper`) estimates lE and its sd;
+3. the cascade controller (:class:`cdpr.control.controller.CascadeController`) computes the
+   winch command: feedforward + outer PI on the estimated lE, limited so that the model's
+   predicted tB stays within the tension limit, then (EE1's priority) so that EE1's ordinary
+   cables stay tension-feasible (:func:`cdpr.statics.equilibrium.solve_robot` at the command;
+   if not, bisection towards the feedforward, which was checked feasible, and the sample is
+   flagged); the winch's PID gives the speed within its speed and acceleration limits;
+4. the dynamic model is integrated to ``t_{k+1}`` with that speed held (CVODES), EE1 at its pose.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from cdpr.actuator.solver import ActuatorSolver
+from cdpr.control.controller import CascadeController
+from cdpr.control.options import ControlOptions
+from cdpr.control.reference import ee1_feasibility, limit_command, plan_reference
+from cdpr.control.result import ControlResult
+from cdpr.dynamics.model import ActuatorDynamics, DynamicsOptions
+from cdpr.errors import ConvergenceError, InvalidInputError
+from cdpr.estimation.ekf import QuasiStaticEKF
+from cdpr.io.examples import load_model
+from cdpr.pose import Pose
+from cdpr.robot import Robot
+from cdpr.sensors.encoder import Encoder, Sensors, lx_ep_40, winch_encoder
+
+__all__ = ["DEFAULT_DYNAMICS", "simulate_control"]
+
+#: Damping of the simulated prototype (as the damped case of benchmarks/bench_dynamics.py).
+DEFAULT_DYNAMICS = DynamicsOptions(damping_C=0.5, friction_viscous=5.0, damping_B=0.5,
+                                   damping_D=0.5)
+
+
+def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: float, *,
+                     options: ControlOptions | None = None,
+                     dynamics: DynamicsOptions | None = None, sensors: Sensors | None = None,
+                     seed: int | None = 0, ee1_path: Callable[[float], Pose] | None = None,
+                     actuator: str | int | None = None, reltol: float = 1e-8,
+                     abstol: float = 1e-10) -> ControlResult:
+    """Track ``lE_from -> lE_to`` at ``speed`` in closed loop (see the module docstring).
+
+    Parameters
+    ----------
+    robot
+        The robot (or a model file / built-in example name). Its ordinary cables, if any, must
+        stay tension-feasible for EE1 (checked at every sample, EE1 first).
+    lE_from, lE_to
+        EE2's start and end along the rod [m].
+    speed
+        EE2's speed along the rod [m/s].
+    options
+        Controller options (gains, limits, period, hold, anti-windup).
+    dynamics
+        Damping and friction of the simulated plant; default :data:`DEFAULT_DYNAMICS`.
+    sensors
+        The encoders (winch lB0 and spring branch lA); default the prototype's winch encoder and
+        LX-EP-40 with 0.4 mm of noise. The EKF uses the same models.
+    seed
+        Seed of the readings' noise; None: no noise (quantisation only).
+    ee1_path
+        EE1's pose as a function of time [s]; None: the model's pose, fixed.
+    actuator
+        Name or index of the compliant actuator.
+    reltol, abstol
+        Integrator tolerances.
+
+    Returns
+    -------
+    ControlResult
+
+    Raises
+    ------
+    InvalidInputError, UnreachableError, InfeasibleTensionError
+        Refused before simulating (:func:`cdpr.control.reference.plan_reference`).
+    ConvergenceError
+        If the integrator or the filter fails.
+    """
+    robot = load_model(robot)
+    o = options if options is not None else ControlOptions()
+    if sensors is None:
+        sensors = Sensors(winch_encoder(), lx_ep_40("lA", noise_sd=4e-4))
+    if not isinstance(sensors, Sensors):
+        raise InvalidInputError("sensors", sensors, "a cdpr.sensors.Sensors or None")
+    solver = ActuatorSolver(robot, actuator)
+    ref = plan_reference(solver, lE_from, lE_to, speed, options=o, ee1_path=ee1_path,
+                         robot=robot)
+    pose0 = Pose.from_vector(ref.poses[0])
+    dyn = ActuatorDynamics(robot, solver.actuator.name,
+                           options=dynamics if dynamics is not None else DEFAULT_DYNAMICS,
+                           pose=pose0)
+    F = dyn.integrator(np.array([0.0, o.dt]), reltol=reltol, abstol=abstol)
+    st0 = solver.predict(float(ref.lB0[0]), pose=pose0)
+    x = dyn.rest_state(float(ref.lB0[0]), float(st0.lE), np.asarray(st0.C))
+    rng = np.random.default_rng(seed) if seed is not None else None
+    enc_B, enc_A = sensors.lB0, sensors.lA
+    if seed is None:
+        enc_B, enc_A = enc_B.with_errors(noise_sd=0.0), enc_A.with_errors(noise_sd=0.0)
+    ekf = QuasiStaticEKF(robot, solver.actuator.name, lB0_sensor=enc_B, lA_sensor=enc_A,
+                         q_e=o.q_e, pose=pose0)
+    ctrl = CascadeController(o)
+    moving = ee1_path is not None
+    check_ee1 = bool(robot.cables)
+    n = ref.t.size
+    rec = {k: np.zeros(n) for k in ("lE_true", "lE_est", "lE_sigma", "lB0_cmd", "lB0_true", "u",
+                                    "tension_B", "tension_A", "tension_D", "tB_pred",
+                                    "ee1_margin")}
+    flags = {k: np.zeros(n, bool) for k in ("tension_limited", "speed_limited", "accel_limited",
+                                            "ee1_limited")}
+    feasible = np.ones(n, bool)
+    p = np.zeros(13)
+    stepper = None
+    for k in range(n):
+        pose = ref.poses[k]
+        y = np.array(dyn.outputs(x, ctrl.u_prev, pose)).ravel()  # lA, tA, tB, tD
+        zB = _read(enc_B, x[8], rng)
+        zA = _read(enc_A, y[0], rng)
+        if stepper is None:
+            stepper = ekf.stepper(zB)
+        if moving:
+            stepper.pose[:] = pose
+        stepper.z[0], stepper.z[1] = zB, zA
+        stepper.update()
+        if not np.isfinite(stepper.y[0]):
+            raise ConvergenceError(f"the EKF update failed at sample {k} (t = {ref.t[k]:.4g} s)")
+        lE_est = float(stepper.y[0])
+
+        def limit(raw: float, k: int = k, pose: np.ndarray = pose) -> tuple[float, tuple[str, ...]]:
+            return limit_command(raw, float(ref.lB0[k]), bounds=ref.lB0_tension_bound(k),
+                                 robot=robot if check_ee1 else None, pose=pose)
+
+        step = ctrl.step(float(ref.lE[k]), lE_est, float(ref.lB0[k]), float(ref.gain[k]),
+                         float(ref.u[k]), zB, limit)
+        flags["tension_limited"][k] = "tension" in step.limits
+        flags["ee1_limited"][k] = "ee1" in step.limits
+        flags["speed_limited"][k], flags["accel_limited"][k] = (step.speed_limited,
+                                                                 step.accel_limited)
+        if check_ee1:
+            feasible[k], rec["ee1_margin"][k] = ee1_feasibility(robot, pose, step.lB0_cmd)
+        else:
+            rec["ee1_margin"][k] = np.nan
+        rec["tB_pred"][k] = (ref.tension_B[k] + ref.dtB_dlB0[k] * (step.lB0_cmd - ref.lB0[k]))
+        for name, v in (("lE_true", x[3]), ("lE_est", lE_est), ("lE_sigma", stepper.sigma[0]),
+                        ("lB0_cmd", step.lB0_cmd), ("lB0_true", x[8]), ("u", step.u),
+                        ("tension_A", y[1]), ("tension_D", y[3])):
+            rec[name][k] = v
+        rec["tension_B"][k] = float(np.array(dyn.outputs(x, step.u, pose)).ravel()[2])
+        if k == n - 1:
+            break
+        p[0], p[1:] = step.u, pose
+        try:
+            x = np.array(F(x0=x, p=p)["xf"]).ravel()
+        except RuntimeError as exc:
+            raise ConvergenceError(f"the integrator failed after sample {k}: {exc}") from exc
+    return ControlResult(
+        t=ref.t, lE_ref=ref.lE, lE_true=rec["lE_true"], lE_est=rec["lE_est"],
+        lE_sigma=rec["lE_sigma"], lB0_ff=ref.lB0, lB0_cmd=rec["lB0_cmd"],
+        lB0_true=rec["lB0_true"], u=rec["u"], tension_B=rec["tension_B"],
+        tension_A=rec["tension_A"], tension_D=rec["tension_D"],
+        tension_B_predicted=rec["tB_pred"], ee1_feasible=feasible, ee1_margin=rec["ee1_margin"],
+        tension_max=ref.tension_max, v_max=o.v_max, a_max=o.a_max,
+        lE_sensor_sd=_lE_sensor_sd(solver, float(rec["lB0_true"][-1]), enc_A, pose0), **flags)
+
+
+def _read(enc: Encoder, truth: float, rng: np.random.Generator | None) -> float:
+    """The length an encoder reports for a true length [m] (counts, then the length)."""
+    return float(enc.length(enc.counts(truth, rng)))
+
+
+def _lE_sensor_sd(solver: ActuatorSolver, lB0: float, enc: Encoder, pose: Pose) -> float:
+    """``|d lE / d lA| sd(lA)`` at the static equilibrium of ``lB0`` [m] (NaN if none)."""
+    st = solver.predict(lB0, pose=pose, strict=False)
+    if not bool(st.valid):
+        return float("nan")
+    sens = solver.sensitivity(lB0, float(st.lA), pose=pose)
+    return float(abs(sens.dlE_dlA) * enc.sd)
