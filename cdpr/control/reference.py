@@ -38,8 +38,8 @@ __all__ = ["Reference", "ee1_feasibility", "limit_command", "plan_reference"]
 
 #: Winch lengths at which the sensitivities are evaluated (then interpolated).
 _SENSITIVITY_POINTS = 9
-#: Bisection steps of EE1's feasibility limit (the interval shrinks by 2^-12).
-_BISECTIONS = 12
+#: Bisection steps of EE1's feasibility limit (the interval shrinks by 2^-8).
+_BISECTIONS = 8
 
 
 @dataclass(frozen=True)
@@ -216,7 +216,7 @@ def limit_command(raw: float, lB0_ff: float, *, bounds: tuple[float, float] = (-
     robot, pose
         The whole robot and EE1's pose (12,): if the command makes EE1's cables infeasible
         (:func:`ee1_feasibility`), it is moved towards ``lB0_ff`` by bisection to the last
-        feasible length (within ``2^-12`` of the interval).
+        feasible length (within ``2^-8`` of the interval).
 
     Returns
     -------

@@ -1,0 +1,54 @@
+"""``cdpr control``: the closed loop from the command line (summary, JSON, files, refusals)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from cdpr.cli import main
+
+
+def test_control_json_and_files(capsys, tmp_path) -> None:
+    png, csv = tmp_path / "c.png", tmp_path / "c.csv"
+    code = main(["control", "sensors2018", "--lE-from", "0.2", "--lE-to", "0.205", "--speed",
+                 "0.018", "--hold", "0.1", "--seed", "4", "--plot", str(png), "--csv", str(csv),
+                 "--json", "--quiet"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0
+    assert out["violations"] == {"tension_B_predicted": 0, "speed": 0, "acceleration": 0,
+                                 "ee1": 0}
+    assert png.stat().st_size > 0
+    data = np.genfromtxt(csv, delimiter=",", names=True)
+    err = data["lE_true"] - data["lE_ref"]
+    assert out["samples"] == data.size
+    assert np.isclose(out["rms_error_m"], np.sqrt(np.mean(err**2)), rtol=1e-12)
+    assert np.isclose(out["max_error_m"], np.max(np.abs(err)), rtol=1e-12)
+
+
+def test_control_text_output(capsys) -> None:
+    assert main(["control", "sensors2018", "--lE-from", "0.2", "--lE-to", "0.2", "--speed",
+                 "0", "--hold", "0.05", "--seed", "-1", "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "rms_error_m:" in text and "limit_active_samples:" in text
+
+
+def test_control_refusals_are_one_typed_line(capsys) -> None:
+    for argv, kind, word in (
+            (["--lE-to", "0.3", "--speed", "0.018"], "UnreachableError", "lE_to = 0.3"),
+            (["--lE-to", "0.225", "--speed", "0.5"], "InvalidInputError", "speed = 0.5"),
+            (["--lE-to", "0.21", "--speed", "0.018", "--v-max", "-1"], "InvalidInputError",
+             "v_max")):
+        code = main(["control", "sensors2018", "--lE-from", "0.2", *argv, "--quiet"])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert code == 2 and len(err) == 1
+        assert err[0].startswith(f"cdpr control: {kind}: ") and word in err[0], err
+
+
+def test_control_refuses_to_overwrite(capsys, tmp_path) -> None:
+    csv = tmp_path / "c.csv"
+    csv.write_text("x")
+    code = main(["control", "sensors2018", "--lE-from", "0.2", "--lE-to", "0.21", "--speed",
+                 "0.018", "--csv", str(csv), "--quiet"])
+    assert code == 2 and "--csv" in capsys.readouterr().err
+    assert csv.read_text() == "x"
