@@ -2,11 +2,12 @@
 
 Problem: the paper's simulated experiment on ``sensors2018`` (massless node): 400 samples, winch
 at 18 mm/s from lB0 = 0.545 m. Truth: ``ActuatorSolver.trajectory`` (quasi-static). Readings:
-the truth rounded to the motor encoder's 9.7e-6 m/count, and lA with 0.4 mm of Gaussian noise
-rounded to 0.4 mm/count, seeded (5 seeds). Methods: per-sample Newton estimation from (lB0, lA)
-(``trajectory(mode="estimate")``), the paper's one-iteration scheme (``paper_scheme``), and the
-quasi-static EKF and UKF (``cdpr.estimation``). Errors against the truth of lE, tA, tB,
-tD over the samples where a method returns a value; the per-update cost of both filters from Python.
+the filters' default ``cdpr.sensors`` encoders: the winch encoder's 9.996e-6 m/count, and lA with
+0.4 mm of Gaussian noise rounded to the LX-EP-40's 0.408 mm/count, seeded (5 seeds). Methods:
+per-sample Newton estimation from (lB0, lA) (``trajectory(mode="estimate")``), the paper's
+one-iteration scheme (``paper_scheme``), and the quasi-static EKF and UKF
+(``cdpr.estimation``). Errors against the truth of lE, tA, tB, tD over the samples where a
+method returns a value; the per-update cost of both filters from Python.
 
 Run from the repository root::
 
@@ -79,8 +80,8 @@ def main() -> None:
     write_rows_csv(OUT / "filters.csv", rows, float_format=".6g")
     L = ["# Estimation over time vs per sample (`python benchmarks/bench_filters.py`)\n",
          "The paper's experiment on `sensors2018` (400 samples, 18 mm/s from lB0 = 0.545 m), "
-         "truth quasi-static (`ActuatorSolver.trajectory`); readings: lB0 rounded to 9.7e-6 "
-         "m/count, lA + N(0, 0.4 mm) rounded to 0.4 mm/count, "
+         "truth quasi-static (`ActuatorSolver.trajectory`); readings (`cdpr.sensors` encoders): "
+         "lB0 rounded to 9.996e-6 m/count, lA + N(0, 0.4 mm) rounded to 0.408 mm/count, "
          f"{len(SEEDS)} seeds; errors pooled over seeds and samples.\n",
          f"- CasADi {casadi.__version__}, Python {platform.python_version()}, "
          f"{platform.machine()}; whole benchmark {total:.1f} s\n",
