@@ -4,7 +4,8 @@
 winch command ``lB0_ff(t)`` with the planner (:func:`cdpr.planning.path.plan_path`, the inverse
 model sample by sample), the feedforward speed ``u_ff = d lB0_ff / dt``, the local sensitivities
 ``d lB0 / d lE`` and ``d tB / d lB0`` (AD through the rootfinder,
-:meth:`ActuatorSolver.sensitivity`, on a few winch lengths and interpolated) and the planned tB.
+:meth:`ActuatorSolver.sensitivity`, on a few winch lengths at EE1's first pose, interpolated) and
+the planned tB (at every sample's pose).
 It refuses, before anything is simulated, with a typed error naming the argument and its value:
 
 - an lE range that is unreachable, needs a slack cable or a spring beyond its linear range, or a
@@ -166,7 +167,7 @@ def plan_reference(solver: ActuatorSolver, lE_from: float, lE_to: float, speed: 
         raise InvalidInputError(
             "speed", speed, f"an EE2 speed whose winch speed stays within v_max = {o.v_max} m/s "
             f"(it needs {abs(u[k]):.4g} m/s at lE = {lE[k]:.6g} m)")
-    gain, dtB = _sensitivities(solver, lB0)
+    gain, dtB = _sensitivities(solver, lB0, Pose.from_vector(poses[0]))
     if robot is not None and robot.cables:
         for k in range(t.size):
             eq = solve_robot(robot, Pose.from_vector(poses[k]), lB0=float(lB0[k]))
@@ -179,13 +180,18 @@ def plan_reference(solver: ActuatorSolver, lE_from: float, lE_to: float, speed: 
                      poses=poses, tension_max=float(tmax))
 
 
-def _sensitivities(solver: ActuatorSolver, lB0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``d lB0 / d lE`` and ``d tB / d lB0`` along ``lB0``, interpolated from a few points."""
+def _sensitivities(solver: ActuatorSolver, lB0: np.ndarray, pose: Pose
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """``d lB0 / d lE`` and ``d tB / d lB0`` along ``lB0`` at EE1's first ``pose``.
+
+    Evaluated on a few winch lengths and interpolated: a feedback gain and the tension clamp's
+    local slope.
+    """
     lo, hi = float(lB0.min()), float(lB0.max())
     pts = np.linspace(lo, hi, _SENSITIVITY_POINTS) if hi > lo else np.array([lo])
     g, s = [], []
     for p in pts:
-        sens = solver.sensitivity(float(p))
+        sens = solver.sensitivity(float(p), pose=pose)
         g.append(1.0 / sens.dlE_dlB0)
         s.append(float(sens.jacobian[MODES["predict"].x("tB"), 0]))
     if pts.size == 1:

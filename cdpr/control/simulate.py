@@ -121,7 +121,7 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
     stepper = None
     for k in range(n):
         pose = ref.poses[k]
-        y = np.array(dyn.outputs(x, ctrl.u_prev, pose)).ravel()  # lA, tA, tB, tD
+        y = np.array(dyn.outputs(x, ctrl.u_prev, pose)).ravel()  # lA (geometry), tA, tB, tD
         zB = _read(enc_B, x[8], rng)
         zA = _read(enc_A, y[0], rng)
         if stepper is None:
@@ -149,11 +149,11 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
         else:
             rec["ee1_margin"][k] = np.nan
         rec["tB_pred"][k] = (ref.tension_B[k] + ref.dtB_dlB0[k] * (step.lB0_cmd - ref.lB0[k]))
+        y = np.array(dyn.outputs(x, step.u, pose)).ravel()  # tensions with the applied speed
         for name, v in (("lE_true", x[3]), ("lE_est", lE_est), ("lE_sigma", stepper.sigma[0]),
                         ("lB0_cmd", step.lB0_cmd), ("lB0_true", x[8]), ("u", step.u),
-                        ("tension_A", y[1]), ("tension_D", y[3])):
+                        ("tension_A", y[1]), ("tension_B", y[2]), ("tension_D", y[3])):
             rec[name][k] = v
-        rec["tension_B"][k] = float(np.array(dyn.outputs(x, step.u, pose)).ravel()[2])
         if k == n - 1:
             break
         p[0], p[1:] = step.u, pose
