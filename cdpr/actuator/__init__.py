@@ -16,7 +16,11 @@ from cdpr.actuator.buffered import (
     BufferedSolver,
 )
 from cdpr.actuator.call import (
+    FINITE,
+    NOT_FINITE,
+    VALID,
     SolveCall,
+    judged_function,
     residual_ok,
 )
 from cdpr.actuator.compiled import (
@@ -53,6 +57,8 @@ from cdpr.actuator.registry import (
     register,
 )
 from cdpr.actuator.results import (
+    ROW_FIELDS,
+    ROW_SIZE,
     VALIDITY_FLAGS,
     EquilibriumResult,
 )
@@ -86,13 +92,18 @@ __all__ = [
     "EQ",
     "EQUATIONS",
     "FAINT_NOTE",
+    "FINITE",
     "FORCE_TOL",
     "IPOPT_LSQ_OK",
     "METHODS",
     "MODES",
+    "NOT_FINITE",
+    "ROW_FIELDS",
+    "ROW_SIZE",
     "SENSOR_COUNT",
     "SENSOR_SIGMA",
     "STATE",
+    "VALID",
     "VALIDITY_FLAGS",
     "WARM_START_ROD_FRACTION",
     "WINCH_COUNT",
@@ -118,6 +129,7 @@ __all__ = [
     "continuation_step",
     "draw_masked",
     "faint_legend",
+    "judged_function",
     "lookup",
     "physical",
     "plot_sweep",

@@ -1,17 +1,20 @@
-"""A warm-started solve for control loops: the solve call's own buffers, no copies, no checks.
+"""A warm-started solve for control loops: the solve call's own buffers, judged in the call.
 
-:class:`BufferedSolver` drives one size-1 :class:`~cdpr.actuator.call.SolveCall` (C-compiled
-``fast_newton`` by default) in place: each :meth:`~BufferedSolver.solve` writes the inputs into
-the call's buffers, evaluates, and warm-starts the next call from the solution.
+:class:`BufferedSolver` drives one size-1 judged :class:`~cdpr.actuator.call.SolveCall`
+(C-compiled ``fast_newton`` by default) in place: each :meth:`~BufferedSolver.solve` writes the
+inputs into the call's buffers, evaluates (the solve, every residual, the validity checks and one
+verdict, all in the compiled call), and warm-starts the next call from the solution. Python does
+one store per input, one call, one read of the verdict and one copy of the solution.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
-from cdpr.actuator.call import SolveCall
+from cdpr.actuator.call import NOT_FINITE, VALID, SolveCall
 from cdpr.actuator.core import ActuatorCore
-from cdpr.actuator.model import MODES
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.actuator.start import cold_start
 from cdpr.errors import InvalidInputError
@@ -21,12 +24,12 @@ __all__ = ["BufferedSolver"]
 
 
 class BufferedSolver:
-    """A warm-started solve-and-check call with preallocated buffers, for repeated single solves.
+    """A warm-started, judged solve call with preallocated buffers, for repeated single solves.
 
     Parameters
     ----------
     solver
-        The :class:`~cdpr.actuator.solver.ActuatorSolver` (or any core).
+        The :class:`~cdpr.actuator.solver.ActuatorSolver` (or any core); its tolerances judge.
     mode
         ``"predict"``, ``"estimate"`` or ``"inverse"``.
     method
@@ -38,10 +41,13 @@ class BufferedSolver:
 
     Notes
     -----
-    :meth:`solve` returns a view of the call's solution buffer (copy it to keep it) and does
-    **not** run the validity checks: it is the inner loop of a controller that already knows it
-    stays in the valid range. :meth:`result` checks the last solve. Not for sharing between
-    threads: give each thread its own BufferedSolver (the solver itself may be shared).
+    :meth:`solve` returns a view of the call's solution buffer (copy it to keep it). Every
+    validity check of :data:`~cdpr.actuator.results.VALIDITY_FLAGS` is evaluated inside the call:
+    :attr:`valid` tells whether the last solve passed them all, :meth:`result` gives the full
+    checked :class:`~cdpr.actuator.results.EquilibriumResult` (and its ``reasons()`` why not). A
+    solution with a non-finite state or residual never seeds the next solve (that one cold-starts
+    instead). Not for sharing between threads: give each thread its own BufferedSolver (the solver
+    itself may be shared).
     """
 
     def __init__(self, solver: ActuatorCore, mode: str = "predict", *,
@@ -50,53 +56,87 @@ class BufferedSolver:
         self.solver = solver
         self.mode = solver.check_mode(mode).name
         self.call = SolveCall(  # its own call and buffers, not the solver's shared one
-            solver.model, self.mode, method, compiled=compiled)
+            solver.model, self.mode, method, compiled=compiled,
+            judge=(solver.tol, solver.sensor_sigma, solver.n_sigma))
         self.compiled = self.call.compiled
         self.method = method
         self._x0, self._p, self._x = self.call.x0[0], self.call.p[0], self.call.x[0]
-        self._eval = self.call.eval  # one attribute lookup less per solve
+        self._flag = self.call.flag[0]
         self._n_given = self._p.size - 12
-        self._ilE = MODES[self.mode].x("lE") if self.mode != "inverse" else MODES[self.mode].x("lB0")
         self._warm = False
+        self.solve = self._solver()  # the specialised closure (the method documents it)
         self.set_pose(pose)
+
+    def _solver(self) -> Callable[..., np.ndarray]:
+        x0, p, x, flag, ev = self._x0, self._p, self._x, self._flag, self.call.eval
+        n, me = self._n_given, self
+
+        def cold() -> None:
+            x0[:] = cold_start(me.solver, me.mode, p[12:], Pose.from_vector(p[:12]))
+            me._warm = True
+
+        def solve(*given: float) -> np.ndarray:
+            if len(given) != n:
+                raise InvalidInputError("given", given, f"{n} value(s) for {me.mode}")
+            for k in range(n):
+                p[12 + k] = given[k]
+            if not me._warm:
+                cold()
+            ev()
+            if flag[0] != NOT_FINITE:  # the call's verdict: a NaN must not seed the next solve
+                x0[:] = x
+            else:
+                me._warm = False
+            return x
+
+        def solve1(*given: float) -> np.ndarray:  # one input (predict, inverse): no loop
+            if len(given) != 1:
+                raise InvalidInputError("given", given, f"1 value for {me.mode}")
+            p[12] = given[0]
+            if not me._warm:
+                cold()
+            ev()
+            if flag[0] != NOT_FINITE:
+                x0[:] = x
+            else:
+                me._warm = False
+            return x
+
+        solve.__doc__ = solve1.__doc__ = BufferedSolver.solve.__doc__
+        return solve1 if n == 1 else solve
 
     @property
     def out(self) -> np.ndarray:
         """The last solution (view of the call's buffer)."""
         return self._x
 
+    @property
+    def valid(self) -> bool:
+        """Whether the last solve passed every validity check (judged inside the call)."""
+        return bool(self._flag[0] == VALID)
+
     def set_pose(self, pose: Pose | None = None) -> None:
         """Set EE1's pose for the following solves (the next solve cold-starts)."""
         self._p[:12] = self.solver.check_pose(pose).as_vector()
         self._warm = False
 
-    def solve(self, *given: float) -> np.ndarray:
+    def solve(self, *given: float) -> np.ndarray:  # replaced per instance by _solver()
         """Solve for the mode's inputs (``lB0``; ``lA, lB0``; or ``lE``), warm-started.
 
         Returns
         -------
         numpy.ndarray
-            The mode's unknowns (view of the solution buffer).
+            The mode's unknowns (view of the solution buffer); :attr:`valid` judges them.
+
+        Raises
+        ------
+        InvalidInputError
+            For a wrong number of inputs.
         """
-        if len(given) != self._n_given:
-            raise InvalidInputError("given", given, f"{self._n_given} value(s) for {self.mode}")
-        p = self._p
-        for k, v in enumerate(given):  # scalar stores: cheaper than a slice from a tuple
-            p[12 + k] = v
-        if not self._warm:
-            self._x0[:] = cold_start(self.solver, self.mode, p[12:], Pose.from_vector(p[:12]))
-            self._warm = True
-        self._eval()
-        x = self._x
-        if x[self._ilE] == x[self._ilE]:  # not NaN: a NaN solution must not seed the next solve
-            self._x0[:] = x
-        else:
-            self._warm = False
-        return x
+        return self._solver()(*given)
 
     def result(self) -> EquilibriumResult:
         """The checked :class:`~cdpr.actuator.results.EquilibriumResult` of the last solve."""
-        c = self.call
-        return self.solver.assemble(self.mode, c.x.copy(), c.p.copy(), np.array([True]),
-                                    np.array([-1]), method="buffered", time_s=0.0, single=True,
-                                    W=c.w.copy(), R_all=c.r.copy())
+        row = self.call.row[0].copy()
+        row.setflags(write=False)
+        return EquilibriumResult.from_row(row, method="buffered", mode=self.mode, time_s=0.0)

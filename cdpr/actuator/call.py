@@ -7,6 +7,12 @@ preallocated numpy buffers that CasADi reads and writes in place (a C-ordered (K
 column-major (n, K) matrix a mapped Function expects, so no ``DM`` conversion happens). Single
 solves, control-loop solves, batches, trajectories, continuation and the planner's polish all go
 through it; :func:`residual_ok` is the one "finite and within tolerance" check.
+
+A *judged* call (``judge=(tol, sensor_sigma, n_sigma)``) also evaluates, inside the same compiled
+call, every field of an :class:`~cdpr.actuator.results.EquilibriumResult` in the layout of
+:data:`~cdpr.actuator.results.ROW_FIELDS` (derived points, lengths, residual, the validity flags
+of :data:`~cdpr.actuator.results.VALIDITY_FLAGS`) and one verdict per sample (:data:`NOT_FINITE`,
+:data:`FINITE`, :data:`VALID`), so a single solve needs no numpy work to be checked.
 """
 
 from __future__ import annotations
@@ -18,8 +24,13 @@ import numpy as np
 
 from cdpr.actuator.compiled import compile_function
 from cdpr.actuator.model import EQUATIONS, MODES, STATE, ActuatorModel
+from cdpr.actuator.results import ROW_SIZE, VALIDITY_FLAGS
 
-__all__ = ["SolveCall", "residual_ok"]
+__all__ = ["FINITE", "NOT_FINITE", "VALID", "SolveCall", "judged_function", "residual_ok"]
+
+#: Verdicts of a judged call (its ``flag`` output): a state or residual is not finite; finite
+#: but some validity check fails; every check of :data:`VALIDITY_FLAGS` holds.
+NOT_FINITE, FINITE, VALID = 0.0, 1.0, 2.0
 
 
 def residual_ok(R: np.ndarray, mode: str, tol: float) -> np.ndarray:
@@ -39,6 +50,85 @@ def residual_ok(R: np.ndarray, mode: str, tol: float) -> np.ndarray:
     return np.all(np.isfinite(R), axis=1) & (np.max(np.abs(solved), axis=1) <= tol)
 
 
+def _judge(model: ActuatorModel, mode: str, tol: float, sensor_sigma: float, n_sigma: float
+           ) -> ca.Function:
+    """``judge_<mode>(x, p) -> (w, r, row, flag)``: state, residuals, result row and verdict (SX).
+
+    The same formulas as :meth:`cdpr.actuator.core.ActuatorCore.assemble` and
+    :func:`cdpr.actuator.results.validity_flags` (tests hold them equal), evaluated symbolically
+    so that they compile into the solve call.
+    """
+    m = MODES[mode]
+    a = model.actuator
+    x = ca.SX.sym("x", len(m.unknowns))
+    p = ca.SX.sym("p", 12 + len(m.given))
+    w = model.mode_state(mode)(x, p)
+    r = model.all_residuals(mode)(x, p)
+    A, D, E, _, tA = model.points(w, p[:12])
+    C, lE, tB, tD, lA, lB0 = w[0:3], w[3], w[4], w[5], w[6], w[7]
+    inf = ca.inf
+    fin = ca.mmin(ca.vertcat(ca.fabs(w) < inf, ca.fabs(r) < inf))  # NaN < inf is false
+    smax = ca.mmax(ca.fabs(r[list(m.equations)]))
+    residual = ca.if_else(fin, smax, inf)
+    rod = r[EQUATIONS.index("rod")]
+    if mode == "estimate":
+        drod = model.rod_sensitivity(x, p)
+        incons = ca.fabs(rod / drod) / sensor_sigma
+        rod_ok = ca.logic_or(ca.fabs(rod) <= tol, incons <= n_sigma)
+    else:
+        incons, rod_ok = ca.DM(np.nan), ca.DM(1.0)
+    lo, hi = a.spring_range
+    elong = lA - a.lA0
+    g = ca.DM(model.robot.gravity)
+    flags = {
+        "converged": ca.logic_and(fin, smax <= tol),
+        "taut_B": tB > 0.0,
+        "taut_D": tD > 0.0,
+        "spring_linear": ca.logic_and(elong >= lo, elong <= hi),
+        "on_rod": ca.logic_and(lE >= 0.0, lE <= a.rod_length),
+        "hypothesis_1": ca.dot(D - C, g) > 0.0,
+        "eq_29": ca.dot(D - E, D - C) > 0.0,
+        "rod_balance": rod_ok,
+    }
+    valid = ca.DM(1.0)
+    for name in VALIDITY_FLAGS:
+        valid = ca.logic_and(valid, flags[name])
+    row = ca.vertcat(lB0, lE, lA, ca.norm_2(C - ca.DM(a.B)), ca.norm_2(D - C), C, D, A, tA, tB,
+                     tD, residual, rod, np.nan, incons, *[flags[k] for k in VALIDITY_FLAGS])
+    flag = ca.if_else(fin, FINITE + valid, NOT_FINITE)
+    return ca.Function(f"judge_{mode}", [x, p], [w, r, row, flag], ["x", "p"],
+                       ["w", "r", "row", "flag"])
+
+
+def judged_function(model: ActuatorModel, mode: str, method: str, tol: float,
+                    sensor_sigma: float, n_sigma: float, *, compiled: bool = False
+                    ) -> tuple[ca.Function, bool]:
+    """``judged_<mode>_<method>(x0, p) -> (x, w, r, row, flag)`` and whether it is compiled.
+
+    The rootfinder of ``method`` followed by the judgement (:data:`ROW_FIELDS` row and verdict)
+    with the tolerance ``tol`` [N, m] and the estimation's ``sensor_sigma`` [m] / ``n_sigma``.
+    ``compiled`` C-compiles the whole call when the plugin can be code-generated; otherwise the
+    rootfinder runs interpreted and the judgement alone is compiled (when a compiler exists), so
+    the answers of an interpreted rootfinder are unchanged.
+    """
+    rf = model.rootfinder(mode, method)
+    judge = _judge(model, mode, tol, sensor_sigma, n_sigma)
+    x0 = ca.MX.sym("x0", rf.size1_in(0))
+    p = ca.MX.sym("p", rf.size1_in(1))
+    name = f"judged_{mode}_{method}"
+    if compiled:
+        x = rf(x0, p)
+        f = ca.Function(name, [x0, p], [x, *judge(x, p)], ["x0", "p"],
+                        ["x", "w", "r", "row", "flag"])
+        fc = compile_function(f) if method == "fast_newton" else None
+        if fc is not None:
+            return fc, True
+    jc = compile_function(judge) or judge
+    x = rf(x0, p)
+    f = ca.Function(name, [x0, p], [x, *jc(x, p)], ["x0", "p"], ["x", "w", "r", "row", "flag"])
+    return f, False
+
+
 class SolveCall:
     """A solve-and-check Function of one mode with its own input/output buffers.
 
@@ -55,6 +145,9 @@ class SolveCall:
     compiled
         C-compile the Function when the plugin supports code generation (``fast_newton``) and a
         compiler is present; otherwise the interpreted Function is used (:attr:`compiled` says).
+    judge
+        ``(tol, sensor_sigma, n_sigma)``: also judge each sample in the call
+        (:func:`judged_function`, size 1 only), filling :attr:`row` and :attr:`flag`.
 
     Attributes
     ----------
@@ -62,6 +155,9 @@ class SolveCall:
         Input buffers: guesses (size, nx) and parameters ``[pose(12), given]`` (size, np).
     x, w, r
         Output buffers: solutions (size, nx), full states (size, 8), all residuals (size, 7).
+    row, flag
+        Judged calls only: result rows (size, :data:`~cdpr.actuator.results.ROW_SIZE`) and
+        verdicts (size, 1), else None.
 
     Notes
     -----
@@ -70,14 +166,26 @@ class SolveCall:
     """
 
     def __init__(self, model: ActuatorModel, mode: str, method: str = "newton", *, size: int = 1,
-                 compiled: bool = False) -> None:
+                 compiled: bool = False, judge: tuple[float, float, float] | None = None
+                 ) -> None:
         m = MODES[model.mode(mode).name]
-        f = model.solve_and_check(m.name, method)
-        if size > 1:
-            f = f.map(size)
-        fc = compile_function(f) if compiled else None
-        self.function: ca.Function = fc or f
-        self.compiled = fc is not None
+        self.row: np.ndarray | None = None
+        self.flag: np.ndarray | None = None
+        outputs = []
+        if judge is not None:
+            if size != 1:
+                raise ValueError("a judged SolveCall solves one sample (size=1)")
+            self.function, self.compiled = judged_function(model, m.name, method, *judge,
+                                                           compiled=compiled)
+            self.row, self.flag = np.zeros((1, ROW_SIZE)), np.zeros((1, 1))
+            outputs = [self.row, self.flag]
+        else:
+            f = model.solve_and_check(m.name, method)
+            if size > 1:
+                f = f.map(size)
+            fc = compile_function(f) if compiled else None
+            self.function = fc or f
+            self.compiled = fc is not None
         self.mode, self.method, self.size = m.name, method, size
         self.x0 = np.zeros((size, len(m.unknowns)))
         self.p = np.zeros((size, 12 + len(m.given)))
@@ -87,7 +195,7 @@ class SolveCall:
         self._buf, self._eval = self.function.buffer()
         for i, a in enumerate((self.x0, self.p)):
             self._buf.set_arg(i, memoryview(a))
-        for i, a in enumerate((self.x, self.w, self.r)):
+        for i, a in enumerate((self.x, self.w, self.r, *outputs)):
             self._buf.set_res(i, memoryview(a))
         self._lock = threading.Lock()
 
@@ -112,3 +220,12 @@ class SolveCall:
                 self.x0[k:], self.p[k:] = X0[0], P[0]
             self._eval()
             return self.x[:k].copy(), self.w[:k].copy(), self.r[:k].copy()
+
+    def judged_row(self, x0: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """Judged calls: solve one sample and return a read-only copy of its result row."""
+        with self._lock:
+            self.x0[0], self.p[0] = x0, p
+            self._eval()
+            row = self.row[0].copy()
+        row.setflags(write=False)
+        return row

@@ -8,6 +8,7 @@ continuation, single solves, batches, sensitivities) take a core; the public
 
 from __future__ import annotations
 
+import math
 import threading
 from collections.abc import Callable, Hashable
 from typing import Any
@@ -18,7 +19,7 @@ import numpy as np
 from cdpr.actuator.call import SolveCall, residual_ok
 from cdpr.actuator.model import EQ, MODES, STATE, ActuatorModel, Mode, S
 from cdpr.actuator.registry import lookup
-from cdpr.actuator.results import EquilibriumResult, validity_flags
+from cdpr.actuator.results import VALIDITY_FLAGS, EquilibriumResult, validity_flags
 from cdpr.checks import scalar
 from cdpr.errors import (
     ConvergenceError,
@@ -81,8 +82,10 @@ class ActuatorCore:
             raise InvalidInputError("robot.gravity", self.robot.gravity.tolist(),
                                     "a nonzero gravity vector [m/s^2]: EE2 hangs on its rod by it")
         self.lock = threading.RLock()
-        self._calls: dict[tuple[str, str, int, bool], SolveCall] = {}
+        self._calls: dict[tuple[Any, ...], SolveCall] = {}
         self._cache: dict[Hashable, Any] = {}
+        self._pose_memo: tuple[Pose, np.ndarray] | None = None
+        self._found: dict[tuple[str, str], Any] = {}  # methods looked up, by (name, mode)
 
     # -- inputs ----------------------------------------------------------------------------------
 
@@ -98,6 +101,9 @@ class ActuatorCore:
         """
         if pose is None:
             pose = self.robot.pose
+        memo = self._pose_memo
+        if memo is not None and pose is memo[0]:  # poses are immutable: checked once
+            return pose
         if not isinstance(pose, Pose):
             raise InvalidInputError("pose", pose, "a cdpr.Pose (or None for the model's pose)")
         a = self.actuator
@@ -109,7 +115,13 @@ class ActuatorCore:
             raise SingularGeometryError(
                 f"the winch exit B = {a.B.tolist()} m coincides with the spring attachment A at this"
                 " pose: the branch directions at node C are undefined")
+        self._pose_memo = (pose, pose.as_vector())
         return pose
+
+    def pose_vector(self, pose: Pose) -> np.ndarray:
+        """``pose.as_vector()`` [m, -], reused for the last pose :meth:`check_pose` accepted."""
+        memo = self._pose_memo
+        return memo[1] if memo is not None and pose is memo[0] else pose.as_vector()
 
     def check_mode(self, mode: Any) -> Mode:
         """The :class:`~cdpr.actuator.model.Mode` called ``mode`` (UnknownMethodError otherwise)."""
@@ -124,13 +136,14 @@ class ActuatorCore:
             Wrong length, not numbers, or NaN.
         """
         m = MODES[mode]
-        names = [STATE[i] for i in m.unknowns]
         try:
             g = np.asarray(guess, dtype=float).ravel()
         except (TypeError, ValueError):
             g = np.array([np.nan])
-        if g.shape != (len(m.unknowns),) or not np.all(np.isfinite(g)):
-            raise InvalidInputError("guess", guess, f"{len(names)} finite values {names}")
+        if g.shape != (len(m.unknowns),) or not math.isfinite(g @ g):  # one reduction
+            if g.shape != (len(m.unknowns),) or not np.all(np.isfinite(g)):  # (g @ g overflows)
+                names = [STATE[i] for i in m.unknowns]
+                raise InvalidInputError("guess", guess, f"{len(names)} finite values {names}")
         return g
 
     def call(self, mode: str, method: str, size: int = 1, compiled: bool = False) -> SolveCall:
@@ -140,6 +153,20 @@ class ActuatorCore:
             if key not in self._calls:
                 lookup(method, mode, rootfinder_only=True)
                 self._calls[key] = SolveCall(self.model, mode, method, size=size, compiled=compiled)
+            return self._calls[key]
+
+    def judged_call(self, mode: str, method: str, compiled: bool = False) -> SolveCall:
+        """The cached size-1 judged :class:`~cdpr.actuator.call.SolveCall` of a mode and method.
+
+        The result row and verdict are evaluated in the call, with this solver's tolerances.
+        """
+        judge = (self.tol, self.sensor_sigma, self.n_sigma)
+        key = ("judged", mode, method, compiled, judge)
+        with self.lock:
+            if key not in self._calls:
+                lookup(method, mode, rootfinder_only=True)
+                self._calls[key] = SolveCall(self.model, mode, method, compiled=compiled,
+                                             judge=judge)
             return self._calls[key]
 
     def cached(self, key: Hashable, build: Callable[[], Any]) -> Any:
@@ -252,6 +279,8 @@ class ActuatorCore:
         ConvergenceError, SlackCableError, UnreachableError
             Naming the check, the values involved and the limit.
         """
+        if all(getattr(res, name) for name in VALIDITY_FLAGS):  # the common case, quickly
+            return
         a = self.actuator
         if not np.all(res.converged):
             finite = bool(np.all(np.isfinite(res.residual)))

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["VALIDITY_FLAGS", "EquilibriumResult"]
+__all__ = ["ROW_FIELDS", "ROW_SIZE", "VALIDITY_FLAGS", "EquilibriumResult"]
 
 #: Names of the validity checks, each a boolean field of :class:`EquilibriumResult` (True = ok).
 VALIDITY_FLAGS = (
@@ -27,6 +27,29 @@ VALIDITY_FLAGS = (
     "eq_29",          # paper eq. 29: (E->D) . (C->D) > 0
     "rod_balance",    # EE2 in equilibrium on its rod (estimation: the sensor reading is consistent)
 )
+
+#: Layout of one sample's result row (:meth:`EquilibriumResult.from_row`, the judged solve call of
+#: :mod:`cdpr.actuator.call`): ``(field, width)`` in order, the validity flags last (1.0 / 0.0).
+ROW_FIELDS = (
+    ("lB0", 1), ("lE", 1), ("lA", 1), ("lB", 1), ("lD", 1), ("C", 3), ("D", 3), ("A", 3),
+    ("tension_A", 1), ("tension_B", 1), ("tension_D", 1), ("residual", 1), ("rod_residual", 1),
+    ("misfit", 1), ("lA_inconsistency", 1), *((name, 1) for name in VALIDITY_FLAGS),
+)
+#: Length of a result row.
+ROW_SIZE = sum(width for _, width in ROW_FIELDS)
+
+
+def _row_index() -> tuple[list[tuple[str, Any]], int]:
+    index: list[tuple[str, Any]] = []
+    k = 0
+    for name, width in ROW_FIELDS[: -len(VALIDITY_FLAGS)]:
+        index.append((name, (k, Ellipsis) if width == 1 else slice(k, k + width)))
+        k += width
+    return index, k
+
+
+_ROW_INDEX, _ROW_FLAGS = _row_index()
+_FLAG_INDEX = [(name, (k, Ellipsis)) for k, name in enumerate(VALIDITY_FLAGS)]
 
 
 @dataclass(frozen=True)
@@ -108,6 +131,27 @@ class EquilibriumResult:
             a = np.array(v)
             a.setflags(write=False)
             object.__setattr__(self, f.name, a)
+
+    @classmethod
+    def from_row(cls, row: np.ndarray, *, method: str, mode: str, time_s: float,
+                 iterations: int = -1) -> EquilibriumResult:
+        """One sample from a read-only result row in the layout of :data:`ROW_FIELDS`.
+
+        The light construction of a single solve: the fields are read-only 0-d (points (3,))
+        views of ``row`` (flags as booleans), the same fields as the constructor makes.
+        """
+        out = object.__new__(cls)
+        d = out.__dict__
+        for name, at in _ROW_INDEX:
+            d[name] = row[at]
+        flags = row[_ROW_FLAGS:] != 0.0
+        flags.setflags(write=False)
+        for name, at in _FLAG_INDEX:
+            d[name] = flags[at]
+        it = np.array(iterations)
+        it.setflags(write=False)
+        d.update(iterations=it, method=method, mode=mode, time_s=time_s)
+        return out
 
     @property
     def valid(self) -> np.ndarray:

@@ -58,16 +58,20 @@ def start(core: ActuatorCore, mode: str, given: np.ndarray, pose: Pose, method: 
 
 def solve_rootfinder(core: ActuatorCore, mode: str, given: np.ndarray, pose: Pose, guess: Any,
                      *, method: str = "newton") -> EquilibriumResult:
-    """One sample of a mode's square system by a rootfinder plugin, through the solve call."""
-    p = np.r_[pose.as_vector(), given]
+    """One sample of a mode's square system by a rootfinder plugin, through the judged call.
+
+    The solve, every residual, the result's fields and its validity flags come from one call
+    (:meth:`~cdpr.actuator.core.ActuatorCore.judged_call`); the rootfinder is the method's own.
+    """
+    p = np.concatenate((core.pose_vector(pose), given))
     t0 = time.perf_counter()
     if guess is None:
         guess, slack = start(core, mode, given, pose, method)
         if slack is not None:
             return slack
-    X, W, R = core.call(mode, method)(guess[None, :], p[None, :])
-    return core.assemble(mode, X, p[None, :], np.array([True]), np.array([-1]), method=method,
-                         time_s=time.perf_counter() - t0, single=True, W=W, R_all=R)
+    row = core.judged_call(mode, method).judged_row(guess, p)
+    return EquilibriumResult.from_row(row, method=method, mode=mode,
+                                      time_s=time.perf_counter() - t0)
 
 
 def solve_ipopt(core: ActuatorCore, mode: str, given: np.ndarray, pose: Pose, guess: Any, *,

@@ -26,7 +26,7 @@ import numpy as np
 
 from cdpr.actuator.batch import batch, trajectory
 from cdpr.actuator.core import ActuatorCore
-from cdpr.actuator.registry import lookup
+from cdpr.actuator.registry import METHODS, lookup
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.actuator.sensitivity import Sensitivity, sensitivity
 from cdpr.actuator.single import start  # importing single registers the core's methods
@@ -86,10 +86,14 @@ class ActuatorSolver(ActuatorCore):
         """
         m = self.check_mode(mode)
         with self.lock:
-            meth = lookup(method, m.name)
+            meth = METHODS.get(method) if isinstance(method, str) else None
+            if meth is None or self._found.get((method, m.name)) is not meth:
+                meth = lookup(method, m.name)  # checked once per (name, mode, registration)
+                self._found[(method, m.name)] = meth
             pose = self.check_pose(pose)
-            g = np.array([scalar(f"given[{k}]", v, "m")
-                          for k, v in enumerate(np.atleast_1d(np.asarray(given, dtype=object)))])
+            values = given if isinstance(given, (list, tuple)) else np.atleast_1d(
+                np.asarray(given, dtype=object))
+            g = np.array([scalar(f"given[{k}]", v, "m") for k, v in enumerate(values)])
             if g.shape != (len(m.given),):
                 raise InvalidInputError("given", given, f"{len(m.given)} value(s) for {m.name}")
             x0 = None if guess is None else self.check_guess(m.name, guess)
