@@ -2,6 +2,7 @@ r"""Tension distribution as a QP through :mod:`qpsolvers`, every answer re-check
 
 from __future__ import annotations
 
+import math
 import time as _time
 import warnings
 from collections.abc import Mapping, Sequence
@@ -12,6 +13,13 @@ import qpsolvers
 
 from cdpr.errors import InvalidInputError, UnknownMethodError
 from cdpr.tensions.closed_form import closed_form_solution
+from cdpr.tensions.exact import (
+    exact_line,
+    exact_square,
+    fast_inputs,
+    free_cables,
+    line_clearances,
+)
 from cdpr.tensions.inputs import (
     DEFAULT_TOL,
     bound_text,
@@ -24,7 +32,7 @@ from cdpr.tensions.inputs import (
 )
 from cdpr.tensions.margin import capacity_margin
 from cdpr.tensions.result import TensionResult
-from cdpr.tensions.segment import TensionSegment, line_interval
+from cdpr.tensions.segment import TensionSegment
 
 __all__ = ["OBJECTIVES", "SOLVER_OPTIONS", "distribute"]
 
@@ -169,57 +177,66 @@ def distribute(
     start = _time.perf_counter()
     if dof not in range(1, 7):
         raise InvalidInputError("dof", dof, "the wrench's rows, an integer in 1..6")
-    W = checked_wrench_matrix(W, batch=False, rows=dof)
-    m = W.shape[1]
-    w = checked_array("w", w, (dof,), "a finite external wrench [N, N m]")
-    lo, hi = checked_bounds(tmin, tmax, m)
-    idx, vals = checked_fixed(fixed, m)
-    solver = checked_solver(solver)
-    if not (isinstance(tol, (int, float)) and np.isfinite(tol) and tol > 0):
+    fast = fast_inputs(W, w, tmin, tmax, fixed, dof)
+    if fast is None:  # the full checks: they name the bad argument
+        W = checked_wrench_matrix(W, batch=False, rows=dof)
+        m = W.shape[1]
+        w = checked_array("w", w, (dof,), "a finite external wrench [N, N m]")
+        lo, hi = checked_bounds(tmin, tmax, m)
+        idx, vals = checked_fixed(fixed, m)
+    else:
+        W, w, lo, hi, idx, vals = fast
+        m = W.shape[1]
+    if solver not in qpsolvers.available_solvers:
+        solver = checked_solver(solver)  # raises
+    if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
         raise InvalidInputError("tol", tol, "a finite tolerance > 0 [N]")
-    ref, wts = _objective(objective, reference, weights, lo, hi, m)
+    if objective == "min-norm" and reference is None and weights is None:
+        ref = wts = None  # D = I, t_ref = 0: no arrays needed
+    else:
+        ref, wts = _objective(objective, reference, weights, lo, hi, m)
     if names is not None and len(names) != m:
         checked_names(names, m)  # raises
 
     def nm() -> tuple[str, ...]:
         return checked_names(names, m)
 
-    def done(t, feasible, reason, margin, used=solver):
+    def done(t, feasible, reason, margin, used=solver, res=None, viol=None):
         t = np.array(t, dtype=float)
         t.setflags(write=False)
-        res = float(np.abs(W @ t + w).max())
-        viol = float(max((lo - t).max(), (t - hi).max(), 0.0))
+        if res is None:
+            res, viol = _errors(W, w, t, lo, hi)
         out = TensionResult(t, bool(feasible), reason, res, viol, float(margin), used,
                             objective, _time.perf_counter() - start)
         return out.require() if strict else out
 
     # fixed tensions outside their own bounds: infeasible whatever the others do (eq. 5)
-    fixed_dist = np.minimum(vals - lo[idx], hi[idx] - vals)
     t0 = np.zeros(m)
-    t0[idx] = vals
-    if idx.size and fixed_dist.min() < -tol:
-        k = int(np.argmin(fixed_dist))
-        j = int(idx[k])
-        return done(t0, False, bound_text(j, "fixed", float(vals[k]), nm())
-                    + f" outside [{lo[j]:g}, {hi[j]:g}] N", float(fixed_dist[k]))
+    if idx.size:
+        fixed_dist = np.minimum(vals - lo[idx], hi[idx] - vals)
+        t0[idx] = vals
+        if fixed_dist.min() < -tol:
+            k = int(np.argmin(fixed_dist))
+            j = int(idx[k])
+            return done(t0, False, bound_text(j, "fixed", float(vals[k]), nm())
+                        + f" outside [{lo[j]:g}, {hi[j]:g}] N", float(fixed_dist[k]))
+    else:
+        fixed_dist = _NO_FIXED
     # a cable whose bounds coincide is fixed at that tension (a QP bound lb == ub upsets
     # active-set solvers such as quadprog)
-    pinned = np.flatnonzero(hi - lo <= 0.0)
-    if pinned.size:
-        pinned = np.setdiff1d(pinned, idx)
+    if (hi - lo).min() <= 0.0:
+        pinned = np.setdiff1d(np.flatnonzero(hi - lo <= 0.0), idx)
         if pinned.size:
             idx = np.concatenate([idx, pinned])
             vals = np.concatenate([vals, lo[pinned]])
             t0[pinned] = lo[pinned]
     if idx.size:
-        keep = np.ones(m, bool)
-        keep[idx] = False
-        free = np.flatnonzero(keep)
+        free = free_cables(m, idx)
+        WF = W[:, free]
+        b = -w - W[:, idx] @ vals
     else:
-        free = np.arange(m)
+        free, WF, b = np.arange(m), W, -w
     nf = free.size
-    WF = W[:, free]
-    b = -w - W[:, idx] @ vals if idx.size else -w
     if exact and nf in (dof, dof + 1):
         out = _exact(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm)
         if out is not None:
@@ -227,13 +244,16 @@ def distribute(
     # QP in the free tensions, equality rows equilibrated:
     # 1/2 x^T P x + q^T x, A x = b, lb <= x <= ub
     rows = np.sqrt(np.einsum("ij,ij->i", WF, WF))
-    rows[rows == 0.0] = 1.0
-    x, status = _qp(np.diag(wts[free]), -wts[free] * ref[free], WF / rows[:, None],
-                    b / rows, lo[free], hi[free], solver, solver_options)
+    if rows.min() == 0.0:
+        rows[rows == 0.0] = 1.0
+    P, q = _quadratic(ref, wts, free)
+    x, status = _qp(P, q, WF / rows[:, None], b / rows, lo[free], hi[free], solver,
+                    solver_options)
     t = t0.copy()
     t[free] = x
-    if _admissible(W, w, t, lo, hi, tol) and not status:
-        return done(t, True, "", float("nan"))
+    res, viol = _errors(W, w, t, lo, hi)
+    if res <= tol and viol <= tol and not status:  # the independent check
+        return done(t, True, "", float("nan"), res=res, viol=viol)
     # diagnosis: with at most one free redundancy the exact segment decides at once
     ex = _exact(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm) \
         if nf in (dof, dof + 1) else None
@@ -251,7 +271,7 @@ def distribute(
             return done(tp, True, "", float("nan"))
     if cf.rank < dof:  # redundant rows upset active-set solvers: keep an independent set
         U = np.linalg.svd(WF)[0][:, : cf.rank]
-        x2, status2 = _qp(np.diag(wts[free]), -wts[free] * ref[free], U.T @ WF, U.T @ b,
+        x2, status2 = _qp(*_quadratic(ref, wts, free), U.T @ WF, U.T @ b,
                           lo[free], hi[free], solver, solver_options)
         t2 = t0.copy()
         t2[free] = x2
@@ -281,6 +301,24 @@ def distribute(
                 f" margin {margin:.3g} N)", margin)
 
 
+_NO_FIXED = np.zeros(0)
+_NO_FIXED.setflags(write=False)
+
+
+def _errors(W, w, t, lo, hi) -> tuple[float, float]:
+    """``|W t + w|_inf`` [N, N m] and the largest bound violation [N] (NaN for NaN tensions)."""
+    res = float(np.abs(W @ t + w).max())
+    viol = float(max(np.maximum(lo - t, t - hi).max(), 0.0))
+    return res, viol
+
+
+def _quadratic(ref, wts, free) -> tuple[np.ndarray, np.ndarray]:
+    """``P, q`` of the QP in the free tensions (``D = I``, ``t_ref = 0`` when both are None)."""
+    if wts is None:
+        return np.eye(free.size), np.zeros(free.size)
+    return np.diag(wts[free]), -wts[free] * ref[free]
+
+
 def _admissible(W, w, t, lo, hi, tol) -> bool:
     """The independent check: finite, ``|W t + w|_inf <= tol`` and bounds to ``tol``."""
     if not np.all(np.isfinite(t)):
@@ -289,21 +327,34 @@ def _admissible(W, w, t, lo, hi, tol) -> bool:
                 and (t - hi).max() <= tol)
 
 
+#: qpsolvers backends that take dense matrices (no conversion warning to silence per call).
+_DENSE = frozenset({"daqp", "quadprog", "proxqp"})
+
+
 def _qp(P, q, A, b, lb, ub, solver, solver_options) -> tuple[np.ndarray, str]:
     """One qpsolvers call: (x, status) with status "" on success, else what went wrong."""
     nf = q.size
-    opts = {**SOLVER_OPTIONS.get(solver, {}), **dict(solver_options or {})}
-    x = np.full(nf, np.nan)
+    opts = SOLVER_OPTIONS.get(solver, {})
+    if solver_options:
+        opts = {**opts, **dict(solver_options)}
+    problem = qpsolvers.Problem(P, q, A=A, b=b, lb=lb, ub=ub)
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            sol = qpsolvers.solve_problem(qpsolvers.Problem(P, q, A=A, b=b, lb=lb, ub=ub),
-                                          solver=solver, **opts)
-        if sol.x is not None and np.shape(sol.x) == (nf,):
-            x = np.asarray(sol.x, dtype=float)
-        return x, "" if bool(sol.found) and sol.x is not None else "reported no solution"
+        if solver in _DENSE:  # dense backends take the arrays as they are: nothing to silence
+            sol = qpsolvers.solve_problem(problem, solver=solver, **opts)
+        else:  # sparse backends warn about the conversion of the dense matrices
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                sol = qpsolvers.solve_problem(problem, solver=solver, **opts)
     except Exception as err:  # a backend failure is a result, not a crash
-        return x, f"raised {type(err).__name__}: {err}"
+        return np.full(nf, np.nan), f"raised {type(err).__name__}: {err}"
+    x = sol.x
+    if x is not None and type(x) is np.ndarray and x.shape == (nf,) and x.dtype == np.float64:
+        pass
+    elif x is not None and np.shape(x) == (nf,):
+        x = np.asarray(x, dtype=float)
+    else:
+        return np.full(nf, np.nan), "reported no solution"
+    return x, "" if bool(sol.found) else "reported no solution"
 
 
 def _exact(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm):
@@ -312,17 +363,16 @@ def _exact(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm):
     On the segment ``t_F = t_p + lambda n`` the objective
     ``(t - t_ref)^T D (t - t_ref)`` is a parabola in ``lambda`` minimised at
     ``n^T D (t_ref - t_p) / n^T D n``; the QP's answer is that value clipped to
-    ``[lambda_min, lambda_max]`` (a 1-D convex problem on an interval).
+    ``[lambda_min, lambda_max]`` (a 1-D convex problem on an interval). ``t_p`` and ``n`` come
+    from :func:`~cdpr.tensions.exact.exact_line` (minors and one square solve), from an SVD only
+    when ``W_F`` is nearly rank deficient.
     """
-    U, s, Vt = np.linalg.svd(WF)
-    if s[-1] <= 1e-10 * max(s[0], 1.0):
-        return None
     t = t0.copy()
     d = WF.shape[0]
-    tF = Vt[:d].T @ ((U.T @ b) / s)
-    fmin = float(fixed_dist.min()) if fixed_dist.size else np.inf
-    loF, hiF = lo[free], hi[free]
     if free.size == d:
+        tF = exact_square(WF, b)
+        if tF is None:
+            return None
         t[free] = tF
         dist = np.minimum(t - lo, hi - t)
         j = int(np.argmin(dist))
@@ -331,21 +381,32 @@ def _exact(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm):
             return t, False, (bound_text(j, "unique", float(t[j]), nm()) + f" violates its"
                               f" {side} bound {lo[j] if side == 'lower' else hi[j]:g} N"), dist[j]
         return t, True, "", float(dist[j])
-    n = Vt[d]
-    if n.sum() < 0:
-        n = -n
-    lam_min, lam_max, j_lo, j_hi, margin, _ = line_interval(
-        tF[None], n[None], loF[None], hiF[None])
-    margin = min(float(margin[0]), fmin)
+    line = exact_line(WF, b)
+    if line is None:
+        U, s, Vt = np.linalg.svd(WF)
+        if s[-1] <= 1e-10 * max(s[0], 1.0):
+            return None
+        tF, n = Vt[:d].T @ ((U.T @ b) / s), Vt[d]
+        if n.sum() < 0:
+            n = -n
+    else:
+        tF, n = line
+    loF, hiF = lo[free], hi[free]
+    lam_min, lam_max, j_lo, j_hi, margin = line_clearances(tF, n, loF, hiF)
+    if fixed_dist.size:
+        margin = min(margin, float(fixed_dist.min()))
     if margin < -tol:
-        seg = TensionSegment(lam_min[0], lam_max[0], np.bool_(False), np.float64(margin),
-                             np.float64(0.0), _embed(tF, free, t0), _embed(n, free, 0 * t0),
-                             np.int8(1), free[j_lo[0]], free[j_hi[0]], lo, hi)
+        seg = TensionSegment(np.float64(lam_min), np.float64(lam_max), np.bool_(False),
+                             np.float64(margin), np.float64(0.0), _embed(tF, free, t0),
+                             _embed(n, free, 0 * t0), np.int8(1), free[j_lo], free[j_hi], lo, hi)
         t[free] = tF
         return t, False, seg.reason_text(names=nm()), margin
-    dw = wts[free]
-    lam = float(n @ (dw * (ref[free] - tF)) / (n @ (dw * n)))
-    lam = min(max(lam, float(lam_min[0])), float(lam_max[0]))
+    if wts is None:  # min-norm: t_p is orthogonal to the unit n, the minimiser is lambda = 0
+        lam = -float(n @ tF)
+    else:
+        dw = wts[free]
+        lam = float(n @ (dw * (ref[free] - tF)) / (n @ (dw * n)))
+    lam = min(max(lam, lam_min), lam_max)
     t[free] = tF + lam * n
     return t, True, "", margin
 

@@ -1,0 +1,155 @@
+r"""The thin single-pose paths of :func:`cdpr.tensions.qp.distribute`: inputs and the exact line.
+
+- :func:`fast_inputs`: the input checks of one pose for the common case (float64 arrays of the
+  right shapes, a mapping or ``None`` of fixed tensions) in a few vectorised calls; None sends the
+  caller to the full checks of :mod:`cdpr.tensions.inputs` (which then name the bad argument).
+- :func:`exact_line`: with one free redundancy, the particular (minimum-norm) solution and the
+  unit null direction of the free cables' ``W_F`` (d x (d + 1)) without an SVD: one LU solve with
+  two right-hand sides. None when the square block is (nearly) singular: the caller then uses
+  the SVD.
+- :func:`line_clearances`: the feasible interval of ``lambda`` along ``t_F + lambda n`` and the
+  exact 1-D max-min margin of one pose (the formulas of
+  :func:`cdpr.tensions.segment.line_interval`, without its batch dimension).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+from scipy.linalg.lapack import dgesv
+
+__all__ = ["RANK_RATIO", "exact_line", "exact_square", "fast_inputs", "free_cables",
+           "line_clearances"]
+
+#: A square block is treated as singular when an LU pivot is below this fraction of the largest.
+RANK_RATIO = 1e-10
+
+
+def fast_inputs(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, dof: int
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                           np.ndarray] | None:
+    """``(W, w, lo, hi, idx, vals)`` checked in a few calls, or None for the full checks."""
+    f64 = np.float64
+    if not (type(W) is np.ndarray and type(w) is np.ndarray and type(tmin) is np.ndarray
+            and type(tmax) is np.ndarray and W.dtype == w.dtype == tmin.dtype == tmax.dtype == f64
+            and W.ndim == 2):
+        return None
+    d, m = W.shape
+    if d != dof or m < 1 or w.shape != (dof,) or tmin.shape != (m,) or tmax.shape != (m,):
+        return None
+    # one reduction per array: a NaN or inf anywhere makes the sum non-finite (an overflow of
+    # finite entries too: then the full checks decide)
+    if not (math.isfinite(W.sum()) and math.isfinite(w.sum()) and math.isfinite(tmin.sum())
+            and math.isfinite(tmax.sum())) or not (tmin <= tmax).all():
+        return None
+    if fixed is None:
+        return W, w, tmin, tmax, _EMPTY_INT, _EMPTY
+    if not isinstance(fixed, Mapping) or not fixed:
+        return None
+    keys = sorted(fixed)
+    vals = []
+    for k in keys:
+        v = fixed[k]
+        if (type(k) is not int or not 0 <= k < m or isinstance(v, bool)
+                or not isinstance(v, (int, float, np.floating, np.integer))
+                or not math.isfinite(v)):
+            return None
+        vals.append(float(v))
+    return W, w, tmin, tmax, np.array(keys), np.array(vals)
+
+
+_EMPTY_INT = np.zeros(0, dtype=int)
+_EMPTY_INT.setflags(write=False)
+_EMPTY = np.zeros(0)
+_EMPTY.setflags(write=False)
+
+
+@lru_cache(maxsize=256)
+def _free(m: int, fixed: tuple[int, ...]) -> np.ndarray:
+    free = np.array([j for j in range(m) if j not in fixed], dtype=int)
+    free.setflags(write=False)
+    return free
+
+
+def free_cables(m: int, idx: np.ndarray) -> np.ndarray:
+    """The (read-only, cached) indices of the cables not in ``idx`` among ``m``."""
+    return _free(m, tuple(idx.tolist()))
+
+
+def _solve(A: np.ndarray, B: np.ndarray) -> np.ndarray | None:
+    """LAPACK ``gesv`` (LU, partial pivoting) of ``A X = B``; None when ``A`` is nearly singular.
+
+    Nearly singular: an LU pivot below ``RANK_RATIO`` of the largest (the caller then uses an SVD).
+    """
+    lu, _, x, info = dgesv(A, B)
+    if info != 0:
+        return None
+    piv = np.abs(lu.diagonal())
+    if not piv.min() > RANK_RATIO * piv.max():
+        return None
+    return x
+
+
+def exact_line(WF: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """Minimum-norm solution ``t_F`` of ``W_F t_F = b`` and the unit null direction ``n``.
+
+    ``W_F = [A | a]`` is d x (d + 1). One LU solve of ``A [x, y] = [b, a]`` gives a particular
+    solution ``[x; 0]`` and the null direction ``[-y; 1]`` (normalised, oriented with
+    ``sum(n) >= 0``); the particular solution is then projected orthogonally to ``n`` (the
+    minimum-norm solution). None when ``A`` is nearly singular (see :func:`_solve`).
+    """
+    d = WF.shape[0]
+    B = np.empty((d, 2))
+    B[:, 0] = b
+    B[:, 1] = WF[:, d]
+    xy = _solve(WF[:, :d], B)
+    if xy is None:
+        return None
+    n = np.empty(d + 1)
+    n[:d] = -xy[:, 1]
+    n[d] = 1.0
+    nn = math.sqrt(n @ n)
+    n /= nn if n.sum() >= 0 else -nn
+    t = np.empty(d + 1)
+    t[:d] = xy[:, 0]
+    t[d] = 0.0
+    t -= (t @ n) * n
+    return t, n
+
+
+def exact_square(WF: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+    """The unique solution of a square ``W_F t_F = b``; None when ``W_F`` is nearly singular."""
+    return _solve(WF, b)
+
+
+def line_clearances(tF: np.ndarray, n: np.ndarray, lo: np.ndarray, hi: np.ndarray
+                    ) -> tuple[float, float, int, int, float]:
+    """``lambda_min, lambda_max`` [N], the cables setting them and the margin [N], one pose.
+
+    Along ``t = tF + lambda n`` each cable gives an increasing and a decreasing clearance
+    ``a + |n_j| lambda`` and ``a' - |n_j| lambda``; the interval is where all are >= 0, the margin
+    the largest over ``lambda`` of the smallest clearance: the smallest crossing value
+    ``(a_i b_k + a'_k b_i) / (b_i + b_k)`` over pairs (increasing i, decreasing k).
+    """
+    pos = n > 0
+    b = np.abs(n)
+    c_lo, c_hi = tF - lo, hi - tF
+    a_inc = np.where(pos, c_lo, c_hi)
+    a_dec = np.where(pos, c_hi, c_lo)
+    if b.min() > 0.0:  # every cable moves along the line: no division by zero
+        low, high = -a_inc / b, a_dec / b
+        j_lo, j_hi = int(low.argmax()), int(high.argmin())
+        val = (a_inc[:, None] * b + a_dec * b[:, None]) / (b[:, None] + b)
+        return float(low[j_lo]), float(high[j_hi]), j_lo, j_hi, float(val.min())
+    with np.errstate(divide="ignore", invalid="ignore"):
+        low = np.where(b > 0, -a_inc / b, np.where(a_inc >= 0, -np.inf, np.inf))
+        high = np.where(b > 0, a_dec / b, np.where(a_dec >= 0, np.inf, -np.inf))
+        j_lo, j_hi = int(low.argmax()), int(high.argmin())
+        den = b[:, None] + b
+        val = (a_inc[:, None] * b + a_dec * b[:, None]) / den
+        margin = float(np.where(den > 0, val, np.inf).min())
+    return float(low[j_lo]), float(high[j_hi]), j_lo, j_hi, margin
