@@ -311,6 +311,107 @@ def run_predict(ctx: Context, lB0: np.ndarray, guess0: np.ndarray | None) -> Run
     return as_run(res, t)
 
 
+def thin_paths(solver: Any, rounds: int) -> list[dict[str, Any]]:
+    """The public single-solve paths against the bare calls they wrap, interleaved, best of N.
+
+    Same process, same samples, interleaved rounds, best of ``rounds``; every row the same
+    statistic.
+
+    - ``BufferedSolver.solve`` (judged compiled fast_newton call: the solve, every check and one
+      verdict in the call) looped over the 400-sample ramp vs a *bare* loop over the plain
+      compiled solve call of the same method (store the inputs, evaluate, copy the solution into
+      the guess; no verdict, no checks), estimate and predict modes.
+    - ``solver.predict(lB0, guess=...)`` (method newton, strict) warm from the previous sample's
+      solution vs the former path (the plain call plus ``solver.assemble``) and vs the judged
+      call alone (the floor: one CasADi call through buffers, no result object).
+    """
+    from cdpr.actuator import BufferedSolver, SolveCall
+
+    lB0 = LB0_START + SPEED * DT * np.arange(SAMPLES)
+    pred = lB0[(lB0 >= 0.6) & (lB0 <= 0.71)]  # where prediction is valid (spring linear)
+    with quiet():
+        tr = solver.trajectory(lB0)
+        trp = solver.trajectory(pred)
+    pose = solver.robot.pose.as_vector()
+    rows = []
+    for mode, given, X in (
+            ("estimate", np.column_stack([tr.lA, lB0]),
+             np.column_stack([tr.C, tr.lE, tr.tension_B, tr.tension_D])),
+            ("predict", pred[:, None],
+             np.column_stack([trp.C, trp.lE, trp.tension_B, trp.tension_D, trp.lA]))):
+        bs = BufferedSolver(solver, mode)
+        plain = SolveCall(solver.model, mode, "fast_newton", compiled=True)
+        x0, p, x, ev = plain.x0[0], plain.p[0], plain.x[0], plain.eval
+        p[:12] = pose
+        args = [tuple(float(v) for v in g) for g in given]
+        n = len(args)
+
+        def bare(args=args, X=X, x0=x0, p=p, x=x, ev=ev) -> None:
+            x0[:] = X[0]
+            for a in args:
+                p[12:] = a
+                ev()
+                x0[:] = x
+
+        def setup(bs=bs, args=args) -> None:
+            bs.set_pose(None)
+            bs.solve(*args[0])
+
+        def public(bs=bs, args=args) -> None:
+            solve = bs.solve
+            for a in args:
+                solve(*a)
+
+        t = interleaved({"bare": bare, "public": (setup, public)}, max(rounds, 15))
+        rows.append({"path": f"BufferedSolver.solve, {mode}, 400-sample ramp" if mode ==
+                     "estimate" else f"BufferedSolver.solve, {mode}, {n}-sample ramp",
+                     "baseline": "bare loop over the plain compiled fast_newton call",
+                     "time_us": t["public"][0] / n * 1e6, "base_us": t["bare"][0] / n * 1e6,
+                     "ratio": t["public"][0] / t["bare"][0], "valid": bool(bs.valid)})
+    # predict with a warm guess: each sample from the previous sample's solution
+    Xp = np.column_stack([trp.C, trp.lE, trp.tension_B, trp.tension_D, trp.lA])
+    guesses = np.vstack([Xp[:1], Xp[:-1]])
+    P = np.column_stack([np.tile(pose, (len(pred), 1)), pred])
+    former = SolveCall(solver.model, "predict", "newton")
+    judged = solver.judged_call("predict", "newton")
+
+    def warm() -> list[Any]:
+        return [solver.predict(float(b), guess=g) for b, g in zip(pred, guesses, strict=True)]
+
+    def formerly() -> list[Any]:
+        out = []
+        for k in range(len(pred)):
+            Xk, Wk, Rk = former(guesses[k][None], P[k][None])
+            res = solver.assemble("predict", Xk, P[k][None], np.array([True]), np.array([-1]),
+                                  method="newton", time_s=0.0, single=True, W=Wk, R_all=Rk)
+            out.append(solver.raise_if_invalid(res) or res)
+        return out
+
+    def floor() -> list[Any]:
+        return [judged.judged_row(guesses[k], P[k]) for k in range(len(pred))]
+
+    t = interleaved({"warm": warm, "former": formerly, "floor": floor}, rounds)
+    same = max(float(abs(a.lE - b.lE)) for a, b in zip(t["warm"][1], t["former"][1],
+                                                         strict=True))
+    n = len(pred)
+    for base, label in (("former", "former path: plain call + assemble + checks"),
+                        ("floor", "the judged call alone (no result object)")):
+        rows.append({"path": "predict warm (guess = previous sample), newton",
+                     "baseline": label, "time_us": t["warm"][0] / n * 1e6,
+                     "base_us": t[base][0] / n * 1e6, "ratio": t["warm"][0] / t[base][0],
+                     "valid": all(bool(r.valid) for r in t["warm"][1]),
+                     "max_dlE_vs_former_m": same})
+    return rows
+
+
+def thin_table(rows: list[dict[str, Any]]) -> list[str]:
+    L = ["| path | baseline | time/sample [us] | baseline [us] | ratio | valid |",
+         "|---|---|---:|---:|---:|---|"]
+    L += [f"| {r['path']} | {r['baseline']} | {r['time_us']:.2f} | {r['base_us']:.2f} | "
+          f"{r['ratio']:.2f} | {yes(r['valid'])} |" for r in rows]
+    return L
+
+
 # ------------------------------------------------------------------------------------ truth
 @dataclass
 class Truth:
@@ -514,6 +615,14 @@ def first_guess(ctx: Context, lB0: float, lA: float) -> np.ndarray:
 
 def main() -> None:
     logging.disable(logging.WARNING)  # the paper scheme logs every flagged sample
+    if "--thin" in sys.argv:  # only the thin-path rows, printed (a quick check; writes nothing)
+        from cdpr import load_example
+        from cdpr.actuator import ActuatorSolver
+
+        solver = ActuatorSolver(load_example("sensors2018").replace_actuator(mass_C=0.0))
+        print("\n".join(thin_table(thin_paths(solver, ROUNDS_MAIN))))
+        print(f"load average: {os.getloadavg()}")
+        return
     with tempfile.TemporaryDirectory() as cache:
         os.environ["CDPR_CACHE"] = cache  # measure C compilation, not a cached library
         _main()
@@ -660,6 +769,9 @@ def _main() -> None:
     rows += cold_rows
     taut_range = ranges(X[cold_truth.mask])
 
+    thin_rows = thin_paths(ctx.solver, ROUNDS_MAIN)
+    rows += [{"scenario": "thin public paths", **r} for r in thin_rows]
+
     total = time.perf_counter() - t_start
     env = {
         "CPU": cpu_name(), "Python": platform.python_version(), "numpy": np.__version__,
@@ -673,7 +785,7 @@ def _main() -> None:
     write_csv(rows)
     write_md(env, build_times, head_rows, main_rows, stress_rows, cold_rows, cdpr_vs_mj,
              quasi_static, t_mj, t_ramp, big_us, big_ok, n_big, taut_range, total, same,
-             exact_residual, assemble_us, paper_fixed_us)
+             exact_residual, assemble_us, paper_fixed_us, thin_rows)
     print(f"wrote {OUT / 'equilibrium.md'} and .csv in {total:.0f} s")
 
 
@@ -710,7 +822,7 @@ def write_md(env: dict[str, str], build_times: list[tuple[str, float]], head_row
              main_rows: list, stress_rows: list, cold_rows: list, cdpr_vs_mj: dict,
              quasi_static: dict, t_mj: float, t_ramp: float, big_us: float, big_ok: int,
              n_big: int, taut_range: str, total: float, same: dict, exact_residual: float,
-             assemble_us: float, paper_fixed_us: float) -> None:
+             assemble_us: float, paper_fixed_us: float, thin_rows: list) -> None:
     by = {r["method"]: r for r in main_rows}
     L: list[str] = []
     L.append("# Compliant actuator estimation benchmark (`python benchmarks/bench_equilibrium.py`)"
@@ -808,6 +920,17 @@ def write_md(env: dict[str, str], build_times: list[tuple[str, float]], head_row
              "whole ramp (its rod-balance residual, several N, betrays it); the batch map "
              "(independent guesses) and the paper's scheme (restart from the pre-tension after a "
              "flagged sample) do not suffer from it.\n")
+    L.append("## Thin public paths (each against the bare call it wraps)\n")
+    L.append(f"Best of {ROUNDS_MAIN} (BufferedSolver rows: 15) interleaved rounds over the same "
+             "samples, per sample. "
+             "*BufferedSolver vs bare loop*: the public warm loop (the judged compiled call: "
+             "solve, every validity check and one verdict in the call) against a bare loop over "
+             "the plain compiled fast_newton solve call (inputs stored, call, solution copied "
+             "into the guess; no checks). *predict warm*: `solver.predict(lB0, guess=previous "
+             "solution)` (newton, strict) against the former path (the plain call, "
+             "`solver.assemble`, the checks) and against the judged call alone.\n")
+    L += thin_table(thin_rows)
+    L.append("")
     L.append("## Environment\n")
     L += environment_lines(env)
     L.append(f"- whole benchmark: {total:.0f} s\n")

@@ -16,7 +16,8 @@ Pairs compared (same QP, same solver options, same poses):
 - raw ``qpsolvers.solve_problem`` on the already-eliminated QP (free tensions, equality rows
   scaled to unit norm, the options of ``cdpr.tensions.SOLVER_OPTIONS``) vs ``distribute(...,
   exact=False)`` (input checks, elimination, the call, the independent admissibility check);
-- ``distribute`` default (eight_cable: the exact path, no QP) vs the segment per pose/batched;
+- ``distribute`` default (eight_cable, r - k = 1: the exact path, no QP) vs the raw call of the
+  fastest installed backend (daqp) on the same QP, and the segment per pose/batched;
 - cogiro's margin: ``capacity_margin`` batched (active-set LP) vs one scipy HiGHS LP per pose
   (the same LP).
 
@@ -24,6 +25,7 @@ Timing: every row is the best of ``ROUNDS`` rounds over the whole set of poses, 
 interleaved between the two members of a pair. Run from the repository root::
 
     python benchmarks/bench_tensions.py
+    CDPR_BENCH_QUICK=1 python benchmarks/bench_tensions.py   # reduced, prints, writes nothing
 
 Writes ``benchmarks/results/tensions.md`` and ``benchmarks/results/tensions.csv``.
 """
@@ -48,6 +50,11 @@ from cdpr.statics import external_wrench, robot_wrench_matrices
 from cdpr.tensions import SOLVER_OPTIONS, capacity_margin, distribute, feasible_segment
 
 N_EIGHT, N_COGIRO, ROUNDS = 1000, 300, 3
+#: ``CDPR_BENCH_QUICK=1``: a reduced run (fewer poses and rounds) that prints the table and
+#: writes no results file (to check the script works).
+QUICK = os.environ.get("CDPR_BENCH_QUICK", "") not in ("", "0")
+if QUICK:
+    N_EIGHT, N_COGIRO, ROUNDS = 100, 40, 2
 C_NODE = np.array([0.193, 0.358, 0.642])
 SPRING, TAU_STAR = 7, 5.0
 OUT = Path(__file__).resolve().parent / "results"
@@ -146,15 +153,21 @@ def main() -> None:
                         for p in probs]
         return run
 
+    fastest = "daqp" if "daqp" in qpsolvers.available_solvers else \
+        qpsolvers.available_solvers[0]
     best, outs = interleaved({
+        "raw": loop_raw(fastest),
         "exact": lambda: [distribute(W[i], w[i], tmin, tmax, fixed_one) for i in range(n)],
         "segment_pose": lambda: [feasible_segment(W[i], w[i], tmin, tmax, fixed_one)
                                  for i in range(n)],
         "segment_batch": lambda: feasible_segment(W, w, tmin, tmax, fixed_batch),
     })
     feas = np.array([r.feasible for r in outs["exact"]])
-    rows.append(("eight_cable", "distribute, exact path (default; no QP)", best["exact"] / n,
-                 "", int(feas.sum()), int(np.sum(feas != ref.feasible))))
+    rows.append(("eight_cable", f"raw qpsolvers call, {fastest} (the fastest backend)",
+                 best["raw"] / n, "", int(sum(bool(s.found) for s in outs["raw"])), ""))
+    rows.append(("eight_cable", "distribute r-k=1 exact (default; no QP)", best["exact"] / n,
+                 best["exact"] / best["raw"], int(feas.sum()),
+                 int(np.sum(feas != ref.feasible))))
     rows.append(("eight_cable", "feasible_segment, per pose", best["segment_pose"] / n, "",
                  int(ref.feasible.sum()), 0))
     rows.append(("eight_cable", "feasible_segment, batched", best["segment_batch"] / n, "",
@@ -172,7 +185,8 @@ def main() -> None:
                    if a.feasible and b.feasible), default=0.0)
         rows.append(("eight_cable", f"raw qpsolvers call, {solver}", best["raw"] / n, "",
                      int(sum(bool(s.found) for s in outs["raw"])), ""))
-        rows.append(("eight_cable", f"distribute(exact=False), {solver}", best["dist"] / n,
+        rows.append(("eight_cable", f"distribute vs raw qpsolvers, {solver} (exact=False)",
+                     best["dist"] / n,
                      best["dist"] / best["raw"], int(feas.sum()),
                      f"{int(np.sum(feas != ref.feasible))} (max |t - exact| {dev:.1e} N)"))
 
@@ -201,7 +215,7 @@ def main() -> None:
         feas = np.array([r.feasible for r in outs["dist"]])
         rows.append(("cogiro", f"raw qpsolvers call, {solver}", best["raw"] / n, "",
                      int(sum(bool(s.found) for s in outs["raw"])), ""))
-        rows.append(("cogiro", f"distribute, {solver}", best["dist"] / n,
+        rows.append(("cogiro", f"distribute vs raw qpsolvers, {solver}", best["dist"] / n,
                      best["dist"] / best["raw"], int(feas.sum()),
                      int(np.sum(feas != (lp >= -1e-7)))))
     load1 = os.getloadavg()
@@ -212,6 +226,12 @@ def main() -> None:
         **{f"{s} ({PACKAGES.get(s, s)})": version(PACKAGES.get(s, s), missing="?")
            for s in qpsolvers.available_solvers},
     }
+    if QUICK:  # a check of the script: print, write nothing
+        for p, name, tp, ratio, nf, nd in rows:
+            print(f"| {p} | {name} | {tp * 1e6:.2f} | {'' if ratio == '' else f'{ratio:.2f}'}"
+                  f" | {nf} | {nd} |")
+        print(f"load average (1 min) before / after: {load0[0]:.2f} / {load1[0]:.2f}")
+        return
     OUT.mkdir(parents=True, exist_ok=True)
     with open(OUT / "tensions.csv", "w", newline="") as f:
         wr = csv.writer(f)

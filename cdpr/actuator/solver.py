@@ -26,6 +26,7 @@ import numpy as np
 
 from cdpr.actuator.batch import batch, trajectory
 from cdpr.actuator.core import ActuatorCore
+from cdpr.actuator.model import MODES
 from cdpr.actuator.registry import METHODS, lookup
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.actuator.sensitivity import Sensitivity, sensitivity
@@ -85,17 +86,23 @@ class ActuatorSolver(ActuatorCore):
             Passed to the method (e.g. ``sigma`` for IPOPT's least squares).
         """
         m = self.check_mode(mode)
+        values = given if isinstance(given, (list, tuple)) else np.atleast_1d(
+            np.asarray(given, dtype=object))
+        g = np.array([scalar(f"given[{k}]", v, "m") for k, v in enumerate(values)])
+        if g.shape != (len(m.given),):
+            raise InvalidInputError("given", given, f"{len(m.given)} value(s) for {m.name}")
+        return self._run(m.name, g, pose, method, guess, strict, options)
+
+    def _run(self, mode: str, g: np.ndarray, pose: Pose | None, method: str, guess: Any,
+             strict: bool, options: dict[str, Any]) -> EquilibriumResult:
+        """:meth:`solve` after its inputs ``g`` (float array of the mode's length) are checked."""
+        m = MODES[mode]
         with self.lock:
             meth = METHODS.get(method) if isinstance(method, str) else None
             if meth is None or self._found.get((method, m.name)) is not meth:
                 meth = lookup(method, m.name)  # checked once per (name, mode, registration)
                 self._found[(method, m.name)] = meth
             pose = self.check_pose(pose)
-            values = given if isinstance(given, (list, tuple)) else np.atleast_1d(
-                np.asarray(given, dtype=object))
-            g = np.array([scalar(f"given[{k}]", v, "m") for k, v in enumerate(values)])
-            if g.shape != (len(m.given),):
-                raise InvalidInputError("given", given, f"{len(m.given)} value(s) for {m.name}")
             x0 = None if guess is None else self.check_guess(m.name, guess)
             if x0 is None and meth.needs_start:
                 x0, slack = start(self, m.name, g, pose, meth.name)
@@ -147,7 +154,7 @@ class ActuatorSolver(ActuatorCore):
             If the solver does not reach the residual tolerance (``strict``).
         """
         lB0 = scalar("lB0", lB0, "m", low=0.0, strict=True)
-        return self.solve("predict", [lB0], pose=pose, method=method, guess=guess, strict=strict)
+        return self._run("predict", np.array([lB0]), pose, method, guess, strict, {})
 
     def inverse(self, lE: float, *, pose: Pose | None = None, method: str = "newton",
                 guess: Any = None, strict: bool = True) -> EquilibriumResult:
@@ -172,7 +179,7 @@ class ActuatorSolver(ActuatorCore):
             raise UnreachableError(
                 f"lE = {lE!r} m is off the rod: expected 0 <= lE <= rod_length ="
                 f" {self.actuator.rod_length} m", limit="rod_end", value=lE)
-        return self.solve("inverse", [lE], pose=pose, method=method, guess=guess, strict=strict)
+        return self._run("inverse", np.array([lE]), pose, method, guess, strict, {})
 
     def estimate(self, lB0: float, lA: float, *, pose: Pose | None = None,
                  method: str = "newton", guess: Any = None, strict: bool = True,
@@ -208,8 +215,7 @@ class ActuatorSolver(ActuatorCore):
         if strict and not lo <= lA <= hi:
             raise InvalidInputError("lA", lA, f"a sensor reading in the spring's linear range"
                                     f" [{lo:g}, {hi:g}] m (or strict=False for a flagged result)")
-        return self.solve("estimate", [lA, lB0], pose=pose, method=method, guess=guess,
-                          strict=strict, **options)
+        return self._run("estimate", np.array([lA, lB0]), pose, method, guess, strict, options)
 
     def trajectory(self, values: Any, **kwargs: Any) -> EquilibriumResult:
         """Warm-started sequence of samples; see :func:`cdpr.actuator.batch.trajectory`."""
