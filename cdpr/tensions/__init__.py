@@ -35,12 +35,14 @@ Feasibility is decided everywhere by the same criterion: a tension vector is *ad
 :data:`DEFAULT_TOL`). Infeasibility is an answer (``feasible=False`` with a reason), not an
 exception, unless the caller asks for one (``strict=True`` / :meth:`TensionResult.require`).
 
-The package: :mod:`~cdpr.tensions.closed_form`, :mod:`~cdpr.tensions.qp`,
+The package: :mod:`~cdpr.tensions.closed_form`, :mod:`~cdpr.tensions.qp` (its thin single-pose
+steps in :mod:`~cdpr.tensions.exact`),
 :mod:`~cdpr.tensions.segment`, :mod:`~cdpr.tensions.margin`, :mod:`~cdpr.tensions.nullspace`
 and the shared input checks in :mod:`~cdpr.tensions.inputs`.
 """
 
 from cdpr.tensions.closed_form import ClosedForm, closed_form, null_space, particular_solution
+from cdpr.tensions.exact import RANK_RATIO, exact_line, exact_square, line_clearances
 from cdpr.tensions.inputs import DEFAULT_TOL
 from cdpr.tensions.margin import capacity_margin
 from cdpr.tensions.qp import OBJECTIVES, SOLVER_OPTIONS, distribute
@@ -56,6 +58,7 @@ from cdpr.tensions.wrench_set import (
 __all__ = [
     "DEFAULT_TOL",
     "OBJECTIVES",
+    "RANK_RATIO",
     "SEGMENT_REASONS",
     "SOLVER_OPTIONS",
     "ClosedForm",
@@ -65,7 +68,10 @@ __all__ = [
     "capacity_margin",
     "closed_form",
     "distribute",
+    "exact_line",
+    "exact_square",
     "feasible_segment",
+    "line_clearances",
     "null_space",
     "particular_solution",
     "polytope_wrench_set",

@@ -10,6 +10,7 @@ r"""The thin single-pose paths of :func:`cdpr.tensions.qp.distribute`: inputs an
 - :func:`line_clearances`: the feasible interval of ``lambda`` along ``t_F + lambda n`` and the
   exact 1-D max-min margin of one pose (the formulas of
   :func:`cdpr.tensions.segment.line_interval`, without its batch dimension).
+- :func:`exact_answer`: distribute's answer without a QP when at most one redundancy is free.
 """
 
 from __future__ import annotations
@@ -22,8 +23,12 @@ from typing import Any
 import numpy as np
 from scipy.linalg.lapack import dgesv
 
-__all__ = ["RANK_RATIO", "exact_line", "exact_square", "fast_inputs", "free_cables",
-           "line_clearances"]
+from cdpr.tensions.inputs import bound_text
+from cdpr.tensions.segment import TensionSegment
+
+#: The line's helpers are public; fast_inputs, free_cables and exact_answer are distribute's
+#: own steps (like the checks of cdpr.tensions.inputs).
+__all__ = ["RANK_RATIO", "exact_line", "exact_square", "line_clearances"]
 
 #: A square block is treated as singular when an LU pivot is below this fraction of the largest.
 RANK_RATIO = 1e-10
@@ -153,3 +158,68 @@ def line_clearances(tF: np.ndarray, n: np.ndarray, lo: np.ndarray, hi: np.ndarra
         val = (a_inc[:, None] * b + a_dec * b[:, None]) / den
         margin = float(np.where(den > 0, val, np.inf).min())
     return float(low[j_lo]), float(high[j_hi]), j_lo, j_hi, margin
+
+
+def exact_answer(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm):
+    r"""The QP's answer without a QP when at most one redundancy is free (None if singular).
+
+    Returns ``(t, feasible, reason, margin)`` for :func:`cdpr.tensions.qp.distribute` (``W``,
+    ``w`` the problem, ``WF``, ``b`` its free part, ``t0`` the fixed tensions embedded, ``free``
+    the free cables, ``ref``/``wts`` the objective or None for min-norm, ``fixed_dist`` the fixed
+    cables' clearances, ``nm`` a callable giving the cable names).
+
+    On the segment ``t_F = t_p + lambda n`` the objective
+    ``(t - t_ref)^T D (t - t_ref)`` is a parabola in ``lambda`` minimised at
+    ``n^T D (t_ref - t_p) / n^T D n``; the QP's answer is that value clipped to
+    ``[lambda_min, lambda_max]`` (a 1-D convex problem on an interval). ``t_p`` and ``n`` come
+    from :func:`~cdpr.tensions.exact.exact_line` (minors and one square solve), from an SVD only
+    when ``W_F`` is nearly rank deficient.
+    """
+    t = t0.copy()
+    d = WF.shape[0]
+    if free.size == d:
+        tF = exact_square(WF, b)
+        if tF is None:
+            return None
+        t[free] = tF
+        dist = np.minimum(t - lo, hi - t)
+        j = int(np.argmin(dist))
+        if dist[j] < -tol:
+            side = "lower" if t[j] - lo[j] <= hi[j] - t[j] else "upper"
+            return t, False, (bound_text(j, "unique", float(t[j]), nm()) + f" violates its"
+                              f" {side} bound {lo[j] if side == 'lower' else hi[j]:g} N"), dist[j]
+        return t, True, "", float(dist[j])
+    line = exact_line(WF, b)
+    if line is None:
+        U, s, Vt = np.linalg.svd(WF)
+        if s[-1] <= 1e-10 * max(s[0], 1.0):
+            return None
+        tF, n = Vt[:d].T @ ((U.T @ b) / s), Vt[d]
+        if n.sum() < 0:
+            n = -n
+    else:
+        tF, n = line
+    loF, hiF = lo[free], hi[free]
+    lam_min, lam_max, j_lo, j_hi, margin = line_clearances(tF, n, loF, hiF)
+    if fixed_dist.size:
+        margin = min(margin, float(fixed_dist.min()))
+    if margin < -tol:
+        seg = TensionSegment(np.float64(lam_min), np.float64(lam_max), np.bool_(False),
+                             np.float64(margin), np.float64(0.0), _embed(tF, free, t0),
+                             _embed(n, free, 0 * t0), np.int8(1), free[j_lo], free[j_hi], lo, hi)
+        t[free] = tF
+        return t, False, seg.reason_text(names=nm()), margin
+    if wts is None:  # min-norm: t_p is orthogonal to the unit n, the minimiser is lambda = 0
+        lam = -float(n @ tF)
+    else:
+        dw = wts[free]
+        lam = float(n @ (dw * (ref[free] - tF)) / (n @ (dw * n)))
+    lam = min(max(lam, lam_min), lam_max)
+    t[free] = tF + lam * n
+    return t, True, "", margin
+
+
+def _embed(v, free, base):
+    out = np.array(base, dtype=float)
+    out[free] = v
+    return out

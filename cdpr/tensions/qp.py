@@ -13,13 +13,7 @@ import qpsolvers
 
 from cdpr.errors import InvalidInputError, UnknownMethodError
 from cdpr.tensions.closed_form import closed_form_solution
-from cdpr.tensions.exact import (
-    exact_line,
-    exact_square,
-    fast_inputs,
-    free_cables,
-    line_clearances,
-)
+from cdpr.tensions.exact import exact_answer, fast_inputs, free_cables
 from cdpr.tensions.inputs import (
     DEFAULT_TOL,
     bound_text,
@@ -32,7 +26,6 @@ from cdpr.tensions.inputs import (
 )
 from cdpr.tensions.margin import capacity_margin
 from cdpr.tensions.result import TensionResult
-from cdpr.tensions.segment import TensionSegment
 
 __all__ = ["OBJECTIVES", "SOLVER_OPTIONS", "distribute"]
 
@@ -238,7 +231,7 @@ def distribute(
         free, WF, b = np.arange(m), W, -w
     nf = free.size
     if exact and nf in (dof, dof + 1):
-        out = _exact(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm)
+        out = exact_answer(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm)
         if out is not None:
             return done(*out, used="exact")
     # QP in the free tensions, equality rows equilibrated:
@@ -255,7 +248,7 @@ def distribute(
     if res <= tol and viol <= tol and not status:  # the independent check
         return done(t, True, "", float("nan"), res=res, viol=viol)
     # diagnosis: with at most one free redundancy the exact segment decides at once
-    ex = _exact(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm) \
+    ex = exact_answer(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm) \
         if nf in (dof, dof + 1) else None
     if ex is not None and not ex[1]:
         return done(t, False, ex[2], ex[3])
@@ -355,63 +348,3 @@ def _qp(P, q, A, b, lb, ub, solver, solver_options) -> tuple[np.ndarray, str]:
     else:
         return np.full(nf, np.nan), "reported no solution"
     return x, "" if bool(sol.found) else "reported no solution"
-
-
-def _exact(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm):
-    r"""The QP's answer without a QP when at most one redundancy is free (None if singular).
-
-    On the segment ``t_F = t_p + lambda n`` the objective
-    ``(t - t_ref)^T D (t - t_ref)`` is a parabola in ``lambda`` minimised at
-    ``n^T D (t_ref - t_p) / n^T D n``; the QP's answer is that value clipped to
-    ``[lambda_min, lambda_max]`` (a 1-D convex problem on an interval). ``t_p`` and ``n`` come
-    from :func:`~cdpr.tensions.exact.exact_line` (minors and one square solve), from an SVD only
-    when ``W_F`` is nearly rank deficient.
-    """
-    t = t0.copy()
-    d = WF.shape[0]
-    if free.size == d:
-        tF = exact_square(WF, b)
-        if tF is None:
-            return None
-        t[free] = tF
-        dist = np.minimum(t - lo, hi - t)
-        j = int(np.argmin(dist))
-        if dist[j] < -tol:
-            side = "lower" if t[j] - lo[j] <= hi[j] - t[j] else "upper"
-            return t, False, (bound_text(j, "unique", float(t[j]), nm()) + f" violates its"
-                              f" {side} bound {lo[j] if side == 'lower' else hi[j]:g} N"), dist[j]
-        return t, True, "", float(dist[j])
-    line = exact_line(WF, b)
-    if line is None:
-        U, s, Vt = np.linalg.svd(WF)
-        if s[-1] <= 1e-10 * max(s[0], 1.0):
-            return None
-        tF, n = Vt[:d].T @ ((U.T @ b) / s), Vt[d]
-        if n.sum() < 0:
-            n = -n
-    else:
-        tF, n = line
-    loF, hiF = lo[free], hi[free]
-    lam_min, lam_max, j_lo, j_hi, margin = line_clearances(tF, n, loF, hiF)
-    if fixed_dist.size:
-        margin = min(margin, float(fixed_dist.min()))
-    if margin < -tol:
-        seg = TensionSegment(np.float64(lam_min), np.float64(lam_max), np.bool_(False),
-                             np.float64(margin), np.float64(0.0), _embed(tF, free, t0),
-                             _embed(n, free, 0 * t0), np.int8(1), free[j_lo], free[j_hi], lo, hi)
-        t[free] = tF
-        return t, False, seg.reason_text(names=nm()), margin
-    if wts is None:  # min-norm: t_p is orthogonal to the unit n, the minimiser is lambda = 0
-        lam = -float(n @ tF)
-    else:
-        dw = wts[free]
-        lam = float(n @ (dw * (ref[free] - tF)) / (n @ (dw * n)))
-    lam = min(max(lam, lam_min), lam_max)
-    t[free] = tF + lam * n
-    return t, True, "", margin
-
-
-def _embed(v, free, base):
-    out = np.array(base, dtype=float)
-    out[free] = v
-    return out

@@ -16,7 +16,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from cdpr.errors import InfeasibleTensionError, InvalidInputError
-from cdpr.tensions import DEFAULT_TOL, distribute
+from cdpr.tensions import DEFAULT_TOL, distribute, exact_line
 
 SOLVERS = list(qpsolvers.available_solvers)
 AGREE = 1e-6  # [N] exact answer vs a QP backend's (the backends' own tolerances)
@@ -67,8 +67,6 @@ def test_exact_path_equals_the_qp_of_every_backend(solver, problem, objective):
 @settings(max_examples=40, deadline=None)
 @given(problem=problems())
 def test_exact_line_equals_the_svd(problem):
-    from cdpr.tensions.exact import exact_line  # the module's own helper, not a face name
-
     W, w, _, _, fixed = problem
     WF, b = W[:, :7], -w - W[:, 7] * fixed[7]
     t, n = exact_line(WF, b)
