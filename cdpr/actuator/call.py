@@ -108,8 +108,8 @@ def judged_function(model: ActuatorModel, mode: str, method: str, tol: float,
     The rootfinder of ``method`` followed by the judgement (:data:`ROW_FIELDS` row and verdict)
     with the tolerance ``tol`` [N, m] and the estimation's ``sensor_sigma`` [m] / ``n_sigma``.
     ``compiled`` C-compiles the whole call when the plugin can be code-generated; otherwise the
-    rootfinder runs interpreted and the judgement alone is compiled (when a compiler exists), so
-    the answers of an interpreted rootfinder are unchanged.
+    call is interpreted (the judgement is a small SX Function, about 2 us interpreted: compiling
+    it alone would cost a C build per robot model for about 1 us per call).
     """
     rf = model.rootfinder(mode, method)
     judge = _judge(model, mode, tol, sensor_sigma, n_sigma)
@@ -123,9 +123,9 @@ def judged_function(model: ActuatorModel, mode: str, method: str, tol: float,
         fc = compile_function(f) if method == "fast_newton" else None
         if fc is not None:
             return fc, True
-    jc = compile_function(judge) or judge
     x = rf(x0, p)
-    f = ca.Function(name, [x0, p], [x, *jc(x, p)], ["x0", "p"], ["x", "w", "r", "row", "flag"])
+    f = ca.Function(name, [x0, p], [x, *judge(x, p)], ["x0", "p"],
+                    ["x", "w", "r", "row", "flag"])
     return f, False
 
 
