@@ -41,17 +41,12 @@ def _cholesky(G: np.ndarray, rtol: float) -> tuple[np.ndarray, np.ndarray]:
     return L, regular
 
 
-def _solve(L: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """Solve ``L L^T X = B`` for X (n, k, N), L (n, n, N), B (n, k, N)."""
-    n = L.shape[0]
+def _forward(L: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Solve ``L Y = B`` for Y (n, k, N), L (n, n, N) lower triangular, B (n, k, N)."""
     Y = B.copy()
-    for i in range(n):
+    for i in range(L.shape[0]):
         for j in range(i):
             Y[i] -= L[i, j] * Y[j]
-        Y[i] /= L[i, i]
-    for i in range(n - 1, -1, -1):
-        for j in range(i + 1, n):
-            Y[i] -= L[j, i] * Y[j]
         Y[i] /= L[i, i]
     return Y
 
@@ -78,33 +73,47 @@ def min_norm_null_space(WF: np.ndarray, b: np.ndarray, rtol: float = 1e-7
     regular : numpy.ndarray
         (N,) bool: rank d to ``rtol``.
     """
-    n_pose, _, f = WF.shape
+    n_pose, d, f = WF.shape
     A = np.ascontiguousarray(WF.transpose(1, 2, 0))  # (d, f, N)
-    scale = np.sqrt(np.einsum("ikn,ikn->in", A, A))  # row norms (6, N)
+    scale = np.sqrt((A * A).sum(axis=1))  # row norms (d, N)
     scale = np.where(scale > 0, scale, 1.0)
     A = A / scale[:, None, :]
-    bb = np.ascontiguousarray(b.T) / scale  # (6, N)
-    G = np.einsum("ikn,jkn->ijn", A, A)
+    bb = np.ascontiguousarray(b.T) / scale  # (d, N)
+    G = np.empty((d, d, n_pose))
+    for i in range(d):
+        for j in range(i + 1):
+            G[i, j] = G[j, i] = (A[i] * A[j]).sum(axis=0)
     L, regular = _cholesky(G, rtol)
-    # one solve for the particular solution and the projector's columns
-    rhs = np.concatenate([bb[:, None, :], A], axis=1)  # (6, 1 + f, N)
-    X = _solve(L, rhs)
-    tp = np.einsum("ikn,in->kn", A, X[:, 0])  # (f, N)
-    res = bb - np.einsum("ikn,kn->in", A, tp)  # one refinement step
-    tp = tp + np.einsum("ikn,in->kn", A, _solve(L, res[:, None, :])[:, 0])
-    # projector onto the null space, then pivoted Gram-Schmidt of its columns
-    P = np.eye(f)[:, :, None] - np.einsum("ikn,ijn->kjn", A, X[:, 1:], optimize=True)
-    r = max(f - WF.shape[1], 0)
+    # one forward substitution: B = L^-1 A has orthonormal rows spanning A's rows (B B^T = I),
+    # so t_p = A^T G^-1 b = B^T (L^-1 b) and the null-space projector is I - B^T B
+    Y = _forward(L, np.concatenate([bb[:, None, :], A], axis=1))  # (d, 1 + f, N)
+    B = Y[:, 1:]
+    tp = _times_t(B, Y[:, 0])  # (f, N)
+    res = bb - (A * tp[None]).sum(axis=1)  # one refinement step
+    tp += _times_t(B, _forward(L, res[:, None, :])[:, 0])
+    diag = 1.0 - (B * B).sum(axis=0)  # (f, N): the projector's diagonal
+    r = max(f - d, 0)
     basis = np.empty((f, r, n_pose))
     ar = np.arange(n_pose)
-    for k in range(r):
-        diag = np.einsum("jjn->jn", P)
+    for k in range(r):  # pivoted Gram-Schmidt of the projector's columns, formed one at a time
         j = np.argmax(diag, axis=0)
         piv = np.sqrt(np.maximum(diag[j, ar], 1e-300))
-        v = P[:, j, ar] / piv
-        if k:  # re-orthogonalise against the previous columns (rounding)
-            v = v - np.einsum("jkn,kn->jn", basis[:, :k], np.einsum("jkn,jn->kn", basis[:, :k], v))
-        v = v / np.sqrt(np.einsum("jn,jn->n", v, v))
+        v = -_times_t(B, B[:, j, ar])  # P e_j = e_j - B^T B e_j
+        v[j, ar] += 1.0
+        for q in range(k):  # minus the previous columns' part (P - sum v_q v_q^T) e_j
+            v -= basis[:, q] * basis[j, q, ar]
+        v /= piv
+        for q in range(k):  # re-orthogonalise against the previous columns (rounding)
+            v -= basis[:, q] * (basis[:, q] * v).sum(axis=0)
+        v /= np.sqrt((v * v).sum(axis=0))
         basis[:, k] = v
-        P = P - v[:, None, :] * v[None, :, :]
+        diag = diag - v * v
     return tp.T, basis.transpose(2, 0, 1), regular
+
+
+def _times_t(A: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``A^T x`` for A (d, f, N), x (d, N): (f, N)."""
+    out = A[0] * x[0]
+    for i in range(1, A.shape[0]):
+        out += A[i] * x[i]
+    return out
