@@ -2,6 +2,8 @@ r"""Exact feasible segment when one redundancy remains (eq. 5), vectorised over 
 
 from __future__ import annotations
 
+import functools
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -18,6 +20,7 @@ from cdpr.tensions.inputs import (
     checked_names,
     checked_wrench_matrix,
 )
+from cdpr.tensions.nullspace import min_norm_null_space
 
 __all__ = ["SEGMENT_REASONS", "TensionSegment", "feasible_segment"]
 
@@ -31,6 +34,10 @@ SEGMENT_REASONS = (
 """Meaning of :attr:`TensionSegment.reason` codes."""
 
 _CHUNK = 32_768
+
+#: Cholesky pivot (of the row-equilibrated Gram matrix) above which the normal equations are used;
+#: poses below it (nearly singular) are solved by a complete QR
+_NE_RTOL = 1e-3
 
 
 
@@ -133,16 +140,15 @@ def _segment_chunk(W, w, lo, hi, idx, vals, tol, rtol):
     b = -w
     if idx.size:
         b = b - np.einsum("nij,nj->ni", W[:, :, idx], vals)
-    # W_F^T = Q R (complete QR): the first 6 columns of Q span the rows of W_F, the 7th is the
-    # null direction; the minimum-norm solution of W_F t = b is Q_1 R^-T b (eq. 2).
-    Q, R = np.linalg.qr(WF.transpose(0, 2, 1), mode="complete")
-    R6 = R[:, :6, :]
-    d = np.abs(np.diagonal(R6, axis1=1, axis2=2))
-    regular = d.min(axis=1) > rtol * np.maximum(d.max(axis=1), 1.0)
-    R6 = np.where(regular[:, None, None], R6, np.eye(6))
-    y = np.linalg.solve(R6.transpose(0, 2, 1), b[..., None])
-    tF = (Q[:, :, :6] @ y)[..., 0]
-    nF = Q[:, :, 6]
+    # normal equations (min_norm_null_space: t_p = W_F^T G^-1 b and the unit null direction),
+    # well-conditioned poses only; the others by a complete QR, W_F^T = Q R, whose first 6
+    # columns of Q span the rows of W_F and the 7th is the null direction (eq. 2)
+    tp, N, good = min_norm_null_space(WF, b, rtol=_NE_RTOL)
+    tF, nF = tp, N[:, :, 0]
+    regular = good.copy()
+    hard = np.flatnonzero(~good)
+    if hard.size:
+        tF[hard], nF[hard], regular[hard] = _qr_segment(WF[hard], b[hard], rtol)
     sign = np.where(nF.sum(axis=1) < 0, -1.0, 1.0)
     nF *= sign[:, None]
     lam_min, lam_max, j_lo, j_hi, margin, lam_margin = line_interval(
@@ -169,13 +175,25 @@ def _segment_chunk(W, w, lo, hi, idx, vals, tol, rtol):
             free[j_lo], free[j_hi])
 
 
+def _qr_segment(WF: np.ndarray, b: np.ndarray, rtol: float
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Minimum-norm solution, null direction and regularity by a complete QR (any conditioning)."""
+    Q, R = np.linalg.qr(WF.transpose(0, 2, 1), mode="complete")
+    R6 = R[:, :6, :]
+    d = np.abs(np.diagonal(R6, axis1=1, axis2=2))
+    regular = d.min(axis=1) > rtol * np.maximum(d.max(axis=1), 1.0)
+    R6 = np.where(regular[:, None, None], R6, np.eye(6))
+    y = np.linalg.solve(R6.transpose(0, 2, 1), b[..., None])
+    return (Q[:, :, :6] @ y)[..., 0], Q[:, :, 6], regular
+
+
 def line_interval(tF, nF, loF, hiF):
     """Feasible interval and margin along lines ``tF + lambda nF`` (n, f), bounds (n|1, f).
 
     Returns ``lambda_min, lambda_max`` [N], the (local) indices of the cables setting them, the
     margin [N] and a ``lambda`` achieving it.
     """
-    n_pose, f = tF.shape
+    n_pose = tF.shape[0]
     # one increasing and one decreasing line of lambda per cable:
     # t_j - tmin_j = (tF_j - tmin_j) + n_j lambda,  tmax_j - t_j = (tmax_j - tF_j) - n_j lambda
     pos = nF > 0
@@ -190,17 +208,75 @@ def line_interval(tF, nF, loF, hiF):
         j_hi = np.argmin(high, axis=1)
         lam_min = low[ar, j_lo]
         lam_max = high[ar, j_hi]
-        # margin = max over lambda of the min of the lines = min over (increasing i, decreasing
-        # k) pairs of the value where they cross, (a_i b_k + a_k b_i) / (b_i + b_k)
-        bi, bk = b_abs[:, :, None], b_abs[:, None, :]
-        den = (bi + bk).reshape(n_pose, -1)
-        val = (a_inc[:, :, None] * bk + a_dec[:, None, :] * bi).reshape(n_pose, -1) / den
-        val = np.where(den > 0, val, np.inf)
-        p = np.argmin(val, axis=1)
-        margin = val[ar, p]
-        pi, pk = np.divmod(p, f)
-        lam_margin = (a_dec[ar, pk] - a_inc[ar, pi]) / den[ar, p]
+    margin, lam_margin = line_margin(tF, nF, loF, hiF)
     return lam_min, lam_max, j_lo, j_hi, margin, lam_margin
+
+
+def line_margin(tF: np.ndarray, nF: np.ndarray, loF: np.ndarray, hiF: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+    r"""Margin along lines ``tF + lambda nF`` (n, f) within bounds (n|1, f), by the dual's vertices.
+
+    The margin ``max_lambda min_j min(a_j + n_j lambda, b_j - n_j lambda)`` (``a = tF - lo``,
+    ``b = hi - tF``) is, by LP duality, the smallest value at a pair of constraints with
+    opposite slopes: with ``h = (a + b) / 2`` and ``e = (a - b) / 2``, one cable's own pair
+    gives ``h_j`` and two cables p < q give
+
+    .. math:: \frac{|n_q| h_p + |n_p| h_q - |n_q e_p - n_p e_q|}{|n_p| + |n_q|}
+
+    (``f (f - 1) / 2 + f`` candidates; a cable with ``n_j = 0`` gives ``min(a_j, b_j)`` there).
+
+    Returns
+    -------
+    margin : numpy.ndarray
+        (n,) [N].
+    lambda_margin : numpy.ndarray
+        (n,) a ``lambda`` achieving it [N] (where the argmin pair's two lines cross).
+    """
+    n_pose, f = tF.shape
+    pp, qq = _pairs(f)
+    lo2 = np.broadcast_to(loF, (n_pose, f))
+    hi2 = np.broadcast_to(hiF, (n_pose, f))
+    h = np.ascontiguousarray(0.5 * (hi2 - lo2).T)  # (f, n)
+    e = np.ascontiguousarray((tF - 0.5 * (hi2 + lo2)).T)
+    nn = np.ascontiguousarray(nF.T)
+    an = np.abs(nn)
+    S = an[pp] + an[qq]
+    num = an[qq] * h[pp]
+    num += an[pp] * h[qq]
+    E = nn[qq] * e[pp]
+    E -= nn[pp] * e[qq]
+    num -= np.abs(E)
+    zero = S == 0.0
+    S[zero] = 1.0
+    num /= S
+    num[zero] = np.inf
+    cand = np.concatenate([num, h], axis=0)  # (pairs + f, n)
+    k = np.argmin(cand, axis=0)
+    cols = np.arange(n_pose)
+    margin = cand[k, cols]
+    # the two lines of the argmin: s = h_j + sigma_j e_j + sigma_j n_j lambda, opposite slopes
+    npair = pp.size
+    own = k >= npair
+    kp = np.where(own, k - npair, pp[np.minimum(k, npair - 1)])
+    kq = np.where(own, kp, qq[np.minimum(k, npair - 1)])
+    n_p, n_q = nn[kp, cols], nn[kq, cols]
+    e_p, e_q, h_p, h_q = e[kp, cols], e[kq, cols], h[kp, cols], h[kq, cols]
+    sq_ = np.where(n_q >= 0.0, 1.0, -1.0)
+    sp = np.where(sq_ * (n_q * e_p - n_p * e_q) > 0.0, -1.0, 1.0)
+    sq = np.where(own, -sp, -sp * np.where(n_p * n_q >= 0.0, 1.0, -1.0))
+    sq = np.where(n_q == 0.0, np.where(e_q > 0.0, -1.0, 1.0), sq)  # a flat line: its lower one
+    gp, gq = sp * n_p, sq * n_q
+    den = gp - gq
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lam = np.where(den != 0.0, ((h_q + sq * e_q) - (h_p + sp * e_p)) / den, 0.0)
+    return margin, lam
+
+
+@functools.lru_cache(maxsize=16)
+def _pairs(f: int) -> tuple[np.ndarray, np.ndarray]:
+    """Index arrays (p, q) of the pairs p < q of f cables."""
+    pairs = np.array(list(itertools.combinations(range(f), 2)), dtype=int).reshape(-1, 2)
+    return pairs[:, 0], pairs[:, 1]
 
 
 def feasible_segment(

@@ -230,13 +230,16 @@ def _tensions(robot: Robot, P: np.ndarray, res: Any, sel: np.ndarray | None,
 
 def _degenerate(robot: Robot, P: np.ndarray, C: np.ndarray | None) -> np.ndarray:
     """Poses where a cable (or the spring branch A-C) has zero length, (n,) bool."""
-    R = P[:, 3:12].reshape(-1, 3, 3).transpose(0, 2, 1)
-    bad = np.zeros(len(P), bool)
-    for c in robot.cables:
-        bad |= np.linalg.norm(c.anchor - P[:, :3] - R @ c.attachment, axis=1) < 1e-12
+    Rt = P[:, 3:12].reshape(-1, 3, 3)  # R^T per pose (R is stored column-major)
+    att = np.array([c.attachment for c in robot.cables] + (
+        [robot.actuators[0].A] if C is not None else []))
+    ends = np.array([c.anchor for c in robot.cables])
+    v = np.matmul(att, Rt)  # (n, k, 3): R a_k
+    v += P[:, None, :3]
+    v[:, :len(ends)] -= ends
     if C is not None:
-        bad |= np.linalg.norm(C - P[:, :3] - R @ robot.actuators[0].A, axis=1) < 1e-12
-    return bad
+        v[:, -1] -= C
+    return ((v * v).sum(axis=2) < 1e-24).any(axis=1)
 
 
 @dataclass(frozen=True)
