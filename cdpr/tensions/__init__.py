@@ -21,8 +21,9 @@ Three tools, one convention:
   tension, or weighted 2-norm), every answer re-checked here (wrench residual, bounds); with one
   free redundancy the same answer from the exact segment, without a solver.
 - :func:`capacity_margin`: feasibility and capacity margin for any number of free redundancies,
-  vectorised over poses (a batched active-set LP with an optimality certificate, scipy's LP as
-  the fallback).
+  vectorised over poses (exact by the dual's vertices with two free redundancies,
+  :func:`margin_two`; a batched active-set LP with an optimality certificate beyond; scipy's LP
+  as the fallback).
 - :func:`wrench_feasible` (a convex set of extra wrenches, exact over its vertices) and
   :func:`wrench_closure` (positive spanning), vectorised over poses
   (:mod:`~cdpr.tensions.wrench_set`).
@@ -42,7 +43,7 @@ and the shared input checks in :mod:`~cdpr.tensions.inputs`.
 
 from cdpr.tensions.closed_form import ClosedForm, closed_form, null_space, particular_solution
 from cdpr.tensions.inputs import DEFAULT_TOL
-from cdpr.tensions.margin import capacity_margin
+from cdpr.tensions.margin import capacity_margin, margin_two
 from cdpr.tensions.qp import OBJECTIVES, SOLVER_OPTIONS, distribute
 from cdpr.tensions.result import TensionResult
 from cdpr.tensions.segment import SEGMENT_REASONS, TensionSegment, feasible_segment
@@ -66,6 +67,7 @@ __all__ = [
     "closed_form",
     "distribute",
     "feasible_segment",
+    "margin_two",
     "null_space",
     "particular_solution",
     "polytope_wrench_set",

@@ -8,6 +8,9 @@ is the linear programme in ``x = (lambda, s)`` (dimension ``r + 1``)
 .. math:: \max s \quad\text{s.t.}\quad s - n_j^T\lambda \le t_{p,j} - t_{min,j},\quad
           s + n_j^T\lambda \le t_{max,j} - t_{p,j}\qquad (j \in F)
 
+With two free redundancies (CoGiRo: 8 cables, 6 DoF) the LP is solved exactly in closed form
+by :func:`margin_two` (the vertices of its dual: every triple of cables gives one candidate,
+the smallest is the margin; the primal point certifies it). Otherwise it is
 solved here for all poses at once by a primal active-set method (every pose carries its own
 working set of at most ``r + 1`` constraints; numpy over the pose axis). A pose's answer is
 accepted only with an optimality certificate: the point satisfies every constraint (to
@@ -27,7 +30,7 @@ import numpy as np
 
 from cdpr.tensions.nullspace import min_norm_null_space
 
-__all__ = ["capacity_margin"]
+__all__ = ["capacity_margin", "margin_two"]
 
 
 def _active_set(C: np.ndarray, a: np.ndarray, max_iter: int) -> tuple[np.ndarray, np.ndarray]:
