@@ -1,27 +1,35 @@
 """Workspace maps: cdpr's map against a minimal pipeline of the same method, and more.
 
-Also serial vs 2 processes, and CoGiRo (two free redundancies) against one LP per pose.
+Also serial vs 2 processes, odd grid sizes, and CoGiRo (two free redundancies) against one LP
+per pose.
 
 Pairs compared, each on the same robot, the same poses, timed the same way (best of ``ROUNDS``
-interleaved rounds, one process), with identical feasibility checked on every pose:
+interleaved rounds, one process, ``time.perf_counter`` around the whole call), with identical
+feasibility checked on every pose:
 
 1. eight_cable (7 cables + compliant actuator, lE = 0.2 m), a 3-D box grid: ``compute_map``
    against a **minimal pipeline written here** with the same method and no checks: the rod-down
    test, the same ``ActuatorSolver.batch`` inverse call, the wrench matrices and wrenches in
    plain numpy, then two batched 6 x 6 solves per pose (normal equations for the minimum-norm
    solution and the null direction) and the feasible interval of lambda, in the same chunks
-   of at most 8,192 poses. cdpr additionally computes the capacity margin (49-pair
-   max-min), the limiting cable and reason codes.
-2. The same map with ``ProcessPoolExecutor(2)`` against serial (the machine's load average is
-   reported with it: the figure means little when other jobs use the cores).
-3. cogiro (8 cables, no actuator, r = 2), a z = 2 m slice: ``compute_map`` (batched active-set
-   LP with certificates) against one scipy HiGHS LP per pose of the same margin LP.
+   of at most 8,192 poses. cdpr additionally computes the capacity margin (the 1-D dual's
+   f(f-1)/2 + f pair values), the limiting cable and the reason codes. Both include the
+   actuator's batch, which dominates; its share is reported (a row timing that call alone).
+2. Odd sizes: the same map on 8,192 and 8,193 poses (equal chunks: no padded remainder), cost
+   per pose.
+3. The same map with ``ProcessPoolExecutor(2)`` against serial. The machine's load average
+   (1 min) is reported before and after: with other jobs on the cores the figure says little
+   about the >= 1.7x that 2 idle cores should give.
+4. cogiro (8 cables, no actuator, r = 2), a z = 2 m slice: ``compute_map`` (the margin LP solved
+   exactly from the vertices of its dual, :func:`cdpr.tensions.margin_two`, every pose
+   certified by its primal point) against one scipy HiGHS LP per pose of the same margin LP on
+   the same poses (both from Python, the LP's wrench matrices built once outside the loop).
 
 Run from the repository root::
 
-    python benchmarks/bench_workspace.py [--quick]
+    python benchmarks/bench_workspace.py [--quick] [--out DIR]
 
-Writes ``benchmarks/results/workspace.md`` and ``.csv``.
+Writes ``workspace.md`` and ``.csv`` to ``DIR`` (default ``benchmarks/results``).
 """
 
 from __future__ import annotations
@@ -140,6 +148,8 @@ def interleaved(fns: dict) -> tuple[dict, dict]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller grids (CI)")
+    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results",
+                    help="folder of workspace.md / .csv")
     args = ap.parse_args()
     rows: list[dict] = []
     robot = load_example("eight_cable")
@@ -150,9 +160,15 @@ def main() -> None:
     P = grid.poses()
     minimal_pipeline(robot, solver, P[:100])  # warm the batch's buffers of this solver
     load0 = os.getloadavg()
+    down = np.flatnonzero((P[:, 3:12].reshape(-1, 3, 3).transpose(0, 2, 1)
+                           @ robot.actuator().rod_axis) @ np.asarray(robot.gravity) > 0.0)
     best, outs = interleaved({
         "cdpr": lambda: compute_map(robot, grid, lE=LE, progress=False),
         "minimal": lambda: minimal_pipeline(robot, solver, P),
+        "actuator": lambda: [solver.batch(np.full(b - a, LE), mode="inverse", poses=P[down[a:b]])
+                             for a, b in itertools.pairwise(
+                                 np.linspace(0, down.size, -(-down.size // 8192) + 1)
+                                 .round().astype(int))],
     })
     f_cdpr = outs["cdpr"].feasible.ravel()
     f_min = outs["minimal"]
@@ -165,7 +181,22 @@ def main() -> None:
                  "ratio": best["cdpr"] / best["minimal"],
                  "feasible_fraction": float(f_cdpr.mean()),
                  "disagree": int(np.sum(f_cdpr != f_min))})
+    rows.append({"case": "eight_cable, the actuator's batch inverse call alone (in both rows"
+                 " above)", "poses": n, "best_s": best["actuator"],
+                 "poses_per_s": n / best["actuator"], "ratio": best["actuator"] / best["minimal"]})
+    # odd sizes: per-pose cost of 8192 and 8193 poses (a 1-D row of the box grid's x range)
+    xs = {k: np.linspace(grid.x[0], grid.x[-1], k) for k in (8192, 8193)}
+    odd = {k: PoseGrid(x, grid.y[len(grid.y) // 2: len(grid.y) // 2 + 1],
+                       grid.z[len(grid.z) // 2: len(grid.z) // 2 + 1], grid.rotations)
+           for k, x in xs.items()}
+    best_o, _ = interleaved({k: (lambda g=g: compute_map(robot, g, lE=LE, progress=False))
+                             for k, g in odd.items()})
+    for k in odd:
+        rows.append({"case": f"eight_cable, compute_map on {k} poses (one line of x)", "poses": k,
+                     "best_s": best_o[k], "poses_per_s": k / best_o[k],
+                     "ratio": (best_o[k] / k) / (best_o[8192] / 8192)})
     workers = 2
+    load_p = os.getloadavg()  # just before the parallel group
     with ProcessPoolExecutor(workers) as ex:
         compute_map(robot, PoseGrid.slice(robot, "z", 0.6, 0.05), lE=LE, executor=ex, chunk=500)
         best_p, outs_p = interleaved({
@@ -193,7 +224,7 @@ def main() -> None:
     rows.append({"case": "cogiro (r = 2), one scipy HiGHS LP per pose, z = 2 m slice",
                  "poses": cg.size, "best_s": best_c["lp"], "poses_per_s": cg.size / best_c["lp"],
                  "ratio": 1.0, "feasible_fraction": float(np.mean(lp >= -TOL)), "disagree": 0})
-    rows.append({"case": "cogiro, cdpr compute_map (batched active-set LP), same slice",
+    rows.append({"case": "cogiro, cdpr compute_map (exact dual-vertex margin), same slice",
                  "poses": cg.size, "best_s": best_c["map"],
                  "poses_per_s": cg.size / best_c["map"], "ratio": best_c["map"] / best_c["lp"],
                  "feasible_fraction": float(outs_c["map"].fraction),
@@ -201,7 +232,8 @@ def main() -> None:
                  "max_margin_diff_N": float(np.nanmax(np.abs(mg - lp)))})
     load2 = os.getloadavg()
 
-    out = ROOT / "benchmarks" / "results"
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
     keys = ["case", "poses", "best_s", "poses_per_s", "ratio", "feasible_fraction", "disagree",
             "max_margin_diff_N"]
     write_rows_csv(out / "workspace.csv", rows, fieldnames=keys)
@@ -214,8 +246,9 @@ def main() -> None:
         f" {load0[0]:.2f} / {load1[0]:.2f} / {load2[0]:.2f} (other jobs share this machine).",
         "",
         "Columns: *time*: best of"
-        f" {ROUNDS} interleaved rounds of the whole grid [s]; *poses/s*: poses over that time;"
-        " *ratio*: the row's time over the first row of its group (minimal pipeline; serial;"
+        f" {ROUNDS} interleaved rounds of the whole grid [s], one process (one core unless the"
+        " row says processes); *poses/s*: poses over that time; *ratio*: the row's time over"
+        " the first row of its group (minimal pipeline; per-pose cost of 8,192 poses; serial;"
         " per-pose LP); *feasible*: fraction of feasible poses; *disagree*: poses whose"
         " feasibility differs from the group's first row.",
         "",
@@ -230,9 +263,12 @@ def main() -> None:
     lines += [
         "",
         f"cdpr's eight_cable map costs {rows[1]['ratio']:.2f}x the minimal pipeline (it also"
-        " computes the margin, the limiting cable and the reasons); 2 processes give a speed-up"
-        f" (serial time / parallel time) of {best_p['serial'] / best_p['processes']:.2f} at the"
-        " load above;"
+        " computes the margin, the limiting cable and the reasons), of which the actuator's"
+        f" batch is {100 * best['actuator'] / best['cdpr']:.0f} %; 8,193 poses cost"
+        f" {rows[4]['ratio']:.2f}x per pose what 8,192 do; 2 processes give a speed-up"
+        f" (serial time / parallel time) of {best_p['serial'] / best_p['processes']:.2f} at a"
+        f" load average of {load_p[0]:.2f} before and {load1[0]:.2f} after (2 cores: a load"
+        " above ~0.5 means other jobs share them, and the speed-up falls accordingly);"
         f" cogiro's batched map is {best_c['lp'] / best_c['map']:.0f}x faster than one LP per"
         f" pose, same verdict on every pose, margins within {rows[-1]['max_margin_diff_N']:.1e} N.",
         "",

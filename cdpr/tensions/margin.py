@@ -110,23 +110,6 @@ def _lp_margin(WF: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray
     return float("nan"), None, res.status == 2
 
 
-#: poses per block of the null-space computation (its working arrays stay in the CPU cache)
-_NS_BLOCK = 1024
-
-
-def _null_spaces(WF: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`min_norm_null_space` in blocks of :data:`_NS_BLOCK` poses."""
-    n, d, f = WF.shape
-    if n <= _NS_BLOCK:
-        return min_norm_null_space(WF, b)
-    tp, N = np.empty((n, f)), np.empty((n, f, max(f - d, 0)))
-    regular = np.empty(n, bool)
-    for s in range(0, n, _NS_BLOCK):
-        sl = slice(s, min(s + _NS_BLOCK, n))
-        tp[sl], N[sl], regular[sl] = min_norm_null_space(WF[sl], b[sl])
-    return tp, N, regular
-
-
 def capacity_margin(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                     fixed_idx: Any = (), fixed_values: Any = None, *, max_iter: int = 60
                     ) -> dict[str, np.ndarray]:
@@ -168,7 +151,7 @@ def capacity_margin(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray
         loF, hiF = lo[:, free], hi[:, free]
     else:  # every cable free: no copies
         WF, b, loF, hiF = W, -w, lo, hi
-    tp, N, regular = _null_spaces(WF, b)
+    tp, N, regular = min_norm_null_space(WF, b)
     t = np.empty((n, m))
     if N.shape[2] == 2:  # two free redundancies: exact, by the dual's vertices
         margin, tF, ok = margin_two(tp, N, loF, hiF)

@@ -51,8 +51,12 @@ def _forward(L: np.ndarray, B: np.ndarray) -> np.ndarray:
     return Y
 
 
-def min_norm_null_space(WF: np.ndarray, b: np.ndarray, rtol: float = 1e-7
-                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+#: poses per block (the working arrays of a block stay in the CPU cache)
+BLOCK = 1024
+
+
+def min_norm_null_space(WF: np.ndarray, b: np.ndarray, rtol: float = 1e-7, *,
+                        block: int = BLOCK) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Minimum-norm solutions, null-space bases and regularity of N wrench matrices.
 
     Parameters
@@ -63,6 +67,8 @@ def min_norm_null_space(WF: np.ndarray, b: np.ndarray, rtol: float = 1e-7
         Right-hand sides (N, d) [N, N m].
     rtol
         Threshold on the Cholesky pivots of the row-equilibrated Gram matrix ``W_F W_F^T``.
+    block
+        Poses per block (memory locality only; the results do not depend on it).
 
     Returns
     -------
@@ -74,6 +80,13 @@ def min_norm_null_space(WF: np.ndarray, b: np.ndarray, rtol: float = 1e-7
         (N,) bool: rank d to ``rtol``.
     """
     n_pose, d, f = WF.shape
+    if n_pose > block:
+        tp, basis = np.empty((n_pose, f)), np.empty((n_pose, f, max(f - d, 0)))
+        regular = np.empty(n_pose, bool)
+        for s in range(0, n_pose, block):
+            sl = slice(s, min(s + block, n_pose))
+            tp[sl], basis[sl], regular[sl] = min_norm_null_space(WF[sl], b[sl], rtol, block=block)
+        return tp, basis, regular
     A = np.ascontiguousarray(WF.transpose(1, 2, 0))  # (d, f, N)
     scale = np.sqrt((A * A).sum(axis=1))  # row norms (d, N)
     scale = np.where(scale > 0, scale, 1.0)

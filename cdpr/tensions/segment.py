@@ -39,6 +39,9 @@ _CHUNK = 32_768
 #: poses below it (nearly singular) are solved by a complete QR
 _NE_RTOL = 1e-3
 
+#: poses per block of :func:`line_margin`
+_BLOCK = 1024
+
 
 
 @dataclass(frozen=True)
@@ -233,9 +236,15 @@ def line_margin(tF: np.ndarray, nF: np.ndarray, loF: np.ndarray, hiF: np.ndarray
         (n,) a ``lambda`` achieving it [N] (where the argmin pair's two lines cross).
     """
     n_pose, f = tF.shape
-    pp, qq = _pairs(f)
     lo2 = np.broadcast_to(loF, (n_pose, f))
     hi2 = np.broadcast_to(hiF, (n_pose, f))
+    if n_pose > _BLOCK:  # in blocks: the (pairs, block) arrays stay in the CPU cache
+        margin, lam = np.empty(n_pose), np.empty(n_pose)
+        for s in range(0, n_pose, _BLOCK):
+            sl = slice(s, min(s + _BLOCK, n_pose))
+            margin[sl], lam[sl] = line_margin(tF[sl], nF[sl], lo2[sl], hi2[sl])
+        return margin, lam
+    pp, qq = _pairs(f)
     h = np.ascontiguousarray(0.5 * (hi2 - lo2).T)  # (f, n)
     e = np.ascontiguousarray((tF - 0.5 * (hi2 + lo2)).T)
     nn = np.ascontiguousarray(nF.T)
