@@ -37,7 +37,7 @@ _CHUNK = 32_768
 
 #: Cholesky pivot (of the row-equilibrated Gram matrix) above which the normal equations are used;
 #: poses below it (nearly singular) are solved by a complete QR
-_NE_RTOL = 1e-3
+_NE_RTOL = 1e-2
 
 #: poses per block of :func:`line_margin`
 _BLOCK = 1024
