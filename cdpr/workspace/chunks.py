@@ -3,8 +3,9 @@ r"""One chunk of a workspace map: the picklable unit of work sent to executors.
 :func:`evaluate_chunk` decides, for a flat range of poses of a :class:`~cdpr.workspace.grid.PoseGrid`,
 the two conditions of :mod:`cdpr.workspace.map`: the compliant actuator's equilibrium (in batch,
 inverse mode) and the ordinary cables' tension feasibility with the spring branch fixed at
-``tau* = tension_A`` (exact segment for one redundancy, the batched active-set LP of
-:func:`cdpr.tensions.margin.capacity_margin` otherwise). It is a
+``tau* = tension_A`` (exact segment for one redundancy; otherwise
+:func:`cdpr.tensions.margin.capacity_margin`: exact from the dual's vertices for two, the
+batched active-set LP beyond). It is a
 module-level function of plain arguments (the model as TOML text), so ``ProcessPoolExecutor``
 and ``dask`` pickle it by reference; each process builds the model once (:func:`_context`).
 The reason codes it writes are :data:`REASONS` (re-exported by :mod:`cdpr.workspace.map`).
@@ -230,13 +231,16 @@ def _tensions(robot: Robot, P: np.ndarray, res: Any, sel: np.ndarray | None,
 
 def _degenerate(robot: Robot, P: np.ndarray, C: np.ndarray | None) -> np.ndarray:
     """Poses where a cable (or the spring branch A-C) has zero length, (n,) bool."""
-    R = P[:, 3:12].reshape(-1, 3, 3).transpose(0, 2, 1)
-    bad = np.zeros(len(P), bool)
-    for c in robot.cables:
-        bad |= np.linalg.norm(c.anchor - P[:, :3] - R @ c.attachment, axis=1) < 1e-12
+    Rt = P[:, 3:12].reshape(-1, 3, 3)  # R^T per pose (R is stored column-major)
+    att = np.array([c.attachment for c in robot.cables] + (
+        [robot.actuators[0].A] if C is not None else []))
+    ends = np.array([c.anchor for c in robot.cables])
+    v = np.matmul(att, Rt)  # (n, k, 3): R a_k
+    v += P[:, None, :3]
+    v[:, :len(ends)] -= ends
     if C is not None:
-        bad |= np.linalg.norm(C - P[:, :3] - R @ robot.actuators[0].A, axis=1) < 1e-12
-    return bad
+        v[:, -1] -= C
+    return ((v * v).sum(axis=2) < 1e-24).any(axis=1)
 
 
 @dataclass(frozen=True)
