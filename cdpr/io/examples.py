@@ -5,6 +5,8 @@
 - ``sensors2018_prototype``: the paper's physical prototype (Section 8): the same with the
   prototype's masses (EE2 plus its encoder's pull, node C).
 - ``eight_cable``: an illustrative 8-cable robot around it (r = 2), not from the paper.
+- ``two_actuators``: eight_cable's frame with all eight corner cables and two copies of the
+  paper's actuator on opposite sides, mirror-symmetric (several actuators on one robot).
 - ``cogiro``: CoGiRo (LIRMM/Tecnalia), 8 cables, CASPR's "original" geometry.
 - further published geometries, each with its source in the file.
 """

@@ -8,7 +8,6 @@ vectorised wrenches of :mod:`cdpr.statics.wrench` (re-exported here).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -19,6 +18,7 @@ from cdpr.errors import InvalidInputError, UnknownMethodError
 from cdpr.kinematics import robot_kinematics
 from cdpr.pose import Pose
 from cdpr.robot import Robot
+from cdpr.statics.loaded import per_actuator
 from cdpr.statics.results import CableTension, RobotEquilibrium
 from cdpr.statics.wrench import (
     actuator_wrench,
@@ -37,23 +37,6 @@ __all__ = ["solve_robot"]
 
 # --------------------------------------------------------------------------------------------
 # One pose, end to end
-
-
-def _per_actuator(name: str, value: Any, robot: Robot) -> list[float | None]:
-    """``lE`` / ``lB0`` as one value (or None) per actuator: scalar, sequence or mapping."""
-    names = [a.name for a in robot.actuators]
-    if value is None:
-        return [None] * len(names)
-    if isinstance(value, Mapping):
-        if set(value) != set(names):
-            raise InvalidInputError(name, dict(value), f"one value per actuator, keys {names}")
-        return [value[nm] for nm in names]
-    if np.ndim(value) == 0:
-        return [value] * len(names)
-    seq = list(np.asarray(value, dtype=object).ravel())
-    if len(seq) != len(names):
-        raise InvalidInputError(name, value, f"{len(names)} values, one per actuator {names}")
-    return seq
 
 
 def solve_robot(
@@ -154,8 +137,8 @@ def solve_robot(
         raise UnknownMethodError("objective", objective, f"one of {list(OBJECTIVES)}")
 
     # 1. every actuator's equilibrium (EE2's state)
-    mode, values = ("inverse", _per_actuator("lE", lE, robot)) if lE is not None else (
-        "predict", _per_actuator("lB0", lB0, robot))
+    mode, values = ("inverse", per_actuator("lE", lE, robot)) if lE is not None else (
+        "predict", per_actuator("lB0", lB0, robot))
     states: list[EquilibriumResult] = []
     reasons: list[str] = []
     for a, value in zip(robot.actuators, values, strict=True):

@@ -13,8 +13,6 @@ The reason codes it writes are :data:`REASONS` (re-exported by :mod:`cdpr.worksp
 from __future__ import annotations
 
 import functools
-import threading
-from dataclasses import dataclass
 from enum import IntEnum
 from typing import Any
 
@@ -78,16 +76,9 @@ _ACTUATOR_CODE = dict(zip(VALIDITY_FLAGS, (
 
 
 @functools.lru_cache(maxsize=8)
-def _context(model_text: str, thread: int, actuator_tol: float) -> tuple[Robot, Any]:
-    """Robot and actuator solver for a model text, built once per process and thread."""
-    del thread  # part of the cache key only: CasADi buffers are not shared between threads
-    robot = loads(model_text)
-    solver = None
-    if robot.actuators:
-        from cdpr.actuator.solver import ActuatorSolver
-
-        solver = ActuatorSolver(robot, tol=actuator_tol)
-    return robot, solver
+def _context(model_text: str) -> Robot:
+    """The robot of a model text, built once per process."""
+    return loads(model_text)
 
 
 def _model_text(model: str | dict | Robot) -> str:
@@ -109,7 +100,7 @@ def evaluate_chunk(model: str | dict, grid: PoseGrid, settings: WorkspaceSetting
     model
         The robot as model-file TOML text (:func:`cdpr.io.model_file.dumps`) or dict.
     grid, settings
-        The map's grid and settings.
+        The map's grid and settings (``settings.targets(k)``: every actuator's lE at sample k).
     start, stop
         Flat pose indices (C order over ``grid.shape``).
 
@@ -117,81 +108,75 @@ def evaluate_chunk(model: str | dict, grid: PoseGrid, settings: WorkspaceSetting
     -------
     dict
         Arrays of shape (n, K): ``feasible`` (bool), ``margin`` [N], ``reason`` (int8, see
-        :data:`REASONS`), ``limit_cable`` (int16, -1 when none), ``lB0`` [m] (winch length of the
-        actuator's equilibrium; NaN without actuator).
+        :data:`REASONS`), ``limit_cable`` (int16, -1 when none), ``actuator`` (int16: the
+        actuator, in model order, whose check failed first; -1 when none), ``lB0`` [m] (winch
+        length of the actuator's equilibrium; NaN without actuator; (n, K, k) with k > 1
+        actuators).
     """
+    from cdpr.statics.loaded import actuator_states
+
     text = _model_text(model)
-    robot, solver = _context(text, threading.get_ident(), float(settings.actuator_tol))
-    if len(robot.actuators) > 1:
-        raise InvalidInputError("model", robot.name, "a robot with at most one compliant actuator")
+    robot = _context(text)
     P = grid.poses(start, stop)
-    n, K = len(P), settings.K
+    n, K, na = len(P), settings.K, len(robot.actuators)
     out = {"feasible": np.zeros((n, K), bool), "margin": np.full((n, K), np.nan),
            "reason": np.zeros((n, K), np.int8), "limit_cable": np.full((n, K), -1, np.int16),
-           "lB0": np.full((n, K), np.nan)}
-    if solver is None:
-        _tensions(robot, P, None, None, settings, out, 0, np.arange(n))
+           "actuator": np.full((n, K), -1, np.int16),
+           "lB0": np.full((n, K) if na <= 1 else (n, K, na), np.nan)}
+    if not na:
+        _tensions(robot, P, None, settings, out, 0, np.arange(n))
         return out
     if not settings.lE:
         raise InvalidInputError("lE", settings.lE, "at least one target lE [m] for a robot with a"
                                 " compliant actuator")
-    a = solver.actuator
-    V = P[:, 3:12].reshape(-1, 3, 3).transpose(0, 2, 1) @ a.rod_axis
-    down = V @ robot.gravity > 0.0
-    out["reason"][~down] = Reason.ROD_UPWARDS
-    idx = np.flatnonzero(down)
-    for k, lE in enumerate(settings.lE):
-        if idx.size == 0:
-            break
-        res = solver.batch(np.full(idx.size, lE), mode="inverse", poses=P[idx],
-                           retry=settings.retry)
-        code = np.zeros(idx.size, np.int8)
+    if len(settings.targets(0)) != na:
+        raise InvalidInputError("settings.lE_table", settings.lE_table,
+                                f"one target lE per actuator ({na}) at every sample")
+    for k in range(K):
+        st = actuator_states(robot, P, list(settings.targets(k)), tol=settings.actuator_tol,
+                             retry=settings.retry, model_text=text)
+        code = np.zeros((na, n), np.int8)
         for flag in reversed(VALIDITY_FLAGS):  # the first failed check wins
-            code[~np.asarray(getattr(res, flag))] = _ACTUATOR_CODE[flag]
-        out["reason"][idx, k] = code
-        out["lB0"][idx, k] = res.lB0
-        ok = code == 0
-        if ok.any():
-            _tensions(robot, P[idx[ok]], res, ok, settings, out, k, idx[ok])
+            code[~st.flags[flag]] = _ACTUATOR_CODE[flag]
+        code[~st.down] = Reason.ROD_UPWARDS
+        failed = code != 0
+        first = np.argmax(failed, axis=0)  # the first actuator (model order) that failed
+        bad = failed.any(axis=0)
+        out["reason"][:, k] = np.where(bad, code[first, np.arange(n)], 0)
+        out["actuator"][:, k] = np.where(bad, first, -1)
+        out["lB0"][:, k] = st.lB0[0] if na == 1 else st.lB0.T
+        ok = np.flatnonzero(~bad)
+        if ok.size:
+            _tensions(robot, P[ok], st.subset(ok), settings, out, k, ok)
     return out
 
 
-def _tensions(robot: Robot, P: np.ndarray, res: Any, sel: np.ndarray | None,
-              settings: WorkspaceSettings, out: dict[str, np.ndarray], k: int,
-              rows: np.ndarray) -> None:
+def _tensions(robot: Robot, P: np.ndarray, states: Any, settings: WorkspaceSettings,
+              out: dict[str, np.ndarray], k: int, rows: np.ndarray) -> None:
     """Tension feasibility of poses ``P`` (rows ``rows`` of the chunk) into ``out[rows, k]``.
 
-    ``res`` is the actuator's batch result (samples ``sel`` of it are the poses ``P``), or None
-    for a robot without actuators.
+    ``states`` are every actuator's equilibria at the poses ``P``
+    (:class:`cdpr.statics.loaded.ActuatorStates`), or None for a robot without actuators.
     """
-    from cdpr.statics.wrench import (
-        actuator_wrench,
-        external_wrench,
-        reduce_to_pattern,
-        robot_wrench_matrices,
-    )
+    from cdpr.statics.loaded import loaded_wrenches
+    from cdpr.statics.wrench import reduce_to_pattern
     from cdpr.tensions.margin import capacity_margin
     from cdpr.tensions.segment import feasible_segment
 
-    bad = _degenerate(robot, P, None if res is None else np.asarray(res.C)[sel])
+    bad = _degenerate(robot, P, None if states is None else states.C)
     if bad.any():  # a cable of zero length: no wrench matrix there
         out["reason"][rows[bad], k] = Reason.ZERO_LENGTH
-        keep = ~bad
-        if keep.any():
-            sub = None if sel is None else np.flatnonzero(sel)[keep]
-            _tensions(robot, P[keep], res, sub, settings, out, k, rows[keep])
+        keep = np.flatnonzero(~bad)
+        if keep.size:
+            _tensions(robot, P[keep], None if states is None else states.subset(keep), settings,
+                      out, k, rows[keep])
         return
     nc, m = len(robot.cables), robot.m
     lo = np.array([c.tension_min for c in robot.cables] + [0.0] * (m - nc))
     hi = np.array([c.tension_max for c in robot.cables] + [0.0] * (m - nc))
-    w = external_wrench(robot, P, check=False)
     fixed_idx = np.arange(nc, m)
-    if res is not None:
-        C = np.asarray(res.C)[sel]
-        state = _Subset(C=C, D=np.asarray(res.D)[sel], tension_D=np.asarray(res.tension_D)[sel])
-        W = robot_wrench_matrices(robot, P, C, check=False)
-        w = w + actuator_wrench(robot, P, state, check=False)
-        tA = np.asarray(res.tension_A)[sel][:, None]
+    W, w, tA = loaded_wrenches(robot, P, states)
+    if states is not None:
         # the spring's range is checked by the actuator (spring_linear): its column gets bounds
         # wider than any cable margin can be, so the margin is the ordinary cables' one, exactly
         span = float(np.max(hi[:nc] - lo[:nc])) + 1.0
@@ -200,8 +185,7 @@ def _tensions(robot: Robot, P: np.ndarray, res: Any, sel: np.ndarray | None,
         lo[:, nc:], hi[:, nc:] = tA - span, tA + span
         fixed = (fixed_idx, tA)
     else:
-        W = robot_wrench_matrices(robot, P, None, check=False)
-        fixed, tA = None, np.zeros((len(P), 0))
+        fixed = None
     W, w = reduce_to_pattern(robot, P, W, w)  # the motion pattern's n rows (3R3T: all six)
     lo2, hi2 = np.broadcast_to(lo, (len(P), m)), np.broadcast_to(hi, (len(P), m))
     failed = np.zeros(len(P), bool)
@@ -229,20 +213,15 @@ def _tensions(robot: Robot, P: np.ndarray, res: Any, sel: np.ndarray | None,
 
 
 def _degenerate(robot: Robot, P: np.ndarray, C: np.ndarray | None) -> np.ndarray:
-    """Poses where a cable (or the spring branch A-C) has zero length, (n,) bool."""
+    """Poses where a cable (or a spring branch A-C) has zero length, (n,) bool.
+
+    ``C`` is (k, n, 3), every actuator's node, or None.
+    """
     R = P[:, 3:12].reshape(-1, 3, 3).transpose(0, 2, 1)
     bad = np.zeros(len(P), bool)
     for c in robot.cables:
         bad |= np.linalg.norm(c.anchor - P[:, :3] - R @ c.attachment, axis=1) < 1e-12
     if C is not None:
-        bad |= np.linalg.norm(C - P[:, :3] - R @ robot.actuators[0].A, axis=1) < 1e-12
+        for j, a in enumerate(robot.actuators):
+            bad |= np.linalg.norm(C[j] - P[:, :3] - R @ a.A, axis=1) < 1e-12
     return bad
-
-
-@dataclass(frozen=True)
-class _Subset:
-    """The fields of an actuator state that :func:`actuator_wrench` reads."""
-
-    C: np.ndarray
-    D: np.ndarray
-    tension_D: np.ndarray

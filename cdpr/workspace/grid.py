@@ -171,7 +171,10 @@ class WorkspaceSettings:
     Attributes
     ----------
     lE
-        Target positions of EE2 along the rod [m], ascending (empty without actuators).
+        The map's lE samples [m], ascending (empty without actuators). With one actuator, its
+        target positions of EE2 along the rod; with several, the swept coordinate: the lE of the
+        actuators that vary over the samples (they share it), or the first actuator's lE when
+        there is one sample.
     tol
         Tension feasibility tolerance on the margin [N].
     actuator_tol
@@ -179,18 +182,35 @@ class WorkspaceSettings:
     retry
         Re-solve non-converged actuator samples one by one from a cold start (exact but slow
         where lE is unreachable).
+    lE_table
+        With several actuators: one row per sample (same order as ``lE``), each actuator's
+        target lE [m] in model order; empty with at most one actuator.
     """
 
     lE: tuple[float, ...] = ()
     tol: float = DEFAULT_TOL
     actuator_tol: float = FORCE_TOL
     retry: bool = False
+    lE_table: tuple[tuple[float, ...], ...] = ()
 
     def __post_init__(self) -> None:
-        lE = tuple(sorted({float(v) for v in self.lE}))
-        if not all(np.isfinite(lE)):
-            raise InvalidInputError("lE", self.lE, "finite positions along the rod [m]")
-        object.__setattr__(self, "lE", lE)
+        if self.lE_table:
+            table = np.asarray(self.lE_table, dtype=float)
+            lE = np.asarray(self.lE, dtype=float)
+            if (table.ndim != 2 or table.shape[0] != lE.size or lE.ndim != 1
+                    or not np.all(np.isfinite(table)) or not np.all(np.isfinite(lE))):
+                raise InvalidInputError("lE_table", self.lE_table, f"{lE.size} rows of finite"
+                                        " positions [m], one per sample, one column per actuator")
+            order = np.argsort(lE, kind="stable")
+            if np.any(np.diff(lE[order]) == 0):
+                raise InvalidInputError("lE", self.lE, "distinct lE samples [m]")
+            object.__setattr__(self, "lE", tuple(lE[order].tolist()))
+            object.__setattr__(self, "lE_table", tuple(tuple(r) for r in table[order].tolist()))
+        else:
+            lE = tuple(sorted({float(v) for v in self.lE}))
+            if not all(np.isfinite(lE)):
+                raise InvalidInputError("lE", self.lE, "finite positions along the rod [m]")
+            object.__setattr__(self, "lE", lE)
         for name in ("tol", "actuator_tol"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
@@ -200,6 +220,10 @@ class WorkspaceSettings:
     def K(self) -> int:
         """Number of internal states per pose (1 without actuators)."""
         return max(len(self.lE), 1)
+
+    def targets(self, k: int) -> tuple[float, ...]:
+        """Every actuator's target lE [m] at sample ``k`` (model order; one entry for one actuator)."""
+        return self.lE_table[k] if self.lE_table else (self.lE[k],)
 
 
 def outside_frame(robot: Robot, x: Any, y: Any, z: Any) -> str:

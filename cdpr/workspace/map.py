@@ -57,6 +57,7 @@ from cdpr.actuator.core import FORCE_TOL
 from cdpr.errors import InvalidInputError
 from cdpr.io.model_file import dumps
 from cdpr.robot import Robot
+from cdpr.statics.loaded import per_actuator
 from cdpr.tensions.inputs import DEFAULT_TOL
 from cdpr.workspace.chunks import Reason, evaluate_chunk
 from cdpr.workspace.criteria import check_criteria, first_failure
@@ -90,6 +91,37 @@ def _lE_values(lE: Any, lE_range: Any, samples: int) -> tuple[float, ...]:
     if lE is None:
         return ()
     return tuple(np.atleast_1d(np.asarray(lE, dtype=float)).tolist())
+
+
+def _lE_settings(robot: Robot, lE: Any, lE_range: Any, samples: int
+                 ) -> tuple[tuple[float, ...], tuple[tuple[float, ...], ...]]:
+    """The map's lE samples and, with several actuators, the per-actuator table (K, k)."""
+    if len(robot.actuators) <= 1 or lE is None:
+        values = _lE_values(lE, lE_range, samples)
+        k = len(robot.actuators)
+        return values, (tuple((v,) * k for v in values) if k > 1 else ())
+    if lE_range is not None:
+        _lE_values(lE, lE_range, samples)  # raises: one or the other
+    entries = per_actuator("lE", lE, robot)
+    cols = []
+    for a, e in zip(robot.actuators, entries, strict=True):
+        try:
+            c = np.atleast_1d(np.asarray(e, dtype=float))
+        except (TypeError, ValueError):
+            c = np.array([np.nan])
+        if c.ndim != 1 or c.size == 0 or not np.all(np.isfinite(c)):
+            raise InvalidInputError(f"lE[{a.name!r}]", e, "a finite lE [m] or a 1-D array of"
+                                    " them (the samples of a sweep)")
+        cols.append(c)
+    swept = [c for c in cols if c.size > 1]
+    if any(c.shape != swept[0].shape or np.any(c != swept[0]) for c in swept):
+        raise InvalidInputError("lE", {a.name: c.tolist() for a, c in zip(robot.actuators, cols,
+                                strict=True)}, "the actuators that sweep share the same lE samples"
+                                " (the others hold one value)")
+    sample = swept[0] if swept else cols[0]
+    table = tuple(tuple(float(c[i] if c.size > 1 else c[0]) for c in cols)
+                  for i in range(sample.size))
+    return tuple(sample.tolist()), table
 
 
 #: Rough single-core cost per pose and lE sample [s], used only to decide on a progress bar:
@@ -147,9 +179,14 @@ def compute_map(
     grid
         The poses (:class:`PoseGrid`).
     lE
-        One target position of EE2 along the rod [m] (or several).
+        One target position of EE2 along the rod [m] (or several: the map's samples). With
+        several actuators: one value for all, a sequence in model order or a mapping
+        ``{actuator name: value}``; each value a scalar (held) or a 1-D array of samples (the
+        actuators that sweep share the same samples), e.g. ``{"left": np.linspace(0.1, 0.2, 5),
+        "right": 0.15}``.
     lE_range, samples
-        ``(low, high)`` [m] sampled at ``samples`` values instead of ``lE``.
+        ``(low, high)`` [m] sampled at ``samples`` values instead of ``lE`` (with several
+        actuators: all of them at each value).
     chunk
         Poses per chunk (memory and work unit); results do not depend on it.
     executor
@@ -176,8 +213,9 @@ def compute_map(
     Raises
     ------
     InvalidInputError
-        Bad lE inputs, chunk, a robot without ordinary cables, or a robot with actuators but no
-        lE (or more than one actuator).
+        Bad lE inputs (with several actuators: a sequence of the wrong length, unknown or missing
+        actuator names, sweeps with different samples), chunk, a robot without ordinary cables,
+        or a robot with actuators but no lE.
 
     Warns
     -----
@@ -188,7 +226,8 @@ def compute_map(
     from cdpr.io.examples import load_model
 
     robot = load_model(robot)
-    settings = WorkspaceSettings(_lE_values(lE, lE_range, samples), tol, actuator_tol, retry)
+    values, table = _lE_settings(robot, lE, lE_range, samples)
+    settings = WorkspaceSettings(values, tol, actuator_tol, retry, table)
     if robot.actuators and not settings.lE:
         raise InvalidInputError("lE", lE, "a target lE [m] or lE_range for a robot with a"
                                 " compliant actuator")
@@ -207,7 +246,8 @@ def compute_map(
     bounds = [(int(a), int(b)) for a, b in itertools.pairwise(edges)]
     acc = {"feasible": np.zeros((N, K), bool), "margin": np.empty((N, K)),
            "reason": np.empty((N, K), np.int8), "limit_cable": np.empty((N, K), np.int16),
-           "lB0": np.empty((N, K))}
+           "actuator": np.empty((N, K), np.int16),
+           "lB0": np.empty((N, K) if len(robot.actuators) <= 1 else (N, K, len(robot.actuators)))}
     bar = _progress(N, progress, _estimated_seconds(robot, N * K))
     t0 = time.perf_counter()
 

@@ -47,7 +47,7 @@ class WorkspaceMap:
         The feasible lE samples form one run (no infeasible sample between them).
     feasible_k, margin_k, reason_k, limit_cable_k, lB0_k
         The same per lE sample, shape ``grid.shape + (K,)``; ``lB0_k`` is the winch length [m]
-        of the actuator's equilibrium.
+        of the actuator's equilibrium (``grid.shape + (K, k)`` with k > 1 actuators, model order).
     stats
         Timing and run information: ``time_s``, ``poses_per_s``, ``chunk``, ``n_chunks``,
         ``executor``.
@@ -56,6 +56,10 @@ class WorkspaceMap:
         int16): -1 feasible, 0 the map's own (actuator and tensions, see ``reason``), ``i + 1``
         the criterion ``criteria_names[i]`` (``reason`` is then ``Reason.CRITERION``); None and
         () without criteria.
+    limit_actuator, limit_actuator_k
+        Index (model order) of the actuator whose check gave an actuator reason (the first that
+        failed), -1 otherwise (int16, ``grid.shape`` and per sample); None in maps saved
+        before they were recorded.
     """
 
     model_name: str
@@ -77,6 +81,8 @@ class WorkspaceMap:
     stats: dict[str, Any] = field(default_factory=dict)
     criterion: np.ndarray | None = None
     criteria_names: tuple[str, ...] = ()
+    limit_actuator: np.ndarray | None = None
+    limit_actuator_k: np.ndarray | None = None
 
     _ARRAYS = ("feasible", "margin", "reason", "limit_cable", "lE_min", "lE_max",
                "lE_contiguous", "feasible_k", "margin_k", "reason_k", "limit_cable_k", "lB0_k")
@@ -105,13 +111,16 @@ class WorkspaceMap:
             return a.reshape(shape)
 
         def gk(a: np.ndarray) -> np.ndarray:
-            return a.reshape((*shape, K))
+            return a.reshape((*shape, K, *a.shape[2:]))
 
+        act = k_arrays.get("actuator")
         return cls(
             loads(robot_text).name, robot_text, grid, settings,
             g(any_f), g(mg_best), g(rs[ar, best]), g(k_arrays["limit_cable"][ar, best]),
             g(lE_min), g(lE_max), g(contiguous),
-            gk(f), gk(mg), gk(rs), gk(k_arrays["limit_cable"]), gk(k_arrays["lB0"]), stats)
+            gk(f), gk(mg), gk(rs), gk(k_arrays["limit_cable"]), gk(k_arrays["lB0"]), stats,
+            limit_actuator=None if act is None else g(act[ar, best]),
+            limit_actuator_k=None if act is None else gk(act))
 
     @property
     def fraction(self) -> float:
@@ -130,15 +139,23 @@ class WorkspaceMap:
         if not by_cable:
             codes, counts = np.unique(self.reason, return_counts=True)
             return {REASONS[int(c)]: int(n) for c, n in zip(codes, counts, strict=True)}
-        names = [c.name for c in loads(self.model_text).cables]
+        robot = loads(self.model_text)
+        names = [c.name for c in robot.cables]
+        actuators = [a.name for a in robot.actuators]
+        act = (np.full(self.reason.shape, -1) if self.limit_actuator is None
+               else self.limit_actuator)
         pairs, counts = np.unique(np.stack([self.reason.ravel().astype(int),
-                                            self.limit_cable.ravel().astype(int)]),
+                                            self.limit_cable.ravel().astype(int),
+                                            np.asarray(act).ravel().astype(int)]),
                                   axis=1, return_counts=True)
         out: dict[str, int] = {}
-        for (code, j), n in zip(pairs.T, counts, strict=True):
+        for (code, j, i), n in zip(pairs.T, counts, strict=True):
             if code in (Reason.LOWER_BOUND, Reason.UPPER_BOUND) and 0 <= j < len(names):
                 side = "lower" if code == Reason.LOWER_BOUND else "upper"
                 key = f"tensions: {side} bound of cable {j} {names[j]!r} cannot be met"
+            elif len(actuators) > 1 and 0 <= i < len(actuators):
+                text = REASONS[int(code)].removeprefix("actuator: ")
+                key = f"actuator {i} {actuators[i]!r}: {text}"
             else:
                 key = REASONS[int(code)]
             out[key] = out.get(key, 0) + int(n)
@@ -170,6 +187,9 @@ class WorkspaceMap:
             stats=np.array(json.dumps(self.stats, default=str)),
             **({} if self.criterion is None else {
                 "criterion": self.criterion, "criteria_names": np.array(self.criteria_names)}),
+            **({} if self.limit_actuator is None else {
+                "limit_actuator": self.limit_actuator,
+                "limit_actuator_k": self.limit_actuator_k}),
         )
         return p
 
@@ -188,12 +208,16 @@ class WorkspaceMap:
             grid = PoseGrid(data["grid_x"], data["grid_y"], data["grid_z"],
                             data["grid_rotations"])
             s = json.loads(str(data["settings"]))
-            settings = WorkspaceSettings(**{**s, "lE": tuple(s["lE"])})
+            settings = WorkspaceSettings(**{**s, "lE": tuple(s["lE"]),
+                                            "lE_table": tuple(map(tuple, s.get("lE_table", ())))})
             text = str(data["model_text"])
             arrays = {k: data[k] for k in cls._ARRAYS}
             if "criterion" in data:
                 arrays["criterion"] = data["criterion"]
                 arrays["criteria_names"] = tuple(str(v) for v in data["criteria_names"])
+            for key in ("limit_actuator", "limit_actuator_k"):
+                if key in data:
+                    arrays[key] = data[key]
         except (OSError, KeyError, ValueError) as err:
             raise InvalidInputError("path", str(path), "a workspace map .npz") from err
         return cls(loads(text).name, text, grid, settings, **arrays,
