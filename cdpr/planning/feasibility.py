@@ -11,12 +11,16 @@ planned tensions' cable margin.
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from cdpr.actuator.core import FORCE_TOL
 from cdpr.errors import InvalidInputError
 from cdpr.robot import Robot
+from cdpr.tensions.inputs import DEFAULT_TOL
 
 if TYPE_CHECKING:
     from cdpr.actuator.results import EquilibriumResult
@@ -93,51 +97,98 @@ def tension_start(robot: Robot, P: np.ndarray, state: EquilibriumResult, margin:
 
 
 
-def robot_feasibility(robot: Robot | str, poses: Any, state: EquilibriumResult,
-                      actuator: str | int | None = None) -> tuple[np.ndarray, np.ndarray]:
+def robot_feasibility(robot: Robot | str, poses: Any, state: Any,
+                      actuator: str | int | None = None, *, hold: Any = None,
+                      actuator_tol: float = FORCE_TOL) -> tuple[np.ndarray, np.ndarray]:
     """Whole-robot tension feasibility of each planned sample (eqs. 2-5, 33-36).
 
-    EE1's equilibrium with the actuator's state of each sample: the spring branch's tension
-    ``tA`` fixed (eq. 4), EE2's rod reaction and EE1's weight as external wrench
-    (:mod:`cdpr.statics.equilibrium`), and the exact feasible segment of the one free redundancy
-    (:func:`cdpr.tensions.feasible_segment`, batched over the samples).
+    EE1's equilibrium with every compliant actuator's state at each sample: each spring
+    branch's tension ``tA`` fixed (eq. 4), every EE2's rod reaction and EE1's weight as external
+    wrench (:func:`cdpr.statics.loaded.loaded_wrenches`), then the exact feasible segment of
+    the one free redundancy (:func:`cdpr.tensions.feasible_segment`, batched over the samples),
+    or the exact capacity margin (:func:`cdpr.tensions.capacity_margin`) for any other number.
 
     Parameters
     ----------
     robot
-        The whole robot (model, path or example name, e.g. ``"eight_cable"``); its compliant
-        actuator must be the planned one.
+        The whole robot (model, path or example name, e.g. ``"eight_cable"``).
     poses
         EE1's poses, (N, 12) array or Pose objects.
     state
-        The actuator's equilibria at those poses ((N,) fields: C, D, tension_A, tension_D).
+        The planned actuator's equilibria at those poses ((N,) fields: C, D, tension_A,
+        tension_D), or a mapping ``{actuator name: equilibria}`` for several actuators planned
+        together.
     actuator
-        The actuator's name or index (default: the only one).
+        The planned actuator's name or index (default: the only one) when ``state`` is one.
+    hold
+        The lE [m] the other actuators hold (one value for all of them or a mapping
+        ``{name: lE}``); solved in batch at every pose (inverse mode). Required when the robot
+        has actuators that are not planned.
+    actuator_tol
+        The held actuators' residual tolerance [N, m].
 
     Returns
     -------
     feasible, margin
         (N,) bool and (N,) margin [N] (largest uniform clearance to the tension bounds; negative
-        when infeasible, NaN where singular).
+        when infeasible, NaN where singular or where a held actuator has no valid equilibrium).
 
     Raises
     ------
     InvalidInputError
-        A robot with more than one remaining redundancy (the segment needs exactly one).
+        Unknown actuator names, a ``hold`` missing for an actuator that is not planned, or given
+        when every actuator is planned.
     """
     from cdpr.io.examples import load_model
-    from cdpr.statics.wrench import actuator_wrench, external_wrench, robot_wrench_matrices
+    from cdpr.pose import Pose
+    from cdpr.statics.loaded import actuator_states, loaded_wrenches
+    from cdpr.tensions.margin import capacity_margin
     from cdpr.tensions.segment import feasible_segment
 
     robot = load_model(robot)
-    a = robot.actuator(actuator)
-    if len(robot.actuators) != 1:
-        raise InvalidInputError("robot", robot.name, "a robot with one compliant actuator")
-    P = np.asarray(poses, dtype=float)
-    W = robot_wrench_matrices(robot, P, np.asarray(state.C))
-    w = external_wrench(robot, P) + actuator_wrench(robot, P, state, a)
-    tmin = np.array([c.tension_min for c in robot.cables] + [float(a.tension_A(a.lA_range[0]))])
-    tmax = np.array([c.tension_max for c in robot.cables] + [float(a.tension_A(a.lA_range[1]))])
-    tA = np.asarray(state.tension_A, dtype=float).reshape(-1, 1)
-    seg = feasible_segment(W, w, tmin, tmax, (np.array([robot.m - 1]), tA))
-    return np.asarray(seg.feasible, bool), np.asarray(seg.margin, float)
+    names = [a.name for a in robot.actuators]
+    if isinstance(state, Mapping):
+        unknown = sorted(set(state) - set(names))
+        if unknown or not state:
+            raise InvalidInputError("state", sorted(state), f"equilibria of actuators among"
+                                    f" {names} (unknown: {unknown})")
+        planned = dict(state)
+    else:
+        planned = {robot.actuator(actuator).name: state}
+    others = [a for a in robot.actuators if a.name not in planned]
+    if others and hold is None:
+        raise InvalidInputError("hold", None, f"the lE [m] held by the actuators that are not"
+                                f" planned: {[a.name for a in others]}")
+    if not others and hold is not None:
+        raise InvalidInputError("hold", hold, "None: every actuator is planned")
+    rows = poses if isinstance(poses, np.ndarray) else (
+        [p.as_vector() for p in poses] if poses and isinstance(poses[0], Pose) else poses)
+    P = np.asarray(rows, dtype=float)
+    n = len(P)
+    held_ok = np.ones(n, bool)
+    parts: dict[str, Any] = dict(planned)
+    if others:
+        sub = dataclasses.replace(robot, actuators=tuple(others))
+        st = actuator_states(sub, P, hold, tol=actuator_tol)
+        held_ok = st.valid.all(axis=0)
+        for j, a in enumerate(others):
+            parts[a.name] = st.state(j)
+    W, w, tA = loaded_wrenches(robot, P, [parts[nm] for nm in names])
+    tmin = np.array([c.tension_min for c in robot.cables]
+                    + [float(a.tension_A(a.lA_range[0])) for a in robot.actuators])
+    tmax = np.array([c.tension_max for c in robot.cables]
+                    + [float(a.tension_A(a.lA_range[1])) for a in robot.actuators])
+    idx = np.arange(len(robot.cables), robot.m)
+    feas, margin = np.zeros(n, bool), np.full(n, np.nan)
+    ok = np.flatnonzero(held_ok & np.all(np.isfinite(W), axis=(1, 2)) & np.all(np.isfinite(tA), 1))
+    if ok.size == 0:
+        return feas, margin
+    if robot.m - 6 - len(names) == 1:
+        seg = feasible_segment(W[ok], w[ok], tmin, tmax, (idx, tA[ok]))
+        feas[ok], margin[ok] = np.asarray(seg.feasible, bool), np.asarray(seg.margin, float)
+    else:
+        cap = capacity_margin(W[ok], w[ok], np.broadcast_to(tmin, (ok.size, robot.m)),
+                              np.broadcast_to(tmax, (ok.size, robot.m)), idx, tA[ok])
+        margin[ok] = cap["margin"]
+        feas[ok] = ~cap["singular"] & ~cap["failed"] & (cap["margin"] >= -DEFAULT_TOL)
+    return feas, margin

@@ -88,7 +88,7 @@ def plan_optimal(solver: ActuatorSolver, objective: str = "track", *,
                  samples: int = 100, limits: WinchLimits | None = None, poses: Any = None,
                  smooth: str = "acceleration", rest: bool | None = None,
                  robot: Robot | str | None = None, keep_feasible: bool = False,
-                 margin: float = 0.0, strict: bool = True) -> WinchPlan:
+                 margin: float = 0.0, strict: bool = True, hold: Any = None) -> WinchPlan:
     """Optimal winch plan lB0(t) on the model's equilibrium (IPOPT through ``casadi.Opti``).
 
     Parameters
@@ -128,6 +128,10 @@ def plan_optimal(solver: ActuatorSolver, objective: str = "track", *,
         actuator's planned state (:func:`cdpr.statics.wrench.balance_function`) is a constraint.
     margin
         Clearance [N] kept from every ordinary cable's bounds with ``keep_feasible``.
+    hold
+        With a ``robot`` carrying several compliant actuators: the lE [m] the other actuators
+        hold while this one follows the plan (one value for all or a mapping ``{name: lE}``);
+        every actuator's wrench enters the feasibility check (:func:`robot_feasibility`).
     strict
         Raise when a target of the reference ("track") or of the straight lE ramp between the
         ends cannot be reached; with False a "track" reference may be partly unreachable (its
@@ -176,6 +180,10 @@ def plan_optimal(solver: ActuatorSolver, objective: str = "track", *,
     if keep_feasible and robot is None:
         raise InvalidInputError("keep_feasible", keep_feasible, "a robot= to keep feasible")
     constrained = robot if keep_feasible else None
+    if constrained is not None and len(constrained.actuators) != 1:
+        raise InvalidInputError("keep_feasible", keep_feasible, "False for a robot with several"
+                                " compliant actuators (the constrained plan has one)")
+    planned = None if robot is None or len(robot.actuators) <= 1 else solver.actuator.name
     n_before = solver.cache_size()
     planner = optimal_planner(solver, objective, samples, smooth=smooth, rest=rest,
                               robot=constrained)
@@ -217,11 +225,11 @@ def plan_optimal(solver: ActuatorSolver, objective: str = "track", *,
             if plan.violations["tracking"] <= TRACK_TOL:
                 break
     if robot is not None:
-        feas, robot_margin = robot_feasibility(robot, P, res)
+        feas, robot_margin = robot_feasibility(robot, P, res, planned, hold=hold)
         tensions = stats.get("cable_tensions")
         plan = replace(plan, robot_feasible=feas, robot_margin=robot_margin,
                        cable_tensions=tensions, cable_names=tuple(c.name for c in robot.cables),
-                       spring_range_margin=spring_range_margin(robot, plan.lA),
+                       spring_range_margin=spring_range_margin(robot, plan.lA, planned),
                        cable_margin=None if tensions is None else cable_margin(robot, tensions))
         if keep_feasible:
             plan = replace(plan, success=plan.success and bool(np.all(feas)))

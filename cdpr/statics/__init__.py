@@ -10,6 +10,14 @@ from cdpr.statics.balance import (
 from cdpr.statics.equilibrium import (
     solve_robot,
 )
+from cdpr.statics.loaded import (
+    ActuatorStates,
+    actuator_solvers,
+    actuator_states,
+    loaded_wrenches,
+    ordinary_system,
+    per_actuator,
+)
 from cdpr.statics.results import (
     CABLE_KINDS,
     CableTension,
@@ -27,12 +35,18 @@ from cdpr.statics.wrench import (
 
 __all__ = [
     "CABLE_KINDS",
+    "ActuatorStates",
     "CableTension",
     "RobotEquilibrium",
+    "actuator_solvers",
+    "actuator_states",
     "actuator_wrench",
     "balance_function",
     "ee2_force",
     "external_wrench",
+    "loaded_wrenches",
+    "ordinary_system",
+    "per_actuator",
     "point_wrench",
     "pose_array",
     "reduce_to_pattern",

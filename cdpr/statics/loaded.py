@@ -128,6 +128,10 @@ class ActuatorStates:
             ok &= self.flags[f]
         return ok
 
+    def state(self, j: int) -> Any:
+        """Actuator ``j``'s (N,) fields ``C``, ``D``, ``tension_D``, ``tension_A``."""
+        return _State(self.C[j], self.D[j], self.tension_D[j], self.tension_A[j])
+
     def subset(self, rows: np.ndarray) -> ActuatorStates:
         """The states at poses ``rows`` (an index or bool array over the N poses)."""
         return ActuatorStates(self.names, self.down[:, rows],
@@ -196,6 +200,7 @@ class _State:
     C: np.ndarray
     D: np.ndarray
     tension_D: np.ndarray
+    tension_A: np.ndarray | None = None
 
 
 def loaded_wrenches(robot: Robot, P: np.ndarray, states: Any

@@ -14,6 +14,7 @@ from cdpr.workspace.criteria import (
     check_criteria,
     first_failure,
     segment_distance,
+    with_lE,
 )
 from cdpr.workspace.grid import (
     PoseGrid,
@@ -64,4 +65,5 @@ __all__ = [
     "segment_distance",
     "sphere_directions",
     "total_workspace",
+    "with_lE",
 ]

@@ -8,8 +8,12 @@ record which one decided each pose.
 
 - :class:`WrenchFeasible`: the ordinary cables hold gravity plus every wrench of a convex set
   (:func:`cdpr.tensions.wrench_set.wrench_feasible`: exact over the set's vertices); without a
-  set, today's tension feasibility of a robot without actuators.
-- :class:`WrenchClosure`: the cables positively span the wrench space (fully constrained).
+  set, the map's tension feasibility. On a robot with compliant actuators every actuator is
+  solved at its target ``lE`` (:func:`cdpr.statics.loaded.actuator_states`), a pose fails where
+  one has no valid equilibrium, and each actuator's spring tension and EE2's rod reaction join
+  EE1's balance (:func:`cdpr.statics.loaded.loaded_wrenches`), as in the map.
+- :class:`WrenchClosure`: the ordinary cables positively span the wrench space (fully
+  constrained; a spring branch's tension is fixed, so it adds no direction).
 - :class:`CableInterference`: every pair of cable segments (exit point to attachment) stays at
   least ``diameter`` apart (two cylinders of that diameter do not touch).
 - :class:`PlatformInterference`: no cable comes within ``diameter / 2`` of an edge of EE1 (edges
@@ -18,18 +22,20 @@ record which one decided each pose.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from cdpr.actuator.core import FORCE_TOL
 from cdpr.errors import InvalidInputError
 from cdpr.kinematics import pulley_exit
 from cdpr.robot import Robot
 from cdpr.tensions.inputs import DEFAULT_TOL
 
 __all__ = ["CableInterference", "PlatformInterference", "WrenchClosure", "WrenchFeasible",
-           "cable_segments", "check_criteria", "first_failure", "segment_distance"]
+           "cable_segments", "check_criteria", "first_failure", "segment_distance", "with_lE"]
 
 
 def segment_distance(p1: Any, q1: Any, p2: Any, q2: Any) -> np.ndarray:
@@ -78,9 +84,6 @@ def cable_segments(robot: Robot, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 
 
 def _ordinary(robot: Robot, what: str) -> None:
-    if robot.actuators:
-        raise InvalidInputError("robot", robot.name, f"a robot without compliant actuators for"
-                                f" {what} (the map's own check covers the actuator's tensions)")
     if not robot.cables:
         raise InvalidInputError("robot", robot.name, f"a robot with ordinary cables for {what}")
 
@@ -98,21 +101,45 @@ class WrenchFeasible:
         Feasibility tolerance on the margin [N].
     name
         Label recorded in maps and hulls.
+    lE
+        Robots with compliant actuators: each actuator's target lE [m] (one for all, a
+        sequence in model order or a mapping ``{name: lE}``). None: filled in by
+        :func:`compute_map` (one lE sample) and :func:`robot_hull` (``lE=``) through
+        :func:`with_lE`; required on such robots.
+    actuator_tol
+        The actuators' residual tolerance [N, m].
     """
 
     wrench_set: Any = None
     tol: float = DEFAULT_TOL
     name: str = "wrench-feasible"
+    lE: Any = None
+    actuator_tol: float = FORCE_TOL
 
     def evaluate(self, robot: Robot, P: np.ndarray) -> np.ndarray:
         """(n,) bool: True where the pose is wrench-feasible."""
         from cdpr.kinematics import motion_selection
+        from cdpr.statics.loaded import actuator_states, loaded_wrenches, ordinary_system
         from cdpr.statics.wrench import external_wrench, reduce_to_pattern, robot_wrench_matrices
         from cdpr.tensions.wrench_set import wrench_feasible
 
         _ordinary(robot, "a wrench-feasibility criterion")
-        W, w = reduce_to_pattern(robot, P, robot_wrench_matrices(robot, P, check=False),
-                                 external_wrench(robot, P, check=False))
+        out = np.zeros(len(P), bool)
+        if robot.actuators:
+            if self.lE is None:
+                raise InvalidInputError("lE", None, "each compliant actuator's target lE [m] for"
+                                        f" a wrench-feasibility criterion on {robot.name!r}")
+            states = actuator_states(robot, P, self.lE, tol=self.actuator_tol)
+            rows = np.flatnonzero(states.valid.all(axis=0))  # every actuator in equilibrium
+            if rows.size == 0:
+                return out
+            P = P[rows]
+            W, w = ordinary_system(robot, *loaded_wrenches(robot, P, states.subset(rows)))
+        else:
+            rows = np.arange(len(P))
+            W, w = robot_wrench_matrices(robot, P, check=False), external_wrench(robot, P,
+                                                                                  check=False)
+        W, w = reduce_to_pattern(robot, P, W, w)
         V = self.wrench_set
         if V is not None and robot.n != 6 and np.shape(V)[-1] == 6:  # a 6-D set: its rows
             if robot.motion_pattern == "2R3T":
@@ -121,7 +148,8 @@ class WrenchFeasible:
             V = np.asarray(V, dtype=float) @ motion_selection(robot.motion_pattern).T
         lo = np.array([c.tension_min for c in robot.cables])
         hi = np.array([c.tension_max for c in robot.cables])
-        return wrench_feasible(W, w, lo, hi, V, tol=self.tol)["feasible"]
+        out[rows] = wrench_feasible(W, w, lo, hi, V, tol=self.tol)["feasible"]
+        return out
 
 
 @dataclass(frozen=True)
@@ -136,6 +164,8 @@ class WrenchClosure:
         from cdpr.tensions.wrench_set import wrench_closure
 
         _ordinary(robot, "a wrench-closure criterion")
+        if robot.actuators:  # the ordinary cables' columns (the springs' tensions are fixed)
+            robot = dataclasses.replace(robot, actuators=())
         W = robot_wrench_matrices(robot, P, check=False)
         W, _ = reduce_to_pattern(robot, P, W, np.zeros((len(P), 6)))
         return wrench_closure(W)["closed"]
@@ -248,3 +278,15 @@ def first_failure(robot: Robot, P: np.ndarray, criteria: tuple[Any, ...],
         out[idx[~ok]] = i
         live[idx[~ok]] = False
     return out
+
+
+def with_lE(criteria: tuple[Any, ...], lE: Any) -> tuple[Any, ...]:
+    """The criteria with ``lE`` filled in where they take one and have none (``lE=None``).
+
+    Criteria that solve the robot's compliant actuators (:class:`WrenchFeasible`) get the
+    map's or hull's targets; the others are returned as they are. ``lE`` None: unchanged.
+    """
+    if lE is None:
+        return tuple(criteria)
+    return tuple(dataclasses.replace(c, lE=lE) if dataclasses.is_dataclass(c)
+                 and hasattr(c, "lE") and c.lE is None else c for c in criteria)

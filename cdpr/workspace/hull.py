@@ -32,7 +32,7 @@ import numpy as np
 from cdpr.errors import InvalidInputError
 from cdpr.robot import Robot
 from cdpr.rotations import euler_to_matrix
-from cdpr.workspace.criteria import WrenchFeasible, check_criteria, first_failure
+from cdpr.workspace.criteria import WrenchFeasible, check_criteria, first_failure, with_lE
 from cdpr.workspace.grid import PoseGrid
 from cdpr.workspace.map import compute_map
 from cdpr.workspace.result import WorkspaceMap
@@ -194,7 +194,7 @@ def _poses(points: np.ndarray, R: np.ndarray) -> np.ndarray:
 
 
 def robot_hull(robot: Robot, centre: Any, criteria: Any = None, *, rotation: Any = None,
-               depth: int = 3, tol: float = 1e-3, length: float = 1.0) -> Hull:
+               depth: int = 3, tol: float = 1e-3, length: float = 1.0, lE: Any = None) -> Hull:
     """Constant-orientation hull of ``robot`` for a list of criteria (ray bisection).
 
     Parameters
@@ -204,14 +204,18 @@ def robot_hull(robot: Robot, centre: Any, criteria: Any = None, *, rotation: Any
     centre
         A feasible position of O' [m].
     criteria
-        Criteria (:mod:`cdpr.workspace.criteria`); default ``[WrenchFeasible()]`` (gravity
-        held within the bounds, a robot without compliant actuators).
+        Criteria (:mod:`cdpr.workspace.criteria`); default ``[WrenchFeasible()]`` (gravity,
+        and every compliant actuator's wrench at ``lE``, held within the bounds).
     rotation
         EE1's orientation (3 x 3; default: the model's).
     depth, tol, length
         See :func:`ray_hull`.
+    lE
+        Robots with compliant actuators: each actuator's target lE [m] (one for all, a
+        sequence in model order or a mapping ``{name: lE}``), given to the criteria that
+        solve the actuators and have none (:func:`cdpr.workspace.criteria.with_lE`).
     """
-    crit = check_criteria([WrenchFeasible()] if criteria is None else criteria)
+    crit = with_lE(check_criteria([WrenchFeasible()] if criteria is None else criteria), lE)
     R = robot.pose.rotation if rotation is None else np.asarray(rotation, dtype=float)
     PoseGrid(np.zeros(1), np.zeros(1), np.zeros(1), R)  # checks the rotation
 

@@ -60,7 +60,7 @@ from cdpr.robot import Robot
 from cdpr.statics.loaded import per_actuator
 from cdpr.tensions.inputs import DEFAULT_TOL
 from cdpr.workspace.chunks import Reason, evaluate_chunk
-from cdpr.workspace.criteria import check_criteria, first_failure
+from cdpr.workspace.criteria import check_criteria, first_failure, with_lE
 from cdpr.workspace.grid import PoseGrid, WorkspaceSettings, outside_frame
 from cdpr.workspace.result import WorkspaceMap
 
@@ -204,7 +204,9 @@ def compute_map(
     criteria
         Extra criteria (:mod:`cdpr.workspace.criteria`), checked in order on the poses the map
         finds feasible; the map records which one decided each pose (``criterion``). None: the
-        map alone (the same results as without the argument).
+        map alone (the same results as without the argument). With one lE sample, criteria
+        that solve the actuators (:class:`~cdpr.workspace.criteria.WrenchFeasible`) and have
+        no ``lE`` of their own get the map's targets.
 
     Returns
     -------
@@ -237,6 +239,8 @@ def compute_map(
         raise InvalidInputError("robot", robot.name, "a robot with ordinary cables (a map"
                                 " distributes their tensions; this one has none)")
     crit = None if criteria is None else check_criteria(criteria)
+    if crit is not None and robot.actuators and settings.K == 1:
+        crit = with_lE(crit, list(settings.targets(0)))  # criteria that solve the actuators
     _warn_outside(robot, grid)
     text = dumps(robot)
     N, K = grid.size, settings.K

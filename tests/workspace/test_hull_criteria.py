@@ -252,10 +252,10 @@ def test_orientation_and_total_workspace():
     assert total.any() and not total.all()
 
 
-def test_criteria_refuse_actuator_robots_and_bad_input():
+def test_criteria_need_lE_on_actuator_robots_and_bad_input():
     robot = load_example("eight_cable")
     P = robot.pose.as_vector()[None]
-    with pytest.raises(InvalidInputError, match="robot"):
+    with pytest.raises(InvalidInputError, match="lE"):  # actuators are solved: their lE
         WrenchFeasible().evaluate(robot, P)
     with pytest.raises(InvalidInputError, match="diameter"):
         CableInterference(-1.0)
