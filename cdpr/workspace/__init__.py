@@ -30,6 +30,11 @@ from cdpr.workspace.hull import (
     sphere_directions,
     total_workspace,
 )
+from cdpr.workspace.hull2d import (
+    Hull2D,
+    planar_hull,
+    ray_polygon,
+)
 from cdpr.workspace.map import (
     compute_map,
 )
@@ -44,6 +49,7 @@ __all__ = [
     "REASONS",
     "CableInterference",
     "Hull",
+    "Hull2D",
     "OrientationWorkspace",
     "PlatformInterference",
     "PoseGrid",
@@ -59,8 +65,10 @@ __all__ = [
     "first_failure",
     "orientation_workspace",
     "outside_frame",
+    "planar_hull",
     "plot_map",
     "ray_hull",
+    "ray_polygon",
     "robot_hull",
     "segment_distance",
     "sphere_directions",
