@@ -106,3 +106,46 @@ def test_overlay_on_a_workspace_slice(tmp_path):
     assert len(segs.segments) == 8
     fig.savefig(tmp_path / "slice.png")
     plt.close(fig)
+
+
+def test_robot_over_a_hull_surface_and_a_planar_polygon(tmp_path):
+    from cdpr.view import plot_hull
+    from cdpr.workspace import planar_hull, robot_hull
+
+    robot = load_example("cogiro")
+    hull = robot_hull(robot, robot.pose.position, depth=1, tol=0.05, length=4.0)
+    fig = plot_hull(hull, robot, path=tmp_path / "hull.png")
+    ax = fig.axes[0]
+    surf = [c for c in ax.collections if c.get_gid() == "hull"]
+    assert len(surf) == 1 and fig.hull_artist is surf[0]
+    fig.canvas.draw()
+    assert len(surf[0].get_paths()) == len(hull.faces)  # one drawn triangle per face
+    lines = {ln.get_gid() for ln in ax.get_lines()}
+    assert {f"cable:{c.name}" for c in robot.cables} <= lines
+    lo, hi = hull.vertices.min(axis=0), hull.vertices.max(axis=0)  # the hull is in view
+    assert ax.get_xlim()[0] <= lo[0] and ax.get_xlim()[1] >= hi[0]
+    assert ax.get_zlim()[0] <= lo[2] and ax.get_zlim()[1] >= hi[2]
+    assert (tmp_path / "hull.png").stat().st_size > 0
+    plt.close(fig)
+
+    planar = load_example("planar4")
+    poly = planar_hull(planar, [0.0, 0.0], rays=32, tol=1e-3, length=1.0)
+    fig = plot_hull(poly, planar)
+    ax = fig.axes[0]
+    patch = [p for p in ax.patches if p.get_gid() == "hull"]
+    assert len(patch) == 1
+    np.testing.assert_allclose(patch[0].get_xy()[:-1], poly.vertices, atol=1e-12)
+    lines = {ln.get_gid(): ln for ln in ax.get_lines() if ln.get_gid()}
+    kin = robot_kinematics(planar)
+    for i, c in enumerate(planar.cables):  # the robot is drawn in the polygon's plane
+        x, y = lines[f"cable:{c.name}"].get_data()
+        np.testing.assert_allclose([x[1], y[1]], (planar.pose.position + kin.moment_arms[i])[:2],
+                                   atol=1e-12)
+    plt.close(fig)
+
+
+def test_plot_hull_rejects_a_non_hull():
+    with pytest.raises(InvalidInputError, match="hull"):
+        from cdpr.view import plot_hull
+
+        plot_hull(object(), "cogiro")
