@@ -7,10 +7,10 @@ EE2 together). The square system is
 
 - per ordinary cable, its elastic law (eq. 32): :math:`\lVert a_i - O' - R b_i\rVert -
   L_{0,i}(1 + t_i/EA_i) = 0` (the length is :func:`cdpr.kinematics.cable_kinematics`'s);
-- the compliant actuator's 7 equations, exactly :meth:`cdpr.actuator.model.ActuatorModel.residual`
+- each compliant actuator's 7 equations, exactly :meth:`cdpr.actuator.model.ActuatorModel.residual`
   at the full state ``[C, lE, tB, tD, lA, lB0]`` (not rewritten here);
-- EE1's wrench balance (eqs. 33-36): :func:`cdpr.statics.wrench.balance_function` (the spring
-  branch at its tension, EE2's reaction at D, EE1's weight); without an actuator
+- EE1's wrench balance (eqs. 33-36): :func:`cdpr.statics.balance.loaded_balance_function`
+  (every spring branch at its tension, every EE2's reaction at D, EE1's weight); without an actuator
   :math:`W t + w_{EE1} = 0`.
 
 It is solved by damped Gauss-Newton (:func:`cdpr.fk.common.solve_least_squares`) from a start
@@ -38,7 +38,8 @@ from cdpr.fk.rigid import rigid_fk
 from cdpr.kinematics import cable_kinematics, gravity_wrench, robot_kinematics, structure_matrix
 from cdpr.pose import Pose
 from cdpr.robot import Robot
-from cdpr.statics.balance import balance_function
+from cdpr.statics.balance import loaded_balance_function
+from cdpr.statics.loaded import per_actuator
 
 __all__ = ["ElasticFK", "elastic_fk"]
 
@@ -56,7 +57,8 @@ class ElasticFK:
     lengths
         Their stretched lengths at the pose [m].
     actuator
-        ``[C_x, C_y, C_z, lE, tB, tD, lA]`` [m, N] of the compliant actuator (empty without one).
+        ``[C_x, C_y, C_z, lE, tB, tD, lA]`` [m, N] of each compliant actuator, stacked in
+        model order (7 k; empty without one).
     residual
         Every equation's residual at the solution: elastic laws [m], the actuator's 7
         (:data:`cdpr.actuator.model.EQUATIONS`), EE1's balance [N, N m].
@@ -93,10 +95,10 @@ def _function(robot: Robot) -> ca.Function:
         units.append(u)
         eqs.append(length - L0[i] * (1 + t[i] / c.EA))  # eq. 32
     if na:
-        model = ActuatorModel(robot, 0)
-        w_full = ca.vertcat(x[0:7], L0[nc])
-        eqs.append(model.residual(w_full, pose12))
-        eqs.append(balance_function(robot)(x[0:7], pose12, t))
+        for j in range(na):  # each actuator's own 7 equations
+            model = ActuatorModel(robot, j)
+            eqs.append(model.residual(ca.vertcat(x[7 * j:7 * j + 7], L0[nc + j]), pose12))
+        eqs.append(loaded_balance_function(robot)(x, pose12, t))
     else:
         W = structure_matrix(arms, units)
         g = ca.DM(robot.gravity) * robot.platform.mass
@@ -119,7 +121,7 @@ def _cached(robot: Robot) -> ca.Function:
     return hit[1]
 
 
-def _start(robot: Robot, L0: np.ndarray, lB0: float | None, start: Pose | None
+def _start(robot: Robot, L0: np.ndarray, lB0: list[float], start: Pose | None
            ) -> tuple[Pose, np.ndarray, np.ndarray]:
     nc = len(robot.cables)
     if start is None:
@@ -127,9 +129,12 @@ def _start(robot: Robot, L0: np.ndarray, lB0: float | None, start: Pose | None
     x = np.zeros(0)
     w = gravity_wrench(robot.platform.mass, robot.platform.center_of_mass, start, robot.gravity)
     if robot.actuators:
-        st: EquilibriumResult = ActuatorSolver(robot, 0).predict(lB0, pose=start, strict=False)
-        x = np.array([*np.ravel(st.C), st.lE, st.tension_B, st.tension_D, st.lA], dtype=float)
-        bal = balance_function(robot)(x, start.as_vector(), np.zeros(nc))
+        parts = []
+        for j, v in enumerate(lB0):
+            st: EquilibriumResult = ActuatorSolver(robot, j).predict(v, pose=start, strict=False)
+            parts.append([*np.ravel(st.C), st.lE, st.tension_B, st.tension_D, st.lA])
+        x = np.array(parts, dtype=float).ravel()
+        bal = loaded_balance_function(robot)(x, start.as_vector(), np.zeros(nc))
         w = np.asarray(bal, dtype=float).ravel()
     W = robot_kinematics(robot, start).W
     t = -np.linalg.lstsq(W, w, rcond=None)[0] if nc else np.zeros(0)
@@ -151,11 +156,12 @@ def elastic_fk(
     Parameters
     ----------
     robot
-        The robot: its ordinary cables (EA from the model) and at most one compliant actuator.
+        The robot: its ordinary cables (EA from the model) and its compliant actuators.
     unstretched
         Unstretched length of every ordinary cable [m], model order.
     lB0
-        The compliant actuator's winch length [m] (required when the robot has one).
+        The compliant actuators' winch lengths [m] (required when the robot has any): one value
+        for all, a sequence in model order or a mapping ``{name: lB0}``.
     start
         Start pose (default: the rigid forward kinematics of the unstretched lengths).
     tol
@@ -175,34 +181,32 @@ def elastic_fk(
     Raises
     ------
     InvalidInputError
-        Bad lengths, a missing or superfluous ``lB0``, more than one actuator.
+        Bad lengths, a missing or superfluous ``lB0``, or one with the wrong number of values
+        or unknown actuator names.
     SingularGeometryError
         If the equations do not determine the pose (rank-deficient Jacobian).
     UnreachableError
         ``limit="lengths"``: no equilibrium has these lengths; ``value`` is the residual.
     """
     nc, na = len(robot.cables), len(robot.actuators)
-    if na > 1:
-        raise InvalidInputError("robot", robot.name, "at most one compliant actuator")
     L0 = np.asarray(unstretched, dtype=float) if np.ndim(unstretched) == 1 else None
     if L0 is None or L0.shape != (nc,) or not np.all(np.isfinite(L0)) or np.any(L0 <= 0):
         raise InvalidInputError("unstretched", unstretched,
                                 f"{nc} finite lengths > 0 [m], one per ordinary cable")
     if na and lB0 is None:
-        raise InvalidInputError("lB0", lB0, "the compliant actuator's winch length [m]")
+        raise InvalidInputError("lB0", lB0, "the compliant actuators' winch lengths [m]")
     if not na and lB0 is not None:
         raise InvalidInputError("lB0", lB0, "None: the robot has no compliant actuator")
-    if na:
-        lB0 = scalar("lB0", lB0, "m", low=0.0, strict=True)
+    winch = [scalar("lB0", v, "m", low=0.0, strict=True)
+             for v in per_actuator("lB0", lB0, robot)] if na else []
     if start is not None and not isinstance(start, Pose):
         raise InvalidInputError("start", start, "a cdpr.Pose or None")
-    pose0, t0, x0 = _start(robot, L0, lB0, start)
-    params = np.concatenate([L0, [lB0] if na else []])
+    pose0, t0, x0 = _start(robot, L0, winch, start)
+    params = np.concatenate([L0, winch])
     # rows as forces [N]: elastic laws times their stiffness EA / L0 (eq. 32)
     scale = [c.EA / L for c, L in zip(robot.cables, L0, strict=True)]
-    if na:
-        a = robot.actuators[0]
-        scale += [1.0, 1.0, 1.0, a.EA_B / lB0, a.EA_D / a.lD0, a.kA, 1.0]
+    for a, v in zip(robot.actuators, winch, strict=True):
+        scale += [1.0, 1.0, 1.0, a.EA_B / v, a.EA_D / a.lD0, a.kA, 1.0]
     scale += [1.0] * 6
     it, r, n = solve_least_squares(_cached(robot), Iteration(pose0.position, pose0.rotation,
                                                              np.concatenate([t0, x0])),

@@ -6,6 +6,7 @@ tension distribution.
 
 from cdpr.statics.balance import (
     balance_function,
+    loaded_balance_function,
 )
 from cdpr.statics.equilibrium import (
     solve_robot,
@@ -44,6 +45,7 @@ __all__ = [
     "balance_function",
     "ee2_force",
     "external_wrench",
+    "loaded_balance_function",
     "loaded_wrenches",
     "ordinary_system",
     "per_actuator",
