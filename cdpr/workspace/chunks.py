@@ -1,12 +1,14 @@
 r"""One chunk of a workspace map: the picklable unit of work sent to executors.
 
-:func:`evaluate_chunk` decides, for a flat range of poses of a :class:`~cdpr.workspace.grid.PoseGrid`,
-the two conditions of :mod:`cdpr.workspace.map`: the compliant actuator's equilibrium (in batch,
-inverse mode) and the ordinary cables' tension feasibility with the spring branch fixed at
-``tau* = tension_A`` (exact segment for one redundancy, the batched active-set LP of
-:func:`cdpr.tensions.margin.capacity_margin` otherwise). It is a
+:func:`evaluate_chunk` decides, for a flat range of poses of a
+:class:`~cdpr.workspace.grid.PoseGrid`, the two conditions of :mod:`cdpr.workspace.map`: every
+compliant actuator's equilibrium (in batch, inverse mode,
+:func:`cdpr.statics.loaded.actuator_states`) and the ordinary cables' tension feasibility with
+each spring branch fixed at its ``tau* = tension_A`` (exact segment for one redundancy, the
+batched active-set LP of :func:`cdpr.tensions.margin.capacity_margin` otherwise). It is a
 module-level function of plain arguments (the model as TOML text), so ``ProcessPoolExecutor``
-and ``dask`` pickle it by reference; each process builds the model once (:func:`_context`).
+and ``dask`` pickle it by reference; each process builds the model once (:func:`_context`) and
+the actuators' solvers once (:func:`cdpr.statics.loaded.actuator_solvers`).
 The reason codes it writes are :data:`REASONS` (re-exported by :mod:`cdpr.workspace.map`).
 """
 

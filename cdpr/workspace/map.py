@@ -12,7 +12,14 @@ a target internal state of the compliant actuator (one ``lE`` or K values over a
 
    .. math:: W t + w_{ext} + w_{EE2} = 0, \quad t_{min} \le t \le t_{max}, \quad t_A = \tau^*
 
-   with ``W``, ``w_ext``, ``w_EE2`` from :mod:`cdpr.statics.equilibrium`. With one redundancy left
+   with ``W``, ``w_ext``, ``w_EE2`` from :mod:`cdpr.statics.equilibrium`.
+
+A robot with several compliant actuators (e.g. the ``two_actuators`` example) has one target lE
+per actuator at each sample (``compute_map(lE=...)``: one value for all, a sequence in model
+order or a mapping ``{name: lE}``; swept and held values mixed). Every actuator must have a
+valid equilibrium, each spring column is fixed at its own ``tau*`` and every EE2's reaction joins
+``w_EE2`` (:mod:`cdpr.statics.loaded`); the map records which actuator failed first
+(``limit_actuator``) and :meth:`WorkspaceMap.reason_counts` names it. With one redundancy left
    (``m - 6 - k == 1``, the eight_cable example) the exact segment
    :func:`cdpr.tensions.feasible_segment` decides it for a whole chunk at once; otherwise (e.g.
    CoGiRo, r = 2 and no actuator) the largest uniform clearance to the bounds is an LP, solved
