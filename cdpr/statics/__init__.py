@@ -6,9 +6,18 @@ tension distribution.
 
 from cdpr.statics.balance import (
     balance_function,
+    loaded_balance_function,
 )
 from cdpr.statics.equilibrium import (
     solve_robot,
+)
+from cdpr.statics.loaded import (
+    ActuatorStates,
+    actuator_solvers,
+    actuator_states,
+    loaded_wrenches,
+    ordinary_system,
+    per_actuator,
 )
 from cdpr.statics.results import (
     CABLE_KINDS,
@@ -27,12 +36,19 @@ from cdpr.statics.wrench import (
 
 __all__ = [
     "CABLE_KINDS",
+    "ActuatorStates",
     "CableTension",
     "RobotEquilibrium",
+    "actuator_solvers",
+    "actuator_states",
     "actuator_wrench",
     "balance_function",
     "ee2_force",
     "external_wrench",
+    "loaded_balance_function",
+    "loaded_wrenches",
+    "ordinary_system",
+    "per_actuator",
     "point_wrench",
     "pose_array",
     "reduce_to_pattern",

@@ -14,6 +14,7 @@ from cdpr.workspace.criteria import (
     check_criteria,
     first_failure,
     segment_distance,
+    with_lE,
 )
 from cdpr.workspace.grid import (
     PoseGrid,
@@ -29,6 +30,11 @@ from cdpr.workspace.hull import (
     sphere_directions,
     total_workspace,
 )
+from cdpr.workspace.hull2d import (
+    Hull2D,
+    planar_hull,
+    ray_polygon,
+)
 from cdpr.workspace.map import (
     compute_map,
 )
@@ -43,6 +49,7 @@ __all__ = [
     "REASONS",
     "CableInterference",
     "Hull",
+    "Hull2D",
     "OrientationWorkspace",
     "PlatformInterference",
     "PoseGrid",
@@ -58,10 +65,13 @@ __all__ = [
     "first_failure",
     "orientation_workspace",
     "outside_frame",
+    "planar_hull",
     "plot_map",
     "ray_hull",
+    "ray_polygon",
     "robot_hull",
     "segment_distance",
     "sphere_directions",
     "total_workspace",
+    "with_lE",
 ]
