@@ -36,9 +36,14 @@ class ControlOptions:
     kp_winch, ki_winch, kd_winch
         The winch's PID on lB0: [1/s], [1/s^2] and [-] (derivative on the measurement).
     v_max
-        Winch speed limit ``|d lB0/dt|`` [m/s].
+        Winch speed limit ``|d lB0/dt|`` [m/s]. The default 0.25 m/s differs on purpose from the
+        planner's :class:`cdpr.planning.results.WinchLimits` (0.05 m/s, a planning envelope for
+        the paper's 18 mm/s experiment): the closed loop must pass the issue's 5x speed (90 mm/s
+        of EE2 needs ~170 mm/s of winch) plus the feedback's corrections. Neither is a datasheet
+        value; give the real motor's limits to both.
     a_max
-        Winch acceleration limit ``|d^2 lB0/dt^2|`` [m/s^2].
+        Winch acceleration limit ``|d^2 lB0/dt^2|`` [m/s^2] (default 5, the planner's 0.5: same
+        reason as ``v_max``).
     tension_max
         Winch cable tension limit tB [N]; None: the actuator's ``tension_max`` (95 N).
     anti_windup

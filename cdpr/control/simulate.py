@@ -13,11 +13,17 @@ At every sample ``t_k`` (period ``options.dt``):
    if not, bisection towards the feedforward, which was checked feasible, and the sample is
    flagged); the winch's PID gives the speed within its speed and acceleration limits;
 4. the dynamic model is integrated to ``t_{k+1}`` with that speed held (CVODES), EE1 at its pose.
+
+Plant/model mismatch: with ``plant=`` a second robot, the dynamics, its initial rest state and the
+sensors' truths are the plant's, while the planner's feedforward, the sensitivities, the tension
+clamp, EE1's feasibility and the EKF use the nominal ``robot`` (the controller's model). The
+default (``plant=None``, or the same robot) is the matched case, unchanged.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
@@ -45,8 +51,8 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
                      options: ControlOptions | None = None,
                      dynamics: DynamicsOptions | None = None, sensors: Sensors | None = None,
                      seed: int | None = 0, ee1_path: Callable[[float], Pose] | None = None,
-                     actuator: str | int | None = None, reltol: float = 1e-8,
-                     abstol: float = 1e-10) -> ControlResult:
+                     actuator: str | int | None = None, plant: Robot | str | None = None,
+                     reltol: float = 1e-8, abstol: float = 1e-10) -> ControlResult:
     """Track ``lE_from -> lE_to`` at ``speed`` in closed loop (see the module docstring).
 
     Parameters
@@ -71,6 +77,12 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
         EE1's pose as a function of time [s]; None: the model's pose, fixed.
     actuator
         Name or index of the compliant actuator.
+    plant
+        The simulated robot when it differs from the controller's model ``robot`` (a model file
+        or example name, or a Robot, e.g. ``robot.replace_actuator(EA_B=0.7 * EA_B)``): the
+        dynamics and the sensors' truths are the plant's, everything the controller computes
+        (feedforward, gains, clamps, EKF, EE1's check) the nominal robot's. It must have the
+        same actuator (by name). None: the nominal robot (no mismatch).
     reltol, abstol
         Integrator tolerances.
 
@@ -86,20 +98,23 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
         If the integrator or the filter fails.
     """
     robot = load_model(robot)
+    plant = robot if plant is None else _load_plant(plant)
     o = options if options is not None else ControlOptions()
     if sensors is None:
         sensors = Sensors(winch_encoder(), lx_ep_40("lA", noise_sd=4e-4))
     if not isinstance(sensors, Sensors):
         raise InvalidInputError("sensors", sensors, "a cdpr.sensors.Sensors or None")
     solver = ActuatorSolver(robot, actuator)
+    matched = plant is robot or plant == robot
+    plant_solver = solver if matched else _plant_solver(plant, solver.actuator.name)
     ref = plan_reference(solver, lE_from, lE_to, speed, options=o, ee1_path=ee1_path,
                          robot=robot)
     pose0 = Pose.from_vector(ref.poses[0])
-    dyn = ActuatorDynamics(robot, solver.actuator.name,
+    dyn = ActuatorDynamics(plant, solver.actuator.name,
                            options=dynamics if dynamics is not None else DEFAULT_DYNAMICS,
                            pose=pose0)
     F = dyn.integrator(np.array([0.0, o.dt]), reltol=reltol, abstol=abstol)
-    st0 = solver.predict(float(ref.lB0[0]), pose=pose0)
+    st0 = plant_solver.predict(float(ref.lB0[0]), pose=pose0)
     x = dyn.rest_state(float(ref.lB0[0]), float(st0.lE), np.asarray(st0.C))
     rng = np.random.default_rng(seed) if seed is not None else None
     enc_B, enc_A = sensors.lB0, sensors.lA
@@ -169,6 +184,21 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
         tension_B_predicted=rec["tB_pred"], ee1_feasible=feasible, ee1_margin=rec["ee1_margin"],
         tension_max=ref.tension_max, v_max=o.v_max, a_max=o.a_max,
         lE_sensor_sd=_lE_sensor_sd(solver, float(rec["lB0_true"][-1]), enc_A, pose0), **flags)
+
+
+def _load_plant(plant: object) -> Robot:
+    """The plant robot from a Robot, a model file or an example name."""
+    if not isinstance(plant, (Robot, str, Path)):
+        raise InvalidInputError("plant", plant, "a cdpr.Robot, a model file or example name, "
+                                "or None")
+    return load_model(plant)
+
+
+def _plant_solver(plant: Robot, name: str) -> ActuatorSolver:
+    """The plant's solver for its initial rest state (its actuator ``name``, as the model's)."""
+    if name not in [a.name for a in plant.actuators]:
+        raise InvalidInputError("plant", plant.name, f"a robot with the model's actuator {name!r}")
+    return ActuatorSolver(plant, name)
 
 
 def _read(enc: Encoder, truth: float, rng: np.random.Generator | None) -> float:

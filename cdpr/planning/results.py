@@ -49,7 +49,12 @@ class WinchLimits:
     Attributes
     ----------
     v_max
-        Winch speed limit ``|d lB0 / dt|`` [m/s].
+        Winch speed limit ``|d lB0 / dt|`` [m/s]. The default 0.05 m/s (and ``a_max``
+        0.5 m/s^2) is a planning envelope for the paper's slow experiment (18 mm/s of EE2 needs
+        ~34 mm/s of winch), not the motor's limit; it differs on purpose from the closed loop's
+        :class:`cdpr.control.options.ControlOptions` (0.25 m/s, 5 m/s^2), which must also pass
+        the issue's 5x speed (90 mm/s of EE2 needs ~170 mm/s of winch) plus the feedback's
+        corrections. Neither is a datasheet value; give the real motor's limits to both.
     a_max
         Winch acceleration limit ``|d^2 lB0 / dt^2|`` [m/s^2].
     tension_min
