@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import math
 from typing import Any
 
 from cdpr.cli.common import add_actuator_argument, command, output_file, progress
 from cdpr.control.options import ANTI_WINDUP, ControlOptions
 from cdpr.control.simulate import simulate_control
+from cdpr.errors import InvalidInputError
 from cdpr.io.examples import load_model
+from cdpr.robot import Robot
 
 
 def _control_arguments(p: argparse.ArgumentParser) -> None:
@@ -29,6 +32,13 @@ def _control_arguments(p: argparse.ArgumentParser) -> None:
                    help="winch tension limit [N] (default: the actuator's, 95 N)")
     p.add_argument("--anti-windup", choices=ANTI_WINDUP, default=ControlOptions.anti_windup,
                    help="anti-windup of both integrators")
+    p.add_argument("--feedforward-only", action="store_true",
+                   help="outer gains zero: the planner's feedforward and the winch's PID alone")
+    p.add_argument("--plant", default=None, help="plant/model mismatch: simulate this model "
+                   "(file or example) while the controller and the EKF use MODEL")
+    p.add_argument("--plant-set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="plant/model mismatch: the plant is MODEL (or --plant) with this "
+                   "actuator field changed, e.g. mass_EE2=0.36 or EA_B=771.9 (SI; repeatable)")
     p.add_argument("--plot", default=None, help="figure file (PNG/PDF): command, estimate, "
                    "truth and tensions with their limits")
     p.add_argument("--csv", default=None, help="CSV file of every sample")
@@ -42,16 +52,21 @@ def run_control(args: argparse.Namespace) -> dict[str, Any]:
     """Closed-loop simulation; the summary, and the figure / CSV when asked."""
     plot = output_file(args.plot, "--plot", force=args.force) if args.plot else None
     csv = output_file(args.csv, "--csv", force=args.force, suffix=".csv") if args.csv else None
+    gains = {"kp_outer": 0.0, "ki_outer": 0.0} if args.feedforward_only else {}
     opts = ControlOptions(dt=args.dt, hold=args.hold, v_max=args.v_max, a_max=args.a_max,
-                          tension_max=args.tension_max, anti_windup=args.anti_windup)
+                          tension_max=args.tension_max, anti_windup=args.anti_windup, **gains)
     robot = load_model(args.model)
+    plant = _plant(robot, args)
     with progress(args, 1, "control: closed loop") as bar:
         res = simulate_control(robot, args.lE_from, args.lE_to, args.speed, options=opts,
                                seed=None if args.seed < 0 else args.seed,
-                               actuator=args.actuator)
+                               actuator=args.actuator, plant=plant)
         bar.update()
     out: dict[str, Any] = {"model": robot.name, "lE_from_m": args.lE_from,
-                           "lE_to_m": args.lE_to, "speed_m_s": args.speed, **res.summary()}
+                           "lE_to_m": args.lE_to, "speed_m_s": args.speed}
+    if plant is not None:
+        out["plant"] = {"model": plant.name, **dict(_assignment(t) for t in args.plant_set)}
+    out.update(res.summary())
     files = {}
     if csv is not None:
         files["csv"] = res.save_csv(csv)
@@ -62,6 +77,33 @@ def run_control(args: argparse.Namespace) -> dict[str, Any]:
     if files:
         out["files"] = files
     return out
+
+
+def _assignment(text: str) -> tuple[str, float]:
+    """``FIELD=VALUE`` of ``--plant-set`` as (field, float)."""
+    name, sep, value = text.partition("=")
+    try:
+        number = float(value)
+    except ValueError:
+        number = math.nan
+    if not sep or name not in _PLANT_FIELDS or not math.isfinite(number):
+        raise InvalidInputError("--plant-set", text, f"FIELD=VALUE with FIELD one of "
+                                f"{list(_PLANT_FIELDS)} and a finite number (SI)")
+    return name, number
+
+
+#: Actuator fields ``--plant-set`` may change (the scalar physical parameters).
+_PLANT_FIELDS = ("mass_EE2", "mass_C", "EA_B", "EA_D", "lD0", "kA", "lA0", "F_enc",
+                 "rod_length", "pulley_radius")
+
+
+def _plant(robot: Robot, args: argparse.Namespace) -> Robot | None:
+    """The plant of ``--plant`` / ``--plant-set`` (None: no mismatch)."""
+    if args.plant is None and not args.plant_set:
+        return None
+    plant = robot if args.plant is None else load_model(args.plant)
+    changes = dict(_assignment(t) for t in args.plant_set)
+    return plant.replace_actuator(args.actuator, **changes) if changes else plant
 
 
 run_control.arguments = _control_arguments  # type: ignore[attr-defined]

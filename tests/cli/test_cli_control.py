@@ -52,3 +52,21 @@ def test_control_refuses_to_overwrite(capsys, tmp_path) -> None:
                  "0.018", "--csv", str(csv), "--quiet"])
     assert code == 2 and "--csv" in capsys.readouterr().err
     assert csv.read_text() == "x"
+
+
+def test_control_plant_mismatch(capsys) -> None:
+    base = ["control", "sensors2018", "--lE-from", "0.2", "--lE-to", "0.2", "--speed", "0",
+            "--hold", "0.05", "--seed", "-1", "--json", "--quiet"]
+    assert main([*base, "--plant-set", "mass_EE2=0.45", "--feedforward-only"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["plant"] == {"model": "sensors2018", "mass_EE2": 0.45}
+    assert main([*base, "--feedforward-only"]) == 0
+    matched = json.loads(capsys.readouterr().out)
+    assert "plant" not in matched
+    # the heavier plant starts away from the reference, the matched one at it
+    assert out["max_error_m"] > 10 * matched["max_error_m"]
+    for bad in ("mass=1", "EA_B=soft", "kA"):
+        assert main([*base, "--plant-set", bad]) == 2
+        cap = capsys.readouterr()
+        err = cap.out + cap.err  # with --json the refusal is a JSON line
+        assert "--plant-set" in err and "InvalidInputError" in err
