@@ -5,7 +5,10 @@ at 18 mm/s and 90 mm/s, then 0.5 s held; the plant is ``cdpr.dynamics.ActuatorDy
 damping of ``cdpr.control.DEFAULT_DYNAMICS``, the readings the prototype's encoders (winch
 9.996e-6 m/count; LX-EP-40 0.408 mm/count with 0.4 mm of noise), 5 seeds, loop at 100 Hz.
 Closed loop (``simulate_control``, default ``ControlOptions``) and, on the same plant and noise,
-the feedforward alone (outer gains zero). Then EE1 moving on ``eight_cable`` (0.06 m along -x in
+the feedforward alone (outer gains zero). Then the same ramps with a plant/model mismatch
+(``simulate_control(..., plant=...)``: the plant's winch cable EA_B 30 % lower, EE2 20 % heavier,
+the spring's lA0 2 mm longer, F_enc 0.5 N higher; the controller, feedforward and EKF nominal),
+feedforward alone vs closed loop, 5 seeds. Then EE1 moving on ``eight_cable`` (0.06 m along -x in
 0.3 s while EE2 moves 3 mm): EE1's tension feasibility at every sample.
 
 EKF per-update cost from Python, one process, interleaved rounds, best of 7: the compiled step
@@ -17,7 +20,8 @@ Run from the repository root::
 
     python benchmarks/bench_control.py
 
-Writes ``benchmarks/results/control.md`` and ``benchmarks/results/control.csv``.
+Writes ``benchmarks/results/control.md``, ``benchmarks/results/control.csv`` and
+``benchmarks/results/control_mismatch.csv``.
 """
 
 from __future__ import annotations
@@ -42,6 +46,11 @@ SEEDS = range(5)
 SPEEDS = (0.018, 0.09)
 LE_FROM, LE_TO = 0.19, 0.225
 ROUNDS, CALLS = 7, 2000
+#: Plant/model mismatches: label and the plant's actuator changes from the nominal one.
+MISMATCHES = (("EA_B -30 %", lambda a: {"EA_B": 0.7 * a.EA_B}),
+              ("mass_EE2 +20 %", lambda a: {"mass_EE2": 1.2 * a.mass_EE2}),
+              ("lA0 +2 mm", lambda a: {"lA0": a.lA0 + 0.002}),
+              ("F_enc +0.5 N", lambda a: {"F_enc": a.F_enc + 0.5}))
 
 
 def _old_loop(step: casadi.Function, x0: np.ndarray, P0: np.ndarray, g0: np.ndarray,
@@ -113,6 +122,67 @@ def ekf_cost() -> dict[str, float]:
     return best
 
 
+def mismatch_rows(robot: cdpr.Robot) -> list[dict]:
+    """Final and RMS lE error of the feedforward alone and the closed loop per mismatch."""
+    rows = []
+    for label, change in MISMATCHES:
+        plant = robot.replace_actuator(**change(robot.actuator()))
+        for v in SPEEDS:
+            for mode, opts in (("feedforward only", ControlOptions(kp_outer=0.0, ki_outer=0.0)),
+                               ("closed loop", ControlOptions())):
+                for seed in SEEDS:
+                    r = simulate_control(robot, LE_FROM, LE_TO, v, seed=seed, options=opts,
+                                         plant=plant)
+                    rows.append({"case": f"mismatch {label}, {mode}", "mismatch": label,
+                                 "mode": mode, "speed_mm_s": v * 1e3, "seed": seed,
+                                 "final_error_mm": float(r.error[-1]) * 1e3,
+                                 "rms_error_mm": r.rms_error * 1e3,
+                                 "estimate_bias_mm": float(r.lE_est[-1] - r.lE_true[-1]) * 1e3,
+                                 "lE_sensor_sd_mm": r.lE_sensor_sd * 1e3,
+                                 "violations": sum(r.violations().values())})
+    return rows
+
+
+def mismatch_table(rows: list[dict]) -> list[str]:
+    """The markdown table of :func:`mismatch_rows`: mean (max |.|) over seeds."""
+    L = ["## Plant/model mismatch: what the feedback buys [mm]\n",
+         "The plant (`simulate_control(..., plant=...)`) differs from the model the controller, "
+         "its feedforward and the EKF use; same ramps, noise and limits. Final error = lE_true - "
+         "lE_ref after the 0.5 s hold, mean over seeds (max |.| in brackets); EKF bias = "
+         "lE_est - lE_true at the end.\n",
+         "| mismatch | speed [mm/s] | feedforward final | feedforward rms | closed-loop final | "
+         "closed-loop rms | EKF bias (closed loop) | lE sd of the lA sensor | violations |",
+         "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+
+    def agg(rs: list[dict], key: str) -> str:
+        a = np.array([r[key] for r in rs])
+        return f"{np.mean(a):+.3g} ({np.max(np.abs(a)):.3g})"
+    for label, _ in MISMATCHES:
+        for v in SPEEDS:
+            ff, cl = ([r for r in rows if r["mismatch"] == label and r["mode"] == m
+                       and r["speed_mm_s"] == v * 1e3]
+                      for m in ("feedforward only", "closed loop"))
+            L.append(f"| {label} | {v * 1e3:g} | {agg(ff, 'final_error_mm')} | "
+                     f"{np.mean([r['rms_error_mm'] for r in ff]):.3g} | "
+                     f"{agg(cl, 'final_error_mm')} | "
+                     f"{np.mean([r['rms_error_mm'] for r in cl]):.3g} | "
+                     f"{agg(cl, 'estimate_bias_mm')} | "
+                     f"{np.mean([r['lE_sensor_sd_mm'] for r in cl]):.3g} | "
+                     f"{sum(r['violations'] for r in ff + cl)} |")
+    L += ["",
+          "The feedback drives the EKF's estimate to the reference, so the closed loop ends at "
+          "minus the EKF's bias (within the sensor's sd). A mismatch outside the EKF's measurement "
+          "model lA(lB0, lE) (node C's balance and the cables' elasticity, lE given: EE2's mass "
+          "does not enter it) leaves the estimate unbiased, and the feedback removes the "
+          "feedforward's static error down to the sensor-limited level. A mismatch inside it "
+          "(the winch cable's stiffness EA_B, the encoder's pull F_enc, the spring's lA0) biases "
+          "the estimate, amplified by |d lE / d lA|; the loop then tracks the wrong lE and can "
+          "end further off than the feedforward (lA0's 2 mm shift tA by only kA x 2 mm = "
+          "0.13 N, inside the sensor's sd either way). Removing that needs the parameter "
+          "identified (`cdpr identify`) or a second sensor on EE2.\n"]
+    return L
+
+
 def main() -> None:
     t_all = time.perf_counter()
     robot = load_example("sensors2018")
@@ -148,10 +218,12 @@ def main() -> None:
                  "max_speed_mm_s": float(np.abs(r.u).max()) * 1e3,
                  **{f"active_{k}": n for k, n in lim.items()}, "violations": sum(vio.values())})
     ee1_min_margin = float(np.nanmin(r.ee1_margin))
+    mis = mismatch_rows(robot)
     t_sim = time.perf_counter() - t_all
     cost = ekf_cost()
     total = time.perf_counter() - t_all
     write_rows_csv(OUT / "control.csv", rows, float_format=".6g")
+    write_rows_csv(OUT / "control_mismatch.csv", mis, float_format=".6g")
     load = os.getloadavg()
     L = ["# Closed-loop control of EE2 (`python benchmarks/bench_control.py`)\n",
          f"EE2 on `sensors2018` from lE = {LE_FROM} m to {LE_TO} m, then held 0.5 s; plant "
@@ -193,6 +265,7 @@ def main() -> None:
           "estimate's noise; its errors stay within 3 sd of the sensor's lE uncertainty of the "
           "feedforward's. The lag of EE2 at 90 mm/s (dynamics, ~4 mm) is the plant's, seen by "
           "neither the quasi-static feedforward nor the quasi-static filter.\n",
+          *mismatch_table(mis),
           "## EKF per-update cost from Python [us]\n",
           f"Best of {ROUNDS} interleaved rounds of {CALLS} updates on the `sensors2018` ramp, "
           "the step compiled to C (`compiled_step`).\n",
