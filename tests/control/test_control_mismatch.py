@@ -56,6 +56,8 @@ def test_feedback_removes_the_bias_of_a_heavier_ee2(robot: cdpr.Robot,
     assert abs(ff.error[-1]) > 3 * sd_ff
     # the closed loop (fails if the feedback is disabled: it would be the feedforward)
     assert abs(cl.error[-1]) <= 3 * sd_cl
+    # what the loop regulates is the estimate: it ends at the reference within the same bound
+    assert abs(cl.lE_est[-1] - cl.lE_ref[-1]) <= 3 * sd_cl
     assert cl.violations() == {"tension_B_predicted": 0, "speed": 0, "acceleration": 0, "ee1": 0}
 
 
