@@ -35,6 +35,7 @@ from cdpr.rotations import euler_to_matrix
 from cdpr.workspace.criteria import WrenchFeasible, check_criteria, first_failure, with_lE
 from cdpr.workspace.grid import PoseGrid
 from cdpr.workspace.map import compute_map
+from cdpr.workspace.rays import bisect_rays
 from cdpr.workspace.result import WorkspaceMap
 
 __all__ = ["Hull", "OrientationWorkspace", "orientation_workspace", "ray_hull", "robot_hull",
@@ -127,12 +128,6 @@ class Hull:
         return (vol[:, None] * c).sum(axis=0) / vol.sum()
 
 
-def _positive(name: str, value: Any) -> float:
-    if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
-        raise InvalidInputError(name, value, "a finite length > 0 [m]")
-    return float(value)
-
-
 def ray_hull(inside: Callable[[np.ndarray], np.ndarray], centre: Any, *, depth: int = 3,
              tol: float = 1e-3, length: float = 1.0,
              decide: Callable[[np.ndarray], np.ndarray] | None = None,
@@ -163,26 +158,8 @@ def ray_hull(inside: Callable[[np.ndarray], np.ndarray], centre: Any, *, depth: 
     c = np.asarray(centre, dtype=float)
     if c.shape != (3,) or not np.all(np.isfinite(c)):
         raise InvalidInputError("centre", centre, "a finite point (3,) [m]")
-    tol, length = _positive("tol", tol), _positive("length", length)
     D, F = sphere_directions(depth)
-    if not bool(np.asarray(inside(c[None]))[0]):
-        raise InvalidInputError("centre", c.tolist(), "a point inside the workspace (the rays'"
-                                " origin must pass every criterion)")
-    n = len(D)
-    lo, hi = np.zeros(n), np.full(n, length)
-    clipped = np.asarray(inside(c + length * D), bool)
-    lo[clipped] = length
-    live = ~clipped
-    while np.any(live & (hi - lo > tol)):
-        idx = np.flatnonzero(live & (hi - lo > tol))
-        mid = 0.5 * (lo[idx] + hi[idx])
-        ok = np.asarray(inside(c + mid[:, None] * D[idx]), bool)
-        lo[idx[ok]] = mid[ok]
-        hi[idx[~ok]] = mid[~ok]
-    decided = np.full(n, -1, np.int16)
-    if decide is not None and np.any(~clipped):
-        out = np.flatnonzero(~clipped)
-        decided[out] = np.asarray(decide(c + hi[out, None] * D[out]))
+    lo, clipped, decided = bisect_rays(inside, c, D, tol=tol, length=length, decide=decide)
     return Hull(c, D, lo, F, clipped, decided, tuple(criteria_names))
 
 

@@ -26,6 +26,7 @@ from cdpr.errors import InvalidInputError
 from cdpr.robot import Robot
 from cdpr.rotations import euler_to_matrix
 from cdpr.workspace.criteria import WrenchFeasible, check_criteria, first_failure, with_lE
+from cdpr.workspace.rays import bisect_rays
 
 __all__ = ["Hull2D", "planar_hull", "ray_polygon"]
 
@@ -96,12 +97,6 @@ class Hull2D:
         return ((p + q) * cr[:, None]).sum(axis=0) / (6.0 * self.area)
 
 
-def _positive(name: str, value: Any) -> float:
-    if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
-        raise InvalidInputError(name, value, "a finite value > 0 [m]")
-    return float(value)
-
-
 def ray_polygon(inside: Callable[[np.ndarray], Any], centre: Any, *, rays: int = 64,
                 tol: float = 1e-3, length: float = 1.0,
                 decide: Callable[[np.ndarray], Any] | None = None,
@@ -134,26 +129,9 @@ def ray_polygon(inside: Callable[[np.ndarray], Any], centre: Any, *, rays: int =
         raise InvalidInputError("centre", centre, "a finite point (2,) [m] of the plane")
     if isinstance(rays, bool) or not isinstance(rays, (int, np.integer)) or rays < 3:
         raise InvalidInputError("rays", rays, "an integer number of rays >= 3")
-    tol, length = _positive("tol", tol), _positive("length", length)
-    if not bool(np.asarray(inside(c[None]))[0]):
-        raise InvalidInputError("centre", c.tolist(), "a point inside the workspace (the rays'"
-                                " origin must pass every criterion)")
     th = 2.0 * np.pi * np.arange(rays) / rays
     D = np.column_stack([np.cos(th), np.sin(th)])
-    lo, hi = np.zeros(rays), np.full(rays, length)
-    clipped = np.asarray(inside(c + length * D), bool)
-    lo[clipped] = length
-    live = ~clipped
-    while np.any(live & (hi - lo > tol)):
-        idx = np.flatnonzero(live & (hi - lo > tol))
-        mid = 0.5 * (lo[idx] + hi[idx])
-        ok = np.asarray(inside(c + mid[:, None] * D[idx]), bool)
-        lo[idx[ok]] = mid[ok]
-        hi[idx[~ok]] = mid[~ok]
-    decided = np.full(rays, -1, np.int16)
-    if decide is not None and np.any(~clipped):
-        out = np.flatnonzero(~clipped)
-        decided[out] = np.asarray(decide(c + hi[out, None] * D[out]))
+    lo, clipped, decided = bisect_rays(inside, c, D, tol=tol, length=length, decide=decide)
     return Hull2D(c, th, lo, clipped, decided, tuple(criteria_names))
 
 
