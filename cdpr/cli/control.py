@@ -39,6 +39,10 @@ def _control_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plant-set", action="append", default=[], metavar="FIELD=VALUE",
                    help="plant/model mismatch: the plant is MODEL (or --plant) with this "
                    "actuator field changed, e.g. mass_EE2=0.36 or EA_B=771.9 (SI; repeatable)")
+    p.add_argument("--others-lE", action="append", default=[], metavar="NAME=LE",
+                   help="robots with several actuators: the other actuator NAME holds its EE2 at "
+                   "LE [m] (winch held; repeatable, one per other actuator) while --actuator "
+                   "is controlled")
     p.add_argument("--plot", default=None, help="figure file (PNG/PDF): command, estimate, "
                    "truth and tensions with their limits")
     p.add_argument("--csv", default=None, help="CSV file of every sample")
@@ -60,7 +64,8 @@ def run_control(args: argparse.Namespace) -> dict[str, Any]:
     with progress(args, 1, "control: closed loop") as bar:
         res = simulate_control(robot, args.lE_from, args.lE_to, args.speed, options=opts,
                                seed=None if args.seed < 0 else args.seed,
-                               actuator=args.actuator, plant=plant)
+                               actuator=args.actuator, plant=plant,
+                               hold=_others(args.others_lE))
         bar.update()
     out: dict[str, Any] = {"model": robot.name, "lE_from_m": args.lE_from,
                            "lE_to_m": args.lE_to, "speed_m_s": args.speed}
@@ -77,6 +82,21 @@ def run_control(args: argparse.Namespace) -> dict[str, Any]:
     if files:
         out["files"] = files
     return out
+
+
+def _others(items: list[str]) -> dict[str, float] | None:
+    """``--others-lE NAME=LE`` as ``{name: lE}`` (None when not given)."""
+    out = {}
+    for text in items:
+        name, sep, value = text.partition("=")
+        try:
+            out[name] = float(value)
+        except ValueError:
+            sep = ""
+        if not sep or not name or not math.isfinite(out.get(name, math.nan)):
+            raise InvalidInputError("--others-lE", text, "NAME=LE with an actuator name and a "
+                                    "finite lE [m]")
+    return out or None
 
 
 def _assignment(text: str) -> tuple[str, float]:

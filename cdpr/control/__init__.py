@@ -2,10 +2,16 @@
 
 from cdpr.control.controller import CascadeController, ControlStep
 from cdpr.control.options import ANTI_WINDUP, ControlOptions
-from cdpr.control.reference import Reference, ee1_feasibility, limit_command, plan_reference
+from cdpr.control.reference import (
+    Reference,
+    ee1_feasibility,
+    limit_command,
+    plan_reference,
+    winch_lengths,
+)
 from cdpr.control.result import ControlResult
 from cdpr.control.simulate import DEFAULT_DYNAMICS, simulate_control
 
 __all__ = ["ANTI_WINDUP", "DEFAULT_DYNAMICS", "CascadeController", "ControlOptions", "ControlResult",
            "ControlStep", "Reference", "ee1_feasibility", "limit_command", "plan_reference",
-           "simulate_control"]
+           "simulate_control", "winch_lengths"]

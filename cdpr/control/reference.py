@@ -20,7 +20,7 @@ It refuses, before anything is simulated, with a typed error naming the argument
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,7 +35,7 @@ from cdpr.pose import Pose
 from cdpr.robot import Robot
 from cdpr.statics.equilibrium import solve_robot
 
-__all__ = ["Reference", "ee1_feasibility", "limit_command", "plan_reference"]
+__all__ = ["Reference", "ee1_feasibility", "limit_command", "plan_reference", "winch_lengths"]
 
 #: Winch lengths at which the sensitivities are evaluated (then interpolated).
 _SENSITIVITY_POINTS = 9
@@ -104,7 +104,8 @@ def _grid(lE_from: float, lE_to: float, speed: float, options: ControlOptions
 def plan_reference(solver: ActuatorSolver, lE_from: float, lE_to: float, speed: float, *,
                    options: ControlOptions | None = None,
                    ee1_path: Callable[[float], Pose] | None = None,
-                   robot: Robot | None = None) -> Reference:
+                   robot: Robot | None = None,
+                   held: Mapping[str, float] | None = None) -> Reference:
     """Feedforward, sensitivities and refusals of an lE ramp (see the module docstring).
 
     Parameters
@@ -123,6 +124,9 @@ def plan_reference(solver: ActuatorSolver, lE_from: float, lE_to: float, speed: 
         The whole robot whose ordinary cables must stay tension-feasible along ``ee1_path``
         (checked at every sample with :func:`cdpr.statics.equilibrium.solve_robot`); None or a
         robot without ordinary cables: no check.
+    held
+        The winch lengths lB0 [m] of the robot's other compliant actuators, held fixed while
+        this one is controlled (:func:`winch_lengths`); None: the robot has one actuator.
 
     Raises
     ------
@@ -170,7 +174,8 @@ def plan_reference(solver: ActuatorSolver, lE_from: float, lE_to: float, speed: 
     gain, dtB = _sensitivities(solver, lB0, Pose.from_vector(poses[0]))
     if robot is not None and robot.cables:
         for k in range(t.size):
-            eq = solve_robot(robot, Pose.from_vector(poses[k]), lB0=float(lB0[k]))
+            eq = solve_robot(robot, Pose.from_vector(poses[k]),
+                             lB0=winch_lengths(solver.actuator.name, float(lB0[k]), held))
             if not eq.feasible:
                 raise InfeasibleTensionError(
                     f"ee1_path = {ee1_path!r}: EE1's cables are not tension-feasible at sample "
@@ -199,14 +204,45 @@ def _sensitivities(solver: ActuatorSolver, lB0: np.ndarray, pose: Pose
     return np.interp(lB0, pts, g), np.interp(lB0, pts, s)
 
 
-def ee1_feasibility(robot: Robot, pose: np.ndarray, lB0: float) -> tuple[bool, float]:
-    """EE1's tension feasibility and margin [N] with the winch at ``lB0`` [m] (``solve_robot``)."""
-    eq = solve_robot(robot, Pose.from_vector(pose), lB0=float(lB0))
+def winch_lengths(actuator: str, lB0: float, held: Mapping[str, float] | None
+                  ) -> float | dict[str, float]:
+    """The ``lB0`` argument of :func:`~cdpr.statics.equilibrium.solve_robot` for one controlled winch.
+
+    Parameters
+    ----------
+    actuator
+        The controlled actuator's name.
+    lB0
+        Its winch length [m].
+    held
+        The other actuators' winch lengths [m] by name, held fixed; None or empty: the robot has
+        no other actuator.
+
+    Returns
+    -------
+    float or dict
+        ``lB0`` itself, or ``{actuator: lB0, **held}``.
+    """
+    if not held:
+        return float(lB0)
+    return {**{k: float(v) for k, v in held.items()}, actuator: float(lB0)}
+
+
+def ee1_feasibility(robot: Robot, pose: np.ndarray, lB0: float, *, actuator: str | None = None,
+                    held: Mapping[str, float] | None = None) -> tuple[bool, float]:
+    """EE1's tension feasibility and margin [N] with the winch at ``lB0`` [m] (``solve_robot``).
+
+    ``actuator`` and ``held``: the controlled actuator's name and the other actuators' held winch
+    lengths [m] (:func:`winch_lengths`), for robots with several compliant actuators.
+    """
+    arg = winch_lengths(actuator or "", lB0, held) if held else float(lB0)
+    eq = solve_robot(robot, Pose.from_vector(pose), lB0=arg)
     return bool(eq.feasible), float(eq.margin)
 
 
 def limit_command(raw: float, lB0_ff: float, *, bounds: tuple[float, float] = (-math.inf, math.inf),
-                  robot: Robot | None = None, pose: np.ndarray | None = None
+                  robot: Robot | None = None, pose: np.ndarray | None = None,
+                  actuator: str | None = None, held: Mapping[str, float] | None = None
                   ) -> tuple[float, tuple[str, ...]]:
     """A winch command [m] within the tension bounds, then (EE1 first) within EE1's feasibility.
 
@@ -223,6 +259,9 @@ def limit_command(raw: float, lB0_ff: float, *, bounds: tuple[float, float] = (-
         The whole robot and EE1's pose (12,): if the command makes EE1's cables infeasible
         (:func:`ee1_feasibility`), it is moved towards ``lB0_ff`` by bisection to the last
         feasible length (within ``2^-8`` of the interval).
+    actuator, held
+        The controlled actuator's name and the other actuators' held winch lengths [m]
+        (:func:`winch_lengths`; robots with several compliant actuators).
 
     Returns
     -------
@@ -233,11 +272,14 @@ def limit_command(raw: float, lB0_ff: float, *, bounds: tuple[float, float] = (-
     cmd = min(max(raw, bounds[0]), bounds[1])
     if cmd != raw:
         names.append("tension")
-    if robot is not None and pose is not None and not ee1_feasibility(robot, pose, cmd)[0]:
+    def ok(lB0: float) -> bool:
+        return ee1_feasibility(robot, pose, lB0, actuator=actuator, held=held)[0]
+
+    if robot is not None and pose is not None and not ok(cmd):
         good, bad = float(lB0_ff), cmd
         for _ in range(_BISECTIONS):
             mid = 0.5 * (good + bad)
-            if ee1_feasibility(robot, pose, mid)[0]:
+            if ok(mid):
                 good = mid
             else:
                 bad = mid

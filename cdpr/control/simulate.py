@@ -22,8 +22,9 @@ default (``plant=None``, or the same robot) is the matched case, unchanged.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -52,7 +53,7 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
                      dynamics: DynamicsOptions | None = None, sensors: Sensors | None = None,
                      seed: int | None = 0, ee1_path: Callable[[float], Pose] | None = None,
                      actuator: str | int | None = None, plant: Robot | str | None = None,
-                     reltol: float = 1e-8, abstol: float = 1e-10) -> ControlResult:
+                     hold: Any = None, reltol: float = 1e-8, abstol: float = 1e-10) -> ControlResult:
     """Track ``lE_from -> lE_to`` at ``speed`` in closed loop (see the module docstring).
 
     Parameters
@@ -76,7 +77,13 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
     ee1_path
         EE1's pose as a function of time [s]; None: the model's pose, fixed.
     actuator
-        Name or index of the compliant actuator.
+        Name or index of the controlled compliant actuator (default: the only one).
+    hold
+        Robots with several compliant actuators: where the *other* actuators' EE2s stay, lE [m]
+        (one value for all, or a mapping ``{name: lE}`` naming each other actuator). Their winches
+        are held at the lengths that put them there at EE1's first pose (inverse model), and
+        EE1's tension feasibility (``solve_robot``) includes every actuator at every sample.
+        Must be None for a robot with one actuator.
     plant
         The simulated robot when it differs from the controller's model ``robot`` (a model file
         or example name, or a Robot, e.g. ``robot.replace_actuator(EA_B=0.7 * EA_B)``): the
@@ -105,10 +112,11 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
     if not isinstance(sensors, Sensors):
         raise InvalidInputError("sensors", sensors, "a cdpr.sensors.Sensors or None")
     solver = ActuatorSolver(robot, actuator)
+    held = _held_winches(robot, solver.actuator.name, hold, ee1_path)
     matched = plant is robot or plant == robot
     plant_solver = solver if matched else _plant_solver(plant, solver.actuator.name)
     ref = plan_reference(solver, lE_from, lE_to, speed, options=o, ee1_path=ee1_path,
-                         robot=robot)
+                         robot=robot, held=held)
     pose0 = Pose.from_vector(ref.poses[0])
     dyn = ActuatorDynamics(plant, solver.actuator.name,
                            options=dynamics if dynamics is not None else DEFAULT_DYNAMICS,
@@ -151,7 +159,8 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
 
         def limit(raw: float, k: int = k, pose: np.ndarray = pose) -> tuple[float, tuple[str, ...]]:
             return limit_command(raw, float(ref.lB0[k]), bounds=ref.lB0_tension_bound(k),
-                                 robot=robot if check_ee1 else None, pose=pose)
+                                 robot=robot if check_ee1 else None, pose=pose,
+                                 actuator=solver.actuator.name, held=held)
 
         step = ctrl.step(float(ref.lE[k]), lE_est, float(ref.lB0[k]), float(ref.gain[k]),
                          float(ref.u[k]), zB, limit)
@@ -160,7 +169,8 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
         flags["speed_limited"][k], flags["accel_limited"][k] = (step.speed_limited,
                                                                  step.accel_limited)
         if check_ee1:
-            feasible[k], rec["ee1_margin"][k] = ee1_feasibility(robot, pose, step.lB0_cmd)
+            feasible[k], rec["ee1_margin"][k] = ee1_feasibility(
+                robot, pose, step.lB0_cmd, actuator=solver.actuator.name, held=held)
         else:
             rec["ee1_margin"][k] = np.nan
         rec["tB_pred"][k] = (ref.tension_B[k] + ref.dtB_dlB0[k] * (step.lB0_cmd - ref.lB0[k]))
@@ -184,6 +194,38 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
         tension_B_predicted=rec["tB_pred"], ee1_feasible=feasible, ee1_margin=rec["ee1_margin"],
         tension_max=ref.tension_max, v_max=o.v_max, a_max=o.a_max,
         lE_sensor_sd=_lE_sensor_sd(solver, float(rec["lB0_true"][-1]), enc_A, pose0), **flags)
+
+
+def _held_winches(robot: Robot, name: str, hold: Any,
+                  ee1_path: Callable[[float], Pose] | None) -> dict[str, float] | None:
+    """The other actuators' winch lengths [m] that hold their EE2s at ``hold`` (lE [m])."""
+    others = [a.name for a in robot.actuators if a.name != name]
+    if not others:
+        if hold is not None:
+            raise InvalidInputError("hold", hold, "None: the robot has no other compliant "
+                                    "actuator to hold")
+        return None
+    if hold is None:
+        raise InvalidInputError("hold", None, f"the lE [m] at which the other actuators {others} "
+                                "stay (one value, or a mapping {name: lE})")
+    if isinstance(hold, Mapping):
+        if set(map(str, hold)) != set(others):
+            raise InvalidInputError("hold", dict(hold), f"one lE [m] per other actuator, keys "
+                                    f"{others}")
+        values = {k: hold[k] for k in others}
+    else:
+        values = dict.fromkeys(others, hold)
+    pose = robot.pose if ee1_path is None else ee1_path(0.0)
+    if not isinstance(pose, Pose):
+        raise InvalidInputError("ee1_path", ee1_path, "a function of t [s] returning a cdpr.Pose")
+    held = {}
+    for k, lE in values.items():
+        try:
+            lE = float(lE)
+        except (TypeError, ValueError):
+            raise InvalidInputError("hold", hold, f"a finite lE [m] for actuator {k!r}") from None
+        held[k] = float(ActuatorSolver(robot, k).inverse(lE, pose=pose).lB0)
+    return held
 
 
 def _load_plant(plant: object) -> Robot:

@@ -70,3 +70,15 @@ def test_control_plant_mismatch(capsys) -> None:
         cap = capsys.readouterr()
         err = cap.out + cap.err  # with --json the refusal is a JSON line
         assert "--plant-set" in err and "InvalidInputError" in err
+
+
+def test_control_one_of_two_actuators(capsys) -> None:
+    base = ["control", "two_actuators", "--actuator", "left", "--lE-from", "0.14", "--lE-to",
+            "0.14", "--speed", "0", "--hold", "0.04", "--dt", "0.04", "--quiet"]
+    assert main([*base, "--others-lE", "right=0.15", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["violations"]["ee1"] == 0
+    for extra, word in (([], "hold"), (["--others-lE", "right"], "--others-lE")):
+        assert main([*base, *extra]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "InvalidInputError" in err[0] and word in err[0], err
