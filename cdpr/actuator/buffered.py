@@ -17,7 +17,7 @@ from cdpr.actuator.call import NOT_FINITE, VALID, SolveCall
 from cdpr.actuator.core import ActuatorCore
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.actuator.start import cold_start
-from cdpr.errors import InvalidInputError
+from cdpr.errors import InvalidInputError, UnreachableError
 from cdpr.pose import Pose
 
 __all__ = ["BufferedSolver"]
@@ -38,6 +38,12 @@ class BufferedSolver:
         Use the C-compiled call when a compiler is present.
     pose
         EE1's pose (default: the model's); change it with :meth:`set_pose`.
+    recover
+        When a warm-started solve fails a validity check (a warm start can follow a wrong branch
+        once a noisy reading has pushed it there, and stay on it), solve the same sample again
+        from a cold start (:func:`~cdpr.actuator.start.cold_start`, milliseconds) and keep that
+        answer. Default True; False: one call per solve, whatever its verdict (the latency of
+        every solve is then bounded by one call; check :attr:`valid`).
 
     Notes
     -----
@@ -46,13 +52,14 @@ class BufferedSolver:
     :attr:`valid` tells whether the last solve passed them all, :meth:`result` gives the full
     checked :class:`~cdpr.actuator.results.EquilibriumResult` (and its ``reasons()`` why not). A
     solution with a non-finite state or residual never seeds the next solve (that one cold-starts
-    instead). Not for sharing between threads: give each thread its own BufferedSolver (the solver
+    instead); with ``recover`` (default) a warm solve that fails a check is redone cold. Not for
+    sharing between threads: give each thread its own BufferedSolver (the solver
     itself may be shared).
     """
 
     def __init__(self, solver: ActuatorCore, mode: str = "predict", *,
-                 method: str = "fast_newton", compiled: bool = True, pose: Pose | None = None
-                 ) -> None:
+                 method: str = "fast_newton", compiled: bool = True, pose: Pose | None = None,
+                 recover: bool = True) -> None:
         self.solver = solver
         self.mode = solver.check_mode(mode).name
         self.call = SolveCall(  # its own call and buffers, not the solver's shared one
@@ -60,6 +67,7 @@ class BufferedSolver:
             judge=(solver.tol, solver.sensor_sigma, solver.n_sigma))
         self.compiled = self.call.compiled
         self.method = method
+        self.recover = bool(recover)
         self._x0, self._p, self._x = self.call.x0[0], self.call.p[0], self.call.x[0]
         self._flag = self.call.flag[0]
         self._n_given = self._p.size - 12
@@ -69,20 +77,30 @@ class BufferedSolver:
 
     def _solver(self) -> Callable[..., np.ndarray]:
         x0, p, x, flag, ev = self._x0, self._p, self._x, self._flag, self.call.eval
-        n, me = self._n_given, self
+        n, me, recover = self._n_given, self, self.recover
 
         def cold() -> None:
             x0[:] = cold_start(me.solver, me.mode, p[12:], Pose.from_vector(p[:12]))
             me._warm = True
+
+        def again() -> None:  # the same sample from a cold start; the warm answer if none
+            try:
+                cold()
+            except UnreachableError:
+                return
+            ev()
 
         def solve(*given: float) -> np.ndarray:
             if len(given) != n:
                 raise InvalidInputError("given", given, f"{n} value(s) for {me.mode}")
             for k in range(n):
                 p[12 + k] = given[k]
-            if not me._warm:
+            warm = me._warm
+            if not warm:
                 cold()
             ev()
+            if warm and recover and flag[0] != VALID:  # off the branch: this sample cold
+                again()
             if flag[0] != NOT_FINITE:  # the call's verdict: a NaN must not seed the next solve
                 x0[:] = x
             else:
@@ -93,9 +111,12 @@ class BufferedSolver:
             if len(given) != 1:
                 raise InvalidInputError("given", given, f"1 value for {me.mode}")
             p[12] = given[0]
-            if not me._warm:
+            warm = me._warm
+            if not warm:
                 cold()
             ev()
+            if warm and recover and flag[0] != VALID:
+                again()
             if flag[0] != NOT_FINITE:
                 x0[:] = x
             else:

@@ -112,7 +112,7 @@ def test_buffered_valid_and_reasons(solver):
 
 
 def test_buffered_nan_does_not_seed(solver):
-    b = BufferedSolver(solver, compiled=False)
+    b = BufferedSolver(solver, compiled=False, recover=False)
     b.solve(0.62)
     A = solver.robot.pose.to_frame(solver.actuator.A)
     b._x0[:] = np.r_[A, 0.2, 1.0, 1.0, 0.05]  # poison the warm start: C on A
@@ -121,3 +121,27 @@ def test_buffered_nan_does_not_seed(solver):
     x = b.solve(0.63).copy()  # cold-started again, not seeded by the NaN
     assert b.valid
     assert abs(x[3] - float(solver.predict(0.63).lE)) < 1e-10
+
+
+def test_buffered_recovers_a_sample_off_its_branch(solver):
+    b = BufferedSolver(solver, compiled=False)
+    b.solve(0.62)
+    A = solver.robot.pose.to_frame(solver.actuator.A)
+    b._x0[:] = np.r_[A, 0.2, 1.0, 1.0, 0.05]  # a poisoned warm start: the same sample redone cold
+    x = b.solve(0.62).copy()
+    assert b.valid
+    assert abs(x[3] - float(solver.predict(0.62).lE)) < 1e-10
+
+
+def test_noisy_warm_loop_flags_only_what_a_cold_start_cannot_solve(solver):
+    # a warm loop over noisy readings: once off its branch, without recovery it stays there
+    lB0 = np.linspace(0.60, 0.72, 120)
+    lA = solver.trajectory(lB0).lA + np.random.default_rng(3).normal(0.0, 1e-4, lB0.size)
+    cold = solver.batch(lB0, mode="estimate", lA=lA)  # independent samples, cold retries
+    flagged = {}
+    for recover in (True, False):
+        b = BufferedSolver(solver, "estimate", compiled=False, recover=recover)
+        flagged[recover] = np.array([not (b.solve(a, l) is None or b.valid)
+                                     for a, l in zip(lA, lB0, strict=True)])
+    assert np.all(flagged[True] <= ~np.asarray(cold.valid))  # flagged only where cold fails too
+    assert flagged[False].sum() >= flagged[True].sum()
