@@ -28,7 +28,8 @@ from cdpr.actuator.start import characteristic, cold_start, continuation_step, s
 from cdpr.errors import InvalidInputError, UnreachableError
 from cdpr.pose import Pose
 
-__all__ = ["CHUNK", "WARM_START_ROD_FRACTION", "batch", "chunk_sizes", "pose_rows", "trajectory"]
+__all__ = ["CHUNK", "WARM_START_ROD_FRACTION", "batch", "characteristic_guesses", "chunk_sizes",
+           "pose_rows", "trajectory"]
 
 #: Samples per mapped call of a batch: large enough to amortise the call, small enough to keep
 #: memory flat (a few MB per chunk).
@@ -164,9 +165,26 @@ def trajectory(solver: ActuatorCore, values: Any, *, mode: str = "predict", lA: 
                            time_s=time.perf_counter() - t0, W=W, R_all=R)
 
 
-def _batch_guesses(solver: ActuatorCore, mode: str, G: np.ndarray, P: np.ndarray
+def characteristic_guesses(solver: ActuatorCore, mode: str, G: np.ndarray, P: np.ndarray
                    ) -> np.ndarray:
-    """Guesses from the characteristic curve at the model's pose, moved with EE1's point A."""
+    """Guesses from the characteristic curve at the model's pose, moved with EE1's point A.
+
+    Parameters
+    ----------
+    solver
+        The actuator's solver (its characteristic is computed once and cached).
+    mode
+        ``"predict"``, ``"estimate"`` or ``"inverse"``.
+    G
+        (N, k) the mode's inputs per sample (lB0 [m]; lA, lB0 [m]; lE [m]).
+    P
+        (N, 12 + k) EE1's pose rows followed by the inputs.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N, nx) guesses of the mode's unknowns.
+    """
     curve = characteristic(solver, None)
     r = curve.result
     ok = curve.usable
@@ -227,7 +245,7 @@ def batch(solver: ActuatorCore, values: Any, *, mode: str = "predict", lA: Any =
     t0 = time.perf_counter()
     nx = len(MODES[mode].unknowns)
     if guesses is None:
-        X0 = _batch_guesses(solver, mode, G, P)
+        X0 = characteristic_guesses(solver, mode, G, P)
     else:
         try:
             X0 = np.asarray(guesses, dtype=float)

@@ -13,6 +13,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from cdpr.actuator.batch import characteristic_guesses
 from cdpr.actuator.call import NOT_FINITE, VALID, SolveCall
 from cdpr.actuator.core import ActuatorCore
 from cdpr.actuator.results import EquilibriumResult
@@ -21,6 +22,7 @@ from cdpr.errors import InvalidInputError, UnreachableError
 from cdpr.pose import Pose
 
 __all__ = ["BufferedSolver"]
+
 
 
 class BufferedSolver:
@@ -40,10 +42,15 @@ class BufferedSolver:
         EE1's pose (default: the model's); change it with :meth:`set_pose`.
     recover
         When a warm-started solve fails a validity check (a warm start can follow a wrong branch
-        once a noisy reading has pushed it there, and stay on it), solve the same sample again
-        from a cold start (:func:`~cdpr.actuator.start.cold_start`, milliseconds) and keep that
-        answer. Default True; False: one call per solve, whatever its verdict (the latency of
-        every solve is then bounded by one call; check :attr:`valid`).
+        once a noisy reading has pushed it there, and stay on it; a wrong root shows as a slack
+        cable, EE2 off balance, eq. 6 or eq. 29 violated, or the spring out of its range), solve
+        the same sample again from the characteristic curve's guess
+        (:func:`~cdpr.actuator.batch.characteristic_guesses`, the batch's start, one
+        interpolation) and, if that fails too and the previous sample was valid, from a full
+        cold start (:func:`~cdpr.actuator.start.cold_start`, milliseconds): at most one cold
+        start per run of invalid samples (each invalid sample costs one more call and an
+        interpolation, ~50 us). Default True; False: one call per solve, whatever its verdict
+        (the latency of every solve is then bounded by one call; check :attr:`valid`).
 
     Notes
     -----
@@ -52,7 +59,7 @@ class BufferedSolver:
     :attr:`valid` tells whether the last solve passed them all, :meth:`result` gives the full
     checked :class:`~cdpr.actuator.results.EquilibriumResult` (and its ``reasons()`` why not). A
     solution with a non-finite state or residual never seeds the next solve (that one cold-starts
-    instead); with ``recover`` (default) a warm solve that fails a check is redone cold. Not for
+    instead); with ``recover`` (default) a non-physical warm solve is redone cold. Not for
     sharing between threads: give each thread its own BufferedSolver (the solver
     itself may be shared).
     """
@@ -72,23 +79,34 @@ class BufferedSolver:
         self._flag = self.call.flag[0]
         self._n_given = self._p.size - 12
         self._warm = False
+        self._on = True  # the last solve was valid
         self.solve = self._solver()  # the specialised closure (the method documents it)
         self.set_pose(pose)
 
     def _solver(self) -> Callable[..., np.ndarray]:
         x0, p, x, flag, ev = self._x0, self._p, self._x, self._flag, self.call.eval
         n, me, recover = self._n_given, self, self.recover
-
         def cold() -> None:
             x0[:] = cold_start(me.solver, me.mode, p[12:], Pose.from_vector(p[:12]))
             me._warm = True
 
-        def again() -> None:  # the same sample from a cold start; the warm answer if none
+        def again() -> None:
+            """The same sample from the characteristic's guess, then (once per bad run) cold."""
+            was_on = me._on
+            x0[:] = characteristic_guesses(me.solver, me.mode, p[None, 12:], p[None])[0]
+            ev()
+            if flag[0] == VALID:
+                return
+            if not was_on:
+                return
             try:
                 cold()
             except UnreachableError:
                 return
             ev()
+
+        def retry() -> bool:  # invalid: maybe off the branch
+            return recover and flag[0] != VALID
 
         def solve(*given: float) -> np.ndarray:
             if len(given) != n:
@@ -99,8 +117,9 @@ class BufferedSolver:
             if not warm:
                 cold()
             ev()
-            if warm and recover and flag[0] != VALID:  # off the branch: this sample cold
+            if warm and retry():  # maybe off the branch
                 again()
+            me._on = flag[0] == VALID
             if flag[0] != NOT_FINITE:  # the call's verdict: a NaN must not seed the next solve
                 x0[:] = x
             else:
@@ -115,8 +134,9 @@ class BufferedSolver:
             if not warm:
                 cold()
             ev()
-            if warm and recover and flag[0] != VALID:
+            if warm and retry():
                 again()
+            me._on = flag[0] == VALID
             if flag[0] != NOT_FINITE:
                 x0[:] = x
             else:
