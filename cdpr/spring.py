@@ -60,6 +60,18 @@ def _parts(extensions: Any, forces: Any) -> tuple[np.ndarray, list[Any], list[An
     return xk, f, s
 
 
+def _hinges(x: Any, xk: np.ndarray, s: list[Any], basis: Any) -> Any:
+    """``sum_i (s_i - s_{i-1}) basis(x - x_i)`` over the inner knots: the slope changes."""
+    out = 0 * x
+    for i in range(1, xk.size - 1):
+        out = out + (s[i] - s[i - 1]) * basis(x - xk[i])
+    return out
+
+
+def _ramp(sym: bool) -> Any:
+    return (lambda v: ca.fmax(0, v)) if sym else (lambda v: np.maximum(0.0, v))
+
+
 def curve_force(x: Any, extensions: Any, forces: Any) -> Any:
     """Spring force ``F(x)`` [N] at extensions ``x`` [m] (numpy or CasADi; see the module).
 
@@ -73,12 +85,8 @@ def curve_force(x: Any, extensions: Any, forces: Any) -> Any:
         Knot forces ``F_i`` [N]: numbers or CasADi expressions (indexable, one per knot).
     """
     xk, f, s = _parts(extensions, forces)
-    sym = _symbolic(x) or any(_symbolic(v) for v in f)
-    ramp = (lambda v: ca.fmax(0, v)) if sym else (lambda v: np.maximum(0.0, v))
-    out = f[0] + s[0] * (x - xk[0])
-    for i in range(1, xk.size - 1):
-        out = out + (s[i] - s[i - 1]) * ramp(x - xk[i])
-    return out
+    ramp = _ramp(_symbolic(x) or any(_symbolic(v) for v in f))
+    return f[0] + s[0] * (x - xk[0]) + _hinges(x, xk, s, ramp)
 
 
 def curve_slope(x: Any, extensions: Any, forces: Any) -> Any:
@@ -86,22 +94,16 @@ def curve_slope(x: Any, extensions: Any, forces: Any) -> Any:
     xk, f, s = _parts(extensions, forces)
     sym = _symbolic(x) or any(_symbolic(v) for v in f)
     step = (lambda v: ca.if_else(v >= 0, 1, 0)) if sym else (lambda v: (v >= 0) * 1.0)
-    out = s[0] + 0 * x
-    for i in range(1, xk.size - 1):
-        out = out + (s[i] - s[i - 1]) * step(x - xk[i])
-    return out
+    return s[0] + _hinges(x, xk, s, step)
 
 
 def curve_energy(x: Any, extensions: Any, forces: Any) -> Any:
     """Potential ``U(x) = int_0^x F`` [J] of the curve (numpy or CasADi), ``U(0) = 0``."""
     xk, f, s = _parts(extensions, forces)
-    sym = _symbolic(x) or any(_symbolic(v) for v in f)
-    ramp = (lambda v: ca.fmax(0, v)) if sym else (lambda v: np.maximum(0.0, v))
+    ramp = _ramp(_symbolic(x) or any(_symbolic(v) for v in f))
 
     def U(v: Any) -> Any:
-        out = (f[0] - s[0] * xk[0]) * v + s[0] / 2 * v**2
-        for i in range(1, xk.size - 1):
-            out = out + (s[i] - s[i - 1]) / 2 * ramp(v - xk[i]) ** 2
-        return out
+        return ((f[0] - s[0] * xk[0]) * v + s[0] / 2 * v**2
+                + _hinges(v, xk, s, lambda u: ramp(u) ** 2 / 2))
 
     return U(x) - U(0.0 * x)
