@@ -59,6 +59,8 @@ _COS, _SIN = np.cos(_COLD_SCAN), np.sin(_COLD_SCAN)
 _RETRIES = 3  # further Newton calls from the last iterate before the full root search
 _I = {k: v for k, v in OUT.items() if isinstance(v, int)}
 _ACC, _TB, _TD, _TH, _CH = (OUT[k] for k in ("accepted", "tB", "tD", "theta", "change"))
+#: Where F_enc and kA sit in the step's parameter vector (:func:`step_parameters`).
+_FENC, _KA = 21, 22
 _LOCK = threading.Lock()
 _CHUNKS: dict[bool, ca.Function | None] = {}
 
@@ -105,6 +107,9 @@ class FastPaperScheme:
         self.function, self.compiled = step_function(compiled)
         self.chunk, self.chunk_compiled = _chunk_function(compiled)
         self._x, self._w, self._p = np.zeros(5), np.ones(1), step_parameters(self.setup)
+        # A spring curve (a nonlinear law, cdpr.spring) enters the step through its parameters:
+        # per sample, F_enc := tA(lA) and kA := 0, so the step's eq. 4 returns the curve's tA.
+        self._curve = self.setup.act.spring_curve is not None
         self._out = np.zeros(N_OUT)
         self._buf, self._eval = self.function.buffer()
         for i, a in enumerate((self._x, self._w, self._p)):
@@ -125,6 +130,8 @@ class FastPaperScheme:
         """One buffered call of the step Function; returns a view of its output buffer."""
         x = self._x
         x[0], x[1], x[2], x[3], x[4] = lB0, lA, tB, tD, theta
+        if self._curve:
+            self._p[_FENC], self._p[_KA] = float(self.setup.act.tension_A(lA)), 0.0
         self._w[0] = 1.0 if newton else 0.0
         self._eval()
         return self._out
@@ -165,6 +172,8 @@ class FastPaperScheme:
         """
         it = 0
         self._U[:, 0], self._U[:, 1] = lB0, lA
+        if self._curve:
+            self._P[:, _FENC], self._P[:, _KA] = float(self.setup.act.tension_A(lA)), 0.0
         while it < max_iter:
             self._s0[:] = (t[0], t[1], theta)
             self._ceval()
@@ -296,6 +305,9 @@ class FastPaperScheme:
             m = min(CHUNK, n - j)
             self._U[:m, 0], self._U[:m, 1] = l_B0[j:j + m], l_A[j:j + m]
             self._U[m:] = self._U[m - 1]
+            if self._curve:
+                self._P[:, _FENC] = self.setup.act.tension_A(self._U[:, 1])
+                self._P[:, _KA] = 0.0
             self._ceval()
             o = self._O[:m].T
             ok = (o[_ACC] == 1.0) & self._taut_A[j:j + m]

@@ -183,3 +183,29 @@ def test_step_is_the_paper_equations_at_a_root():
     assert abs(out[OUT["tB"]] - rep.result.tension_B) < 1e-9
     assert abs(out[OUT["tC"]] - rep.tension_C_rod) < 1e-9
     assert abs(out[OUT["closure"]]) < 1e-12 and out[OUT["accepted"]] == 1.0
+
+
+def test_a_spring_curve_reaches_the_compiled_step_as_the_reference():
+    # a stiffening spring (cdpr.spring force table): the reference evaluates it through
+    # act.tension_A; the compiled step must use the same law (it once used kA whatever the curve)
+    act = ROBOT.actuator()
+    x = np.linspace(0.0, 0.2, 9)
+    forces = act.kA * x * (1.0 + 4.0 * x)  # monotone, 1.8x kA's force at 0.2 m
+    curved = ROBOT.replace_actuator(spring_curve=np.column_stack([x, forces]))
+    lB0 = RAMP[::10]
+    lA = np.asarray(ActuatorSolver(curved).trajectory(lB0).lA)  # the curved model's own readings
+    lA = np.where(np.isfinite(lA), lA, np.nanmean(lA))
+    for method, xs, a in (("paper", lB0, lA), ("fixed-point", lB0[::3], lA[::3])):
+        ref = reference_paper_scheme(curved, xs, a, method=method)
+        fast = FastPaperScheme(curved).run(xs, a, method=method)
+        assert_same(fast, ref)
+        linear = FastPaperScheme(ROBOT).run(xs, a, method=method)
+        ok = np.isfinite(fast.lE) & np.isfinite(linear.lE)
+        assert ok.sum() >= len(xs) // 2
+        assert np.max(np.abs(fast.tension_A - linear.tension_A)[ok]) > 0.5  # the curve is used
+    # the fixed point is the one model's estimate with the same curve (independent solver)
+    est = ActuatorSolver(curved).batch(lB0[::3], mode="estimate", lA=lA[::3])
+    fp = FastPaperScheme(curved).run(lB0[::3], lA[::3], method="fixed-point")
+    ok = np.asarray(est.valid) & np.isfinite(fp.lE)
+    assert ok.sum() >= 5
+    np.testing.assert_allclose(np.asarray(fp.lE)[ok], np.asarray(est.lE)[ok], atol=1e-9)
