@@ -103,6 +103,12 @@ class MujocoActuatorModel:
         self.robot = robot
         self.act: CompliantActuator = robot.actuator(actuator)
         a = self.act
+        if a.spring_curve is not None:  # a MuJoCo tendon's stiffness is one constant
+            raise InvalidInputError(
+                "robot", f"actuator {a.name!r} with a spring_curve",
+                "an actuator with the linear spring kA: MuJoCo's spatial tendon is a linear spring,"
+                " so it cannot check a nonlinear spring law (remove spring_curve to check the"
+                " linear model)")
         pose = robot.pose
         self.A = pose.to_frame(a.A)
         self.E = pose.to_frame(a.E)

@@ -174,3 +174,14 @@ def test_agrees_with_cdpr_newton_solver(robot: cdpr.Robot, mass_C: float) -> Non
         assert np.linalg.norm(np.asarray(p.C) - s.C) <= bound
         k_B = a.EA_B / s.lB0
         assert abs(float(p.tension_B) - s.tension_B) <= k_B * bound + 1e-9
+
+
+def test_a_spring_curve_is_refused_not_linearised(robot: cdpr.Robot) -> None:
+    # MuJoCo's tendon is a linear spring: a curved spring law would be checked against kA
+    kA = robot.actuator().kA
+    x = np.array([0.0, 0.1, 0.2])
+    curved = robot.replace_actuator(spring_curve=np.column_stack([x, kA * x * (1 + x)]))
+    with pytest.raises(cdpr.errors.InvalidInputError, match="spring_curve"):
+        mc.MujocoActuatorModel(curved)
+    with pytest.raises(cdpr.errors.InvalidInputError, match="linear spring"):
+        mc.settle(curved, 0.6)
