@@ -107,10 +107,11 @@ def main() -> None:
                  "solve_s": plan.solve_time_s, "total_s": total, "iterations": plan.iterations,
                  "status": plan.status, "objective_value": plan.objective_value,
                  "reproduce_lE_m": reproduce_error(s, plan.lB0, plan.lE, poses)})
-    from cdpr.planning.optimal import _polish
-
-    state = _polish(s, plan.lB0, np.column_stack([plan.C, plan.lE, plan.tension_B,
-                                                  plan.tension_D, plan.lA]), poses)
+    # the planned equilibria at the planned winch lengths (public batch, the plan's states as
+    # guesses: the same prediction solve the planner's polish does)
+    state = s.batch(plan.lB0, mode="predict", poses=poses,
+                    guesses=np.column_stack([plan.C, plan.lE, plan.tension_B, plan.tension_D,
+                                             plan.lA]))
     feas_t, (feasible, margin) = best_of(lambda: robot_feasibility(big, poses, state), REPEATS)
     rows.append({"planner": "whole-robot feasibility of the 100 samples", "build_s": 0.0,
                  "solve_s": feas_t, "total_s": feas_t, "iterations": "",
