@@ -11,6 +11,7 @@ Subcommands are registered in :data:`COMMANDS` with :func:`command`; each is a f
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from collections.abc import Callable, Iterator
@@ -188,3 +189,25 @@ def pose_from_args(robot: Robot, args: argparse.Namespace) -> Pose:
     if getattr(args, "pose", None) is None:
         return robot.pose
     return Pose.from_euler(args.pose[:3], args.pose[3:])
+
+
+def named_lengths(items: list[str], option: str) -> dict[str, float]:
+    """``NAME=LE`` items of a repeated option as ``{actuator name: lE [m]}`` (empty if none).
+
+    Raises
+    ------
+    InvalidInputError
+        An item without ``=``, an empty name or a value that is not a finite number, named
+        with ``option``.
+    """
+    out: dict[str, float] = {}
+    for text in items:
+        name, sep, value = text.partition("=")
+        try:
+            out[name] = float(value)
+        except ValueError:
+            sep = ""
+        if not sep or not name or not math.isfinite(out.get(name, math.nan)):
+            raise InvalidInputError(option, text, "NAME=LE with an actuator name and a finite"
+                                    " lE [m]")
+    return out

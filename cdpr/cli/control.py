@@ -6,7 +6,13 @@ import argparse
 import math
 from typing import Any
 
-from cdpr.cli.common import add_actuator_argument, command, output_file, progress
+from cdpr.cli.common import (
+    add_actuator_argument,
+    command,
+    named_lengths,
+    output_file,
+    progress,
+)
 from cdpr.control.options import ANTI_WINDUP, ControlOptions
 from cdpr.control.simulate import simulate_control
 from cdpr.errors import InvalidInputError
@@ -86,17 +92,7 @@ def run_control(args: argparse.Namespace) -> dict[str, Any]:
 
 def _others(items: list[str]) -> dict[str, float] | None:
     """``--others-lE NAME=LE`` as ``{name: lE}`` (None when not given)."""
-    out = {}
-    for text in items:
-        name, sep, value = text.partition("=")
-        try:
-            out[name] = float(value)
-        except ValueError:
-            sep = ""
-        if not sep or not name or not math.isfinite(out.get(name, math.nan)):
-            raise InvalidInputError("--others-lE", text, "NAME=LE with an actuator name and a "
-                                    "finite lE [m]")
-    return out or None
+    return named_lengths(items, "--others-lE") or None
 
 
 def _assignment(text: str) -> tuple[str, float]:

@@ -3,6 +3,7 @@ r"""``cdpr workspace``: tension-feasibility maps of a slice from the command lin
 Example::
 
     cdpr workspace eight_cable --slice z=0.6 --step 0.01 --lE 0.2 --out ws
+    cdpr workspace two_actuators --slice z=0.6 --lE left=0.15 --lE right=0.2
     cdpr workspace eight_cable --slice z=0.6 --lE-range 0.15 0.25 --samples 6 \\
         --executor dask://127.0.0.1:8786
 """
@@ -10,11 +11,12 @@ Example::
 from __future__ import annotations
 
 import argparse
+import math
 import os
 from pathlib import Path
 from typing import Any
 
-from cdpr.cli.common import command
+from cdpr.cli.common import command, named_lengths
 from cdpr.errors import InvalidInputError
 from cdpr.io.examples import load_model
 from cdpr.workspace.grid import PoseGrid
@@ -31,6 +33,24 @@ def _parse_slice(text: str) -> tuple[str, float]:
     if not sep or axis.strip() not in ("x", "y", "z") or v != v:
         raise InvalidInputError("--slice", text, "AXIS=VALUE with AXIS in x, y, z, e.g. z=0.6 [m]")
     return axis.strip(), v
+
+
+def _lE(items: list[str] | None) -> float | dict[str, float] | None:
+    """``--lE``: one value (every actuator) or ``NAME=LE`` items (one per actuator)."""
+    if not items:
+        return None
+    if len(items) == 1 and "=" not in items[0]:
+        try:
+            v = float(items[0])
+        except ValueError:
+            v = math.nan
+        if not math.isfinite(v):
+            raise InvalidInputError("--lE", items[0], "a finite lE [m] or NAME=LE")
+        return v
+    if any("=" not in t for t in items):
+        raise InvalidInputError("--lE", items, "one value for every actuator, or NAME=LE once"
+                                " per actuator")
+    return named_lengths(items, "--lE")
 
 
 def _executor(spec: str | None) -> tuple[Any, Any]:
@@ -78,7 +98,9 @@ def _arguments(p: argparse.ArgumentParser) -> None:
                    " the other two run over the frame's bounding box at the model's orientation")
     p.add_argument("--step", type=float, default=0.01, help="grid step [m] (default 0.01)")
     group = p.add_mutually_exclusive_group()
-    group.add_argument("--lE", type=float, help="target position of EE2 along the rod [m]")
+    group.add_argument("--lE", action="append", default=None, metavar="[NAME=]LE",
+                       help="target position of EE2 along the rod [m]: one value for every"
+                       " compliant actuator, or NAME=LE once per actuator (repeat the option)")
     group.add_argument("--lE-range", nargs=2, type=float, metavar=("LOW", "HIGH"),
                        help="range of lE [m], sampled at --samples values")
     p.add_argument("--samples", type=int, default=8, help="lE samples of --lE-range (default 8)")
@@ -98,10 +120,11 @@ def run_workspace(args: argparse.Namespace) -> dict[str, Any]:
     if robot.actuators and args.lE is None and args.lE_range is None:
         raise InvalidInputError("--lE", None, "--lE V or --lE-range A B for a robot with a"
                                 " compliant actuator")
+    lE = _lE(args.lE)
     grid = PoseGrid.slice(robot, axis, value, args.step)
     executor, close = _executor(args.executor)
     try:
-        wmap = compute_map(robot, grid, lE=args.lE, lE_range=args.lE_range, samples=args.samples,
+        wmap = compute_map(robot, grid, lE=lE, lE_range=args.lE_range, samples=args.samples,
                            chunk=args.chunk, executor=executor,
                            progress=False if args.no_progress else None)
     finally:
