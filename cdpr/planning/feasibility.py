@@ -56,9 +56,52 @@ def spring_range_margin(robot: Robot, lA: Any, actuator: str | int | None = None
     return a.kA * np.minimum(x - lo, hi - x)
 
 
-def tension_start(robot: Robot, P: np.ndarray, state: EquilibriumResult, margin: float
-                   ) -> dict[str, np.ndarray]:
-    """Bounds and initial ordinary-cable tensions for ``keep_feasible`` (segment mid-points).
+def held_wrench(robot: Robot, P: np.ndarray, planned: str, hold: Any,
+                actuator_tol: float = FORCE_TOL) -> np.ndarray:
+    """Wrench on EE1 [N, N m] of the compliant actuators that are not planned, (N, 6).
+
+    Each held actuator's inverse equilibrium at every pose for its ``hold`` lE (batched,
+    :func:`cdpr.statics.loaded.actuator_states`): its spring branch's pull at the fixed ``tA``
+    (eq. 4) and its EE2's rod reaction (eq. 36), summed; zeros when ``planned`` is the robot's
+    only actuator.
+
+    Raises
+    ------
+    InvalidInputError
+        ``hold`` missing while other actuators exist, or given with none; an lE that a held
+        actuator cannot hold at some sample (named with the samples).
+    """
+    from cdpr.statics.loaded import actuator_states, loaded_wrenches, ordinary_system
+    from cdpr.statics.wrench import external_wrench
+
+    others = [a for a in robot.actuators if a.name != planned]
+    if not others:
+        if hold is not None:
+            raise InvalidInputError("hold", hold, "None: every actuator is planned")
+        return np.zeros((len(P), 6))
+    if hold is None:
+        raise InvalidInputError("hold", None, f"the lE [m] held by the actuators that are not"
+                                f" planned: {[a.name for a in others]}")
+    sub = dataclasses.replace(robot, actuators=tuple(others))
+    st = actuator_states(sub, P, hold, tol=actuator_tol)
+    bad = ~st.valid
+    if bad.any():
+        j, k = np.argwhere(bad)[0]
+        raise InvalidInputError("hold", hold, f"an lE every held actuator holds at every sample"
+                                f" (actuator {others[j].name!r} has no valid equilibrium at"
+                                f" {int(bad[j].sum())} samples, first {int(k)})")
+    W, w, tA = loaded_wrenches(sub, P, st)
+    return ordinary_system(sub, W, w, tA)[1] - external_wrench(robot, P, check=False)
+
+
+def tension_start(robot: Robot, P: np.ndarray, state: EquilibriumResult, margin: float,
+                  planned: str | None = None, w_held: np.ndarray | None = None
+                  ) -> dict[str, np.ndarray]:
+    """Bounds and initial ordinary-cable tensions for ``keep_feasible``.
+
+    With one free redundancy, the mid-point of each sample's exact feasible segment; with more,
+    the QP closest to mid-range (:func:`cdpr.tensions.qp.distribute`, ``"reference"``); both
+    clipped to the bounds (a start, not a promise: IPOPT enforces the balance).
 
     Parameters
     ----------
@@ -67,34 +110,49 @@ def tension_start(robot: Robot, P: np.ndarray, state: EquilibriumResult, margin:
     P
         (N, 12) EE1 poses.
     state
-        The actuator's equilibria at those poses.
+        The planned actuator's equilibria at those poses.
     margin
         Clearance [N] from every ordinary cable's bounds.
+    planned
+        The planned actuator's name (default: the robot's only one).
+    w_held
+        (N, 6) wrench [N, N m] of the other actuators (:func:`held_wrench`), or None.
 
     Returns
     -------
     dict
-        ``tension_bounds`` (n_cables, 2) [N] and ``Tc`` (N, n_cables) [N].
+        ``tension_bounds`` (n_cables, 2) [N], ``Tc`` (N, n_cables) [N] and ``held_wrench``
+        (N, 6) [N, N m].
     """
     from cdpr.statics.wrench import actuator_wrench, external_wrench, robot_wrench_matrices
+    from cdpr.tensions.qp import distribute
     from cdpr.tensions.segment import feasible_segment
 
     lo = np.array([c.tension_min for c in robot.cables]) + margin
     hi = np.array([c.tension_max for c in robot.cables]) - margin
     if np.any(lo > hi):
         raise InvalidInputError("margin", margin, "a clearance leaving tension_min <= tension_max")
-    a = robot.actuator()
-    W = robot_wrench_matrices(robot, P, np.asarray(state.C))
-    w = external_wrench(robot, P) + actuator_wrench(robot, P, state, a)
+    a = robot.actuator(planned)
+    sub = dataclasses.replace(robot, actuators=(a,))
+    n, nc = len(P), len(robot.cables)
+    w_held = np.zeros((n, 6)) if w_held is None else w_held
+    W = robot_wrench_matrices(sub, P, np.asarray(state.C))
+    w = external_wrench(sub, P) + actuator_wrench(sub, P, state, a) + w_held
+    tA = np.asarray(state.tension_A, dtype=float)
     big = 1e9  # the spring's tension is fixed; its own bounds must not bind here
-    seg = feasible_segment(W, w, np.r_[lo, -big], np.r_[hi, big],
-                           (np.array([robot.m - 1]), np.asarray(state.tension_A).reshape(-1, 1)))
-    lam = np.where(np.asarray(seg.feasible),
-                   0.5 * (np.asarray(seg.lambda_min) + np.asarray(seg.lambda_max)), 0.0)
-    T0 = np.clip(np.asarray(seg.tensions(lam))[:, : len(robot.cables)], lo, hi)
-    return {"tension_bounds": np.column_stack([lo, hi]), "Tc": T0}
-
-
+    lo_s, hi_s = np.r_[lo, -big], np.r_[hi, big]
+    if nc - 6 == 1:
+        seg = feasible_segment(W, w, lo_s, hi_s, (np.array([nc]), tA.reshape(-1, 1)))
+        lam = np.where(np.asarray(seg.feasible),
+                       0.5 * (np.asarray(seg.lambda_min) + np.asarray(seg.lambda_max)), 0.0)
+        T0 = np.asarray(seg.tensions(lam))[:, :nc]
+    else:
+        ref = np.r_[0.5 * (lo + hi), 0.0]
+        T0 = np.array([distribute(W[k], w[k], lo_s, hi_s, {nc: float(tA[k])},
+                                  objective="reference", reference=ref).tensions[:nc]
+                       for k in range(n)])
+    T0 = np.clip(np.nan_to_num(T0, nan=0.0), lo, hi)
+    return {"tension_bounds": np.column_stack([lo, hi]), "Tc": T0, "held_wrench": w_held}
 
 
 def robot_feasibility(robot: Robot | str, poses: Any, state: Any,

@@ -36,7 +36,13 @@ import numpy as np
 from cdpr.actuator.batch import pose_rows
 from cdpr.actuator.start import solve_one
 from cdpr.errors import CdprError, InvalidInputError, UnreachableError
-from cdpr.planning.feasibility import cable_margin, robot_feasibility, spring_range_margin, tension_start
+from cdpr.planning.feasibility import (
+    cable_margin,
+    held_wrench,
+    robot_feasibility,
+    spring_range_margin,
+    tension_start,
+)
 from cdpr.planning.path import PathPlan, plan_path
 from cdpr.planning.problem import (
     OBJECTIVES,
@@ -180,10 +186,10 @@ def plan_optimal(solver: ActuatorSolver, objective: str = "track", *,
     if keep_feasible and robot is None:
         raise InvalidInputError("keep_feasible", keep_feasible, "a robot= to keep feasible")
     constrained = robot if keep_feasible else None
-    if constrained is not None and len(constrained.actuators) != 1:
-        raise InvalidInputError("keep_feasible", keep_feasible, "False for a robot with several"
-                                " compliant actuators (the constrained plan has one)")
     planned = None if robot is None or len(robot.actuators) <= 1 else solver.actuator.name
+    # the held actuators' wrench at every sample (constant during the optimisation)
+    w_held = None if constrained is None else held_wrench(constrained, P, solver.actuator.name,
+                                                          hold)
     n_before = solver.cache_size()
     planner = optimal_planner(solver, objective, samples, smooth=smooth, rest=rest,
                               robot=constrained)
@@ -195,7 +201,8 @@ def plan_optimal(solver: ActuatorSolver, objective: str = "track", *,
                 ) -> tuple[WinchPlan, dict[str, Any], EquilibriumResult]:
         X0 = np.column_stack([init.result.C, init.result.lE, init.result.tension_B,
                               init.result.tension_D, init.result.lA])
-        extra = {} if constrained is None else tension_start(constrained, P, init.result, margin)
+        extra = {} if constrained is None else tension_start(
+            constrained, P, init.result, margin, solver.actuator.name, w_held)
         t0 = time.perf_counter()
         lB0, X, T_out, stats = planner.solve(P, init.lB0, X0, limits=limits,
                                              lE_ref=ref if objective == "track" else None,

@@ -55,7 +55,8 @@ class OptimalPlanner:
     rest
         Start and end with the winch at rest (first and last speed zero).
     robot
-        A whole robot kept tension-feasible (its ordinary cables' tensions become variables).
+        A whole robot kept tension-feasible (its ordinary cables' tensions become variables);
+        its other compliant actuators enter as a wrench per sample (``held_wrench``).
     warm
         Keep IPOPT close to the initial guess (:data:`WARM_START_OPTIONS`): a small initial
         barrier parameter, so a good start on another branch is not pulled to the centre of the
@@ -114,13 +115,17 @@ class OptimalPlanner:
             opti.subject_to(d1[-1] == 0)
         self.robot = robot
         if robot is not None:  # keep the whole robot tension-feasible at every sample
+            from dataclasses import replace
+
             from cdpr.statics.balance import balance_function
 
             nc = len(robot.cables)
             self.Tc = opti.variable(nc, n)
             self.tc_bounds = opti.parameter(nc, 2)
-            balance = balance_function(robot).map(n)
-            opti.subject_to(balance(self.X, self.poses, self.Tc) == 0)  # eqs. 2-5, 33-36
+            self.w_held = opti.parameter(6, n)  # the other actuators' wrench (held lE)
+            mine = replace(robot, actuators=(robot.actuator(a.name),))
+            balance = balance_function(mine).map(n)
+            opti.subject_to(balance(self.X, self.poses, self.Tc) + self.w_held == 0)  # 2-5, 33-36
             opti.subject_to(opti.bounded(ca.repmat(self.tc_bounds[:, 0], 1, n), self.Tc,
                                          ca.repmat(self.tc_bounds[:, 1], 1, n)))
         acc = ca.sumsqr(d2 / (a_max * dt**2)) / (n - 2)
@@ -150,8 +155,8 @@ class OptimalPlanner:
             ins.append(self.T)
             names.append("T_0")
         if robot is not None:
-            ins += [self.tc_bounds, self.Tc]
-            names += ["tension_bounds", "Tc_0"]
+            ins += [self.tc_bounds, self.Tc, self.w_held]
+            names += ["tension_bounds", "Tc_0", "held_wrench"]
             outs.append(self.Tc)
             out_names.append("Tc")
         self.function = opti.to_function("winch_plan_" + objective.replace("-", "_"), ins,
@@ -161,7 +166,7 @@ class OptimalPlanner:
     def solve(self, poses: np.ndarray, lB0: np.ndarray, X: np.ndarray, *, limits: WinchLimits,
               lE_ref: np.ndarray | None = None, lE_ends: tuple[float, float] | None = None,
               duration: float, tension_bounds: np.ndarray | None = None,
-              Tc: np.ndarray | None = None
+              Tc: np.ndarray | None = None, held_wrench: np.ndarray | None = None
               ) -> tuple[np.ndarray, np.ndarray, float, dict[str, Any]]:
         """Run IPOPT from an initial guess.
 
@@ -182,6 +187,9 @@ class OptimalPlanner:
         tension_bounds, Tc
             With a robot: (n_cables, 2) bounds [N] of the ordinary cables and their initial
             tensions (N, n_cables) [N].
+        held_wrench
+            With a robot: (N, 6) wrench [N, N m] of the actuators that are not planned (held
+            at their lE), zeros when None.
 
         Returns
         -------
@@ -197,7 +205,8 @@ class OptimalPlanner:
         if self.objective == "min-time":
             args.append(duration)
         if self.robot is not None:
-            args += [tension_bounds, Tc.T]
+            args += [tension_bounds, Tc.T,
+                     np.zeros((6, n)) if held_wrench is None else held_wrench.T]
         out = self.function(*args)
         stats = dict(self.function.stats())
         if self.robot is not None:

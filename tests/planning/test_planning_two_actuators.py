@@ -13,7 +13,7 @@ from cdpr.actuator import ActuatorSolver
 from cdpr.errors import InvalidInputError
 from cdpr.io import load_example
 from cdpr.planning import plan_optimal, robot_feasibility
-from cdpr.statics import solve_robot
+from cdpr.statics import actuator_wrench, external_wrench, robot_wrench_matrices, solve_robot
 
 
 @pytest.fixture(scope="module")
@@ -78,6 +78,39 @@ def test_plan_with_the_other_actuator_held(robot):
     with pytest.raises(InvalidInputError, match="hold"):
         plan_optimal(solver, "smooth", lE_from=0.12, lE_to=0.2, duration=4.0, samples=5,
                      robot=robot)
-    with pytest.raises(InvalidInputError, match="keep_feasible"):
+
+
+def test_kept_feasible_with_the_other_actuator_held(robot):
+    # keep_feasible with two actuators: the planned cable tensions must balance EE1 with the
+    # planned actuator's state AND the held one's (an independent numpy balance, the held
+    # actuator solved here by its own solver), within the bounds less the clearance
+    solver = ActuatorSolver(robot, "left")
+    margin = 30.0  # [N] kept from every ordinary cable bound (the bounds are 1-95 N)
+    plan = plan_optimal(solver, "smooth", lE_from=0.12, lE_to=0.2, duration=4.0, samples=6,
+                        robot=robot, hold=0.15, keep_feasible=True, margin=margin)
+    assert plan.success and plan.robot_feasible.all()
+    lo = np.array([c.tension_min for c in robot.cables])
+    hi = np.array([c.tension_max for c in robot.cables])
+    T = plan.cable_tensions
+    assert np.all(T >= lo + margin - 1e-6) and np.all(T <= hi - margin + 1e-6)
+    assert np.min(plan.cable_margin) >= margin - 1e-6
+    P = np.tile(robot.pose.as_vector(), (plan.lE.size, 1))
+    left = solver.batch(plan.lB0, mode="predict", poses=P)
+    right = ActuatorSolver(robot, "right").batch(np.full(plan.lE.size, 0.15), mode="inverse",
+                                                 poses=P)
+    assert np.all(left.valid) and np.all(right.valid)
+    np.testing.assert_allclose(left.lE, plan.lE, atol=1e-9)
+    W = robot_wrench_matrices(robot, P, [np.asarray(left.C), np.asarray(right.C)])
+    w = (external_wrench(robot, P) + actuator_wrench(robot, P, left, "left")
+         + actuator_wrench(robot, P, right, "right"))
+    t = np.column_stack([T, left.tension_A, right.tension_A])
+    assert np.max(np.abs(np.einsum("nij,nj->ni", W, t) + w)) < 1e-6
+    # without the held actuator's wrench the same tensions would not balance EE1
+    w_alone = external_wrench(robot, P) + actuator_wrench(robot, P, left, "left")
+    assert np.max(np.abs(np.einsum("nij,nj->ni", W[..., :-1], t[:, :-1]) + w_alone)) > 1.0
+    with pytest.raises(InvalidInputError, match="hold"):
         plan_optimal(solver, "smooth", lE_from=0.12, lE_to=0.2, duration=4.0, samples=5,
-                     robot=robot, hold=0.15, keep_feasible=True)
+                     robot=robot, keep_feasible=True)
+    with pytest.raises(InvalidInputError, match="hold"):  # right cannot hold lE = 0.02 m
+        plan_optimal(solver, "smooth", lE_from=0.12, lE_to=0.2, duration=4.0, samples=5,
+                     robot=robot, hold=0.02, keep_feasible=True)
