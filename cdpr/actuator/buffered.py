@@ -9,20 +9,56 @@ one store per input, one call, one read of the verdict and one copy of the solut
 
 from __future__ import annotations
 
+from bisect import bisect_right
 from collections.abc import Callable
 
 import numpy as np
 
-from cdpr.actuator.batch import characteristic_guesses
+from cdpr.actuator.batch import WARM_START_ROD_FRACTION, characteristic_guesses
 from cdpr.actuator.call import NOT_FINITE, VALID, SolveCall
 from cdpr.actuator.core import ActuatorCore
-from cdpr.actuator.results import EquilibriumResult
-from cdpr.actuator.start import cold_start
+from cdpr.actuator.results import ROW_FIELDS, EquilibriumResult
+from cdpr.actuator.start import characteristic, cold_start
 from cdpr.errors import InvalidInputError, UnreachableError
 from cdpr.pose import Pose
 
 __all__ = ["BufferedSolver"]
 
+
+def _row_at(name: str) -> int:
+    """Index of a one-wide field in a result row (:data:`ROW_FIELDS`)."""
+    k = 0
+    for field, width in ROW_FIELDS:
+        if field == name:
+            return k
+        k += width
+    raise KeyError(name)
+
+
+_CONVERGED, _TAUT_B, _TAUT_D, _ROD = (_row_at(n) for n in ("converged", "taut_B", "taut_D",
+                                                           "rod_residual"))
+
+
+def _curve_table(solver: ActuatorCore, mode: str) -> tuple[np.ndarray, np.ndarray]:
+    """The characteristic's guesses at its own abscissae, at the model's pose (cached per solver).
+
+    Returns ``(q, X)``: the abscissae (lB0, or lE for the inverse) [m], ascending and unique, and
+    :func:`~cdpr.actuator.batch.characteristic_guesses` at each (N, nx). The guesses are piecewise
+    linear in q with their knots among these abscissae, so a linear interpolation of this table
+    is :func:`characteristic_guesses` itself (to rounding), without its numpy work per call.
+    """
+    def build() -> tuple[np.ndarray, np.ndarray]:
+        r = characteristic(solver, None).result
+        ok = characteristic(solver, None).usable
+        q = np.unique(np.asarray(r.lE if mode == "inverse" else r.lB0, dtype=float)[ok])
+        G = np.column_stack([np.zeros_like(q), q]) if mode == "estimate" else q[:, None]
+        P = np.column_stack([np.tile(solver.robot.pose.as_vector(), (q.size, 1)), G])
+        X = characteristic_guesses(solver, mode, G, P)
+        q.setflags(write=False)
+        X.setflags(write=False)
+        return q, X
+
+    return solver.cached(("buffered-curve-table", mode), build)
 
 
 class BufferedSolver:
@@ -41,16 +77,20 @@ class BufferedSolver:
     pose
         EE1's pose (default: the model's); change it with :meth:`set_pose`.
     recover
-        When a warm-started solve fails a validity check (a warm start can follow a wrong branch
-        once a noisy reading has pushed it there, and stay on it; a wrong root shows as a slack
-        cable, EE2 off balance, eq. 6 or eq. 29 violated, or the spring out of its range), solve
-        the same sample again from the characteristic curve's guess
-        (:func:`~cdpr.actuator.batch.characteristic_guesses`, the batch's start, one
-        interpolation) and, if that fails too and the previous sample was valid, from a full
-        cold start (:func:`~cdpr.actuator.start.cold_start`, milliseconds): at most one cold
-        start per run of invalid samples (each invalid sample costs one more call and an
-        interpolation, ~50 us). Default True; False: one call per solve, whatever its verdict
-        (the latency of every solve is then bounded by one call; check :attr:`valid`).
+        Solve like the batch wherever the warm start cannot be trusted (default True). A valid
+        previous sample seeds the next solve (one call). The first sample after
+        :meth:`set_pose`, every sample after an invalid one, and a warm solve that fails a
+        validity check (a warm start can follow a wrong branch once a noisy reading has pushed
+        it there; a wrong root shows as a slack cable, EE2 off balance, eq. 6 or eq. 29
+        violated, or the spring out of its range) are solved from the batch's start, the
+        characteristic curve's guess (:func:`~cdpr.actuator.batch.characteristic_guesses`,
+        interpolated in a table cached on the solver, about a microsecond), and, where the batch
+        retries (not converged, a cable slack, EE2's rod balance off by more than
+        :data:`~cdpr.actuator.batch.WARM_START_ROD_FRACTION` of its weight), from a cold start
+        (:func:`~cdpr.actuator.start.cold_start`, milliseconds). So outside a run of valid
+        samples the verdicts are the batch's by construction. False: one call per solve,
+        warm from the previous finite solution (from the curve's guess when there is none),
+        whatever its verdict (check :attr:`valid`).
 
     Notes
     -----
@@ -58,10 +98,9 @@ class BufferedSolver:
     validity check of :data:`~cdpr.actuator.results.VALIDITY_FLAGS` is evaluated inside the call:
     :attr:`valid` tells whether the last solve passed them all, :meth:`result` gives the full
     checked :class:`~cdpr.actuator.results.EquilibriumResult` (and its ``reasons()`` why not). A
-    solution with a non-finite state or residual never seeds the next solve (that one cold-starts
-    instead); with ``recover`` (default) a non-physical warm solve is redone cold. Not for
-    sharing between threads: give each thread its own BufferedSolver (the solver
-    itself may be shared).
+    solution with a non-finite state or residual never seeds the next solve. Not for sharing
+    between threads: give each thread its own BufferedSolver (the solver itself may be shared).
+    ``iterations`` of :meth:`result` is -1: the compiled call does not report them.
     """
 
     def __init__(self, solver: ActuatorCore, mode: str = "predict", *,
@@ -78,70 +117,121 @@ class BufferedSolver:
         self._x0, self._p, self._x = self.call.x0[0], self.call.p[0], self.call.x[0]
         self._flag = self.call.flag[0]
         self._n_given = self._p.size - 12
-        self._warm = False
-        self._on = True  # the last solve was valid
+        self._q, self._X0 = _curve_table(solver, self.mode)
+        self._keys = self._q.tolist()
+        self._rows: list[list[float]] = []  # the table at this pose, and its slopes per interval
+        self._slopes: list[list[float]] = []
+        self._pose_row: np.ndarray | None = None
+        self._seed = False  # x0 holds a solution fit to warm-start the next solve
+        self.n_curve_starts = 0
+        """Solves started from the characteristic's guess so far (diagnostics)."""
+        self.n_cold_starts = 0
+        """Solves started from a cold start so far (diagnostics)."""
         self.solve = self._solver()  # the specialised closure (the method documents it)
         self.set_pose(pose)
 
     def _solver(self) -> Callable[..., np.ndarray]:
-        x0, p, x, flag, ev = self._x0, self._p, self._x, self._flag, self.call.eval
-        n, me, recover = self._n_given, self, self.recover
-        def cold() -> None:
-            x0[:] = cold_start(me.solver, me.mode, p[12:], Pose.from_vector(p[:12]))
-            me._warm = True
+        # memoryviews of the call's buffers: item and slice stores without numpy's per-call cost
+        x0, p, x, ev = memoryview(self._x0), memoryview(self._p), memoryview(self._x), \
+            self.call.eval
+        flag, row = memoryview(self._flag), memoryview(self.call.row[0])
+        n, nx, me, recover = self._n_given, self._x0.size, self, self.recover
+        keys, last, iq = self._keys, len(self._keys) - 1, 11 + n  # iq: p's index of lB0 or lE
+        a, estimate = self.solver.actuator, self.mode == "estimate"
+        rod_limit = max(WARM_START_ROD_FRACTION * a.mass_EE2
+                        * float(np.linalg.norm(self.solver.robot.gravity)), self.solver.tol)
+        lo, hi, lA0 = *a.spring_range, a.lA0
+        cols = range(nx)
 
-        def again() -> None:
-            """The same sample from the characteristic's guess, then (once per bad run) cold."""
-            was_on = me._on
-            x0[:] = characteristic_guesses(me.solver, me.mode, p[None, 12:], p[None])[0]
+        def reading_ok() -> bool:
+            """False when the sensor's reading alone leaves the spring's linear range.
+
+            Estimation only (lA is given): then no root is valid (``spring_linear`` fails
+            whatever the state), so a cold start cannot change the verdict and is skipped.
+            """
+            return not estimate or lo <= p[12] - lA0 <= hi
+
+        def curve() -> None:
+            """x0 = the characteristic's guess at this sample (the batch's start)."""
+            q = p[iq]
+            i = bisect_right(keys, q) - 1
+            if i < 0 or i >= last:
+                xi = me._rows[0 if i < 0 else last]
+                for j in cols:
+                    x0[j] = xi[j]
+            else:
+                xi, si, d = me._rows[i], me._slopes[i], q - keys[i]
+                for j in cols:
+                    x0[j] = xi[j] + si[j] * d
+            me.n_curve_starts += 1
+
+        def batch_way() -> None:
+            """Solve the sample as the batch does: from the curve, retried cold where it does."""
+            curve()
             ev()
-            if flag[0] == VALID:
-                return
-            if not was_on:
-                return
-            try:
-                cold()
-            except UnreachableError:
-                return
-            ev()
+            if recover and not (row[_CONVERGED] and row[_TAUT_B] and row[_TAUT_D]
+                                and abs(row[_ROD]) <= rod_limit) and reading_ok():
+                try:
+                    x0[:] = memoryview(cold_start(me.solver, me.mode, me._p[12:],
+                                                  Pose.from_vector(me._p[:12])))
+                except UnreachableError:
+                    return
+                me.n_cold_starts += 1
+                ev()
 
-        def retry() -> bool:  # invalid: maybe off the branch
-            return recover and flag[0] != VALID
-
-        def solve(*given: float) -> np.ndarray:
+        def store(given: tuple[float, ...]) -> None:
             if len(given) != n:
                 raise InvalidInputError("given", given, f"{n} value(s) for {me.mode}")
-            for k in range(n):
-                p[12 + k] = given[k]
-            warm = me._warm
-            if not warm:
-                cold()
-            ev()
-            if warm and retry():  # maybe off the branch
-                again()
-            me._on = flag[0] == VALID
-            if flag[0] != NOT_FINITE:  # the call's verdict: a NaN must not seed the next solve
-                x0[:] = x
-            else:
-                me._warm = False
-            return x
+            try:
+                for k in range(n):
+                    p[12 + k] = given[k]
+            except TypeError:  # not a Python or numpy float: numpy converts it (or raises)
+                me._p[12:] = given
 
-        def solve1(*given: float) -> np.ndarray:  # one input (predict, inverse): no loop
-            if len(given) != 1:
-                raise InvalidInputError("given", given, f"1 value for {me.mode}")
-            p[12] = given[0]
-            warm = me._warm
-            if not warm:
-                cold()
-            ev()
-            if warm and retry():
-                again()
-            me._on = flag[0] == VALID
-            if flag[0] != NOT_FINITE:
-                x0[:] = x
+        def solve(*given: float) -> np.ndarray:
+            if len(given) != 2:
+                store(given)
             else:
-                me._warm = False
-            return x
+                try:
+                    p[12], p[13] = given
+                except TypeError:
+                    store(given)
+            if me._seed:
+                ev()
+                if flag[0] == VALID:  # the common case: one call
+                    x0[:] = x
+                    return me._x
+                if recover:  # warm, maybe off the branch: as the batch
+                    batch_way()
+            else:
+                batch_way()
+            f = flag[0]
+            me._seed = f == VALID if recover else f != NOT_FINITE  # NaN must not seed
+            if me._seed:
+                x0[:] = x
+            return me._x
+
+        def solve1(*given: float) -> np.ndarray:  # one input (predict, inverse)
+            if len(given) != 1:
+                store(given)
+            try:
+                p[12] = given[0]
+            except TypeError:
+                store(given)
+            if me._seed:
+                ev()
+                if flag[0] == VALID:
+                    x0[:] = x
+                    return me._x
+                if recover:
+                    batch_way()
+            else:
+                batch_way()
+            f = flag[0]
+            me._seed = f == VALID if recover else f != NOT_FINITE
+            if me._seed:
+                x0[:] = x
+            return me._x
 
         solve.__doc__ = solve1.__doc__ = BufferedSolver.solve.__doc__
         return solve1 if n == 1 else solve
@@ -157,9 +247,24 @@ class BufferedSolver:
         return bool(self._flag[0] == VALID)
 
     def set_pose(self, pose: Pose | None = None) -> None:
-        """Set EE1's pose for the following solves (the next solve cold-starts)."""
-        self._p[:12] = self.solver.check_pose(pose).as_vector()
-        self._warm = False
+        """Set EE1's pose for the following solves (the next one starts from the curve's guess).
+
+        The characteristic's guesses move with EE1's point A
+        (:func:`~cdpr.actuator.batch.characteristic_guesses`); the shift is taken from it.
+        """
+        row = self.solver.check_pose(pose).as_vector()
+        self._p[:12] = row
+        self._seed = False
+        if self._pose_row is None or not np.array_equal(row, self._pose_row):
+            q, X0 = self._q, self._X0
+            G = np.array([[0.0, q[0]]]) if self.mode == "estimate" else q[:1, None]
+            shift = characteristic_guesses(self.solver, self.mode, G, np.c_[row[None], G])[0] \
+                - X0[0]
+            X = X0 + np.r_[shift[:3], np.zeros(X0.shape[1] - 3)]
+            self._rows = X.tolist()
+            self._slopes = (np.diff(X, axis=0) / np.diff(q)[:, None]).tolist() if q.size > 1 \
+                else []
+            self._pose_row = row
 
     def solve(self, *given: float) -> np.ndarray:  # replaced per instance by _solver()
         """Solve for the mode's inputs (``lB0``; ``lA, lB0``; or ``lE``), warm-started.
