@@ -344,30 +344,49 @@ def thin_paths(solver: Any, rounds: int) -> list[dict[str, Any]]:
         x0, p, x, ev = plain.x0[0], plain.p[0], plain.x[0], plain.eval
         p[:12] = pose
         args = [tuple(float(v) for v in g) for g in given]
-        n = len(args)
+        bs.set_pose(None)
+        ok = np.array([bool(bs.solve(*a) is not None and bs.valid) for a in args])
+        # the valid part (after the first valid sample) and the part before it, timed apart
+        k = int(np.argmax(ok)) if ok.any() else len(args)
+        parts = [("", 0, len(args))]
+        if 0 < k < len(args):
+            parts += [(f", its {len(args) - k} samples from the first valid one", k, len(args)),
+                      (f", its first {k} samples (flagged: spring beyond its linear range)", 0,
+                       k)]
+        fns: dict[str, Any] = {}
+        for label, lo, hi in parts:
+            def bare(lo=lo, hi=hi, args=args, X=X, x0=x0, p=p, x=x, ev=ev) -> None:
+                x0[:] = X[lo]
+                for a in args[lo:hi]:
+                    p[12:] = a
+                    ev()
+                    x0[:] = x
 
-        def bare(args=args, X=X, x0=x0, p=p, x=x, ev=ev) -> None:
-            x0[:] = X[0]
-            for a in args:
-                p[12:] = a
-                ev()
-                x0[:] = x
+            def setup(bs=bs, lo=lo, args=args) -> None:
+                bs.set_pose(None)
+                bs.solve(*args[max(lo - 1, 0)])
 
-        def setup(bs=bs, args=args) -> None:
-            bs.set_pose(None)
-            bs.solve(*args[0])
+            def public(bs=bs, lo=lo, hi=hi, args=args) -> None:
+                solve = bs.solve
+                for a in args[lo:hi]:
+                    solve(*a)
 
-        def public(bs=bs, args=args) -> None:
-            solve = bs.solve
-            for a in args:
-                solve(*a)
-
-        t = interleaved({"bare": bare, "public": (setup, public)}, max(rounds, 15))
-        rows.append({"path": f"BufferedSolver.solve, {mode}, 400-sample ramp" if mode ==
-                     "estimate" else f"BufferedSolver.solve, {mode}, {n}-sample ramp",
-                     "baseline": "bare loop over the plain compiled fast_newton call",
-                     "time_us": t["public"][0] / n * 1e6, "base_us": t["bare"][0] / n * 1e6,
-                     "ratio": t["public"][0] / t["bare"][0], "valid": bool(bs.valid)})
+            fns[("bare", label)], fns[("public", label)] = bare, (setup, public)
+        t = interleaved(fns, max(rounds, 15))
+        bs.set_pose(None)
+        bs.n_curve_starts = bs.n_cold_starts = 0
+        for a in args:
+            bs.solve(*a)
+        for label, lo, hi in parts:
+            n = hi - lo
+            rows.append({"path": f"BufferedSolver.solve, {mode}, {len(args)}-sample ramp{label}",
+                         "baseline": "bare loop over the plain compiled fast_newton call",
+                         "time_us": t[("public", label)][0] / n * 1e6,
+                         "base_us": t[("bare", label)][0] / n * 1e6,
+                         "ratio": t[("public", label)][0] / t[("bare", label)][0],
+                         "valid": bool(ok[lo:hi].all()),
+                         "curve_starts": bs.n_curve_starts if not label else "",
+                         "cold_starts": bs.n_cold_starts if not label else ""})
     # predict with a warm guess: each sample from the previous sample's solution
     Xp = np.column_stack([trp.C, trp.lE, trp.tension_B, trp.tension_D, trp.lA])
     guesses = np.vstack([Xp[:1], Xp[:-1]])
@@ -390,25 +409,43 @@ def thin_paths(solver: Any, rounds: int) -> list[dict[str, Any]]:
     def floor() -> list[Any]:
         return [judged.judged_row(guesses[k], P[k]) for k in range(len(pred))]
 
-    t = interleaved({"warm": warm, "former": formerly, "floor": floor}, rounds)
+    fast = solver.judged_call("predict", "fast_newton", True)
+
+    def warm_fast() -> list[Any]:
+        return [solver.predict(float(b), guess=g, method="fast_newton")
+                for b, g in zip(pred, guesses, strict=True)]
+
+    def floor_fast() -> list[Any]:
+        return [fast.judged_row(guesses[k], P[k]) for k in range(len(pred))]
+
+    t = interleaved({"warm": warm, "former": formerly, "floor": floor, "warm fast": warm_fast,
+                     "floor fast": floor_fast}, rounds)
     same = max(float(abs(a.lE - b.lE)) for a, b in zip(t["warm"][1], t["former"][1],
                                                          strict=True))
     n = len(pred)
-    for base, label in (("former", "former path: plain call + assemble + checks"),
-                        ("floor", "the judged call alone (no result object)")):
-        rows.append({"path": "predict warm (guess = previous sample), newton",
-                     "baseline": label, "time_us": t["warm"][0] / n * 1e6,
-                     "base_us": t[base][0] / n * 1e6, "ratio": t["warm"][0] / t[base][0],
-                     "valid": all(bool(r.valid) for r in t["warm"][1]),
-                     "max_dlE_vs_former_m": same})
+    for warm_key, base, method, label in (
+            ("warm", "former", "newton", "former path: plain call + assemble + checks"),
+            ("warm", "floor", "newton", "the judged call alone (no result object)"),
+            ("warm fast", "floor fast", "fast_newton",
+             "the judged compiled call alone (no result object)")):
+        rows.append({"path": f"predict warm (guess = previous sample), {method}",
+                     "baseline": label, "time_us": t[warm_key][0] / n * 1e6,
+                     "base_us": t[base][0] / n * 1e6, "ratio": t[warm_key][0] / t[base][0],
+                     "valid": all(bool(r.valid) for r in t[warm_key][1]),
+                     "max_dlE_vs_former_m": max(float(abs(a.lE - b.lE)) for a, b in zip(
+                         t[warm_key][1], t["former"][1], strict=True))})
+    del same
     return rows
 
 
 def thin_table(rows: list[dict[str, Any]]) -> list[str]:
-    L = ["| path | baseline | time/sample [us] | baseline [us] | ratio | valid |",
-         "|---|---|---:|---:|---:|---|"]
+    L = ["| path | baseline | time/sample [us] | baseline [us] | ratio | valid | curve / cold"
+         " starts |", "|---|---|---:|---:|---:|---|---|"]
+    def starts(r: dict[str, Any]) -> str:
+        return "" if r.get("curve_starts", "") == "" else f"{r['curve_starts']} / {r['cold_starts']}"
+
     L += [f"| {r['path']} | {r['baseline']} | {r['time_us']:.2f} | {r['base_us']:.2f} | "
-          f"{r['ratio']:.2f} | {yes(r['valid'])} |" for r in rows]
+          f"{r['ratio']:.2f} | {yes(r['valid'])} | {starts(r)} |" for r in rows]
     return L
 
 
@@ -927,8 +964,15 @@ def write_md(env: dict[str, str], build_times: list[tuple[str, float]], head_row
              "solve, every validity check and one verdict in the call) against a bare loop over "
              "the plain compiled fast_newton solve call (inputs stored, call, solution copied "
              "into the guess; no checks). *predict warm*: `solver.predict(lB0, guess=previous "
-             "solution)` (newton, strict) against the former path (the plain call, "
-             "`solver.assemble`, the checks) and against the judged call alone.\n")
+             "solution)` (strict) against the former path (the plain call, "
+             "`solver.assemble`, the checks) and against the judged call alone; newton is "
+             "interpreted (the plugin does not generate code), fast_newton goes through the "
+             "C-compiled judged call. The ramp's first samples are flagged for a physical "
+             "reason (the spring beyond its linear range): the BufferedSolver solves each of "
+             "them from the characteristic's guess, as the batch does (*curve / cold starts*: "
+             "how many solves of one pass started from the curve's guess and from a cold "
+             "start), so those rows are split into the part before the first valid sample and "
+             "the valid part.\n")
     L += thin_table(thin_rows)
     L.append("")
     L.append("## Environment\n")

@@ -151,19 +151,24 @@ class BufferedSolver:
             """
             return not estimate or lo <= p[12] - lA0 <= hi
 
-        def curve() -> None:
-            """x0 = the characteristic's guess at this sample (the batch's start)."""
-            q = p[iq]
+        def interpolate(q: float, out: memoryview) -> None:
+            """Write the characteristic's guess at q (lB0, or lE for the inverse) [m] into out."""
             i = bisect_right(keys, q) - 1
             if i < 0 or i >= last:
                 xi = me._rows[0 if i < 0 else last]
                 for j in cols:
-                    x0[j] = xi[j]
+                    out[j] = xi[j]
             else:
                 xi, si, d = me._rows[i], me._slopes[i], q - keys[i]
                 for j in cols:
-                    x0[j] = xi[j] + si[j] * d
+                    out[j] = xi[j] + si[j] * d
+
+        def curve() -> None:
+            """x0 = the characteristic's guess at this sample (the batch's start)."""
+            interpolate(p[iq], x0)
             me.n_curve_starts += 1
+
+        self._interpolate = interpolate
 
         def batch_way() -> None:
             """Solve the sample as the batch does: from the curve, retried cold where it does."""
@@ -235,6 +240,26 @@ class BufferedSolver:
 
         solve.__doc__ = solve1.__doc__ = BufferedSolver.solve.__doc__
         return solve1 if n == 1 else solve
+
+    def curve_guess(self, value: float) -> np.ndarray:
+        """The start of a solve without a trusted warm start: the characteristic's guess.
+
+        Equal (to rounding) to :func:`~cdpr.actuator.batch.characteristic_guesses` at this
+        solver's pose, read from its table.
+
+        Parameters
+        ----------
+        value
+            lB0 (predict, estimate) or lE (inverse) [m].
+
+        Returns
+        -------
+        numpy.ndarray
+            The mode's unknowns (a new array).
+        """
+        out = np.empty(self._x0.size)
+        self._interpolate(float(value), memoryview(out))
+        return out
 
     @property
     def out(self) -> np.ndarray:

@@ -198,6 +198,9 @@ class SolveCall:
         for i, a in enumerate((self.x, self.w, self.r, *outputs)):
             self._buf.set_res(i, memoryview(a))
         self._lock = threading.Lock()
+        self._pose: np.ndarray | None = None  # the pose row last stored by judged_row
+        self._views = (self.x0[0], self.p[0, :12], self.p[0, 12:],
+                       None if self.row is None else self.row[0])
 
     def eval(self) -> None:
         """Evaluate in place: read :attr:`x0`, :attr:`p`, write :attr:`x`, :attr:`w`, :attr:`r`.
@@ -221,11 +224,25 @@ class SolveCall:
             self._eval()
             return self.x[:k].copy(), self.w[:k].copy(), self.r[:k].copy()
 
-    def judged_row(self, x0: np.ndarray, p: np.ndarray) -> np.ndarray:
-        """Judged calls: solve one sample and return a read-only copy of its result row."""
+    def judged_row(self, x0: np.ndarray, p: np.ndarray, given: np.ndarray | None = None
+                   ) -> np.ndarray:
+        """Judged calls: solve one sample and return a read-only copy of its result row.
+
+        ``p`` is the parameter row ``[pose(12), given]``, or, with ``given``, the pose's 12
+        values alone (stored only when they are another array than the last call's).
+        """
+        x0_, pose_, given_, row_ = self._views
         with self._lock:
-            self.x0[0], self.p[0] = x0, p
+            x0_[:] = x0
+            if given is None:
+                self.p[0] = p
+                self._pose = None
+            else:
+                if p is not self._pose:
+                    pose_[:] = p
+                    self._pose = p
+                given_[:] = given
             self._eval()
-            row = self.row[0].copy()
+            row = row_.copy()
         row.setflags(write=False)
         return row

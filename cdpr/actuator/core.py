@@ -136,6 +136,9 @@ class ActuatorCore:
             Wrong length, not numbers, or NaN.
         """
         m = MODES[mode]
+        if type(guess) is np.ndarray and guess.dtype == np.float64 and guess.shape == (
+                len(m.unknowns),) and math.isfinite(guess @ guess):  # the common case, quickly
+            return guess
         try:
             g = np.asarray(guess, dtype=float).ravel()
         except (TypeError, ValueError):

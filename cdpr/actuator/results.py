@@ -49,7 +49,10 @@ def _row_index() -> tuple[list[tuple[str, Any]], int]:
 
 
 _ROW_INDEX, _ROW_FLAGS = _row_index()
-_FLAG_INDEX = [(name, (k, Ellipsis)) for k, name in enumerate(VALIDITY_FLAGS)]
+_LAZY_FIELDS = dict(_ROW_INDEX)
+_NOT_REPORTED = np.array(-1)  # iterations of a backend that does not report them (read-only)
+_NOT_REPORTED.setflags(write=False)
+_LAZY_FLAGS = {name: k for k, name in enumerate(VALIDITY_FLAGS)}
 
 
 @dataclass(frozen=True)
@@ -137,25 +140,44 @@ class EquilibriumResult:
                  iterations: int = -1) -> EquilibriumResult:
         """One sample from a read-only result row in the layout of :data:`ROW_FIELDS`.
 
-        The light construction of a single solve: the fields are read-only 0-d (points (3,))
-        views of ``row`` (flags as booleans), the same fields as the constructor makes.
+        The light construction of a single solve: no field is built until it is read, then it is
+        a read-only 0-d (points (3,)) view of ``row`` (flags as booleans), the same fields as
+        the constructor makes. ``row`` must not change afterwards (pass a read-only copy).
         """
         out = object.__new__(cls)
-        d = out.__dict__
-        for name, at in _ROW_INDEX:
-            d[name] = row[at]
-        flags = row[_ROW_FLAGS:] != 0.0
-        flags.setflags(write=False)
-        for name, at in _FLAG_INDEX:
-            d[name] = flags[at]
-        it = np.array(iterations)
-        it.setflags(write=False)
-        d.update(iterations=it, method=method, mode=mode, time_s=time_s)
+        if iterations == -1:
+            it = _NOT_REPORTED
+        else:
+            it = np.array(iterations)
+            it.setflags(write=False)
+        out.__dict__.update(_row=row, iterations=it, method=method, mode=mode, time_s=time_s)
         return out
+
+    def __getattr__(self, name: str) -> Any:
+        """A field of a :meth:`from_row` result not read yet: its view of the row, kept."""
+        d = self.__dict__
+        row = d.get("_row")
+        if row is not None:
+            at = _LAZY_FIELDS.get(name)
+            if at is not None:
+                v = d[name] = row[at]
+                return v
+            k = _LAZY_FLAGS.get(name)
+            if k is not None:
+                flags = d.get("_flags")
+                if flags is None:
+                    flags = d["_flags"] = row[_ROW_FLAGS:] != 0.0
+                    flags.setflags(write=False)
+                v = d[name] = flags[k, ...]
+                return v
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     @property
     def valid(self) -> np.ndarray:
         """True where every validity check holds (bool, scalar or (N,))."""
+        row = self.__dict__.get("_row")
+        if row is not None:  # one sample from a row: its flags, at once
+            return np.array(0.0 not in row[_ROW_FLAGS:].tolist())
         out = np.ones(np.shape(self.lE), dtype=bool)
         for name in VALIDITY_FLAGS:
             out &= getattr(self, name)

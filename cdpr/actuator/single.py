@@ -62,14 +62,17 @@ def solve_rootfinder(core: ActuatorCore, mode: str, given: np.ndarray, pose: Pos
 
     The solve, every residual, the result's fields and its validity flags come from one call
     (:meth:`~cdpr.actuator.core.ActuatorCore.judged_call`); the rootfinder is the method's own.
+    ``fast_newton`` goes through the C-compiled call when a compiler is present (the call a
+    :class:`~cdpr.actuator.buffered.BufferedSolver` uses); the other plugins do not generate
+    code and are interpreted.
     """
-    p = np.concatenate((core.pose_vector(pose), given))
     t0 = time.perf_counter()
     if guess is None:
         guess, slack = start(core, mode, given, pose, method)
         if slack is not None:
             return slack
-    row = core.judged_call(mode, method).judged_row(guess, p)
+    row = core.judged_call(mode, method, method == "fast_newton").judged_row(
+        guess, core.pose_vector(pose), given)
     return EquilibriumResult.from_row(row, method=method, mode=mode,
                                       time_s=time.perf_counter() - t0)
 

@@ -19,6 +19,7 @@ solver may be shared by threads (calls are serialised by its lock).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -114,7 +115,7 @@ class ActuatorSolver(ActuatorCore):
                             " long", limit="slack_B", value=float(g[-1]))
                     return slack
             res = meth.solve(self, m.name, g, pose, x0, **options)
-        if strict:
+        if strict and not res.valid:  # (one look at the flags when all hold)
             self.raise_if_invalid(res)
         return res
 
@@ -153,7 +154,8 @@ class ActuatorSolver(ActuatorCore):
         ConvergenceError
             If the solver does not reach the residual tolerance (``strict``).
         """
-        lB0 = scalar("lB0", lB0, "m", low=0.0, strict=True)
+        if type(lB0) is not float or not 0.0 < lB0 < math.inf:  # (the common case, quickly)
+            lB0 = scalar("lB0", lB0, "m", low=0.0, strict=True)
         return self._run("predict", np.array([lB0]), pose, method, guess, strict, {})
 
     def inverse(self, lE: float, *, pose: Pose | None = None, method: str = "newton",
