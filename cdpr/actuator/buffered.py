@@ -4,7 +4,10 @@
 (C-compiled ``fast_newton`` by default) in place: each :meth:`~BufferedSolver.solve` writes the
 inputs into the call's buffers, evaluates (the solve, every residual, the validity checks and one
 verdict, all in the compiled call), and warm-starts the next call from the solution. Python does
-one store per input, one call, one read of the verdict and one copy of the solution.
+one store per input, one call, one read of the verdict and one copy of the solution. A sample
+whose warm start cannot be trusted starts, as in the batch, from the characteristic's guess,
+interpolated in a table built once per solver and mode (the characteristic is computed on the
+first BufferedSolver of a solver).
 """
 
 from __future__ import annotations
@@ -48,8 +51,8 @@ def _curve_table(solver: ActuatorCore, mode: str) -> tuple[np.ndarray, np.ndarra
     is :func:`characteristic_guesses` itself (to rounding), without its numpy work per call.
     """
     def build() -> tuple[np.ndarray, np.ndarray]:
-        r = characteristic(solver, None).result
-        ok = characteristic(solver, None).usable
+        curve = characteristic(solver, None)
+        r, ok = curve.result, curve.usable
         q = np.unique(np.asarray(r.lE if mode == "inverse" else r.lB0, dtype=float)[ok])
         G = np.column_stack([np.zeros_like(q), q]) if mode == "estimate" else q[:, None]
         P = np.column_stack([np.tile(solver.robot.pose.as_vector(), (q.size, 1)), G])
