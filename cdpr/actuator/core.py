@@ -43,6 +43,8 @@ FORCE_TOL = 1e-9
 #: and a part of a count of offset. Pass the sensor's own (``cdpr.sensors``) for a real setup.
 SENSOR_SIGMA = 4e-4
 
+_F64 = np.dtype(np.float64)  # native float64 (dtype objects of the builtin types are shared)
+
 
 class ActuatorCore:
     """One compliant actuator of a robot, ready to solve.
@@ -136,8 +138,8 @@ class ActuatorCore:
             Wrong length, not numbers, or NaN.
         """
         m = MODES[mode]
-        if type(guess) is np.ndarray and guess.dtype == np.float64 and guess.shape == (
-                len(m.unknowns),) and math.isfinite(guess @ guess):  # the common case, quickly
+        if type(guess) is np.ndarray and guess.dtype is _F64 and guess.shape == (
+                len(m.unknowns),) and math.isfinite(sum(guess.tolist())):  # the common case
             return guess
         try:
             g = np.asarray(guess, dtype=float).ravel()
@@ -165,6 +167,9 @@ class ActuatorCore:
         """
         judge = (self.tol, self.sensor_sigma, self.n_sigma)
         key = ("judged", mode, method, compiled, judge)
+        call = self._calls.get(key)  # built once (under the lock below), then only read
+        if call is not None:
+            return call
         with self.lock:
             if key not in self._calls:
                 lookup(method, mode, rootfinder_only=True)
