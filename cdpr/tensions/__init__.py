@@ -37,7 +37,9 @@ Feasibility is decided everywhere by the same criterion: a tension vector is *ad
 exception, unless the caller asks for one (``strict=True`` / :meth:`TensionResult.require`).
 
 The package: :mod:`~cdpr.tensions.closed_form`, :mod:`~cdpr.tensions.qp` (its thin single-pose
-steps in :mod:`~cdpr.tensions.exact`),
+steps in :mod:`~cdpr.tensions.exact`, its fast path through buffered CasADi Functions in
+:mod:`~cdpr.tensions.fastpath` and :mod:`~cdpr.tensions.fastcall`, the qpsolvers call and the
+default solver options in :mod:`~cdpr.tensions.qpcall`),
 :mod:`~cdpr.tensions.segment`, :mod:`~cdpr.tensions.margin`, :mod:`~cdpr.tensions.nullspace`
 and the shared input checks in :mod:`~cdpr.tensions.inputs`.
 """
@@ -46,7 +48,8 @@ from cdpr.tensions.closed_form import ClosedForm, closed_form, null_space, parti
 from cdpr.tensions.exact import RANK_RATIO, exact_line, exact_square, line_clearances
 from cdpr.tensions.inputs import DEFAULT_TOL
 from cdpr.tensions.margin import capacity_margin, margin_two
-from cdpr.tensions.qp import OBJECTIVES, SOLVER_OPTIONS, distribute
+from cdpr.tensions.qp import OBJECTIVES, distribute
+from cdpr.tensions.qpcall import SOLVER_OPTIONS
 from cdpr.tensions.result import TensionResult
 from cdpr.tensions.segment import SEGMENT_REASONS, TensionSegment, feasible_segment
 from cdpr.tensions.wrench_set import (

@@ -4,16 +4,16 @@ from __future__ import annotations
 
 import math
 import time as _time
-import warnings
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 import qpsolvers
 
-from cdpr.errors import InvalidInputError, UnknownMethodError
+from cdpr.errors import CdprError, InvalidInputError, UnknownMethodError
 from cdpr.tensions.closed_form import closed_form_solution
 from cdpr.tensions.exact import exact_answer, fast_inputs, free_cables
+from cdpr.tensions.fastpath import fast_distribute
 from cdpr.tensions.inputs import (
     DEFAULT_TOL,
     bound_text,
@@ -25,37 +25,12 @@ from cdpr.tensions.inputs import (
     checked_wrench_matrix,
 )
 from cdpr.tensions.margin import capacity_margin
+from cdpr.tensions.qpcall import qp_call
 from cdpr.tensions.result import TensionResult
 
-__all__ = ["OBJECTIVES", "SOLVER_OPTIONS", "distribute"]
+__all__ = ["OBJECTIVES", "distribute"]
 
 OBJECTIVES = ("min-norm", "reference", "weighted")
-
-SOLVER_OPTIONS: dict[str, dict[str, Any]] = {
-    "osqp": {
-        "eps_abs": 1e-10, "eps_rel": 1e-10, "eps_prim_inf": 1e-10, "eps_dual_inf": 1e-10,
-        "polish": True, "polish_refine_iter": 10, "max_iter": 200_000, "time_limit": 2.0,
-        # with OSQP's default rho = 0.1 (adaptive), ADMM stalled at "maximum iterations" on
-        # about 1 in 400 feasible eight_cable poses; rho = 1 solves them in a few hundred
-        "rho": 1.0,
-    },
-    "clarabel": {
-        "tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10,
-        "tol_infeas_abs": 1e-10, "tol_infeas_rel": 1e-10, "max_iter": 500, "time_limit": 2.0,
-    },
-    # proxqp has no time limit; its outer iterations are not bounded in time either (10,000 of
-    # them ran for minutes on an infeasible CoGiRo pose, 1,000 take 0.2 s): keep them few
-    "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0, "max_iter": 1_000},
-    "daqp": {"primal_tol": 1e-10, "dual_tol": 1e-12, "iter_limit": 1_000, "time_limit": 2.0},
-    "piqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 500},
-    "scs": {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iters": 200_000, "time_limit_secs": 2.0},
-    "highs": {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10,
-              "time_limit": 2.0},
-    "quadprog": {},
-}
-"""Tight default options per qpsolvers backend, each with an iteration and (where the backend has
-one) a time budget, so that every call returns (a backend not listed here gets none)."""
-
 
 def _objective(objective, reference, weights, lo, hi, m):
     if objective not in OBJECTIVES:
@@ -170,6 +145,21 @@ def distribute(
     start = _time.perf_counter()
     if dof not in range(1, 7):
         raise InvalidInputError("dof", dof, "the wrench's rows, an integer in 1..6")
+    fast = None
+    if objective == "min-norm" and reference is None and weights is None:
+        fast = fast_distribute(W, w, tmin, tmax, fixed, objective, None, None, solver,
+                               solver_options, tol, names, strict, exact, dof, start)
+    elif (type(tmin) is np.ndarray and type(tmax) is np.ndarray and tmin.ndim == 1
+          and tmin.shape == tmax.shape):
+        try:  # bad weights or reference: the general path raises, in its order of checks
+            ref, wts = _objective(objective, reference, weights, tmin, tmax, tmin.size)
+        except CdprError:
+            pass
+        else:
+            fast = fast_distribute(W, w, tmin, tmax, fixed, objective, ref, wts, solver,
+                                   solver_options, tol, names, strict, exact, dof, start)
+    if fast is not None:
+        return fast
     fast = fast_inputs(W, w, tmin, tmax, fixed, dof)
     if fast is None:  # the full checks: they name the bad argument
         W = checked_wrench_matrix(W, batch=False, rows=dof)
@@ -240,7 +230,7 @@ def distribute(
     if rows.min() == 0.0:
         rows[rows == 0.0] = 1.0
     P, q = _quadratic(ref, wts, free)
-    x, status = _qp(P, q, WF / rows[:, None], b / rows, lo[free], hi[free], solver,
+    x, status = qp_call(P, q, WF / rows[:, None], b / rows, lo[free], hi[free], solver,
                     solver_options)
     t = t0.copy()
     t[free] = x
@@ -264,7 +254,7 @@ def distribute(
             return done(tp, True, "", float("nan"))
     if cf.rank < dof:  # redundant rows upset active-set solvers: keep an independent set
         U = np.linalg.svd(WF)[0][:, : cf.rank]
-        x2, status2 = _qp(*_quadratic(ref, wts, free), U.T @ WF, U.T @ b,
+        x2, status2 = qp_call(*_quadratic(ref, wts, free), U.T @ WF, U.T @ b,
                           lo[free], hi[free], solver, solver_options)
         t2 = t0.copy()
         t2[free] = x2
@@ -318,33 +308,3 @@ def _admissible(W, w, t, lo, hi, tol) -> bool:
         return False
     return bool(np.abs(W @ t + w).max() <= tol and (lo - t).max() <= tol
                 and (t - hi).max() <= tol)
-
-
-#: qpsolvers backends that take dense matrices (no conversion warning to silence per call).
-_DENSE = frozenset({"daqp", "quadprog", "proxqp"})
-
-
-def _qp(P, q, A, b, lb, ub, solver, solver_options) -> tuple[np.ndarray, str]:
-    """One qpsolvers call: (x, status) with status "" on success, else what went wrong."""
-    nf = q.size
-    opts = SOLVER_OPTIONS.get(solver, {})
-    if solver_options:
-        opts = {**opts, **dict(solver_options)}
-    problem = qpsolvers.Problem(P, q, A=A, b=b, lb=lb, ub=ub)
-    try:
-        if solver in _DENSE:  # dense backends take the arrays as they are: nothing to silence
-            sol = qpsolvers.solve_problem(problem, solver=solver, **opts)
-        else:  # sparse backends warn about the conversion of the dense matrices
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                sol = qpsolvers.solve_problem(problem, solver=solver, **opts)
-    except Exception as err:  # a backend failure is a result, not a crash
-        return np.full(nf, np.nan), f"raised {type(err).__name__}: {err}"
-    x = sol.x
-    if x is not None and type(x) is np.ndarray and x.shape == (nf,) and x.dtype == np.float64:
-        pass
-    elif x is not None and np.shape(x) == (nf,):
-        x = np.asarray(x, dtype=float)
-    else:
-        return np.full(nf, np.nan), "reported no solution"
-    return x, "" if bool(sol.found) else "reported no solution"

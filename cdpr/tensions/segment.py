@@ -124,15 +124,26 @@ class TensionSegment:
             return "" if code == 0 else SEGMENT_REASONS[code]
         lo_j, hi_j = int(self.limit_low[sel]), int(self.limit_high[sel])
         n = self.direction[sel]
-        side = {True: ("lower", tmin), False: ("upper", tmax)}
-        s_lo = side[bool(n[lo_j] > 0)]
-        s_hi = side[bool(n[hi_j] < 0)]
-        return (
-            f"bound {lo_j} ({nm[lo_j]}): its {s_lo[0]} bound {s_lo[1][lo_j]:g} N and the"
-            f" {s_hi[0]} bound {s_hi[1][hi_j]:g} N of cable {hi_j} ({nm[hi_j]}) cannot both hold"
-            f" (lambda_min {float(self.lambda_min[sel]):.6g} > lambda_max"
-            f" {float(self.lambda_max[sel]):.6g} N, margin {float(self.margin[sel]):.3g} N)"
-        )
+        return segment_text(lo_j, hi_j, bool(n[lo_j] > 0), bool(n[hi_j] < 0), tmin, tmax,
+                            float(self.lambda_min[sel]), float(self.lambda_max[sel]),
+                            float(self.margin[sel]), nm)
+
+
+def segment_text(lo_j: int, hi_j: int, lo_lower: bool, hi_lower: bool, tmin: Any, tmax: Any,
+                 lam_min: float, lam_max: float, margin: float, names: Sequence[str]) -> str:
+    """The reason of an empty segment: cable ``lo_j`` sets ``lambda_min``, ``hi_j`` ``lambda_max``.
+
+    ``lo_lower`` / ``hi_lower``: whether the lower bound of that cable is the limiting one
+    (``n_j > 0`` for ``lo_j``, ``n_j < 0`` for ``hi_j``); ``tmin``, ``tmax`` the bounds (m,) [N],
+    ``lam_min``, ``lam_max``, ``margin`` [N].
+    """
+    s_lo = ("lower", tmin[lo_j]) if lo_lower else ("upper", tmax[lo_j])
+    s_hi = ("lower", tmin[hi_j]) if hi_lower else ("upper", tmax[hi_j])
+    return (
+        f"bound {lo_j} ({names[lo_j]}): its {s_lo[0]} bound {s_lo[1]:g} N and the"
+        f" {s_hi[0]} bound {s_hi[1]:g} N of cable {hi_j} ({names[hi_j]}) cannot both hold"
+        f" (lambda_min {lam_min:.6g} > lambda_max {lam_max:.6g} N, margin {margin:.3g} N)"
+    )
 
 
 def _segment_chunk(W, w, lo, hi, idx, vals, tol, rtol):
