@@ -1,0 +1,186 @@
+"""distribute's buffered fast path (float64 arrays) against its general numpy path (lists).
+
+The fast path answers C-ordered float64 arrays with fixed tensions given as a mapping; any other
+input form (here: nested lists) takes the general numpy path, which is kept as the oracle:
+
+- same tensions (1e-9 N), verdict, reason, margin, residual and violation on random feasible and
+  infeasible problems (one free redundancy, exact path and QP path of every installed backend;
+  two free redundancies, QP path), and the same verdict as the exact segment
+  (:func:`feasible_segment`, an independent batched formulation);
+- bad input raises the same typed errors through the fast path (a NaN never returns a result);
+- two threads calling distribute concurrently on different problems get their own answers.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+import qpsolvers
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from cdpr.errors import InvalidInputError
+from cdpr.tensions import distribute, feasible_segment
+
+SOLVERS = list(qpsolvers.available_solvers)
+SAME = 1e-9  # [N] two paths through the same formulas
+
+
+@st.composite
+def problems(draw, m=8, k=1):
+    """A random 6 x m wrench matrix, a wrench, bounds and k fixed tensions (often infeasible)."""
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    W = rng.normal(size=(6, m))
+    W[3:] *= draw(st.floats(0.05, 1.0))
+    t_in = rng.uniform(2.0, 40.0, m)
+    w = -W @ t_in + rng.normal(scale=draw(st.sampled_from([0.0, 0.5, 5.0, 40.0])), size=6)
+    lo = rng.uniform(0.5, 1.5, m)
+    hi = rng.uniform(45.0, 60.0, m)
+    fixed = {m - 1 - j: float(t_in[m - 1 - j]) for j in range(k)}
+    return W, w, lo, hi, fixed
+
+
+def general(W, w, lo, hi, fixed, **kw):
+    """The general numpy path: the same problem given as lists."""
+    return distribute(W.tolist(), w.tolist(), lo.tolist(), hi.tolist(), fixed, **kw)
+
+
+def assert_same(a, b):
+    assert a.feasible == b.feasible
+    assert a.reason == b.reason
+    assert a.solver == b.solver and a.objective == b.objective
+    np.testing.assert_allclose(a.tensions, b.tensions, rtol=0, atol=SAME)
+    np.testing.assert_allclose(a.margin, b.margin, rtol=1e-9, atol=SAME)
+    np.testing.assert_allclose([a.residual, a.violation], [b.residual, b.violation],
+                               rtol=1e-9, atol=SAME)
+    assert not a.tensions.flags.writeable
+
+
+def objective_kw(objective):
+    if objective == "weighted":
+        return {"objective": "weighted", "weights": np.linspace(1.0, 4.0, 8),
+                "reference": np.full(8, 10.0)}
+    return {"objective": objective}
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(problem=problems(), objective=st.sampled_from(["min-norm", "reference", "weighted"]))
+def test_exact_fast_path_equals_the_general_path_and_the_segment(problem, objective):
+    W, w, lo, hi, fixed = problem
+    kw = objective_kw(objective)
+    fast = distribute(W, w, lo, hi, fixed, **kw)
+    assert_same(fast, general(W, w, lo, hi, fixed, **kw))
+    seg = feasible_segment(W, w, lo, hi, fixed)
+    assert fast.feasible == bool(seg.feasible)
+    np.testing.assert_allclose(fast.margin, seg.margin, rtol=0, atol=1e-8)
+    if not fast.feasible:  # the limiting cables named as the segment names them
+        assert fast.reason == seg.reason_text()
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(problem=problems(), objective=st.sampled_from(["min-norm", "reference", "weighted"]))
+def test_qp_fast_path_equals_the_general_path(solver, problem, objective):
+    W, w, lo, hi, fixed = problem
+    kw = {**objective_kw(objective), "solver": solver, "exact": False}
+    fast = distribute(W, w, lo, hi, fixed, **kw)
+    slow = general(W, w, lo, hi, fixed, **kw)
+    if fast.feasible and slow.feasible:
+        assert_same(fast, slow)
+    elif not fast.reason.startswith("solver failed") and not slow.reason.startswith("solver"):
+        assert fast.feasible == slow.feasible
+        assert fast.reason == slow.reason
+        np.testing.assert_allclose(fast.margin, slow.margin, rtol=1e-9, atol=SAME)
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(problem=problems(m=8, k=0))
+def test_two_free_redundancies_fast_qp_equals_the_general_path(solver, problem):
+    W, w, lo, hi, _ = problem
+    fast = distribute(W, w, lo, hi, solver=solver)
+    slow = general(W, w, lo, hi, None, solver=solver)
+    assert fast.feasible == slow.feasible
+    if fast.feasible:
+        assert_same(fast, slow)
+
+
+def test_fixed_tension_outside_its_bounds_is_answered_alike():
+    W, w, lo, hi = _problem()
+    fixed = {7: 80.0}
+    fast = distribute(W, w, lo, hi, fixed)
+    assert_same(fast, general(W, w, lo, hi, fixed))
+    assert not fast.feasible and fast.reason.startswith("bound 7")
+
+
+def _problem(seed=3):
+    rng = np.random.default_rng(seed)
+    W = rng.normal(size=(6, 8))
+    return W, -W @ rng.uniform(5, 30, 8), np.ones(8), np.full(8, 50.0)
+
+
+@pytest.mark.parametrize("exact", [True, False])
+@pytest.mark.parametrize("where, value", [("W", np.nan), ("W", np.inf), ("w", np.nan),
+                                          ("tmin", np.nan), ("tmax", -np.inf)])
+def test_non_finite_input_raises_through_the_fast_path(exact, where, value):
+    W, w, lo, hi = _problem()
+    args = {"W": W, "w": w, "tmin": lo, "tmax": hi}
+    args[where] = args[where].copy()
+    args[where].flat[2] = value
+    with pytest.raises(InvalidInputError, match=where):
+        distribute(args["W"], args["w"], args["tmin"], args["tmax"], {7: 5.0}, exact=exact,
+                   solver="daqp" if "daqp" in SOLVERS else SOLVERS[0])
+
+
+@pytest.mark.parametrize("exact", [True, False])
+def test_bad_bounds_fixed_and_shapes_raise_through_the_fast_path(exact):
+    W, w, lo, hi = _problem()
+    bad_hi = hi.copy()
+    bad_hi[4] = 0.5
+    with pytest.raises(InvalidInputError, match="tmin <= tmax"):
+        distribute(W, w, lo, bad_hi, {7: 5.0}, exact=exact)
+    with pytest.raises(InvalidInputError, match="fixed"):
+        distribute(W, w, lo, hi, {8: 5.0}, exact=exact)
+    with pytest.raises(InvalidInputError, match="fixed"):
+        distribute(W, w, lo, hi, {7: float("nan")}, exact=exact)
+    with pytest.raises(InvalidInputError, match="w"):
+        distribute(W, w[:5], lo, hi, {7: 5.0}, exact=exact)
+    with pytest.raises(InvalidInputError, match="tmin"):
+        distribute(W, w, lo[:7], hi, {7: 5.0}, exact=exact)
+    with pytest.raises(InvalidInputError, match="tol"):
+        distribute(W, w, lo, hi, {7: 5.0}, exact=exact, tol=float("nan"))
+
+
+def test_two_threads_get_their_own_answers():
+    """Different structures and the same structure with other data, concurrently."""
+    cases = []
+    for seed in range(6):
+        W, w, lo, hi = _problem(seed)
+        cases.append((W, w, lo, hi, {7: 5.0 + seed}, {}))
+        cases.append((W, w, lo, hi, None, {"solver": SOLVERS[0]}))
+        cases.append((W, w, lo, hi, {6: 4.0, 7: 5.0}, {"exact": False}))
+    expected = [general(W, w, lo, hi, fx, **kw) for W, w, lo, hi, fx, kw in cases]
+    errors = []
+
+    def work(order):
+        try:
+            for _ in range(20):
+                for i in order:
+                    W, w, lo, hi, fx, kw = cases[i]
+                    got = distribute(W, w, lo, hi, fx, **kw)
+                    if got.feasible != expected[i].feasible or not np.allclose(
+                            got.tensions, expected[i].tensions, rtol=0, atol=1e-6,
+                            equal_nan=True):
+                        errors.append((i, got, expected[i]))
+        except Exception as err:  # reported below
+            errors.append(err)
+
+    threads = [threading.Thread(target=work, args=(list(range(len(cases))),)),
+               threading.Thread(target=work, args=(list(reversed(range(len(cases)))),))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors, errors[:3]
