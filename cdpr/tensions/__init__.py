@@ -27,6 +27,8 @@ Three tools, one convention:
 - :func:`wrench_feasible` (a convex set of extra wrenches, exact over its vertices) and
   :func:`wrench_closure` (positive spanning), vectorised over poses
   (:mod:`~cdpr.tensions.wrench_set`).
+- :func:`distribute_batch`: distribute's exact answer for many poses at once when one
+  redundancy remains (built on :func:`feasible_segment`).
 - :func:`feasible_segment`: when one redundancy remains (``m - 6 - k == 1``, the paper's 8-cable
   robot with the spring tension fixed) the exact feasible interval of ``lambda``, vectorised over
   many poses.
@@ -44,6 +46,7 @@ default solver options in :mod:`~cdpr.tensions.qpcall`),
 and the shared input checks in :mod:`~cdpr.tensions.inputs`.
 """
 
+from cdpr.tensions.batch import TensionBatch, distribute_batch
 from cdpr.tensions.closed_form import ClosedForm, closed_form, null_space, particular_solution
 from cdpr.tensions.exact import RANK_RATIO, exact_line, exact_square, line_clearances
 from cdpr.tensions.inputs import DEFAULT_TOL
@@ -66,12 +69,14 @@ __all__ = [
     "SEGMENT_REASONS",
     "SOLVER_OPTIONS",
     "ClosedForm",
+    "TensionBatch",
     "TensionResult",
     "TensionSegment",
     "box_wrench_set",
     "capacity_margin",
     "closed_form",
     "distribute",
+    "distribute_batch",
     "exact_line",
     "exact_square",
     "feasible_segment",

@@ -8,8 +8,7 @@ r"""The thin single-pose paths of :func:`cdpr.tensions.qp.distribute`: inputs an
   two right-hand sides. None when the square block is (nearly) singular: the caller then uses
   the SVD.
 - :func:`line_clearances`: the feasible interval of ``lambda`` along ``t_F + lambda n`` and the
-  exact 1-D max-min margin of one pose (the formulas of
-  :func:`cdpr.tensions.segment.line_interval`, without its batch dimension).
+  exact 1-D max-min margin of one pose (one pose of :func:`cdpr.tensions.segment.line_interval`).
 - :func:`exact_answer`: distribute's answer without a QP when at most one redundancy is free.
 """
 
@@ -24,7 +23,7 @@ import numpy as np
 from scipy.linalg.lapack import dgesv
 
 from cdpr.tensions.inputs import bound_text
-from cdpr.tensions.segment import TensionSegment
+from cdpr.tensions.segment import TensionSegment, line_interval
 
 #: The line's helpers are public; fast_inputs, free_cables and exact_answer are distribute's
 #: own steps (like the checks of cdpr.tensions.inputs).
@@ -135,29 +134,14 @@ def line_clearances(tF: np.ndarray, n: np.ndarray, lo: np.ndarray, hi: np.ndarra
                     ) -> tuple[float, float, int, int, float]:
     """``lambda_min, lambda_max`` [N], the cables setting them and the margin [N], one pose.
 
-    Along ``t = tF + lambda n`` each cable gives an increasing and a decreasing clearance
-    ``a + |n_j| lambda`` and ``a' - |n_j| lambda``; the interval is where all are >= 0, the margin
-    the largest over ``lambda`` of the smallest clearance: the smallest crossing value
-    ``(a_i b_k + a'_k b_i) / (b_i + b_k)`` over pairs (increasing i, decreasing k).
+    Along ``t = tF + lambda n`` each cable gives an increasing and a decreasing clearance; the
+    interval is where all are >= 0, the margin the largest over ``lambda`` of the smallest
+    clearance. One pose of :func:`cdpr.tensions.segment.line_interval` (the same formulas).
     """
-    pos = n > 0
-    b = np.abs(n)
-    c_lo, c_hi = tF - lo, hi - tF
-    a_inc = np.where(pos, c_lo, c_hi)
-    a_dec = np.where(pos, c_hi, c_lo)
-    if b.min() > 0.0:  # every cable moves along the line: no division by zero
-        low, high = -a_inc / b, a_dec / b
-        j_lo, j_hi = int(low.argmax()), int(high.argmin())
-        val = (a_inc[:, None] * b + a_dec * b[:, None]) / (b[:, None] + b)
-        return float(low[j_lo]), float(high[j_hi]), j_lo, j_hi, float(val.min())
-    with np.errstate(divide="ignore", invalid="ignore"):
-        low = np.where(b > 0, -a_inc / b, np.where(a_inc >= 0, -np.inf, np.inf))
-        high = np.where(b > 0, a_dec / b, np.where(a_dec >= 0, np.inf, -np.inf))
-        j_lo, j_hi = int(low.argmax()), int(high.argmin())
-        den = b[:, None] + b
-        val = (a_inc[:, None] * b + a_dec * b[:, None]) / den
-        margin = float(np.where(den > 0, val, np.inf).min())
-    return float(low[j_lo]), float(high[j_hi]), j_lo, j_hi, margin
+    lam_min, lam_max, j_lo, j_hi, margin, _ = line_interval(tF[None], n[None], lo[None],
+                                                            hi[None])
+    return (float(lam_min[0]), float(lam_max[0]), int(j_lo[0]), int(j_hi[0]),
+            float(margin[0]))
 
 
 def exact_answer(W, w, WF, b, lo, hi, t0, free, ref, wts, tol, fixed_dist, nm):
