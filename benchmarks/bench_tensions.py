@@ -16,10 +16,13 @@ Pairs compared (same QP, same solver options, same poses):
 - raw ``qpsolvers.solve_problem`` on the already-eliminated QP (free tensions, equality rows
   scaled to unit norm, the options of ``cdpr.tensions.SOLVER_OPTIONS``) vs ``distribute(...,
   exact=False)`` (input checks, elimination, the call, the independent admissibility check);
-- ``distribute`` default (eight_cable, r - k = 1: the exact path, no QP) vs the raw call of the
-  fastest installed backend (daqp) on the same QP, and the segment per pose/batched;
-- cogiro's margin: ``capacity_margin`` batched (active-set LP) vs one scipy HiGHS LP per pose
-  (the same LP).
+- ``distribute`` default (eight_cable, r - k = 1: the single-call fast path, one buffered
+  CasADi Function, no QP) vs the raw call of the fastest installed backend (daqp) on the same
+  QP; ``distribute_batch`` (all poses at once) and the segment per pose/batched;
+- the floor of a single Python call (per call): an empty buffered CasADi Function evaluation,
+  one ``np.isfinite(W).all()``, one ``TensionResult`` construction;
+- cogiro's margin: ``capacity_margin`` batched (with two free redundancies ``margin_two``: the
+  exact dual vertices) vs one scipy HiGHS LP per pose (the same LP).
 
 Timing: every row is the best of ``ROUNDS`` rounds over the whole set of poses, rounds
 interleaved between the two members of a pair. Run from the repository root::
@@ -39,6 +42,7 @@ import time
 import warnings
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 import qpsolvers
 from _common import cpu_label, environment_lines, version
@@ -47,7 +51,14 @@ from scipy.optimize import linprog
 from cdpr import Pose, load_example
 from cdpr.kinematics import gravity_wrench, robot_kinematics
 from cdpr.statics import external_wrench, robot_wrench_matrices
-from cdpr.tensions import SOLVER_OPTIONS, capacity_margin, distribute, feasible_segment
+from cdpr.tensions import (
+    SOLVER_OPTIONS,
+    TensionResult,
+    capacity_margin,
+    distribute,
+    distribute_batch,
+    feasible_segment,
+)
 
 N_EIGHT, N_COGIRO, ROUNDS = 1000, 300, 3
 #: ``CDPR_BENCH_QUICK=1``: a reduced run (fewer poses and rounds) that prints the table and
@@ -122,6 +133,31 @@ def interleaved(fns: dict, rounds: int = ROUNDS) -> dict:
     return best, outs
 
 
+def floor_rows(W: np.ndarray, calls: int = 20_000) -> list[tuple[str, float]]:
+    """Per-call seconds of the pieces no single Python call avoids (best of ``ROUNDS``)."""
+    x = ca.SX.sym("x", 1)
+    f = ca.Function("empty", [x], [x])
+    a, b = np.zeros(1), np.zeros(1)
+    buf, ev = f.buffer()
+    buf.set_arg(0, memoryview(a))
+    buf.set_res(0, memoryview(b))
+    t = np.zeros(8)
+    pieces = {
+        "floor: an empty buffered CasADi Function evaluation": ev,
+        "floor: np.isfinite(W).all() on one 6 x 8 W": lambda: np.isfinite(W).all(),
+        "floor: one TensionResult construction": lambda: TensionResult(
+            t, True, "", 0.0, 0.0, 1.0, "exact", "min-norm", 0.0),
+    }
+    out = []
+    for name, fn in pieces.items():
+        def loop(fn=fn):
+            for _ in range(calls):
+                fn()
+        best, _ = interleaved({"x": loop})
+        out.append((name, best["x"] / calls))
+    return out
+
+
 def lp_margin(W, w, lo, hi):
     nf = W.shape[1]
     c = np.zeros(nf + 1)
@@ -158,16 +194,25 @@ def main() -> None:
     best, outs = interleaved({
         "raw": loop_raw(fastest),
         "exact": lambda: [distribute(W[i], w[i], tmin, tmax, fixed_one) for i in range(n)],
+        "batch": lambda: distribute_batch(W, w, tmin, tmax, fixed_batch),
         "segment_pose": lambda: [feasible_segment(W[i], w[i], tmin, tmax, fixed_one)
                                  for i in range(n)],
         "segment_batch": lambda: feasible_segment(W, w, tmin, tmax, fixed_batch),
     })
     feas = np.array([r.feasible for r in outs["exact"]])
+    dev = np.abs(np.array([r.tensions for r in outs["exact"]]) - outs["batch"].tensions).max()
     rows.append(("eight_cable", f"raw qpsolvers call, {fastest} (the fastest backend)",
                  best["raw"] / n, "", int(sum(bool(s.found) for s in outs["raw"])), ""))
-    rows.append(("eight_cable", "distribute r-k=1 exact (default; no QP)", best["exact"] / n,
-                 best["exact"] / best["raw"], int(feas.sum()),
+    rows.append(("eight_cable", "distribute r-k=1 single call (default: buffered Function, no"
+                 " QP)", best["exact"] / n, best["exact"] / best["raw"], int(feas.sum()),
                  int(np.sum(feas != ref.feasible))))
+    rows.append(("eight_cable", "distribute_batch r-k=1, all poses at once, per pose",
+                 best["batch"] / n, best["batch"] / best["raw"],
+                 int(outs["batch"].feasible.sum()),
+                 f"{int(np.sum(outs['batch'].feasible != ref.feasible))} (max |t - single call|"
+                 f" {dev:.1e} N)"))
+    floor = floor_rows(W[0])
+    rows.extend(("floor", name, tp, "", "", "") for name, tp in floor)
     rows.append(("eight_cable", "feasible_segment, per pose", best["segment_pose"] / n, "",
                  int(ref.feasible.sum()), 0))
     rows.append(("eight_cable", "feasible_segment, batched", best["segment_batch"] / n, "",
@@ -202,7 +247,8 @@ def main() -> None:
     mg, lp = outs["batched"]["margin"], outs["lp"]
     rows.append(("cogiro", "margin: per-pose scipy HiGHS LP", best["lp"] / n, "",
                  int(np.sum(lp >= -1e-7)), ""))
-    rows.append(("cogiro", "margin: capacity_margin, batched active-set", best["batched"] / n,
+    rows.append(("cogiro", "margin: capacity_margin, batched (margin_two: exact dual vertices)",
+                 best["batched"] / n,
                  best["batched"] / best["lp"], int(np.sum(mg >= -1e-7)),
                  f"{int(np.sum((mg >= -1e-7) != (lp >= -1e-7)))} (max |margin - LP|"
                  f" {np.nanmax(np.abs(mg - lp)):.1e} N)"))
@@ -253,9 +299,11 @@ def main() -> None:
         f" {ROUNDS} interleaved rounds over all poses, divided by the number of poses (every row"
         " the same statistic); *ratio*: the row's time over its baseline, the row just above it"
         " (the raw qpsolvers call on the same eliminated, row-scaled QP with the same options,"
-        " or the per-pose LP for the margin); *feasible*: poses called feasible (for a raw call:"
+        " or the per-pose LP for the margin; for distribute's single call and distribute_batch"
+        " the raw daqp call at the top); *feasible*: poses called feasible (for a raw call:"
         " solver reported success); *disagree*: poses whose verdict differs from the exact one"
-        " (the segment for eight_cable, the per-pose LP for cogiro).",
+        " (the segment for eight_cable, the per-pose LP for cogiro). *floor* rows: per call, not"
+        " per pose (best of the rounds over 20,000 calls).",
         "",
         *environment_lines({"CPU": cpu_label(), **versions}),
         f"- load average (1 min) before / after: {load0[0]:.2f} / {load1[0]:.2f}"

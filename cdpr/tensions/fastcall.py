@@ -230,9 +230,13 @@ class Buffers:
         Inputs: W (dof, m) (CasADi reads it as ``W^T``), w (dof,), tmin, tmax (m,),
         ``s = [0, tol, fixed values (k,), reference (m,), weights (m,)]`` and a QP's answer
         x (m - k,) for the check Function.
+    P, q
+        The min-norm QP's ``P = I``, ``q = 0`` (the backends do not write into them).
+    qp
+        After :meth:`qp_views`: ``(flag, A, b, lb, ub)`` views of the QP Function's output.
     """
 
-    __slots__ = ("W", "_evals", "dof", "hi", "idx", "lo", "m", "s", "w", "x")
+    __slots__ = ("P", "W", "_evals", "dof", "hi", "idx", "lo", "m", "q", "qp", "s", "w", "x")
 
     def __init__(self, dof: int, m: int, idx: tuple[int, ...]) -> None:
         self.dof, self.m, self.idx = dof, m, idx
@@ -242,6 +246,11 @@ class Buffers:
         self.hi = np.zeros(m)
         self.s = np.zeros(2 + len(idx) + 2 * m)
         self.x = np.zeros(m - len(idx))
+        #: the min-norm QP's ``P = I``, ``q = 0`` (writable, as daqp and quadprog ask; no
+        #: qpsolvers backend writes into its inputs)
+        self.P, self.q = np.eye(m - len(idx)), np.zeros(m - len(idx))
+        #: the QP Function's flag and views of its output: ``(A, b, lb, ub)``
+        self.qp: tuple | None = None
         self._evals: dict[str, tuple[Callable[[], None], np.ndarray, Any]] = {}
 
     def function(self, kind: str) -> tuple[Callable[[], None], np.ndarray]:
@@ -262,10 +271,22 @@ class Buffers:
         return e[0], e[1]
 
 
+    def qp_views(self) -> tuple:
+        """``(evaluate, output, A, b, lb, ub)`` of the QP Function (views of its output)."""
+        if self.qp is None:
+            ev, o = self.function("qp")
+            d, nf = self.dof, self.m - len(self.idx)
+            e = 1 + d * nf
+            self.qp = (ev, o, o[1:e].reshape(d, nf), o[e:e + d], o[e + d:e + d + nf],
+                       o[e + d + nf:])
+        return self.qp
+
+
 def buffers(dof: int, m: int, idx: tuple[int, ...]) -> Buffers:
     """The calling thread's :class:`Buffers` of a structure (built on first use)."""
-    calls = _LOCAL.__dict__.get("calls")
-    if calls is None:
+    try:
+        calls = _LOCAL.calls
+    except AttributeError:
         calls = _LOCAL.calls = {}
     buf = calls.get((dof, m, idx))
     if buf is None:

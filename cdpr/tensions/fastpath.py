@@ -1,6 +1,6 @@
 r"""The single-pose fast path of :func:`cdpr.tensions.qp.distribute` (buffered Functions).
 
-:func:`fast_distribute` answers the common case (float64 C-ordered arrays of the right shapes,
+:func:`fast_distribute` answers the common case (float64 arrays of the right shapes,
 fixed tensions as a mapping or None, a valid ``tol``, an installed solver) through the Functions
 of :mod:`cdpr.tensions.fastcall`: with one free redundancy and ``exact=True`` one line Function
 call; otherwise one QP Function call (elimination, row scaling), the qpsolvers call and one check
@@ -58,7 +58,7 @@ def fast_distribute(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, objective:
     if not (type(W) is np.ndarray and type(w) is np.ndarray and type(tmin) is np.ndarray
             and type(tmax) is np.ndarray and W.dtype == _F64 and w.dtype == _F64
             and tmin.dtype == _F64 and tmax.dtype == _F64 and W.ndim == 2
-            and W.flags.c_contiguous and type(tol) is float and 0.0 < tol < math.inf):
+            and type(tol) is float and 0.0 < tol < math.inf):
         return None
     d, m = W.shape
     if d != dof or w.shape != (d,) or tmin.shape != (m,) or tmax.shape != (m,):
@@ -137,20 +137,17 @@ def _qp_path(buf, tmin, tmax, ref, wts, solver, solver_options):
     """The QP path's answer ``(t, feasible, res, viol, margin, reason)`` or None."""
     d, m, idx = buf.dof, buf.m, buf.idx
     nf = m - len(idx)
-    ev, o = buf.function("qp")
+    ev, o, A, b, lb, ub = buf.qp_views()
     ev()
     if not o[0]:
         return None
-    e = 1 + d * nf
-    A = o[1:e].reshape(d, nf)
-    b, lb, ub = o[e:e + d], o[e + d:e + d + nf], o[e + d + nf:]
-    if wts is None:  # fresh: backends (daqp, quadprog) ask for writable arrays
-        P, q = np.eye(nf), np.zeros(nf)
+    if wts is None:
+        P, q = buf.P, buf.q
     else:
         free = np.setdiff1d(np.arange(m), idx)
         P, q = np.diag(wts[free]), -wts[free] * ref[free]
     x, status = qp_call(P, q, A, b, lb, ub, solver, solver_options)
-    buf.x[:] = x
+    np.copyto(buf.x, x)
     ev, c = buf.function("check")
     ev()
     res, viol, admissible = c[m:].tolist()

@@ -1,6 +1,6 @@
 """distribute's buffered fast path (float64 arrays) against its general numpy path (lists).
 
-The fast path answers C-ordered float64 arrays with fixed tensions given as a mapping; any other
+The fast path answers float64 arrays with fixed tensions given as a mapping; any other
 input form (here: nested lists) takes the general numpy path, which is kept as the oracle:
 
 - same tensions (1e-9 N), verdict, reason, margin, residual and violation on random feasible and
