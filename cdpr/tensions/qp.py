@@ -89,6 +89,14 @@ def distribute(
     equalities by the solver's tolerance is projected back onto them first). When it is not, the
     exact margin (:mod:`cdpr.tensions.margin`) tells infeasibility from solver failure.
 
+    float64 arrays with fixed tensions given as a mapping (or None) take a fast path
+    (:mod:`cdpr.tensions.fastpath`): one buffered CasADi Function per problem structure does the
+    checks, the elimination and, with one free redundancy, the whole exact answer; on the QP path
+    one Function builds the QP and another re-checks the answer. Whatever it cannot decide (bad
+    input, coinciding bounds, a nearly singular ``W_F``, a failed QP) goes through the general
+    numpy path below, with the same answers and errors. Many poses at once:
+    :func:`cdpr.tensions.batch.distribute_batch`.
+
     Parameters
     ----------
     W
