@@ -27,6 +27,8 @@ Three tools, one convention:
 - :func:`wrench_feasible` (a convex set of extra wrenches, exact over its vertices) and
   :func:`wrench_closure` (positive spanning), vectorised over poses
   (:mod:`~cdpr.tensions.wrench_set`).
+- :func:`distribute_batch`: distribute's exact answer for many poses at once when one
+  redundancy remains (built on :func:`feasible_segment`).
 - :func:`feasible_segment`: when one redundancy remains (``m - 6 - k == 1``, the paper's 8-cable
   robot with the spring tension fixed) the exact feasible interval of ``lambda``, vectorised over
   many poses.
@@ -37,16 +39,20 @@ Feasibility is decided everywhere by the same criterion: a tension vector is *ad
 exception, unless the caller asks for one (``strict=True`` / :meth:`TensionResult.require`).
 
 The package: :mod:`~cdpr.tensions.closed_form`, :mod:`~cdpr.tensions.qp` (its thin single-pose
-steps in :mod:`~cdpr.tensions.exact`),
+steps in :mod:`~cdpr.tensions.exact`, its fast path through buffered CasADi Functions in
+:mod:`~cdpr.tensions.fastpath` and :mod:`~cdpr.tensions.fastcall`, the qpsolvers call and the
+default solver options in :mod:`~cdpr.tensions.qpcall`),
 :mod:`~cdpr.tensions.segment`, :mod:`~cdpr.tensions.margin`, :mod:`~cdpr.tensions.nullspace`
 and the shared input checks in :mod:`~cdpr.tensions.inputs`.
 """
 
+from cdpr.tensions.batch import TensionBatch, distribute_batch
 from cdpr.tensions.closed_form import ClosedForm, closed_form, null_space, particular_solution
 from cdpr.tensions.exact import RANK_RATIO, exact_line, exact_square, line_clearances
 from cdpr.tensions.inputs import DEFAULT_TOL
 from cdpr.tensions.margin import capacity_margin, margin_two
-from cdpr.tensions.qp import OBJECTIVES, SOLVER_OPTIONS, distribute
+from cdpr.tensions.qp import OBJECTIVES, distribute
+from cdpr.tensions.qpcall import SOLVER_OPTIONS
 from cdpr.tensions.result import TensionResult
 from cdpr.tensions.segment import SEGMENT_REASONS, TensionSegment, feasible_segment
 from cdpr.tensions.wrench_set import (
@@ -63,12 +69,14 @@ __all__ = [
     "SEGMENT_REASONS",
     "SOLVER_OPTIONS",
     "ClosedForm",
+    "TensionBatch",
     "TensionResult",
     "TensionSegment",
     "box_wrench_set",
     "capacity_margin",
     "closed_form",
     "distribute",
+    "distribute_batch",
     "exact_line",
     "exact_square",
     "feasible_segment",
