@@ -30,7 +30,7 @@ import numpy as np
 
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.errors import InvalidInputError
-from cdpr.kinematics import motion_selection, pulley_exit, structure_matrix
+from cdpr.kinematics import motion_selection, pulley_exit
 from cdpr.pose import Pose
 from cdpr.robot import CompliantActuator, Robot
 
@@ -105,11 +105,6 @@ def pose_array(poses: Any, check: bool = True) -> np.ndarray:
 def _rotations(P: np.ndarray) -> np.ndarray:
     """(N, 3, 3) rotations from (N, 12) pose vectors (column-major R)."""
     return P[:, 3:12].reshape(-1, 3, 3).transpose(0, 2, 1)
-
-
-def _to_frame(P: np.ndarray, point_M: np.ndarray) -> np.ndarray:
-    """Points given in {M} expressed in {F} for every pose (eq. 8): ``O' + R p`` (N, 3) [m]."""
-    return P[:, 0:3] + _rotations(P) @ np.asarray(point_M, dtype=float)
 
 
 def _points(name: str, value: Any, n: int) -> np.ndarray:
@@ -298,28 +293,45 @@ def robot_wrench_matrices(robot: Robot, poses: Any, C_by_actuator: Any = None, *
     """
     P = pose_array(poses, check)
     n = P.shape[0]
-    origin = P[:, 0:3]
     Cs = _C_arrays(robot, C_by_actuator, n)
-    points, targets, names = [], [], []
-    for c in robot.cables:
-        points.append(_to_frame(P, c.attachment))
+    cables, m = robot.cables, robot.m
+    names = [c.name for c in cables] + [a.name for a in robot.actuators]
+    att = np.array([c.attachment for c in cables] + [a.A for a in robot.actuators],
+                   dtype=float).reshape(m, 3)
+    # every moment arm R b^M in one pass: P[:, 3:12] viewed (3, 3) row-major is R^T
+    arm = np.matmul(att, P[:, 3:12].reshape(-1, 3, 3))  # (n, m, 3)
+    ends = np.zeros((m, 3))  # the fixed far ends: anchors of the cables without pulley
+    for j, c in enumerate(cables):
         if c.pulley is None:
-            targets.append(np.broadcast_to(c.anchor, (n, 3)))
-        else:  # a swivel pulley: the cable leaves from its exit point
-            targets.append(pulley_exit(c.anchor, *c.pulley, points[-1])[0])
-        names.append(c.name)
-    for a, C in zip(robot.actuators, Cs, strict=True):
-        points.append(_to_frame(P, a.A))
-        targets.append(C)
-        names.append(a.name)
-    pts = np.stack(points, axis=1)  # (n, m, 3)
-    v = np.stack(targets, axis=1) - pts
-    length = np.linalg.norm(v, axis=2)
+            ends[j] = c.anchor
+    v = ends - arm
+    v -= P[:, None, 0:3]  # far end minus the attachment point O' + R b^M
+    for j, c in enumerate(cables):
+        if c.pulley is not None:  # a swivel pulley: the cable leaves from its exit point
+            v[:, j] += pulley_exit(c.anchor, *c.pulley, arm[:, j] + P[:, 0:3])[0]
+    for j, C in enumerate(Cs, start=len(cables)):
+        v[:, j] += C
+    length = np.sqrt(np.einsum("nmi,nmi->nm", v, v))
     if np.any(length < 1e-12):
         i, j = (int(x) for x in np.argwhere(length < 1e-12)[0])
         raise InvalidInputError("poses", P[i].tolist(), f"a pose where cable {names[j]!r} has a"
                                 " non-zero length (its two ends coincide)")
-    return structure_matrix(pts - origin[:, None, :], v / length[..., None])  # eq. 3
+    v /= length[..., None]
+    return _columns(arm, v)  # eq. 3
+
+
+def _columns(arm: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Wrench matrices (n, 6, m) ``[u; arm x u]`` from arms and unit vectors (n, m, 3) (eq. 3)."""
+    W = np.empty((u.shape[0], 6, u.shape[1]))
+    U, A = u.transpose(0, 2, 1), arm.transpose(0, 2, 1)  # (n, 3, m) views
+    W[:, :3] = U
+    np.multiply(A[:, 1], U[:, 2], out=W[:, 3])
+    W[:, 3] -= A[:, 2] * U[:, 1]
+    np.multiply(A[:, 2], U[:, 0], out=W[:, 4])
+    W[:, 4] -= A[:, 0] * U[:, 2]
+    np.multiply(A[:, 0], U[:, 1], out=W[:, 5])
+    W[:, 5] -= A[:, 1] * U[:, 0]
+    return W
 
 
 def external_wrench(robot: Robot, poses: Any, *, check: bool = True) -> np.ndarray:

@@ -23,7 +23,6 @@ LP, the reference formulation; a test checks the two agree on grids of CoGiRo po
 from __future__ import annotations
 
 import functools
-import itertools
 from typing import Any
 
 import numpy as np
@@ -191,22 +190,26 @@ def capacity_margin(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray
 
 
 #: poses per block of :func:`margin_two` (its (triples, block) arrays stay in the CPU cache)
-_BLOCK = 256
+_BLOCK = 1024
 
 
 @functools.lru_cache(maxsize=16)
 def _triples(f: int) -> tuple[np.ndarray, ...]:
-    """Pairs (pp, qq) and triples p < q < r of f cables with their pairs' indices pq, qr, pr."""
-    pairs = list(itertools.combinations(range(f), 2))
-    where = {pq: i for i, pq in enumerate(pairs)}
-    tri = list(itertools.combinations(range(f), 3))
+    """Pairs and triples of f cables in colexicographic order (by largest index, then the rest).
+
+    Pair ``(p, q)``, p < q, has index ``q (q - 1) / 2 + p``: the pairs below r are the first
+    ``r (r - 1) / 2`` and the pairs ``(p, r)`` the next r. Triple ``(p, q, r)`` has index
+    ``r (r - 1) (r - 2) / 6`` plus its pair ``(p, q)``'s index. Returns ``pp, qq`` (pairs') and
+    ``p, q, r`` (triples') cable indices.
+    """
+    pairs = [(a, b) for b in range(f) for a in range(b)]
+    tri = [(a, b, c) for c in range(f) for b in range(c) for a in range(b)]
     pp = np.array([a for a, _ in pairs], dtype=int)
     qq = np.array([b for _, b in pairs], dtype=int)
+    if not tri:
+        return pp, qq, *(np.zeros(0, int),) * 3
     p, q, r = (np.array(v, dtype=int) for v in zip(*tri, strict=True))
-    ipq = np.array([where[(a, b)] for a, b, _ in tri], dtype=int)
-    iqr = np.array([where[(b, c)] for _, b, c in tri], dtype=int)
-    ipr = np.array([where[(a, c)] for a, _, c in tri], dtype=int)
-    return pp, qq, p, q, r, ipq, iqr, ipr
+    return pp, qq, p, q, r
 
 
 def margin_two(tp: np.ndarray, N: np.ndarray, lo: np.ndarray, hi: np.ndarray
@@ -258,85 +261,94 @@ def margin_two(tp: np.ndarray, N: np.ndarray, lo: np.ndarray, hi: np.ndarray
         (n,) bool.
     """
     n, f = tp.shape
+    # (f, n) C-ordered rows: every operation below runs along the pose axis
+    h = np.ascontiguousarray(0.5 * (hi - lo).T)
+    e = np.ascontiguousarray((tp - 0.5 * (hi + lo)).T)
+    n0, n1 = np.ascontiguousarray(N[:, :, 0].T), np.ascontiguousarray(N[:, :, 1].T)
+    uniform = bool(np.all(h == h[:1, :1]))  # one range for every cable and pose (CoGiRo)
     margin, k = np.empty(n), np.empty(n, int)
     for s in range(0, n, _BLOCK):
         sl = slice(s, min(s + _BLOCK, n))
-        margin[sl], k[sl] = _candidates(tp[sl], N[sl], lo[sl], hi[sl])
+        margin[sl], k[sl] = _candidates(h[:, sl], e[:, sl], n0[:, sl], n1[:, sl], uniform)
     # the primal point of the argmin triple: sigma_p = +1 pattern, flipped for the other one
-    _, _, p, q, r, *_ = _triples(f)
+    _, _, p, q, r = _triples(f)
     T = p.size
-    kt = np.minimum(k, T - 1)
+    kt = np.minimum(k, max(T - 1, 0))
     cols = np.arange(n)
-    jp, jq, jr = p[kt], q[kt], r[kt]
-    n0, n1 = N[:, :, 0], N[:, :, 1]
-    h, e = 0.5 * (hi - lo), tp - 0.5 * (hi + lo)
-
-    def cross(i: np.ndarray, j: np.ndarray) -> np.ndarray:
-        return n0[cols, i] * n1[cols, j] - n1[cols, i] * n0[cols, j]
-
-    Dqr, Drp, Dpq = cross(jq, jr), cross(jr, jp), cross(jp, jq)
+    J = np.stack([p[kt], q[kt], r[kt]]) if T else np.zeros((3, n), int)  # (3, n)
+    g0, g1, ge, gh = n0[J, cols], n1[J, cols], e[J, cols], h[J, cols]  # (3, n) each
+    Dqr = g0[1] * g1[2] - g1[1] * g0[2]
+    Drp = g0[2] * g1[0] - g1[2] * g0[0]
+    Dpq = g0[0] * g1[1] - g1[0] * g0[1]
     sg = np.where(Dqr >= 0.0, 1.0, -1.0)
-    E = sg * (Dqr * e[cols, jp] + Drp * e[cols, jq] + Dpq * e[cols, jr])
+    E = sg * (Dqr * ge[0] + Drp * ge[1] + Dpq * ge[2])
     flip = np.where(E > 0.0, -1.0, 1.0)  # the lower of the two patterns: h - |E|
-    sp = flip
-    sq = flip * sg * np.where(Drp >= 0.0, 1.0, -1.0)
-    sr = flip * sg * np.where(Dpq >= 0.0, 1.0, -1.0)
-
-    def plane(j: np.ndarray, sj: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        # s <= alpha + g . lambda with g = sigma n_j, alpha = h_j + sigma e_j (a_j or b_j)
-        return sj * n0[cols, j], sj * n1[cols, j], h[cols, j] + sj * e[cols, j]
-
-    (g00, g01, al0), (g10, g11, al1), (g20, g21, al2) = (plane(jp, sp), plane(jq, sq),
-                                                         plane(jr, sr))
-    m00, m01, c0 = g00 - g10, g01 - g11, al1 - al0
-    m10, m11, c1 = g00 - g20, g01 - g21, al2 - al0
+    sj = np.stack([flip, flip * sg * np.where(Drp >= 0.0, 1.0, -1.0),
+                   flip * sg * np.where(Dpq >= 0.0, 1.0, -1.0)])
+    # s <= alpha + g . lambda with g = sigma n_j, alpha = h_j + sigma e_j (a_j or b_j)
+    G0, G1, AL = sj * g0, sj * g1, gh + sj * ge
+    m00, m01, c0 = G0[0] - G0[1], G1[0] - G1[1], AL[1] - AL[0]
+    m10, m11, c1 = G0[0] - G0[2], G1[0] - G1[2], AL[2] - AL[0]
     det = m00 * m11 - m01 * m10
     good = (det != 0.0) & (k < T)
     det = np.where(good, det, 1.0)
     lam0 = (c0 * m11 - m01 * c1) / det
     lam1 = (m00 * c1 - c0 * m10) / det
-    t = tp + n0 * lam0[:, None] + n1 * lam1[:, None]
+    t = tp + N[:, :, 0] * lam0[:, None]
+    t += N[:, :, 1] * lam1[:, None]
     clear = np.minimum(t - lo, hi - t).min(axis=1)
-    scale = np.maximum(np.abs(h).max(axis=1) + np.abs(e).max(axis=1), 1.0)
+    scale = np.maximum(np.abs(h).max(axis=0) + np.abs(e).max(axis=0), 1.0)
     certified = good & np.isfinite(margin) & (np.abs(clear - margin) <= 1e-12 * scale)
     return margin, t, certified
 
 
-def _candidates(tp: np.ndarray, N: np.ndarray, lo: np.ndarray, hi: np.ndarray
+def _candidates(h: np.ndarray, e: np.ndarray, n0: np.ndarray, n1: np.ndarray, uniform: bool
                 ) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`margin_two`'s dual candidates on one block: the smallest and its index (n,)."""
-    n, f = tp.shape
-    pp, qq, p, q, r, ipq, iqr, ipr = _triples(f)
-    # (f, n) C-ordered copies: the gathers below run along the first axis
-    const = bool(np.all(lo == lo[:1]) and np.all(hi == hi[:1]))  # the same bounds at every pose
-    h = np.ascontiguousarray(0.5 * (hi - lo).T)
-    e = np.ascontiguousarray((tp - 0.5 * (hi + lo)).T)
-    n0, n1 = np.ascontiguousarray(N[:, :, 0].T), np.ascontiguousarray(N[:, :, 1].T)
-    D = n0[pp] * n1[qq]
-    D -= n1[pp] * n0[qq]  # (pairs, n): n_p x n_q
+    """:func:`margin_two`'s dual candidates on one block of (f, n) rows: the smallest, its index.
+
+    Index ``k < T`` (the number of triples) is triple k of :func:`_triples`; ``T + j``: cable
+    j's own pair of bounds. Triple (p, q, r)'s sum ``E = D_qr e_p + D_rp e_q + D_pq e_r`` is the
+    determinant of the rows ``x_j = (n_j, e_j)``, expanded along ``x_r``: ``x_r . (x_p x x_q)``,
+    so each pair's cross product is formed once and the triples of one r are one slice of the
+    pairs below r (no gathers of their rows).
+    """
+    f, n = h.shape
+    pp, qq, *_ = _triples(f)
+    P = pp.size
+    # the pairs' cross products x_p x x_q = (c0, c1, D), filled one q (a slice of p < q) at a time
+    D, c0, c1 = np.empty((P, n)), np.empty((P, n)), np.empty((P, n))
+    for b in range(1, f):
+        s = slice(b * (b - 1) // 2, b * (b + 1) // 2)
+        np.multiply(n0[:b], n1[b], out=D[s])
+        D[s] -= n1[:b] * n0[b]
+        np.multiply(n1[:b], e[b], out=c0[s])
+        c0[s] -= e[:b] * n1[b]
+        np.multiply(e[:b], n0[b], out=c1[s])
+        c1[s] -= n0[:b] * e[b]
     aD = np.abs(D)
-    wp, wq, wr = aD[iqr], aD[ipr], aD[ipq]
-    S = wp + wq
-    S += wr
-    E = D[iqr] * e[p]  # D_qr e_p + D_rp e_q + D_pq e_r, with D_rp = -D_pr
-    E -= D[ipr] * e[q]
-    E += D[ipq] * e[r]
-    np.abs(E, out=E)
-    tiny = S <= 1e-10 * aD.max(axis=0)  # three (nearly) parallel rows: no vertex of their own
-    S[tiny] = 1.0
-    if const and np.all(h[:, 0] == h[0, 0]):  # one range for every cable: h - |E| / S
-        E /= S
-        E -= h[0, 0]
-        np.negative(E, out=E)
-        cand = E
-    else:
-        hs = h[:, :1] if const else h  # (f, 1) when the bounds do not depend on the pose
-        cand = wp * hs[p]
-        cand += wq * hs[q]
-        cand += wr * hs[r]
-        cand -= E
-        cand /= S
-    cand[tiny] = np.inf
-    cand = np.concatenate([cand, h], axis=0)  # (T + f, n): triples, then one cable's pair
+    floor = 1e-10 * aD.max(axis=0)  # below: three (nearly) parallel rows, no vertex of their own
+    T = f * (f - 1) * (f - 2) // 6
+    cand = np.empty((T + f, n))
+    for c in range(2, f):
+        k = c * (c - 1) // 2  # the triples (p, q, c): the pairs below c
+        out = cand[c * (c - 1) * (c - 2) // 6: c * (c - 1) * (c - 2) // 6 + k]
+        np.multiply(c0[:k], n0[c], out=out)
+        out += c1[:k] * n1[c]
+        out += D[:k] * e[c]
+        np.abs(out, out=out)  # |E|
+        ac = aD[k: k + c]  # |D_pc|, p < c
+        S = aD[:k] + ac[pp[:k]]
+        S += ac[qq[:k]]  # |D_pq| + |D_pc| + |D_qc|
+        tiny = S <= floor
+        if uniform:  # one range h for every cable: h - |E| / S (tiny: h, a cable's own value)
+            out /= np.where(tiny, np.inf, S)
+            np.subtract(h[0], out, out=out)
+        else:
+            hc = h[:c]
+            out -= ac[qq[:k]] * hc[pp[:k]]  # minus |D_qc| h_p + |D_pc| h_q + |D_pq| h_c
+            out -= ac[pp[:k]] * hc[qq[:k]]
+            out -= aD[:k] * h[c]
+            out /= np.where(tiny, -np.inf, -S)  # (weights . h - |E|) / S; tiny: +inf
+    cand[T:] = h
     k = np.argmin(cand, axis=0)
     return cand[k, np.arange(n)], k
