@@ -24,6 +24,9 @@ feasibility checked on every pose:
    exactly from the vertices of its dual, :func:`cdpr.tensions.margin_two`, every pose
    certified by its primal point) against one scipy HiGHS LP per pose of the same margin LP on
    the same poses (both from Python, the LP's wrench matrices built once outside the loop).
+   Then the same map on a 3-D box grid (step 0.25 m, 44,800 poses; no LP row: one LP per pose
+   would take minutes), with its CPU time (``time.process_time``, best of the same rounds) as
+   well: on a shared machine the wall time includes waiting for a core.
 
 Run from the repository root::
 
@@ -135,13 +138,18 @@ def lp_loop(robot, P: np.ndarray) -> np.ndarray:
     return out
 
 
-def interleaved(fns: dict) -> tuple[dict, dict]:
+def interleaved(fns: dict, cpu: dict | None = None) -> tuple[dict, dict]:
+    """Best wall time of ROUNDS interleaved rounds (and, into ``cpu``, the best CPU time)."""
     best, outs = dict.fromkeys(fns, np.inf), {}
+    if cpu is not None:
+        cpu.update(dict.fromkeys(fns, np.inf))
     for _ in range(ROUNDS):
         for k, fn in fns.items():
-            t0 = time.perf_counter()
+            c0, t0 = time.process_time(), time.perf_counter()
             outs[k] = fn()
             best[k] = min(best[k], time.perf_counter() - t0)
+            if cpu is not None:
+                cpu[k] = min(cpu[k], time.process_time() - c0)
     return best, outs
 
 
@@ -216,10 +224,13 @@ def main() -> None:
     cog = load_example("cogiro")
     cg = PoseGrid.slice(cog, "z", 2.0, 0.8 if args.quick else 0.5)
     Pc = cg.poses()
+    cg3 = PoseGrid.box(cog, 0.5 if args.quick else 0.25, bounds=[(-7, 7), (-5, 5), (0.5, 5.5)])
+    cpu_c: dict = {}
     best_c, outs_c = interleaved({
         "map": lambda: compute_map(cog, cg, progress=False),
         "lp": lambda: lp_loop(cog, Pc),
-    })
+        "map3": lambda: compute_map(cog, cg3, progress=False),
+    }, cpu_c)
     mg, lp = outs_c["map"].margin.ravel(), outs_c["lp"]
     rows.append({"case": "cogiro (r = 2), one scipy HiGHS LP per pose, z = 2 m slice",
                  "poses": cg.size, "best_s": best_c["lp"], "poses_per_s": cg.size / best_c["lp"],
@@ -230,12 +241,18 @@ def main() -> None:
                  "feasible_fraction": float(outs_c["map"].fraction),
                  "disagree": int(np.sum(outs_c["map"].feasible.ravel() != (lp >= -TOL))),
                  "max_margin_diff_N": float(np.nanmax(np.abs(mg - lp)))})
+    rows.append({"case": f"cogiro, cdpr compute_map, 3-D box grid step {cg3.x[1] - cg3.x[0]:.2g} m"
+                 " (no LP row)", "poses": cg3.size, "best_s": best_c["map3"],
+                 "poses_per_s": cg3.size / best_c["map3"], "ratio": None,
+                 "feasible_fraction": float(outs_c["map3"].fraction),
+                 "cpu_poses_per_s": cg3.size / cpu_c["map3"]})
+    rows[-2]["cpu_poses_per_s"] = cg.size / cpu_c["map"]
     load2 = os.getloadavg()
 
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     keys = ["case", "poses", "best_s", "poses_per_s", "ratio", "feasible_fraction", "disagree",
-            "max_margin_diff_N"]
+            "max_margin_diff_N", "cpu_poses_per_s"]
     write_rows_csv(out / "workspace.csv", rows, fieldnames=keys)
     lines = [
         "# Workspace maps: cdpr against a minimal pipeline of the same method",
@@ -257,8 +274,9 @@ def main() -> None:
     ]
     for r in rows:
         ff = r.get("feasible_fraction")
+        ratio = "" if r["ratio"] is None else f"{r['ratio']:.3g}"
         lines.append(f"| {r['case']} | {r['poses']} | {r['best_s']:.3g} | {r['poses_per_s']:.4g}"
-                     f" | {r['ratio']:.3g} | {'' if ff is None else f'{100 * ff:.1f} %'} |"
+                     f" | {ratio} | {'' if ff is None else f'{100 * ff:.1f} %'} |"
                      f" {r.get('disagree', '')} |")
     lines += [
         "",
@@ -270,7 +288,10 @@ def main() -> None:
         f" load average of {load_p[0]:.2f} before and {load1[0]:.2f} after (2 cores: a load"
         " above ~0.5 means other jobs share them, and the speed-up falls accordingly);"
         f" cogiro's batched map is {best_c['lp'] / best_c['map']:.0f}x faster than one LP per"
-        f" pose, same verdict on every pose, margins within {rows[-1]['max_margin_diff_N']:.1e} N.",
+        f" pose, same verdict on every pose, margins within {rows[-2]['max_margin_diff_N']:.1e} N;"
+        f" on CPU time (not waiting for a core) the cogiro maps run"
+        f" {rows[-2]['cpu_poses_per_s']:.3g} poses/s (slice) and {rows[-1]['cpu_poses_per_s']:.3g}"
+        f" poses/s (3-D grid) on one core.",
         "",
     ]
     (out / "workspace.md").write_text("\n".join(lines))

@@ -283,7 +283,8 @@ def robot_wrench_matrices(robot: Robot, poses: Any, C_by_actuator: Any = None, *
     Returns
     -------
     numpy.ndarray
-        (N, 6, m) with ``m = robot.m``.
+        (N, 6, m) with ``m = robot.m``: a transposed view of a (6, m, N) C-ordered array (the
+        batched solvers read it along the poses).
 
     Raises
     ------
@@ -298,40 +299,40 @@ def robot_wrench_matrices(robot: Robot, poses: Any, C_by_actuator: Any = None, *
     names = [c.name for c in cables] + [a.name for a in robot.actuators]
     att = np.array([c.attachment for c in cables] + [a.A for a in robot.actuators],
                    dtype=float).reshape(m, 3)
-    # every moment arm R b^M in one pass: P[:, 3:12] viewed (3, 3) row-major is R^T
-    arm = np.matmul(att, P[:, 3:12].reshape(-1, 3, 3))  # (n, m, 3)
     ends = np.zeros((m, 3))  # the fixed far ends: anchors of the cables without pulley
     for j, c in enumerate(cables):
         if c.pulley is None:
             ends[j] = c.anchor
-    v = ends - arm
-    v -= P[:, None, 0:3]  # far end minus the attachment point O' + R b^M
+    # component-major work arrays (3, m, n): every row below is contiguous along the poses
+    Rc = np.ascontiguousarray(P[:, 3:12].T)  # (9, n), R_ik at row 3 k + i (column-major R)
+    Ot = np.ascontiguousarray(P[:, 0:3].T)
+    W = np.empty((6, m, n))
+    arm = np.empty((3, m, n))  # R b^M, about O'
+    for i in range(3):
+        np.multiply(att[:, 0:1], Rc[i], out=arm[i])
+        arm[i] += att[:, 1:2] * Rc[3 + i]
+        arm[i] += att[:, 2:3] * Rc[6 + i]
+        np.subtract(ends[:, i:i + 1], arm[i], out=W[i])
+        W[i] -= Ot[i]  # far end minus the attachment point O' + R b^M
     for j, c in enumerate(cables):
         if c.pulley is not None:  # a swivel pulley: the cable leaves from its exit point
-            v[:, j] += pulley_exit(c.anchor, *c.pulley, arm[:, j] + P[:, 0:3])[0]
+            W[:3, j] += pulley_exit(c.anchor, *c.pulley, arm[:, j].T + P[:, 0:3])[0].T
     for j, C in enumerate(Cs, start=len(cables)):
-        v[:, j] += C
-    length = np.sqrt(np.einsum("nmi,nmi->nm", v, v))
+        W[:3, j] += C.T
+    U = W[:3]
+    length = np.sqrt(U[0] * U[0] + U[1] * U[1] + U[2] * U[2])  # (m, n)
     if np.any(length < 1e-12):
-        i, j = (int(x) for x in np.argwhere(length < 1e-12)[0])
+        j, i = (int(x) for x in np.argwhere(length < 1e-12)[0])
         raise InvalidInputError("poses", P[i].tolist(), f"a pose where cable {names[j]!r} has a"
                                 " non-zero length (its two ends coincide)")
-    v /= length[..., None]
-    return _columns(arm, v)  # eq. 3
-
-
-def _columns(arm: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Wrench matrices (n, 6, m) ``[u; arm x u]`` from arms and unit vectors (n, m, 3) (eq. 3)."""
-    W = np.empty((u.shape[0], 6, u.shape[1]))
-    U, A = u.transpose(0, 2, 1), arm.transpose(0, 2, 1)  # (n, 3, m) views
-    W[:, :3] = U
-    np.multiply(A[:, 1], U[:, 2], out=W[:, 3])
-    W[:, 3] -= A[:, 2] * U[:, 1]
-    np.multiply(A[:, 2], U[:, 0], out=W[:, 4])
-    W[:, 4] -= A[:, 0] * U[:, 2]
-    np.multiply(A[:, 0], U[:, 1], out=W[:, 5])
-    W[:, 5] -= A[:, 1] * U[:, 0]
-    return W
+    U /= length
+    np.multiply(arm[1], U[2], out=W[3])  # arm x u (eq. 3)
+    W[3] -= arm[2] * U[1]
+    np.multiply(arm[2], U[0], out=W[4])
+    W[4] -= arm[0] * U[2]
+    np.multiply(arm[0], U[1], out=W[5])
+    W[5] -= arm[1] * U[0]
+    return W.transpose(2, 0, 1)  # (n, 6, m), a view of the component-major array
 
 
 def external_wrench(robot: Robot, poses: Any, *, check: bool = True) -> np.ndarray:

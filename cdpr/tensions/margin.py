@@ -138,7 +138,9 @@ def capacity_margin(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray
     dict
         ``margin`` (N,) [N] (NaN where singular), ``tensions`` (N, m) [N] at the optimum (NaN
         where singular), ``singular`` (N,) bool (the equalities have no solution), ``failed``
-        (N,) bool (the LP fallback failed), ``fallback`` (N,) bool (solved by the per-pose LP).
+        (N,) bool (the LP fallback failed), ``fallback`` (N,) bool (solved by the per-pose LP),
+        ``basis`` (N, f, r) the free cables' orthonormal null-space bases (f = m - k free cables
+        in index order, r = f - d; meaningless where singular).
     """
     n, _, m = W.shape
     idx = np.asarray(fixed_idx, dtype=int).reshape(-1)
@@ -185,7 +187,7 @@ def capacity_margin(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray
         fmin = np.minimum(vals - lo[:, idx], hi[:, idx] - vals).min(axis=1)
         margin = np.minimum(margin, fmin)
     return {"margin": margin, "tensions": t, "singular": singular, "failed": failed,
-            "fallback": fallback}
+            "fallback": fallback, "basis": N}
 
 
 

@@ -36,6 +36,8 @@ from cdpr.workspace.hull2d import (
     ray_polygon,
 )
 from cdpr.workspace.map import (
+    CHUNK_SLACK,
+    chunk_bounds,
     compute_map,
 )
 from cdpr.workspace.plots import (
@@ -46,6 +48,7 @@ from cdpr.workspace.result import (
 )
 
 __all__ = [
+    "CHUNK_SLACK",
     "REASONS",
     "CableInterference",
     "Hull",
@@ -60,6 +63,7 @@ __all__ = [
     "WrenchFeasible",
     "cable_segments",
     "check_criteria",
+    "chunk_bounds",
     "compute_map",
     "evaluate_chunk",
     "first_failure",

@@ -27,7 +27,7 @@ from cdpr.io.model_file import dumps, loads, robot_from_dict
 from cdpr.robot import Robot
 from cdpr.workspace.grid import PoseGrid, WorkspaceSettings
 
-__all__ = ["REASONS", "Reason", "evaluate_chunk"]
+__all__ = ["REASONS", "TIE_RTOL", "Reason", "evaluate_chunk", "limit_cable"]
 
 
 class Reason(IntEnum):
@@ -166,53 +166,125 @@ def _tensions(robot: Robot, P: np.ndarray, states: Any, settings: WorkspaceSetti
     from cdpr.tensions.margin import capacity_margin
     from cdpr.tensions.segment import feasible_segment
 
-    bad = _degenerate(robot, P, None if states is None else states.C)
-    if bad.any():  # a cable of zero length: no wrench matrix there
+    try:
+        W, w, tA = loaded_wrenches(robot, P, states)
+        bad = None
+    except InvalidInputError:  # a cable of zero length (rare): no wrench matrix there
+        bad = _degenerate(robot, P, None if states is None else states.C)
+        if not bad.any():
+            raise
+    if bad is not None:
         out["reason"][rows[bad], k] = Reason.ZERO_LENGTH
         keep = np.flatnonzero(~bad)
         if keep.size:
             _tensions(robot, P[keep], None if states is None else states.subset(keep), settings,
                       out, k, rows[keep])
         return
-    nc, m = len(robot.cables), robot.m
+    n, nc, m = len(P), len(robot.cables), robot.m
     lo = np.array([c.tension_min for c in robot.cables] + [0.0] * (m - nc))
     hi = np.array([c.tension_max for c in robot.cables] + [0.0] * (m - nc))
     fixed_idx = np.arange(nc, m)
-    W, w, tA = loaded_wrenches(robot, P, states)
     if states is not None:
         # the spring's range is checked by the actuator (spring_linear): its column gets bounds
         # wider than any cable margin can be, so the margin is the ordinary cables' one, exactly
         span = float(np.max(hi[:nc] - lo[:nc])) + 1.0
-        lo = np.broadcast_to(lo, (len(P), m)).copy()
-        hi = np.broadcast_to(hi, (len(P), m)).copy()
+        lo = np.broadcast_to(lo, (n, m)).copy()
+        hi = np.broadcast_to(hi, (n, m)).copy()
         lo[:, nc:], hi[:, nc:] = tA - span, tA + span
         fixed = (fixed_idx, tA)
     else:
         fixed = None
     W, w = reduce_to_pattern(robot, P, W, w)  # the motion pattern's n rows (3R3T: all six)
-    lo2, hi2 = np.broadcast_to(lo, (len(P), m)), np.broadcast_to(hi, (len(P), m))
-    failed = np.zeros(len(P), bool)
+    lo2, hi2 = np.broadcast_to(lo, (n, m)), np.broadcast_to(hi, (n, m))
+    failed = np.zeros(n, bool)
     if robot.n == 6 and m - 6 - fixed_idx.size == 1:
         seg = feasible_segment(W, w, lo, hi, fixed, tol=settings.tol)
         t = seg.tensions(seg.lambda_margin)
         margin, feas = seg.margin, seg.feasible
         singular = seg.reason == 3
+        basis = seg.direction[:, :nc, None]
     else:
         cap = capacity_margin(W, w, lo2, hi2, fixed_idx, tA)
         margin, t, singular, failed = cap["margin"], cap["tensions"], cap["singular"], cap["failed"]
         feas = ~singular & ~failed & (margin >= -settings.tol)
-    clear = np.minimum(t[:, :nc] - lo2[:, :nc], hi2[:, :nc] - t[:, :nc])
-    j = np.argmin(np.where(np.isfinite(clear), clear, np.inf), axis=1)
-    ar = np.arange(len(P))
-    upper = t[ar, j] - lo2[ar, j] > hi2[ar, j] - t[ar, j]
-    code = np.where(upper, Reason.UPPER_BOUND, Reason.LOWER_BOUND).astype(np.int8)
-    code[feas] = Reason.FEASIBLE
+        basis = cap["basis"][:, :nc]  # the free cables are the ordinary ones, first
+    code = np.zeros(n, np.int8)
+    limit = np.full(n, -1, np.int16)
+    bound = np.flatnonzero(~(feas | singular | failed))  # infeasible by a bound
+    if bound.size:
+        j, upper = limit_cable(t[bound, :nc], lo2[bound, :nc], hi2[bound, :nc], basis[bound])
+        code[bound] = np.where(upper, Reason.UPPER_BOUND, Reason.LOWER_BOUND)
+        limit[bound] = j
     code[failed & ~singular] = Reason.LP_FAILED
     code[singular] = Reason.SINGULAR
     out["feasible"][rows, k] = feas
     out["margin"][rows, k] = np.where(singular, np.nan, margin)
     out["reason"][rows, k] = code
-    out["limit_cable"][rows, k] = np.where(feas | singular | failed, -1, j)
+    out["limit_cable"][rows, k] = limit
+
+
+#: Relative tolerance of :func:`limit_cable`'s ties (violations, then dual weights).
+TIE_RTOL = 1e-9
+
+
+def limit_cable(t: np.ndarray, lo: np.ndarray, hi: np.ndarray, basis: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+    r"""The cable that limits an infeasible pose, and whether its upper bound is the one.
+
+    At the margin's tensions ``t`` the worst clearance ``c = min_j min(t_j - t_{min,j},
+    t_{max,j} - t_j)`` (< 0) is usually reached by several cables at once: at the optimum of
+    the margin LP with r free redundancies, r + 1 bounds are active. The rule:
+
+    1. the *tied* cables: clearance within ``TIE_RTOL * max(|c|, max_j (t_{max,j} -
+       t_{min,j}))`` of the worst;
+    2. when there are exactly r + 1 of them (the generic vertex), each one's weight in the dual
+       certificate, the margin's sensitivity to that cable's bound: ``y_j`` proportional to
+       ``|det|`` of the null-space rows of the other r tied cables (r = 1: the other's
+       ``|n|``; r = 2: the cross product of the other two rows); otherwise equal weights;
+    3. the lowest index among the tied cables whose weight is the largest to ``TIE_RTOL``.
+
+    The weights do not depend on the basis chosen, so the rule is deterministic and commutes
+    with a symmetry of the robot: the mirrored pose of a symmetric robot names the mirrored
+    cable (unless the pose is its own mirror image).
+
+    Parameters
+    ----------
+    t, lo, hi
+        (n, c) tensions at the margin and bounds of the ordinary cables [N].
+    basis
+        (n, c, r) null-space rows of those cables (zero rows for fixed ones).
+
+    Returns
+    -------
+    cable : numpy.ndarray
+        (n,) int16, the limiting cable.
+    upper : numpy.ndarray
+        (n,) bool, True when its upper bound is the violated one.
+    """
+    n = t.shape[0]
+    r = basis.shape[2]
+    low, high = t - lo, hi - t
+    clear = np.minimum(low, high)
+    clear = np.where(np.isfinite(clear), clear, np.inf)
+    worst = clear.min(axis=1)
+    span = (hi - lo).max(axis=1)
+    tied = clear <= (worst + TIE_RTOL * np.maximum(np.abs(worst), span))[:, None]
+    weight = tied.astype(float)
+    vertex = np.flatnonzero(tied.sum(axis=1) == r + 1)
+    if vertex.size and r in (1, 2):
+        idx = np.argsort(~tied[vertex], axis=1, kind="stable")[:, :r + 1]  # tied, ascending
+        R = basis[vertex[:, None], idx]  # (v, r + 1, r)
+        if r == 1:
+            y = np.abs(R[:, ::-1, 0])
+        else:
+            def cross(a: int, b: int) -> np.ndarray:
+                return R[:, a, 0] * R[:, b, 1] - R[:, a, 1] * R[:, b, 0]
+            y = np.abs(np.stack([cross(1, 2), cross(0, 2), cross(0, 1)], axis=1))
+        weight[vertex[:, None], idx] = y
+    best = weight >= (weight.max(axis=1) * (1.0 - TIE_RTOL))[:, None]
+    j = np.argmax(tied & best, axis=1)
+    ar = np.arange(n)
+    return j.astype(np.int16), low[ar, j] > high[ar, j]
 
 
 def _degenerate(robot: Robot, P: np.ndarray, C: np.ndarray | None) -> np.ndarray:

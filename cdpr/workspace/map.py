@@ -30,7 +30,10 @@ The **margin** [N] is the largest uniform clearance of the cables to their bound
 :math:`\max_t \min_j \min(t_j - t_{min,j}, t_{max,j} - t_j)`, over the ordinary cables only (the
 spring's own range is checked by the actuator's ``spring_linear`` flag); negative: minus the least
 worst violation. Every infeasible pose gets a reason code (:data:`REASONS`) and, for a bound, the
-cable (``limit_cable``).
+cable (``limit_cable``), chosen by a deterministic rule (:func:`cdpr.workspace.chunks.limit_cable`):
+among the cables tied for the worst violation at the margin's tensions (to a relative 1e-9),
+the one whose bound weighs most in the margin LP's dual certificate (its sensitivity to that
+bound), the lowest index on a tie; a symmetric robot's mirrored pose names the mirrored cable.
 
 Layout
 ------
@@ -55,6 +58,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import time
+import weakref
 from collections.abc import Sequence
 from typing import Any
 
@@ -71,7 +75,7 @@ from cdpr.workspace.criteria import check_criteria, first_failure, with_lE
 from cdpr.workspace.grid import PoseGrid, WorkspaceSettings, outside_frame
 from cdpr.workspace.result import WorkspaceMap
 
-__all__ = ["compute_map"]
+__all__ = ["CHUNK_SLACK", "chunk_bounds", "compute_map"]
 
 
 # --------------------------------------------------------------------------------------------
@@ -129,6 +133,45 @@ def _lE_settings(robot: Robot, lE: Any, lE_range: Any, samples: int
     table = tuple(tuple(float(c[i] if c.size > 1 else c[0]) for c in cols)
                   for i in range(sample.size))
     return tuple(sample.tolist()), table
+
+
+#: model text of the robots mapped in this process, by identity (robots are frozen dataclasses)
+_TEXTS: dict[int, tuple[weakref.ref, str]] = {}
+
+
+def _robot_text(robot: Robot) -> str:
+    """``dumps(robot)``, formed once per robot object (its entry goes when the robot does)."""
+    key = id(robot)
+    hit = _TEXTS.get(key)
+    if hit is not None and hit[0]() is robot:
+        return hit[1]
+    text = dumps(robot)
+    _TEXTS[key] = (weakref.ref(robot, lambda _, k=key: _TEXTS.pop(k, None)), text)
+    return text
+
+
+#: A map's chunks hold up to this factor times ``chunk`` poses (see :func:`chunk_bounds`).
+CHUNK_SLACK = 1.25
+
+
+def chunk_bounds(n: int, chunk: int) -> list[tuple[int, int]]:
+    """Flat index ranges ``(start, stop)`` of a map's chunks, in order.
+
+    The fewest equal chunks (sizes differ by at most one) of at most ``CHUNK_SLACK * chunk``
+    poses. Equal chunks, not full ones and a remainder: the per-chunk fixed cost (Python calls, the
+    actuator's mapped calls) is paid as few times as possible and never for a short tail, so
+    ``chunk + 1`` poses are one chunk, not two (no padding cost for odd sizes).
+
+    Parameters
+    ----------
+    n
+        Number of poses (>= 0).
+    chunk
+        Target poses per chunk (> 0).
+    """
+    k = max(1, -(-n // int(CHUNK_SLACK * chunk))) if n else 0
+    edges = np.linspace(0, n, k + 1).round().astype(int)
+    return [(int(a), int(b)) for a, b in itertools.pairwise(edges)]
 
 
 #: Rough single-core cost per pose and lE sample [s], used only to decide on a progress bar:
@@ -195,7 +238,9 @@ def compute_map(
         ``(low, high)`` [m] sampled at ``samples`` values instead of ``lE`` (with several
         actuators: all of them at each value).
     chunk
-        Poses per chunk (memory and work unit); results do not depend on it.
+        Poses per chunk (memory and work unit): the map is cut into the fewest equal chunks of
+        at most ``CHUNK_SLACK * chunk`` poses (:func:`chunk_bounds`); results do not depend on
+        it.
     executor
         None (serial, in this process) or anything with ``submit(fn, *args)`` returning futures
         with ``.result()``: ``concurrent.futures.ProcessPoolExecutor`` / ``ThreadPoolExecutor``,
@@ -249,12 +294,9 @@ def compute_map(
     if crit is not None and robot.actuators and settings.K == 1:
         crit = with_lE(crit, list(settings.targets(0)))  # criteria that solve the actuators
     _warn_outside(robot, grid)
-    text = dumps(robot)
+    text = _robot_text(robot)
     N, K = grid.size, settings.K
-    # equal chunks (the last one is not a short remainder): n_chunks of size <= chunk
-    n_chunks = -(-N // chunk)
-    edges = np.linspace(0, N, n_chunks + 1).round().astype(int)
-    bounds = [(int(a), int(b)) for a, b in itertools.pairwise(edges)]
+    bounds = chunk_bounds(N, chunk)
     acc = {"feasible": np.zeros((N, K), bool), "margin": np.empty((N, K)),
            "reason": np.empty((N, K), np.int8), "limit_cable": np.empty((N, K), np.int16),
            "actuator": np.empty((N, K), np.int16),
@@ -288,7 +330,7 @@ def compute_map(
     stats = {"time_s": elapsed, "poses_per_s": N * K / elapsed if elapsed > 0 else float("inf"),
              "chunk": chunk, "n_chunks": len(bounds),
              "executor": "serial" if executor is None else type(executor).__name__}
-    mp = WorkspaceMap.from_samples(text, grid, settings, acc, stats)
+    mp = WorkspaceMap.from_samples(text, grid, settings, acc, stats, name=robot.name)
     if crit is None:
         return mp
     first = first_failure(robot, grid.poses(), crit, mp.feasible.ravel())

@@ -89,8 +89,12 @@ class WorkspaceMap:
 
     @classmethod
     def from_samples(cls, robot_text: str, grid: PoseGrid, settings: WorkspaceSettings,
-                     k_arrays: dict[str, np.ndarray], stats: dict[str, Any]) -> WorkspaceMap:
-        """Aggregate per-sample (N, K) arrays over the lE samples into a map."""
+                     k_arrays: dict[str, np.ndarray], stats: dict[str, Any], *,
+                     name: str | None = None) -> WorkspaceMap:
+        """Aggregate per-sample (N, K) arrays over the lE samples into a map.
+
+        ``name`` is the robot's name (default: parsed from ``robot_text``).
+        """
         f, mg, rs = k_arrays["feasible"], k_arrays["margin"], k_arrays["reason"]
         lE = np.array(settings.lE) if settings.lE else np.array([np.nan])
         any_f = f.any(axis=1)
@@ -115,7 +119,7 @@ class WorkspaceMap:
 
         act = k_arrays.get("actuator")
         return cls(
-            loads(robot_text).name, robot_text, grid, settings,
+            loads(robot_text).name if name is None else name, robot_text, grid, settings,
             g(any_f), g(mg_best), g(rs[ar, best]), g(k_arrays["limit_cable"][ar, best]),
             g(lE_min), g(lE_max), g(contiguous),
             gk(f), gk(mg), gk(rs), gk(k_arrays["limit_cable"]), gk(k_arrays["lB0"]), stats,

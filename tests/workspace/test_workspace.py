@@ -235,3 +235,70 @@ def test_robot_without_actuator_and_one_redundancy_uses_the_segment():
         ref = distribute(W, w, lo, hi)
         assert bool(wmap.feasible.ravel()[i]) == ref.feasible
         assert abs(wmap.margin.ravel()[i] - ref.margin) <= TOL["margin_vs_qp"]
+
+
+def test_limit_cable_rule_commutes_with_the_robot_symmetry():
+    """Mirrored pose (-x, -y) of the half-turn-symmetric CoGiRo -> the mirrored cable (j +- 4).
+
+    The rule (tied worst violations, largest dual weight, lowest index) is checked against an
+    independent LP: HiGHS's own marginals of the margin LP at each infeasible pose.
+    """
+    from scipy.optimize import linprog
+
+    from cdpr.statics import external_wrench, robot_wrench_matrices
+
+    robot = _symmetric_cogiro()
+    grid = PoseGrid.slice(robot, "z", 2.5, 0.9, bounds=[(-7.4, 7.4), (-5.3, 5.3), (0, 6)])
+    wmap = compute_map(robot, grid)
+    j = wmap.limit_cable[0, :, :, 0].astype(int)
+    rs = wmap.reason[0, :, :, 0]
+    bound = np.isin(rs, (9, 10))
+    mirror = bound[::-1, ::-1]
+    assert np.array_equal(bound, mirror)
+    own = np.zeros_like(bound)  # the pose (0, 0) is its own mirror image: excluded
+    own[np.ix_(np.isclose(grid.x, 0.0), np.isclose(grid.y, 0.0))] = True
+    check = bound & ~own
+    assert check.sum() >= 20
+    assert np.array_equal(((j + 4) % 8)[check], j[::-1, ::-1][check])
+    assert np.array_equal(rs[check], rs[::-1, ::-1][check])
+    # the named cable carries the largest dual weight of the LP (HiGHS's marginals)
+    P = grid.poses()
+    W, w = robot_wrench_matrices(robot, P), external_wrench(robot, P)
+    lo = np.array([c.tension_min for c in robot.cables])
+    hi = np.array([c.tension_max for c in robot.cables])
+    c = np.zeros(9)
+    c[-1] = -1.0
+    A_ub = np.block([[-np.eye(8), np.ones((8, 1))], [np.eye(8), np.ones((8, 1))]])
+    checked = 0
+    for i in np.flatnonzero(check.ravel()):
+        res = linprog(c, A_ub=A_ub, b_ub=np.concatenate([-lo, hi]),
+                      A_eq=np.hstack([W[i], np.zeros((6, 1))]), b_eq=-w[i],
+                      bounds=[(None, None)] * 9, method="highs")
+        y = -res.ineqlin.marginals  # >= 0: rows 0-7 lower bounds, 8-15 upper bounds
+        k = int(np.argmax(y))
+        if y[k] <= (1 + 1e-6) * np.sort(y)[-2]:
+            continue  # two bounds weigh the same: the rule's lowest-index tie break
+        assert k % 8 == j.ravel()[i], i
+        assert (k >= 8) == (rs.ravel()[i] == 10), i
+        checked += 1
+    assert checked >= 20
+
+
+@pytest.mark.parametrize("n", [1, 2, 8191, 8193])
+def test_odd_sizes_give_the_same_answers_as_other_chunkings(n):
+    """One line of n CoGiRo poses: one chunk, two, many; and the first poses alone."""
+    robot = load_example("cogiro")
+    grid = PoseGrid(np.linspace(-6.5, 6.5, n), np.array([0.7]), np.array([2.2]),
+                    PoseGrid.slice(robot, "z", 2.2, 1.0).rotations)
+    ref = compute_map(robot, grid, chunk=max(n, 1))
+    assert ref.stats["n_chunks"] == 1
+    for chunk in (max(1, n // 2), 1000, 37):
+        run = compute_map(robot, grid, chunk=chunk)
+        _assert_same(run, ref)
+    if n > 2:
+        assert 0.0 < ref.fraction < 1.0
+        head = PoseGrid(grid.x[:3], grid.y, grid.z, grid.rotations)
+        part = compute_map(robot, head)
+        for name in ("feasible", "reason", "limit_cable"):
+            assert np.array_equal(getattr(part, name), getattr(ref, name)[:, :3]), name
+        assert np.nanmax(np.abs(part.margin - ref.margin[:, :3]), initial=0.0) <= 1e-12
