@@ -341,16 +341,33 @@ def _candidates(h: np.ndarray, e: np.ndarray, n0: np.ndarray, n1: np.ndarray, un
         ac = aD[k: k + c]  # |D_pc|, p < c
         S = aD[:k] + ac[pp[:k]]
         S += ac[qq[:k]]  # |D_pq| + |D_pc| + |D_qc|
-        tiny = S <= floor
-        if uniform:  # one range h for every cable: h - |E| / S (tiny: h, a cable's own value)
-            out /= np.where(tiny, np.inf, S)
-            np.subtract(h[0], out, out=out)
+        if uniform:  # one range h for every cable: the largest |E| / S gives h - |E| / S
+            with np.errstate(divide="ignore", invalid="ignore"):
+                out /= S  # tiny S: checked on the largest only, below
         else:
+            tiny = S <= floor
             hc = h[:c]
             out -= ac[qq[:k]] * hc[pp[:k]]  # minus |D_qc| h_p + |D_pc| h_q + |D_pq| h_c
             out -= ac[pp[:k]] * hc[qq[:k]]
             out -= aD[:k] * h[c]
-            out /= np.where(tiny, -np.inf, -S)  # (weights . h - |E|) / S; tiny: +inf
-    cand[T:] = h
-    k = np.argmin(cand, axis=0)
-    return cand[k, np.arange(n)], k
+            np.negative(out, out=out)  # weights . h - |E|
+            np.divide(out, S, out=out, where=~tiny)
+            out[tiny] = np.inf  # no vertex of their own
+    ar = np.arange(n)
+    if not uniform:
+        cand[T:] = h
+        k = np.argmin(cand, axis=0)
+        return cand[k, ar], k
+    cand[T:] = 0.0  # a cable's own pair: h
+    k = np.argmax(cand, axis=0)  # the first largest ratio (NaN first): the first smallest h - it
+    val = cand[k, ar]
+    kt = np.minimum(k, max(T - 1, 0))
+    _, _, p, q, r = _triples(f)
+    ipq, ipr, iqr = q * (q - 1) // 2 + p, r * (r - 1) // 2 + p, r * (r - 1) // 2 + q
+    S = aD[ipq[kt], ar] + aD[ipr[kt], ar] + aD[iqr[kt], ar] if T else np.ones(n)
+    redo = np.flatnonzero(~np.isfinite(val) | ((k < T) & ~(S > floor)))
+    out_m = h[0] - val
+    if redo.size:  # the largest is a (nearly) parallel triple: the masked enumeration there
+        out_m[redo], k[redo] = _candidates(h[:, redo], e[:, redo], n0[:, redo], n1[:, redo],
+                                           False)
+    return out_m, k

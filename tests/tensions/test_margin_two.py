@@ -155,3 +155,24 @@ def test_capacity_margin_certifies_or_falls_back_on_degenerate_robots(kind):
     hi[:, 5] = 40.0  # unequal ranges
     _, ref = _check_against_lp(W, w, lo, hi)
     assert 0 < np.sum(ref >= 0) < n
+
+
+@pytest.mark.parametrize("uniform", [True, False])
+@pytest.mark.parametrize("kind", ["parallel", "three_parallel", "zero_row", "symmetric"])
+def test_degenerate_null_spaces_with_positive_margins(kind, uniform):
+    """Tensions near mid-range (margins > 0), so a triple of parallel rows, which has no vertex
+    of its own, must not pass for a candidate below the margin; one range for every cable (the
+    CoGiRo case) and per-cable ranges."""
+    rng = np.random.default_rng(5)
+    n = 60
+    N = np.array([_degenerate_basis(kind, rng) for _ in range(n)])
+    lo = np.full((n, 8), 10.0) if uniform else rng.uniform(0.0, 20.0, (n, 8))
+    hi = lo + (100.0 if uniform else rng.uniform(60.0, 140.0, (n, 8)))
+    tp = 0.5 * (lo + hi) + rng.uniform(-15.0, 15.0, (n, 8))
+    margin, t, cert = margin_two(tp, N, lo, hi)
+    ref = np.array([_lp_lambda(tp[i], N[i], lo[i], hi[i]) for i in range(n)])
+    assert np.all(ref > 0)
+    np.testing.assert_allclose(margin, ref, rtol=0, atol=TOL["margin"])
+    assert cert.any()  # where certified, the tensions reach the margin
+    clear = np.minimum(t - lo, hi - t).min(axis=1)
+    np.testing.assert_allclose(clear[cert], margin[cert], rtol=0, atol=TOL["margin"])

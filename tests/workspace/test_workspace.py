@@ -302,3 +302,38 @@ def test_odd_sizes_give_the_same_answers_as_other_chunkings(n):
         for name in ("feasible", "reason", "limit_cable"):
             assert np.array_equal(getattr(part, name), getattr(ref, name)[:, :3]), name
         assert np.nanmax(np.abs(part.margin - ref.margin[:, :3]), initial=0.0) <= 1e-12
+
+
+def test_cogiro_3d_rotated_map_equals_one_lp_per_pose():
+    """compute_map on a tilted 3-D CoGiRo grid: verdicts and margins of one HiGHS LP per pose.
+
+    The LP is written here in tension space on wrench matrices from cdpr.kinematics (one pose at
+    a time), independent of the map's batched wrench build, null space and dual vertices.
+    """
+    from scipy.optimize import linprog
+
+    robot = load_example("cogiro")
+    rot = Pose.from_euler([0, 0, 0], [0.12, -0.08, 0.25]).rotation
+    grid = PoseGrid.box(robot, 1.3, rotation=rot, bounds=[(-7, 7), (-5, 5), (0.5, 5.5)])
+    wmap = compute_map(robot, grid, chunk=150)
+    P = grid.poses()
+    lo = np.array([c.tension_min for c in robot.cables])
+    hi = np.array([c.tension_max for c in robot.cables])
+    c = np.zeros(9)
+    c[-1] = -1.0
+    A_ub = np.block([[-np.eye(8), np.ones((8, 1))], [np.eye(8), np.ones((8, 1))]])
+    ref = np.empty(grid.size)
+    for i in range(grid.size):
+        pose = Pose(P[i, :3], P[i, 3:].reshape(3, 3, order="F"))
+        W = robot_kinematics(robot, pose).W
+        w = gravity_wrench(robot.platform.mass, robot.platform.center_of_mass, pose, robot.gravity)
+        res = linprog(c, A_ub=A_ub, b_ub=np.concatenate([-lo, hi]),
+                      A_eq=np.hstack([W, np.zeros((6, 1))]), b_eq=-w,
+                      bounds=[(None, None)] * 9, method="highs",
+                      options={"primal_feasibility_tolerance": 1e-10,
+                               "dual_feasibility_tolerance": 1e-10})
+        assert res.status == 0, i
+        ref[i] = res.x[-1]
+    assert min(np.sum(ref >= 0), np.sum(ref < 0)) >= 10  # both verdicts exercised
+    assert np.array_equal(wmap.feasible.ravel(), ref >= -1e-7)
+    assert np.abs(wmap.margin.ravel() - ref).max() <= 1e-9
