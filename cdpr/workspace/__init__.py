@@ -2,8 +2,10 @@
 
 from cdpr.workspace.chunks import (
     REASONS,
+    TIE_RTOL,
     Reason,
     evaluate_chunk,
+    limit_cable,
 )
 from cdpr.workspace.criteria import (
     CableInterference,
@@ -50,6 +52,7 @@ from cdpr.workspace.result import (
 __all__ = [
     "CHUNK_SLACK",
     "REASONS",
+    "TIE_RTOL",
     "CableInterference",
     "Hull",
     "Hull2D",
@@ -67,6 +70,7 @@ __all__ = [
     "compute_map",
     "evaluate_chunk",
     "first_failure",
+    "limit_cable",
     "orientation_workspace",
     "outside_frame",
     "planar_hull",
