@@ -30,7 +30,7 @@ import numpy as np
 
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.errors import InvalidInputError
-from cdpr.kinematics import motion_selection, pulley_exit, structure_matrix
+from cdpr.kinematics import motion_selection, pulley_exit
 from cdpr.pose import Pose
 from cdpr.robot import CompliantActuator, Robot
 
@@ -105,11 +105,6 @@ def pose_array(poses: Any, check: bool = True) -> np.ndarray:
 def _rotations(P: np.ndarray) -> np.ndarray:
     """(N, 3, 3) rotations from (N, 12) pose vectors (column-major R)."""
     return P[:, 3:12].reshape(-1, 3, 3).transpose(0, 2, 1)
-
-
-def _to_frame(P: np.ndarray, point_M: np.ndarray) -> np.ndarray:
-    """Points given in {M} expressed in {F} for every pose (eq. 8): ``O' + R p`` (N, 3) [m]."""
-    return P[:, 0:3] + _rotations(P) @ np.asarray(point_M, dtype=float)
 
 
 def _points(name: str, value: Any, n: int) -> np.ndarray:
@@ -288,7 +283,8 @@ def robot_wrench_matrices(robot: Robot, poses: Any, C_by_actuator: Any = None, *
     Returns
     -------
     numpy.ndarray
-        (N, 6, m) with ``m = robot.m``.
+        (N, 6, m) with ``m = robot.m``: a transposed view of a (6, m, N) C-ordered array (the
+        batched solvers read it along the poses).
 
     Raises
     ------
@@ -298,28 +294,45 @@ def robot_wrench_matrices(robot: Robot, poses: Any, C_by_actuator: Any = None, *
     """
     P = pose_array(poses, check)
     n = P.shape[0]
-    origin = P[:, 0:3]
     Cs = _C_arrays(robot, C_by_actuator, n)
-    points, targets, names = [], [], []
-    for c in robot.cables:
-        points.append(_to_frame(P, c.attachment))
+    cables, m = robot.cables, robot.m
+    names = [c.name for c in cables] + [a.name for a in robot.actuators]
+    att = np.array([c.attachment for c in cables] + [a.A for a in robot.actuators],
+                   dtype=float).reshape(m, 3)
+    ends = np.zeros((m, 3))  # the fixed far ends: anchors of the cables without pulley
+    for j, c in enumerate(cables):
         if c.pulley is None:
-            targets.append(np.broadcast_to(c.anchor, (n, 3)))
-        else:  # a swivel pulley: the cable leaves from its exit point
-            targets.append(pulley_exit(c.anchor, *c.pulley, points[-1])[0])
-        names.append(c.name)
-    for a, C in zip(robot.actuators, Cs, strict=True):
-        points.append(_to_frame(P, a.A))
-        targets.append(C)
-        names.append(a.name)
-    pts = np.stack(points, axis=1)  # (n, m, 3)
-    v = np.stack(targets, axis=1) - pts
-    length = np.linalg.norm(v, axis=2)
+            ends[j] = c.anchor
+    # component-major work arrays (3, m, n): every row below is contiguous along the poses
+    Rc = np.ascontiguousarray(P[:, 3:12].T)  # (9, n), R_ik at row 3 k + i (column-major R)
+    Ot = np.ascontiguousarray(P[:, 0:3].T)
+    W = np.empty((6, m, n))
+    arm = np.empty((3, m, n))  # R b^M, about O'
+    for i in range(3):
+        np.multiply(att[:, 0:1], Rc[i], out=arm[i])
+        arm[i] += att[:, 1:2] * Rc[3 + i]
+        arm[i] += att[:, 2:3] * Rc[6 + i]
+        np.subtract(ends[:, i:i + 1], arm[i], out=W[i])
+        W[i] -= Ot[i]  # far end minus the attachment point O' + R b^M
+    for j, c in enumerate(cables):
+        if c.pulley is not None:  # a swivel pulley: the cable leaves from its exit point
+            W[:3, j] += pulley_exit(c.anchor, *c.pulley, arm[:, j].T + P[:, 0:3])[0].T
+    for j, C in enumerate(Cs, start=len(cables)):
+        W[:3, j] += C.T
+    U = W[:3]
+    length = np.sqrt(U[0] * U[0] + U[1] * U[1] + U[2] * U[2])  # (m, n)
     if np.any(length < 1e-12):
-        i, j = (int(x) for x in np.argwhere(length < 1e-12)[0])
+        j, i = (int(x) for x in np.argwhere(length < 1e-12)[0])
         raise InvalidInputError("poses", P[i].tolist(), f"a pose where cable {names[j]!r} has a"
                                 " non-zero length (its two ends coincide)")
-    return structure_matrix(pts - origin[:, None, :], v / length[..., None])  # eq. 3
+    U /= length
+    np.multiply(arm[1], U[2], out=W[3])  # arm x u (eq. 3)
+    W[3] -= arm[2] * U[1]
+    np.multiply(arm[2], U[0], out=W[4])
+    W[4] -= arm[0] * U[2]
+    np.multiply(arm[0], U[1], out=W[5])
+    W[5] -= arm[1] * U[0]
+    return W.transpose(2, 0, 1)  # (n, 6, m), a view of the component-major array
 
 
 def external_wrench(robot: Robot, poses: Any, *, check: bool = True) -> np.ndarray:

@@ -2,8 +2,10 @@
 
 from cdpr.workspace.chunks import (
     REASONS,
+    TIE_RTOL,
     Reason,
     evaluate_chunk,
+    limit_cable,
 )
 from cdpr.workspace.criteria import (
     CableInterference,
@@ -36,6 +38,8 @@ from cdpr.workspace.hull2d import (
     ray_polygon,
 )
 from cdpr.workspace.map import (
+    CHUNK_SLACK,
+    chunk_bounds,
     compute_map,
 )
 from cdpr.workspace.plots import (
@@ -46,7 +50,9 @@ from cdpr.workspace.result import (
 )
 
 __all__ = [
+    "CHUNK_SLACK",
     "REASONS",
+    "TIE_RTOL",
     "CableInterference",
     "Hull",
     "Hull2D",
@@ -60,9 +66,11 @@ __all__ = [
     "WrenchFeasible",
     "cable_segments",
     "check_criteria",
+    "chunk_bounds",
     "compute_map",
     "evaluate_chunk",
     "first_failure",
+    "limit_cable",
     "orientation_workspace",
     "outside_frame",
     "planar_hull",
