@@ -24,8 +24,8 @@ The 7 equations, :data:`EQUATIONS`, are
 
 Modes choose the unknowns among ``w`` and the equations (:data:`MODES`): prediction from lB0
 (7 x 7), estimation from lB0 and the sensor's lA (6 x 6, the rod balance becomes a check, as in the
-paper), inverse from lE (7 x 7, lB0 unknown). The pose enters as a 12-vector
-``[O'(3), R(9, column-major)]`` (:meth:`cdpr.robot.Pose.as_vector`).
+paper), inverse from lE (7 x 7, lB0 unknown; Newton on C, tB: :attr:`Mode.closed`). The pose
+enters as a 12-vector ``[O'(3), R(9, column-major)]`` (:meth:`cdpr.robot.Pose.as_vector`).
 """
 
 from __future__ import annotations
@@ -38,6 +38,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from cdpr.actuator.newton import reduced_rootfinder, rootfinder
 from cdpr.errors import InvalidInputError, UnknownMethodError
 from cdpr.kinematics import pulley_exit
 from cdpr.robot import CompliantActuator, Robot
@@ -65,12 +66,16 @@ class Mode:
         Indices into :data:`STATE` that are inputs (parameters after the pose).
     equations
         Indices into :data:`EQUATIONS` solved; the others are reported as check residuals.
+    closed
+        ``(unknown, equation)`` names, in order, each equation affine in its unknown: solved in
+        closed form by :meth:`ActuatorModel.solve_and_check`, Newton runs on the others.
     """
 
     name: str
     unknowns: tuple[int, ...]
     given: tuple[int, ...]
     equations: tuple[int, ...]
+    closed: tuple[tuple[str, str], ...] = ()
 
     def x(self, name: str) -> int:
         """Position of the state entry ``name`` among this mode's unknowns (``X[:, m.x("lB0")]``)."""
@@ -84,7 +89,8 @@ class Mode:
 MODES = {
     "predict": Mode("predict", (0, 1, 2, 3, 4, 5, 6), (7,), (0, 1, 2, 3, 4, 5, 6)),
     "estimate": Mode("estimate", (0, 1, 2, 3, 4, 5), (6, 7), (0, 1, 2, 3, 4, 5)),
-    "inverse": Mode("inverse", (0, 1, 2, 4, 5, 6, 7), (3,), (0, 1, 2, 3, 4, 5, 6)),
+    "inverse": Mode("inverse", (0, 1, 2, 4, 5, 6, 7), (3,), (0, 1, 2, 3, 4, 5, 6),
+                    (("lA", "length_A"), ("tD", "elastic_D"), ("lB0", "elastic_B"))),
 }
 
 #: Rootfinder plugins offered for ``method=`` (checked with ``casadi.has_rootfinder``).
@@ -254,31 +260,29 @@ class ActuatorModel:
         return self._mode_functions[self.mode(mode).name]["state"]
 
     def rootfinder(self, mode: str, method: str = "newton") -> ca.Function:
-        """Cached ``casadi.rootfinder`` for a mode: ``rf(x0, p) -> x``.
+        """Cached ``casadi.rootfinder`` for a mode: ``rf(x0, p) -> x`` (every solve's).
+
+        :attr:`Mode.closed` forms: :func:`~cdpr.actuator.newton.reduced_rootfinder` (same roots).
 
         Raises
         ------
         UnknownMethodError
             If ``method`` is not a rootfinder plugin available in this CasADi build.
         """
-        key = (self.mode(mode).name, method)
+        m, key = self.mode(mode), (mode, method)
         if key not in self._rootfinders:
-            if method not in ROOTFINDERS or not ca.has_rootfinder(method):
-                available = [m for m in ROOTFINDERS if ca.has_rootfinder(m)]
-                raise UnknownMethodError(
-                    "method", method, f"a CasADi rootfinder plugin among {available}"
-                )
-            opts: dict[str, Any] = {"error_on_fail": False}
-            if method in ("newton", "fast_newton"):
-                opts.update({"abstol": 1e-12, "abstolStep": 1e-14, "max_iter": 60})
-            if method == "newton":
-                opts["print_iteration"] = False
-            if method == "kinsol":
-                opts.update({"abstol": 1e-12, "print_level": 0})
-            self._rootfinders[key] = ca.rootfinder(
-                f"rf_{key[0]}_{method}", method, self.mode_residual(mode), opts
-            )
+            self._rootfinders[key] = self._plugin(f"rf_{m.name}", method, self.mode_residual(mode)) \
+                if not m.closed else reduced_rootfinder(m.name, self.mode_residual(mode), [
+                    (m.x(u), m.equations.index(EQ[e])) for u, e in m.closed], method, self._plugin)
         return self._rootfinders[key]
+
+    @staticmethod
+    def _plugin(name: str, method: str, residual: ca.Function) -> ca.Function:
+        if method not in ROOTFINDERS or not ca.has_rootfinder(method):
+            available = [m for m in ROOTFINDERS if ca.has_rootfinder(m)]
+            raise UnknownMethodError(
+                "method", method, f"a CasADi rootfinder plugin among {available}")
+        return rootfinder(name, method, residual)
 
     # -- one-sided formulations for IPOPT -------------------------------------------------------
 
@@ -333,13 +337,9 @@ class ActuatorModel:
 
     def tension_bounds(self, mode: str) -> tuple[np.ndarray, np.ndarray]:
         """Bounds on a mode's unknowns for IPOPT: tB, tD >= 0, lA >= 0, lB0 > 0 (others free)."""
-        m = self.mode(mode)
-        lo = np.full(len(m.unknowns), -np.inf)
-        hi = np.full(len(m.unknowns), np.inf)
-        for k, i in enumerate(m.unknowns):
-            if STATE[i] in ("tB", "tD", "lA", "lB0"):
-                lo[k] = 0.0
-        return lo, hi
+        u = self.mode(mode).unknowns
+        lo = np.where([STATE[i] in ("tB", "tD", "lA", "lB0") for i in u], 0.0, -np.inf)
+        return lo, np.full(len(u), np.inf)
 
     @cached_property
     def lsq_solver(self) -> ca.Function:
