@@ -260,9 +260,7 @@ class ActuatorModel:
         return self._mode_functions[self.mode(mode).name]["state"]
 
     def rootfinder(self, mode: str, method: str = "newton") -> ca.Function:
-        """Cached ``casadi.rootfinder`` for a mode: ``rf(x0, p) -> x`` (every solve's).
-
-        :attr:`Mode.closed` forms: :func:`~cdpr.actuator.newton.reduced_rootfinder` (same roots).
+        """Cached rootfinder of a mode, ``rf(x0, p) -> x`` (through :attr:`Mode.closed` forms).
 
         Raises
         ------
@@ -273,7 +271,8 @@ class ActuatorModel:
         if key not in self._rootfinders:
             self._rootfinders[key] = self._plugin(f"rf_{m.name}", method, self.mode_residual(mode)) \
                 if not m.closed else reduced_rootfinder(m.name, self.mode_residual(mode), [
-                    (m.x(u), m.equations.index(EQ[e])) for u, e in m.closed], method, self._plugin)
+                    (m.x(u), m.equations.index(EQ[e])) for u, e in m.closed], method, self._plugin,
+                    [m.x("tB"), m.x("tD")])
         return self._rootfinders[key]
 
     @staticmethod

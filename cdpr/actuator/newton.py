@@ -103,14 +103,18 @@ def unrolled_steps(residual: ca.Function, steps: int = NEWTON_STEPS) -> ca.Funct
 
 
 def reduced_rootfinder(name: str, residual: ca.Function, pairs: Sequence[tuple[int, int]],
-                       method: str, plugin: Callable[[str, str, ca.Function], ca.Function]
-                       ) -> ca.Function:
+                       method: str, plugin: Callable[[str, str, ca.Function], ca.Function],
+                       positive: Sequence[int] = (), tol: float = 1e-9) -> ca.Function:
     """``rf_closed_<name>(x0, p) -> x``: a rootfinder of ``residual`` through its closed forms.
 
     The unknowns of ``pairs`` are eliminated (:func:`eliminate`); ``newton`` and
     ``fast_newton`` first take :data:`NEWTON_STEPS` unrolled steps (:func:`unrolled_steps`) on
     the unknowns left, then ``plugin(name, method, reduced)`` (a rootfinder) finishes; every
-    unknown follows from its root. The guesses ``x0`` of the eliminated unknowns are not used.
+    unknown follows from its root (the guesses ``x0`` of the eliminated unknowns are unused).
+    The full system's rootfinder then starts from that root, where it holds (every residual of
+    the full system within ``tol`` and the unknowns of ``positive`` > 0: no slack cable), and
+    otherwise from ``x0``: a converged sample costs it one evaluation, a failed one gets the
+    full system's own answer, so no sample is worse off than without the closed forms.
     """
     keep, reduced, unknowns = eliminate(name, residual, pairs)
     x0 = ca.MX.sym("x0", residual.size1_in(0))
@@ -119,4 +123,8 @@ def reduced_rootfinder(name: str, residual: ca.Function, pairs: Sequence[tuple[i
     if method in ("newton", "fast_newton"):
         y = unrolled_steps(reduced)(y, p)
     x = unknowns(plugin(f"rf_reduced_{name}", method, reduced)(y, p), p)
+    ok = ca.mmax(ca.fabs(residual(x, p))) <= tol  # NaN <= tol is false
+    for k in positive:
+        ok = ca.logic_and(ok, x[k] > 0)
+    x = plugin(f"rf_full_{name}", method, residual)(ca.if_else(ok, x, x0), p)
     return ca.Function(f"rf_closed_{name}_{method}", [x0, p], [x], ["x0", "p"], ["x"])
