@@ -38,7 +38,6 @@ Writes ``workspace.md`` and ``.csv`` to ``DIR`` (default ``benchmarks/results``)
 from __future__ import annotations
 
 import argparse
-import itertools
 import os
 import platform
 import sys
@@ -56,7 +55,7 @@ sys.path.insert(0, str(ROOT))  # run from a checkout without installing
 
 from cdpr import load_example
 from cdpr.actuator import ActuatorSolver
-from cdpr.workspace import PoseGrid, compute_map
+from cdpr.workspace import PoseGrid, chunk_bounds, compute_map
 
 LE = 0.2  # [m]
 ROUNDS = 3
@@ -64,11 +63,9 @@ TOL = 1e-7  # [N], cdpr's default feasibility tolerance
 
 
 def minimal_pipeline(robot, solver, P: np.ndarray, chunk: int = 8192) -> np.ndarray:
-    """Feasibility of eight_cable poses (N, 12) at lE = LE, in equal chunks as cdpr's map."""
-    k = -(-len(P) // chunk)
-    edges = np.linspace(0, len(P), k + 1).round().astype(int)
+    """Feasibility of eight_cable poses (N, 12) at lE = LE, in the chunks of cdpr's map."""
     return np.concatenate([_minimal_chunk(robot, solver, P[a:b])
-                           for a, b in itertools.pairwise(edges)])
+                           for a, b in chunk_bounds(len(P), chunk)])
 
 
 def _minimal_chunk(robot, solver, P: np.ndarray) -> np.ndarray:
@@ -79,7 +76,8 @@ def _minimal_chunk(robot, solver, P: np.ndarray) -> np.ndarray:
     g = np.asarray(robot.gravity)
     feasible = np.zeros(len(P), bool)
     idx = np.flatnonzero((R @ a.rod_axis) @ g > 0.0)
-    res = solver.batch(np.full(idx.size, LE), mode="inverse", poses=P[idx])
+    # no per-sample cold-start retry, as compute_map (its default retry=False)
+    res = solver.batch(np.full(idx.size, LE), mode="inverse", poses=P[idx], retry=False)
     ok = np.asarray(res.valid)
     idx = idx[ok]
     R, O = R[idx], O[idx]
@@ -173,10 +171,10 @@ def main() -> None:
     best, outs = interleaved({
         "cdpr": lambda: compute_map(robot, grid, lE=LE, progress=False),
         "minimal": lambda: minimal_pipeline(robot, solver, P),
-        "actuator": lambda: [solver.batch(np.full(b - a, LE), mode="inverse", poses=P[down[a:b]])
-                             for a, b in itertools.pairwise(
-                                 np.linspace(0, down.size, -(-down.size // 8192) + 1)
-                                 .round().astype(int))],
+        "actuator": lambda: [solver.batch(np.full(d.size, LE), mode="inverse", poses=P[d],
+                                          retry=False)
+                             for a, b in chunk_bounds(len(P), 8192)
+                             if (d := down[(down >= a) & (down < b)]).size],
     })
     f_cdpr = outs["cdpr"].feasible.ravel()
     f_min = outs["minimal"]
