@@ -21,33 +21,30 @@ __all__ = ["min_norm_null_space"]
 
 
 def _cholesky(G: np.ndarray, rtol: float) -> tuple[np.ndarray, np.ndarray]:
-    """Lower factor L (n, n, N) of SPD G (n, n, N) and the regular mask (N,)."""
+    """Lower factor L (n, n, N) of SPD G (n, n, N; only its lower triangle is read), regular mask."""
     n = G.shape[0]
     L = np.zeros_like(G)
     regular = np.ones(G.shape[2], bool)
     for j in range(n):
-        d = G[j, j].copy()
-        for k in range(j):
-            d -= L[j, k] * L[j, k]
+        Lj = L[j, :j]  # (j, N): row j's entries left of the diagonal
+        d = G[j, j] - np.einsum("kn,kn->n", Lj, Lj) if j else G[j, j].copy()
         ok = d > rtol * rtol
         regular &= ok
         L[j, j] = np.sqrt(np.where(ok, d, 1.0))
-        inv = 1.0 / L[j, j]
-        for i in range(j + 1, n):
-            v = G[i, j].copy()
-            for k in range(j):
-                v -= L[i, k] * L[j, k]
-            L[i, j] = v * inv
+        if j + 1 < n:  # the column below the diagonal, all rows at once
+            v = G[j + 1:, j] - np.einsum("ikn,kn->in", L[j + 1:, :j], Lj) if j else G[j + 1:, j]
+            L[j + 1:, j] = v / L[j, j]
     return L, regular
 
 
 def _forward(L: np.ndarray, B: np.ndarray) -> np.ndarray:
     """Solve ``L Y = B`` for Y (n, k, N), L (n, n, N) lower triangular, B (n, k, N)."""
-    Y = B.copy()
+    Y = np.empty_like(B)
     for i in range(L.shape[0]):
-        for j in range(i):
-            Y[i] -= L[i, j] * Y[j]
-        Y[i] /= L[i, i]
+        if i:
+            Y[i] = (B[i] - np.einsum("jn,jkn->kn", L[i, :i], Y[:i])) / L[i, i]
+        else:
+            Y[0] = B[0] / L[0, 0]
     return Y
 
 
@@ -87,24 +84,27 @@ def min_norm_null_space(WF: np.ndarray, b: np.ndarray, rtol: float = 1e-7, *,
             sl = slice(s, min(s + block, n_pose))
             tp[sl], basis[sl], regular[sl] = min_norm_null_space(WF[sl], b[sl], rtol, block=block)
         return tp, basis, regular
+    if n_pose == 1:  # as two equal poses: einsum then sums in the same order as in a batch
+        tp, basis, regular = min_norm_null_space(np.concatenate([WF, WF]),
+                                                 np.concatenate([b, b]), rtol, block=block)
+        return tp[:1], basis[:1], regular[:1]
     A = np.ascontiguousarray(WF.transpose(1, 2, 0))  # (d, f, N)
-    scale = np.sqrt((A * A).sum(axis=1))  # row norms (d, N)
+    scale = np.sqrt(np.einsum("ikn,ikn->in", A, A))  # row norms (d, N)
     scale = np.where(scale > 0, scale, 1.0)
     A = A / scale[:, None, :]
     bb = np.ascontiguousarray(b.T) / scale  # (d, N)
-    G = np.empty((d, d, n_pose))
+    G = np.empty((d, d, n_pose))  # lower triangle only (all _cholesky reads)
     for i in range(d):
-        for j in range(i + 1):
-            G[i, j] = G[j, i] = (A[i] * A[j]).sum(axis=0)
+        G[i, :i + 1] = np.einsum("kn,ikn->in", A[i], A[:i + 1])
     L, regular = _cholesky(G, rtol)
     # one forward substitution: B = L^-1 A has orthonormal rows spanning A's rows (B B^T = I),
     # so t_p = A^T G^-1 b = B^T (L^-1 b) and the null-space projector is I - B^T B
     Y = _forward(L, np.concatenate([bb[:, None, :], A], axis=1))  # (d, 1 + f, N)
     B = Y[:, 1:]
     tp = _times_t(B, Y[:, 0])  # (f, N)
-    res = bb - (A * tp[None]).sum(axis=1)  # one refinement step
+    res = bb - np.einsum("ikn,kn->in", A, tp)  # one refinement step
     tp += _times_t(B, _forward(L, res[:, None, :])[:, 0])
-    diag = 1.0 - (B * B).sum(axis=0)  # (f, N): the projector's diagonal
+    diag = 1.0 - np.einsum("ikn,ikn->kn", B, B)  # (f, N): the projector's diagonal
     r = max(f - d, 0)
     basis = np.empty((f, r, n_pose))
     ar = np.arange(n_pose)
@@ -117,8 +117,8 @@ def min_norm_null_space(WF: np.ndarray, b: np.ndarray, rtol: float = 1e-7, *,
             v -= basis[:, q] * basis[j, q, ar]
         v /= piv
         for q in range(k):  # re-orthogonalise against the previous columns (rounding)
-            v -= basis[:, q] * (basis[:, q] * v).sum(axis=0)
-        v /= np.sqrt((v * v).sum(axis=0))
+            v -= basis[:, q] * np.einsum("kn,kn->n", basis[:, q], v)
+        v /= np.sqrt(np.einsum("kn,kn->n", v, v))
         basis[:, k] = v
         diag = diag - v * v
     return tp.T, basis.transpose(2, 0, 1), regular
@@ -126,7 +126,4 @@ def min_norm_null_space(WF: np.ndarray, b: np.ndarray, rtol: float = 1e-7, *,
 
 def _times_t(A: np.ndarray, x: np.ndarray) -> np.ndarray:
     """``A^T x`` for A (d, f, N), x (d, N): (f, N)."""
-    out = A[0] * x[0]
-    for i in range(1, A.shape[0]):
-        out += A[i] * x[i]
-    return out
+    return np.einsum("ikn,in->kn", A, x)
