@@ -98,8 +98,8 @@ def fast_distribute(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, objective:
     if not feasible:
         reason = reason(checked_names(names, m))
     t.setflags(write=False)
-    result = TensionResult(t, feasible, "" if feasible else reason, res, viol, margin, used,
-                           objective, time.perf_counter() - start)
+    result = TensionResult._fast(t, feasible, "" if feasible else reason, res, viol, margin,
+                                 used, objective, time.perf_counter() - start)
     return result.require() if strict else result
 
 

@@ -53,6 +53,29 @@ class TensionResult:
     objective: str
     time: float
 
+    @classmethod
+    def _fast(cls, tensions: np.ndarray, feasible: bool, reason: str, residual: float,
+              violation: float, margin: float, solver: str, objective: str,
+              time: float) -> TensionResult:
+        """The same instance as ``cls(...)``, built ~3x cheaper (for the single-call fast path).
+
+        The frozen dataclass's ``__init__`` sets each field through ``object.__setattr__``; this
+        fills the instance's ``__dict__`` directly (no ``__post_init__`` or validation is
+        skipped: the class has none). Arguments as the fields, in order.
+        """
+        out = object.__new__(cls)
+        d = out.__dict__
+        d["tensions"] = tensions
+        d["feasible"] = feasible
+        d["reason"] = reason
+        d["residual"] = residual
+        d["violation"] = violation
+        d["margin"] = margin
+        d["solver"] = solver
+        d["objective"] = objective
+        d["time"] = time
+        return out
+
     def require(self) -> TensionResult:
         """Return self if feasible.
 
