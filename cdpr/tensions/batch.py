@@ -112,10 +112,10 @@ def distribute_batch(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any = None, *,
     singular = seg.reason == 3
     if singular.any():
         t[singular] = np.nan
-    r = np.matmul(np.asarray(W, dtype=float), t[..., None])[..., 0]
+    r = np.einsum("...ij,...j->...i", np.asarray(W, dtype=float), t)
     r += np.asarray(w, dtype=float)
     res = np.abs(r).max(axis=-1)
-    viol = np.maximum((lo - t).max(axis=-1), (t - hi).max(axis=-1))
+    viol = np.maximum(lo - t, t - hi).max(axis=-1)  # one reduction (NaN propagates the same)
     viol = np.maximum(viol, 0.0, out=viol, where=~np.isnan(viol))
     t.setflags(write=False)
     return TensionBatch(t, seg.feasible, seg.reason, res, viol, seg.margin, seg)

@@ -374,14 +374,17 @@ def feasible_segment(
         raise InvalidInputError("chunk", chunk, "a positive integer number of poses")
     lo2, hi2 = np.broadcast_to(lo, (n_pose, m)), np.broadcast_to(hi, (n_pose, m))
     vals2 = np.broadcast_to(vals, (n_pose, idx.size))
-    outs = [np.empty(n_pose), np.empty(n_pose), np.empty(n_pose, bool), np.empty(n_pose),
-            np.empty(n_pose), np.empty((n_pose, m)), np.empty((n_pose, m)),
-            np.empty(n_pose, np.int8), np.empty(n_pose, np.intp), np.empty(n_pose, np.intp)]
-    for s in range(0, n_pose, chunk):
-        sl = slice(s, min(s + chunk, n_pose))
-        part = _segment_chunk(Wb[sl], wb[sl], lo2[sl], hi2[sl], idx, vals2[sl], tol, rtol)
-        for o, p in zip(outs, part, strict=True):
-            o[sl] = p
+    if n_pose <= chunk:  # one chunk: its fresh arrays are the answer (no copies)
+        outs = list(_segment_chunk(Wb, wb, lo2, hi2, idx, vals2, tol, rtol))
+    else:
+        outs = [np.empty(n_pose), np.empty(n_pose), np.empty(n_pose, bool), np.empty(n_pose),
+                np.empty(n_pose), np.empty((n_pose, m)), np.empty((n_pose, m)),
+                np.empty(n_pose, np.int8), np.empty(n_pose, np.intp), np.empty(n_pose, np.intp)]
+        for s in range(0, n_pose, chunk):
+            sl = slice(s, min(s + chunk, n_pose))
+            part = _segment_chunk(Wb[sl], wb[sl], lo2[sl], hi2[sl], idx, vals2[sl], tol, rtol)
+            for o, p in zip(outs, part, strict=True):
+                o[sl] = p
     if single:
         outs = [o[0] for o in outs]
     return TensionSegment(*outs, tmin=lo, tmax=hi)
