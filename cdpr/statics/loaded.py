@@ -58,8 +58,8 @@ def per_actuator(name: str, value: Any, robot: Robot) -> list[Any]:
     if isinstance(value, Mapping):
         unknown = sorted(set(map(str, value)) - set(names))
         if unknown or set(value) != set(names):
-            what = f"unknown actuator(s) {unknown}; " if unknown else ""
-            raise InvalidInputError(name, dict(value), f"{what}one value per actuator, keys {names}")
+            what = f" (unknown actuator(s) {unknown})" if unknown else ""
+            raise InvalidInputError(name, dict(value), f"one value per actuator, keys {names}{what}")
         return [value[nm] for nm in names]
     if np.ndim(value) == 0:
         return [value] * len(names)
