@@ -6,6 +6,7 @@ argument, its value and what was expected (with the unit).
 
 from __future__ import annotations
 
+import hashlib
 import math
 from typing import Any
 
@@ -73,6 +74,45 @@ def text(name: str, value: Any) -> str:
     if not isinstance(value, str) or not value.strip():
         raise InvalidInputError(name, value, "a non-empty string")
     return value
+
+
+def content_key(value: Any) -> str:
+    """A SHA-256 hex digest of a value's content: dataclasses by field, arrays by dtype, shape, bytes.
+
+    Equal content (as :func:`fields_equal` sees it) gives equal digests, so the digest can key a
+    cache of objects built from the value (:mod:`cdpr.cache`).
+    """
+    h = hashlib.sha256()
+
+    def feed(x: Any) -> None:
+        if hasattr(x, "__dataclass_fields__"):
+            h.update(f"<{type(x).__qualname__}".encode())
+            for f in x.__dataclass_fields__:
+                h.update(f.encode())
+                feed(getattr(x, f))
+            h.update(b">")
+        elif isinstance(x, np.ndarray):
+            a = np.ascontiguousarray(x)
+            h.update(f"[{a.dtype.str}{a.shape}".encode())
+            h.update(a.tobytes())
+        elif isinstance(x, (tuple, list)):
+            h.update(b"(")
+            for y in x:
+                feed(y)
+                h.update(b",")
+            h.update(b")")
+        elif isinstance(x, dict):
+            h.update(b"{")
+            for k in sorted(x, key=repr):
+                feed(k)
+                h.update(b":")
+                feed(x[k])
+            h.update(b"}")
+        else:
+            h.update(f"{type(x).__name__}:{x!r};".encode())
+
+    feed(value)
+    return h.hexdigest()
 
 
 def fields_equal(a: Any, b: Any) -> bool:

@@ -15,12 +15,13 @@ same errors with the dotted path of the field.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 
 from cdpr.cable import Cable
-from cdpr.checks import fields_equal, optional_axis, real_array, scalar, text, vector
+from cdpr.checks import content_key, fields_equal, optional_axis, real_array, scalar, text, vector
 from cdpr.errors import InvalidInputError
 from cdpr.pose import Pose
 from cdpr.spring import check_curve, curve_force
@@ -364,6 +365,14 @@ class Robot:
         return replace(
             self, actuators=tuple(new if a is old else a for a in self.actuators)
         )
+
+    @cached_property
+    def fingerprint(self) -> str:
+        """SHA-256 digest of the robot's content: the key of its built objects in :mod:`cdpr.cache`.
+
+        Computed once per robot object; equal robots have equal fingerprints.
+        """
+        return content_key(self)
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Robot) and fields_equal(self, other)
