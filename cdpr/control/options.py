@@ -5,7 +5,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from cdpr.control.sampling import winch_bound, winch_radius, winch_stable
 from cdpr.errors import InvalidInputError
+from cdpr.estimation.gating import check_outliers, gate_threshold
 
 __all__ = ["ANTI_WINDUP", "ControlOptions"]
 
@@ -28,7 +30,9 @@ class ControlOptions:
     ----------
     dt
         Sample period of the loop [s] (readings, filter, controller; zero-order hold on the winch
-        speed between samples).
+        speed between samples). Refused when the sampled winch loop is unstable with the winch
+        gains (:mod:`cdpr.control.sampling`, rule 1: ``dt < 0.0586 s`` with the defaults); the
+        plant's modes are checked by :func:`~cdpr.control.simulate.simulate_control` (rule 2).
     hold
         Time simulated after the ramp, the reference held [s].
     kp_outer, ki_outer
@@ -53,6 +57,10 @@ class ControlOptions:
         output at rate ``(sat - raw) / tracking_time``).
     q_e
         The EKF's random walk of EE2's departure from the static model, per sample [m].
+    gate, outliers
+        The EKF's innovation gate (probability of passing a consistent reading) and what it does
+        with a reading beyond it (:mod:`cdpr.estimation.gating`; default ``"inflate"``: the loop
+        keeps de-weighted readings during fast transients rather than dropping them).
     """
 
     dt: float = 0.01
@@ -68,6 +76,8 @@ class ControlOptions:
     anti_windup: str = "back-calculation"
     tracking_time: float = 0.05
     q_e: float = 2e-5
+    gate: float = 0.9999
+    outliers: str = "inflate"
 
     def __post_init__(self) -> None:
         for name in ("dt", "v_max", "a_max", "tracking_time", "q_e"):
@@ -84,3 +94,12 @@ class ControlOptions:
             raise InvalidInputError("tension_max", self.tension_max, "a tension > 0 [N] or None")
         if self.anti_windup not in ANTI_WINDUP:
             raise InvalidInputError("anti_windup", self.anti_windup, f"one of {ANTI_WINDUP}")
+        gate_threshold(self.gate)
+        check_outliers(self.outliers)
+        gains = (self.kp_winch, self.ki_winch, self.kd_winch)
+        if not winch_stable(*gains, self.dt):
+            raise InvalidInputError(
+                "dt", self.dt, f"a period at which the sampled winch loop is stable with kp_winch = "
+                f"{gains[0]:g}, ki_winch = {gains[1]:g}, kd_winch = {gains[2]:g}: dt < "
+                f"{winch_bound(*gains):.4g} s (at {self.dt:g} s its spectral radius is "
+                f"{winch_radius(*gains, self.dt):.3g} > 1; cdpr.control.sampling)")

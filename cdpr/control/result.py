@@ -11,9 +11,11 @@ import numpy as np
 
 from cdpr.figures import plt, save_figure
 
-__all__ = ["ControlResult"]
+__all__ = ["CYCLE_MIN_SAMPLES", "ControlResult"]
 
 _FLAGS = ("tension_limited", "speed_limited", "accel_limited", "ee1_limited")
+#: Fewest samples in the rest window for :attr:`ControlResult.limit_cycle` to judge.
+CYCLE_MIN_SAMPLES = 6
 
 
 @dataclass(frozen=True)
@@ -44,6 +46,15 @@ class ControlResult:
         The limits in force [N, m/s, m/s^2].
     lE_sensor_sd
         The lA encoder's lE uncertainty at the end state, ``|d lE / d lA| sd(lA)`` [m].
+    lB0_gated, lA_gated
+        Per sample: the EKF's innovation gate flagged the winch / spring-branch reading
+        (:mod:`cdpr.estimation.gating`).
+    lA_true
+        The plant's spring-branch length [m].
+    lA_range
+        The plant's spring linear range in lA [m] (:attr:`CompliantActuator.lA_range`).
+    rod_length
+        The plant's rod length [m] (EE2's travel ``0 <= lE <= rod_length``).
     """
 
     t: np.ndarray
@@ -69,6 +80,11 @@ class ControlResult:
     v_max: float
     a_max: float
     lE_sensor_sd: float
+    lB0_gated: np.ndarray
+    lA_gated: np.ndarray
+    lA_true: np.ndarray
+    lA_range: tuple[float, float]
+    rod_length: float
 
     @property
     def error(self) -> np.ndarray:
@@ -94,11 +110,15 @@ class ControlResult:
         """Number of samples on which each limit was active."""
         return {name: int(np.sum(getattr(self, name))) for name in _FLAGS}
 
-    def violations(self, tension_tol: float = 1e-6) -> dict[str, int]:
+    def violations(self, tension_tol: float = 1e-6, length_tol: float = 1e-9) -> dict[str, int]:
         """Samples breaking a limit (all zero when the limits held).
 
-        Predicted tB above the limit (+ ``tension_tol`` [N]), ``|u| > v_max``, acceleration above
-        ``a_max``, EE1 infeasible at the command.
+        The controller's limits: predicted tB above the limit (+ ``tension_tol`` [N]), ``|u| >
+        v_max``, acceleration above ``a_max``, EE1 infeasible at the command. The plant's: its
+        true tB above the limit (``"tension_B"``), its spring beyond its linear range
+        (``"spring_range"``, lA outside :attr:`lA_range` by more than ``length_tol`` [m]), a slack
+        winch or plain cable (``"slack_B"``, ``"slack_D"``: tension <= 0), EE2 past a rod end
+        (``"rod_end"``).
         """
         dt = np.diff(self.t)
         acc = np.abs(np.diff(np.r_[0.0, self.u])) / np.r_[dt[:1], dt] if self.t.size > 1 else \
@@ -107,7 +127,64 @@ class ControlResult:
                                                   > self.tension_max + tension_tol)),
                 "speed": int(np.sum(np.abs(self.u) > self.v_max * (1 + 1e-12))),
                 "acceleration": int(np.sum(acc > self.a_max * (1 + 1e-9))),
-                "ee1": int(np.sum(~self.ee1_feasible))}
+                "ee1": int(np.sum(~self.ee1_feasible)),
+                "tension_B": int(np.sum(self.tension_B > self.tension_max + tension_tol)),
+                "spring_range": int(np.sum(self.spring_out_of_range(length_tol))),
+                "slack_B": int(np.sum(self.tension_B <= 0.0)),
+                "slack_D": int(np.sum(self.tension_D <= 0.0)),
+                "rod_end": int(np.sum((self.lE_true < -length_tol)
+                                      | (self.lE_true > self.rod_length + length_tol)))}
+
+    def spring_out_of_range(self, length_tol: float = 1e-9) -> np.ndarray:
+        """Per sample: the plant's spring beyond its linear range (lA outside :attr:`lA_range`)."""
+        lo, hi = self.lA_range
+        return (self.lA_true < lo - length_tol) | (self.lA_true > hi + length_tol)
+
+    def rest_window(self) -> slice:
+        """The samples of the second half of the time the reference is at rest (after its ramp)."""
+        moving = np.nonzero(np.diff(self.lE_ref) != 0.0)[0]
+        rest = int(moving[-1]) + 2 if moving.size else 0
+        return slice(rest + (self.t.size - rest) // 2, self.t.size)
+
+    @property
+    def limit_cycle(self) -> bool:
+        """A sustained oscillation after the reference is at rest (:meth:`rest_window`).
+
+        In that window (>= :data:`CYCLE_MIN_SAMPLES` samples) the winch speed reverses direction
+        on at least half of the steps (``sign(du)`` alternates) while a speed or acceleration
+        limit is active on at least a quarter of the samples: a loop whose linearisation
+        diverges, held in a bounded oscillation by the limits. A settled loop's noise-driven
+        corrections reverse too, but stay far inside the limits.
+        """
+        w = self.rest_window()
+        u = self.u[w]
+        if u.size < CYCLE_MIN_SAMPLES:
+            return False
+        du = np.sign(np.diff(u))
+        reversals = np.mean(du[1:] * du[:-1] < 0)
+        limited = np.mean(self.speed_limited[w] | self.accel_limited[w])
+        return bool(reversals >= 0.5 and limited >= 0.25)
+
+    def warnings(self) -> list[str]:
+        """What the run flags: plant limits broken, a limit cycle, readings the EKF gated."""
+        out = []
+        for name, n in self.violations().items():
+            if n:
+                out.append(f"{name}: {n} of {self.t.size} samples beyond the limit")
+        if self.spring_out_of_range().any():
+            lo, hi = self.lA_range
+            out.append(f"the plant's spring beyond its linear range [{lo:g}, {hi:g}] m: lA from "
+                       f"{self.lA_true.min():.4g} to {self.lA_true.max():.4g} m, tA up to "
+                       f"{self.tension_A.max():.4g} N")
+        if self.limit_cycle:
+            e = self.error[self.rest_window()]
+            out.append(f"limit cycle after the reference is at rest: the winch oscillates at its "
+                       f"limits, tracking error {np.ptp(e) * 1e3:.3g} mm peak to peak")
+        for name in ("lB0", "lA"):
+            n = int(np.sum(getattr(self, f"{name}_gated")))
+            if n:
+                out.append(f"{n} {name} readings beyond the EKF's gate")
+        return out
 
     def summary(self) -> dict[str, Any]:
         """Headline numbers (errors in m, tensions in N)."""
@@ -120,7 +197,8 @@ class ControlResult:
                 "tension_max_N": self.tension_max,
                 "max_speed_m_s": float(np.max(np.abs(self.u))), "v_max_m_s": self.v_max,
                 "limit_active_samples": self.limit_counts(), "violations": self.violations(),
-                "ee1_infeasible_samples": int(np.sum(~self.ee1_feasible))}
+                "ee1_infeasible_samples": int(np.sum(~self.ee1_feasible)),
+                "limit_cycle": self.limit_cycle, "warnings": self.warnings()}
 
     def save_csv(self, path: str | Path) -> Path:
         """Every per-sample field as a CSV column (SI units); returns the path."""

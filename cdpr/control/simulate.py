@@ -14,6 +14,13 @@ At every sample ``t_k`` (period ``options.dt``):
    flagged); the winch's PID gives the speed within its speed and acceleration limits;
 4. the dynamic model is integrated to ``t_{k+1}`` with that speed held (CVODES), EE1 at its pose.
 
+The EKF's random walk of lB0 per sample is ``max(1 mm, v_max dt)`` (the winch moves by up to
+``v_max dt`` between samples; the filter has no input), its gate and outlier handling are
+``options.gate`` and ``options.outliers``; gated readings are flagged per sample. The period is
+checked before the run (:mod:`cdpr.control.sampling`); the plant's own limits (spring range,
+slack, rod ends, winch tension) and a limit cycle are flagged in the result
+(:meth:`~cdpr.control.result.ControlResult.violations`, :meth:`~.ControlResult.warnings`).
+
 Plant/model mismatch: with ``plant=`` a second robot, the dynamics, its initial rest state and the
 sensors' truths are the plant's, while the planner's feedforward, the sensitivities, the tension
 clamp, EE1's feasibility and the EKF use the nominal ``robot`` (the controller's model). The
@@ -33,6 +40,7 @@ from cdpr.control.controller import CascadeController
 from cdpr.control.options import ControlOptions
 from cdpr.control.reference import ee1_feasibility, limit_command, plan_reference
 from cdpr.control.result import ControlResult
+from cdpr.control.sampling import check_modes, plant_modes
 from cdpr.dynamics.model import ActuatorDynamics, DynamicsOptions
 from cdpr.errors import ConvergenceError, InvalidInputError
 from cdpr.estimation.ekf import QuasiStaticEKF
@@ -100,7 +108,9 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
     Raises
     ------
     InvalidInputError, UnreachableError, InfeasibleTensionError
-        Refused before simulating (:func:`cdpr.control.reference.plan_reference`).
+        Refused before simulating (:func:`cdpr.control.reference.plan_reference`); a period
+        ``options.dt`` that does not sample the plant's modes (:mod:`cdpr.control.sampling`,
+        rule 2) is refused on ``dt`` before the dynamics are integrated.
     ConvergenceError
         If the integrator or the filter fails.
     """
@@ -121,24 +131,30 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
     dyn = ActuatorDynamics(plant, solver.actuator.name,
                            options=dynamics if dynamics is not None else DEFAULT_DYNAMICS,
                            pose=pose0)
+    # the plant may break its own limits (flagged in the result): only a rest state is needed
+    st0 = plant_solver.predict(float(ref.lB0[0]), pose=pose0, strict=False)
+    if not bool(st0.converged):
+        raise ConvergenceError(f"the plant has no static equilibrium at the plan's first winch "
+                               f"length lB0 = {float(ref.lB0[0]):.6g} m to start from")
+    _check_period(dyn, plant_solver, ref.lB0, st0, pose0, o.dt)
     F = dyn.integrator(np.array([0.0, o.dt]), reltol=reltol, abstol=abstol)
-    st0 = plant_solver.predict(float(ref.lB0[0]), pose=pose0)
     x = dyn.rest_state(float(ref.lB0[0]), float(st0.lE), np.asarray(st0.C))
     rng = np.random.default_rng(seed) if seed is not None else None
     enc_B, enc_A = sensors.lB0, sensors.lA
     if seed is None:
         enc_B, enc_A = enc_B.with_errors(noise_sd=0.0), enc_A.with_errors(noise_sd=0.0)
     ekf = QuasiStaticEKF(robot, solver.actuator.name, lB0_sensor=enc_B, lA_sensor=enc_A,
-                         q_e=o.q_e, pose=pose0)
+                         q_e=o.q_e, q_lB0=max(1e-3, o.v_max * o.dt), pose=pose0,
+                         gate=o.gate, outliers=o.outliers)
     ctrl = CascadeController(o)
     moving = ee1_path is not None
     check_ee1 = bool(robot.cables)
     n = ref.t.size
     rec = {k: np.zeros(n) for k in ("lE_true", "lE_est", "lE_sigma", "lB0_cmd", "lB0_true", "u",
                                     "tension_B", "tension_A", "tension_D", "tB_pred",
-                                    "ee1_margin")}
+                                    "ee1_margin", "lA_true")}
     flags = {k: np.zeros(n, bool) for k in ("tension_limited", "speed_limited", "accel_limited",
-                                            "ee1_limited")}
+                                            "ee1_limited", "lB0_gated", "lA_gated")}
     feasible = np.ones(n, bool)
     p = np.zeros(13)
     stepper = None
@@ -156,6 +172,8 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
         if not np.isfinite(stepper.y[0]):
             raise ConvergenceError(f"the EKF update failed at sample {k} (t = {ref.t[k]:.4g} s)")
         lE_est = float(stepper.y[0])
+        flags["lB0_gated"][k], flags["lA_gated"][k] = stepper.gated > 0.5
+        rec["lA_true"][k] = y[0]
 
         def limit(raw: float, k: int = k, pose: np.ndarray = pose) -> tuple[float, tuple[str, ...]]:
             return limit_command(raw, float(ref.lB0[k]), bounds=ref.lB0_tension_bound(k),
@@ -193,7 +211,19 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
         tension_A=rec["tension_A"], tension_D=rec["tension_D"],
         tension_B_predicted=rec["tB_pred"], ee1_feasible=feasible, ee1_margin=rec["ee1_margin"],
         tension_max=ref.tension_max, v_max=o.v_max, a_max=o.a_max,
-        lE_sensor_sd=_lE_sensor_sd(solver, float(rec["lB0_true"][-1]), enc_A, pose0), **flags)
+        lE_sensor_sd=_lE_sensor_sd(solver, float(rec["lB0_true"][-1]), enc_A, pose0),
+        lA_true=rec["lA_true"], lA_range=plant_solver.actuator.lA_range,
+        rod_length=float(plant_solver.actuator.rod_length), **flags)
+
+
+def _check_period(dyn: ActuatorDynamics, solver: ActuatorSolver, lB0: np.ndarray, first: Any,
+                  pose: Pose, dt: float) -> None:
+    """Rule 2 of :mod:`cdpr.control.sampling` at the plan's first and last winch lengths."""
+    for k, st in ((0, first), (-1, None)):
+        st = st if st is not None else solver.predict(float(lB0[k]), pose=pose, strict=False)
+        if bool(st.converged):
+            check_modes(plant_modes(dyn, float(lB0[k]), float(st.lE), np.asarray(st.C),
+                                    pose.as_vector()), dt)
 
 
 def _held_winches(robot: Robot, name: str, hold: Any,

@@ -19,25 +19,41 @@ One update is one CasADi Function call (:attr:`QuasiStaticEKF.step`) through pre
 (:class:`FilterStepper`, two slots used in turn so that no state is copied between updates).
 The readings' models are :class:`cdpr.sensors.encoder.Encoder` objects (the prototype's winch
 encoder and LX-EP-40 by default); a filter uses their standard deviation :attr:`Encoder.sd`.
+
+Each reading passes an innovation gate first (:mod:`cdpr.estimation.gating`): a reading whose
+normalised innovation squared is beyond the 1-dof chi-square quantile of ``gate`` is rejected
+(default), de-weighted (``outliers="inflate"``) or used anyway (``"off"``), and flagged per
+sample in :class:`FilterResult` (``gated``, ``d``, :meth:`FilterResult.reasons`).
+
+Built objects (the fixed-lE rootfinder, the linearisation, the step Function and its compiled
+library) are kept by :func:`cdpr.cache.cached`, keyed by the robot's content
+(:attr:`~cdpr.robot.Robot.fingerprint`), the actuator and the filter's settings: a second filter
+on an equal robot builds nothing.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import casadi as ca
 import numpy as np
+from scipy.stats import chi2
 
 from cdpr.actuator.compiled import compile_function
 from cdpr.actuator.model import EQ, MODES, ActuatorModel, S
+from cdpr.actuator.newton import rootfinder
 from cdpr.actuator.solver import ActuatorSolver
+from cdpr.cache import cached
 from cdpr.errors import ConvergenceError, InvalidInputError
+from cdpr.estimation.gating import check_outliers, gate, gate_threshold, used_innovation
+from cdpr.estimation.stepper import FilterStepper
 from cdpr.pose import Pose
 from cdpr.robot import Robot
 from cdpr.sensors.encoder import Encoder, lx_ep_40, winch_encoder
 
-__all__ = ["OUTPUTS", "FilterResult", "FilterStepper", "QuasiStaticEKF"]
+__all__ = ["OUTPUTS", "FilterResult", "QuasiStaticEKF"]
 
 #: The filter's outputs per sample, in the order of ``FilterResult.y`` columns.
 OUTPUTS = ("lE", "C_x", "C_y", "C_z", "tension_A", "tension_B", "tension_D")
@@ -55,7 +71,16 @@ class FilterResult:
     x, P
         Filter state ``[lB0, e]`` [m] (n, 2) and covariance [m^2] (n, 2, 2).
     nis
-        Normalised innovation squared per sample (2 degrees of freedom).
+        Normalised innovation squared per sample (2 degrees of freedom, before gating).
+    d
+        Per sample and reading ``[lB0, lA]``: its normalised innovation squared (1 dof), (n, 2).
+    gated
+        Per sample and reading: beyond the gate ``gamma`` (rejected, or de-weighted with
+        ``outliers="inflate"``), (n, 2) bool.
+    gamma
+        The gate (1-dof chi-square quantile).
+    outliers
+        What the filter did with a gated reading (:data:`cdpr.estimation.gating.OUTLIERS`).
     """
 
     y: np.ndarray
@@ -63,6 +88,40 @@ class FilterResult:
     x: np.ndarray
     P: np.ndarray
     nis: np.ndarray
+    d: np.ndarray
+    gated: np.ndarray
+    gamma: float
+    outliers: str
+
+    def reasons(self) -> list[str]:
+        """Per sample: ``""``, or why a reading was gated.
+
+        E.g. ``"lA rejected: d = 1.2e+06 > gamma = 15.1"``.
+        """
+        verb = {"reject": "rejected", "inflate": "de-weighted", "off": "beyond the gate (used)"}
+        return ["; ".join(f"{name} {verb[self.outliers]}: d = {d:.3g} > gamma = {self.gamma:.3g}"
+                          for name, d, g in zip(("lB0", "lA"), dk, gk, strict=True) if g)
+                for dk, gk in zip(self.d, self.gated, strict=True)]
+
+    def inconsistent(self, window: int = 20, probability: float = 0.999) -> np.ndarray:
+        """Samples in a window of readings the filter's model does not explain (a bias, a drift).
+
+        The sum of the joint NIS over the ``window`` samples ending at each sample is chi-square
+        with ``2 window`` degrees of freedom for a consistent filter (Bar-Shalom's NIS test); a
+        sample is flagged when that sum is above its ``probability`` quantile. Samples before the
+        first full window are not flagged. Gated samples are left out of the sums (their NIS is
+        already flagged in :attr:`gated`).
+        """
+        if not (isinstance(window, int) and window >= 1):
+            raise InvalidInputError("window", window, "an integer >= 1 (samples)")
+        nis = np.where(self.gated.any(axis=1), 0.0, self.nis)
+        n = np.convolve(np.ones(window), ~self.gated.any(axis=1), "full")[: nis.size]
+        total = np.convolve(np.ones(window), nis, "full")[: nis.size]
+        gate_threshold(probability)  # a probability in (0, 1), or a typed error
+        limit = chi2.ppf(probability, 2 * np.maximum(n, 1))
+        out = total > limit
+        out[: window - 1] = False
+        return out
 
     def __getattr__(self, name: str) -> np.ndarray:
         if name.startswith("sigma_") and name[6:] in OUTPUTS:
@@ -93,12 +152,22 @@ class QuasiStaticEKF:
         Initial standard deviation of ``e`` [m].
     pose
         EE1's pose.
+    gate
+        Probability with which a consistent reading passes its innovation gate (default
+        0.9999: ``gamma = 15.1``, 3.89 sd; :func:`cdpr.estimation.gating.gate_threshold`).
+    outliers
+        A reading beyond the gate is ``"reject"``-ed (default), ``"inflate"``-d (its variance
+        raised to put it on the gate) or used (``"off"``); :mod:`cdpr.estimation.gating`.
     """
+
+    #: Which filter builds :attr:`step` (a key of the built objects in :mod:`cdpr.cache`).
+    kind = "ekf"
 
     def __init__(self, robot: Robot, actuator: str | int | None = None, *,
                  lB0_sensor: Encoder | None = None, lA_sensor: Encoder | None = None,
                  q_lB0: float = 1e-3, q_e: float = 2e-5, sigma_e0: float = 1e-3,
-                 pose: Pose | None = None) -> None:
+                 pose: Pose | None = None, gate: float = 0.9999,
+                 outliers: str = "reject") -> None:
         for name, v in (("q_lB0", q_lB0), ("q_e", q_e), ("sigma_e0", sigma_e0)):
             if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
                 raise InvalidInputError(name, v, "a finite number > 0 [m]")
@@ -114,10 +183,25 @@ class QuasiStaticEKF:
         self.Q = np.array([q_lB0**2, q_e**2])
         self.R = np.array([self.lB0_sensor.sd**2, self.lA_sensor.sd**2])
         self.sigma_e0 = float(sigma_e0)
+        self.gamma = gate_threshold(gate)
+        self.gate = float(gate)
+        self.outliers = check_outliers(outliers)
+
+    def _key(self, purpose: str, *settings: Any) -> tuple[Any, ...]:
+        """Key of a built object in :mod:`cdpr.cache`: purpose, robot content, actuator, settings."""
+        return (f"estimation.{purpose}", self.robot.fingerprint, self.model.actuator.name,
+                *settings)
+
+    def _step_key(self, purpose: str) -> tuple[Any, ...]:
+        return self._key(purpose, self.kind, tuple(self.Q), tuple(self.R), self.gamma,
+                         self.outliers)
 
     @cached_property
     def fixed_residual(self) -> ca.Function:
         """r0-r5 with lE and lB0 given: ``f([C, tB, tD, lA], [pose, lE, lB0]) -> r[6]``."""
+        return cached(self._key("fixed_residual"), self._fixed_residual)
+
+    def _fixed_residual(self) -> ca.Function:
         y = ca.SX.sym("y", len(_FIXED_UNKNOWNS))
         p = ca.SX.sym("p", 14)
         parts = [None] * len(S)
@@ -129,9 +213,13 @@ class QuasiStaticEKF:
 
     @cached_property
     def fixed_rootfinder(self) -> ca.Function:
-        """Rootfinder of :attr:`fixed_residual`: ``rf([C, tB, tD, lA], [pose, lE, lB0])``."""
-        opts = {"abstol": 1e-12, "abstolStep": 1e-14, "max_iter": 60, "error_on_fail": False}
-        return ca.rootfinder("rf_fixed_lE", "fast_newton", self.fixed_residual, opts)
+        """Rootfinder of :attr:`fixed_residual`: ``rf([C, tB, tD, lA], [pose, lE, lB0])``.
+
+        The model's rootfinder (:func:`cdpr.actuator.newton.rootfinder`, fast_newton, cdpr's
+        tolerances) on the model's residual with lE and lB0 given.
+        """
+        return cached(self._key("fixed_rootfinder"),
+                      lambda: rootfinder("rf_fixed_lE", "fast_newton", self.fixed_residual))
 
     @cached_property
     def linearisation(self) -> ca.Function:
@@ -142,6 +230,9 @@ class QuasiStaticEKF:
         [[g, 1], [1, 0]]`` they give the measurement Jacobian ``H = d [lB0, lA] / d x`` and the
         outputs' ``J = d y / d x``, without differentiating through the rootfinders.
         """
+        return cached(self._key("linearisation"), self._linearisation)
+
+    def _linearisation(self) -> ca.Function:
         ys, yf = ca.SX.sym("ys", 7), ca.SX.sym("yf", len(_FIXED_UNKNOWNS))
         lE, lB0, pose = ca.SX.sym("lE"), ca.SX.sym("lB0"), ca.SX.sym("pose", 12)
         rp = self.model.mode_residual("predict")(ys, ca.vertcat(pose, lB0))
@@ -162,11 +253,16 @@ class QuasiStaticEKF:
 
     @cached_property
     def step(self) -> ca.Function:
-        """One EKF update: ``(x, P, z, guess, pose) -> (x+, P+, y, sigma, guess+, nis)``.
+        """One update: ``(x, P, z, guess, pose) -> (x+, P+, y, sigma, guess+, nis, d, gated)``.
 
         ``guess`` is the predict-mode unknowns ``[C, lE, tB, tD, lA]`` of the last sample (the
-        rootfinders' warm start); Q and R are the filter's.
+        rootfinders' warm start); Q, R and the gate are the filter's. ``nis`` is the joint
+        normalised innovation squared before gating, ``d`` and ``gated`` per reading
+        (:func:`cdpr.estimation.gating.gate`).
         """
+        return cached(self._step_key("step"), self._step)
+
+    def _step(self) -> ca.Function:
         rf_p = self.model.rootfinder("predict", "fast_newton")
         rf_f = self.fixed_rootfinder
         x, z = ca.MX.sym("x", 2), ca.MX.sym("z", 2)
@@ -178,18 +274,21 @@ class QuasiStaticEKF:
         yf = rf_f(ca.vertcat(ys[0:3], ys[4:7]), ca.vertcat(pose, lE, x[0]))
         y, H, J = self.linearisation(ys, yf, lE, x[0], pose)
         h = ca.vertcat(x[0], yf[5])
-        Sm = ca.mtimes([H, Pm, H.T]) + ca.diag(ca.DM(self.R))
-        K = ca.mtimes([Pm, H.T, ca.inv(Sm)])
+        R = ca.diag(ca.DM(self.R))
+        Sm = ca.mtimes([H, Pm, H.T]) + R
         nu = z - h
-        xn = x + ca.mtimes(K, nu)
-        IKH = ca.DM.eye(2) - ca.mtimes(K, H)
-        Pn = ca.mtimes([IKH, Pm, IKH.T]) + ca.mtimes([K, ca.diag(ca.DM(self.R)), K.T])  # Joseph
+        use, S_used, extra, d, gated = gate(nu, Sm, self.gamma, self.outliers)
+        M = ca.diag(use)
+        Hm, Rm = ca.mtimes(M, H), ca.mtimes([M, R + ca.diag(extra), M])
+        K = ca.mtimes([Pm, Hm.T, ca.inv(S_used)])  # zero columns for the rejected readings
+        xn = x + ca.mtimes(K, used_innovation(nu, use))
+        IKH = ca.DM.eye(2) - ca.mtimes(K, Hm)
+        Pn = ca.mtimes([IKH, Pm, IKH.T]) + ca.mtimes([K, Rm, K.T])  # Joseph
         yn = y + ca.mtimes(J, xn - x)
         sig = ca.sqrt(ca.diag(ca.mtimes([J, Pn, J.T])))
         nis = ca.mtimes([nu.T, ca.inv(Sm), nu])
-        return ca.Function("ekf_step", [x, P, z, guess, pose], [xn, Pn, yn, sig, ys, nis],
-                           ["x", "P", "z", "guess", "pose"],
-                           ["x_next", "P_next", "y", "sigma", "guess_next", "nis"])
+        return step_function("ekf_step", [x, P, z, guess, pose], [xn, Pn, yn, sig, ys, nis, d,
+                                                                   gated])
 
     def initial(self, lB0: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """State, covariance and rootfinder guess at a first reading ``lB0`` [m]."""
@@ -203,11 +302,13 @@ class QuasiStaticEKF:
 
     @cached_property
     def compiled_step(self) -> ca.Function:
-        """The EKF step compiled to C, or :attr:`step` itself without a compiler or cache.
+        """The step compiled to C, or :attr:`step` itself without a compiler or cache.
 
-        Compiled by :func:`cdpr.actuator.compiled.compile_function` (cached on disk).
+        Compiled by :func:`cdpr.actuator.compiled.compile_function` (cached on disk), the loaded
+        library kept by :mod:`cdpr.cache`.
         """
-        return compile_function(self.step) or self.step
+        return cached(self._step_key("compiled_step"),
+                      lambda: compile_function(self.step) or self.step)
 
     def run(self, lB0_readings: np.ndarray, lA_readings: np.ndarray, *,
             compiled: bool = True) -> FilterResult:
@@ -216,12 +317,15 @@ class QuasiStaticEKF:
         Each update is one call of :attr:`step` (compiled by default) through preallocated
         numpy buffers that CasADi reads and writes in place.
 
+        Readings beyond the gate are handled as the filter's ``outliers`` says and flagged in
+        the result (``gated``, :meth:`FilterResult.reasons`).
+
         Raises
         ------
         InvalidInputError
             If the readings are not two finite sequences of the same length.
         ConvergenceError
-            If a rootfinder fails (non-finite update).
+            If a rootfinder fails (non-finite update), naming the sample.
         """
         zB = np.asarray(lB0_readings, dtype=float).ravel()
         zA = np.asarray(lA_readings, dtype=float).ravel()
@@ -230,19 +334,21 @@ class QuasiStaticEKF:
                                     "finite readings, as many as lB0_readings")
         n = zB.size
         Y, Sg, X = np.zeros((n, 7)), np.zeros((n, 7)), np.zeros((n, 2))
-        PP, nis = np.zeros((n, 2, 2)), np.zeros(n)
+        PP, nis, d, gated = np.zeros((n, 2, 2)), np.zeros(n), np.zeros((n, 2)), np.zeros((n, 2))
         st = self.stepper(float(zB[0]), compiled=compiled)
         z = st.z
         for k in range(n):
             z[0] = zB[k]
             z[1] = zA[k]
-            st.update()
-            X[k], PP[k], Y[k], Sg[k] = st.x, st.P, st.y, st.sigma
+            try:
+                st.update()
+            except ConvergenceError as exc:
+                raise ConvergenceError(f"the {self.kind.upper()} update failed at sample {k}: "
+                                       f"{exc}") from exc
+            X[k], PP[k], Y[k], Sg[k], d[k], gated[k] = st.x, st.P, st.y, st.sigma, st.d, st.gated
             nis[k] = st.nis[0]
-        bad = ~np.isfinite(X).all(axis=1)
-        if bad.any():  # a failed update propagates NaN: report the first one
-            raise ConvergenceError(f"the EKF update failed at sample {int(np.argmax(bad))}")
-        return FilterResult(y=Y, sigma=Sg, x=X, P=PP, nis=nis)
+        return FilterResult(y=Y, sigma=Sg, x=X, P=PP, nis=nis, d=d, gated=gated > 0.5,
+                            gamma=self.gamma, outliers=self.outliers)
 
     def stepper(self, lB0: float, *, compiled: bool = True, pose: Pose | None = None
                 ) -> FilterStepper:
@@ -263,54 +369,7 @@ class QuasiStaticEKF:
         return st
 
 
-class FilterStepper:
-    """One filter's updates through preallocated buffers, evaluated in place (one thread).
-
-    Two buffer slots are used in turn: the outputs ``x+, P+, guess+`` of one update are written
-    straight into the inputs of the next, so an update is one compiled Function call and no
-    copy. Between updates write the readings into :attr:`z` (and EE1's pose into :attr:`pose`
-    when it moves); read :attr:`x`, :attr:`P`, :attr:`y`, :attr:`sigma`, :attr:`nis`.
-
-    Parameters
-    ----------
-    step
-        The filter's step Function ``(x, P, z, guess, pose) -> (x+, P+, y, sigma, guess+, nis)``.
-    """
-
-    def __init__(self, step: ca.Function) -> None:
-        self._x = (np.zeros(2), np.zeros(2))
-        self._P = (np.zeros((2, 2)), np.zeros((2, 2)))
-        self._guess = (np.zeros(7), np.zeros(7))
-        self.z, self.pose = np.zeros(2), np.zeros(12)
-        self.y, self.sigma, self.nis = np.zeros(7), np.zeros(7), np.zeros(1)
-        self._evals = []
-        for s in (0, 1):
-            buf, ev = step.buffer()
-            for i, a in enumerate((self._x[s], self._P[s], self.z, self._guess[s], self.pose)):
-                buf.set_arg(i, memoryview(a))  # P is symmetric: its memory order is irrelevant
-            for i, a in enumerate((self._x[1 - s], self._P[1 - s], self.y, self.sigma,
-                                   self._guess[1 - s], self.nis)):
-                buf.set_res(i, memoryview(a))
-            self._evals.append((buf, ev))
-        self._slot = 0
-
-    def reset(self, x: np.ndarray, P: np.ndarray, guess: np.ndarray, pose: np.ndarray) -> None:
-        """Set the state ``x`` [m], covariance ``P`` [m^2], rootfinder guess and EE1's pose."""
-        s = self._slot
-        self._x[s][:], self._P[s][:], self._guess[s][:] = x, P, guess
-        self.pose[:] = pose
-
-    @property
-    def x(self) -> np.ndarray:
-        """The current state ``[lB0, e]`` [m] (after the last update)."""
-        return self._x[self._slot]
-
-    @property
-    def P(self) -> np.ndarray:
-        """The current covariance [m^2]."""
-        return self._P[self._slot]
-
-    def update(self) -> None:
-        """One update on :attr:`z`: one call of the step Function, no copy."""
-        self._evals[self._slot][1]()
-        self._slot ^= 1
+def step_function(name: str, inputs: list[ca.MX], outputs: list[ca.MX]) -> ca.Function:
+    """The filters' step Function with its argument and result names (:class:`FilterStepper`)."""
+    return ca.Function(name, inputs, outputs, ["x", "P", "z", "guess", "pose"],
+                       ["x_next", "P_next", "y", "sigma", "guess_next", "nis", "d", "gated"])

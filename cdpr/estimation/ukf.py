@@ -6,16 +6,17 @@ sigma points ``x``, ``x +- sqrt(n + kappa) L_i`` (``P- = L L^T``, n = 2, Julier'
 weights ``kappa / (n + kappa)`` and ``1 / (2 (n + kappa))``) are each solved exactly on the model
 (the predict rootfinder for ``lE_static(lB0)``, the fixed-lE rootfinder for ``lA``, C and the
 tensions), with no Jacobian. The outputs are conditioned on the innovation jointly with the state:
-``y+ = y_mean + P_yz S^-1 nu``, ``P_yy+ = P_yy - P_yz S^-1 P_yz^T``.
+``y+ = y_mean + P_yz S^-1 nu``, ``P_yy+ = P_yy - P_yz S^-1 P_yz^T``. The readings pass the same
+innovation gate (:mod:`cdpr.estimation.gating`): with the mask ``M`` of the readings used and
+``S_used = M S' M + I - M``, ``K = P_xz M S_used^-1``, so a rejected reading moves nothing.
 """
 
 from __future__ import annotations
 
-from functools import cached_property
-
 import casadi as ca
 
-from cdpr.estimation.ekf import QuasiStaticEKF
+from cdpr.estimation.ekf import QuasiStaticEKF, step_function
+from cdpr.estimation.gating import gate, used_innovation
 
 __all__ = ["QuasiStaticUKF"]
 
@@ -27,12 +28,13 @@ class QuasiStaticUKF(QuasiStaticEKF):
     """UKF on the quasi-static model, fusing the motor encoder's lB0 and the sensor's lA.
 
     Parameters are those of :class:`~cdpr.estimation.ekf.QuasiStaticEKF`; :meth:`run` is
-    inherited (one compiled step Function per update).
+    inherited (one compiled step Function per update), and so is :attr:`step`, built here by the
+    unscented update.
     """
 
-    @cached_property
-    def step(self) -> ca.Function:
-        """One UKF update: ``(x, P, z, guess, pose) -> (x+, P+, y, sigma, guess+, nis)``."""
+    kind = "ukf"
+
+    def _step(self) -> ca.Function:
         rf_p = self.model.rootfinder("predict", "fast_newton")
         rf_f = self.fixed_rootfinder
         lin = self.linearisation
@@ -65,15 +67,17 @@ class QuasiStaticUKF(QuasiStaticEKF):
         Pxz = sum(w * ca.mtimes(a, b.T) for w, a, b in zip(weights, dx, dz, strict=True))
         Pyz = sum(w * ca.mtimes(a, b.T) for w, a, b in zip(weights, dy, dz, strict=True))
         Pyy = sum(w * ca.mtimes(a, a.T) for w, a in zip(weights, dy, strict=True))
-        Si = ca.inv(Sm)
         nu = z - zm
+        use, S_used, _, d, gated = gate(nu, Sm, self.gamma, self.outliers)
+        M = ca.diag(use)
+        Si = ca.mtimes([M, ca.inv(S_used), M])  # zero rows and columns for rejected readings
+        nu_used = used_innovation(nu, use)
         K = ca.mtimes(Pxz, Si)
-        xn = x + ca.mtimes(K, nu)
-        Pn = Pm - ca.mtimes([K, Sm, K.T])
+        xn = x + ca.mtimes(K, nu_used)
+        Pn = Pm - ca.mtimes([Pxz, Si, Pxz.T])
         Pn = 0.5 * (Pn + Pn.T)
-        yn = ym + ca.mtimes([Pyz, Si, nu])
+        yn = ym + ca.mtimes([Pyz, Si, nu_used])
         sig = ca.sqrt(ca.fmax(0, ca.diag(Pyy - ca.mtimes([Pyz, Si, Pyz.T]))))
-        nis = ca.mtimes([nu.T, Si, nu])
-        return ca.Function("ukf_step", [x, P, z, guess, pose], [xn, Pn, yn, sig, ys_centre, nis],
-                           ["x", "P", "z", "guess", "pose"],
-                           ["x_next", "P_next", "y", "sigma", "guess_next", "nis"])
+        nis = ca.mtimes([nu.T, ca.inv(Sm), nu])
+        return step_function("ukf_step", [x, P, z, guess, pose],
+                             [xn, Pn, yn, sig, ys_centre, nis, d, gated])

@@ -16,8 +16,8 @@ def test_control_json_and_files(capsys, tmp_path) -> None:
                  "--json", "--quiet"])
     out = json.loads(capsys.readouterr().out)
     assert code == 0
-    assert out["violations"] == {"tension_B_predicted": 0, "speed": 0, "acceleration": 0,
-                                 "ee1": 0}
+    assert out["violations"] == {"tension_B_predicted": 0, "speed": 0, "acceleration": 0, "ee1": 0,
+                                 "tension_B": 0, "spring_range": 0, "slack_B": 0, "slack_D": 0, "rod_end": 0}
     assert png.stat().st_size > 0
     data = np.genfromtxt(csv, delimiter=",", names=True)
     err = data["lE_true"] - data["lE_ref"]

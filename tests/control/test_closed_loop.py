@@ -54,7 +54,8 @@ def test_tracks_within_the_sensor_bound(runs: dict, robot: cdpr.Robot, speed: fl
 @pytest.mark.parametrize("speed", [0.018, 0.09])
 def test_limits_held_at_every_sample(runs: dict, speed: float) -> None:
     cl, _ = runs[speed]
-    assert cl.violations() == {"tension_B_predicted": 0, "speed": 0, "acceleration": 0, "ee1": 0}
+    assert cl.violations() == {"tension_B_predicted": 0, "speed": 0, "acceleration": 0, "ee1": 0,
+                               "tension_B": 0, "spring_range": 0, "slack_B": 0, "slack_D": 0, "rod_end": 0}
     assert np.all(np.abs(cl.u) <= cl.v_max)
     assert np.all(np.abs(np.diff(cl.u)) <= cl.a_max * 0.01 * (1 + 1e-9))
     assert np.all(cl.tension_B <= 95.0 + 1e-6)

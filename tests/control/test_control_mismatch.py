@@ -58,7 +58,8 @@ def test_feedback_removes_the_bias_of_a_heavier_ee2(robot: cdpr.Robot,
     assert abs(cl.error[-1]) <= 3 * sd_cl
     # what the loop regulates is the estimate: it ends at the reference within the same bound
     assert abs(cl.lE_est[-1] - cl.lE_ref[-1]) <= 3 * sd_cl
-    assert cl.violations() == {"tension_B_predicted": 0, "speed": 0, "acceleration": 0, "ee1": 0}
+    assert cl.violations() == {"tension_B_predicted": 0, "speed": 0, "acceleration": 0, "ee1": 0,
+                               "tension_B": 0, "spring_range": 0, "slack_B": 0, "slack_D": 0, "rod_end": 0}
 
 
 def test_the_plant_starts_at_its_own_rest_state(robot: cdpr.Robot, heavy: cdpr.Robot) -> None:
