@@ -325,7 +325,8 @@ def thin_paths(solver: Any, rounds: int) -> list[dict[str, Any]]:
       solution vs the former path (the plain call plus ``solver.assemble``) and vs the judged
       call alone (the floor: one CasADi call through buffers, no result object).
     """
-    from cdpr.actuator import BufferedSolver, SolveCall
+    from cdpr.actuator import BufferedSolver
+    from cdpr.actuator.call import SolveCall
 
     lB0 = LB0_START + SPEED * DT * np.arange(SAMPLES)
     pred = lB0[(lB0 >= 0.6) & (lB0 <= 0.71)]  # where prediction is valid (spring linear)
@@ -669,7 +670,8 @@ def _main() -> None:
     import casadi as ca
 
     from cdpr import load_example
-    from cdpr.actuator import ActuatorSolver, c_compiler
+    from cdpr.actuator import ActuatorSolver
+    from cdpr.actuator.compiled import c_compiler
     from cdpr.mujoco import ramp
 
     t_start = time.perf_counter()

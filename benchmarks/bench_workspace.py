@@ -21,7 +21,7 @@ feasibility checked on every pose:
    (1 min) is reported before and after: with other jobs on the cores the figure says little
    about the >= 1.7x that 2 idle cores should give.
 4. cogiro (8 cables, no actuator, r = 2), a z = 2 m slice: ``compute_map`` (the margin LP solved
-   exactly from the vertices of its dual, :func:`cdpr.tensions.margin_two`, every pose
+   exactly from the vertices of its dual, :func:`cdpr.tensions.margin.margin_two`, every pose
    certified by its primal point) against one scipy HiGHS LP per pose of the same margin LP on
    the same poses (both from Python, the LP's wrench matrices built once outside the loop).
    Then the same map on a 3-D box grid (step 0.25 m, 44,800 poses; no LP row: one LP per pose
@@ -55,7 +55,8 @@ sys.path.insert(0, str(ROOT))  # run from a checkout without installing
 
 from cdpr import load_example
 from cdpr.actuator import ActuatorSolver
-from cdpr.workspace import PoseGrid, chunk_bounds, compute_map
+from cdpr.workspace import PoseGrid, compute_map
+from cdpr.workspace.map import chunk_bounds
 
 LE = 0.2  # [m]
 ROUNDS = 3

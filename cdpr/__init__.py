@@ -25,12 +25,11 @@ from cdpr.errors import (
 )
 from cdpr.io.examples import example_names, load_example, load_model
 from cdpr.io.model_file import load, loads, save
-from cdpr.kinematics import motion_selection, robot_kinematics, structure_matrix
+from cdpr.kinematics import robot_kinematics
 from cdpr.pose import Pose
-from cdpr.robot import MOTION_PATTERNS, CompliantActuator, Platform, Robot
+from cdpr.robot import CompliantActuator, Platform, Robot
 
 __all__ = [
-    "MOTION_PATTERNS",
     "Cable",
     "CdprError",
     "CompliantActuator",
@@ -53,8 +52,6 @@ __all__ = [
     "load_example",
     "load_model",
     "loads",
-    "motion_selection",
     "robot_kinematics",
     "save",
-    "structure_matrix",
 ]

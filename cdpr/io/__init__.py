@@ -1,33 +1,12 @@
 """Model files and the built-in examples: read, write, validate, load by name."""
 
-from cdpr.io.examples import (
-    example_names,
-    example_text,
-    load_example,
-    load_model,
-)
-from cdpr.io.model_file import (
-    dumps,
-    load,
-    loads,
-    robot_from_dict,
-    robot_to_dict,
-    save,
-)
-from cdpr.io.schema import (
-    REQUIRED,
-    SCHEMA,
-    Key,
-    allowed_keys,
-    reference_markdown,
-    required_keys,
-)
+from cdpr.io.examples import example_names, example_text, load_example, load_model
+from cdpr.io.model_file import dumps, load, loads, robot_from_dict, robot_to_dict, save
+from cdpr.io.schema import SCHEMA, Key
 
 __all__ = [
-    "REQUIRED",
     "SCHEMA",
     "Key",
-    "allowed_keys",
     "dumps",
     "example_names",
     "example_text",
@@ -35,8 +14,6 @@ __all__ = [
     "load_example",
     "load_model",
     "loads",
-    "reference_markdown",
-    "required_keys",
     "robot_from_dict",
     "robot_to_dict",
     "save",

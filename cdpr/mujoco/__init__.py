@@ -1,26 +1,9 @@
 """An independent multibody check of the compliant actuator in MuJoCo (optional extra)."""
 
-from cdpr.mujoco.check import (
-    ramp,
-    settle,
-    sweep,
-)
-from cdpr.mujoco.model import (
-    DEFAULT_TOLERANCE,
-    MujocoActuatorModel,
-)
-from cdpr.mujoco.results import (
-    MujocoEquilibrium,
-    RampResult,
-    to_equilibrium_result,
-)
-from cdpr.mujoco.runtime import (
-    MujocoNotInstalledError,
-    import_mujoco,
-    mjcf_number,
-    mjcf_vector,
-    mujoco_version,
-)
+from cdpr.mujoco.check import ramp, settle, sweep
+from cdpr.mujoco.model import DEFAULT_TOLERANCE, MujocoActuatorModel
+from cdpr.mujoco.results import MujocoEquilibrium, RampResult, to_equilibrium_result
+from cdpr.mujoco.runtime import MujocoNotInstalledError, mujoco_version
 
 __all__ = [
     "DEFAULT_TOLERANCE",
@@ -28,9 +11,6 @@ __all__ = [
     "MujocoEquilibrium",
     "MujocoNotInstalledError",
     "RampResult",
-    "import_mujoco",
-    "mjcf_number",
-    "mjcf_vector",
     "mujoco_version",
     "ramp",
     "settle",

@@ -12,18 +12,18 @@ where ``K`` are the *fixed* tensions: the compliant actuator's spring tension ``
 
 .. math:: W_F t_F = b, \qquad b = -(w + W_K t_K).
 
-Three tools, one convention:
+The tools, one convention:
 
-- :func:`closed_form`: the particular + null-space solution ``t_F = -W_F^+ b' + N \lambda`` of
-  eqs. 2/5 (or the projection of a reference tension onto the solution set, Pott's *improved closed
-  form*).
+- :func:`~cdpr.tensions.closed_form.closed_form` (in its module, not on this face): the
+  particular + null-space solution ``t_F = -W_F^+ b' + N \lambda`` of eqs. 2/5
+  (or the projection of a reference tension onto the solution set, Pott's *improved closed form*).
 - :func:`distribute`: a QP through :mod:`qpsolvers` (minimum 2-norm, closest to a reference
   tension, or weighted 2-norm), every answer re-checked here (wrench residual, bounds); with one
   free redundancy the same answer from the exact segment, without a solver.
 - :func:`capacity_margin`: feasibility and capacity margin for any number of free redundancies,
   vectorised over poses (exact by the dual's vertices with two free redundancies,
-  :func:`margin_two`; a batched active-set LP with an optimality certificate beyond; scipy's LP
-  as the fallback).
+  :func:`~cdpr.tensions.margin.margin_two`; a batched active-set LP with an optimality
+  certificate beyond; scipy's LP as the fallback).
 - :func:`wrench_feasible` (a convex set of extra wrenches, exact over its vertices) and
   :func:`wrench_closure` (positive spanning), vectorised over poses
   (:mod:`~cdpr.tensions.wrench_set`).
@@ -47,43 +47,26 @@ and the shared input checks in :mod:`~cdpr.tensions.inputs`.
 """
 
 from cdpr.tensions.batch import TensionBatch, distribute_batch
-from cdpr.tensions.closed_form import ClosedForm, closed_form, null_space, particular_solution
-from cdpr.tensions.exact import RANK_RATIO, exact_line, exact_square, line_clearances
 from cdpr.tensions.inputs import DEFAULT_TOL
-from cdpr.tensions.margin import capacity_margin, margin_two
+from cdpr.tensions.margin import capacity_margin
 from cdpr.tensions.qp import OBJECTIVES, distribute
 from cdpr.tensions.qpcall import SOLVER_OPTIONS
 from cdpr.tensions.result import TensionResult
-from cdpr.tensions.segment import SEGMENT_REASONS, TensionSegment, feasible_segment
-from cdpr.tensions.wrench_set import (
-    box_wrench_set,
-    polytope_wrench_set,
-    wrench_closure,
-    wrench_feasible,
-)
+from cdpr.tensions.segment import TensionSegment, feasible_segment
+from cdpr.tensions.wrench_set import box_wrench_set, polytope_wrench_set, wrench_closure, wrench_feasible
 
 __all__ = [
     "DEFAULT_TOL",
     "OBJECTIVES",
-    "RANK_RATIO",
-    "SEGMENT_REASONS",
     "SOLVER_OPTIONS",
-    "ClosedForm",
     "TensionBatch",
     "TensionResult",
     "TensionSegment",
     "box_wrench_set",
     "capacity_margin",
-    "closed_form",
     "distribute",
     "distribute_batch",
-    "exact_line",
-    "exact_square",
     "feasible_segment",
-    "line_clearances",
-    "margin_two",
-    "null_space",
-    "particular_solution",
     "polytope_wrench_set",
     "wrench_closure",
     "wrench_feasible",

@@ -15,7 +15,9 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 
-from cdpr.actuator import ActuatorSolver, BufferedSolver, c_compiler, characteristic_guesses
+from cdpr.actuator import ActuatorSolver, BufferedSolver
+from cdpr.actuator.batch import characteristic_guesses
+from cdpr.actuator.compiled import c_compiler
 
 SAMPLES, DT, SPEED, LB0_START = 400, 0.025, 0.018, 0.545  # the paper's ramp (cdpr.paper)
 COUNT = 4e-4  # the sensor's count [m]

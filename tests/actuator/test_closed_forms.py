@@ -14,16 +14,11 @@ import numpy as np
 import pytest
 
 from cdpr import Pose, UnreachableError, load_example
-from cdpr.actuator import (
-    EQ,
-    MODES,
-    VALIDITY_FLAGS,
-    ActuatorSolver,
-    characteristic_guesses,
-    cold_start,
-    eliminate,
-    unrolled_steps,
-)
+from cdpr.actuator import VALIDITY_FLAGS, ActuatorSolver
+from cdpr.actuator.batch import characteristic_guesses
+from cdpr.actuator.model import EQ, MODES
+from cdpr.actuator.newton import eliminate, unrolled_steps
+from cdpr.actuator.start import cold_start
 
 FULL_OPTS = {"error_on_fail": False, "abstol": 1e-12, "abstolStep": 1e-14, "max_iter": 60,
              "print_iteration": False}

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cdpr.actuator import BufferedSolver, c_compiler
+from cdpr.actuator import BufferedSolver
+from cdpr.actuator.compiled import c_compiler
 
 
 @pytest.mark.parametrize("compiled", [False, True])

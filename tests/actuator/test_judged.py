@@ -11,17 +11,10 @@ from dataclasses import fields
 import numpy as np
 import pytest
 
-from cdpr.actuator import (
-    FINITE,
-    NOT_FINITE,
-    ROW_FIELDS,
-    ROW_SIZE,
-    VALID,
-    VALIDITY_FLAGS,
-    BufferedSolver,
-    SolveCall,
-    c_compiler,
-)
+from cdpr.actuator import VALIDITY_FLAGS, BufferedSolver
+from cdpr.actuator.call import FINITE, NOT_FINITE, VALID, SolveCall
+from cdpr.actuator.compiled import c_compiler
+from cdpr.actuator.results import ROW_FIELDS, ROW_SIZE
 
 
 def _old_path(solver, mode, method, x0, p, compiled=False):

@@ -17,7 +17,8 @@ from conftest import rz
 
 import cdpr
 from cdpr import CdprError, InvalidInputError, Pose, SingularGeometryError, UnreachableError
-from cdpr.actuator import ActuatorSolver, c_compiler
+from cdpr.actuator import ActuatorSolver
+from cdpr.actuator.compiled import c_compiler
 
 # -- estimation: valid means EE2 is in equilibrium -------------------------------------------
 

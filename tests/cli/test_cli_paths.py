@@ -6,7 +6,8 @@ import re
 import pytest
 
 from cdpr import load
-from cdpr.cli import build_parser, main, text
+from cdpr.cli import build_parser, main
+from cdpr.cli.common import text
 from cdpr.io import example_text, load_example
 
 
@@ -200,7 +201,7 @@ def _bar_output(monkeypatch, quiet, tqdm_installed=True):
     import argparse
     import sys
 
-    from cdpr.cli import progress
+    from cdpr.cli.common import progress
 
     fake = _Tty()
     monkeypatch.setattr(sys, "stderr", fake)

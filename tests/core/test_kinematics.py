@@ -15,7 +15,7 @@ from cdpr.kinematics import (
     structure_matrix,
 )
 from cdpr.rotations import euler_to_matrix
-from cdpr.tensions import null_space, particular_solution
+from cdpr.tensions.closed_form import null_space, particular_solution
 
 CORNERS = [(sx, sy, sz) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
 

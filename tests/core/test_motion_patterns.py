@@ -15,9 +15,11 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from cdpr import MOTION_PATTERNS, ModelFileError, Pose, load_example, loads, motion_selection
+from cdpr import ModelFileError, Pose, load_example, loads
 from cdpr.cli import main
 from cdpr.io import dumps
+from cdpr.kinematics import motion_selection
+from cdpr.robot import MOTION_PATTERNS
 from cdpr.statics import external_wrench, reduce_to_pattern, robot_wrench_matrices, solve_robot
 from cdpr.tensions import capacity_margin, distribute, wrench_closure
 from cdpr.workspace import PoseGrid, compute_map

@@ -6,7 +6,7 @@ import pytest
 from cdpr import InvalidInputError, Robot, example_names, load_example, load_model
 from cdpr.io import robot_from_dict, robot_to_dict, save
 from cdpr.kinematics import gravity_wrench, robot_kinematics
-from cdpr.tensions import null_space, particular_solution
+from cdpr.tensions.closed_form import null_space, particular_solution
 
 
 def test_expected_examples_exist():

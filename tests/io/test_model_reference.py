@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from cdpr import Cable, CompliantActuator, ModelFileError, loads
-from cdpr.io import SCHEMA, reference_markdown, required_keys
+from cdpr.io import SCHEMA
+from cdpr.io.schema import reference_markdown, required_keys
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from cdpr import UnreachableError, load_example
-from cdpr.actuator import FAINT_NOTE, ActuatorSolver, plot_sweep
+from cdpr.actuator import ActuatorSolver, plot_sweep
+from cdpr.actuator.plots import FAINT_NOTE
 from cdpr.paper import paper_experiment, paper_scheme
 
 ROBOT = load_example("sensors2018")

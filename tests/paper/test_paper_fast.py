@@ -17,16 +17,16 @@ import pytest
 
 import cdpr
 import cdpr.paper.fast as fast_module
-from cdpr.actuator import VALIDITY_FLAGS, ActuatorSolver, c_compiler
+from cdpr.actuator import VALIDITY_FLAGS, ActuatorSolver
+from cdpr.actuator.compiled import c_compiler
 from cdpr.paper import (
     FastPaperScheme,
     fast_paper_scheme,
     paper_scheme,
     paper_scheme_report,
     reference_paper_scheme,
-    step_function,
-    step_parameters,
 )
+from cdpr.paper.step import step_function, step_parameters
 
 ROBOT = cdpr.load_example("sensors2018")
 SIM = ActuatorSolver(ROBOT.replace_actuator(mass_C=0.01))

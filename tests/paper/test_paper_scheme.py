@@ -14,14 +14,8 @@ from scipy.optimize import least_squares
 
 import cdpr
 from cdpr import InvalidInputError, UnknownMethodError, UnreachableError
-from cdpr.paper import (
-    candidate_roots,
-    circle_of_C,
-    geometric_resolution,
-    paper_scheme,
-    paper_scheme_report,
-    wrench_resolution,
-)
+from cdpr.paper import geometric_resolution, paper_scheme, paper_scheme_report, wrench_resolution
+from cdpr.paper.geometry import candidate_roots, circle_of_C
 
 ROBOT = cdpr.load_example("sensors2018")
 ACT = ROBOT.actuator()

@@ -16,18 +16,16 @@ from cdpr import InvalidInputError, Pose, UnreachableError, load_example
 from cdpr.actuator import ActuatorSolver
 from cdpr.cli import main
 from cdpr.planning import (
-    IPOPT_OK,
-    TRACK_TOL,
     WinchLimits,
     fold_structure,
     from_waypoints,
-    naive_duration,
     paper_sweep,
     plan_optimal,
     plan_path,
     plot_plan,
     ramp,
 )
+from cdpr.planning.optimal import IPOPT_OK, TRACK_TOL, naive_duration
 
 #: lE reproduced by the prediction solver from a planned lB0 [m] (the issue's target).
 LE_TOL = 1e-6

@@ -7,7 +7,8 @@ import pytest
 
 import cdpr
 from cdpr.actuator import ActuatorSolver
-from cdpr.planning import IPOPT_OK, TRACK_TOL, LEProfile, plan_optimal
+from cdpr.planning import LEProfile, plan_optimal
+from cdpr.planning.optimal import IPOPT_OK, TRACK_TOL
 from cdpr.statics import (
     actuator_wrench,
     balance_function,

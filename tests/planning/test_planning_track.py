@@ -8,7 +8,8 @@ import pytest
 from cdpr import InvalidInputError, load_example
 from cdpr.actuator import ActuatorSolver
 from cdpr.cli import main
-from cdpr.planning import TRACK_TOL, plan_optimal, ramp
+from cdpr.planning import plan_optimal, ramp
+from cdpr.planning.optimal import TRACK_TOL
 
 
 @pytest.fixture(scope="module")

@@ -17,7 +17,8 @@ from cdpr import InfeasibleTensionError, InvalidInputError, Pose, UnknownMethodE
 from cdpr.actuator import ActuatorSolver
 from cdpr.cli import COMMANDS, build_parser, main
 from cdpr.kinematics import gravity_wrench, robot_kinematics
-from cdpr.statics import actuator_wrench, external_wrench, pose_array, robot_wrench_matrices, solve_robot
+from cdpr.statics import actuator_wrench, external_wrench, robot_wrench_matrices, solve_robot
+from cdpr.statics.wrench import pose_array
 from cdpr.tensions import DEFAULT_TOL
 
 #: Net wrench on EE1 + EE2 and the rod reaction's axial part [N, N m] (the issue's target).

@@ -15,7 +15,8 @@ from scipy.optimize import linprog
 
 from cdpr import Pose, load_example
 from cdpr.statics import external_wrench, robot_wrench_matrices
-from cdpr.tensions import DEFAULT_TOL, capacity_margin, margin_two
+from cdpr.tensions import DEFAULT_TOL, capacity_margin
+from cdpr.tensions.margin import margin_two
 from cdpr.workspace import PoseGrid
 
 TOL = {"margin": 1e-9, "residual": 1e-9}  # [N], [N, N m]

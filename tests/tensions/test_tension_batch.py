@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from cdpr.errors import InvalidInputError
-from cdpr.tensions import SEGMENT_REASONS, distribute, distribute_batch
+from cdpr.tensions import distribute, distribute_batch
+from cdpr.tensions.segment import SEGMENT_REASONS
 
 
 def poses(n=120, m=8, seed=0):

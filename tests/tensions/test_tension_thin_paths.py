@@ -16,7 +16,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from cdpr.errors import InfeasibleTensionError, InvalidInputError
-from cdpr.tensions import DEFAULT_TOL, distribute, exact_line
+from cdpr.tensions import DEFAULT_TOL, distribute
+from cdpr.tensions.exact import exact_line
 
 SOLVERS = list(qpsolvers.available_solvers)
 AGREE = 1e-6  # [N] exact answer vs a QP backend's (the backends' own tolerances)

@@ -16,7 +16,8 @@ from scipy.optimize import linprog
 
 from cdpr import InfeasibleTensionError, InvalidInputError, Pose, UnknownMethodError, load_example
 from cdpr.kinematics import gravity_wrench, robot_kinematics
-from cdpr.tensions import DEFAULT_TOL, OBJECTIVES, closed_form, distribute, feasible_segment
+from cdpr.tensions import DEFAULT_TOL, OBJECTIVES, distribute, feasible_segment
+from cdpr.tensions.closed_form import closed_form
 
 # One tolerance table for the whole file.
 TOL = {

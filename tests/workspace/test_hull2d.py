@@ -9,7 +9,8 @@ import pytest
 
 from cdpr.errors import InvalidInputError
 from cdpr.io import load_example
-from cdpr.workspace import PoseGrid, WrenchFeasible, compute_map, planar_hull, ray_polygon
+from cdpr.workspace import PoseGrid, WrenchFeasible, compute_map, planar_hull
+from cdpr.workspace.hull2d import ray_polygon
 
 
 def test_square_with_rays_through_its_corners_is_exact():

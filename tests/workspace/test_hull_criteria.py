@@ -27,12 +27,11 @@ from cdpr.workspace import (
     WrenchFeasible,
     compute_map,
     orientation_workspace,
-    ray_hull,
     robot_hull,
-    segment_distance,
-    sphere_directions,
     total_workspace,
 )
+from cdpr.workspace.criteria import segment_distance
+from cdpr.workspace.hull import ray_hull, sphere_directions
 
 
 def cube8(tmax=300.0):

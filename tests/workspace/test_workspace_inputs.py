@@ -11,7 +11,8 @@ from cdpr import InvalidInputError, load_example
 from cdpr.actuator import VALIDITY_FLAGS
 from cdpr.cli import main
 from cdpr.io import robot_from_dict, robot_to_dict
-from cdpr.workspace import REASONS, PoseGrid, Reason, compute_map, outside_frame
+from cdpr.workspace import REASONS, PoseGrid, Reason, compute_map
+from cdpr.workspace.grid import outside_frame
 
 
 def test_reason_enum_indexes_the_texts():
