@@ -7,6 +7,7 @@ compares two ways of computing the same numbers. Cheap: a few poses and samples 
 
 from __future__ import annotations
 
+import shutil
 import sys
 from pathlib import Path
 
@@ -23,6 +24,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 from baselines import actuator as act
 from baselines import tensions as ten
 from baselines.common import actuator_params, cable_params, pose_vector
+
+#: compile the baselines' C where a compiler exists (the interpreted Functions give the same answers)
+COMPILED = shutil.which("cc") is not None
 
 TOL = {
     "state": 1e-9,  # [m, N] two rootfinders at 1e-12 on the same equations
@@ -42,7 +46,7 @@ def test_actuator_baseline_predict_and_estimate_equal_cdpr(sensors):
     pose = pose_vector(sensors.pose.position, sensors.pose.rotation)
     solver = ActuatorSolver(sensors)
     lB0 = np.linspace(0.62, 0.70, 9)
-    pred = act.warm_ramp(params, pose, lB0)
+    pred = act.warm_ramp(params, pose, lB0, compiled=COMPILED)
     ref = solver.trajectory(lB0)
     assert np.all(ref.converged) and pred["residual"].max() < 1e-9
     for k, name in ((3, "lE"), (4, "tension_B"), (5, "tension_D"), (6, "lA")):
@@ -50,7 +54,7 @@ def test_actuator_baseline_predict_and_estimate_equal_cdpr(sensors):
                                    atol=TOL["state"], err_msg=name)
     np.testing.assert_allclose(pred["x"][:, :3], np.asarray(ref.C), rtol=0, atol=TOL["state"])
     lA = np.asarray(ref.lA) + 1e-4  # a reading off the predicted one: estimate's own answer
-    est = act.warm_ramp(params, pose, lB0, lA=lA)
+    est = act.warm_ramp(params, pose, lB0, lA=lA, compiled=COMPILED)
     for k, (x, y) in enumerate(zip(lB0, lA, strict=True)):
         e = solver.estimate(float(x), float(y))
         np.testing.assert_allclose(est["x"][k, [3, 4, 5]], [e.lE, e.tension_B, e.tension_D],
@@ -87,7 +91,7 @@ def test_tension_baselines_equal_cdpr_segment_and_distribute():
     seg = feasible_segment(W, w, lo8, hi8, ([7], tau))
     batch = distribute_batch(W, w, lo8, hi8, ([7], tau))
     for out in (ten.segment_numpy(W, w, lo, hi, [7], tau),
-                ten.segment_compiled(W, w, lo, hi, [7], tau)):
+                ten.segment_compiled(W, w, lo, hi, [7], tau, compiled=COMPILED)):
         np.testing.assert_array_equal(out["feasible"], seg.feasible)
         assert 0 < seg.feasible.sum() < len(W), "want feasible and infeasible poses"
         np.testing.assert_allclose(out["margin"], seg.margin, rtol=0, atol=TOL["tension"])
@@ -149,7 +153,7 @@ def test_eight_cable_map_baselines_equal_compute_map():
     ref = compute_map(robot, grid, lE=0.2, progress=False)
     feasible, margin = ref.feasible.reshape(-1), ref.margin.reshape(-1)
     assert 0 < feasible.sum() < len(P)
-    for out in (emap.map_numpy(*args), emap.map_compiled(*args)):
+    for out in (emap.map_numpy(*args), emap.map_compiled(*args, compiled=COMPILED)):
         np.testing.assert_array_equal(out["feasible"], feasible)
         both = np.isfinite(margin) & np.isfinite(out["margin"])
         # the baselines' warm Newton misses the actuator's root at a few edge poses that cdpr's
@@ -159,3 +163,16 @@ def test_eight_cable_map_baselines_equal_compute_map():
         np.testing.assert_allclose(out["margin"][both], margin[both], rtol=0, atol=TOL["tension"])
         np.testing.assert_allclose(out["lB0"][both], ref.lB0_k.reshape(-1)[both], rtol=0,
                                    atol=TOL["state"])
+
+
+def test_baselines_do_not_import_cdpr():
+    import ast
+
+    folder = Path(__file__).resolve().parents[1] / "benchmarks" / "baselines"
+    bad = []
+    for f in sorted(folder.glob("*.py")):
+        for node in ast.walk(ast.parse(f.read_text())):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            bad += [f"{f.name}:{node.lineno} {n}" for n in names if n.split(".")[0] == "cdpr"]
+    assert not bad, bad
