@@ -242,7 +242,8 @@ def ee1_feasibility(robot: Robot, pose: np.ndarray, lB0: float, *, actuator: str
 
 def limit_command(raw: float, lB0_ff: float, *, bounds: tuple[float, float] = (-math.inf, math.inf),
                   robot: Robot | None = None, pose: np.ndarray | None = None,
-                  actuator: str | None = None, held: Mapping[str, float] | None = None
+                  actuator: str | None = None, held: Mapping[str, float] | None = None,
+                  feasibility: Callable[[float], tuple[bool, float]] | None = None
                   ) -> tuple[float, tuple[str, ...]]:
     """A winch command [m] within the tension bounds, then (EE1 first) within EE1's feasibility.
 
@@ -262,6 +263,10 @@ def limit_command(raw: float, lB0_ff: float, *, bounds: tuple[float, float] = (-
     actuator, held
         The controlled actuator's name and the other actuators' held winch lengths [m]
         (:func:`winch_lengths`; robots with several compliant actuators).
+    feasibility
+        EE1's ``(feasible, margin)`` at a winch length [m]; default :func:`ee1_feasibility` at
+        ``robot``, ``pose``, ``actuator`` and ``held`` (a caller that needs the command's verdict
+        afterwards passes a memo, so that it is solved once).
 
     Returns
     -------
@@ -273,6 +278,8 @@ def limit_command(raw: float, lB0_ff: float, *, bounds: tuple[float, float] = (-
     if cmd != raw:
         names.append("tension")
     def ok(lB0: float) -> bool:
+        if feasibility is not None:
+            return feasibility(lB0)[0]
         return ee1_feasibility(robot, pose, lB0, actuator=actuator, held=held)[0]
 
     if robot is not None and pose is not None and not ok(cmd):

@@ -158,9 +158,10 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
     feasible = np.ones(n, bool)
     p = np.zeros(13)
     stepper = None
+    out = _Outputs(dyn)
     for k in range(n):
         pose = ref.poses[k]
-        y = np.array(dyn.outputs(x, ctrl.u_prev, pose)).ravel()  # lA (geometry), tA, tB, tD
+        y = out(x, ctrl.u_prev, pose)  # lA (geometry), tA, tB, tD
         zB = _read(enc_B, x[8], rng)
         zA = _read(enc_A, y[0], rng)
         if stepper is None:
@@ -168,17 +169,30 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
         if moving:
             stepper.pose[:] = pose
         stepper.z[0], stepper.z[1] = zB, zA
-        stepper.update()
-        if not np.isfinite(stepper.y[0]):
-            raise ConvergenceError(f"the EKF update failed at sample {k} (t = {ref.t[k]:.4g} s)")
+        try:
+            stepper.update()
+        except ConvergenceError as exc:
+            raise ConvergenceError(f"the EKF update failed at sample {k} (t = {ref.t[k]:.4g} s): "
+                                   f"{exc}") from exc
         lE_est = float(stepper.y[0])
         flags["lB0_gated"][k], flags["lA_gated"][k] = stepper.gated > 0.5
         rec["lA_true"][k] = y[0]
+        seen: dict[float, tuple[bool, float]] = {}  # EE1's verdicts at this sample's pose
 
-        def limit(raw: float, k: int = k, pose: np.ndarray = pose) -> tuple[float, tuple[str, ...]]:
+        def feasibility(lB0: float, pose: np.ndarray = pose,
+                        seen: dict[float, tuple[bool, float]] = seen) -> tuple[bool, float]:
+            if lB0 not in seen:
+                seen[lB0] = ee1_feasibility(robot, pose, lB0, actuator=solver.actuator.name,
+                                            held=held)
+            return seen[lB0]
+
+        def limit(raw: float, k: int = k, pose: np.ndarray = pose,
+                  feasibility: Callable[[float], tuple[bool, float]] = feasibility
+                  ) -> tuple[float, tuple[str, ...]]:
             return limit_command(raw, float(ref.lB0[k]), bounds=ref.lB0_tension_bound(k),
                                  robot=robot if check_ee1 else None, pose=pose,
-                                 actuator=solver.actuator.name, held=held)
+                                 actuator=solver.actuator.name, held=held,
+                                 feasibility=feasibility)
 
         step = ctrl.step(float(ref.lE[k]), lE_est, float(ref.lB0[k]), float(ref.gain[k]),
                          float(ref.u[k]), zB, limit)
@@ -186,13 +200,12 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
         flags["ee1_limited"][k] = "ee1" in step.limits
         flags["speed_limited"][k], flags["accel_limited"][k] = (step.speed_limited,
                                                                  step.accel_limited)
-        if check_ee1:
-            feasible[k], rec["ee1_margin"][k] = ee1_feasibility(
-                robot, pose, step.lB0_cmd, actuator=solver.actuator.name, held=held)
+        if check_ee1:  # the command's verdict, solved once (limit_command asked it already)
+            feasible[k], rec["ee1_margin"][k] = feasibility(step.lB0_cmd)
         else:
             rec["ee1_margin"][k] = np.nan
         rec["tB_pred"][k] = (ref.tension_B[k] + ref.dtB_dlB0[k] * (step.lB0_cmd - ref.lB0[k]))
-        y = np.array(dyn.outputs(x, step.u, pose)).ravel()  # tensions with the applied speed
+        y = out(x, step.u, pose)  # tensions with the applied speed
         for name, v in (("lE_true", x[3]), ("lE_est", lE_est), ("lE_sigma", stepper.sigma[0]),
                         ("lB0_cmd", step.lB0_cmd), ("lB0_true", x[8]), ("u", step.u),
                         ("tension_A", y[1]), ("tension_B", y[2]), ("tension_D", y[3])):
@@ -224,6 +237,22 @@ def _check_period(dyn: ActuatorDynamics, solver: ActuatorSolver, lB0: np.ndarray
         if bool(st.converged):
             check_modes(plant_modes(dyn, float(lB0[k]), float(st.lE), np.asarray(st.C),
                                     pose.as_vector()), dt)
+
+
+class _Outputs:
+    """``dyn.outputs(x, u, pose)`` evaluated in place through preallocated buffers."""
+
+    def __init__(self, dyn: ActuatorDynamics) -> None:
+        self.x, self.u, self.pose, self.y = np.zeros(9), np.zeros(1), np.zeros(12), np.zeros(4)
+        self._buf, self._eval = dyn.outputs.buffer()
+        for i, a in enumerate((self.x, self.u, self.pose)):
+            self._buf.set_arg(i, memoryview(a))
+        self._buf.set_res(0, memoryview(self.y))
+
+    def __call__(self, x: np.ndarray, u: float, pose: np.ndarray) -> np.ndarray:
+        self.x[:], self.u[0], self.pose[:] = x, u, pose
+        self._eval()
+        return self.y
 
 
 def _held_winches(robot: Robot, name: str, hold: Any,

@@ -65,3 +65,21 @@ def test_plan_follows_ee1(robot: cdpr.Robot) -> None:
     for k in (0, ref.t.size - 1):
         want = float(s.inverse(0.21, pose=path(float(ref.t[k]))).lB0)
         assert ref.lB0[k] == pytest.approx(want, abs=1e-9)
+
+
+def test_one_whole_robot_equilibrium_per_sample(robot: cdpr.Robot, monkeypatch) -> None:
+    # the plan checks EE1 at each sample, the loop once more at each command (its limit's
+    # verdict is reused for the recorded feasibility): 2 solves per sample when nothing binds
+    import cdpr.control.reference as reference
+
+    calls = []
+    real = reference.solve_robot
+
+    def counted(*a, **k):
+        calls.append(1)
+        return real(*a, **k)
+
+    monkeypatch.setattr(reference, "solve_robot", counted)
+    res = simulate_control(robot, 0.21, 0.212, 0.018, seed=2,
+                           options=ControlOptions(dt=0.04, hold=0.1))
+    assert not res.ee1_limited.any() and len(calls) == 2 * res.t.size

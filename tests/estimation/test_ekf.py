@@ -159,3 +159,19 @@ def test_bad_inputs(robot: cdpr.Robot) -> None:
         QuasiStaticEKF(robot, q_e=-1.0)
     with pytest.raises(InvalidInputError, match="lA_readings"):
         QuasiStaticEKF(robot).run([0.6, 0.61], [0.1])
+
+
+def test_built_objects_are_shared_through_the_cache(robot: cdpr.Robot) -> None:
+    import cdpr.cache
+
+    a = QuasiStaticEKF(robot)
+    step, compiled, rf = a.step, a.compiled_step, a.fixed_rootfinder
+    before = cdpr.cache.info()["misses"]
+    b = QuasiStaticEKF(cdpr.load_example("sensors2018"))  # an equal robot, another object
+    assert b.step is step and b.compiled_step is compiled and b.fixed_rootfinder is rf
+    assert cdpr.cache.info()["misses"] == before  # nothing built
+    u = QuasiStaticUKF(robot)
+    assert u.fixed_rootfinder is rf and u.step is not step  # same model parts, another update
+    assert QuasiStaticEKF(robot, q_e=3e-5).step is not step  # Q is part of the key
+    heavy = robot.replace_actuator(mass_EE2=0.4)
+    assert QuasiStaticEKF(heavy).fixed_rootfinder is not rf  # another robot's content
