@@ -54,7 +54,7 @@ def gate_threshold(probability: float) -> float:
     """
     if not (isinstance(probability, (int, float)) and 0.0 < probability < 1.0):
         raise InvalidInputError("gate", probability, "a probability in (0, 1), e.g. 0.9999")
-    return NormalDist().inv_cdf(0.5 * (1.0 + float(probability))) ** 2
+    return NormalDist().inv_cdf(0.5 * (1.0 - float(probability))) ** 2  # the tail: no rounding
 
 
 def used_innovation(nu: ca.MX, use: ca.MX) -> ca.MX:
