@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from typing import Any
 
 from cdpr.cli.common import (
@@ -78,6 +79,8 @@ def run_control(args: argparse.Namespace) -> dict[str, Any]:
     if plant is not None:
         out["plant"] = {"model": plant.name, **dict(_assignment(t) for t in args.plant_set)}
     out.update(res.summary())
+    for warning in out["warnings"]:  # what the run could not do, also on stderr
+        print(f"cdpr control: warning: {warning}", file=sys.stderr)
     files = {}
     if csv is not None:
         files["csv"] = res.save_csv(csv)

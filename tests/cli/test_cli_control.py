@@ -82,3 +82,16 @@ def test_control_one_of_two_actuators(capsys) -> None:
         assert main([*base, *extra]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and "InvalidInputError" in err[0] and word in err[0], err
+
+
+def test_control_refuses_a_coarse_period_and_warns_of_a_limit_cycle(capsys) -> None:
+    base = ["control", "sensors2018", "--lE-from", "0.19", "--lE-to", "0.2", "--speed", "0.018",
+            "--quiet", "--json"]
+    assert main([*base, "--dt", "0.5"]) == 2
+    cap = capsys.readouterr()
+    assert "InvalidInputError" in cap.out + cap.err and "dt = 0.5" in cap.out + cap.err
+    assert main([*base, "--dt", "0.05", "--hold", "1.0"]) == 0
+    cap = capsys.readouterr()
+    out = json.loads(cap.out)
+    assert out["limit_cycle"] is True and any("limit cycle" in w for w in out["warnings"])
+    assert "cdpr control: warning: limit cycle" in cap.err
