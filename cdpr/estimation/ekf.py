@@ -1,9 +1,13 @@
 """Extended Kalman filter over time on the quasi-static actuator model (issue 14, part 2).
 
-State ``x = [lB0, e]`` [m]: the winch's true unstretched length and the departure ``e`` of EE2
-from the static model, ``lE = lE_static(lB0) + e``. Process: a random walk on both, standard
-deviations ``q_lB0`` and ``q_e`` [m] per sample. Measurements ``z = [lB0_enc, lA_enc]``: the motor
-encoder reads lB0, the spring-branch encoder reads ``lA(lB0, lE)``.
+State ``x = [lB0, e, b]`` [m]: the winch's true unstretched length, the departure ``e`` of EE2
+from the static model, ``lE = lE_static(lB0) + e``, and a constant offset ``b`` of the lA reading
+(prior sd ``lA_bias_sd``; 0, the default, keeps ``b = 0`` exactly: the two-state filter).
+Process: a random walk on lB0 and e, standard deviations ``q_lB0`` and ``q_e`` [m] per sample; b
+constant. Measurements ``z = [lB0_enc, lA_enc]``: the motor encoder reads lB0, the spring-branch
+encoder reads ``lA(lB0, lE) + b``. A constant offset and a constant departure give the same
+reading at one pose; they separate only as d lA / d lE changes along the motion, so with a
+declared ``lA_bias_sd`` the reported sigma of lE includes what the readings cannot tell apart.
 
 Both functions come from the one model, :class:`cdpr.actuator.model.ActuatorModel`:
 ``lE_static`` from the ``predict`` rootfinder, ``lA(lB0, lE)`` from a rootfinder on the same
@@ -69,7 +73,7 @@ class FilterResult:
     y, sigma
         Estimates and standard deviations of :data:`OUTPUTS` [m, N], shape (n, 7).
     x, P
-        Filter state ``[lB0, e]`` [m] (n, 2) and covariance [m^2] (n, 2, 2).
+        Filter state ``[lB0, e, b]`` [m] (n, 3) and covariance [m^2] (n, 3, 3).
     nis
         Normalised innovation squared per sample (2 degrees of freedom, before gating).
     d
@@ -150,6 +154,9 @@ class QuasiStaticEKF:
         static model [m].
     sigma_e0
         Initial standard deviation of ``e`` [m].
+    lA_bias_sd
+        Standard deviation of an unknown constant offset of the lA reading [m] (e.g. the
+        sensor's zero calibration; default 0: the reading is unbiased).
     pose
         EE1's pose.
     gate
@@ -166,11 +173,14 @@ class QuasiStaticEKF:
     def __init__(self, robot: Robot, actuator: str | int | None = None, *,
                  lB0_sensor: Encoder | None = None, lA_sensor: Encoder | None = None,
                  q_lB0: float = 1e-3, q_e: float = 2e-5, sigma_e0: float = 1e-3,
-                 pose: Pose | None = None, gate: float = 0.9999,
+                 lA_bias_sd: float = 0.0, pose: Pose | None = None, gate: float = 0.9999,
                  outliers: str = "reject") -> None:
         for name, v in (("q_lB0", q_lB0), ("q_e", q_e), ("sigma_e0", sigma_e0)):
             if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
                 raise InvalidInputError(name, v, "a finite number > 0 [m]")
+        if not (isinstance(lA_bias_sd, (int, float)) and np.isfinite(lA_bias_sd)
+                and lA_bias_sd >= 0):
+            raise InvalidInputError("lA_bias_sd", lA_bias_sd, "a finite number >= 0 [m]")
         self.robot = robot
         self.solver = ActuatorSolver(robot, actuator)
         self.model: ActuatorModel = self.solver.model
@@ -180,9 +190,10 @@ class QuasiStaticEKF:
                 raise InvalidInputError(name, v, "a cdpr.sensors.Encoder or None")
         self.lB0_sensor = lB0_sensor if lB0_sensor is not None else winch_encoder()
         self.lA_sensor = lA_sensor if lA_sensor is not None else lx_ep_40("lA", noise_sd=4e-4)
-        self.Q = np.array([q_lB0**2, q_e**2])
+        self.Q = np.array([q_lB0**2, q_e**2, 0.0])
         self.R = np.array([self.lB0_sensor.sd**2, self.lA_sensor.sd**2])
         self.sigma_e0 = float(sigma_e0)
+        self.lA_bias_sd = float(lA_bias_sd)
         self.gamma = gate_threshold(gate)
         self.gate = float(gate)
         self.outliers = check_outliers(outliers)
@@ -265,15 +276,17 @@ class QuasiStaticEKF:
     def _step(self) -> ca.Function:
         rf_p = self.model.rootfinder("predict", "fast_newton")
         rf_f = self.fixed_rootfinder
-        x, z = ca.MX.sym("x", 2), ca.MX.sym("z", 2)
-        P = ca.MX.sym("P", 2, 2)
+        x, z = ca.MX.sym("x", 3), ca.MX.sym("z", 2)
+        P = ca.MX.sym("P", 3, 3)
         guess, pose = ca.MX.sym("guess", 7), ca.MX.sym("pose", 12)
         Pm = P + ca.diag(ca.DM(self.Q))
         ys = rf_p(guess, ca.vertcat(pose, x[0]))
         lE = ys[3] + x[1]
         yf = rf_f(ca.vertcat(ys[0:3], ys[4:7]), ca.vertcat(pose, lE, x[0]))
-        y, H, J = self.linearisation(ys, yf, lE, x[0], pose)
-        h = ca.vertcat(x[0], yf[5])
+        y, H2, J2 = self.linearisation(ys, yf, lE, x[0], pose)
+        H = ca.horzcat(H2, ca.DM([0.0, 1.0]))  # the offset adds to the lA reading
+        J = ca.horzcat(J2, ca.DM.zeros(7, 1))  # and to no output
+        h = ca.vertcat(x[0], yf[5] + x[2])
         R = ca.diag(ca.DM(self.R))
         Sm = ca.mtimes([H, Pm, H.T]) + R
         nu = z - h
@@ -282,7 +295,7 @@ class QuasiStaticEKF:
         Hm, Rm = ca.mtimes(M, H), ca.mtimes([M, R + ca.diag(extra), M])
         K = ca.mtimes([Pm, Hm.T, ca.inv(S_used)])  # zero columns for the rejected readings
         xn = x + ca.mtimes(K, used_innovation(nu, use))
-        IKH = ca.DM.eye(2) - ca.mtimes(K, Hm)
+        IKH = ca.DM.eye(3) - ca.mtimes(K, Hm)
         Pn = ca.mtimes([IKH, Pm, IKH.T]) + ca.mtimes([K, Rm, K.T])  # Joseph
         yn = y + ca.mtimes(J, xn - x)
         sig = ca.sqrt(ca.diag(ca.mtimes([J, Pn, J.T])))
@@ -296,8 +309,8 @@ class QuasiStaticEKF:
         if not bool(res.converged):
             raise ConvergenceError(f"no static equilibrium at lB0 = {lB0} m to start the filter")
         guess = np.r_[np.asarray(res.C).ravel(), res.lE, res.tension_B, res.tension_D, res.lA]
-        x = np.array([lB0, 0.0])
-        P = np.diag([self.R[0], self.sigma_e0**2])
+        x = np.array([lB0, 0.0, 0.0])
+        P = np.diag([self.R[0], self.sigma_e0**2, self.lA_bias_sd**2])
         return x, P, guess
 
     @cached_property
@@ -333,8 +346,8 @@ class QuasiStaticEKF:
             raise InvalidInputError("lA_readings", lA_readings,
                                     "finite readings, as many as lB0_readings")
         n = zB.size
-        Y, Sg, X = np.zeros((n, 7)), np.zeros((n, 7)), np.zeros((n, 2))
-        PP, nis, d, gated = np.zeros((n, 2, 2)), np.zeros(n), np.zeros((n, 2)), np.zeros((n, 2))
+        Y, Sg, X = np.zeros((n, 7)), np.zeros((n, 7)), np.zeros((n, 3))
+        PP, nis, d, gated = np.zeros((n, 3, 3)), np.zeros(n), np.zeros((n, 2)), np.zeros((n, 2))
         st = self.stepper(float(zB[0]), compiled=compiled)
         z = st.z
         for k in range(n):

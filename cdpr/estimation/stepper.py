@@ -35,7 +35,8 @@ class FilterStepper:
         def pair(*shape: int) -> tuple[np.ndarray, np.ndarray]:
             return np.zeros(shape), np.zeros(shape)
 
-        self._x, self._P, self._guess = pair(2), pair(2, 2), pair(7)
+        nx = step.size1_in(0)
+        self._x, self._P, self._guess = pair(nx), pair(nx, nx), pair(7)
         self._y, self._sigma, self._nis, self._d, self._gated = (pair(7), pair(7), pair(1),
                                                                   pair(2), pair(2))
         self.z, self.pose = np.zeros(2), np.zeros(12)
@@ -58,7 +59,7 @@ class FilterStepper:
 
     @property
     def x(self) -> np.ndarray:
-        """The current state ``[lB0, e]`` [m] (after the last update)."""
+        """The current state ``[lB0, e, b]`` [m] (after the last update)."""
         return self._x[self._slot]
 
     @property

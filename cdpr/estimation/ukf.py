@@ -1,9 +1,11 @@
 """Unscented Kalman filter on the same quasi-static model and readings as the EKF.
 
-Same state ``x = [lB0, e]``, random walk, readings and outputs as
-:class:`cdpr.estimation.ekf.QuasiStaticEKF` (see there); only the update differs. The five
-sigma points ``x``, ``x +- sqrt(n + kappa) L_i`` (``P- = L L^T``, n = 2, Julier's ``kappa = 3 - n``;
-weights ``kappa / (n + kappa)`` and ``1 / (2 (n + kappa))``) are each solved exactly on the model
+Same state ``x = [lB0, e, b]``, random walk, readings and outputs as
+:class:`cdpr.estimation.ekf.QuasiStaticEKF` (see there); only the update differs. The seven
+sigma points ``x``, ``x +- sqrt(n + kappa) L_i`` (``P- = L L^T``, n = 3, Julier's ``kappa = 3 - n
+= 0``; weights ``kappa / (n + kappa)`` and ``1 / (2 (n + kappa))``; without an offset the two
+points along b coincide with ``x``, and the five others are the two-state filter's with
+``kappa = 1``) are each solved exactly on the model
 (the predict rootfinder for ``lE_static(lB0)``, the fixed-lE rootfinder for ``lA``, C and the
 tensions), with no Jacobian. The outputs are conditioned on the innovation jointly with the state:
 ``y+ = y_mean + P_yz S^-1 nu``, ``P_yy+ = P_yy - P_yz S^-1 P_yz^T``. The readings pass the same
@@ -20,8 +22,8 @@ from cdpr.estimation.gating import gate, used_innovation
 
 __all__ = ["QuasiStaticUKF"]
 
-#: Julier's scaling for a Gaussian state of dimension 2: n + kappa = 3.
-_KAPPA = 1.0
+#: State dimension ``[lB0, e, b]`` and Julier's scaling for a Gaussian: n + kappa = 3.
+_N, _KAPPA = 3, 0.0
 
 
 class QuasiStaticUKF(QuasiStaticEKF):
@@ -38,24 +40,26 @@ class QuasiStaticUKF(QuasiStaticEKF):
         rf_p = self.model.rootfinder("predict", "fast_newton")
         rf_f = self.fixed_rootfinder
         lin = self.linearisation
-        x, z = ca.MX.sym("x", 2), ca.MX.sym("z", 2)
-        P = ca.MX.sym("P", 2, 2)
+        x, z = ca.MX.sym("x", 3), ca.MX.sym("z", 2)
+        P = ca.MX.sym("P", 3, 3)
         guess, pose = ca.MX.sym("guess", 7), ca.MX.sym("pose", 12)
         Pm = P + ca.diag(ca.DM(self.Q))
-        l11 = ca.sqrt(Pm[0, 0])  # Cholesky factor of the 2 x 2 prior
-        l21 = Pm[1, 0] / l11
+        l11 = ca.sqrt(Pm[0, 0])  # Cholesky factor of the 3 x 3 prior
+        l21, l31 = Pm[1, 0] / l11, Pm[2, 0] / l11
         l22 = ca.sqrt(Pm[1, 1] - l21**2)
-        c = ca.sqrt(2 + _KAPPA)
-        cols = [ca.vertcat(l11, l21), ca.vertcat(0, l22)]
+        l32 = (Pm[2, 1] - l31 * l21) / l22
+        l33 = ca.sqrt(ca.fmax(0, Pm[2, 2] - l31**2 - l32**2))  # 0 without an offset
+        c = ca.sqrt(_N + _KAPPA)
+        cols = [ca.vertcat(l11, l21, l31), ca.vertcat(0, l22, l32), ca.vertcat(0, 0, l33)]
         points = [x] + [x + c * v for v in cols] + [x - c * v for v in cols]
-        weights = [_KAPPA / (2 + _KAPPA)] + [1 / (2 * (2 + _KAPPA))] * 4
+        weights = [_KAPPA / (_N + _KAPPA)] + [1 / (2 * (_N + _KAPPA))] * (2 * _N)
         hs, ys, ys_centre = [], [], None
         for chi in points:
             yp = rf_p(guess, ca.vertcat(pose, chi[0]))
             ys_centre = yp if ys_centre is None else ys_centre
             lE = yp[3] + chi[1]
             yf = rf_f(ca.vertcat(yp[0:3], yp[4:7]), ca.vertcat(pose, lE, chi[0]))
-            hs.append(ca.vertcat(chi[0], yf[5]))
+            hs.append(ca.vertcat(chi[0], yf[5] + chi[2]))
             ys.append(lin(yp, yf, lE, chi[0], pose)[0])
         zm = sum(w * h for w, h in zip(weights, hs, strict=True))
         ym = sum(w * y for w, y in zip(weights, ys, strict=True))

@@ -55,7 +55,9 @@ def test_nees_inside_95_band(ramp_runs: dict, kind: str) -> None:
     nees = []
     for lB0, _, _, _, res in ramp_runs[kind]:
         err = np.c_[lB0 - res.x[:, 0], -res.x[:, 1]]  # truth: e = 0 (the static model)
-        nees.append(np.einsum("ki,kij,kj->k", err, np.linalg.inv(res.P), err))
+        # no declared lA offset: b stays 0 with zero variance, the state is [lB0, e]
+        assert not res.x[:, 2].any() and not res.P[:, 2, :].any() and not res.P[:, :, 2].any()
+        nees.append(np.einsum("ki,kij,kj->k", err, np.linalg.inv(res.P[:, :2, :2]), err))
     avg = np.mean(nees, axis=0)
     lo, hi = chi2.ppf([0.025, 0.975], 2 * RUNS) / RUNS
     inside = (avg >= lo) & (avg <= hi)

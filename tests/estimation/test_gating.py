@@ -142,9 +142,10 @@ def test_stepper_refuses_a_non_finite_reading_and_keeps_its_state(robot, truth, 
 
 @pytest.mark.parametrize("kind", sorted(FILTERS))
 def test_a_biased_sensor_is_flagged(robot, truth, kind: str) -> None:
-    # a constant lA offset is absorbed by the state e (EE2's departure from the static model):
-    # the filter cannot tell it from a real departure, so its interval misses the truth. What it
-    # can do is say so: the windowed NIS test flags the run; the unbiased run is not flagged.
+    # an undeclared constant lA offset (lA_bias_sd = 0) is absorbed by the state e (EE2's
+    # departure from the static model): the filter takes it for a real departure, so its
+    # interval misses the truth. What it can do is say so: the windowed NIS test flags the run;
+    # the unbiased run is not flagged. (Declared, it is estimated: the next test.)
     f = FILTERS[kind](robot)
     zB, zA = _readings(f, truth)
     clean = f.run(zB, zA)
@@ -158,6 +159,22 @@ def test_a_biased_sensor_is_flagged(robot, truth, kind: str) -> None:
     assert far.gated[:, 1].all() and _coverage(far, truth).all()
     with pytest.raises(InvalidInputError, match="window"):
         clean.inconsistent(window=0)
+
+
+@pytest.mark.parametrize("kind", sorted(FILTERS))
+@pytest.mark.parametrize("offset", [3e-3, -3e-3, 0.0])
+def test_a_declared_offset_is_estimated_and_covered(robot, truth, kind: str, offset) -> None:
+    # the sensor's zero declared uncertain (sd 2 mm, the offset 1.5 of it): the third state b
+    # separates from e as d lA / d lE changes along the ramp; lE's interval holds the truth
+    f = FILTERS[kind](robot, lA_bias_sd=2e-3)
+    zB, zA = _readings(f, truth)
+    res = f.run(zB, zA + offset)
+    assert _coverage(res, truth).mean() >= 0.95
+    assert abs(res.x[-1, 2] - offset) <= 3 * np.sqrt(res.P[-1, 2, 2])
+    assert np.sqrt(res.P[-1, 2, 2]) < 0.25e-3  # learnt: far below its 2 mm prior
+    assert not res.gated.any() and res.inconsistent().mean() <= 0.01
+    with pytest.raises(InvalidInputError, match="lA_bias_sd"):
+        FILTERS[kind](robot, lA_bias_sd=-1e-3)
 
 
 def test_bad_gate_arguments(robot) -> None:
