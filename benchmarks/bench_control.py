@@ -57,7 +57,7 @@ def _old_loop(step: casadi.Function, x0: np.ndarray, P0: np.ndarray, g0: np.ndar
               pose: np.ndarray, zB: np.ndarray, zA: np.ndarray) -> None:
     """The per-sample loop before this change: one buffer set, copies and a check per update."""
     x, P, z, guess = x0.copy(), P0.copy(), np.zeros(2), g0.copy()
-    xn, Pn, y, sg, gn, nis = (np.zeros(2), np.zeros((2, 2)), np.zeros(7), np.zeros(7),
+    xn, Pn, y, sg, gn, nis = (np.zeros_like(x0), np.zeros_like(P0), np.zeros(7), np.zeros(7),
                               np.zeros(7), np.zeros(1))
     buf, ev = step.buffer()
     for i, a in enumerate((x, P, z, guess, pose)):
@@ -65,8 +65,8 @@ def _old_loop(step: casadi.Function, x0: np.ndarray, P0: np.ndarray, g0: np.ndar
     for i, a in enumerate((xn, Pn, y, sg, gn, nis)):
         buf.set_res(i, memoryview(a))
     n = zB.size
-    Y, S, X, PP, N = np.zeros((n, 7)), np.zeros((n, 7)), np.zeros((n, 2)), np.zeros((n, 2, 2)), \
-        np.zeros(n)
+    Y, S, X, PP, N = np.zeros((n, 7)), np.zeros((n, 7)), np.zeros((n, x0.size)), \
+        np.zeros((n, *P0.shape)), np.zeros(n)
     for k in range(n):
         z[0], z[1] = zB[k], zA[k]
         ev()
