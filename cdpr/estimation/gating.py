@@ -22,7 +22,10 @@ normal quantile) passes a good reading with ``probability``. A reading beyond th
 
 The joint NIS ``nu^T S^-1 nu`` (2 degrees of freedom, before gating) is reported as before; a
 persistent bias shows as a window of large joint NIS values
-(:meth:`cdpr.estimation.ekf.FilterResult.inconsistent`).
+(:meth:`cdpr.estimation.ekf.FilterResult.inconsistent`). A persistent change beyond the gate (an
+undeclared lA offset of many sd) is rejected at every sample: the filter then runs on the winch
+reading and the static model alone, and flags every sample; ``"inflate"`` keeps using such
+readings, de-weighted; a declared offset (``lA_bias_sd``) is estimated instead.
 """
 
 from __future__ import annotations
