@@ -1,0 +1,290 @@
+"""Issue 21's speed targets, each against an outside baseline, in one process, interleaved.
+
+Every baseline lives in ``benchmarks/baselines/`` and imports no cdpr: minimal numpy or compiled
+CasADi written from the equations of docs/model.md, checked against cdpr's answers by
+``tests/test_baselines.py``. Each row times cdpr's public path and its baseline in interleaved
+rounds (best of ``ROUNDS``) on the same inputs and reports the ratio cdpr / baseline against the
+target; absolute targets (``solve_robot`` warm, map rates, the closed loop) are reported with the
+baseline that shows the floor. Run from the repository root::
+
+    python benchmarks/bench_targets.py          # writes benchmarks/results/targets.{md,csv}
+    CDPR_BENCH_QUICK=1 python benchmarks/bench_targets.py   # a small run, no files written
+"""
+
+from __future__ import annotations
+
+import os
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+from _common import cpu_label, version
+from baselines import actuator as b_act
+from baselines import eight_cable_map as b_map
+from baselines import qp as b_qp
+from baselines import tensions as b_ten
+from baselines.common import actuator_params, cable_params, pose_vector
+
+import cdpr
+from cdpr.actuator import ActuatorSolver, BufferedSolver
+from cdpr.kinematics import gravity_wrench, robot_kinematics
+from cdpr.statics import external_wrench, solve_robot
+from cdpr.tensions import SOLVER_OPTIONS, distribute, distribute_batch
+from cdpr.workspace import PoseGrid, compute_map
+
+QUICK = os.environ.get("CDPR_BENCH_QUICK", "") not in ("", "0")
+ROUNDS = 2 if QUICK else 5
+OUT = Path(__file__).resolve().parent / "results"
+ROWS: list[dict] = []
+
+
+def best(fns: dict, rounds: int = ROUNDS) -> tuple[dict, dict]:
+    """Best-of-``rounds`` seconds of each function, rounds interleaved; the last outputs.
+
+    A baseline returns a dict with its own ``seconds``: the timed loop alone, without building
+    (code generation and compilation are a one-off cost outside the timing, on both sides).
+    """
+    t = dict.fromkeys(fns, np.inf)
+    out = {}
+    for _ in range(rounds):
+        for k, fn in fns.items():
+            t0 = time.perf_counter()
+            out[k] = fn()
+            dt = time.perf_counter() - t0
+            if isinstance(out[k], dict) and "seconds" in out[k]:
+                dt = out[k]["seconds"]
+            t[k] = min(t[k], dt)
+    return t, out
+
+
+def row(target: str, path: str, cdpr_s: float, baseline: str, base_s: float | None,
+        goal: str, met: bool | None, unit: str = "us", note: str = "") -> None:
+    scale = 1e6 if unit == "us" else 1.0
+    ROWS.append({"target": target, "cdpr path": path, "cdpr": cdpr_s * scale, "baseline": baseline,
+                 "baseline time": np.nan if base_s is None else base_s * scale,
+                 "ratio": np.nan if not base_s else cdpr_s / base_s, "unit": unit, "goal": goal,
+                 "met": "" if met is None else ("yes" if met else "**no**"), "note": note})
+    r = ROWS[-1]
+    print(f"{target:28s} {path:48s} {r['cdpr']:10.3f} {unit} vs {r['baseline time']:10.3f}"
+          f" ratio {r['ratio']:.2f} goal {goal} {r['met']} {note}", flush=True)
+
+
+# -- the compliant actuator: warm single solves and the buffered loop -----------------------------
+
+def actuator_rows() -> None:
+    robot = cdpr.load_example("sensors2018")
+    a = robot.actuator()
+    params = actuator_params(a, robot.gravity)
+    pose = pose_vector(robot.pose.position, robot.pose.rotation)
+    n = 100 if QUICK else 400
+    lB0 = np.linspace(0.62, 0.70, n)
+    solver = ActuatorSolver(robot)
+    ref = solver.trajectory(lB0)
+    lA = np.asarray(ref.lA)
+    b_act.warm_ramp(params, pose, lB0[:2])  # compile outside the timing
+    b_act.warm_ramp(params, pose, lB0[:2], lA=lA[:2])
+    loop_p, loop_e = BufferedSolver(solver, "predict"), BufferedSolver(solver, "estimate")
+
+    def predict_warm():
+        g = None
+        for x in lB0:
+            r = solver.predict(float(x), guess=g)
+            g = [*r.C, r.lE, r.tension_B, r.tension_D, r.lA]
+        return r
+
+    def estimate_warm():
+        g = None
+        for x, y in zip(lB0, lA, strict=True):
+            r = solver.estimate(float(x), float(y), guess=g)
+            g = [*r.C, r.lE, r.tension_B, r.tension_D]
+        return r
+
+    def buffered_predict():
+        for x in lB0:
+            loop_p.solve(float(x))
+
+    def buffered_estimate():
+        for x, y in zip(lB0, lA, strict=True):
+            loop_e.solve(float(y), float(x))
+
+    t, _ = best({
+        "predict": predict_warm, "estimate": estimate_warm,
+        "buf_p": buffered_predict, "buf_e": buffered_estimate,
+        "base_p": lambda: b_act.warm_ramp(params, pose, lB0),
+        "base_e": lambda: b_act.warm_ramp(params, pose, lB0, lA=lA),
+    })
+    for key, base, what in (("predict", "base_p", "predict"), ("estimate", "base_e", "estimate")):
+        r = t[key] / t[base]
+        row("warm single solve <= 2x", f"ActuatorSolver.{what}(..., guess=previous) (default method)",
+            t[key] / n, "compiled fast_newton warm loop (baselines.actuator)", t[base] / n, "<= 2x",
+            r <= 2.0)
+    for key, base, what in (("buf_p", "base_p", "predict"), ("buf_e", "base_e", "estimate")):
+        r = t[key] / t[base]
+        row("BufferedSolver <= 1.2x", f"BufferedSolver(solver, {what!r}).solve", t[key] / n,
+            "compiled fast_newton warm loop (baselines.actuator)", t[base] / n, "<= 1.2x", r <= 1.2)
+
+
+# -- solve_robot warm ------------------------------------------------------------------------------
+
+def solve_robot_rows() -> None:
+    robot = cdpr.load_example("eight_cable")
+    p0 = robot.pose.position
+    rng = np.random.default_rng(0)
+    poses = [cdpr.Pose.from_euler(p0 + rng.uniform(-0.02, 0.02, 3), rng.uniform(-0.05, 0.05, 3))
+             for _ in range(20 if QUICK else 100)]
+    t0 = time.perf_counter()
+    solve_robot(robot, poses[0], lE=0.21)
+    first = time.perf_counter() - t0
+    t, _ = best({"warm": lambda: [solve_robot(robot, p, lE=0.21) for p in poses]})
+    per = t["warm"] / len(poses)
+    row("solve_robot warm <= 1 ms", "solve_robot(robot seen before, lE=0.21)", per, "", None,
+        "<= 1000 us", per <= 1e-3, note=f"first call (builds, compiles if not cached) {first:.2f} s")
+
+
+# -- tension distribution ---------------------------------------------------------------------------
+
+def eight_problems(n: int, seed: int = 0):
+    """eight_cable poses with the spring column fixed: one free redundancy (r - k = 1)."""
+    robot = cdpr.load_example("eight_cable")
+    act = robot.actuator()
+    rng = np.random.default_rng(seed)
+    C = np.array([0.193, 0.358, 0.642])
+    W, w = np.empty((n, 6, 8)), np.empty((n, 6))
+    for i in range(n):
+        pose = cdpr.Pose.from_euler(robot.pose.position + rng.uniform(-0.03, 0.03, 3),
+                                    rng.uniform(-0.1, 0.1, 3))
+        A = pose.to_frame(act.A)
+        u = (C - A) / np.linalg.norm(C - A)
+        W[i, :, :7] = robot_kinematics(robot, pose).W
+        W[i, :, 7] = np.concatenate([u, np.cross(A - pose.position, u)])
+        w[i] = gravity_wrench(robot.platform.mass, robot.platform.center_of_mass, pose, robot.gravity)
+    lo = np.array([c.tension_min for c in robot.cables])
+    hi = np.array([c.tension_max for c in robot.cables])
+    return W, w, lo, hi, np.full((n, 1), 5.0)
+
+
+def tension_rows() -> None:
+    n = 200 if QUICK else 1000
+    W, w, lo, hi, tau = eight_problems(n)
+    lo8, hi8 = np.r_[lo, 0.0], np.r_[hi, 9.7]
+    b_ten.segment_compiled(W[:2], w[:2], lo, hi, [7], tau[:2])  # compile outside the timing
+
+    def single():
+        return [distribute(W[i], w[i], lo8, hi8, {7: 5.0}) for i in range(n)]
+
+    t, out = best({
+        "single": single,
+        "base_single": lambda: b_ten.segment_compiled(W, w, lo, hi, [7], tau),
+        "batch": lambda: distribute_batch(W, w, lo8, hi8, {7: 5.0}),
+        "base_batch": lambda: b_ten.segment_numpy_timed(W, w, lo, hi, [7], tau),
+    })
+    feas = sum(bool(r.feasible) for r in out["single"])
+    base_feas = int(np.sum(out["base_single"]["feasible"]))
+    note = f"{feas}/{n} feasible (baseline {base_feas})"
+    row("distribute r-k=1 <= 2x", "distribute(W, w, lo, hi, {7: tau}) per call", t["single"] / n,
+        "compiled closed form per pose (baselines.tensions)", t["base_single"] / n, "<= 2x",
+        t["single"] / t["base_single"] <= 2.0, note=note)
+    row("distribute_batch <= 1.3x", "distribute_batch, per pose", t["batch"] / n,
+        "numpy-vectorised closed form (baselines.tensions)", t["base_batch"] / n, "<= 1.3x",
+        t["batch"] / t["base_batch"] <= 1.3, note=note)
+    # the QP path, per backend, on CoGiRo (two free redundancies: no closed form)
+    robot = cdpr.load_example("cogiro")
+    rng = np.random.default_rng(1)
+    m = 60 if QUICK else 200
+    poses = [cdpr.Pose(robot.pose.position + rng.uniform(-0.5, 0.5, 3), robot.pose.rotation)
+             for _ in range(m)]
+    Wc = np.array([robot_kinematics(robot, p).W for p in poses])
+    wc = external_wrench(robot, poses)
+    lc = np.array([c.tension_min for c in robot.cables])
+    hc = np.array([c.tension_max for c in robot.cables])
+    for solver in ("daqp", "quadprog", "proxqp", "osqp", "clarabel"):
+        opts = SOLVER_OPTIONS.get(solver, {})
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                t, out = best({
+                    "cdpr": lambda s=solver: [distribute(Wc[i], wc[i], lc, hc, solver=s)
+                                              for i in range(m)],
+                    "raw": lambda s=solver, o=opts: b_qp.qp_raw(Wc, wc, lc, hc, solver=s, **o),
+                })
+            except Exception as e:  # a backend not installed
+                print(f"{solver}: {e}")
+                continue
+        row("QP path <= 1.3x raw", f"distribute(..., solver={solver!r}) on CoGiRo", t["cdpr"] / m,
+            f"raw qpsolvers.solve_qp({solver}) (baselines.qp)", t["raw"] / m, "<= 1.3x",
+            t["cdpr"] / t["raw"] <= 1.3)
+
+
+# -- maps ------------------------------------------------------------------------------------------
+
+def map_rows() -> None:
+    robot = cdpr.load_example("eight_cable")
+    grid = PoseGrid.box(robot, 0.04 if QUICK else 0.02)
+    P = grid.poses()
+    n = len(P)
+    args = (P, 0.2, actuator_params(robot.actuators[0], robot.gravity), cable_params(robot.cables),
+            {"mass": robot.platform.mass, "center_of_mass": robot.platform.center_of_mass})
+    b_map.map_compiled(P[:2], *args[1:])  # compile outside the timing
+    compute_map(robot, PoseGrid.box(robot, 0.1), lE=0.2, progress=False)
+    t, out = best({
+        "cdpr": lambda: compute_map(robot, grid, lE=0.2, progress=False),
+        "numpy": lambda: b_map.map_numpy(*args),
+        "compiled": lambda: b_map.map_compiled(*args),
+    }, rounds=max(2, ROUNDS - 2))
+    same = int(np.sum(out["cdpr"].feasible.reshape(-1) == out["compiled"]["feasible"]))
+    rate = n / t["cdpr"]
+    row("eight_cable map >= 2.5e5/s", f"compute_map, {n} poses, poses/s", rate, "", None,
+        ">= 2.5e5", rate >= 2.5e5, unit="poses/s",
+        note=f"numpy pipeline {n / t['numpy']:.3g}/s, compiled per-pose {n / t['compiled']:.3g}/s;"
+             f" {same}/{n} verdicts equal to the compiled baseline")
+    row("eight_cable map >= 0.65x compiled", "compute_map, seconds per pose", t["cdpr"] / n,
+        "fully compiled per-pose pipeline (baselines.eight_cable_map)", t["compiled"] / n,
+        "cdpr rate >= 0.65x", t["compiled"] / t["cdpr"] >= 0.65)
+    cog = cdpr.load_example("cogiro")
+    g2 = PoseGrid.box(cog, 0.5 if QUICK else 0.25, bounds=[(-7, 7), (-5, 5), (0.5, 5.5)])
+    compute_map(cog, PoseGrid.slice(cog, "z", 2.0, 1.0), progress=False)
+    t, out = best({"cdpr": lambda: compute_map(cog, g2, progress=False)}, rounds=max(2, ROUNDS - 2))
+    n2 = int(np.prod(g2.shape))
+    rate = n2 / t["cdpr"]
+    row("CoGiRo map >= 1.5e5/s", f"compute_map, {n2} poses, poses/s", rate, "", None, ">= 1.5e5",
+        rate >= 1.5e5, unit="poses/s", note="verdicts vs one HiGHS LP per pose: tests/workspace")
+
+
+def main() -> None:
+    t0 = time.perf_counter()
+    for part in (actuator_rows, solve_robot_rows, tension_rows, map_rows):
+        part()
+    load = os.getloadavg()[0]
+    lines = [
+        "# Issue 21's targets against outside baselines",
+        "",
+        f"One run of `benchmarks/bench_targets.py` ({time.perf_counter() - t0:.0f} s), CPU "
+        f"{cpu_label()}, load average {load:.1f} at the end, cdpr {version('cdpr')}, casadi "
+        f"{version('casadi')}. Baselines: `benchmarks/baselines/` (no cdpr import; their answers"
+        " equal cdpr's in tests/test_baselines.py). Times are best of interleaved rounds;"
+        " *ratio* = cdpr / baseline.",
+        "",
+        "| target | cdpr path | cdpr | baseline | baseline | ratio | goal | met | note |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in ROWS:
+        fmt = (lambda v: f"{v:.3g}") if r["unit"] == "poses/s" else (lambda v: f"{v:.2f}")
+        base = "" if np.isnan(r["baseline time"]) else f"{fmt(r['baseline time'])} {r['unit']}"
+        ratio = "" if np.isnan(r["ratio"]) else f"{r['ratio']:.2f}"
+        lines.append(f"| {r['target']} | {r['cdpr path']} | {fmt(r['cdpr'])} {r['unit']} |"
+                     f" {r['baseline']} | {base} | {ratio} | {r['goal']} | {r['met']} | {r['note']} |")
+    text = "\n".join(lines) + "\n"
+    print(text)
+    if not QUICK:
+        OUT.mkdir(exist_ok=True)
+        (OUT / "targets.md").write_text(text)
+        import csv
+        with (OUT / "targets.csv").open("w", newline="") as fh:
+            wr = csv.DictWriter(fh, fieldnames=list(ROWS[0]))
+            wr.writeheader()
+            wr.writerows(ROWS)
+
+
+if __name__ == "__main__":
+    main()
