@@ -27,11 +27,12 @@ from pathlib import Path
 
 import casadi as ca
 
+from cdpr import cache
+
 __all__ = ["c_compiler", "cache_dir", "compile_function"]
 
 log = logging.getLogger(__name__)
 
-_LOADED: dict[str, ca.Function] = {}
 _LOCK = threading.Lock()
 _WARNED: set[str] = set()
 #: CasADi classes that cannot be code-generated (their C source carries an #error).
@@ -92,24 +93,32 @@ def compile_function(fn: ca.Function) -> ca.Function | None:
     if cc is None or fn.class_name() in _NO_CODEGEN:
         return None
     digest = hashlib.sha1(fn.serialize().encode()).hexdigest()[:16]
-    with _LOCK:
-        if digest in _LOADED:
-            return _LOADED[digest]
-        folder = cache_dir()
-        lib = folder / f"{fn.name()}_{digest}.so"
+    lib = cache_dir() / f"{fn.name()}_{digest}.so"
+    try:  # loaded once per library path (cdpr.cache); a failure is not kept: tried again
+        return cache.cached(("actuator.compiled", str(lib)), lambda: _load(fn, cc, lib))
+    except _NotBuilt:
+        return None
+
+
+class _NotBuilt(Exception):
+    """No library (compiler failure, unwritable cache): the caller uses the interpreted Function."""
+
+
+def _load(fn: ca.Function, cc: str, lib: Path) -> ca.Function:
+    """The verified (else rebuilt) library ``lib`` of ``fn``, loaded; :class:`_NotBuilt` if none."""
+    with _LOCK:  # one build at a time per process
+        folder = lib.parent
         if not _verified(lib):
             try:
                 folder.mkdir(parents=True, exist_ok=True)
                 if not _build(fn, cc, lib):
-                    return None
+                    raise _NotBuilt(lib)
             except OSError as err:
                 _warn_once(str(folder), f"cdpr: cannot write the compile cache {folder} ({err}); "
                            "using interpreted CasADi Functions (slower, same answers). Set "
                            "CDPR_CACHE to a writable folder to compile.")
-                return None
-        ext = ca.external(fn.name(), str(lib))
-        _LOADED[digest] = ext
-        return ext
+                raise _NotBuilt(lib) from err
+        return ca.external(fn.name(), str(lib))
 
 
 def _build(fn: ca.Function, cc: str, lib: Path) -> bool:

@@ -28,6 +28,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from cdpr import cache
 from cdpr.actuator.model import ActuatorModel
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.actuator.solver import ActuatorSolver
@@ -108,17 +109,9 @@ def _function(robot: Robot) -> ca.Function:
     return ca.Function("elastic_fk", [zz, Rk, L0], [r, ca.jacobian(r, zz)])
 
 
-_CACHE: dict[int, tuple[Robot, ca.Function]] = {}
-
-
 def _cached(robot: Robot) -> ca.Function:
-    hit = _CACHE.get(id(robot))
-    if hit is None or hit[0] is not robot:
-        if len(_CACHE) > 32:
-            _CACHE.clear()
-        hit = (robot, _function(robot))
-        _CACHE[id(robot)] = hit
-    return hit[1]
+    """The residual Function of ``robot``, built once per robot content (cdpr.cache)."""
+    return cache.cached(("fk.elastic", robot.fingerprint), lambda: _function(robot))
 
 
 def _start(robot: Robot, L0: np.ndarray, lB0: list[float], start: Pose | None

@@ -17,6 +17,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from cdpr import cache
 from cdpr.errors import InvalidInputError, SingularGeometryError, UnreachableError
 from cdpr.fk.common import Iteration, pose_symbols, solve_least_squares
 from cdpr.kinematics import cable_kinematics
@@ -91,18 +92,9 @@ def _function(robot: Robot, idx: tuple[int, ...]) -> ca.Function:
     return ca.Function("rigid_fk", [z, Rk, L], [r, ca.jacobian(r, z)])
 
 
-_CACHE: dict[tuple[int, tuple[int, ...]], tuple[Robot, ca.Function]] = {}
-
-
 def _cached(robot: Robot, idx: tuple[int, ...]) -> ca.Function:
-    key = (id(robot), idx)
-    hit = _CACHE.get(key)
-    if hit is None or hit[0] is not robot:
-        if len(_CACHE) > 64:
-            _CACHE.clear()
-        hit = (robot, _function(robot, idx))
-        _CACHE[key] = hit
-    return hit[1]
+    """The residual Function of the cables ``idx``, built once per robot content (cdpr.cache)."""
+    return cache.cached(("fk.rigid", robot.fingerprint, idx), lambda: _function(robot, idx))
 
 
 def start_position(robot: Robot, idx: Sequence[int], lengths: np.ndarray,

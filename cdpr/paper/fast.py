@@ -23,13 +23,13 @@ a competent implementation would be:
 from __future__ import annotations
 
 import logging
-import threading
 import time
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from cdpr import cache
 from cdpr.actuator.compiled import compile_function
 from cdpr.actuator.results import EquilibriumResult, validity_flags
 from cdpr.errors import UnreachableError
@@ -61,27 +61,23 @@ _I = {k: v for k, v in OUT.items() if isinstance(v, int)}
 _ACC, _TB, _TD, _TH, _CH = (OUT[k] for k in ("accepted", "tB", "tD", "theta", "change"))
 #: Where F_enc and kA sit in the step's parameter vector (:func:`step_parameters`).
 _FENC, _KA = 21, 22
-_LOCK = threading.Lock()
-_CHUNKS: dict[bool, ca.Function | None] = {}
 
 
 def _chunk_function(compiled: bool) -> tuple[ca.Function, bool]:
     """``(state0 [tB, tD, theta], U (2, CHUNK), P (27, CHUNK)) -> (states, outputs)``."""
-    with _LOCK:
-        if False not in _CHUNKS:
-            f, _ = step_function(compiled=False)
-            s = ca.MX.sym("s", 3)
-            u = ca.MX.sym("u", 2)
-            p = ca.MX.sym("p", f.size1_in(2))
-            out = f(ca.vertcat(u, s), 1.0, p)
-            nxt = ca.vertcat(out[_I["tB"]], out[_I["tD"]], out[_I["theta"]])
-            acc = ca.Function("cdpr_paper_acc", [s, u, p], [nxt, out])
-            _CHUNKS[False] = acc.mapaccum("cdpr_paper_chunk", CHUNK)
-        if compiled and True not in _CHUNKS:
-            _CHUNKS[True] = compile_function(_CHUNKS[False])
-        if compiled and _CHUNKS.get(True) is not None:
-            return _CHUNKS[True], True
-        return _CHUNKS[False], False
+    def build() -> ca.Function:
+        f, _ = step_function(compiled=False)
+        s = ca.MX.sym("s", 3)
+        u = ca.MX.sym("u", 2)
+        p = ca.MX.sym("p", f.size1_in(2))
+        out = f(ca.vertcat(u, s), 1.0, p)
+        nxt = ca.vertcat(out[_I["tB"]], out[_I["tD"]], out[_I["theta"]])
+        acc = ca.Function("cdpr_paper_acc", [s, u, p], [nxt, out])
+        return acc.mapaccum("cdpr_paper_chunk", CHUNK)
+
+    fn = cache.cached(("paper.chunk", False), build)  # built once (cdpr.cache)
+    ext = cache.cached(("paper.chunk", True), lambda: compile_function(fn)) if compiled else None
+    return (ext, True) if ext is not None else (fn, False)
 
 
 class FastPaperScheme:

@@ -19,12 +19,12 @@ drives the Function sample by sample through CasADi buffers.
 
 from __future__ import annotations
 
-import threading
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from cdpr import cache
 from cdpr.actuator.compiled import compile_function
 
 __all__ = ["step_function", "step_parameters"]
@@ -49,8 +49,6 @@ STEP_TOL = 1e-6
 RULES = ("below_C_star", "outer_torus", "eq_6", "eq_29", "taut")
 
 N_PARAM = 27
-_LOCK = threading.Lock()
-_CACHE: dict[bool, ca.Function | None] = {}
 
 
 def step_parameters(setup: Any) -> np.ndarray:
@@ -182,11 +180,8 @@ def step_function(compiled: bool = True) -> tuple[ca.Function, bool]:
     is_compiled : bool
         Whether ``function`` is the compiled library.
     """
-    with _LOCK:
-        if False not in _CACHE:
-            _CACHE[False] = _build()
-        fn = _CACHE[False]
-        if compiled and True not in _CACHE:
-            _CACHE[True] = compile_function(fn)  # None without a C compiler: not retried
-        ext = _CACHE.get(True) if compiled else None
-        return (ext, True) if ext is not None else (fn, False)
+    fn = cache.cached(("paper.step", False), _build)  # built once (cdpr.cache)
+    if not compiled:
+        return fn, False
+    ext = cache.cached(("paper.step", True), lambda: compile_function(fn))  # None: not retried
+    return (ext, True) if ext is not None else (fn, False)

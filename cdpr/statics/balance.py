@@ -9,7 +9,7 @@ from cdpr.kinematics import cable_kinematics, structure_matrix
 from cdpr.robot import Robot
 from cdpr.statics.wrench import ee2_force, point_wrench, robot_actuator
 
-__all__ = ["balance_function", "loaded_balance_function"]
+__all__ = ["balance_function", "loaded_balance_function", "loaded_wrench_function"]
 
 
 def balance_function(robot: Robot, actuator: str | int | None = None) -> ca.Function:
@@ -38,6 +38,56 @@ def balance_function(robot: Robot, actuator: str | int | None = None) -> ca.Func
     return ca.Function("robot_balance", f.sx_in(), f.call(f.sx_in()), ["x", "pose", "t"], ["r"])
 
 
+def _loaded_terms(robot: Robot, x: ca.SX, pose: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
+    """Symbolic ``W`` (6, m), ``w`` (6,), the columns' lengths (m,) and spring tensions (k,).
+
+    ``x``: the k actuators' prediction unknowns (7 k); the columns are the ordinary cables, then
+    each actuator's spring branch at A towards C (eq. 3); ``w`` is EE1's weight plus every EE2's
+    rod reaction (eqs. 34-36); the lengths are the cables' (a pulley's wrapped arc included) and
+    the spring branches' ``|C A|`` [m]; the spring tensions ``tau*`` are eq. 4 at ``lA``.
+    """
+    O, R = pose[0:3], ca.reshape(pose[3:12], 3, 3)
+    g = ca.DM(robot.gravity)
+    arms, units, lengths, tau = [], [], [], []
+    for c in robot.cables:
+        p, length, u = cable_kinematics(ca.DM(c.anchor), ca.DM(c.attachment), O, R, c.pulley)
+        arms.append(p)
+        units.append(u)
+        lengths.append(length)
+    f_ext = robot.platform.mass * g  # eq. 34
+    w = point_wrench(O + ca.mtimes(R, ca.DM(robot.platform.center_of_mass)), O, f_ext)
+    for j, a in enumerate(robot.actuators):
+        xj = x[7 * j:7 * j + 7]
+        C, lE, tD, lA = xj[0:3], xj[3], xj[5], xj[6]
+        p = ca.mtimes(R, ca.DM(a.A))
+        D = O + ca.mtimes(R, ca.DM(a.E)) + lE * ca.mtimes(R, ca.DM(a.rod_axis))
+        length = ca.norm_2(C - O - p)
+        arms.append(p)
+        units.append((C - O - p) / length)
+        lengths.append(length)
+        tau.append(a.tension_A(lA))
+        w += point_wrench(D, O, ee2_force(tD, C, D, a.mass_EE2, robot.gravity))
+    W = structure_matrix(arms, units) if arms else ca.SX.zeros(6, 0)
+    return W, w, ca.vertcat(*lengths), ca.vertcat(*tau)
+
+
+def loaded_wrench_function(robot: Robot) -> ca.Function:
+    r"""EE1's loaded wrench system at one pose as a CasADi Function (SX), for one-pose callers.
+
+    ``wrench(x, pose) -> (W, w, L)``: the wrench matrix ``W`` (6, m) of every column (ordinary
+    cables, then one spring branch per actuator, eq. 3), the external wrench ``w`` (6,) [N, N m]
+    (EE1's weight and every EE2's rod reaction, eqs. 34-36) and the columns' lengths ``L`` (m,)
+    [m], from the actuators' prediction unknowns ``x`` (7 k) and the pose's 12-vector: the same
+    terms as :func:`loaded_balance_function` (``r = W [t; tau*] + w``) and as the vectorised
+    :func:`~cdpr.statics.wrench.robot_wrench_matrices`, :func:`~cdpr.statics.wrench.external_wrench`
+    and :func:`~cdpr.statics.wrench.actuator_wrench` (a test holds them equal).
+    """
+    x = ca.SX.sym("x", 7 * len(robot.actuators))
+    pose = ca.SX.sym("pose", 12)
+    W, w, L, _ = _loaded_terms(robot, x, pose)
+    return ca.Function("robot_wrench", [x, pose], [W, w, L], ["x", "pose"], ["W", "w", "L"])
+
+
 def loaded_balance_function(robot: Robot) -> ca.Function:
     r"""Symbolic wrench balance of EE1 with every compliant actuator (CasADi, SX).
 
@@ -51,28 +101,9 @@ def loaded_balance_function(robot: Robot) -> ca.Function:
     :func:`balance_function` is its one-actuator case; a robot without actuators has ``x`` of
     size 0.
     """
-    k = len(robot.actuators)
-    x = ca.SX.sym("x", 7 * k)
+    x = ca.SX.sym("x", 7 * len(robot.actuators))
     pose = ca.SX.sym("pose", 12)
     t = ca.SX.sym("t", len(robot.cables))
-    O, R = pose[0:3], ca.reshape(pose[3:12], 3, 3)
-    g = ca.DM(robot.gravity)
-    arms, units = [], []
-    for c in robot.cables:
-        p, _, u = cable_kinematics(ca.DM(c.anchor), ca.DM(c.attachment), O, R, c.pulley)
-        arms.append(p)
-        units.append(u)
-    r = ca.mtimes(structure_matrix(arms, units), t) if robot.cables else ca.DM.zeros(6)
-    for j, a in enumerate(robot.actuators):
-        xj = x[7 * j:7 * j + 7]
-        C, lE, tD, lA = xj[0:3], xj[3], xj[5], xj[6]
-        A = O + ca.mtimes(R, ca.DM(a.A))
-        D = O + ca.mtimes(R, ca.DM(a.E)) + lE * ca.mtimes(R, ca.DM(a.rod_axis))
-        u_AC = (C - A) / ca.norm_2(C - A)
-        f_A = a.tension_A(lA) * u_AC  # spring branch at its tension tau* (eq. 4)
-        r += point_wrench(A, O, f_A) + point_wrench(D, O, ee2_force(tD, C, D, a.mass_EE2,
-                                                                      robot.gravity))
-    f_ext = robot.platform.mass * g  # eq. 34
-    com = O + ca.mtimes(R, ca.DM(robot.platform.center_of_mass))
-    r += point_wrench(com, O, f_ext)
+    W, w, _, tau = _loaded_terms(robot, x, pose)
+    r = ca.mtimes(W, ca.vertcat(t, tau)) + w
     return ca.Function("robot_balance_all", [x, pose, t], [r], ["x", "pose", "t"], ["r"])

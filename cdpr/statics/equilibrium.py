@@ -8,17 +8,21 @@ vectorised wrenches of :mod:`cdpr.statics.wrench` (re-exported here).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from cdpr import cache
+from cdpr.actuator.model import ROOTFINDERS
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.actuator.solver import ActuatorSolver
 from cdpr.errors import InvalidInputError, UnknownMethodError
 from cdpr.kinematics import robot_kinematics
 from cdpr.pose import Pose
 from cdpr.robot import Robot
-from cdpr.statics.loaded import per_actuator
+from cdpr.statics.balance import loaded_wrench_function
+from cdpr.statics.loaded import actuator_solvers, per_actuator
 from cdpr.statics.results import CableTension, RobotEquilibrium
 from cdpr.statics.wrench import (
     actuator_wrench,
@@ -139,37 +143,32 @@ def solve_robot(
     # 1. every actuator's equilibrium (EE2's state)
     mode, values = ("inverse", per_actuator("lE", lE, robot)) if lE is not None else (
         "predict", per_actuator("lB0", lB0, robot))
+    tables = _tables(robot)
     states: list[EquilibriumResult] = []
     reasons: list[str] = []
-    for a, value in zip(robot.actuators, values, strict=True):
-        act = ActuatorSolver(robot, a.name)
-        run = act.inverse if mode == "inverse" else act.predict
-        st = run(value, pose=pose, method=method, strict=strict)
-        states.append(st)
-        if not bool(st.valid):
-            reasons.append(f"actuator {a.name!r}: failed checks {st.reasons()}"
-                           f" (lE = {float(st.lE):.6g} m, lB0 = {float(st.lB0):.6g} m)")
-        if float(st.tension_B) > a.tension_max + tol:
-            reasons.append(f"actuator {a.name!r}: winch cable tension {float(st.tension_B):.6g} N"
-                           f" above the winch's limit {a.tension_max:g} N")
+    if robot.actuators:
+        solvers = actuator_solvers(robot)  # built once per robot (cdpr.cache)
+        last = cache.cached(cache.thread_key("statics.last_state", robot.fingerprint), dict)
+        for a, act, value in zip(robot.actuators, solvers, values, strict=True):
+            st = _actuator_state(act, mode, value, pose, method, strict, last)
+            states.append(st)
+            if not bool(st.valid):
+                reasons.append(f"actuator {a.name!r}: failed checks {st.reasons()}"
+                               f" (lE = {float(st.lE):.6g} m, lB0 = {float(st.lB0):.6g} m)")
+            if float(st.tension_B) > a.tension_max + tol:
+                reasons.append(f"actuator {a.name!r}: winch cable tension"
+                               f" {float(st.tension_B):.6g} N above the winch's limit"
+                               f" {a.tension_max:g} N")
 
     # 2. tension distribution with the spring tensions fixed (eqs. 4-5)
-    P = pose.as_vector()[None, :]
-    C_all = [np.asarray(st.C, dtype=float)[None, :] for st in states]
-    W = robot_wrench_matrices(robot, P, C_all)[0]
-    w = external_wrench(robot, P)[0]
-    for a, st in zip(robot.actuators, states, strict=True):
-        w = w + actuator_wrench(robot, P, st, a)[0]
+    P = pose.as_vector()[None, :]  # a Pose is checked when built: trusted below
+    W, w, lengths = _wrench_system(robot, P, states)
     Wr, wr = reduce_to_pattern(robot, P, W[None], w[None])  # the motion pattern's n rows
-    W, w = Wr[0], wr[0]
+    W, w = np.ascontiguousarray(Wr[0]), np.ascontiguousarray(wr[0])
     nc = len(robot.cables)
-    tmin = np.array([c.tension_min for c in robot.cables]
-                    + [float(a.tension_A(a.lA_range[0])) for a in robot.actuators])
-    tmax = np.array([c.tension_max for c in robot.cables]
-                    + [float(a.tension_A(a.lA_range[1])) for a in robot.actuators])
-    idx = np.arange(nc, robot.m)
+    tmin, tmax, columns = tables.tmin, tables.tmax, tables.columns
+    idx = tables.fixed
     tau = np.array([float(st.tension_A) for st in states])
-    columns = [c.name for c in robot.cables] + [f"{a.name}/C-A" for a in robot.actuators]
     if not np.all(np.isfinite(W)) or not np.all(np.isfinite(w)) or not np.all(np.isfinite(tau)):
         # an actuator gave no finite state (flagged, not strict): nothing to distribute
         nan = np.full(robot.m, np.nan)
@@ -177,8 +176,10 @@ def solve_robot(
                              solver, objective, 0.0)
         W = np.where(np.isfinite(W), W, np.nan)
     else:
-        dist = distribute(W, w, tmin, tmax, (idx, tau), objective=objective, reference=reference,
-                          weights=weights, solver=solver, tol=tol, names=columns, dof=robot.n)
+        fixed = dict(zip(idx.tolist(), tau.tolist(), strict=True)) if idx.size else None
+        dist = distribute(W, w, tmin, tmax, fixed, objective=objective, reference=reference,
+                          weights=weights, solver=solver, tol=float(tol), names=columns,
+                          dof=robot.n)
     if not dist.feasible:
         reasons.append(f"tension distribution: {dist.reason}")
     segment = None
@@ -191,11 +192,10 @@ def solve_robot(
         # two or more free redundancies: the exact capacity margin (batched active-set LP)
         margin = float(capacity_margin(W[None], w[None], tmin[None], tmax[None], idx,
                                        tau[None])["margin"][0])
-    t = np.asarray(dist.tensions, dtype=float)
+    t = np.array(dist.tensions, dtype=float)
     residual = float(np.abs(W @ t + w).max()) if np.all(np.isfinite(t)) else float("nan")
 
     # every cable, with its bounds
-    lengths = robot_kinematics(robot, pose).lengths  # with the pulleys' wrapped arcs
     cables = [
         CableTension(c.name, "cable", float(L), float(t[i]), c.tension_min, c.tension_max,
                      _within(t[i], c.tension_min, c.tension_max, tol))
@@ -220,6 +220,134 @@ def solve_robot(
         residual=residual, distribution=dist, segment=segment,
     )
     return out.require() if strict else out
+
+
+class _WrenchCall:
+    """:func:`~cdpr.statics.balance.loaded_wrench_function` evaluated through numpy buffers.
+
+    Owned by one thread (:func:`cdpr.cache.thread_key`): the buffers are overwritten per call.
+    """
+
+    def __init__(self, robot: Robot) -> None:
+        f = loaded_wrench_function(robot)
+        self.x = np.zeros(7 * len(robot.actuators))
+        self.pose = np.zeros(12)
+        self.WT = np.zeros((robot.m, 6))  # W column-major: its transpose C-ordered
+        self.w = np.zeros(6)
+        self.L = np.zeros(robot.m)
+        self._buf, self._eval = f.buffer()
+        for i, a in enumerate((self.x, self.pose)):
+            self._buf.set_arg(i, memoryview(a))
+        for i, a in enumerate((self.WT, self.w, self.L)):
+            self._buf.set_res(i, memoryview(a))
+
+    def __call__(self, x: np.ndarray, pose: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        self.x[:] = x
+        self.pose[:] = pose
+        self._eval()
+        return self.WT.T.copy(), self.w.copy(), self.L.copy()
+
+
+def _wrench_system(robot: Robot, P: np.ndarray, states: list[EquilibriumResult]
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``W`` (6, m), ``w`` (6,) and the ordinary cables' lengths [m] at one pose ``P`` (1, 12).
+
+    One call of the robot's wrench Function (:func:`loaded_wrench_function`, built once per robot
+    and thread). Where it gives non-finite values with finite states (a cable of zero length, a
+    free end inside its pulley, C on A), the vectorised numpy functions decide and raise their
+    typed errors.
+    """
+    call = cache.cached(cache.thread_key("statics.wrench_call", robot.fingerprint),
+                        lambda: _WrenchCall(robot))
+    x = np.concatenate([_guess(st) for st in states]) if states else call.x
+    W, w, L = call(x, P[0])
+    nc = len(robot.cables)
+    if (np.isfinite(x).all() and not (np.isfinite(W).all() and np.isfinite(w).all()
+                                      and np.isfinite(L).all() and L.min(initial=1.0) >= 1e-12)):
+        C_all = [np.asarray(st.C, dtype=float)[None, :] for st in states]
+        W = robot_wrench_matrices(robot, P, C_all, check=False)[0]  # raises for a zero length
+        w = external_wrench(robot, P, check=False)[0]
+        for a, st in zip(robot.actuators, states, strict=True):
+            w = w + actuator_wrench(robot, P, st, a, check=False)[0]
+        return W, w, robot_kinematics(robot, Pose.from_vector(P[0])).lengths
+    return W, w, L[:nc]
+
+
+@dataclass(frozen=True)
+class _Tables:
+    """What :func:`solve_robot` reads of a robot at every call, built once per robot."""
+
+    tmin: np.ndarray  # (m,) bounds [N]: cables, then each spring's linear range (eq. 4)
+    tmax: np.ndarray
+    fixed: np.ndarray  # the spring columns, tension fixed at tau*
+    columns: tuple[str, ...]  # names of W's columns
+
+
+def _tables(robot: Robot) -> _Tables:
+    def build() -> _Tables:
+        lo = np.array([c.tension_min for c in robot.cables]
+                      + [float(a.tension_A(a.lA_range[0])) for a in robot.actuators], float)
+        hi = np.array([c.tension_max for c in robot.cables]
+                      + [float(a.tension_A(a.lA_range[1])) for a in robot.actuators], float)
+        fixed = np.arange(len(robot.cables), robot.m)
+        for x in (lo, hi, fixed):
+            x.setflags(write=False)
+        return _Tables(lo, hi, fixed, tuple([c.name for c in robot.cables]
+                                            + [f"{a.name}/C-A" for a in robot.actuators]))
+
+    return cache.cached(("statics.tables", robot.fingerprint), build)
+
+
+def _guess(st: EquilibriumResult) -> np.ndarray:
+    """The prediction unknowns ``[C(3), lE, tB, tD, lA]`` of a solved state."""
+    return np.r_[np.asarray(st.C, dtype=float), float(st.lE), float(st.tension_B),
+                 float(st.tension_D), float(st.lA)]
+
+
+def _actuator_state(act: ActuatorSolver, mode: str, value: Any, pose: Pose, method: str,
+                    strict: bool, last: dict[Any, Any]) -> EquilibriumResult:
+    """One actuator's equilibrium at ``pose``, warm-started from the thread's last answer.
+
+    Prediction (``lB0`` given) by a rootfinder starts from the last valid state of the same robot,
+    actuator and method in this thread when the pose and ``lB0`` are near (within
+    :data:`WARM_RADIUS` of ``lB0``), and keeps the answer only if it passes every validity check;
+    otherwise (and in inverse mode) it is the cold solve. Sound because a valid state (taut
+    cables, the spring in its linear range, EE2 on its rod) is a stationary point of the
+    potential energy, which is convex there: it is the one minimum the cold start finds, so the
+    warm answer is the cold one (tests hold them equal to 1e-12).
+    """
+    name = act.actuator.name
+    if mode == "inverse":
+        return act.inverse(value, pose=pose, method=method, strict=strict)
+    key = (name, method)
+    memo = last.get(key)
+    x = pose.as_vector()
+    if method in ROOTFINDERS and memo is not None and _near(memo, x, value):
+        st = act.predict(value, pose=pose, method=method, guess=memo[2], strict=False)
+        if bool(st.valid):
+            last[key] = (x, float(value), _guess(st))
+            return st
+    st = act.predict(value, pose=pose, method=method, strict=strict)
+    if bool(st.valid):
+        last[key] = (x, float(value), _guess(st))
+    else:
+        last.pop(key, None)
+    return st
+
+
+#: Largest change of the pose (position [m], rotation entries) and of ``lB0`` [m] from the last
+#: answer, relative to ``lB0``, for a warm start of the prediction (a speed heuristic: the warm
+#: answer is kept only if valid, see :func:`_actuator_state`).
+WARM_RADIUS = 0.1
+
+
+def _near(memo: tuple[np.ndarray, float, np.ndarray], x: np.ndarray, value: Any) -> bool:
+    if not isinstance(value, (int, float)) or not 0.0 < value < float("inf"):
+        return False
+    radius = WARM_RADIUS * value
+    return (abs(value - memo[1]) <= radius and float(np.abs(x[:3] - memo[0][:3]).max()) <= radius
+            and float(np.abs(x[3:] - memo[0][3:]).max()) <= WARM_RADIUS)
 
 
 def _within(t: float, lo: float, hi: float, tol: float) -> bool:

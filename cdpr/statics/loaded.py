@@ -18,14 +18,13 @@ check all go through this module, so they agree with :func:`cdpr.statics.equilib
 
 from __future__ import annotations
 
-import functools
-import threading
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from cdpr import cache
 from cdpr.actuator.core import FORCE_TOL
 from cdpr.actuator.results import VALIDITY_FLAGS
 from cdpr.errors import InvalidInputError
@@ -69,24 +68,21 @@ def per_actuator(name: str, value: Any, robot: Robot) -> list[Any]:
     return seq
 
 
-@functools.lru_cache(maxsize=8)
-def _solvers(model_text: str, thread: int, tol: float) -> tuple[Any, ...]:
-    """One :class:`ActuatorSolver` per actuator, built once per model text and thread."""
-    del thread  # part of the cache key only: CasADi buffers are not shared between threads
+def actuator_solvers(robot: Robot, tol: float = FORCE_TOL) -> tuple[Any, ...]:
+    """The robot's actuator solvers (model order), built once per robot content and ``tol``.
+
+    They live in :mod:`cdpr.cache` under ``("statics.actuator_solvers", robot.fingerprint,
+    tol)``, shared by every caller (:func:`cdpr.statics.equilibrium.solve_robot`, the maps'
+    :func:`actuator_states`, control and planning): each solver serialises its calls on its own
+    lock, so sharing it between threads is safe, and every cached value it holds (starts,
+    characteristics) depends only on the robot, so a call's answer does not depend on the calls
+    before it.
+    """
     from cdpr.actuator.solver import ActuatorSolver
-    from cdpr.io.model_file import loads
 
-    robot = loads(model_text)
-    return tuple(ActuatorSolver(robot, a.name, tol=tol) for a in robot.actuators)
-
-
-def actuator_solvers(robot: Robot, tol: float = FORCE_TOL, model_text: str | None = None
-                     ) -> tuple[Any, ...]:
-    """The robot's actuator solvers (model order), cached per model text, thread and ``tol``."""
-    from cdpr.io.model_file import dumps
-
-    text = dumps(robot) if model_text is None else model_text
-    return _solvers(text, threading.get_ident(), float(tol))
+    tol = float(tol)
+    return cache.cached(("statics.actuator_solvers", robot.fingerprint, tol), lambda: tuple(
+        ActuatorSolver(robot, a.name, tol=tol) for a in robot.actuators))
 
 
 @dataclass(frozen=True)
@@ -141,7 +137,7 @@ class ActuatorStates:
 
 
 def actuator_states(robot: Robot, P: np.ndarray, lE: Any, *, tol: float = FORCE_TOL,
-                    retry: bool = False, model_text: str | None = None) -> ActuatorStates:
+                    retry: bool = False) -> ActuatorStates:
     """Every actuator's inverse equilibrium at poses ``P`` (N, 12) for its target ``lE`` [m].
 
     Parameters
@@ -155,8 +151,6 @@ def actuator_states(robot: Robot, P: np.ndarray, lE: Any, *, tol: float = FORCE_
         scalar or an (N,) array.
     tol, retry
         The actuators' residual tolerance and batch retry (:meth:`ActuatorSolver.batch`).
-    model_text
-        The robot's model text when known (the solvers' cache key).
 
     Raises
     ------
@@ -169,7 +163,7 @@ def actuator_states(robot: Robot, P: np.ndarray, lE: Any, *, tol: float = FORCE_
     for a, v in zip(robot.actuators, values, strict=True):
         if v is None or not np.all(np.isfinite(np.asarray(v, dtype=float))):
             raise InvalidInputError("lE", v, f"a finite target lE [m] for actuator {a.name!r}")
-    solvers = actuator_solvers(robot, tol, model_text)
+    solvers = actuator_solvers(robot, tol)
     k, n = len(robot.actuators), len(P)
     nan3, nan = np.full((k, n, 3), np.nan), np.full((k, n), np.nan)
     C, D = nan3.copy(), nan3.copy()

@@ -15,12 +15,12 @@ The reason codes it writes are :data:`REASONS` (re-exported by :mod:`cdpr.worksp
 
 from __future__ import annotations
 
-import functools
 from enum import IntEnum
 from typing import Any
 
 import numpy as np
 
+from cdpr import cache
 from cdpr.actuator.results import VALIDITY_FLAGS
 from cdpr.errors import InvalidInputError
 from cdpr.io.model_file import dumps, loads, robot_from_dict
@@ -78,10 +78,9 @@ _ACTUATOR_CODE = dict(zip(VALIDITY_FLAGS, (
     Reason.EE2_OFF_ROD, Reason.D_NOT_BELOW_C, Reason.EQ_29, Reason.ROD_BALANCE), strict=True))
 
 
-@functools.lru_cache(maxsize=8)
 def _context(model_text: str) -> Robot:
-    """The robot of a model text, built once per process."""
-    return loads(model_text)
+    """The robot of a model text, built once per process (kept in :mod:`cdpr.cache`)."""
+    return cache.cached(("workspace.model_robot", model_text), lambda: loads(model_text))
 
 
 def _model_text(model: str | dict | Robot) -> str:
@@ -137,7 +136,7 @@ def evaluate_chunk(model: str | dict, grid: PoseGrid, settings: WorkspaceSetting
                                 f"one target lE per actuator ({na}) at every sample")
     for k in range(K):
         st = actuator_states(robot, P, list(settings.targets(k)), tol=settings.actuator_tol,
-                             retry=settings.retry, model_text=text)
+                             retry=settings.retry)
         code = np.zeros((na, n), np.int8)
         for flag in reversed(VALIDITY_FLAGS):  # the first failed check wins
             code[~st.flags[flag]] = _ACTUATOR_CODE[flag]

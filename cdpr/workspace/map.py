@@ -58,12 +58,12 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import time
-import weakref
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
+from cdpr import cache
 from cdpr.actuator.core import FORCE_TOL
 from cdpr.errors import InvalidInputError
 from cdpr.io.model_file import dumps
@@ -135,19 +135,9 @@ def _lE_settings(robot: Robot, lE: Any, lE_range: Any, samples: int
     return tuple(sample.tolist()), table
 
 
-#: model text of the robots mapped in this process, by identity (robots are frozen dataclasses)
-_TEXTS: dict[int, tuple[weakref.ref, str]] = {}
-
-
 def _robot_text(robot: Robot) -> str:
-    """``dumps(robot)``, formed once per robot object (its entry goes when the robot does)."""
-    key = id(robot)
-    hit = _TEXTS.get(key)
-    if hit is not None and hit[0]() is robot:
-        return hit[1]
-    text = dumps(robot)
-    _TEXTS[key] = (weakref.ref(robot, lambda _, k=key: _TEXTS.pop(k, None)), text)
-    return text
+    """``dumps(robot)``, formed once per robot content (kept in :mod:`cdpr.cache`)."""
+    return cache.cached(("workspace.model_text", robot.fingerprint), lambda: dumps(robot))
 
 
 #: A map's chunks hold up to this factor times ``chunk`` poses (see :func:`chunk_bounds`).

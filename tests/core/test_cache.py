@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+import hashlib
+import os
 import pickle
 import threading
 import time
 
+import casadi as ca
+import numpy as np
 import pytest
 
 import cdpr
 from cdpr import cache
+from cdpr.actuator import compiled
 
 
 def test_built_once_and_shared():
@@ -86,3 +91,34 @@ def test_fingerprint_is_content():
     assert changed.fingerprint != a.fingerprint
     assert pickle.loads(pickle.dumps(a)).fingerprint == a.fingerprint
     assert cdpr.load_example("sensors2018").fingerprint != a.fingerprint
+
+
+@pytest.mark.skipif(compiled.c_compiler() is None, reason="needs a C compiler")
+def test_stale_or_corrupted_compiled_library_is_rebuilt(tmp_path, monkeypatch):
+    monkeypatch.setenv("CDPR_CACHE", str(tmp_path))
+    x = ca.SX.sym("x", 2)
+    fn = ca.Function("cdpr_test_cache_fn", [x], [ca.vertcat(ca.sin(x[0]) * x[1], x[0] ** 3)])
+    want = np.array([np.sin(0.3) * -1.7, 0.3 ** 3])
+
+    def value():
+        ext = compiled.compile_function(fn)
+        assert ext is not None
+        return np.asarray(ext([0.3, -1.7])).ravel()
+
+    np.testing.assert_allclose(value(), want, rtol=1e-15)
+    (lib,) = tmp_path.glob("cdpr_test_cache_fn_*.so")
+    record = lib.with_name(lib.name + ".sha256")
+    assert value() is not None and len(list(tmp_path.glob("*.so"))) == 1  # loaded once, kept
+    def replace(path, data):  # a new file (the loaded library's pages stay mapped)
+        tmp = path.with_name("damaged")
+        tmp.write_bytes(data)
+        os.replace(tmp, path)
+
+    for damage in (lambda: replace(lib, lib.read_bytes()[:100]),  # truncated
+                   lambda: replace(lib, b""),  # zero bytes
+                   lambda: replace(record, b"1 " + b"0" * 64)):  # stale record
+        damage()
+        cache.clear("actuator.compiled")  # a new process: only the disk is left
+        np.testing.assert_allclose(value(), want, rtol=1e-15)  # verified, rebuilt, right
+        size, digest = record.read_text().split()  # the library on disk is whole again
+        assert lib.stat().st_size == int(size) and hashlib.sha256(lib.read_bytes()).hexdigest() == digest
