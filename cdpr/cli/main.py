@@ -12,6 +12,7 @@ import sys
 from importlib.metadata import PackageNotFoundError, version
 
 import cdpr.cli.control
+import cdpr.cli.fk
 import cdpr.cli.identify
 import cdpr.cli.importers
 import cdpr.cli.model

@@ -3,14 +3,17 @@
 The lengths are the inverse kinematics of :func:`cdpr.kinematics.cable_kinematics` (the same
 CasADi expression, straight cables, no stretch, swivel pulleys included where modelled).
 The pose solves the least-squares problem
-``min sum_i (L_i(pose) - L_i^meas)^2`` by Levenberg-Marquardt from a good start: the given pose,
-or the model's nominal rotation with the position from the linearised sphere intersection
-(``|a_i - R b_i - O'|^2 = L_i^2`` differenced pairwise, linear in O').
+``min sum_i (L_i(pose) - L_i^meas)^2`` by Levenberg-Marquardt from a sequence of starts until one
+reaches the lengths: the given pose, then the model's nominal rotation with the position from the
+linearised sphere intersection (``|a_i - R b_i - O'|^2 = L_i^2`` differenced pairwise, linear in
+O'), the same with its height across the anchors' plane from the spheres (both sides), and the
+nominal pose (:func:`default_starts`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import itertools
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -18,13 +21,19 @@ import casadi as ca
 import numpy as np
 
 from cdpr import cache
-from cdpr.errors import InvalidInputError, SingularGeometryError, UnreachableError
-from cdpr.fk.common import Iteration, pose_symbols, solve_least_squares
+from cdpr.errors import (
+    ConvergenceError,
+    InvalidInputError,
+    SingularGeometryError,
+    UnreachableError,
+)
+from cdpr.fk.common import Iteration, cayley, pose_symbols, solve_least_squares
 from cdpr.kinematics import cable_kinematics
 from cdpr.pose import Pose
 from cdpr.robot import Robot
 
-__all__ = ["RigidFK", "rigid_fk", "select_cables"]
+__all__ = ["TURNS", "RigidFK", "default_starts", "plane_heights", "rigid_fk", "select_cables",
+           "start_position"]
 
 
 @dataclass(frozen=True)
@@ -42,7 +51,13 @@ class RigidFK:
     residual
         ``L(pose) - lengths`` [m] per cable.
     iterations
-        Gauss-Newton iterations taken.
+        Gauss-Newton iterations taken (from the start that converged).
+    start
+        Name of the start that converged (:func:`default_starts`, or ``"given"``): the lengths
+        of a CDPR may have several poses (assembly modes), and the one found is the one this
+        start leads to.
+    attempts
+        Number of starts tried, that one included.
     """
 
     pose: Pose
@@ -50,6 +65,8 @@ class RigidFK:
     lengths: np.ndarray
     residual: np.ndarray
     iterations: int
+    start: str = "given"
+    attempts: int = 1
 
     @property
     def max_residual(self) -> float:
@@ -114,6 +131,62 @@ def start_position(robot: Robot, idx: Sequence[int], lengths: np.ndarray,
     return np.linalg.lstsq(M, rhs, rcond=None)[0]
 
 
+def plane_heights(robot: Robot, idx: Sequence[int], lengths: np.ndarray, rotation: np.ndarray,
+                  position: np.ndarray, side: float) -> np.ndarray:
+    """``position`` moved along the normal of the anchors' best plane onto the spheres [m].
+
+    With near-coplanar anchors (a suspended robot) the linearised spheres fix O' well in the
+    plane and badly across it (their differences hardly see the height). Keeping O''s in-plane
+    part, each sphere ``|c_i - O'| = L_i`` gives a height ``h_i = (c_i - m) . n -/+
+    sqrt(L_i^2 - d_i^2)`` (``m``, ``n`` the anchors' centroid and unit normal, ``d_i`` the in-plane
+    distance); the median on the ``side`` (sign of the height, below/above the plane) is taken.
+    """
+    c = np.array([robot.cables[i].anchor - rotation @ robot.cables[i].attachment for i in idx])
+    anchors = np.array([robot.cables[i].anchor for i in idx])
+    m = anchors.mean(axis=0)
+    n = np.linalg.svd(anchors - m)[2][-1]
+    u = (position - m) - ((position - m) @ n) * n  # in-plane part of O' - m
+    hc = (c - m) @ n
+    d2 = (((c - m) - hc[:, None] * n - u) ** 2).sum(axis=1)
+    h = hc + np.copysign(1.0, side) * np.sqrt(np.maximum(lengths**2 - d2, 0.0))
+    return m + u + float(np.median(h)) * n
+
+
+#: Turns [rad] of the model's rotation about each axis of {F} tried after the position starts
+#: (a platform turned far from the model's rotation leads the others to a local minimum).
+TURNS = (0.5, -0.5, 1.0, -1.0)
+
+
+def default_starts(robot: Robot, idx: Sequence[int], lengths: np.ndarray
+                   ) -> Iterator[tuple[str, Pose]]:
+    """The starts :func:`rigid_fk` tries in turn, each named: ``(name, pose)``, built lazily.
+
+    At the model's rotation: ``"spheres"`` (the linearised sphere intersection), ``"spheres,
+    heights on the nominal side"`` and ``"spheres, mirrored heights"`` (:func:`plane_heights`
+    on the side of the anchors' plane where the model's pose is, then on the other side) and
+    ``"nominal"`` (the model's pose); then the model's rotation turned by each of :data:`TURNS`
+    about x, y and z (``"turned <angle> rad about <axis>"``), the position from the spheres at
+    that rotation with the heights on the nominal side.
+    """
+    R0, nominal = robot.pose.rotation, robot.pose.position
+    anchors = np.array([robot.cables[i].anchor for i in idx])
+    n = np.linalg.svd(anchors - anchors.mean(axis=0))[2][-1]
+    side = float((nominal - anchors.mean(axis=0)) @ n) or 1.0
+    lin = start_position(robot, idx, lengths, R0, nominal)
+    yield "spheres", Pose(lin, R0)
+    yield ("spheres, heights on the nominal side",
+           Pose(plane_heights(robot, idx, lengths, R0, lin, side), R0))
+    yield "nominal", robot.pose
+    yield "spheres, mirrored heights", Pose(plane_heights(robot, idx, lengths, R0, lin, -side),
+                                            R0)
+    for angle in TURNS:
+        for axis in range(3):
+            R = cayley(2.0 * np.tan(angle / 2) * np.eye(3)[axis]) @ R0  # a turn of angle
+            p = start_position(robot, idx, lengths, R, nominal)
+            yield (f"turned {angle:g} rad about {'xyz'[axis]}",
+                   Pose(plane_heights(robot, idx, lengths, R, p, side), R))
+
+
 def rigid_fk(
     robot: Robot,
     lengths: Any,
@@ -135,9 +208,14 @@ def rigid_fk(
     cables
         Names or indices of the cables measured (default: all, model order). At least 6.
     start
-        Start pose (default: the model's rotation, position from the linearised spheres). The
-        lengths of a CDPR may have several poses (assembly modes): the one nearest the start is
-        found.
+        Start pose, tried first. Then, until one reaches the lengths, the starts of
+        :func:`default_starts` (the model's rotation with the position from the linearised
+        spheres, the same with the heights across the anchors' plane taken from the spheres on
+        the model pose's side, the model's pose, the mirrored heights): near-coplanar anchors
+        (suspended robots) leave the linearised height far off and a start there may end in a
+        local minimum of the misfit. The lengths of a CDPR may have several poses (assembly
+        modes): the one found is the one the first successful start leads to
+        (:attr:`RigidFK.start`).
     tol
         Residual tolerance of the iteration [m].
     reach_tol
@@ -157,7 +235,7 @@ def rigid_fk(
     SingularGeometryError
         If the selected cables do not determine the pose at the solution (rank-deficient).
     UnreachableError
-        ``limit="lengths"``: no pose has these lengths; ``value`` is the best residual [m].
+        ``limit="lengths"``: no start reaches the lengths; ``value`` is the best residual [m].
     """
     idx = select_cables(robot, cables)
     names = tuple(robot.cables[i].name for i in idx)
@@ -171,24 +249,34 @@ def rigid_fk(
     for key, val in (("tol", tol), ("reach_tol", reach_tol)):
         if not (isinstance(val, (int, float)) and np.isfinite(val) and val > 0):
             raise InvalidInputError(key, val, "a finite tolerance > 0 [m]")
-    if start is None:
-        R0 = robot.pose.rotation
-        start = Pose(start_position(robot, idx, L, R0, robot.pose.position), R0)
-    elif not isinstance(start, Pose):
+    if start is not None and not isinstance(start, Pose):
         raise InvalidInputError("start", start, "a cdpr.Pose or None")
+    starts = [("given", start)] if start is not None else []
+    starts = itertools.chain(starts, default_starts(robot, idx, L))
     fun = _cached(robot, tuple(idx))
-
-    def rank_error(rank: int, cols: int) -> None:
-        raise SingularGeometryError(
-            f"rigid forward kinematics: the cables {list(names)} determine only {rank} of EE1's"
-            f" {cols} degrees of freedom at the solution: the pose is ambiguous")
-
-    it, r, n = solve_least_squares(fun, Iteration(start.position, start.rotation, np.zeros(0)),
-                                   L, tol=tol, max_iter=max_iter, on_rank=rank_error)
-    worst = float(np.abs(r).max())
-    if worst > reach_tol:
-        raise UnreachableError(
-            f"rigid forward kinematics: no pose of EE1 has these lengths: the best pose found"
-            f" leaves a residual of {worst:.3g} m (cables {list(names)}; tolerance"
-            f" {reach_tol:g} m)", limit="lengths", value=worst)
-    return RigidFK(it.pose(), names, L, r, n)
+    best: tuple[float, str] = (float("inf"), "")
+    rank: list[tuple[int, int]] = []  # (rank, columns) of a rank-deficient stop
+    k = -1
+    for k, (name, pose) in enumerate(starts):
+        rank.clear()
+        try:
+            it, r, n = solve_least_squares(
+                fun, Iteration(pose.position, pose.rotation, np.zeros(0)), L, tol=tol,
+                max_iter=max_iter, on_rank=lambda got, cols: rank.append((got, cols)))
+        except ConvergenceError:  # a non-finite residual from this start: try the next
+            continue
+        worst = float(np.abs(r).max())
+        if worst > reach_tol:  # a local minimum of the misfit (or a rank-deficient stop)
+            best = min(best, (worst, name))
+            continue
+        if rank:
+            raise SingularGeometryError(
+                f"rigid forward kinematics: the cables {list(names)} determine only"
+                f" {rank[0][0]} of EE1's {rank[0][1]} degrees of freedom at the solution: the pose"
+                " is ambiguous")
+        return RigidFK(it.pose(), names, L, r, n, name, k + 1)
+    raise UnreachableError(
+        f"rigid forward kinematics: no pose of EE1 has these lengths: the best pose found (from"
+        f" {k + 1} starts; best from {best[1]!r}) leaves a residual of"
+        f" {best[0]:.3g} m (cables {list(names)}; tolerance {reach_tol:g} m)", limit="lengths",
+        value=best[0])
