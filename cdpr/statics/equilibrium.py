@@ -2,8 +2,15 @@
 
 :func:`solve_robot` takes one EE1 pose and each compliant actuator's target (lE or lB0), solves the
 actuators' equilibria (:class:`~cdpr.actuator.solver.ActuatorSolver`), then distributes the tensions of
-all m cables with each spring branch fixed at its tension tau* (eqs. 2-5, 33-39) using the
-vectorised wrenches of :mod:`cdpr.statics.wrench` (re-exported here).
+all m cables with each spring branch fixed at its tension tau* (eqs. 2-5, 33-39), EE1's wrench
+system at the pose coming from one call of
+:func:`~cdpr.statics.balance.loaded_wrench_function` (the symbolic terms of EE1's balance).
+
+What it builds lives in :mod:`cdpr.cache`, keyed by the robot's content: the actuator solvers
+(:func:`cdpr.statics.loaded.actuator_solvers`), the bounds, and per thread the wrench Function's
+buffered call and the last valid actuator states, from which a prediction near the last one
+warm-starts (:func:`_actuator_state`: the answer is the cold call's). A robot seen before is solved
+without building anything.
 """
 
 from __future__ import annotations
@@ -159,6 +166,8 @@ def solve_robot(
                 reasons.append(f"actuator {a.name!r}: winch cable tension"
                                f" {float(st.tension_B):.6g} N above the winch's limit"
                                f" {a.tension_max:g} N")
+        if mode == "inverse" and max(act.cache_size() for act in solvers) > SOLVER_ENTRIES:
+            cache.clear("statics.actuator_solvers")  # each new pose kept a characteristic
 
     # 2. tension distribution with the spring tensions fixed (eqs. 4-5)
     P = pose.as_vector()[None, :]  # a Pose is checked when built: trusted below
@@ -335,6 +344,10 @@ def _actuator_state(act: ActuatorSolver, mode: str, value: Any, pose: Pose, meth
         last.pop(key, None)
     return st
 
+
+#: Values a shared actuator solver may hold (an inverse solve keeps the characteristic of each new
+#: pose, about 30 KiB) before :func:`solve_robot` lets the solvers be rebuilt.
+SOLVER_ENTRIES = 256
 
 #: Largest change of the pose (position [m], rotation entries) and of ``lB0`` [m] from the last
 #: answer, relative to ``lB0``, for a warm start of the prediction (a speed heuristic: the warm

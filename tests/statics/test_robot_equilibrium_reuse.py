@@ -15,10 +15,12 @@ import numpy as np
 import pytest
 from test_robot_equilibrium import BALANCE_TOL, net_wrench
 
-from cdpr import Pose, cache, load_example
+import cdpr.statics.equilibrium as equilibrium
+from cdpr import InvalidInputError, Pose, cache, load_example
 from cdpr.actuator.core import ActuatorCore
 from cdpr.statics import actuator_wrench, external_wrench, robot_wrench_matrices, solve_robot
 from cdpr.statics.balance import loaded_wrench_function
+from cdpr.statics.loaded import actuator_solvers
 
 #: Warm against cold [m] and relative to the largest tension: both end on the same root.
 SAME = 1e-12
@@ -181,3 +183,24 @@ def test_wrench_function_equals_the_vectorised_wrenches(two, pulley):
         spring = [np.linalg.norm(np.asarray(s.C) - eq.pose.to_frame(a.A))
                   for a, s in zip(robot.actuators, eq.actuators, strict=True)]
         np.testing.assert_allclose(L.ravel()[nc:], spring, rtol=0, atol=1e-14)
+
+
+def test_degenerate_geometry_keeps_its_typed_error():
+    robot = load_example("cogiro")  # no actuator: the wrench Function alone gives W and w
+    c = robot.cables[0]
+    on_anchor = Pose(c.anchor - c.attachment, np.eye(3))  # cable 1 of zero length
+    with pytest.raises(InvalidInputError, match=r"cable 1.*non-zero length"):
+        solve_robot(robot, on_anchor)
+
+
+def test_inverse_solves_at_many_poses_stay_bounded(eight, monkeypatch):
+    monkeypatch.setattr(equilibrium, "SOLVER_ENTRIES", 3)
+    cache.clear()
+    poses = path(eight, 6)
+    first = actuator_solvers(eight)[0]
+    warm = [solve_robot(eight, p, lE=0.2) for p in poses]
+    assert actuator_solvers(eight)[0] is not first  # rebuilt once it held too much
+    assert actuator_solvers(eight)[0].cache_size() <= 3 + 1
+    for p, w in zip(poses, warm, strict=True):
+        cache.clear()
+        assert_same(w, solve_robot(eight, p, lE=0.2))
