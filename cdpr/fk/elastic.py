@@ -13,15 +13,18 @@ EE2 together). The square system is
   (every spring branch at its tension, every EE2's reaction at D, EE1's weight); without an actuator
   :math:`W t + w_{EE1} = 0`.
 
-It is solved by damped Gauss-Newton (:func:`cdpr.fk.common.solve_least_squares`) from a start
-built with the rigid forward kinematics (lengths = unstretched lengths), the least-squares
-tensions at that pose and the actuator's prediction there. That start suits cables that stretch
-by a few per cent; with soft cables under a heavy platform pass ``start`` near the answer (the
-elastic system may have several solutions, e.g. a flipped platform with pushing cables).
+It is solved by damped Gauss-Newton (:func:`cdpr.fk.common.solve_least_squares`) from starts
+built with the rigid forward kinematics (lengths = unstretched lengths) from each of the rigid
+FK's default starts, the least-squares tensions at that pose and the actuator's prediction there,
+until one gives an equilibrium where every cable pulls (the elastic system may have several
+solutions, e.g. a platform flipped above a suspended robot's anchors with pushing cables). These
+starts suit cables that stretch by a few per cent; with soft cables under a heavy platform pass
+``start`` near the answer.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -31,16 +34,15 @@ import numpy as np
 from cdpr import cache
 from cdpr.actuator.model import ActuatorModel
 from cdpr.actuator.results import EquilibriumResult
-from cdpr.actuator.solver import ActuatorSolver
 from cdpr.checks import scalar
-from cdpr.errors import InvalidInputError, UnreachableError
+from cdpr.errors import CdprError, ConvergenceError, InvalidInputError, UnreachableError
 from cdpr.fk.common import Iteration, pose_symbols, solve_least_squares
-from cdpr.fk.rigid import rigid_fk
+from cdpr.fk.rigid import default_starts, rigid_fk
 from cdpr.kinematics import cable_kinematics, gravity_wrench, robot_kinematics, structure_matrix
 from cdpr.pose import Pose
 from cdpr.robot import Robot
 from cdpr.statics.balance import loaded_balance_function
-from cdpr.statics.loaded import per_actuator
+from cdpr.statics.loaded import actuator_solvers, per_actuator
 
 __all__ = ["ElasticFK", "elastic_fk"]
 
@@ -114,24 +116,41 @@ def _cached(robot: Robot) -> ca.Function:
     return cache.cached(("fk.elastic", robot.fingerprint), lambda: _function(robot))
 
 
-def _start(robot: Robot, L0: np.ndarray, lB0: list[float], start: Pose | None
-           ) -> tuple[Pose, np.ndarray, np.ndarray]:
+def _start(robot: Robot, L0: np.ndarray, lB0: list[float], start: Pose
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """Tensions (least squares) and the actuators' predicted states at the start pose."""
     nc = len(robot.cables)
-    if start is None:
-        start = rigid_fk(robot, L0[:nc], reach_tol=1e3).pose if nc >= 6 else robot.pose
     x = np.zeros(0)
     w = gravity_wrench(robot.platform.mass, robot.platform.center_of_mass, start, robot.gravity)
     if robot.actuators:
         parts = []
-        for j, v in enumerate(lB0):
-            st: EquilibriumResult = ActuatorSolver(robot, j).predict(v, pose=start, strict=False)
+        for solver, v in zip(actuator_solvers(robot), lB0, strict=True):
+            st: EquilibriumResult = solver.predict(v, pose=start, strict=False)
             parts.append([*np.ravel(st.C), st.lE, st.tension_B, st.tension_D, st.lA])
         x = np.array(parts, dtype=float).ravel()
-        bal = loaded_balance_function(robot)(x, start.as_vector(), np.zeros(nc))
-        w = np.asarray(bal, dtype=float).ravel()
+        balance = cache.cached(("fk.elastic.balance", robot.fingerprint),
+                               lambda: loaded_balance_function(robot))
+        w = np.asarray(balance(x, start.as_vector(), np.zeros(nc)), dtype=float).ravel()
     W = robot_kinematics(robot, start).W
     t = -np.linalg.lstsq(W, w, rcond=None)[0] if nc else np.zeros(0)
-    return start, t, x
+    return t, x
+
+
+def _start_poses(robot: Robot, L0: np.ndarray, start: Pose | None) -> Iterator[Pose]:
+    """The given start, then the rigid FK of the unstretched lengths from each default start."""
+    nc = len(robot.cables)
+    if start is not None:
+        yield start
+    if nc < 6:
+        if start is None:
+            yield robot.pose
+        return
+    idx = list(range(nc))
+    for _, pose in default_starts(robot, idx, L0):
+        try:  # the rigid pose nearest this start (no exact pose: the lengths are unstretched)
+            yield rigid_fk(robot, L0, start=pose, reach_tol=1e3).pose
+        except CdprError:
+            continue
 
 
 def elastic_fk(
@@ -156,7 +175,11 @@ def elastic_fk(
         The compliant actuators' winch lengths [m] (required when the robot has any): one value
         for all, a sequence in model order or a mapping ``{name: lB0}``.
     start
-        Start pose (default: the rigid forward kinematics of the unstretched lengths).
+        Start pose, tried first; then the rigid forward kinematics of the unstretched lengths
+        from each of :func:`cdpr.fk.rigid.default_starts`, until one start reaches an
+        equilibrium where every ordinary cable pulls (the elastic system may also have
+        equilibria with pushing cables, e.g. a platform flipped above suspended anchors; one is
+        returned only when no start gives a pulling one).
     tol
         Residual tolerance of the iteration [N]: the length equations are weighted by their
         stiffness (EA / L0, eq. 32; kA for the spring branch) so every row is a force.
@@ -168,8 +191,8 @@ def elastic_fk(
     Returns
     -------
     ElasticFK
-        Tensions may come out negative: a cable that would have to push is reported, not
-        hidden (check ``tensions``).
+        Tensions may come out negative when no start gives an equilibrium with every cable
+        pulling: a cable that would have to push is reported, not hidden (check ``tensions``).
 
     Raises
     ------
@@ -194,22 +217,34 @@ def elastic_fk(
              for v in per_actuator("lB0", lB0, robot)] if na else []
     if start is not None and not isinstance(start, Pose):
         raise InvalidInputError("start", start, "a cdpr.Pose or None")
-    pose0, t0, x0 = _start(robot, L0, winch, start)
     params = np.concatenate([L0, winch])
     # rows as forces [N]: elastic laws times their stiffness EA / L0 (eq. 32)
     scale = [c.EA / L for c, L in zip(robot.cables, L0, strict=True)]
     for a, v in zip(robot.actuators, winch, strict=True):
         scale += [1.0, 1.0, 1.0, a.EA_B / v, a.EA_D / a.lD0, a.kA, 1.0]
     scale += [1.0] * 6
-    it, r, n = solve_least_squares(_cached(robot), Iteration(pose0.position, pose0.rotation,
-                                                             np.concatenate([t0, x0])),
-                                   params, tol=tol, max_iter=max_iter, scale=np.array(scale))
-    worst = float(np.abs(r).max())
-    if worst > reach_tol:
-        raise UnreachableError(
-            f"elasto-geometric forward kinematics: no equilibrium has these lengths: the best"
-            f" state found leaves a residual of {worst:.3g} (m / N; tolerance {reach_tol:g})",
-            limit="lengths", value=worst)
-    pose = it.pose()
-    lengths = robot_kinematics(robot, pose).lengths
-    return ElasticFK(pose, it.rest[:nc].copy(), lengths, it.rest[nc:].copy(), r, n)
+    best, pushing = float("inf"), None
+    for pose0 in _start_poses(robot, L0, start):
+        t0, x0 = _start(robot, L0, winch, pose0)
+        try:
+            it, r, n = solve_least_squares(
+                _cached(robot), Iteration(pose0.position, pose0.rotation, np.concatenate([t0, x0])),
+                params, tol=tol, max_iter=max_iter, scale=np.array(scale))
+        except ConvergenceError:
+            continue
+        worst = float(np.abs(r).max())
+        if worst > reach_tol:
+            best = min(best, worst)
+            continue
+        pose = it.pose()
+        fk = ElasticFK(pose, it.rest[:nc].copy(), robot_kinematics(robot, pose).lengths,
+                       it.rest[nc:].copy(), r, n)
+        if np.all(fk.tensions >= 0.0):
+            return fk
+        pushing = pushing or fk  # an equilibrium where a cable pushes: kept if no start pulls
+    if pushing is not None:
+        return pushing
+    raise UnreachableError(
+        f"elasto-geometric forward kinematics: no equilibrium has these lengths: the best"
+        f" state found leaves a residual of {best:.3g} (m / N; tolerance {reach_tol:g})",
+        limit="lengths", value=best)

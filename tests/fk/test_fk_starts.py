@@ -6,6 +6,7 @@ cables), and the answer is compared with that pose, not with cdpr's own inverse 
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -16,8 +17,10 @@ from hypothesis import strategies as st
 
 from cdpr import Pose, UnreachableError, load_example
 from cdpr.cli import main
+from cdpr.fk.elastic import elastic_fk
 from cdpr.fk.rigid import default_starts, rigid_fk
 from cdpr.interop.caspr import read_caspr
+from cdpr.statics import solve_robot
 
 DATA = Path(__file__).parents[1] / "interop" / "data"
 #: Position [m] and attachment points [m] of the answer against the true pose.
@@ -141,3 +144,26 @@ def test_cli_fk_json_and_typed_errors(capsys):
                         (["--cables", "no such", "--lengths", "1"], "InvalidInputError")):
         assert main(["fk", "cogiro", "--json", *argv]) == 2
         assert json.loads(capsys.readouterr().out)["error"] == error
+
+
+def test_elastic_fk_of_turned_cogiro_poses_finds_the_pulling_equilibrium():
+    # stiff cables (EA = 2e5 N): the rigid "spheres" start of these turned poses lies above the
+    # anchors, where the elastic system has an equilibrium with pushing cables
+    base = load_example("cogiro")
+    robot = dataclasses.replace(base, cables=tuple(dataclasses.replace(c, EA=2e5)
+                                                   for c in base.cables))
+    rng = np.random.default_rng(3)
+    found = 0
+    while found < 8:
+        pose = valid_pose(robot, rng.uniform(-0.7, 0.7, 3), rng.uniform(-0.3, 0.3, 3))
+        eq = solve_robot(robot, pose, objective="reference")
+        if not eq.feasible:
+            continue
+        found += 1
+        t = np.array(eq.tensions)
+        t = t - np.linalg.pinv(eq.W) @ (eq.W @ t + eq.w)  # balanced to ~1e-13 N
+        L0 = numpy_lengths(robot, pose) / (1 + t / 2e5)  # eq. 32, unstretched
+        fk = elastic_fk(robot, L0)
+        assert_recovered(robot, fk, pose)
+        np.testing.assert_allclose(fk.tensions, t, atol=1e-6)
+        assert np.all(fk.tensions >= 0)
