@@ -19,6 +19,15 @@ from cdpr.cli.common import (
 )
 from cdpr.errors import InvalidInputError
 from cdpr.io.examples import load_model
+from cdpr.robot import Robot
+from cdpr.statics.loaded import actuator_solvers
+
+
+def _solver(robot: Robot, actuator: str | None) -> ActuatorSolver:
+    """The shared solver of ``actuator`` (:func:`cdpr.statics.loaded.actuator_solvers`)."""
+    a = robot.actuator(actuator)  # a typed error for an unknown or missing name
+    j = next(i for i, b in enumerate(robot.actuators) if b is a)
+    return actuator_solvers(robot)[j]
 
 
 def _solve_arguments(p: argparse.ArgumentParser) -> None:
@@ -36,7 +45,7 @@ def _solve_arguments(p: argparse.ArgumentParser) -> None:
 def run_solve(args: argparse.Namespace) -> dict[str, Any]:
     """One equilibrium: prediction, estimation or inverse."""
     robot = load_model(args.model)
-    solver = ActuatorSolver(robot, args.actuator)
+    solver = _solver(robot, args.actuator)
     pose = pose_from_args(robot, args)
     if args.lE is not None:
         if args.lA is not None:
@@ -70,7 +79,7 @@ def run_sweep(args: argparse.Namespace) -> dict[str, Any]:
     robot = load_model(args.model)
     out = output_folder(args.out)
     with progress(args, 3, "sweep: model") as bar:
-        solver = ActuatorSolver(robot, args.actuator)
+        solver = _solver(robot, args.actuator)
         bar.update()
         bar.set_description(f"sweep: {args.samples} samples")
         grid = np.linspace(args.lB0_from, args.lB0_to, args.samples)
