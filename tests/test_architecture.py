@@ -237,16 +237,8 @@ NOT_CACHES = {
 #: Caches of built objects still outside cdpr.cache, to be moved there (issue 21 item 2); shrink
 #: this list as they go. Owner in brackets.
 CACHES_TO_MOVE = {
-    "cdpr.actuator.compiled:_LOADED",  # loaded compiled libraries [actuator]
-    "cdpr.fk.elastic:_CACHE",  # elastic FK Functions per robot [statics/fk]
-    "cdpr.fk.rigid:_CACHE",  # rigid FK Functions per robot [statics/fk]
-    "cdpr.statics.loaded:_solvers",  # lru_cache of ActuatorSolvers per model text [statics/fk]
     "cdpr.tensions.fastcall:_FUNCTIONS",  # tension Functions per shape [tensions]
     "cdpr.tensions.fastcall:_LOCAL",  # per-thread buffers of those Functions [tensions]
-    "cdpr.paper.fast:_CHUNKS",  # the paper's chunk Function [paper]
-    "cdpr.paper.step:_CACHE",  # the paper's step Function [paper]
-    "cdpr.workspace.chunks:_context",  # lru_cache of robots per model text [workspace]
-    "cdpr.workspace.map:_TEXTS",  # model text per robot id [workspace]
 }
 _CONTAINERS = {"dict", "OrderedDict", "defaultdict", "WeakValueDictionary", "WeakKeyDictionary",
                "set", "list", "local"}
