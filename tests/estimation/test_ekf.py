@@ -55,7 +55,9 @@ def test_nees_inside_95_band(ramp_runs: dict, kind: str) -> None:
     nees = []
     for lB0, _, _, _, res in ramp_runs[kind]:
         err = np.c_[lB0 - res.x[:, 0], -res.x[:, 1]]  # truth: e = 0 (the static model)
-        nees.append(np.einsum("ki,kij,kj->k", err, np.linalg.inv(res.P), err))
+        # no declared lA offset: b stays 0 with zero variance, the state is [lB0, e]
+        assert not res.x[:, 2].any() and not res.P[:, 2, :].any() and not res.P[:, :, 2].any()
+        nees.append(np.einsum("ki,kij,kj->k", err, np.linalg.inv(res.P[:, :2, :2]), err))
     avg = np.mean(nees, axis=0)
     lo, hi = chi2.ppf([0.025, 0.975], 2 * RUNS) / RUNS
     inside = (avg >= lo) & (avg <= hi)
@@ -159,3 +161,19 @@ def test_bad_inputs(robot: cdpr.Robot) -> None:
         QuasiStaticEKF(robot, q_e=-1.0)
     with pytest.raises(InvalidInputError, match="lA_readings"):
         QuasiStaticEKF(robot).run([0.6, 0.61], [0.1])
+
+
+def test_built_objects_are_shared_through_the_cache(robot: cdpr.Robot) -> None:
+    import cdpr.cache
+
+    a = QuasiStaticEKF(robot)
+    step, compiled, rf = a.step, a.compiled_step, a.fixed_rootfinder
+    before = cdpr.cache.info()["misses"]
+    b = QuasiStaticEKF(cdpr.load_example("sensors2018"))  # an equal robot, another object
+    assert b.step is step and b.compiled_step is compiled and b.fixed_rootfinder is rf
+    assert cdpr.cache.info()["misses"] == before  # nothing built
+    u = QuasiStaticUKF(robot)
+    assert u.fixed_rootfinder is rf and u.step is not step  # same model parts, another update
+    assert QuasiStaticEKF(robot, q_e=3e-5).step is not step  # Q is part of the key
+    heavy = robot.replace_actuator(mass_EE2=0.4)
+    assert QuasiStaticEKF(heavy).fixed_rootfinder is not rf  # another robot's content
