@@ -400,9 +400,9 @@ def thin_paths(solver: Any, rounds: int) -> list[dict[str, Any]]:
     def formerly() -> list[Any]:
         out = []
         for k in range(len(pred)):
-            Xk, Wk, Rk = former(guesses[k][None], P[k][None])
+            Xk, _, _ = former(guesses[k][None], P[k][None])
             res = solver.assemble("predict", Xk, P[k][None], np.array([True]), np.array([-1]),
-                                  method="newton", time_s=0.0, single=True, W=Wk, R_all=Rk)
+                                  method="newton", time_s=0.0, single=True)
             out.append(solver.raise_if_invalid(res) or res)
         return out
 

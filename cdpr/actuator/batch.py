@@ -162,7 +162,7 @@ def trajectory(solver: ActuatorCore, values: Any, *, mode: str = "predict", lA: 
             except UnreachableError:
                 pass
     return solver.assemble(mode, X, P, ok, np.full(len(G), -1), method=method,
-                           time_s=time.perf_counter() - t0, W=W, R_all=R)
+                           time_s=time.perf_counter() - t0)
 
 
 def characteristic_guesses(solver: ActuatorCore, mode: str, G: np.ndarray, P: np.ndarray
@@ -271,7 +271,7 @@ def batch(solver: ActuatorCore, values: Any, *, mode: str = "predict", lA: Any =
                 continue
             X[k:k + 1], W[k:k + 1], R[k:k + 1] = single(x0[None, :], P[k:k + 1])
     return solver.assemble(mode, X, P, np.ones(len(G), bool), np.full(len(G), -1), method=method,
-                           time_s=time.perf_counter() - t0, W=W, R_all=R)
+                           time_s=time.perf_counter() - t0)
 
 
 def chunk_sizes(n: int) -> list[int]:

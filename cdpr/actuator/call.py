@@ -9,9 +9,9 @@ solves, control-loop solves, batches, trajectories, continuation and the planner
 through it; :func:`residual_ok` is the one "finite and within tolerance" check.
 
 A *judged* call (``judge=(tol, sensor_sigma, n_sigma)``) also evaluates, inside the same compiled
-call, every field of an :class:`~cdpr.actuator.results.EquilibriumResult` in the layout of
-:data:`~cdpr.actuator.results.ROW_FIELDS` (derived points, lengths, residual, the validity flags
-of :data:`~cdpr.actuator.results.VALIDITY_FLAGS`) and one verdict per sample (:data:`NOT_FINITE`,
+call, the one judge (:func:`cdpr.actuator.judge.judge_function`): every field of an
+:class:`~cdpr.actuator.results.EquilibriumResult` in the layout of
+:data:`~cdpr.actuator.results.ROW_FIELDS` and one verdict per sample (:data:`NOT_FINITE`,
 :data:`FINITE`, :data:`VALID`), so a single solve needs no numpy work to be checked.
 """
 
@@ -23,15 +23,11 @@ import casadi as ca
 import numpy as np
 
 from cdpr.actuator.compiled import compile_function
+from cdpr.actuator.judge import FINITE, NOT_FINITE, VALID, judge_function
 from cdpr.actuator.model import EQUATIONS, MODES, STATE, ActuatorModel
-from cdpr.actuator.results import ROW_SIZE, VALIDITY_FLAGS
+from cdpr.actuator.results import ROW_SIZE
 
 __all__ = ["FINITE", "NOT_FINITE", "VALID", "SolveCall", "judged_function", "residual_ok"]
-
-#: Verdicts of a judged call (its ``flag`` output): a state or residual is not finite; finite
-#: but some validity check fails; every check of :data:`VALIDITY_FLAGS` holds.
-NOT_FINITE, FINITE, VALID = 0.0, 1.0, 2.0
-
 
 def residual_ok(R: np.ndarray, mode: str, tol: float) -> np.ndarray:
     """Per sample: every equation finite and every *solved* equation within ``tol``.
@@ -50,56 +46,6 @@ def residual_ok(R: np.ndarray, mode: str, tol: float) -> np.ndarray:
     return np.all(np.isfinite(R), axis=1) & (np.max(np.abs(solved), axis=1) <= tol)
 
 
-def _judge(model: ActuatorModel, mode: str, tol: float, sensor_sigma: float, n_sigma: float
-           ) -> ca.Function:
-    """``judge_<mode>(x, p) -> (w, r, row, flag)``: state, residuals, result row and verdict (SX).
-
-    The same formulas as :meth:`cdpr.actuator.core.ActuatorCore.assemble` and
-    :func:`cdpr.actuator.results.validity_flags` (tests hold them equal), evaluated symbolically
-    so that they compile into the solve call.
-    """
-    m = MODES[mode]
-    a = model.actuator
-    x = ca.SX.sym("x", len(m.unknowns))
-    p = ca.SX.sym("p", 12 + len(m.given))
-    w = model.mode_state(mode)(x, p)
-    r = model.all_residuals(mode)(x, p)
-    A, D, E, _, tA = model.points(w, p[:12])
-    C, lE, tB, tD, lA, lB0 = w[0:3], w[3], w[4], w[5], w[6], w[7]
-    inf = ca.inf
-    fin = ca.mmin(ca.vertcat(ca.fabs(w) < inf, ca.fabs(r) < inf))  # NaN < inf is false
-    smax = ca.mmax(ca.fabs(r[list(m.equations)]))
-    residual = ca.if_else(fin, smax, inf)
-    rod = r[EQUATIONS.index("rod")]
-    if mode == "estimate":
-        drod = model.rod_sensitivity(x, p)
-        incons = ca.fabs(rod / drod) / sensor_sigma
-        rod_ok = ca.logic_or(ca.fabs(rod) <= tol, incons <= n_sigma)
-    else:
-        incons, rod_ok = ca.DM(np.nan), ca.DM(1.0)
-    lo, hi = a.spring_range
-    elong = lA - a.lA0
-    g = ca.DM(model.robot.gravity)
-    flags = {
-        "converged": ca.logic_and(fin, smax <= tol),
-        "taut_B": tB > 0.0,
-        "taut_D": tD > 0.0,
-        "spring_linear": ca.logic_and(elong >= lo, elong <= hi),
-        "on_rod": ca.logic_and(lE >= 0.0, lE <= a.rod_length),
-        "hypothesis_1": ca.dot(D - C, g) > 0.0,
-        "eq_29": ca.dot(D - E, D - C) > 0.0,
-        "rod_balance": rod_ok,
-    }
-    valid = ca.DM(1.0)
-    for name in VALIDITY_FLAGS:
-        valid = ca.logic_and(valid, flags[name])
-    row = ca.vertcat(lB0, lE, lA, ca.norm_2(C - ca.DM(a.B)), ca.norm_2(D - C), C, D, A, tA, tB,
-                     tD, residual, rod, np.nan, incons, *[flags[k] for k in VALIDITY_FLAGS])
-    flag = ca.if_else(fin, FINITE + valid, NOT_FINITE)
-    return ca.Function(f"judge_{mode}", [x, p], [w, r, row, flag], ["x", "p"],
-                       ["w", "r", "row", "flag"])
-
-
 def judged_function(model: ActuatorModel, mode: str, method: str, tol: float,
                     sensor_sigma: float, n_sigma: float, *, compiled: bool = False
                     ) -> tuple[ca.Function, bool]:
@@ -108,25 +54,17 @@ def judged_function(model: ActuatorModel, mode: str, method: str, tol: float,
     The rootfinder of ``method`` followed by the judgement (:data:`ROW_FIELDS` row and verdict)
     with the tolerance ``tol`` [N, m] and the estimation's ``sensor_sigma`` [m] / ``n_sigma``.
     ``compiled`` C-compiles the whole call when the plugin can be code-generated; otherwise the
-    call is interpreted (the judgement is a small SX Function, about 2 us interpreted: compiling
-    it alone would cost a C build per robot model for about 1 us per call).
+    call is interpreted.
     """
     rf = model.rootfinder(mode, method)
-    judge = _judge(model, mode, tol, sensor_sigma, n_sigma)
+    judge = judge_function(model, mode, tol, sensor_sigma, n_sigma)
     x0 = ca.MX.sym("x0", rf.size1_in(0))
     p = ca.MX.sym("p", rf.size1_in(1))
-    name = f"judged_{mode}_{method}"
-    if compiled:
-        x = rf(x0, p)
-        f = ca.Function(name, [x0, p], [x, *judge(x, p)], ["x0", "p"],
-                        ["x", "w", "r", "row", "flag"])
-        fc = compile_function(f) if method == "fast_newton" else None
-        if fc is not None:
-            return fc, True
     x = rf(x0, p)
-    f = ca.Function(name, [x0, p], [x, *judge(x, p)], ["x0", "p"],
-                    ["x", "w", "r", "row", "flag"])
-    return f, False
+    f = ca.Function(f"judged_{mode}_{method}", [x0, p], [x, *judge(x, p, 1.0, np.nan)],
+                    ["x0", "p"], ["x", "w", "r", "row", "flag"])
+    fc = compile_function(f) if compiled and method == "fast_newton" else None
+    return (fc, True) if fc is not None else (f, False)
 
 
 class SolveCall:

@@ -16,10 +16,11 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from cdpr.actuator.call import SolveCall, residual_ok
-from cdpr.actuator.model import EQ, MODES, STATE, ActuatorModel, Mode, S
+from cdpr.actuator.call import SolveCall
+from cdpr.actuator.judge import judge_function
+from cdpr.actuator.model import MODES, STATE, ActuatorModel, Mode
 from cdpr.actuator.registry import lookup
-from cdpr.actuator.results import VALIDITY_FLAGS, EquilibriumResult, validity_flags
+from cdpr.actuator.results import VALIDITY_FLAGS, EquilibriumResult
 from cdpr.checks import scalar
 from cdpr.errors import (
     ConvergenceError,
@@ -61,8 +62,8 @@ class ActuatorCore:
         Standard deviation of the spring-branch sensor reading lA [m] (estimation's consistency
         check, see :data:`~cdpr.actuator.results.VALIDITY_FLAGS` ``rod_balance``).
     n_sigma
-        An estimate is flagged when EE2's rod imbalance needs a sensor error beyond this many
-        ``sensor_sigma`` to be explained.
+        An estimate is flagged when its sensor reading lies beyond this many ``sensor_sigma``
+        from the nearest consistent reading (:mod:`cdpr.actuator.judge`).
 
     Notes
     -----
@@ -84,7 +85,7 @@ class ActuatorCore:
             raise InvalidInputError("robot.gravity", self.robot.gravity.tolist(),
                                     "a nonzero gravity vector [m/s^2]: EE2 hangs on its rod by it")
         self.lock = threading.RLock()
-        self._calls: dict[tuple[Any, ...], SolveCall] = {}
+        self._calls: dict[tuple[Any, ...], Any] = {}  # SolveCalls and judges
         self._cache: dict[Hashable, Any] = {}
         self._pose_memo: tuple[Pose, np.ndarray] | None = None
         self._found: dict[tuple[str, str], Any] = {}  # methods looked up, by (name, mode)
@@ -219,65 +220,49 @@ class ActuatorCore:
 
     # -- results ---------------------------------------------------------------------------------
 
-    def assemble(self, mode: str, X: np.ndarray, P: np.ndarray, success: np.ndarray,
-                 iterations: np.ndarray, *, method: str, time_s: float, single: bool = False,
-                 lsq: bool = False, misfit: Any = float("nan"),
-                 W: np.ndarray | None = None, R_all: np.ndarray | None = None
-                 ) -> EquilibriumResult:
-        """Build an :class:`EquilibriumResult` from N solutions ``X`` (N, nx) and params ``P``.
+    def judge(self, mode: str, lsq: bool = False) -> ca.Function:
+        """The cached judge of a mode with this solver's tolerances (:mod:`cdpr.actuator.judge`).
 
-        Recomputes every equation's residual, the derived points and the validity flags (the
-        full states ``W`` (N, 8) and residuals ``R_all`` (N, 7) may be passed when a call already
-        evaluated them). In estimate mode EE2's rod balance is a check: a sample is flagged
-        ``rod_balance`` False when the sensor error needed to explain it exceeds
-        ``n_sigma * sensor_sigma``; for IPOPT's least squares (``lsq``) when the weighted misfit
-        exceeds ``n_sigma`` (one redundant equation).
+        ``lsq`` judges IPOPT's least-squares estimation (its misfit, not a residual).
         """
-        m = MODES[mode]
-        a = self.actuator
+        key = ("judge", mode, lsq)
+        f = self._calls.get(key)
+        if f is None:
+            with self.lock:
+                if key not in self._calls:
+                    self._calls[key] = judge_function(self.model, mode, self.tol,
+                                                      self.sensor_sigma, self.n_sigma, lsq=lsq)
+                f = self._calls[key]
+        return f
+
+    def assemble(self, mode: str, X: np.ndarray, P: np.ndarray, success: Any,
+                 iterations: Any, *, method: str, time_s: float, single: bool = False,
+                 lsq: bool = False, misfit: Any = float("nan")) -> EquilibriumResult:
+        """Judge N solutions ``X`` (N, nx) at parameters ``P`` (N, np) into an EquilibriumResult.
+
+        Evaluates the one judge (:meth:`judge`, mapped over the N samples): every equation's
+        residual, the derived points and the validity flags. ``success`` (N,) is the solver's
+        own verdict (a rootfinder's residual is judged besides); ``lsq`` judges IPOPT's
+        least-squares estimation by its weighted ``misfit`` (N,) instead of the estimation's
+        consistency (see :data:`~cdpr.actuator.results.VALIDITY_FLAGS` ``rod_balance``).
+        ``single`` returns one sample (0-d fields).
+        """
+        X, P = np.atleast_2d(np.asarray(X, float)), np.atleast_2d(np.asarray(P, float))
         n = X.shape[0]
+        ok = np.broadcast_to(np.asarray(success, dtype=float), (n,))
+        mis = np.broadcast_to(np.asarray(misfit, dtype=float), (n,))
+        f = self.judge(mode, lsq)
         with self.lock:
-            if W is None:
-                W = _evaluate(self.model.mode_state(mode), X, P).reshape(n, len(STATE))
-            if R_all is None:
-                R_all = _evaluate(self.model.all_residuals(mode), X, P).reshape(n, 7)
-            drod = (_evaluate(self.model.rod_sensitivity, X, P).reshape(n)
-                    if mode == "estimate" and not lsq else None)
-        O = P[:, 0:3]
-        Rm = P[:, 3:12].reshape(n, 3, 3).transpose(0, 2, 1)  # column-major -> R[i]
-        A = O + Rm @ a.A
-        E = O + Rm @ a.E
-        V = Rm @ a.rod_axis
-        C, lE, tB, tD, lA = W[:, 0:3], W[:, S["lE"]], W[:, S["tB"]], W[:, S["tD"]], W[:, S["lA"]]
-        rod = R_all[:, EQ["rod"]]
-        D = E + lE[:, None] * V
-        finite = np.all(np.isfinite(W), axis=1) & np.all(np.isfinite(R_all), axis=1)
-        solved = R_all[:, list(m.equations)]
-        residual = np.where(finite, np.max(np.abs(solved), axis=1, initial=0.0), np.inf)
-        converged = np.asarray(success, bool) & finite
-        if not lsq:
-            converged &= residual_ok(R_all, mode, self.tol)
-        misfit = np.broadcast_to(np.asarray(misfit, dtype=float), (n,))
-        inconsistency = np.full(n, np.nan)
-        rod_ok = np.ones(n, bool)
-        if drod is not None:
-            with np.errstate(divide="ignore", invalid="ignore"):
-                inconsistency = np.abs(rod / drod) / self.sensor_sigma
-            rod_ok = (np.abs(rod) <= self.tol) | (inconsistency <= self.n_sigma)
-        elif lsq:
-            rod_ok = misfit <= self.n_sigma
-        flags = validity_flags(a, lE=lE, lA=lA, tension_B=tB, tension_D=tD, C=C, D=D, E=E,
-                               converged=converged, gravity=self.robot.gravity, rod_balance=rod_ok)
-        fields = dict(
-            lB0=W[:, S["lB0"]], lE=lE, lA=lA, lB=np.linalg.norm(C - a.B, axis=1),
-            lD=np.linalg.norm(D - C, axis=1), C=C, D=D, A=A, tension_A=a.tension_A(lA),
-            tension_B=tB, tension_D=tD, residual=residual, rod_residual=rod,
-            iterations=np.asarray(iterations), misfit=misfit, lA_inconsistency=inconsistency,
-            **flags,
-        )
+            g = f if n == 1 else f.map(n)
+            rows = np.asarray(g(X.T, P.T, ok[None, :], mis[None, :])[2]).T
+        iters = np.broadcast_to(np.asarray(iterations), (n,))
         if single:
-            fields = {k: v[0] for k, v in fields.items()}
-        return EquilibriumResult(**fields, method=method, mode=mode, time_s=time_s)
+            row = rows[0].copy()
+            row.setflags(write=False)
+            return EquilibriumResult.from_row(row, method=method, mode=mode, time_s=time_s,
+                                              iterations=int(iters[0]))
+        return EquilibriumResult.from_rows(rows, iterations=iters.copy(), method=method,
+                                           mode=mode, time_s=time_s)
 
     def raise_if_invalid(self, res: EquilibriumResult) -> None:
         """Raise the typed error of the first failed validity check of a single-sample result.
@@ -321,19 +306,15 @@ class ActuatorCore:
         if not np.all(res.rod_balance):
             weight = a.mass_EE2 * float(np.linalg.norm(self.robot.gravity))
             rel = float(np.max(np.abs(res.rod_residual))) / weight
-            explain = (f"a sensor error of {float(np.max(res.lA_inconsistency)):.3g} sigma "
-                       f"(sigma = {self.sensor_sigma:.3g} m) would explain it"
-                       if np.any(np.isfinite(res.lA_inconsistency)) else
-                       f"weighted misfit {float(np.max(res.misfit)):.3g} > {self.n_sigma:g}")
+            incons = float(np.max(res.lA_inconsistency))
+            explain = (f"the nearest consistent reading, lA = {float(res.lA_consistent):.6g} m, "
+                       f"is {incons:.3g} sigma away (sigma = {self.sensor_sigma:.3g} m)"
+                       if np.isfinite(incons) else
+                       "no consistent reading was found from this state"
+                       if np.isinf(incons) else
+                       f"weighted misfit {float(np.max(res.misfit)):.3g}")
             raise UnreachableError(
                 f"inconsistent sensor reading: EE2 is not in equilibrium on its rod (rod residual "
                 f"{float(np.max(np.abs(res.rod_residual))):.3g} N = {rel:.3g} x EE2's weight; "
                 f"{explain}, more than n_sigma = {self.n_sigma:g}); lA = {res.lA} m does not "
                 f"match lB0 = {res.lB0} m", limit="rod_balance", value=res.lA)
-
-
-def _evaluate(f: ca.Function, X: np.ndarray, P: np.ndarray) -> np.ndarray:
-    """``f(x, p)`` per row of ``X``, ``P`` as an (n_out, N) -> (N, n_out) array."""
-    n = X.shape[0]
-    g = f if n == 1 else f.map(n)
-    return np.asarray(g(X.T, P.T)).T

@@ -376,24 +376,6 @@ class ActuatorModel:
                 f"solve_{mode}_{method}", [x0, p], [x, w, r], ["x0", "p"], ["x", "w", "r"])
         return self._rootfinders[key]
 
-    @cached_property
-    def rod_sensitivity(self) -> ca.Function:
-        """``rod_sensitivity(x, p) -> d r_rod / d lA`` [N/m] along the estimation system's solutions.
-
-        In estimate mode the rod balance (eqs. 35-39) is a check; its total derivative with
-        respect to the sensor reading, through the square system by the implicit function theorem
-        (``dx/dlA = -J_x^-1 J_lA``), converts a rod imbalance into the sensor error that would
-        explain it.
-        """
-        mode = MODES["estimate"]
-        x = ca.SX.sym("x", len(mode.unknowns))
-        p = ca.SX.sym("p", 12 + len(mode.given))
-        r = self._mode_functions["estimate"]["residual"](x, p)
-        rod = self._mode_functions["estimate"]["all"](x, p)[6]
-        dx = -ca.solve(ca.jacobian(r, x), ca.jacobian(r, p[12]))
-        d = ca.mtimes(ca.jacobian(rod, x), dx) + ca.jacobian(rod, p[12])
-        return ca.Function("rod_sensitivity", [x, p], [d], ["x", "p"], ["drod_dlA"])
-
     def all_residuals(self, mode: str) -> ca.Function:
         """``residual_all_<mode>(x, p) -> r[7]``: every equation, including a mode's checks."""
         return self._mode_functions[self.mode(mode).name]["all"]

@@ -33,7 +33,8 @@ VALIDITY_FLAGS = (
 ROW_FIELDS = (
     ("lB0", 1), ("lE", 1), ("lA", 1), ("lB", 1), ("lD", 1), ("C", 3), ("D", 3), ("A", 3),
     ("tension_A", 1), ("tension_B", 1), ("tension_D", 1), ("residual", 1), ("rod_residual", 1),
-    ("misfit", 1), ("lA_inconsistency", 1), *((name, 1) for name in VALIDITY_FLAGS),
+    ("misfit", 1), ("lA_inconsistency", 1), ("lA_consistent", 1),
+    *((name, 1) for name in VALIDITY_FLAGS),
 )
 #: Length of a result row.
 ROW_SIZE = sum(width for _, width in ROW_FIELDS)
@@ -83,9 +84,15 @@ class EquilibriumResult:
     misfit
         Weighted least-squares misfit (IPOPT estimation), NaN otherwise.
     lA_inconsistency
-        Estimation only: the sensor error [in sensor standard deviations] that would explain EE2's
-        rod imbalance, ``rod_residual / (d rod_residual / d lA) / sigma_lA``; the sample is flagged
-        (``rod_balance`` False) beyond the solver's ``n_sigma``. NaN in the other modes.
+        Estimation only: the distance of the reading lA to the nearest consistent reading
+        ``lA_consistent``, in sensor standard deviations, ``|lA - lA_consistent| / sigma_lA``
+        [-]; the sample is flagged (``rod_balance`` False) beyond the solver's ``n_sigma``, and
+        it is inf when no consistent reading was found (flagged). NaN in the other modes and for
+        IPOPT's least squares (which judges its ``misfit``).
+    lA_consistent
+        Estimation only: the spring branch length of the equilibrium the winch length lB0 gives
+        (the full prediction system solved from the estimate's state) [m], the consistent reading
+        nearest to lA; NaN when none was found, in the other modes and for least squares.
     converged, taut_B, taut_D, spring_linear, on_rod, hypothesis_1, eq_29, rod_balance
         Validity checks, see :data:`VALIDITY_FLAGS`.
     iterations
@@ -121,6 +128,7 @@ class EquilibriumResult:
     iterations: np.ndarray
     rod_balance: np.ndarray = field(default_factory=lambda: np.array(True))
     lA_inconsistency: np.ndarray = field(default_factory=lambda: np.array(np.nan))
+    lA_consistent: np.ndarray = field(default_factory=lambda: np.array(np.nan))
     method: str = ""
     mode: str = ""
     time_s: float = 0.0
@@ -152,6 +160,22 @@ class EquilibriumResult:
             it.setflags(write=False)
         out.__dict__.update(_row=row, iterations=it, method=method, mode=mode, time_s=time_s)
         return out
+
+    @classmethod
+    def from_rows(cls, rows: np.ndarray, *, iterations: Any, method: str, mode: str,
+                  time_s: float) -> EquilibriumResult:
+        """N samples from result rows (N, :data:`ROW_SIZE`) in the layout of :data:`ROW_FIELDS`.
+
+        Scalar fields become (N,) arrays, points (N, 3), flags booleans (the judge's 1.0 / 0.0).
+        """
+        rows = np.asarray(rows, dtype=float)
+        out: dict[str, Any] = {}
+        for name, at in _ROW_INDEX:
+            out[name] = rows[:, at[0]] if isinstance(at, tuple) else rows[:, at]
+        for k, name in enumerate(VALIDITY_FLAGS):
+            out[name] = rows[:, _ROW_FLAGS + k] != 0.0
+        return cls(**out, iterations=np.asarray(iterations), method=method, mode=mode,
+                   time_s=time_s)
 
     def __getattr__(self, name: str) -> Any:
         """A field of a :meth:`from_row` result not read yet: its view of the row, kept."""
@@ -213,6 +237,7 @@ class EquilibriumResult:
             "tension_D_N": float(self.tension_D),
             "residual": float(self.residual), "rod_residual_N": float(self.rod_residual),
             "lA_inconsistency_sigma": float(self.lA_inconsistency),
+            "lA_consistent_m": float(self.lA_consistent),
             "misfit": float(self.misfit),
             "iterations": int(self.iterations) if int(self.iterations) >= 0 else "not reported",
             "time_s": self.time_s,
@@ -284,58 +309,3 @@ def write_csv(columns: dict[str, np.ndarray], path: str | Path) -> Path:
         for row in zip(*[c.tolist() for c in columns.values()], strict=True):
             w.writerow(row)
     return p
-
-
-def validity_flags(
-    actuator: Any,
-    *,
-    lE: Any,
-    lA: Any,
-    tension_B: Any,
-    tension_D: Any,
-    C: Any,
-    D: Any,
-    E: Any,
-    converged: Any,
-    tension_tol: float = 0.0,
-    gravity: Any = (0.0, 0.0, -9.81),
-    rod_balance: Any = True,
-) -> dict[str, np.ndarray]:
-    """The validity checks of :data:`VALIDITY_FLAGS` for one or many samples.
-
-    Parameters
-    ----------
-    actuator
-        The :class:`~cdpr.robot.CompliantActuator` (rod length, spring range).
-    lE, lA
-        EE2's position along the rod and the spring branch length [m], scalar or (N,).
-    tension_B, tension_D
-        Winch and plain-cable tensions [N].
-    C, D, E
-        Node C, EE2's point D and the rod top E in {F} [m], (3,) or (N, 3).
-    converged
-        Solver convergence (bool, scalar or (N,)).
-    tension_tol
-        A tension must exceed this [N] to count as taut.
-    gravity
-        Gravity in {F} [m/s^2]: eq. 6's "D lower than C" is measured along it.
-    rod_balance
-        EE2's balance on the rod holds (bool, scalar or (N,)); see :data:`VALIDITY_FLAGS`.
-    """
-    C, D, E = (np.asarray(x, dtype=float) for x in (C, D, E))
-    lo, hi = actuator.spring_range
-    elong = np.asarray(lA, dtype=float) - actuator.lA0
-    lE = np.asarray(lE, dtype=float)
-    down = np.asarray(gravity, dtype=float)
-    return {
-        "converged": np.asarray(converged, dtype=bool),
-        "taut_B": np.asarray(tension_B) > tension_tol,
-        "taut_D": np.asarray(tension_D) > tension_tol,
-        "spring_linear": (elong >= lo) & (elong <= hi),
-        "on_rod": (lE >= 0.0) & (lE <= actuator.rod_length),
-        # eq. 6 (Hypothesis 1): D lower than C, "lower" along gravity (z_D < z_C when g = -g k)
-        "hypothesis_1": np.einsum("...i,i->...", D - C, down) > 0.0,
-        # eq. 29: (E->D) . (C->D) > 0
-        "eq_29": np.einsum("...i,...i->...", D - E, D - C) > 0.0,
-        "rod_balance": np.broadcast_to(np.asarray(rod_balance, dtype=bool), lE.shape).copy(),
-    }

@@ -85,7 +85,9 @@ class ExperimentResult:
         per sample [us] and the number of flagged samples.
     estimates
         ``{name: {"lE", "tension_B", "tension_D", "tension_D_triangle", "valid"}}`` (N,) arrays:
-        what the tables compare, with the paper's eq. 39 tD as ``tension_D``.
+        what the tables compare, with the paper's eq. 39 tD as ``tension_D``; ``valid`` marks
+        the samples a method answered (a rootfinder converged, the paper's scheme found its
+        geometry; the scheme's lag is judged in ``methods[name].converged``, as for Newton).
     mask
         Samples where the truth has both cables taut and EE2 on the rod (the errors' samples).
     """
@@ -173,8 +175,10 @@ def rod_balance_tension(robot: Robot, res: EquilibriumResult) -> np.ndarray:
     return -act.mass_EE2 * float(robot.gravity @ axis) / (u @ axis)
 
 
-def _estimates(res: EquilibriumResult, tD_rod: np.ndarray) -> dict[str, np.ndarray]:
-    valid = np.asarray(res.converged, bool).reshape(-1)
+def _estimates(res: EquilibriumResult, tD_rod: np.ndarray, answered: np.ndarray | None = None
+               ) -> dict[str, np.ndarray]:
+    """What the tables compare; ``valid``: ``answered``, by default the result's ``converged``."""
+    valid = np.asarray(res.converged if answered is None else answered, bool).reshape(-1)
     return {"lE": np.asarray(res.lE, float).reshape(-1),
             "tension_B": np.asarray(res.tension_B, float).reshape(-1),
             "tension_D": np.asarray(tD_rod, float).reshape(-1),
@@ -226,7 +230,10 @@ def paper_experiment(robot: Robot | None = None, *, lB0_start: float = 0.545,
     for name, stage in (("paper", STAGES[1]), ("fixed-point", STAGES[2])):
         report = paper_scheme_report(robot, lB0, lA, method=name)
         methods[name] = report.result
-        estimates[name] = _estimates(report.result, report.tension_C_rod)
+        # the samples the scheme answered (the paper's tables): its judged ``converged`` also
+        # holds its one-iteration lag against Newton's tolerance
+        estimates[name] = _estimates(report.result, report.tension_C_rod,
+                                     np.isfinite(report.result.lE))
         done(stage)
     methods["newton"] = model.trajectory(lB0, mode="estimate", lA=lA)
     done(STAGES[3])

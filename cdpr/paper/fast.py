@@ -31,13 +31,16 @@ import casadi as ca
 import numpy as np
 
 from cdpr.actuator.compiled import compile_function
-from cdpr.actuator.results import EquilibriumResult, validity_flags
+from cdpr.actuator.core import ActuatorCore
+from cdpr.actuator.results import EquilibriumResult
 from cdpr.errors import UnreachableError
 from cdpr.paper.reference import (
     FORCE_TOL,
     Setup,
     check_inputs,
     iterate,
+    judge_of,
+    judged,
     make_setup,
     restart_tensions,
     squeeze_result,
@@ -97,12 +100,17 @@ class FastPaperScheme:
         Compliant actuator name or index (the only one when ``None``).
     compiled
         Use the C-compiled step where a C compiler exists (else the interpreted Function).
+    judge
+        The :class:`~cdpr.actuator.core.ActuatorCore` whose judge checks the answers (its
+        ``tol``, ``sensor_sigma``, ``n_sigma``); None: the default tolerances.
     """
 
     def __init__(self, robot: Robot, *, pose: Pose | None = None,
-                 actuator: str | int | None = None, compiled: bool = True) -> None:
+                 actuator: str | int | None = None, compiled: bool = True,
+                 judge: ActuatorCore | None = None) -> None:
         check_inputs(robot, 1.0, 0.0, pose, "paper", None, 1.0, 1)
         self.robot = robot
+        self.judge = judge_of(robot, actuator, judge)
         self.setup: Setup = make_setup(robot, pose, actuator)
         self.function, self.compiled = step_function(compiled)
         self.chunk, self.chunk_compiled = _chunk_function(compiled)
@@ -287,7 +295,7 @@ class FastPaperScheme:
                 t, theta = (float(o[_TB]), float(o[_TD])), float(o[_TH])
             k += 1
         result = self._assemble(l_B0, l_A, O, iters, method, time.perf_counter() - start)
-        bad = np.flatnonzero(~result.converged)
+        bad = np.flatnonzero(np.isnan(result.lE))  # no answer (a lag is judged, not logged)
         if bad.size:
             logger.warning("paper scheme: %d of %d samples flagged, first %d", bad.size, n,
                            bad[0])
@@ -322,30 +330,18 @@ class FastPaperScheme:
 
     def _assemble(self, l_B0: np.ndarray, l_A: np.ndarray, O: np.ndarray, iters: np.ndarray,
                   method: str, elapsed: float) -> EquilibriumResult:
-        s, n = self.setup, len(l_B0)
         with np.errstate(invalid="ignore"):
             conv = np.isfinite(O[:, _I["lE"]]) & (O[:, _I["force"]] <= FORCE_TOL)
         O = np.where(conv[:, None], O, np.nan)
-        C, D = O[:, OUT["C"]], O[:, OUT["D"]]
-        col = {k: O[:, _I[k]] for k in ("lE", "lB", "lD", "tB", "tD", "force", "rod")}
-        tA = np.asarray(s.act.tension_A(l_A), dtype=float)
-        flags = validity_flags(s.act, lE=col["lE"], lA=l_A, tension_B=col["tB"],
-                               tension_D=col["tD"], C=C, D=D, E=np.broadcast_to(s.E, (n, 3)),
-                               converged=conv, gravity=self.robot.gravity)
-        return EquilibriumResult(
-            lB0=l_B0, lE=col["lE"], lA=l_A.copy(), lB=col["lB"], lD=col["lD"], C=C, D=D,
-            A=np.broadcast_to(s.A, (n, 3)).copy(), tension_A=np.where(conv, tA, np.nan),
-            tension_B=col["tB"], tension_D=col["tD"], residual=col["force"],
-            rod_residual=col["rod"], iterations=iters, method=method, mode="estimate",
-            time_s=elapsed, **flags,
-        )
+        X = np.column_stack([O[:, OUT["C"]], *(O[:, _I[k]] for k in ("lE", "tB", "tD"))])
+        return judged(self.judge, self.setup, l_B0, l_A, X, conv, iters, method, elapsed)
 
 
 def fast_paper_scheme(
     robot: Robot, lB0: Any, lA: Any, *, pose: Pose | None = None,
     actuator: str | int | None = None, method: str = "paper",
     pretension: tuple[float, float] | None = None, tol: float = 1e-12, max_iter: int = 200,
-    compiled: bool = True,
+    compiled: bool = True, judge: ActuatorCore | None = None,
 ) -> EquilibriumResult:
     """The paper's scheme, fast path; same parameters and result as ``paper_scheme``.
 
@@ -357,5 +353,6 @@ def fast_paper_scheme(
     EquilibriumResult
     """
     check_inputs(robot, lB0, lA, pose, method, pretension, tol, max_iter)
-    return FastPaperScheme(robot, pose=pose, actuator=actuator, compiled=compiled).run(
+    return FastPaperScheme(robot, pose=pose, actuator=actuator, compiled=compiled,
+                           judge=judge).run(
         lB0, lA, method=method, pretension=pretension, tol=tol, max_iter=max_iter)

@@ -23,7 +23,7 @@ def _solve(core: ActuatorCore, mode: str, given: np.ndarray, pose: Pose, guess: 
            method: str, **options: Any) -> EquilibriumResult:
     """One estimation sample by the paper's scheme (``given = [lA, lB0]``; the guess is unused)."""
     return paper_scheme(core.robot, float(given[1]), float(given[0]), pose=pose,
-                        actuator=core.actuator.name, method=method, **options)
+                        actuator=core.actuator.name, method=method, judge=core, **options)
 
 
 for _name, _text in (("paper", "the paper's scheme: one geometric + wrench iteration per sample"),

@@ -31,7 +31,9 @@ from typing import Any
 
 import numpy as np
 
-from cdpr.actuator.results import EquilibriumResult, validity_flags
+from cdpr import cache
+from cdpr.actuator.core import ActuatorCore
+from cdpr.actuator.results import EquilibriumResult
 from cdpr.errors import InvalidInputError, UnknownMethodError, UnreachableError
 from cdpr.paper.geometry import (
     geometric_resolution,
@@ -84,6 +86,7 @@ class Setup:
     V: np.ndarray
     origin: np.ndarray
     G: np.ndarray
+    pose: np.ndarray  #: EE1's pose as the model's 12-vector (Pose.as_vector)
 
 
 @dataclass(frozen=True)
@@ -184,7 +187,37 @@ def make_setup(robot: Robot, pose: Pose | None, actuator: str | int | None) -> S
             " it (Hypothesis 2)", UserWarning, stacklevel=4,
         )
     return Setup(act, act.B, pose.to_frame(act.A), pose.to_frame(act.E),
-                 pose.rotation @ act.rod_axis, pose.position, act.mass_EE2 * robot.gravity)
+                 pose.rotation @ act.rod_axis, pose.position, act.mass_EE2 * robot.gravity,
+                 pose.as_vector())
+
+
+def judge_of(robot: Robot, actuator: str | int | None, judge: ActuatorCore | None
+             ) -> ActuatorCore:
+    """The core whose judge checks the scheme's answers: ``judge``, else the default tolerances'.
+
+    The default (:class:`~cdpr.actuator.core.ActuatorCore` with its default ``tol``,
+    ``sensor_sigma``, ``n_sigma``) is built once per robot content and actuator
+    (:mod:`cdpr.cache`).
+    """
+    if judge is not None:
+        return judge
+    name = robot.actuator(actuator).name
+    return cache.cached(("paper.judge", robot.fingerprint, name),
+                        lambda: ActuatorCore(robot, name))
+
+
+def judged(core: ActuatorCore, s: Setup, l_B0: np.ndarray, l_A: np.ndarray, X: np.ndarray,
+           done: np.ndarray, iters: np.ndarray, method: str, elapsed: float
+           ) -> EquilibriumResult:
+    """The scheme's answers judged as every estimate is (:func:`cdpr.actuator.judge.judge_function`).
+
+    ``X`` (N, 6) holds ``[C, lE, tB, tD]`` per sample (NaN where the scheme gave none) and
+    ``done`` whether it gave one. The judge reports the lag of the one-iteration scheme as the
+    residual of the estimation's equations (``converged`` needs it within the core's ``tol``,
+    as for Newton) and the reading's distance to the nearest consistent one (``rod_balance``).
+    """
+    P = np.column_stack([np.tile(s.pose, (len(l_B0), 1)), l_A, l_B0])
+    return core.assemble("estimate", X, P, done, iters, method=method, time_s=elapsed)
 
 
 def restart_tensions(s: Setup, lA: float, pretension: tuple[float, float] | None
@@ -202,6 +235,7 @@ def paper_scheme_report(
     robot: Robot, lB0: Any, lA: Any, *, pose: Pose | None = None,
     actuator: str | int | None = None, method: str = "paper",
     pretension: tuple[float, float] | None = None, tol: float = 1e-12, max_iter: int = 200,
+    judge: ActuatorCore | None = None,
 ) -> PaperSchemeReport:
     """Run the paper's scheme (reference implementation) with the paper's diagnostics.
 
@@ -227,7 +261,8 @@ def paper_scheme_report(
         # Section 4: the tensions of sample k feed sample k + 1; after a flagged sample the
         # next one starts again from the pre-tension (the failed estimate is not carried on).
         t = None if st is None else (st.wrench.tension_B, st.wrench.tension_D)
-    report = assemble(s, l_B0, l_A, rows, method, time.perf_counter() - start)
+    report = assemble(s, l_B0, l_A, rows, method, time.perf_counter() - start,
+                      judge_of(robot, actuator, judge))
     bad = [i for i, r in enumerate(report.reasons) if r]
     if bad:
         logger.warning("paper scheme: %d of %d samples flagged, first %d: %s",
@@ -239,6 +274,7 @@ def reference_paper_scheme(
     robot: Robot, lB0: Any, lA: Any, *, pose: Pose | None = None,
     actuator: str | int | None = None, method: str = "paper",
     pretension: tuple[float, float] | None = None, tol: float = 1e-12, max_iter: int = 200,
+    judge: ActuatorCore | None = None,
 ) -> EquilibriumResult:
     """The paper's scheme by the reference implementation (every root of eq. 28 per sample).
 
@@ -252,12 +288,13 @@ def reference_paper_scheme(
     """
     return paper_scheme_report(
         robot, lB0, lA, pose=pose, actuator=actuator, method=method, pretension=pretension,
-        tol=tol, max_iter=max_iter,
+        tol=tol, max_iter=max_iter, judge=judge,
     ).result
 
 
 def assemble(
-    s: Setup, l_B0: np.ndarray, l_A: np.ndarray, rows: list, method: str, elapsed: float
+    s: Setup, l_B0: np.ndarray, l_A: np.ndarray, rows: list, method: str, elapsed: float,
+    core: ActuatorCore,
 ) -> PaperSchemeReport:
     n, nan3 = len(rows), np.full(3, np.nan)
     col = {k: np.full(n, np.nan) for k in ("lE", "lB", "lD", "tB", "tD", "theta", "tC", "check",
@@ -288,16 +325,8 @@ def assemble(
             C[i], D[i], W[i] = nan3, nan3, np.full(6, np.nan)
         reasons.append(why)
     conv = np.array([not r for r in reasons])
-    flags = validity_flags(s.act, lE=col["lE"], lA=l_A, tension_B=col["tB"], tension_D=col["tD"],
-                           C=C, D=D, E=np.broadcast_to(s.E, (n, 3)), converged=conv,
-                           gravity=s.G)  # EE2's weight: along gravity
-    result = EquilibriumResult(
-        lB0=l_B0, lE=col["lE"], lA=l_A.copy(), lB=col["lB"], lD=col["lD"], C=C, D=D,
-        A=np.broadcast_to(s.A, (n, 3)).copy(), tension_A=np.where(conv, tA, np.nan),
-        tension_B=col["tB"], tension_D=col["tD"], residual=col["res"],
-        rod_residual=col["rod"], iterations=iters, method=method, mode="estimate",
-        time_s=elapsed, **flags,
-    )
+    X = np.column_stack([C, col["lE"], col["tB"], col["tD"]])
+    result = judged(core, s, l_B0, l_A, X, conv, iters, method, elapsed)
     return PaperSchemeReport(result, tuple(reasons), col["theta"], n_roots, col["tC"],
                              col["check"], col["tri"], col["elastic"], W)
 

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from cdpr.actuator.core import ActuatorCore
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.paper.fast import fast_paper_scheme
 from cdpr.pose import Pose
@@ -35,6 +36,7 @@ def paper_scheme(
     robot: Robot, lB0: Any, lA: Any, *, pose: Pose | None = None,
     actuator: str | int | None = None, method: str = "paper",
     pretension: tuple[float, float] | None = None, tol: float = 1e-12, max_iter: int = 200,
+    judge: ActuatorCore | None = None,
 ) -> EquilibriumResult:
     r"""Estimate EE2's position from the winch and the sensor with the paper's scheme.
 
@@ -69,15 +71,21 @@ def paper_scheme(
         Fixed point: largest change of lB and lD between two iterations [m].
     max_iter
         Fixed point: iterations per sample before the sample is flagged.
+    judge
+        The :class:`~cdpr.actuator.core.ActuatorCore` whose judge checks the answers (its
+        ``tol``, ``sensor_sigma``, ``n_sigma``); None: the default tolerances.
 
     Returns
     -------
     EquilibriumResult
-        Mode ``"estimate"``. A sample where the spheres do not meet, no root of eq. 28 is
-        physical, tA <= 0 or the fixed point is not reached has ``converged=False`` and NaN
-        values (:func:`~cdpr.paper.reference.paper_scheme_report` gives the reason). For
-        ``"paper"``, ``converged`` means the one iteration succeeded: its lag from the elastic
-        laws is ``paper_scheme_report(...).elastic_residual``.
+        Mode ``"estimate"``, judged as every estimate is (:mod:`cdpr.actuator.judge`): ``valid``
+        means what it means for Newton. A sample where the spheres do not meet, no root of
+        eq. 28 is physical, tA <= 0 or the fixed point is not reached has ``converged=False``
+        and NaN values (:func:`~cdpr.paper.reference.paper_scheme_report` gives the reason).
+        ``residual`` is the largest residual of the estimation's six equations at the answer:
+        for ``"paper"`` its one-iteration lag from the elastic laws (eqs. 4, 32), so a lagging
+        sample has ``converged=False``; ``rod_balance`` and ``lA_inconsistency`` judge the
+        reading against the nearest consistent one, as for Newton.
 
     Raises
     ------
@@ -89,4 +97,4 @@ def paper_scheme(
 
     """
     return fast_paper_scheme(robot, lB0, lA, pose=pose, actuator=actuator, method=method,
-                             pretension=pretension, tol=tol, max_iter=max_iter)
+                             pretension=pretension, tol=tol, max_iter=max_iter, judge=judge)

@@ -7,7 +7,15 @@ import pytest
 from conftest import TOL
 from energy_reference import energy_equilibrium
 
-from cdpr import InvalidInputError, Pose, SlackCableError, UnknownMethodError, UnreachableError, load_example
+from cdpr import (
+    ConvergenceError,
+    InvalidInputError,
+    Pose,
+    SlackCableError,
+    UnknownMethodError,
+    UnreachableError,
+    load_example,
+)
 from cdpr.actuator import ActuatorSolver
 
 
@@ -195,9 +203,17 @@ def test_paper_fixed_point_agrees_with_newton_and_one_iteration_error_is_measure
     err = np.abs(one.lE - truth.lE)[10:]  # after the pre-tension transient
     # the one-iteration scheme lags by a fraction of a millimetre at the paper's spacing
     assert 1e-6 < err.max() < 1e-3, err.max()
-    for method in ("paper", "fixed-point"):
-        res = solver.estimate(0.65, float(solver.predict(0.65).lA), method=method)
-        assert res.method == method and res.converged
+    assert not one.converged[10:].any()  # ... and is judged as Newton: not a solution
+    exact = float(solver.predict(0.65).lA)
+    res = solver.estimate(0.65, exact, method="fixed-point")
+    assert res.method == "fixed-point" and res.converged
+    # one iteration from the default pre-tension lags behind the elastic laws: it is flagged
+    # (its lE is off by more than a millimetre), strictly as a ConvergenceError naming the lag
+    lag = solver.estimate(0.65, exact, method="paper", strict=False)
+    assert lag.method == "paper" and not lag.converged and float(lag.residual) > solver.tol
+    assert abs(float(lag.lE) - float(res.lE)) > 1e-3
+    with pytest.raises(ConvergenceError, match="residual"):
+        solver.estimate(0.65, exact, method="paper")
 
 
 def test_inconsistent_sample_does_not_seed_the_next(solver):

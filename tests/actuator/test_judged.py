@@ -1,7 +1,8 @@
-"""The judged solve call (result row and verdict inside the call) equals the numpy assembly.
+"""The judged solve call (result row and verdict inside the call) equals the assembly.
 
-The oracle is :meth:`ActuatorCore.assemble` on the plain solve call's outputs (numpy formulas of
-the derived points and of :func:`validity_flags`), over valid and invalid samples of every mode.
+Two paths to the one judge (:mod:`cdpr.actuator.judge`): compiled into the solve call, and
+:meth:`ActuatorCore.assemble` mapped over the plain solve call's answers; over valid and invalid
+samples of every mode, and against the flags' definitions recomputed here in numpy.
 """
 
 from __future__ import annotations
@@ -26,9 +27,9 @@ from cdpr.actuator import (
 
 def _old_path(solver, mode, method, x0, p, compiled=False):
     call = SolveCall(solver.model, mode, method, compiled=compiled)
-    X, W, R = call(x0[None], p[None])
+    X, _, _ = call(x0[None], p[None])
     return solver.assemble(mode, X, p[None], np.array([True]), np.array([-1]), method=method,
-                           time_s=0.0, single=True, W=W, R_all=R)
+                           time_s=0.0, single=True)
 
 
 def _same(a, b):

@@ -34,9 +34,15 @@ def test_cli_solve_modes_agree(capsys):
     inv = json.loads(capsys.readouterr().out)
     assert inv["lB0_m"] == pytest.approx(0.65, abs=1e-9)
     assert main(["solve", "sensors2018", "--lB0", "0.65", "--lA", str(fwd["lA_m"]),
-                 "--method", "paper", "--json"]) == 0
+                 "--method", "fixed-point", "--json"]) == 0
     est = json.loads(capsys.readouterr().out)
-    assert est["method"] == "paper" and abs(est["lE_m"] - fwd["lE_m"]) < 1e-2
+    assert est["method"] == "fixed-point" and abs(est["lE_m"] - fwd["lE_m"]) < 1e-9
+    # the paper's one iteration from its default pre-tension is not a solution: it lags behind
+    # the elastic laws, and is refused as Newton would be
+    assert main(["solve", "sensors2018", "--lB0", "0.65", "--lA", str(fwd["lA_m"]),
+                 "--method", "paper", "--json"]) == 2
+    err = json.loads(capsys.readouterr().out)
+    assert err["error"] == "ConvergenceError" and "residual" in err["message"]
     for key in ("C_m", "D_m", "tension_A_N", "tension_B_N", "tension_D_N", "residual"):
         assert key in fwd
 

@@ -73,7 +73,14 @@ def scheme():
 
 def test_paper_ramp_equals_reference(ramp_lA, scheme):
     ref = reference_paper_scheme(ROBOT, RAMP, ramp_lA, method="paper")
-    assert ref.converged.all()
+    assert np.isfinite(ref.lE).all()  # the scheme answers every sample
+    # ... and its answers are judged as Newton's: the one-iteration lag from the elastic laws
+    # (eqs. 4, 32, recomputed here from the returned lengths and tensions) is the residual
+    act = ROBOT.actuator()
+    lag = np.maximum(np.abs(ref.lB - RAMP * (1 + ref.tension_B / act.EA_B)),
+                     np.abs(ref.lD - act.lD0 * (1 + ref.tension_D / act.EA_D)))
+    assert (ref.residual >= lag * (1 - 1e-9)).all()
+    assert not ref.converged[lag > 1e-9].any() and (lag > 1e-9).any()
     assert_same(scheme.run(RAMP, ramp_lA, method="paper"), ref)
     assert_same(paper_scheme(ROBOT, RAMP, ramp_lA), ref)  # the public entry is the fast path
 
@@ -107,7 +114,7 @@ def test_cold_starts_with_flagged_samples(method, pretension):
     for b, a in zip(grid, lA, strict=True):  # every sample alone, as a single call
         ref = reference_paper_scheme(ROBOT, b, a, method=method, pretension=pretension)
         assert_same(fast_paper_scheme(ROBOT, b, a, method=method, pretension=pretension), ref)
-        flagged += int(not ref.converged)
+        flagged += int(np.isnan(ref.lE))  # no answer
     assert 0 < flagged < len(grid)
 
 
@@ -119,7 +126,8 @@ def test_noisy_and_quantised_sensor(kind, ramp_lA, scheme):
     assert_same(scheme.run(RAMP, lA), reference_paper_scheme(ROBOT, RAMP, lA))
     part = slice(0, 30)  # the flagged samples of the stress case are in this part
     ref = reference_paper_scheme(ROBOT, RAMP[part], lA[part], method="fixed-point", max_iter=50)
-    assert (~ref.converged).any() and ref.converged.any()
+    answered = np.isfinite(ref.lE)
+    assert (~answered).any() and answered.any()
     assert_same(scheme.run(RAMP[part], lA[part], method="fixed-point", max_iter=50), ref)
 
 
@@ -139,7 +147,7 @@ def test_fallback_root_search_is_used_and_agrees(ramp_lA, monkeypatch):
     ref = reference_paper_scheme(ROBOT, lB0, lA)
     fast = fast_paper_scheme(ROBOT, lB0, lA)
     assert_same(fast, ref)
-    assert calls and all(bool(fast.converged[list(lB0).index(b)]) for b in calls)
+    assert calls and all(bool(np.isfinite(fast.lE[list(lB0).index(b)])) for b in calls)
 
 
 def test_tension_A_not_positive_is_flagged_as_the_reference():

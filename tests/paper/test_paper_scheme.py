@@ -240,7 +240,7 @@ def _ramp_errors(step):
     lA, lE = predict_ramp(lB0, 0.19)
     fp = paper_scheme(ROBOT, lB0, lA, method="fixed-point")
     one = paper_scheme(ROBOT, lB0, lA, method="paper")
-    assert fp.converged.all() and one.converged.all() and (one.iterations == 1).all()
+    assert fp.converged.all() and np.isfinite(one.lE).all() and (one.iterations == 1).all()
     assert np.abs(fp.lE - lE).max() < 1e-9  # the fixed point is the truth
     settled = lB0 > 0.63  # after the transient from the default pre-tension
     err_lE = np.abs(one.lE - fp.lE)[settled].max()
@@ -267,7 +267,11 @@ def test_spheres_that_do_not_meet_are_flagged(method, equilibria):
     lA = np.array([good["lA"], 0.005, good["lA"], good["lA"]])
     rep = paper_scheme_report(ROBOT, lB0, lA, method=method)
     r = rep.result
-    np.testing.assert_array_equal(r.converged, [True, False, False, True])
+    np.testing.assert_array_equal(np.isfinite(r.lE), [True, False, False, True])  # answered
+    # judged as Newton: the fixed point solves the equations; one iteration from the default
+    # pre-tension lags behind the elastic laws (eqs. 4, 32) by far more than the tolerance
+    converged = [True, False, False, True] if method == "fixed-point" else [False] * 4
+    np.testing.assert_array_equal(r.converged, converged)
     assert np.isnan(r.lE[1:3]).all() and np.isnan(r.C[1:3]).all()
     assert np.isnan(r.tension_B[1:3]).all() and not r.valid[1:3].any()
     assert "do not meet" in rep.reasons[1] and "do not meet" in rep.reasons[2]
