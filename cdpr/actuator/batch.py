@@ -13,27 +13,22 @@ retried from a cold start like a failed one.
 
 from __future__ import annotations
 
-import numbers
 import time
 from typing import Any
 
 import numpy as np
 
-from cdpr.actuator.call import residual_ok
+from cdpr.actuator.call import CHUNK, chunk_sizes
 from cdpr.actuator.core import ActuatorCore
 from cdpr.actuator.model import EQ, MODES, S
 from cdpr.actuator.registry import lookup
-from cdpr.actuator.results import EquilibriumResult
+from cdpr.actuator.results import ROW_SIZE, EquilibriumResult, row_index
 from cdpr.actuator.start import characteristic, cold_start, continuation_step, solve_one
 from cdpr.errors import InvalidInputError, UnreachableError
 from cdpr.pose import Pose
 
 __all__ = ["CHUNK", "WARM_START_ROD_FRACTION", "batch", "characteristic_guesses", "chunk_sizes",
-           "pose_rows", "trajectory"]
-
-#: Samples per mapped call of a batch: large enough to amortise the call, small enough to keep
-#: memory flat (a few MB per chunk).
-CHUNK = 8192
+           "pose_rows", "seedable", "trajectory"]
 
 #: A warm start is reused only from a sample with both cables taut and EE2's rod balance within
 #: this fraction of EE2's weight (the estimation system has non-physical roots whose rod misfit
@@ -90,12 +85,23 @@ def pose_rows(solver: ActuatorCore, poses: Any, n: int) -> np.ndarray:
     return arr
 
 
-def _physical(solver: ActuatorCore, W: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """Samples fit to seed another: both cables taut, EE2 near balance on its rod."""
+def seedable(solver: ActuatorCore, converged: Any, tension_B: Any, tension_D: Any,
+             rod_residual: Any) -> Any:
+    """The warm-start rule: a solution may seed another (and needs no cold retry in a batch).
+
+    Converged, both cables taut and EE2's rod balance within :data:`WARM_START_ROD_FRACTION` of
+    its weight (or the tolerance). Scalars or (N,) arrays: converged (bool), tensions [N], rod
+    residual [N]; returns a bool of the same shape.
+    """
     a = solver.actuator
-    rod_limit = WARM_START_ROD_FRACTION * a.mass_EE2 * float(np.linalg.norm(solver.robot.gravity))
-    return ((W[:, S["tB"]] > 0) & (W[:, S["tD"]] > 0)
-            & (np.abs(R[:, EQ["rod"]]) <= max(rod_limit, solver.tol)))
+    limit = max(WARM_START_ROD_FRACTION * a.mass_EE2 * float(np.linalg.norm(solver.robot.gravity)),
+                solver.tol)
+    return (np.asarray(converged, bool) & (np.asarray(tension_B) > 0)
+            & (np.asarray(tension_D) > 0) & (np.abs(rod_residual) <= limit))
+
+
+_CONVERGED, _TB, _TD, _ROD = (row_index(n) for n in ("converged", "tension_B", "tension_D",
+                                                       "rod_residual"))
 
 
 def _prepare(solver: ActuatorCore, mode: Any, method: Any, values: Any, lA: Any, poses: Any
@@ -143,13 +149,13 @@ def trajectory(solver: ActuatorCore, values: Any, *, mode: str = "predict", lA: 
     p_prev, cold = P[0], True
     for k in range(len(G)):
         X[k], W[k], R[k], ok[k] = continuation_step(call, solver.tol, x, p_prev, P[k])
-        good = ok[k] and _physical(solver, W[k:k + 1], R[k:k + 1])[0]
+        good = seedable(solver, ok[k], W[k, S["tB"]], W[k, S["tD"]], R[k, EQ["rod"]])
         if not good and not cold and guess is None:
             # a warm start that failed or landed on a non-physical root: retry from a cold start
             try:
                 x0 = cold_start(solver, mode, G[k], Pose.from_vector(P[k, :12]))
                 X[k], W[k], R[k], ok[k] = solve_one(call, solver.tol, x0, P[k])
-                good = ok[k] and _physical(solver, W[k:k + 1], R[k:k + 1])[0]
+                good = seedable(solver, ok[k], W[k, S["tB"]], W[k, S["tD"]], R[k, EQ["rod"]])
             except UnreachableError:
                 pass
         if good:
@@ -254,36 +260,22 @@ def batch(solver: ActuatorCore, values: Any, *, mode: str = "predict", lA: Any =
         if X0.shape != (len(G), nx) or not np.all(np.isfinite(X0)):
             raise InvalidInputError("guesses", getattr(X0, "shape", guesses),
                                     f"an ({len(G)}, {nx}) array of finite guesses")
-    X, W, R = np.empty((len(G), nx)), np.empty((len(G), 8)), np.empty((len(G), 7))
+    rows = np.empty((len(G), ROW_SIZE))
     start = 0
-    for size in chunk_sizes(len(G)):
-        call = solver.call(mode, method, size, compiled)
+    for size in chunk_sizes(len(G)):  # solved and judged in one (compiled) call per chunk
         stop = start + size
-        X[start:stop], W[start:stop], R[start:stop] = call(X0[start:stop], P[start:stop])
+        call = solver.judged_call(mode, method, compiled, size)
+        rows[start:stop] = call.judged_rows(X0[start:stop], P[start:stop])
         start = stop
-    bad = ~(residual_ok(R, mode, solver.tol) & _physical(solver, W, R))
+    bad = ~seedable(solver, rows[:, _CONVERGED] != 0, rows[:, _TB], rows[:, _TD], rows[:, _ROD])
     if retry and bad.any():
-        single = solver.call(mode, "newton" if lookup("newton", mode).installed() else method)
+        single = solver.judged_call(mode, "newton" if lookup("newton", mode).installed() else
+                                    method)
         for k in np.flatnonzero(bad):
             try:
                 x0 = cold_start(solver, mode, G[k], Pose.from_vector(P[k, :12]))
             except UnreachableError:
                 continue
-            X[k:k + 1], W[k:k + 1], R[k:k + 1] = single(x0[None, :], P[k:k + 1])
-    return solver.assemble(mode, X, P, np.ones(len(G), bool), np.full(len(G), -1), method=method,
-                           time_s=time.perf_counter() - t0)
-
-
-def chunk_sizes(n: int) -> list[int]:
-    """Sizes of the mapped calls for ``n`` samples, without padding.
-
-    Full chunks of :data:`CHUNK`, then the rest in calls of 1024, 64 and 1 samples: at most four
-    compiled sizes per mode and method.
-    """
-    if not isinstance(n, numbers.Integral) or n < 0:
-        raise InvalidInputError("n", n, "a number of samples >= 0")
-    sizes = []
-    for size in (CHUNK, 1024, 64, 1):
-        sizes += [size] * (n // size)
-        n %= size
-    return sizes
+            rows[k] = single.judged_rows(x0[None, :], P[k:k + 1])[0]
+    return EquilibriumResult.from_rows(rows, iterations=np.full(len(G), -1), method=method,
+                                       mode=mode, time_s=time.perf_counter() - t0)

@@ -17,10 +17,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from cdpr.actuator.batch import WARM_START_ROD_FRACTION, characteristic_guesses
+from cdpr.actuator.batch import characteristic_guesses, seedable
 from cdpr.actuator.call import NOT_FINITE, VALID, SolveCall
 from cdpr.actuator.core import ActuatorCore
-from cdpr.actuator.results import ROW_FIELDS, EquilibriumResult
+from cdpr.actuator.results import EquilibriumResult, row_index
 from cdpr.actuator.start import characteristic, cold_start
 from cdpr.errors import InvalidInputError, UnreachableError
 from cdpr.pose import Pose
@@ -28,18 +28,8 @@ from cdpr.pose import Pose
 __all__ = ["BufferedSolver"]
 
 
-def _row_at(name: str) -> int:
-    """Index of a one-wide field in a result row (:data:`ROW_FIELDS`)."""
-    k = 0
-    for field, width in ROW_FIELDS:
-        if field == name:
-            return k
-        k += width
-    raise KeyError(name)
-
-
-_CONVERGED, _TAUT_B, _TAUT_D, _ROD = (_row_at(n) for n in ("converged", "taut_B", "taut_D",
-                                                           "rod_residual"))
+_CONVERGED, _TB, _TD, _ROD = (row_index(n) for n in ("converged", "tension_B", "tension_D",
+                                                       "rod_residual"))
 
 
 def _curve_table(solver: ActuatorCore, mode: str) -> tuple[np.ndarray, np.ndarray]:
@@ -141,8 +131,6 @@ class BufferedSolver:
         n, nx, me, recover = self._n_given, self._x0.size, self, self.recover
         keys, last, iq = self._keys, len(self._keys) - 1, 11 + n  # iq: p's index of lB0 or lE
         a, estimate = self.solver.actuator, self.mode == "estimate"
-        rod_limit = max(WARM_START_ROD_FRACTION * a.mass_EE2
-                        * float(np.linalg.norm(self.solver.robot.gravity)), self.solver.tol)
         lo, hi, lA0 = *a.spring_range, a.lA0
         cols = range(nx)
 
@@ -177,8 +165,8 @@ class BufferedSolver:
             """Solve the sample as the batch does: from the curve, retried cold where it does."""
             curve()
             ev()
-            if recover and not (row[_CONVERGED] and row[_TAUT_B] and row[_TAUT_D]
-                                and abs(row[_ROD]) <= rod_limit) and reading_ok():
+            if recover and not seedable(me.solver, row[_CONVERGED] != 0.0, row[_TB], row[_TD],
+                                        row[_ROD]) and reading_ok():
                 try:
                     x0[:] = memoryview(cold_start(me.solver, me.mode, me._p[12:],
                                                   Pose.from_vector(me._p[:12])))
@@ -197,13 +185,13 @@ class BufferedSolver:
                 me._p[12:] = given
 
         def solve(*given: float) -> np.ndarray:
-            if len(given) != 2:
+            if len(given) != n:
                 store(given)
-            else:
-                try:
-                    p[12], p[13] = given
-                except TypeError:
-                    store(given)
+            try:
+                for k in range(n):
+                    p[12 + k] = given[k]
+            except TypeError:
+                store(given)
             if me._seed:
                 ev()
                 if flag[0] == VALID:  # the common case: one call
@@ -219,30 +207,8 @@ class BufferedSolver:
                 x0[:] = x
             return me._x
 
-        def solve1(*given: float) -> np.ndarray:  # one input (predict, inverse)
-            if len(given) != 1:
-                store(given)
-            try:
-                p[12] = given[0]
-            except TypeError:
-                store(given)
-            if me._seed:
-                ev()
-                if flag[0] == VALID:
-                    x0[:] = x
-                    return me._x
-                if recover:
-                    batch_way()
-            else:
-                batch_way()
-            f = flag[0]
-            me._seed = f == VALID if recover else f != NOT_FINITE
-            if me._seed:
-                x0[:] = x
-            return me._x
-
-        solve.__doc__ = solve1.__doc__ = BufferedSolver.solve.__doc__
-        return solve1 if n == 1 else solve
+        solve.__doc__ = BufferedSolver.solve.__doc__
+        return solve
 
     def curve_guess(self, value: float) -> np.ndarray:
         """The start of a solve without a trusted warm start: the characteristic's guess.

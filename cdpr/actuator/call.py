@@ -17,6 +17,7 @@ call, the one judge (:func:`cdpr.actuator.judge.judge_function`): every field of
 
 from __future__ import annotations
 
+import numbers
 import threading
 
 import casadi as ca
@@ -26,8 +27,29 @@ from cdpr.actuator.compiled import compile_function
 from cdpr.actuator.judge import FINITE, NOT_FINITE, VALID, judge_function
 from cdpr.actuator.model import EQUATIONS, MODES, STATE, ActuatorModel
 from cdpr.actuator.results import ROW_SIZE
+from cdpr.errors import InvalidInputError
 
-__all__ = ["FINITE", "NOT_FINITE", "VALID", "SolveCall", "judged_function", "residual_ok"]
+__all__ = ["CHUNK", "FINITE", "NOT_FINITE", "VALID", "SolveCall", "chunk_sizes", "judged_function",
+           "residual_ok"]
+
+#: Samples per mapped call of a batch: large enough to amortise the call, small enough to keep
+#: memory flat (a few MB per chunk).
+CHUNK = 8192
+
+
+def chunk_sizes(n: int) -> list[int]:
+    """Sizes of the mapped calls for ``n`` samples, without padding.
+
+    Full chunks of :data:`CHUNK`, then the rest in calls of 1024, 64 and 1 samples: at most four
+    compiled sizes per mode and method.
+    """
+    if not isinstance(n, numbers.Integral) or n < 0:
+        raise InvalidInputError("n", n, "a number of samples >= 0")
+    sizes = []
+    for size in (CHUNK, 1024, 64, 1):
+        sizes += [size] * (n // size)
+        n %= size
+    return sizes
 
 def residual_ok(R: np.ndarray, mode: str, tol: float) -> np.ndarray:
     """Per sample: every equation finite and every *solved* equation within ``tol``.
@@ -47,14 +69,14 @@ def residual_ok(R: np.ndarray, mode: str, tol: float) -> np.ndarray:
 
 
 def judged_function(model: ActuatorModel, mode: str, method: str, tol: float,
-                    sensor_sigma: float, n_sigma: float, *, compiled: bool = False
-                    ) -> tuple[ca.Function, bool]:
+                    sensor_sigma: float, n_sigma: float, *, size: int = 1,
+                    compiled: bool = False) -> tuple[ca.Function, bool]:
     """``judged_<mode>_<method>(x0, p) -> (x, w, r, row, flag)`` and whether it is compiled.
 
     The rootfinder of ``method`` followed by the judgement (:data:`ROW_FIELDS` row and verdict)
-    with the tolerance ``tol`` [N, m] and the estimation's ``sensor_sigma`` [m] / ``n_sigma``.
-    ``compiled`` C-compiles the whole call when the plugin can be code-generated; otherwise the
-    call is interpreted.
+    with the tolerance ``tol`` [N, m] and the estimation's ``sensor_sigma`` [m] / ``n_sigma``,
+    mapped over ``size`` samples. ``compiled`` C-compiles the whole call when the plugin can be
+    code-generated; otherwise the call is interpreted.
     """
     rf = model.rootfinder(mode, method)
     judge = judge_function(model, mode, tol, sensor_sigma, n_sigma)
@@ -63,6 +85,8 @@ def judged_function(model: ActuatorModel, mode: str, method: str, tol: float,
     x = rf(x0, p)
     f = ca.Function(f"judged_{mode}_{method}", [x0, p], [x, *judge(x, p, 1.0, np.nan)],
                     ["x0", "p"], ["x", "w", "r", "row", "flag"])
+    if size > 1:
+        f = f.map(size)
     fc = compile_function(f) if compiled and method == "fast_newton" else None
     return (fc, True) if fc is not None else (f, False)
 
@@ -85,7 +109,7 @@ class SolveCall:
         compiler is present; otherwise the interpreted Function is used (:attr:`compiled` says).
     judge
         ``(tol, sensor_sigma, n_sigma)``: also judge each sample in the call
-        (:func:`judged_function`, size 1 only), filling :attr:`row` and :attr:`flag`.
+        (:func:`judged_function`), filling :attr:`row` and :attr:`flag`.
 
     Attributes
     ----------
@@ -111,11 +135,9 @@ class SolveCall:
         self.flag: np.ndarray | None = None
         outputs = []
         if judge is not None:
-            if size != 1:
-                raise ValueError("a judged SolveCall solves one sample (size=1)")
             self.function, self.compiled = judged_function(model, m.name, method, *judge,
-                                                           compiled=compiled)
-            self.row, self.flag = np.zeros((1, ROW_SIZE)), np.zeros((1, 1))
+                                                           size=size, compiled=compiled)
+            self.row, self.flag = np.zeros((size, ROW_SIZE)), np.zeros((size, 1))
             outputs = [self.row, self.flag]
         else:
             f = model.solve_and_check(m.name, method)
@@ -153,14 +175,28 @@ class SolveCall:
         Returns copies of the solutions (k, nx), full states (k, 8) and residuals (k, 7). Rows
         beyond ``k`` (when ``k < size``) repeat the first sample and are discarded.
         """
+        with self._lock:
+            k = self._solve(X0, P)
+            return self.x[:k].copy(), self.w[:k].copy(), self.r[:k].copy()
+
+    def judged_rows(self, X0: np.ndarray, P: np.ndarray) -> np.ndarray:
+        """Judged calls: solve ``k <= size`` samples (as :meth:`__call__`); a copy of their rows.
+
+        Returns the (k, :data:`~cdpr.actuator.results.ROW_SIZE`) result rows.
+        """
+        with self._lock:
+            k = self._solve(X0, P)
+            return self.row[:k].copy()  # type: ignore[index]
+
+    def _solve(self, X0: np.ndarray, P: np.ndarray) -> int:
+        """Store ``k`` samples (the first repeated beyond them), evaluate, return ``k`` (locked)."""
         X0, P = np.atleast_2d(X0), np.atleast_2d(P)
         k = X0.shape[0]
-        with self._lock:
-            self.x0[:k], self.p[:k] = X0, P
-            if k < self.size:
-                self.x0[k:], self.p[k:] = X0[0], P[0]
-            self._eval()
-            return self.x[:k].copy(), self.w[:k].copy(), self.r[:k].copy()
+        self.x0[:k], self.p[:k] = X0, P
+        if k < self.size:
+            self.x0[k:], self.p[k:] = X0[0], P[0]
+        self._eval()
+        return k
 
     def judged_row(self, x0: np.ndarray, p: np.ndarray, given: np.ndarray | None = None
                    ) -> np.ndarray:

@@ -16,11 +16,11 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from cdpr.actuator.call import SolveCall
+from cdpr.actuator.call import SolveCall, chunk_sizes
 from cdpr.actuator.judge import judge_function
 from cdpr.actuator.model import MODES, STATE, ActuatorModel, Mode
 from cdpr.actuator.registry import lookup
-from cdpr.actuator.results import VALIDITY_FLAGS, EquilibriumResult
+from cdpr.actuator.results import ROW_SIZE, VALIDITY_FLAGS, EquilibriumResult
 from cdpr.checks import scalar
 from cdpr.errors import (
     ConvergenceError,
@@ -161,21 +161,22 @@ class ActuatorCore:
                 self._calls[key] = SolveCall(self.model, mode, method, size=size, compiled=compiled)
             return self._calls[key]
 
-    def judged_call(self, mode: str, method: str, compiled: bool = False) -> SolveCall:
-        """The cached size-1 judged :class:`~cdpr.actuator.call.SolveCall` of a mode and method.
+    def judged_call(self, mode: str, method: str, compiled: bool = False, size: int = 1
+                    ) -> SolveCall:
+        """The cached judged :class:`~cdpr.actuator.call.SolveCall` of a mode, method and size.
 
-        The result row and verdict are evaluated in the call, with this solver's tolerances.
+        The result rows and verdicts are evaluated in the call, with this solver's tolerances.
         """
         judge = (self.tol, self.sensor_sigma, self.n_sigma)
-        key = ("judged", mode, method, compiled, judge)
+        key = ("judged", mode, method, compiled, judge, size)
         call = self._calls.get(key)  # built once (under the lock below), then only read
         if call is not None:
             return call
         with self.lock:
             if key not in self._calls:
                 lookup(method, mode, rootfinder_only=True)
-                self._calls[key] = SolveCall(self.model, mode, method, compiled=compiled,
-                                             judge=judge)
+                self._calls[key] = SolveCall(self.model, mode, method, size=size,
+                                             compiled=compiled, judge=judge)
             return self._calls[key]
 
     def cached(self, key: Hashable, build: Callable[[], Any]) -> Any:
@@ -225,7 +226,7 @@ class ActuatorCore:
 
         ``lsq`` judges IPOPT's least-squares estimation (its misfit, not a residual).
         """
-        key = ("judge", mode, lsq)
+        key = ("judge", mode, lsq, 0)
         f = self._calls.get(key)
         if f is None:
             with self.lock:
@@ -251,10 +252,19 @@ class ActuatorCore:
         n = X.shape[0]
         ok = np.broadcast_to(np.asarray(success, dtype=float), (n,))
         mis = np.broadcast_to(np.asarray(misfit, dtype=float), (n,))
-        f = self.judge(mode, lsq)
+        rows = np.empty((n, ROW_SIZE))
+        start = 0
         with self.lock:
-            g = f if n == 1 else f.map(n)
-            rows = np.asarray(g(X.T, P.T, ok[None, :], mis[None, :])[2]).T
+            for size in chunk_sizes(n):  # maps of a few sizes, each built once
+                key = ("judge", mode, lsq, size)
+                g = self._calls.get(key)
+                if g is None:
+                    f = self.judge(mode, lsq)
+                    g = self._calls[key] = f if size == 1 else f.map(size)
+                stop = start + size
+                rows[start:stop] = np.asarray(g(X[start:stop].T, P[start:stop].T,
+                                                ok[None, start:stop], mis[None, start:stop])[2]).T
+                start = stop
         iters = np.broadcast_to(np.asarray(iterations), (n,))
         if single:
             row = rows[0].copy()

@@ -108,10 +108,9 @@ def judge_function(model: ActuatorModel, mode: str, tol: float, sensor_sigma: fl
 
     Parameters
     ----------
-    model
-        The actuator's symbolic model.
-    mode
-        ``"predict"``, ``"estimate"`` or ``"inverse"``.
+    model, mode
+        The actuator's symbolic model and the mode judged (``"predict"``, ``"estimate"``,
+        ``"inverse"``).
     tol
         Largest accepted residual of the solved equations [N, m].
     sensor_sigma

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["ROW_FIELDS", "ROW_SIZE", "VALIDITY_FLAGS", "EquilibriumResult"]
+__all__ = ["ROW_FIELDS", "ROW_SIZE", "VALIDITY_FLAGS", "EquilibriumResult", "row_index"]
 
 #: Names of the validity checks, each a boolean field of :class:`EquilibriumResult` (True = ok).
 VALIDITY_FLAGS = (
@@ -38,6 +38,16 @@ ROW_FIELDS = (
 )
 #: Length of a result row.
 ROW_SIZE = sum(width for _, width in ROW_FIELDS)
+
+
+def row_index(name: str) -> int:
+    """Column of a one-wide field (a scalar or a flag) in a result row (:data:`ROW_FIELDS`)."""
+    k = 0
+    for field_name, width in ROW_FIELDS:
+        if field_name == name and width == 1:
+            return k
+        k += width
+    raise KeyError(name)
 
 
 def _row_index() -> tuple[list[tuple[str, Any]], int]:

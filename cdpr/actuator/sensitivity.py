@@ -1,8 +1,8 @@
-"""Sensitivities of the compliant actuator's equilibrium by AD through the rootfinder.
+"""Sensitivities of the compliant actuator's equilibrium by AD: the implicit function theorem.
 
-d lE / d lB0 and d lE / d lA follow from the implicit function theorem, which CasADi applies when
-it differentiates a ``rootfinder`` (no finite differences); with the inputs' resolutions they give
-the lE uncertainty a sensor reading implies.
+d lE / d lB0 and d lE / d lA follow from the implicit function theorem at the solution, on the
+model's residual (what CasADi applies when it differentiates a ``rootfinder``; no finite
+differences); with the inputs' resolutions they give the lE uncertainty a sensor reading implies.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ WINCH_COUNT = 9.7e-6
 
 @dataclass(frozen=True)
 class Sensitivity:
-    """Derivatives of the equilibrium by AD through the rootfinder (implicit function theorem).
+    """Derivatives of the equilibrium by AD at the solution (implicit function theorem).
 
     Attributes
     ----------
@@ -55,7 +55,7 @@ class Sensitivity:
 def sensitivity(solver: ActuatorCore, lB0: float, lA: float | None = None,
                 pose: Pose | None = None, sensor_count: float = SENSOR_COUNT,
                 winch_count: float = WINCH_COUNT) -> Sensitivity:
-    """D lE / d lB0 and d lE / d lA at an equilibrium, by AD through the rootfinder.
+    """D lE / d lB0 and d lE / d lA at an equilibrium, by AD (implicit function theorem).
 
     Parameters
     ----------
@@ -91,10 +91,17 @@ def sensitivity(solver: ActuatorCore, lB0: float, lA: float | None = None,
 
 
 def _jacobian_function(solver: ActuatorCore, mode: str) -> ca.Function:
+    """``jac_<mode>(x, p) -> dx/dp`` at a root of the mode's system (implicit function theorem).
+
+    ``dx/dp = -(dr/dx)^-1 dr/dp`` from the model's residual: the derivative CasADi gives a
+    rootfinder, without building or calling one.
+    """
     def build() -> ca.Function:
-        rf = solver.model.rootfinder(mode, "newton")
-        x0 = ca.MX.sym("x0", rf.size1_in(0))
-        p = ca.MX.sym("p", rf.size1_in(1))
-        return ca.Function(f"jac_{mode}", [x0, p], [ca.jacobian(rf(x0, p), p)])
+        r = solver.model.mode_residual(mode)
+        x = ca.SX.sym("x", r.size1_in(0))
+        p = ca.SX.sym("p", r.size1_in(1))
+        res = r(x, p)
+        return ca.Function(f"jac_{mode}", [x, p],
+                           [-ca.solve(ca.jacobian(res, x), ca.jacobian(res, p))])
 
     return solver.cached(("jacobian", mode), build)
