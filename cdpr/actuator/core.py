@@ -88,7 +88,7 @@ class ActuatorCore:
         self._calls: dict[tuple[Any, ...], Any] = {}  # SolveCalls and judges
         self._cache: dict[Hashable, Any] = {}
         self._pose_memo: tuple[Pose, np.ndarray] | None = None
-        self._found: dict[tuple[str, str], Any] = {}  # methods looked up, by (name, mode)
+        self._found: dict[tuple[str, str], Any] = {}  # (method, its warm path) by (name, mode)
 
     # -- inputs ----------------------------------------------------------------------------------
 
@@ -178,6 +178,16 @@ class ActuatorCore:
                 self._calls[key] = SolveCall(self.model, mode, method, size=size,
                                              compiled=compiled, judge=judge)
             return self._calls[key]
+
+    def cached_call(self, key: tuple[Any, ...], value: Any = None) -> Any:
+        """The call-like object stored under ``key`` (None if none); stores ``value`` if given.
+
+        For the solve paths' own callables (judges, warm solves), next to the solve calls.
+        """
+        if value is not None:
+            with self.lock:
+                return self._calls.setdefault(key, value)
+        return self._calls.get(key)
 
     def cached(self, key: Hashable, build: Callable[[], Any]) -> Any:
         """``build()`` once per ``key`` for this solver (characteristics, planners, Jacobians...).

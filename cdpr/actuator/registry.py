@@ -42,6 +42,9 @@ class Method:
         a method that finds its own start (the paper's scheme) sets False and gets None.
     description
         One line for error messages and the CLI.
+    warm
+        ``warm(core, mode) -> solve(given, pose_vector, guess)``: the method's lean path for a
+        sample with a checked guess and no options (a rootfinder's judged call), or None.
     """
 
     name: str
@@ -50,6 +53,7 @@ class Method:
     rootfinder: bool = False
     needs_start: bool = True
     description: str = ""
+    warm: Callable[..., Any] | None = None
 
     def installed(self) -> bool:
         """Whether the method can run in this installation (a rootfinder plugin must exist)."""

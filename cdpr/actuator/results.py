@@ -64,6 +64,9 @@ _LAZY_FIELDS = dict(_ROW_INDEX)
 _NOT_REPORTED = np.array(-1)  # iterations of a backend that does not report them (read-only)
 _NOT_REPORTED.setflags(write=False)
 _LAZY_FLAGS = {name: k for k, name in enumerate(VALIDITY_FLAGS)}
+_TRUE, _FALSE = np.array(True), np.array(False)  # read-only verdicts of one sample
+_TRUE.setflags(write=False)
+_FALSE.setflags(write=False)
 
 
 @dataclass(frozen=True)
@@ -211,7 +214,7 @@ class EquilibriumResult:
         """True where every validity check holds (bool, scalar or (N,))."""
         row = self.__dict__.get("_row")
         if row is not None:  # one sample from a row: its flags, at once
-            return np.array(0.0 not in row[_ROW_FLAGS:].tolist())
+            return _FALSE if 0.0 in row[_ROW_FLAGS:].tolist() else _TRUE
         out = np.ones(np.shape(self.lE), dtype=bool)
         for name in VALIDITY_FLAGS:
             out &= getattr(self, name)

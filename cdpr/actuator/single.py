@@ -13,7 +13,7 @@ Each is a ``solve(core, mode, given, pose, guess, **options)`` registered in
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -26,7 +26,8 @@ from cdpr.actuator.start import cold_start
 from cdpr.errors import InvalidInputError
 from cdpr.pose import Pose
 
-__all__ = ["DEFAULT_SIGMA", "IPOPT_LSQ_OK", "solve_ipopt", "solve_rootfinder", "start"]
+__all__ = ["DEFAULT_SIGMA", "IPOPT_LSQ_OK", "solve_ipopt", "solve_rootfinder", "start",
+           "warm_solve"]
 
 #: Default standard deviations of the equations in the IPOPT least-squares estimation: forces
 #: 1e-3 N, elastic lengths 1e-5 m (the winch encoder's 9.7 um count), the sensor's lA 0.4 mm
@@ -61,20 +62,45 @@ def solve_rootfinder(core: ActuatorCore, mode: str, given: np.ndarray, pose: Pos
     """One sample of a mode's square system by a rootfinder plugin, through the judged call.
 
     The solve, every residual, the result's fields and its validity flags come from one call
-    (:meth:`~cdpr.actuator.core.ActuatorCore.judged_call`); the rootfinder is the method's own.
-    ``fast_newton`` goes through the C-compiled call when a compiler is present (the call a
-    :class:`~cdpr.actuator.buffered.BufferedSolver` uses); the other plugins do not generate
-    code and are interpreted.
+    (:meth:`~cdpr.actuator.core.ActuatorCore.judged_call`, through :func:`warm_solve`); the
+    rootfinder is the method's own. ``fast_newton`` goes through the C-compiled call when a
+    compiler is present (the call a :class:`~cdpr.actuator.buffered.BufferedSolver` uses); the
+    other plugins do not generate code and are interpreted.
     """
-    t0 = time.perf_counter()
     if guess is None:
+        t0 = time.perf_counter()
         guess, slack = start(core, mode, given, pose, method)
         if slack is not None:
             return slack
-    row = core.judged_call(mode, method, method == "fast_newton").judged_row(
-        guess, core.pose_vector(pose), given)
-    return EquilibriumResult.from_row(row, method=method, mode=mode,
-                                      time_s=time.perf_counter() - t0)
+        return warm_solve(core, mode, method)(given, core.pose_vector(pose), guess, t0)
+    return warm_solve(core, mode, method)(given, core.pose_vector(pose), guess)
+
+
+def warm_solve(core: ActuatorCore, mode: str, method: str
+               ) -> Callable[..., EquilibriumResult]:
+    """``solve(given, pose_vector, guess[, t0]) -> EquilibriumResult``: one judged call, cached.
+
+    The lean path of a sample with a checked guess: the inputs are stored into the judged
+    call's buffers (the pose only when it is another array than the last call's), the call
+    solves and judges, and the result reads the row it wrote (:meth:`EquilibriumResult.from_row
+    <cdpr.actuator.results.EquilibriumResult.from_row>`); ``time_s`` counts from ``t0``
+    (``time.perf_counter()``, default: the call's start).
+    """
+    key = ("warm", mode, method)
+    found = core.cached_call(key)
+    if found is not None:
+        return found
+    call = core.judged_call(mode, method, method == "fast_newton")
+    judged_row, from_row, clock = call.judged_row, EquilibriumResult.from_row, time.perf_counter
+
+    def solve(given: Any, pose_vector: np.ndarray, guess: np.ndarray, t0: float | None = None
+              ) -> EquilibriumResult:
+        if t0 is None:
+            t0 = clock()
+        row = judged_row(guess, pose_vector, given)
+        return from_row(row, method=method, mode=mode, time_s=clock() - t0)
+
+    return core.cached_call(key, solve)
 
 
 def solve_ipopt(core: ActuatorCore, mode: str, given: np.ndarray, pose: Pose, guess: Any, *,
@@ -121,6 +147,7 @@ for _name in ROOTFINDERS:
         _name, ("predict", "estimate", "inverse"),
         lambda core, mode, given, pose, guess, _m=_name: solve_rootfinder(
             core, mode, given, pose, guess, method=_m),
-        rootfinder=True, description=f"CasADi rootfinder {_name!r} on the mode's square system"))
+        rootfinder=True, description=f"CasADi rootfinder {_name!r} on the mode's square system",
+        warm=lambda core, mode, _m=_name: warm_solve(core, mode, _m)))
 register(Method("ipopt", ("predict", "estimate", "inverse"), solve_ipopt,
                 description="IPOPT: square system with one-sided cables; estimation: least squares"))

@@ -27,8 +27,7 @@ import numpy as np
 
 from cdpr.actuator.batch import batch, trajectory
 from cdpr.actuator.core import ActuatorCore
-from cdpr.actuator.model import MODES
-from cdpr.actuator.registry import METHODS, lookup
+from cdpr.actuator.registry import METHODS, Method, lookup
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.actuator.sensitivity import Sensitivity, sensitivity
 from cdpr.actuator.single import start  # importing single registers the core's methods
@@ -65,7 +64,7 @@ class ActuatorSolver(ActuatorCore):
     """
 
     def solve(self, mode: str, given: Sequence[float], *, pose: Pose | None = None,
-              method: str = "newton", guess: Any = None, strict: bool = True,
+              method: str = "fast_newton", guess: Any = None, strict: bool = True,
               **options: Any) -> EquilibriumResult:
         """Solve one sample of a mode (the generic entry behind predict/estimate/inverse).
 
@@ -78,7 +77,8 @@ class ActuatorSolver(ActuatorCore):
         pose
             EE1's pose (default: the model's).
         method
-            A registered method (:func:`cdpr.actuator.registry.available_methods`).
+            A registered method (:func:`cdpr.actuator.registry.available_methods`); default
+            ``"fast_newton"``, C-compiled with its judge where a compiler is present.
         guess
             Initial guess of the mode's unknowns; default: a cold start on the physical branch.
         strict
@@ -97,29 +97,38 @@ class ActuatorSolver(ActuatorCore):
     def _run(self, mode: str, g: np.ndarray, pose: Pose | None, method: str, guess: Any,
              strict: bool, options: dict[str, Any]) -> EquilibriumResult:
         """:meth:`solve` after its inputs ``g`` (float array of the mode's length) are checked."""
-        m = MODES[mode]
         with self.lock:
-            meth = METHODS.get(method) if isinstance(method, str) else None
-            if meth is None or self._found.get((method, m.name)) is not meth:
-                meth = lookup(method, m.name)  # checked once per (name, mode, registration)
-                self._found[(method, m.name)] = meth
+            found = self._found.get((method, mode)) if isinstance(method, str) else None
+            if found is None or METHODS.get(method) is not found[0]:
+                meth = lookup(method, mode)  # checked once per (name, mode, registration)
+                found = self._found[(method, mode)] = (
+                    meth, None if meth.warm is None else meth.warm(self, mode))
+            meth, warm = found
             pose = self.check_pose(pose)
-            x0 = None if guess is None else self.check_guess(m.name, guess)
-            if x0 is None and meth.needs_start:
-                x0, slack = start(self, m.name, g, pose, meth.name)
-                if slack is not None:
-                    if strict:
-                        raise SlackCableError(
-                            f"the winch cable B-C is slack at lB0 = {g[-1]} m: at the minimum of the"
-                            " potential energy (one-sided cables) it carries no tension; lB0 is too"
-                            " long", limit="slack_B", value=float(g[-1]))
-                    return slack
-            res = meth.solve(self, m.name, g, pose, x0, **options)
+            if guess is not None and warm is not None and not options:  # the lean path
+                res = warm(g, self.pose_vector(pose), self.check_guess(mode, guess))
+            else:
+                res = self._solve_with(meth, mode, g, pose, guess, strict, options)
         if strict and not res.valid:  # (one look at the flags when all hold)
             self.raise_if_invalid(res)
         return res
 
-    def predict(self, lB0: float, *, pose: Pose | None = None, method: str = "newton",
+    def _solve_with(self, meth: Method, mode: str, g: np.ndarray, pose: Pose, guess: Any,
+                    strict: bool, options: dict[str, Any]) -> EquilibriumResult:
+        """One sample by ``meth``, from ``guess`` or a cold start (a slack start is reported)."""
+        x0 = None if guess is None else self.check_guess(mode, guess)
+        if x0 is None and meth.needs_start:
+            x0, slack = start(self, mode, g, pose, meth.name)
+            if slack is not None:
+                if strict:
+                    raise SlackCableError(
+                        f"the winch cable B-C is slack at lB0 = {g[-1]} m: at the minimum of the"
+                        " potential energy (one-sided cables) it carries no tension; lB0 is too"
+                        " long", limit="slack_B", value=float(g[-1]))
+                return slack
+        return meth.solve(self, mode, g, pose, x0, **options)
+
+    def predict(self, lB0: float, *, pose: Pose | None = None, method: str = "fast_newton",
                 guess: Any = None, strict: bool = True) -> EquilibriumResult:
         """Equilibrium from the winch's unstretched length alone (no sensor).
 
@@ -130,7 +139,8 @@ class ActuatorSolver(ActuatorCore):
         pose
             EE1's pose (default: the model's nominal pose).
         method
-            ``"newton"`` (default), ``"fast_newton"``, ``"kinsol"`` or ``"ipopt"``.
+            ``"fast_newton"`` (default: the C-compiled judged call where a compiler is present),
+            ``"newton"``, ``"kinsol"`` or ``"ipopt"``.
         guess
             Initial ``[C(3), lE, tB, tD, lA]`` [m, N]; default: cold start on the physical branch.
         strict
@@ -158,7 +168,7 @@ class ActuatorSolver(ActuatorCore):
             lB0 = scalar("lB0", lB0, "m", low=0.0, strict=True)
         return self._run("predict", np.array([lB0]), pose, method, guess, strict, {})
 
-    def inverse(self, lE: float, *, pose: Pose | None = None, method: str = "newton",
+    def inverse(self, lE: float, *, pose: Pose | None = None, method: str = "fast_newton",
                 guess: Any = None, strict: bool = True) -> EquilibriumResult:
         """The winch length lB0 that puts EE2 at ``lE`` along the rod (for path planning).
 
@@ -184,7 +194,7 @@ class ActuatorSolver(ActuatorCore):
         return self._run("inverse", np.array([lE]), pose, method, guess, strict, {})
 
     def estimate(self, lB0: float, lA: float, *, pose: Pose | None = None,
-                 method: str = "newton", guess: Any = None, strict: bool = True,
+                 method: str = "fast_newton", guess: Any = None, strict: bool = True,
                  **options: Any) -> EquilibriumResult:
         """Equilibrium from the winch length and the sensor's reading, as the paper does.
 

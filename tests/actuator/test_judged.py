@@ -90,10 +90,10 @@ def test_judged_call_equals_assembly(solver, compiled):
 def test_predict_with_guess_equals_assembly(solver):
     for mode, given, x0 in _cases(solver):
         p = np.r_[solver.robot.pose.as_vector(), given]
-        res = solver.solve(mode, given, guess=x0, strict=False)
+        res = solver.solve(mode, given, guess=x0, strict=False, method="newton")
         _same(res, _old_path(solver, mode, "newton", x0, p))
         if mode == "predict":
-            again = solver.predict(given[0], guess=x0, strict=False)
+            again = solver.predict(given[0], guess=x0, strict=False, method="newton")
             _same(again, res)
 
 
