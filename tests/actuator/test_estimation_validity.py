@@ -94,3 +94,14 @@ def test_issue_readings_are_flagged_and_explained(solver):
         with pytest.raises(Exception, match="nearest consistent reading") as err:
             solver.estimate(lB0, lA)
         assert type(err.value).__name__ == "UnreachableError"
+
+
+def test_no_consistent_reading_is_flagged(solver):
+    """Past the slack end B-C carries nothing at the energy minimum: no taut equilibrium gives a
+    consistent reading, so the estimate is flagged with an infinite inconsistency."""
+    lB0 = 0.735
+    truth = energy_equilibrium(solver.robot, lB0)
+    assert truth["tB"] == 0.0  # the oracle: B-C slack
+    res = solver.estimate(lB0, float(truth["lA"]), strict=False)
+    assert not res.valid and not res.rod_balance
+    assert np.isinf(res.lA_inconsistency) and np.isnan(res.lA_consistent)

@@ -46,6 +46,28 @@ def _same(a, b):
             assert u == v, f.name
 
 
+def _flags_by_definition(solver, res):
+    """The flags recomputed in numpy from their definitions (docs/model.md, paper eqs. 6, 29)."""
+    a, pose = solver.actuator, solver.robot.pose
+    E, V = pose.to_frame(a.E), pose.rotation @ a.rod_axis
+    lo, hi = a.spring_range
+    with np.errstate(invalid="ignore"):
+        np.testing.assert_allclose(res.D, E + float(res.lE) * V, atol=1e-12)
+        expected = {
+            "converged": bool(float(res.residual) <= solver.tol),
+            "taut_B": bool(res.tension_B > 0), "taut_D": bool(res.tension_D > 0),
+            "spring_linear": bool(lo <= float(res.lA) - a.lA0 <= hi),
+            "on_rod": bool(0 <= float(res.lE) <= a.rod_length),
+            "hypothesis_1": bool((res.D - res.C) @ solver.robot.gravity > 0),
+            "eq_29": bool((res.D - E) @ (res.D - res.C) > 0),
+        }
+    if res.mode == "estimate":  # the reading within n_sigma of the consistent one
+        expected["rod_balance"] = bool(abs(float(res.lA) - float(res.lA_consistent))
+                                       <= solver.n_sigma * solver.sensor_sigma)
+    for name, value in expected.items():
+        assert bool(getattr(res, name)) == value, (name, res.mode)
+
+
 def _cases(solver):
     """(mode, given, guess) valid and invalid: slack, off the spring range, inconsistent, NaN."""
     pose = solver.robot.pose
@@ -79,6 +101,7 @@ def test_judged_call_equals_assembly(solver, compiled):
             row, method=method, mode=mode, time_s=0.0)
         old = _old_path(solver, mode, method, x0, p, compiled)
         _same(new, old)
+        _flags_by_definition(solver, new)
         flag = float(call.flag[0, 0])
         finite = bool(np.isfinite(old.residual))
         expected = VALID if bool(old.valid) else (FINITE if finite else NOT_FINITE)
