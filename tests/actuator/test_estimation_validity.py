@@ -15,8 +15,8 @@ from energy_reference import energy_equilibrium
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from cdpr import Pose
-from cdpr.actuator import BufferedSolver
+from cdpr import Pose, load_example
+from cdpr.actuator import ActuatorSolver, BufferedSolver
 from cdpr.paper import paper_scheme
 
 METHODS = ("newton", "fast_newton", "kinsol", "ipopt", "paper", "fixed-point")
@@ -105,3 +105,24 @@ def test_no_consistent_reading_is_flagged(solver):
     res = solver.estimate(lB0, float(truth["lA"]), strict=False)
     assert not res.valid and not res.rod_balance
     assert np.isinf(res.lA_inconsistency) and np.isnan(res.lA_consistent)
+
+
+_OTHER: dict[str, ActuatorSolver] = {}
+
+
+@settings(max_examples=15, deadline=None)
+@given(lB0=st.floats(0.52, 0.62), offset=st.floats(-20.0, 20.0))
+def test_far_readings_on_another_actuator(lB0, offset):
+    """The same property on two_actuators' first actuator (another geometry and spring)."""
+    if not _OTHER:
+        robot = load_example("two_actuators")
+        _OTHER["s"] = ActuatorSolver(robot, robot.actuators[0].name)
+    solver = _OTHER["s"]
+    truth = energy_equilibrium(solver.robot, lB0)
+    assert truth["grad"] < 1e-8 and truth["tB"] > 0
+    lA = float(truth["lA"]) + offset * solver.sensor_sigma
+    for method in METHODS:
+        res = solver.estimate(lB0, lA, method=method, strict=False)
+        _check(res.valid, res.lE, truth, offset, method)
+        if method in ROOTFINDERS and bool(res.converged):
+            assert float(res.lA_consistent) == pytest.approx(truth["lA"], abs=1e-7), method
