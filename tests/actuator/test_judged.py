@@ -1,7 +1,8 @@
-"""The judged solve call (result row and verdict inside the call) equals the numpy assembly.
+"""The judged solve call (result row and verdict inside the call) equals the assembly.
 
-The oracle is :meth:`ActuatorCore.assemble` on the plain solve call's outputs (numpy formulas of
-the derived points and of :func:`validity_flags`), over valid and invalid samples of every mode.
+Two paths to the one judge (:mod:`cdpr.actuator.judge`): compiled into the solve call, and
+:meth:`ActuatorCore.assemble` mapped over the plain solve call's answers; over valid and invalid
+samples of every mode, and against the flags' definitions recomputed here in numpy.
 """
 
 from __future__ import annotations
@@ -19,9 +20,9 @@ from cdpr.actuator.results import ROW_FIELDS, ROW_SIZE
 
 def _old_path(solver, mode, method, x0, p, compiled=False):
     call = SolveCall(solver.model, mode, method, compiled=compiled)
-    X, W, R = call(x0[None], p[None])
+    X, _, _ = call(x0[None], p[None])
     return solver.assemble(mode, X, p[None], np.array([True]), np.array([-1]), method=method,
-                           time_s=0.0, single=True, W=W, R_all=R)
+                           time_s=0.0, single=True)
 
 
 def _same(a, b):
@@ -36,6 +37,28 @@ def _same(a, b):
             assert not u.flags.writeable, f.name
         else:
             assert u == v, f.name
+
+
+def _flags_by_definition(solver, res):
+    """The flags recomputed in numpy from their definitions (docs/model.md, paper eqs. 6, 29)."""
+    a, pose = solver.actuator, solver.robot.pose
+    E, V = pose.to_frame(a.E), pose.rotation @ a.rod_axis
+    lo, hi = a.spring_range
+    with np.errstate(invalid="ignore"):
+        np.testing.assert_allclose(res.D, E + float(res.lE) * V, atol=1e-12)
+        expected = {
+            "converged": bool(float(res.residual) <= solver.tol),
+            "taut_B": bool(res.tension_B > 0), "taut_D": bool(res.tension_D > 0),
+            "spring_linear": bool(lo <= float(res.lA) - a.lA0 <= hi),
+            "on_rod": bool(0 <= float(res.lE) <= a.rod_length),
+            "hypothesis_1": bool((res.D - res.C) @ solver.robot.gravity > 0),
+            "eq_29": bool((res.D - E) @ (res.D - res.C) > 0),
+        }
+    if res.mode == "estimate":  # the reading within n_sigma of the consistent one
+        expected["rod_balance"] = bool(abs(float(res.lA) - float(res.lA_consistent))
+                                       <= solver.n_sigma * solver.sensor_sigma)
+    for name, value in expected.items():
+        assert bool(getattr(res, name)) == value, (name, res.mode)
 
 
 def _cases(solver):
@@ -71,6 +94,7 @@ def test_judged_call_equals_assembly(solver, compiled):
             row, method=method, mode=mode, time_s=0.0)
         old = _old_path(solver, mode, method, x0, p, compiled)
         _same(new, old)
+        _flags_by_definition(solver, new)
         flag = float(call.flag[0, 0])
         finite = bool(np.isfinite(old.residual))
         expected = VALID if bool(old.valid) else (FINITE if finite else NOT_FINITE)
@@ -82,10 +106,10 @@ def test_judged_call_equals_assembly(solver, compiled):
 def test_predict_with_guess_equals_assembly(solver):
     for mode, given, x0 in _cases(solver):
         p = np.r_[solver.robot.pose.as_vector(), given]
-        res = solver.solve(mode, given, guess=x0, strict=False)
+        res = solver.solve(mode, given, guess=x0, strict=False, method="newton")
         _same(res, _old_path(solver, mode, "newton", x0, p))
         if mode == "predict":
-            again = solver.predict(given[0], guess=x0, strict=False)
+            again = solver.predict(given[0], guess=x0, strict=False, method="newton")
             _same(again, res)
 
 
