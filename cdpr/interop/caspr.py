@@ -21,6 +21,7 @@ import numpy as np
 
 from cdpr.cable import Cable
 from cdpr.errors import InvalidInputError, ModelFileError
+from cdpr.io.text import parse_xml
 from cdpr.pose import Pose
 from cdpr.robot import Platform, Robot
 
@@ -28,13 +29,7 @@ __all__ = ["read_caspr", "write_caspr"]
 
 
 def _parse(path_or_text: str | Path, what: str) -> ET.Element:
-    text = str(path_or_text)
-    try:
-        if text.lstrip().startswith("<"):
-            return ET.fromstring(text)
-        return ET.parse(text).getroot()
-    except (OSError, ET.ParseError) as err:
-        raise ModelFileError(what, text[:80], f"a readable CASPR {what} XML file ({err})") from err
+    return parse_xml(path_or_text, what, f"a CASPR {what} XML file", ModelFileError)
 
 
 def _numbers(el: ET.Element | None, path: str, n: int) -> np.ndarray:

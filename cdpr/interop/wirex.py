@@ -25,6 +25,7 @@ import numpy as np
 
 from cdpr.cable import Cable
 from cdpr.errors import InvalidInputError, ModelFileError
+from cdpr.io.text import parse_xml
 from cdpr.pose import Pose
 from cdpr.robot import Platform, Robot
 
@@ -61,11 +62,7 @@ def read_wcrfx(source: str | Path, *, name: str | None = None) -> Robot:
         Unreadable XML, another motion pattern than 3R3T, missing chains or values cdpr rejects
         (named by their XML path).
     """
-    text = str(source)
-    try:
-        root = ET.fromstring(text) if text.lstrip().startswith("<") else ET.parse(text).getroot()
-    except (OSError, ET.ParseError) as err:
-        raise ModelFileError("wcrfx", text[:80], f"a readable .wcrfx file ({err})") from err
+    root = parse_xml(source, "wcrfx", "a WireX .wcrfx file (XML)", ModelFileError)
     robot = root.find("robot")
     if robot is None:
         raise ModelFileError("models.robot", None, "a <robot> element")

@@ -25,6 +25,7 @@ import numpy as np
 from cdpr.cable import Cable
 from cdpr.errors import InvalidInputError, ModelFileError
 from cdpr.io.schema import allowed_keys, required_keys
+from cdpr.io.text import decode
 from cdpr.pose import Pose
 from cdpr.robot import CompliantActuator, Platform, Robot
 
@@ -153,6 +154,8 @@ def loads(text: str) -> Robot:
     ModelFileError
         If the text is not valid TOML or not a valid model.
     """
+    if text.startswith("\ufeff"):  # a UTF-8 byte-order mark decoded as text
+        text = text[1:]
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
@@ -163,17 +166,19 @@ def loads(text: str) -> Robot:
 def load(path: str | Path) -> Robot:
     """Load and validate a model file.
 
+    The file is UTF-8 (TOML's encoding), with or without a byte-order mark.
+
     Raises
     ------
     ModelFileError
-        If the file is missing, not TOML, or not a valid model.
+        If the file is missing, not UTF-8 (naming the byte offset), not TOML, or not a valid
+        model.
     """
-    p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        data = Path(path).read_bytes()
     except OSError as err:
         raise ModelFileError("path", str(path), "a readable model file") from err
-    return loads(text)
+    return loads(decode(data, str(path), ModelFileError, "a model file (TOML)"))
 
 
 def robot_to_dict(robot: Robot) -> dict[str, Any]:

@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from cdpr.errors import DataFileError
+from cdpr.io.text import read_text
 from cdpr.sensors.encoder import LX_EP_40_COUNTS_PER_MM, winch_count
 
 __all__ = ["GAP_FACTOR", "POSE_COLUMNS", "Experiment", "load_experiment"]
@@ -226,10 +227,7 @@ def _assemble(name: str, cols: dict[str, np.ndarray], meta: dict[str, float],
 
 def _read_csv(path: Path) -> tuple[dict[str, np.ndarray], dict[str, float], list[int]]:
     name = str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        raise DataFileError(name, str(err), "a readable UTF-8 CSV file") from None
+    text = read_text(path, DataFileError, "an experiment file (CSV)")  # UTF-8, optional BOM
     meta: dict[str, float] = {}
     header: list[str] | None = None
     rows: list[list[float]] = []

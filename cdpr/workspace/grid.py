@@ -9,6 +9,7 @@ Re-exported by :mod:`cdpr.workspace.map`.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from typing import Any
 
@@ -19,7 +20,72 @@ from cdpr.errors import InvalidInputError
 from cdpr.robot import Robot
 from cdpr.tensions.inputs import DEFAULT_TOL
 
-__all__ = ["PoseGrid", "WorkspaceSettings", "outside_frame"]
+__all__ = ["MAP_BYTES", "PoseGrid", "WorkspaceSettings", "check_map_memory", "map_memory_limit",
+           "outside_frame"]
+
+#: Bytes a map keeps per pose and internal state: ``feasible`` (1), ``margin`` (8), ``reason``
+#: (1), ``limit_cable`` (2), ``actuator`` (2), plus 8 per actuator's ``lB0`` (at least one).
+MAP_BYTES = 14
+
+
+def map_memory_limit() -> int:
+    """Largest map allowed [bytes]: ``$CDPR_MAX_MAP_BYTES``, else half the physical memory.
+
+    Without a readable physical memory size (not Linux/macOS) the default is 4 GiB.
+    """
+    raw = os.environ.get("CDPR_MAX_MAP_BYTES")
+    if raw:
+        try:
+            return int(float(raw))
+        except ValueError:
+            raise InvalidInputError("$CDPR_MAX_MAP_BYTES", raw, "a number of bytes") from None
+    try:
+        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") // 2
+    except (AttributeError, ValueError, OSError):  # pragma: no cover - no sysconf
+        return 4 << 30
+
+
+def _gib(n: float) -> str:
+    for unit, size in (("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
+        if n >= size:
+            return f"{n / size:.3g} {unit}"
+    return f"{n:.0f} bytes"
+
+
+def check_map_memory(poses: int, samples: int = 1, actuators: int = 1) -> int:
+    """The estimated memory of a map [bytes], checked against :func:`map_memory_limit`.
+
+    Parameters
+    ----------
+    poses
+        Poses of the grid.
+    samples
+        Internal states per pose (lE samples).
+    actuators
+        Compliant actuators (each keeps its lB0 per pose and sample).
+
+    Returns
+    -------
+    int
+        ``poses * samples * (MAP_BYTES + 8 * max(actuators, 1))`` [bytes].
+
+    Raises
+    ------
+    InvalidInputError
+        Named ``grid``, before anything is allocated, if the estimate is above the limit: it
+        gives the grid's size, the estimate and the limit, and how to run it anyway.
+    """
+    est = int(poses) * int(samples) * (MAP_BYTES + 8 * max(int(actuators), 1))
+    limit = map_memory_limit()
+    if est > limit:
+        size = f"{int(poses):,} poses" + (f" x {int(samples)} lE samples" if samples > 1 else "")
+        raise InvalidInputError(
+            "grid", size, f"a map that fits in memory: its results need about {_gib(est)}, above"
+            f" the limit of {_gib(limit)}. Use a coarser step or fewer orientations or lE samples,"
+            " or split the box into several grids (bounds=...) mapped one after the other;"
+            " $CDPR_MAX_MAP_BYTES raises the limit")
+    return est
+
 
 
 def _axis(name: str, value: Any) -> np.ndarray:
@@ -62,6 +128,7 @@ class PoseGrid:
         R = R.copy()
         R.setflags(write=False)
         object.__setattr__(self, "rotations", R)
+        check_map_memory(self.size)
 
     @classmethod
     def slice(cls, robot: Robot, axis: str, value: float, step: float, rotation: Any = None,
@@ -134,6 +201,10 @@ class PoseGrid:
         P[:, 3:] = self.rotations.transpose(0, 2, 1).reshape(-1, 9)[r]  # column-major R
         return P
 
+    def map_memory(self, samples: int = 1, actuators: int = 1) -> int:
+        """A map's estimated memory over this grid [bytes], checked (:func:`check_map_memory`)."""
+        return check_map_memory(self.size, samples, actuators)
+
     def as_dict(self) -> dict[str, list]:
         """Plain lists (JSON)."""
         return {k: getattr(self, k).tolist() for k in ("x", "y", "z", "rotations")}
@@ -151,17 +222,19 @@ def _box_axes(robot: Robot, step: float, margin: float, bounds: Any = None,
         if box.shape != (3, 2) or not np.all(np.isfinite(box)):
             raise InvalidInputError("bounds", bounds, "((x_lo, x_hi), (y_lo, y_hi), (z_lo, z_hi))"
                                     " [m]")
-    out = {}
+    spans = {}
     for d, name in enumerate("xyz"):
         if name == skip:
             continue
         lo, hi = box[d, 0] + margin, box[d, 1] - margin
-        n = int(np.floor((hi - lo) / step + 1e-9))
+        n = float(np.floor((hi - lo) / step + 1e-9))
         if n < 1:
             raise InvalidInputError("step", step, f"a step below the box's {name} extent"
                                     f" {hi - lo:g} m")
-        out[name] = lo + 0.5 * (hi - lo - n * step) + step * (np.arange(n) + 0.5)  # centred
-    return out
+        spans[name] = (lo, hi, n)
+    check_map_memory(int(np.prod([n for _, _, n in spans.values()])))  # before the axes
+    return {name: lo + 0.5 * (hi - lo - n * step) + step * (np.arange(int(n)) + 0.5)  # centred
+            for name, (lo, hi, n) in spans.items()}
 
 
 @dataclass(frozen=True)

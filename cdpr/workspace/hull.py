@@ -33,7 +33,7 @@ from cdpr.errors import InvalidInputError
 from cdpr.robot import Robot
 from cdpr.rotations import euler_to_matrix
 from cdpr.workspace.criteria import WrenchFeasible, check_criteria, first_failure, with_lE
-from cdpr.workspace.grid import PoseGrid
+from cdpr.workspace.grid import PoseGrid, check_map_memory
 from cdpr.workspace.map import compute_map
 from cdpr.workspace.rays import bisect_rays
 from cdpr.workspace.result import WorkspaceMap
@@ -249,6 +249,7 @@ def orientation_workspace(robot: Robot, position: Any, rx: Any, ry: Any, rz: Any
     if p.shape != (3,) or not np.all(np.isfinite(p)):
         raise InvalidInputError("position", position, "a finite position (3,) [m]")
     ax = [_angles(n, v) for n, v in (("rx", rx), ("ry", ry), ("rz", rz))]
+    check_map_memory(ax[0].size * ax[1].size * ax[2].size)  # before the rotations are built
     Rs = np.array([np.asarray(euler_to_matrix([a, b, c]), dtype=float)
                    for a in ax[0] for b in ax[1] for c in ax[2]])
     mp = compute_map(robot, PoseGrid(p[:1], p[1:2], p[2:], Rs), **map_options)

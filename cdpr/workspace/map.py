@@ -296,6 +296,7 @@ def compute_map(
     _warn_outside(robot, grid)
     text = _robot_text(robot)
     N, K = grid.size, settings.K
+    grid.map_memory(K, len(robot.actuators))  # a typed error before a map too large is allocated
     bounds = chunk_bounds(N, chunk)
     acc = {"feasible": np.zeros((N, K), bool), "margin": np.empty((N, K)),
            "reason": np.empty((N, K), np.int8), "limit_cable": np.empty((N, K), np.int16),
