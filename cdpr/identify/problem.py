@@ -31,6 +31,7 @@ import numpy as np
 from cdpr.actuator.model import ActuatorModel
 from cdpr.actuator.solver import ActuatorSolver
 from cdpr.errors import ConvergenceError, InvalidInputError, UnreachableError
+from cdpr.identify.data_checks import check_ranges, check_samples, check_start
 from cdpr.identify.diagnosis import fisher_diagnosis
 from cdpr.identify.parameters import FITTABLE, MODEL_PARAMETERS, check_fit
 from cdpr.identify.results import IdentificationResult, ParameterEstimate
@@ -284,14 +285,18 @@ class Identifier:
         exps = [experiments] if isinstance(experiments, Experiment) else list(experiments)
         if not exps or not all(isinstance(e, Experiment) for e in exps):
             raise InvalidInputError("experiments", experiments, "one or more Experiment")
+        check_ranges(exps, self.sensors, self.model.actuator)
         Y, winv, P = self._data(exps)
         if SPRING_CURVE in self.names and not isinstance(self.knots, np.ndarray):
             enc = self.sensors.lA
             self._build(knots_from_readings((Y[1] - enc.offset) / enc.gain,
                                             self.model.actuator.lA0, self.knots))
-        W0 = self._initial_states(Y, P)
         p = len(self.variables)
+        check_samples(exps, Y, winv, P, p, self.sensors)
+        W0 = self._initial_states(Y, P)
         z0 = np.zeros(p)
+        check_start(exps, Y, np.asarray(self._h.map(Y.shape[1])(W0, np.zeros((p, Y.shape[1])))),
+                    winv, self.model.actuator)
         diag0 = fisher_diagnosis(self.variables, self.fisher(W0, P, z0, winv))
         if not diag0.identifiable:
             return IdentificationResult.unidentifiable(self, exps, diag0, "start")

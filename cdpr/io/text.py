@@ -23,7 +23,8 @@ __all__ = ["BOM", "check_xml", "decode", "parse_xml", "read_text"]
 
 #: The UTF-8 byte-order mark.
 BOM = codecs.BOM_UTF8
-_UTF16 = {codecs.BOM_UTF16_LE: "UTF-16 LE", codecs.BOM_UTF16_BE: "UTF-16 BE"}
+_UTF16 = {codecs.BOM_UTF32_LE: "UTF-32 LE", codecs.BOM_UTF32_BE: "UTF-32 BE",
+          codecs.BOM_UTF16_LE: "UTF-16 LE", codecs.BOM_UTF16_BE: "UTF-16 BE"}  # longest first
 _DECLARED = re.compile(rb"""^<\?xml[^>]*?encoding\s*=\s*["']([A-Za-z0-9._-]+)["']""")
 
 #: ``error(source, value, expected)`` builds the typed error of one kind of file.

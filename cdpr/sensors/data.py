@@ -17,7 +17,9 @@ optionally EE2's position ``lE [m]`` or ``lE [count]`` (the paper's Section 8 "l
 EE1's pose as all six of ``x [m]``, ``y [m]``, ``z [m]``, ``rx [rad]``, ``ry [rad]``,
 ``rz [rad]`` (Euler angles, docs/model.md section 1.4). No empty cell, NaN or unknown column is
 accepted: every problem is a :class:`~cdpr.errors.DataFileError` naming the file, the row and
-the column. Counts are converted to readings in metres with the counts given in the header.
+the column. The file is UTF-8, with or without a byte-order mark (a spreadsheet's); another
+encoding is a :class:`~cdpr.errors.DataFileError` naming the byte offset. Counts are converted
+to readings in metres with the counts given in the header.
 
 An NPZ file holds the same columns as arrays keyed by their headers (``"time [s]"``...) and the
 header values as 0-d arrays keyed ``"# winch_zero"``...

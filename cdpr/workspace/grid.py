@@ -20,11 +20,16 @@ from cdpr.errors import InvalidInputError
 from cdpr.robot import Robot
 from cdpr.tensions.inputs import DEFAULT_TOL
 
-__all__ = ["MAP_BYTES", "PoseGrid", "WorkspaceSettings", "check_map_memory", "map_memory_limit",
-           "outside_frame"]
+__all__ = ["MAP_BYTES", "MAP_BYTES_PER_POSE", "PoseGrid", "WorkspaceSettings", "check_map_memory",
+           "map_memory_limit", "outside_frame"]
 
-#: Bytes a map keeps per pose and internal state: ``feasible`` (1), ``margin`` (8), ``reason``
-#: (1), ``limit_cable`` (2), ``actuator`` (2), plus 8 per actuator's ``lB0`` (at least one).
+#: Bytes a map's result keeps per pose besides its samples: ``feasible`` (1), ``margin`` (8),
+#: ``reason`` (1), ``limit_cable`` (2), ``lE_min`` and ``lE_max`` (8 each), ``lE_contiguous``
+#: (1), ``limit_actuator`` (2).
+MAP_BYTES_PER_POSE = 31
+#: Bytes per pose and internal state (lE sample): ``feasible_k`` (1), ``margin_k`` (8),
+#: ``reason_k`` (1), ``limit_cable_k`` (2), ``limit_actuator_k`` (2), plus 8 per actuator's
+#: ``lB0_k`` (at least one).
 MAP_BYTES = 14
 
 
@@ -67,7 +72,9 @@ def check_map_memory(poses: int, samples: int = 1, actuators: int = 1) -> int:
     Returns
     -------
     int
-        ``poses * samples * (MAP_BYTES + 8 * max(actuators, 1))`` [bytes].
+        ``poses * (MAP_BYTES_PER_POSE + samples * (MAP_BYTES + 8 * max(actuators, 1)))``
+        [bytes]: the arrays of the :class:`~cdpr.workspace.result.WorkspaceMap` (a chunk's
+        working memory comes on top, bounded by the chunk size).
 
     Raises
     ------
@@ -75,7 +82,7 @@ def check_map_memory(poses: int, samples: int = 1, actuators: int = 1) -> int:
         Named ``grid``, before anything is allocated, if the estimate is above the limit: it
         gives the grid's size, the estimate and the limit, and how to run it anyway.
     """
-    est = int(poses) * int(samples) * (MAP_BYTES + 8 * max(int(actuators), 1))
+    est = int(poses) * (MAP_BYTES_PER_POSE + int(samples) * (MAP_BYTES + 8 * max(int(actuators), 1)))
     limit = map_memory_limit()
     if est > limit:
         size = f"{int(poses):,} poses" + (f" x {int(samples)} lE samples" if samples > 1 else "")

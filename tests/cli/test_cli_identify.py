@@ -61,3 +61,28 @@ def test_identify_bad_file_is_a_typed_error(capsys, tmp_path):
     data = json.loads(capsys.readouterr().out)
     assert code == 2 and data["error"] == "DataFileError"
     assert "row 1" in data["message"] and "lA [m]" in data["message"]
+
+
+@pytest.mark.parametrize("case", ["one_row", "millimetres", "bom"])
+def test_identify_refuses_bad_data_in_one_line(capsys, tmp_path, runs, case):
+    lines = runs[0].read_text(encoding="utf-8").splitlines()
+    head = next(i for i, ln in enumerate(lines) if ln.startswith("time"))
+    f = tmp_path / f"{case}.csv"
+    if case == "one_row":
+        f.write_text("\n".join(lines[:head + 2]) + "\n", encoding="utf-8")
+    elif case == "millimetres":
+        cols = lines[head].split(",")
+        k = cols.index("lA [m]")
+        rows = [",".join(f"{float(v) * 1000!r}" if j == k else v
+                         for j, v in enumerate(r.split(","))) for r in lines[head + 1:]]
+        f.write_text("\n".join([*lines[:head + 1], *rows]) + "\n", encoding="utf-8")
+    else:  # a spreadsheet's byte-order mark: read as the file without it
+        f.write_bytes(b"\xef\xbb\xbf" + runs[0].read_bytes())
+    code = main(["identify", "sensors2018_prototype", str(f), "--fit", "EA_B,kA"])
+    err = capsys.readouterr().err
+    if case == "bom":
+        assert code == 0 and err == ""
+        return
+    assert code == 2 and err.count("\n") == 1 and err.startswith("cdpr identify: DataFileError")
+    assert str(f) in err
+    assert ("distinct samples" if case == "one_row" else "millimetres") in err
