@@ -51,12 +51,15 @@ def _is_type_checking(node: ast.If) -> bool:
     return isinstance(node.test, ast.Name) and node.test.id == "TYPE_CHECKING"
 
 
-def _imports(path: Path) -> list[tuple[str, list[str], int]]:
-    """(module, imported names, line) of every cdpr import in a file, TYPE_CHECKING excluded."""
+def _imports(path: Path, typing: bool = False) -> list[tuple[str, list[str], int]]:
+    """(module, imported names, line) of every cdpr import in a file.
+
+    ``if TYPE_CHECKING:`` blocks are excluded unless ``typing``.
+    """
     tree = ast.parse(path.read_text())
     skip: set[int] = set()
     for node in ast.walk(tree):
-        if isinstance(node, ast.If) and _is_type_checking(node):
+        if isinstance(node, ast.If) and _is_type_checking(node) and not typing:
             skip.update(id(n) for n in ast.walk(node))
     out = []
     for node in ast.walk(tree):
@@ -116,9 +119,8 @@ def test_no_private_name_crosses_modules():
     assert not bad, "\n".join(bad)
 
 
-def test_no_import_circles():
-    edges = {m: {t for t, _, _ in imps if t in MODULES and t != m} for m, imps in GRAPH.items()}
-    # faces import their modules by design; a module importing its own face is caught above
+def _circle(edges: dict[str, set[str]]) -> None:
+    """Fail with the first circle of the directed graph ``edges``, if any."""
     state: dict[str, int] = {}
     stack: list[str] = []
 
@@ -136,6 +138,25 @@ def test_no_import_circles():
     for m in sorted(edges):
         if m not in state:
             visit(m)
+
+
+def test_no_import_circle_inside_a_subpackage_even_for_type_hints():
+    # modules of one subpackage form a layered stack of concepts: not even a type hint (an
+    # ``if TYPE_CHECKING:`` import) points back up; faces are left out (they import everything)
+    inside = {m for m in MODULES if m not in PACKAGES and m.count(".") >= 2}
+    edges = {m: {t for t, _, _ in _imports(MODULES[m], typing=True)
+                 if t in inside and t != m and _package(t) == _package(m)} for m in inside}
+    _circle(edges)
+
+
+def _package(module: str) -> str:
+    return module.rsplit(".", 1)[0]
+
+
+def test_no_import_circles():
+    edges = {m: {t for t, _, _ in imps if t in MODULES and t != m} for m, imps in GRAPH.items()}
+    # faces import their modules by design; a module importing its own face is caught above
+    _circle(edges)
 
 
 @pytest.mark.parametrize("module", sorted(MODULES))

@@ -26,12 +26,12 @@ from cdpr.identify.results import (
     Z95,
     IdentificationResult,
     ParameterEstimate,
+    SpringCurveEstimate,
 )
 from cdpr.identify.spring_fit import (
     FORCE_SCALE,
     SPRING_CURVE,
     CurveParameters,
-    SpringCurveEstimate,
     check_knots,
     knots_from_readings,
 )

@@ -30,16 +30,17 @@ import numpy as np
 
 from cdpr.actuator.model import ActuatorModel
 from cdpr.actuator.solver import ActuatorSolver
+from cdpr.cache import cached, thread_key
+from cdpr.checks import content_key
 from cdpr.errors import ConvergenceError, InvalidInputError, UnreachableError
 from cdpr.identify.data_checks import check_ranges, check_samples, check_start
 from cdpr.identify.diagnosis import fisher_diagnosis
 from cdpr.identify.parameters import FITTABLE, MODEL_PARAMETERS, check_fit
-from cdpr.identify.results import IdentificationResult, ParameterEstimate
+from cdpr.identify.results import IdentificationResult, ParameterEstimate, SpringCurveEstimate
 from cdpr.identify.spring_fit import (
     FORCE_SCALE,
     SPRING_CURVE,
     CurveParameters,
-    SpringCurveEstimate,
     check_knots,
     knots_from_readings,
 )
@@ -77,8 +78,11 @@ class Identifier:
 
     Notes
     -----
-    The NLP is built once per total number of samples and reused, so repeated fits (many seeded
-    experiments of one size) cost one IPOPT solve each.
+    The fit's Functions and its NLP (the data are the NLP's parameters) live in :mod:`cdpr.cache`,
+    keyed by the robot's fingerprint, the actuator, the fitted names, the encoders' offsets and
+    scale errors, the knots and (for the NLP) the total number of samples: a refit on the same
+    robot, parameter set and sample count, by this identifier or a new one, reuses them and
+    costs one IPOPT solve.
     """
 
     def __init__(self, robot: Robot, fit: str | Sequence[str], sensors: Sensors | None = None,
@@ -91,7 +95,10 @@ class Identifier:
         self.model = ActuatorModel(robot, actuator)
         self.solver = ActuatorSolver(robot, actuator)
         self.knots = check_knots(knots)
-        self._built: dict[tuple[float, ...], dict[str, Any]] = {}
+        # what the fit's functions are built from besides the robot: the fitted names and the
+        # encoders' offsets and scale errors (their noise only weights the data)
+        self._key = (robot.fingerprint, self.model.actuator.name, self.names, content_key(
+            tuple((ch, e.offset, e.scale_error) for ch, e in self.sensors.channels().items())))
         if SPRING_CURVE not in self.names:
             self._build(None)
         else:  # the curve's knots may come from the data: built in fit()
@@ -102,55 +109,58 @@ class Identifier:
         """The fit's variables and symbolic functions (with the spring curve at ``knots``).
 
         Sets ``variables`` (the fitted scalars, the curve expanded into its variables),
-        ``start``, ``scale``, ``lower`` (bounds of the scaled variables) and ``curve``; cached
-        per knot set.
+        ``start``, ``scale``, ``lower`` (bounds of the scaled variables) and ``curve``; built
+        once per robot, fitted names, encoder errors and knot set (:mod:`cdpr.cache`).
         """
-        key = () if knots is None else tuple(float(k) for k in knots)
-        if key not in self._built:
-            curve = None if knots is None else CurveParameters.from_actuator(
-                self.model.actuator, np.asarray(knots, float))
-            names: list[str] = []
-            start: list[float] = []
-            scale: list[float] = []
-            lower: list[float] = []
-            for n in self.names:
-                if n == SPRING_CURVE and curve is not None:
-                    names += curve.names
-                    start += list(curve.start)
-                    scale += [FORCE_SCALE] * len(curve.names)
-                    lower += list(curve.lower)
-                else:
-                    names.append(n)
-                    start.append(self._start_value(n))
-                    scale.append(FITTABLE[n].scale)
-                    lower.append(-np.inf)
-            st, sc = np.array(start), np.array(scale)
-            z = ca.SX.sym("z", len(names))
-            value = {n: st[i] + sc[i] * z[i] for i, n in enumerate(names)}
-            params: dict[str, Any] = {n: v for n, v in value.items() if n in MODEL_PARAMETERS}
-            if curve is not None:  # the spring-law hook of the one model
-                params["spring"] = curve.law([value[n] for n in curve.names])
-            s = self.model.expressions(params)
-            w, pose = s["w"], s["pose"]
-            h = []
-            for ch, idx in CHANNELS.items():
-                enc = self._encoder(ch)
-                offset = value.get(f"{ch}_offset", enc.offset if enc else 0.0)
-                gain = 1 + value.get(f"{ch}_scale", enc.scale_error if enc else 0.0)
-                h.append(gain * w[idx] + offset)
-            self._built[key] = {
-                "variables": tuple(names), "start": st, "scale": sc, "lower": np.array(lower),
-                "curve": curve, "_nlps": {},
-                "_r": ca.Function("r_fit", [w, pose, z], [s["r"]]),
-                "_h": ca.Function("h_fit", [w, z], [ca.vertcat(*h)]),
-                "_jac": ca.Function("jac_fit", [w, pose, z], [
-                    ca.jacobian(s["r"], w), ca.jacobian(s["r"], z),
-                    ca.jacobian(ca.vertcat(*h), w), ca.jacobian(ca.vertcat(*h), z)])}
-        b = self._built[key]
+        key = (*self._key, () if knots is None else tuple(float(k) for k in knots))
+        self._fkey = key
+        b = cached(("identify.functions", *key), lambda: self._functions(knots))
         self.variables: tuple[str, ...] = b["variables"]
         self.start, self.scale, self.lower = b["start"], b["scale"], b["lower"]
         self.curve: CurveParameters | None = b["curve"]
-        self._r, self._h, self._jac, self._nlps = b["_r"], b["_h"], b["_jac"], b["_nlps"]
+        self._r, self._h, self._jac = b["_r"], b["_h"], b["_jac"]
+
+    def _functions(self, knots: np.ndarray | None) -> dict[str, Any]:
+        """The fit's variables and its CasADi Functions (residual, readings, Jacobians)."""
+        curve = None if knots is None else CurveParameters.from_actuator(
+            self.model.actuator, np.asarray(knots, float))
+        names: list[str] = []
+        start: list[float] = []
+        scale: list[float] = []
+        lower: list[float] = []
+        for n in self.names:
+            if n == SPRING_CURVE and curve is not None:
+                names += curve.names
+                start += list(curve.start)
+                scale += [FORCE_SCALE] * len(curve.names)
+                lower += list(curve.lower)
+            else:
+                names.append(n)
+                start.append(self._start_value(n))
+                scale.append(FITTABLE[n].scale)
+                lower.append(-np.inf)
+        st, sc = np.array(start), np.array(scale)
+        z = ca.SX.sym("z", len(names))
+        value = {n: st[i] + sc[i] * z[i] for i, n in enumerate(names)}
+        params: dict[str, Any] = {n: v for n, v in value.items() if n in MODEL_PARAMETERS}
+        if curve is not None:  # the spring-law hook of the one model
+            params["spring"] = curve.law([value[n] for n in curve.names])
+        s = self.model.expressions(params)
+        w, pose = s["w"], s["pose"]
+        h = []
+        for ch, idx in CHANNELS.items():
+            enc = self._encoder(ch)
+            offset = value.get(f"{ch}_offset", enc.offset if enc else 0.0)
+            gain = 1 + value.get(f"{ch}_scale", enc.scale_error if enc else 0.0)
+            h.append(gain * w[idx] + offset)
+        return {
+            "variables": tuple(names), "start": st, "scale": sc, "lower": np.array(lower),
+            "curve": curve,
+            "_r": ca.Function("r_fit", [w, pose, z], [s["r"]]),
+            "_h": ca.Function("h_fit", [w, z], [ca.vertcat(*h)]),
+            "_jac": ca.Function("jac_fit", [w, pose, z], [
+                ca.jacobian(s["r"], w), ca.jacobian(s["r"], z),
+                ca.jacobian(ca.vertcat(*h), w), ca.jacobian(ca.vertcat(*h), z)])}
 
     def _encoder(self, channel: str) -> Any:
         return self.sensors.channels().get(channel)
@@ -163,31 +173,37 @@ class Identifier:
         return float(getattr(enc, par.field)) if enc is not None else 0.0
 
     def _nlp(self, n: int) -> ca.Function:
-        if n not in self._nlps:
-            p = len(self.variables)
-            z = ca.SX.sym("z", p)
-            X = ca.SX.sym("X", 7, n)  # C, lE, tB, tD, lA of every sample
-            U = ca.SX.sym("U", 1, n)  # lB0 = L0 + sB U: the winch length in winch-sd units
-            L0 = ca.SX.sym("L0", 1, n)
-            sB = ca.SX.sym("sB")
-            Y = ca.SX.sym("Y", 3, n)
-            P = ca.SX.sym("P", 12, n)
-            winv = ca.SX.sym("winv", 3, n)
-            W = ca.vertcat(X, L0 + sB * U)
-            Z = ca.repmat(z, 1, n)
-            R = self._r.map(n)(W, P, Z)
-            H = self._h.map(n)(W, Z)
-            f = ca.sumsqr((Y - H) * winv)
-            nlp = {"x": ca.vertcat(z, ca.vec(X), ca.vec(U)),
-                   "p": ca.vertcat(ca.vec(Y), ca.vec(P), ca.vec(winv), ca.vec(L0), sB),
-                   "f": f, "g": ca.vec(R)}
-            opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-                    "ipopt.tol": 1e-10, "ipopt.max_iter": 300, "error_on_fail": False,
-                    # variables scaled by hand: theta by its scale, lB0 by the winch's sd, the
-                    # rest are SI lengths and tensions of order 0.01-10
-                    "ipopt.nlp_scaling_method": "none", "ipopt.mu_strategy": "adaptive"}
-            self._nlps[n] = ca.nlpsol(f"identify_{n}", "ipopt", nlp, opts)
-        return self._nlps[n]
+        """The IPOPT problem of ``n`` samples, the data its parameters (:mod:`cdpr.cache`).
+
+        Built once per robot, fit and sample count, per thread (IPOPT's linear solver and
+        ``stats()`` belong to one call at a time).
+        """
+        return cached(thread_key("identify.nlp", *self._fkey, n), lambda: self._build_nlp(n))
+
+    def _build_nlp(self, n: int) -> ca.Function:
+        p = len(self.variables)
+        z = ca.SX.sym("z", p)
+        X = ca.SX.sym("X", 7, n)  # C, lE, tB, tD, lA of every sample
+        U = ca.SX.sym("U", 1, n)  # lB0 = L0 + sB U: the winch length in winch-sd units
+        L0 = ca.SX.sym("L0", 1, n)
+        sB = ca.SX.sym("sB")
+        Y = ca.SX.sym("Y", 3, n)
+        P = ca.SX.sym("P", 12, n)
+        winv = ca.SX.sym("winv", 3, n)
+        W = ca.vertcat(X, L0 + sB * U)
+        Z = ca.repmat(z, 1, n)
+        R = self._r.map(n)(W, P, Z)
+        H = self._h.map(n)(W, Z)
+        f = ca.sumsqr((Y - H) * winv)
+        nlp = {"x": ca.vertcat(z, ca.vec(X), ca.vec(U)),
+               "p": ca.vertcat(ca.vec(Y), ca.vec(P), ca.vec(winv), ca.vec(L0), sB),
+               "f": f, "g": ca.vec(R)}
+        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+                "ipopt.tol": 1e-10, "ipopt.max_iter": 300, "error_on_fail": False,
+                # variables scaled by hand: theta by its scale, lB0 by the winch's sd, the
+                # rest are SI lengths and tensions of order 0.01-10
+                "ipopt.nlp_scaling_method": "none", "ipopt.mu_strategy": "adaptive"}
+        return ca.nlpsol(f"identify_{n}", "ipopt", nlp, opts)
 
     def _data(self, experiments: Sequence[Experiment]) -> tuple[np.ndarray, ...]:
         """Readings Y (3, N), weights 1/sd (3, N) (0 where not recorded), poses (12, N)."""
@@ -299,7 +315,7 @@ class Identifier:
                     winv, self.model.actuator)
         diag0 = fisher_diagnosis(self.variables, self.fisher(W0, P, z0, winv))
         if not diag0.identifiable:
-            return IdentificationResult.unidentifiable(self, exps, diag0, "start")
+            return IdentificationResult.unidentifiable(self.variables, diag0, "start")
         n = Y.shape[1]
         lbx = np.full((7, n), -np.inf)
         lbx[4:6] = 0.0  # cables only pull
@@ -321,7 +337,7 @@ class Identifier:
         F = self.fisher(W, P, z, winv)
         diag = fisher_diagnosis(self.variables, F)
         if not diag.identifiable:
-            return IdentificationResult.unidentifiable(self, exps, diag, "optimum")
+            return IdentificationResult.unidentifiable(self.variables, diag, "optimum")
         cov_z = np.linalg.inv(F)
         cov = cov_z * np.outer(self.scale, self.scale)
         theta = self.start + self.scale * z
@@ -336,7 +352,8 @@ class Identifier:
             curve = SpringCurveEstimate(self.curve.knots, T @ theta[idx],
                                         T @ cov[np.ix_(idx, idx)] @ T.T, T @ self.curve.start)
         H = np.asarray(self._h.map(n)(W, np.tile(z[:, None], (1, n))))
-        return IdentificationResult.fitted(self, exps, est, cov, diag, W, H, Y, winv,
+        start = (self.robot, self.model.actuator.name, self.sensors)
+        return IdentificationResult.fitted(start, exps, est, cov, diag, W, H, Y, winv,
                                            float(sol["f"]), int(stats["iter_count"]), curve)
 
 

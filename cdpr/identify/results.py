@@ -12,13 +12,12 @@ from cdpr.identify.diagnosis import Diagnosis
 from cdpr.identify.parameters import FITTABLE, MODEL_PARAMETERS
 from cdpr.robot import Robot
 from cdpr.sensors.encoder import Sensors
+from cdpr.spring import curve_force
 
 if TYPE_CHECKING:  # pragma: no cover
-    from cdpr.identify.problem import Identifier
-    from cdpr.identify.spring_fit import SpringCurveEstimate
     from cdpr.sensors.data import Experiment
 
-__all__ = ["Z95", "IdentificationResult", "ParameterEstimate"]
+__all__ = ["Z95", "IdentificationResult", "ParameterEstimate", "SpringCurveEstimate"]
 
 #: Two-sided 95 % quantile of the standard normal distribution.
 Z95 = 1.959963984540054
@@ -58,6 +57,65 @@ class ParameterEstimate:
                 "se": self.se, "ci95": [lo, hi]}
 
 
+@dataclass(frozen=True)
+class SpringCurveEstimate:
+    """The fitted spring curve with its uncertainty.
+
+    Attributes
+    ----------
+    extensions
+        Knot extensions ``lA - lA0`` [m].
+    forces
+        Fitted spring forces at the knots [N] (without F_enc).
+    covariance
+        (K, K) covariance of the knot forces [N^2] (Gauss-Newton/Fisher, linearised).
+    start
+        Forces of the starting law at the knots [N].
+    """
+
+    extensions: np.ndarray
+    forces: np.ndarray
+    covariance: np.ndarray
+    start: np.ndarray
+
+    @property
+    def se(self) -> np.ndarray:
+        """Standard errors of the knot forces [N]."""
+        return np.sqrt(np.diag(self.covariance))
+
+    @property
+    def ci95(self) -> tuple[np.ndarray, np.ndarray]:
+        """The 95 % band at the knots ``forces -+ 1.96 se`` [N]."""
+        return self.forces - Z95 * self.se, self.forces + Z95 * self.se
+
+    def band(self, x: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Force, and its 95 % band, at extensions ``x`` [m]: ``(F, low, high)`` [N].
+
+        The curve is linear in the knot forces, ``F(x) = w(x) . F``; its sd is
+        ``sqrt(w C w)``.
+        """
+        x = np.atleast_1d(np.asarray(x, float))
+        K = self.extensions.size
+        W = np.column_stack([curve_force(x, self.extensions, np.eye(K)[i]) for i in range(K)])
+        f = W @ self.forces
+        sd = np.sqrt(np.einsum("ij,jk,ik->i", W, self.covariance, W))
+        return f, f - Z95 * sd, f + Z95 * sd
+
+    @property
+    def table(self) -> np.ndarray:
+        """The model file's ``spring_curve`` rows ``(extension, force)`` (forces made monotone)."""
+        f = np.r_[self.forces[0], np.cumsum(np.maximum(np.diff(self.forces), 0.0))
+                  + self.forces[0]]
+        return np.column_stack([self.extensions, f])
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain dict for JSON."""
+        lo, hi = self.ci95
+        return {"extension_m": self.extensions.tolist(), "force_N": self.forces.tolist(),
+                "se_N": self.se.tolist(), "ci95_low_N": lo.tolist(), "ci95_high_N": hi.tolist(),
+                "start_force_N": self.start.tolist()}
+
+
 @dataclass(frozen=True, eq=False)
 class IdentificationResult:
     """The outcome of :meth:`cdpr.identify.problem.Identifier.fit`.
@@ -95,7 +153,7 @@ class IdentificationResult:
         IPOPT iterations.
     spring_curve
         With ``spring_curve`` fitted: the knot forces and their band
-        (:class:`cdpr.identify.spring_fit.SpringCurveEstimate`), else None. ``names`` then
+        (:class:`SpringCurveEstimate`), else None. ``names`` then
         holds the curve's variables (``spring_curve.F0``, ``spring_curve.dF1``...).
     """
 
@@ -126,18 +184,24 @@ class IdentificationResult:
         raise InvalidInputError("name", name, f"one of the fitted {list(self.names)}")
 
     @classmethod
-    def unidentifiable(cls, ident: Identifier, experiments: list[Experiment], diag: Diagnosis,
+    def unidentifiable(cls, variables: tuple[str, ...], diag: Diagnosis,
                        where: str) -> IdentificationResult:
-        """A result that names what cannot be identified, with no estimate."""
-        return cls(ident.variables, False, diag, where)
+        """A result that names what cannot be identified among ``variables``, with no estimate."""
+        return cls(variables, False, diag, where)
 
     @classmethod
-    def fitted(cls, ident: Identifier, experiments: list[Experiment],
+    def fitted(cls, start: tuple[Robot, str, Sensors], experiments: list[Experiment],
                estimates: tuple[ParameterEstimate, ...], cov: np.ndarray, diag: Diagnosis,
                W: np.ndarray, H: np.ndarray, Y: np.ndarray, winv: np.ndarray, chi2: float,
                iterations: int, curve: SpringCurveEstimate | None = None
                ) -> IdentificationResult:
-        """A result with estimates (built by the identifier)."""
+        """A result with estimates (built by the identifier).
+
+        ``start`` is the starting robot, the fitted actuator's name and the starting sensors;
+        the other arguments are the fit's estimates, covariance, diagnosis, states (8, N),
+        predicted and measured readings and weights (3, N), chi2, iterations and curve.
+        """
+        robot0, actuator, sensors0 = start
         s = np.sqrt(np.diag(cov))
         corr = cov / np.outer(s, s)
         values = {e.name: e.value for e in estimates}
@@ -145,10 +209,10 @@ class IdentificationResult:
         if curve is not None:
             model["spring_curve"] = curve.table
         try:
-            robot = ident.robot.replace_actuator(ident.model.actuator.name, **model)
+            robot = robot0.replace_actuator(actuator, **model)
         except InvalidInputError:
             robot = None
-        chans = dict(ident.sensors.channels())
+        chans = dict(sensors0.channels())
         for k, v in values.items():
             par = FITTABLE.get(k)
             if par is not None and par.channel is not None and par.channel in chans:
@@ -168,8 +232,8 @@ class IdentificationResult:
                     pred[key][ch] = H[j, sl]
         n_readings = int(np.count_nonzero(winv))
         dof = n_readings - len(estimates) - W.shape[1]
-        return cls(ident.variables, True, diag, "optimum", estimates, cov, corr, robot, sensors,
-                   chi2, dof, res, pred, W, iterations, curve)
+        return cls(tuple(e.name for e in estimates), True, diag, "optimum", estimates, cov, corr,
+                   robot, sensors, chi2, dof, res, pred, W, iterations, curve)
 
     def as_dict(self) -> dict[str, Any]:
         """Plain dict for JSON (the report of ``cdpr identify``)."""

@@ -10,7 +10,8 @@ first knot and the ``K - 1`` increments,
 so the curve's monotonicity is a *bound* of IPOPT's variables, not a constraint. They are fitted
 with the other parameters in the same least squares and reported by their variable names
 ``spring_curve.F0``, ``spring_curve.dF1``...; the knot forces ``F = T (F_0, dF)`` (``T`` lower
-triangular of ones) and their covariance ``T cov T^T`` give the curve's uncertainty band. The
+triangular of ones) and their covariance ``T cov T^T`` give the curve's uncertainty band
+(:class:`cdpr.identify.results.SpringCurveEstimate`). The
 knots are either given or spread evenly over the extensions the lA readings cover (a knot
 outside the data has no information and is then named by the identifiability diagnosis).
 """
@@ -24,12 +25,11 @@ from typing import Any
 import numpy as np
 
 from cdpr.errors import InvalidInputError
-from cdpr.identify.results import Z95
 from cdpr.robot import CompliantActuator
 from cdpr.spring import curve_force
 
-__all__ = ["FORCE_SCALE", "SPRING_CURVE", "CurveParameters", "SpringCurveEstimate",
-           "check_knots", "knots_from_readings"]
+__all__ = ["FORCE_SCALE", "SPRING_CURVE", "CurveParameters", "check_knots",
+           "knots_from_readings"]
 
 #: The fit target's name in ``--fit``.
 SPRING_CURVE = "spring_curve"
@@ -112,62 +112,3 @@ class CurveParameters:
     def transform(self) -> np.ndarray:
         """``T`` (K, K): knot forces ``F = T [F_0, dF_1, ...]``."""
         return np.tril(np.ones((self.knots.size, self.knots.size)))
-
-
-@dataclass(frozen=True)
-class SpringCurveEstimate:
-    """The fitted spring curve with its uncertainty.
-
-    Attributes
-    ----------
-    extensions
-        Knot extensions ``lA - lA0`` [m].
-    forces
-        Fitted spring forces at the knots [N] (without F_enc).
-    covariance
-        (K, K) covariance of the knot forces [N^2] (Gauss-Newton/Fisher, linearised).
-    start
-        Forces of the starting law at the knots [N].
-    """
-
-    extensions: np.ndarray
-    forces: np.ndarray
-    covariance: np.ndarray
-    start: np.ndarray
-
-    @property
-    def se(self) -> np.ndarray:
-        """Standard errors of the knot forces [N]."""
-        return np.sqrt(np.diag(self.covariance))
-
-    @property
-    def ci95(self) -> tuple[np.ndarray, np.ndarray]:
-        """The 95 % band at the knots ``forces -+ 1.96 se`` [N]."""
-        return self.forces - Z95 * self.se, self.forces + Z95 * self.se
-
-    def band(self, x: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Force, and its 95 % band, at extensions ``x`` [m]: ``(F, low, high)`` [N].
-
-        The curve is linear in the knot forces, ``F(x) = w(x) . F``; its sd is
-        ``sqrt(w C w)``.
-        """
-        x = np.atleast_1d(np.asarray(x, float))
-        K = self.extensions.size
-        W = np.column_stack([curve_force(x, self.extensions, np.eye(K)[i]) for i in range(K)])
-        f = W @ self.forces
-        sd = np.sqrt(np.einsum("ij,jk,ik->i", W, self.covariance, W))
-        return f, f - Z95 * sd, f + Z95 * sd
-
-    @property
-    def table(self) -> np.ndarray:
-        """The model file's ``spring_curve`` rows ``(extension, force)`` (forces made monotone)."""
-        f = np.r_[self.forces[0], np.cumsum(np.maximum(np.diff(self.forces), 0.0))
-                  + self.forces[0]]
-        return np.column_stack([self.extensions, f])
-
-    def as_dict(self) -> dict[str, Any]:
-        """Plain dict for JSON."""
-        lo, hi = self.ci95
-        return {"extension_m": self.extensions.tolist(), "force_N": self.forces.tolist(),
-                "se_N": self.se.tolist(), "ci95_low_N": lo.tolist(), "ci95_high_N": hi.tolist(),
-                "start_force_N": self.start.tolist()}
