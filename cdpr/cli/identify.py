@@ -12,7 +12,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from cdpr.cli.common import add_actuator_argument, command, jsonable
+from cdpr.cli.common import add_actuator_argument, command, jsonable, output_file
 from cdpr.identify.parameters import FITTABLE
 from cdpr.identify.plots import plot_residuals
 from cdpr.identify.problem import Identifier
@@ -44,6 +44,9 @@ def _identify_arguments(p: argparse.ArgumentParser) -> None:
 @command("identify", "fit model and encoder parameters to experiments (CSV/NPZ)")
 def run_identify(args: argparse.Namespace) -> dict[str, Any]:
     """Estimates, 95 % intervals, correlations, identifiability and the deviation tables."""
+    for option, suffix in (("out", ".toml"), ("report", None), ("plot", None)):
+        if getattr(args, option):  # before the fit: a bad path is not found after the work
+            output_file(getattr(args, option), f"--{option}", force=True, suffix=suffix)
     robot = load_model(args.model)
     exps = [load_experiment(d, allow_gaps=args.allow_gaps) for d in args.data]
     has_lE = any(e.lE is not None for e in exps)

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from cdpr.cli.common import command
+from cdpr.cli.common import command, output_file
 from cdpr.errors import InvalidInputError
 from cdpr.interop.caspr import read_caspr
 from cdpr.interop.wirex import read_wcrfx
@@ -29,10 +29,24 @@ def _arguments(p: argparse.ArgumentParser) -> None:
 def run_import(args: argparse.Namespace) -> dict[str, Any]:
     """Import MODEL (a foreign file) and write it as a cdpr model file with ``--out``."""
     src = Path(args.model)
+    if args.out:  # before reading: a bad --out is not found after the work
+        output_file(args.out, "--out", force=True, suffix=".toml")
+    if src.suffix.lower() == ".toml":
+        raise InvalidInputError("model", args.model, "a CASPR bodies XML or a WireX .wcrfx file"
+                                " to import (a .toml file is a cdpr model file already: give it"
+                                " to the other commands as it is)")
+    if not src.is_file():
+        raise InvalidInputError("model", args.model, "an existing CASPR bodies XML or WireX"
+                                f" .wcrfx file (file not found: {args.model})")
     fmt = args.format or ("wirex" if src.suffix.lower() == ".wcrfx" else "caspr")
     if fmt == "caspr":
         if args.cables is None:
-            raise InvalidInputError("--cables", None, "the CASPR cables XML file")
+            raise InvalidInputError("--cables", None, "the CASPR cables XML file (MODEL is read"
+                                    " as CASPR's bodies XML; for a WireX file give --format"
+                                    " wirex or a .wcrfx name)")
+        if not Path(args.cables).is_file():
+            raise InvalidInputError("--cables", args.cables, "an existing CASPR cables XML file"
+                                    f" (file not found: {args.cables})")
         robot = read_caspr(src, args.cables, args.cable_set, name=args.name)
     else:
         robot = read_wcrfx(src, name=args.name)

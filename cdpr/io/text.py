@@ -5,8 +5,8 @@ file saved by a spreadsheet or a Windows editor often starts with a UTF-8 byte-o
 (``EF BB BF``) or is in another encoding (UTF-16, Latin-1). :func:`decode` accepts the mark
 anywhere cdpr reads text and reports any other encoding as a typed error naming the file, the
 byte offset of the first byte that is not UTF-8 and the expected encoding, instead of a bare
-:class:`UnicodeDecodeError`. :func:`check_xml` does the same for XML bytes that declare (or
-default to) UTF-8, before the XML parser sees them.
+:class:`UnicodeDecodeError`. :func:`decode_xml` decodes XML bytes by the XML rules (mark,
+first bytes, declaration) before the XML parser sees them.
 """
 
 from __future__ import annotations
@@ -19,13 +19,14 @@ from pathlib import Path
 
 from cdpr.errors import InvalidInputError
 
-__all__ = ["BOM", "check_xml", "decode", "parse_xml", "read_text"]
+__all__ = ["BOM", "decode", "decode_xml", "parse_xml", "read_text"]
 
 #: The UTF-8 byte-order mark.
 BOM = codecs.BOM_UTF8
 _UTF16 = {codecs.BOM_UTF32_LE: "UTF-32 LE", codecs.BOM_UTF32_BE: "UTF-32 BE",
           codecs.BOM_UTF16_LE: "UTF-16 LE", codecs.BOM_UTF16_BE: "UTF-16 BE"}  # longest first
 _DECLARED = re.compile(rb"""^<\?xml[^>]*?encoding\s*=\s*["']([A-Za-z0-9._-]+)["']""")
+_DECLARATION = re.compile(r"""^(\s*<\?xml[^>]*?)\s+encoding\s*=\s*["'][^"']*["']""")
 
 #: ``error(source, value, expected)`` builds the typed error of one kind of file.
 ErrorFactory = Callable[[str, object, str], InvalidInputError]
@@ -82,34 +83,55 @@ def read_text(path: str | Path, error: ErrorFactory = InvalidInputError,
     return decode(data, str(path), error, what)
 
 
-def check_xml(data: bytes, source: str, error: ErrorFactory = InvalidInputError,
-              what: str = "an XML file") -> bytes:
-    """XML bytes checked to be UTF-8 when they declare UTF-8 or nothing (XML's default).
+_SNIFF = ((codecs.BOM_UTF32_LE, "utf-32"), (codecs.BOM_UTF32_BE, "utf-32"),
+          (BOM, "utf-8-sig"), (codecs.BOM_UTF16_LE, "utf-16"), (codecs.BOM_UTF16_BE, "utf-16"),
+          (b"\x00\x00\x00<", "utf-32-be"), (b"<\x00\x00\x00", "utf-32-le"),
+          (b"\x00<\x00?", "utf-16-be"), (b"<\x00?\x00", "utf-16-le"))
 
-    A UTF-8 byte-order mark is kept (the XML parser accepts it); a file declaring another
-    encoding (``<?xml ... encoding="iso-8859-1"?>``) or starting with a UTF-16 mark is left to
-    the parser.
+
+def decode_xml(data: bytes, source: str, error: ErrorFactory = InvalidInputError,
+               what: str = "an XML file") -> str:
+    """XML bytes decoded to text as the XML rules say, the encoding declaration removed.
+
+    The encoding is the byte-order mark's (UTF-8, UTF-16, UTF-32), else the one the first bytes
+    show (XML 1.0 appendix F: UTF-16/32 without a mark), else the declared one
+    (``<?xml ... encoding="iso-8859-1"?>``), else UTF-8. Decoding is Python's, so every codec
+    Python knows is read, and a byte that does not fit is a typed error with its offset.
 
     Raises
     ------
     InvalidInputError
-        (of the type ``error`` makes) naming the byte offset of the first byte that is not
-        UTF-8.
+        (of the type ``error`` makes) naming the byte offset of the first byte that does not
+        decode, or an unknown declared encoding.
     """
-    if any(data.startswith(m) for m in _UTF16):
-        return data
-    body = data[len(BOM):] if data.startswith(BOM) else data
-    declared = _DECLARED.match(body.lstrip())
-    if declared is None or declared.group(1).lower().replace(b"_", b"-") in (b"utf-8", b"utf8"):
-        decode(body, source, error, what)
-    return data
+    codec = next((c for mark, c in _SNIFF if data.startswith(mark)), None)
+    if codec is None:
+        declared = _DECLARED.match(data.lstrip())
+        codec = declared.group(1).decode("ascii") if declared else "utf-8"
+    try:
+        codecs.lookup(codec)
+    except LookupError:
+        raise error(source, f"encoding={codec!r}", f"{what} in an encoding Python knows (UTF-8"
+                    " is best)") from None
+    if codec.lower().replace("_", "-") in ("utf-8", "utf8"):
+        text = decode(data, source, error, what)  # the same message as every UTF-8 file
+    else:
+        try:
+            text = data.decode(codec)
+        except UnicodeDecodeError as err:
+            raise error(source, f"byte(s) {data[err.start:err.end].hex(' ')} at byte offset"
+                        f" {err.start}", f"{what} in its declared or marked encoding {codec}"
+                        f" ({err.reason}; save it as UTF-8)") from None
+    text = text.lstrip("\ufeff")
+    return _DECLARATION.sub(r"\1", text, count=1)  # str input: the parser must not re-decode
 
 
 def parse_xml(source: str | Path, name: str, what: str,
               error: ErrorFactory = InvalidInputError) -> ET.Element:
     """The root of an XML file (a path) or text (starting with ``<``, a byte-order mark allowed).
 
-    A file declaring UTF-8 or no encoding is checked to be UTF-8 first (:func:`check_xml`).
+    A file is decoded by :func:`decode_xml` (its mark, its first bytes, its declaration, else
+    UTF-8).
 
     Parameters
     ----------
@@ -131,13 +153,13 @@ def parse_xml(source: str | Path, name: str, what: str,
     text = source if isinstance(source, str) else str(source)
     stripped = text.lstrip("\ufeff \t\r\n")
     try:
-        if stripped.startswith("<"):
-            return ET.fromstring(stripped)
+        if stripped.startswith("<"):  # text: already decoded, its declaration is moot
+            return ET.fromstring(_DECLARATION.sub(r"\1", stripped, count=1))
         try:
             data = Path(text).read_bytes()
         except OSError as err:
             raise error(name, text[:80], f"{what} that can be read ({err.strerror or err})") from None
-        check_xml(data, text, lambda src, v, exp: error(f"{name} ({src})", v, exp), what)
-        return ET.fromstring(data)
+        return ET.fromstring(decode_xml(
+            data, text, lambda src, v, exp: error(f"{name} ({src})", v, exp), what))
     except ET.ParseError as err:
         raise error(name, text[:80], f"{what}, well-formed ({err})") from None

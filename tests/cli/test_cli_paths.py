@@ -227,3 +227,30 @@ def test_no_progress_output_when_stderr_is_not_a_terminal(capsys, tmp_path):
     assert main(["sweep", "sensors2018", "--lB0-from", "0.6", "--lB0-to", "0.62", "--samples",
                  "5", "--out", str(tmp_path / "s")]) == 0
     assert capsys.readouterr().err == ""
+
+
+# ---- import and identify: what they read and write -------------------------------------------
+
+
+def test_import_names_a_missing_file_and_a_cdpr_model(capsys, tmp_path):
+    one_line_error(capsys, ["import", str(tmp_path / "missing.xml")], "model", "file not found")
+    toml = tmp_path / "m.toml"
+    toml.write_text(example_text("cogiro"), encoding="utf-8")
+    one_line_error(capsys, ["import", str(toml)], "model", "cdpr model file already")
+    bodies = tmp_path / "b.xml"
+    bodies.write_text("<bodies_system/>", encoding="utf-8")
+    one_line_error(capsys, ["import", str(bodies)], "--cables", "--format wirex")
+    one_line_error(capsys, ["import", str(bodies), "--cables", str(tmp_path / "c.xml")],
+                   "--cables", "file not found")
+
+
+def test_import_and_identify_check_out_before_the_work(capsys, tmp_path):
+    from cdpr.interop.wirex import write_wcrfx
+
+    src = tmp_path / "r.wcrfx"
+    src.write_text(write_wcrfx(load_example("cogiro")), encoding="utf-8")
+    missing = str(tmp_path / "no" / "x.toml")
+    one_line_error(capsys, ["import", str(src), "--out", missing], "--out", "existing folder")
+    one_line_error(capsys, ["identify", "sensors2018_prototype", str(tmp_path / "none.csv"),
+                            "--fit", "kA", "--report", str(tmp_path / "no" / "r.json")],
+                   "--report", "existing folder")
