@@ -1,7 +1,7 @@
 """``cdpr identify``: fit model and encoder parameters to recorded experiments.
 
 ``cdpr identify MODEL DATA... --fit EA_B,kA [--out fitted.toml] [--report report.json]
-[--plot residuals.png] [--lA-noise SD] [--lE-noise SD] [--no-lE] --json``; ``--fit spring_curve
+[--plot residuals.png] [--lA-noise SD] [--lE-noise SD | --estimate-noise] --json``; ``--fit spring_curve
 [--knots K]`` fits the spring's monotone force table at K knots (written into ``--out``).
 """
 
@@ -9,10 +9,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
 from cdpr.cli.common import add_actuator_argument, command, jsonable, output_file
+from cdpr.identify.noise import FitWarning
 from cdpr.identify.parameters import FITTABLE
 from cdpr.identify.plots import plot_residuals
 from cdpr.identify.problem import Identifier
@@ -37,6 +40,9 @@ def _identify_arguments(p: argparse.ArgumentParser) -> None:
                    help="white-noise sd of the lA encoder [m], besides its quantisation")
     p.add_argument("--lE-noise", type=float, default=0.0,
                    help="white-noise sd of the lE encoder [m], besides its quantisation")
+    p.add_argument("--estimate-noise", action="store_true",
+                   help="estimate the lA and lE readings' noise from the residuals (the intervals"
+                   " follow) instead of the declared --lA-noise/--lE-noise")
     p.add_argument("--allow-gaps", action="store_true", help="accept dropped samples")
     add_actuator_argument(p)
 
@@ -52,7 +58,12 @@ def run_identify(args: argparse.Namespace) -> dict[str, Any]:
     has_lE = any(e.lE is not None for e in exps)
     sensors = Sensors(winch_encoder(), lx_ep_40("lA", noise_sd=args.lA_noise),
                       lx_ep_40("lE", noise_sd=args.lE_noise) if has_lE else None)
-    res = Identifier(robot, args.fit, sensors, args.actuator, knots=args.knots).fit(exps)
+    with warnings.catch_warnings():  # reported below and in the output, not as a Python warning
+        warnings.simplefilter("ignore", FitWarning)
+        res = Identifier(robot, args.fit, sensors, args.actuator, knots=args.knots).fit(
+            exps, noise="estimate" if args.estimate_noise else "declared")
+    for w in res.warnings:
+        print(f"cdpr identify: warning: {w}", file=sys.stderr)
     out: dict[str, Any] = {"model": robot.name, "data": list(args.data), **res.as_dict()}
     if res.identifiable:
         tables = {}

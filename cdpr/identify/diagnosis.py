@@ -16,10 +16,11 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-__all__ = ["MEMBER_TOL", "RANK_TOL", "Diagnosis", "fisher_diagnosis"]
+__all__ = ["MEMBER_TOL", "RANK_TOL", "Diagnosis", "fisher_diagnosis", "fisher_matrix"]
 
 #: Smallest eigenvalue of the unit-diagonal Fisher matrix for identifiable parameters.
 RANK_TOL = 1e-8
@@ -96,3 +97,41 @@ def fisher_diagnosis(names: Sequence[str], F: np.ndarray) -> Diagnosis:
     cond = float(lam[-1] / lam[0]) if lam.size and lam[0] > 0 else float("inf")
     return Diagnosis(names, not bad, tuple(n for n in names if n in bad), tuple(groups),
                      tuple(float(x) for x in lam), cond, rank)
+
+
+def fisher_matrix(jac: Any, W: np.ndarray, P: np.ndarray, z: np.ndarray, winv: np.ndarray
+                  ) -> np.ndarray:
+    """Fisher matrix (p, p) of the fitted variables ``z`` with states and lB0 eliminated.
+
+    Each sample's state is eliminated through the implicit function theorem
+    (``dw/dz = -(dr/dw)^-1 dr/dz`` from ``r = 0``, lB0 as a further column) and its lB0 as a
+    nuisance (a Schur complement of the whitened readings' Jacobian).
+
+    Parameters
+    ----------
+    jac
+        CasADi Function ``(w, pose, z) -> (dr/dw, dr/dz, dh/dw, dh/dz)`` of one sample.
+    W, P
+        States (8, N) at equilibrium and poses (12, N).
+    z
+        Scaled parameters ``(theta - start) / scale``.
+    winv
+        Weights 1/sd (3, N) of the readings (0 where not recorded).
+    """
+    p, n = len(z), W.shape[1]
+    out = jac.map(n)(W, P, np.tile(np.asarray(z)[:, None], (1, n)))
+    Jrw, Jrz, Jhw, Jhz = (np.asarray(o) for o in out)
+    Jrw = Jrw.reshape(7, n, 8).transpose(1, 0, 2)
+    Jrz = Jrz.reshape(7, n, p).transpose(1, 0, 2)
+    Jhw = Jhw.reshape(3, n, 8).transpose(1, 0, 2)
+    Jhz = Jhz.reshape(3, n, p).transpose(1, 0, 2)
+    dx = -np.linalg.solve(Jrw[:, :, :7], np.concatenate([Jrz, Jrw[:, :, 7:]], axis=2))
+    dh = Jhw[:, :, :7] @ dx  # (N, 3, p + 1): readings per parameter and per lB0
+    A = (dh[:, :, :p] + Jhz) * winv.T[:, :, None]
+    b = (dh[:, :, p] + Jhw[:, :, 7]) * winv.T
+    F = np.einsum("kci,kcj->ij", A, A)
+    bb = np.einsum("kc,kc->k", b, b)
+    Ab = np.einsum("kci,kc->ki", A, b)
+    on = bb > 0
+    F -= np.einsum("ki,kj->ij", Ab[on] / bb[on, None], Ab[on])
+    return 0.5 * (F + F.T)

@@ -34,7 +34,8 @@ from cdpr.cache import cached, thread_key
 from cdpr.checks import content_key
 from cdpr.errors import ConvergenceError, InvalidInputError, UnreachableError
 from cdpr.identify.data_checks import check_ranges, check_samples, check_start
-from cdpr.identify.diagnosis import fisher_diagnosis
+from cdpr.identify.diagnosis import fisher_diagnosis, fisher_matrix
+from cdpr.identify.noise import NOISE_RTOL, noise_factors
 from cdpr.identify.parameters import FITTABLE, MODEL_PARAMETERS, check_fit
 from cdpr.identify.results import IdentificationResult, ParameterEstimate, SpringCurveEstimate
 from cdpr.identify.spring_fit import (
@@ -249,55 +250,71 @@ class Identifier:
 
     def fisher(self, W: np.ndarray, P: np.ndarray, z: np.ndarray, winv: np.ndarray
                ) -> np.ndarray:
-        """Fisher matrix of the fitted variables ``z`` with states and lB0 eliminated.
+        """Fisher matrix of the scaled parameters ``z`` (:func:`~.diagnosis.fisher_matrix`).
+
+        ``W`` (8, N) states, ``P`` (12, N) poses, ``winv`` (3, N) weights.
+        """
+        return fisher_matrix(self._jac, W, P, z, winv)
+
+    def _solve(self, Y: np.ndarray, winv: np.ndarray, P: np.ndarray, W0: np.ndarray,
+               z: np.ndarray, W: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray,
+                                                                     float, int]:
+        """One IPOPT solve from ``z`` and the states ``W`` (default ``W0``, the start's).
+
+        Returns the scaled parameters, the states (8, N), chi2 and the iterations.
+        """
+        n, p = Y.shape[1], len(self.variables)
+        W = W0 if W is None else W
+        lbx = np.full((7, n), -np.inf)
+        lbx[4:6] = 0.0  # cables only pull
+        sB = self.sensors.lB0.sd
+        nlp = self._nlp(n)
+        sol = nlp(x0=np.concatenate([z, W[:7].ravel(order="F"), (W[7] - W0[7]) / sB]),
+                  p=np.concatenate([Y.ravel(order="F"), P.ravel(order="F"),
+                                    winv.ravel(order="F"), W0[7], [sB]]),
+                  lbx=np.concatenate([self.lower, lbx.ravel(order="F"),
+                                      np.full(n, -np.inf)]),
+                  lbg=0.0, ubg=0.0)
+        stats = nlp.stats()
+        if not stats["success"]:
+            raise ConvergenceError(f"identification: IPOPT stopped with "
+                                   f"{stats['return_status']}", float(np.max(np.abs(sol["g"]))))
+        x = np.asarray(sol["x"]).ravel()
+        W = np.vstack([x[p:p + 7 * n].reshape(7, n, order="F"), W0[7] + sB * x[p + 7 * n:]])
+        return x[:p], W, float(sol["f"]), int(stats["iter_count"])
+
+    def fit(self, experiments: Experiment | Sequence[Experiment], *, noise: str = "declared"
+            ) -> IdentificationResult:
+        """Fit the parameters to one or several experiments.
 
         Parameters
         ----------
-        W, P
-            States (8, N) at equilibrium and poses (12, N).
-        z
-            Scaled parameters ``(theta - start) / scale``.
-        winv
-            Weights 1/sd (3, N).
-        """
-        p, n = len(z), W.shape[1]
-        out = self._jac.map(n)(W, P, np.tile(z[:, None], (1, n)))
-        Jrw, Jrz, Jhw, Jhz = (np.asarray(o) for o in out)
-        Jrw = Jrw.reshape(7, n, 8).transpose(1, 0, 2)
-        Jrz = Jrz.reshape(7, n, p).transpose(1, 0, 2)
-        Jhw = Jhw.reshape(3, n, 8).transpose(1, 0, 2)
-        Jhz = Jhz.reshape(3, n, p).transpose(1, 0, 2)
-        F = np.zeros((p, p))
-        for k in range(n):
-            rhs = np.column_stack([Jrz[k], Jrw[k][:, 7]])
-            dx = -np.linalg.solve(Jrw[k][:, :7], rhs)
-            dh = Jhw[k][:, :7] @ dx
-            A = (dh[:, :p] + Jhz[k]) * winv[:, k, None]
-            b = (dh[:, p] + Jhw[k][:, 7]) * winv[:, k]
-            F += A.T @ A
-            bb = float(b @ b)
-            if bb > 0:
-                Ab = A.T @ b
-                F -= np.outer(Ab, Ab) / bb
-        return 0.5 * (F + F.T)
-
-    def fit(self, experiments: Experiment | Sequence[Experiment]) -> IdentificationResult:
-        """Fit the parameters to one or several experiments.
+        experiments
+            One or more :class:`~cdpr.sensors.data.Experiment`.
+        noise
+            ``"declared"``: the readings' sd are the sensors'. ``"estimate"``: the lA and lE
+            readings' sd are estimated from the residuals and the intervals follow
+            (:mod:`cdpr.identify.noise`).
 
         Returns
         -------
         IdentificationResult
             Estimates with standard errors and 95 % intervals, correlations, residuals and the
             identifiability diagnosis. If the data cannot separate some parameters (at the
-            start or at the optimum), those are named and no estimate is returned.
+            start or at the optimum), those are named and no estimate is returned. A chi2/dof
+            far from 1 is a :class:`~cdpr.identify.noise.FitWarning` and is in ``warnings``.
 
         Raises
         ------
+        DataFileError
+            Data that cannot determine the parameters (:mod:`cdpr.identify.data_checks`).
         UnreachableError
             If the starting model has no taut equilibrium at some sample.
         ConvergenceError
             If IPOPT fails.
         """
+        if noise not in ("declared", "estimate"):
+            raise InvalidInputError("noise", noise, "'declared' or 'estimate'")
         exps = [experiments] if isinstance(experiments, Experiment) else list(experiments)
         if not exps or not all(isinstance(e, Experiment) for e in exps):
             raise InvalidInputError("experiments", experiments, "one or more Experiment")
@@ -311,35 +328,27 @@ class Identifier:
         check_samples(exps, Y, winv, P, p, self.sensors)
         W0 = self._initial_states(Y, P)
         z0 = np.zeros(p)
-        check_start(exps, Y, np.asarray(self._h.map(Y.shape[1])(W0, np.zeros((p, Y.shape[1])))),
-                    winv, self.model.actuator)
+        check_start(exps, Y, self._predict(W0, z0), winv, self.model.actuator)
         diag0 = fisher_diagnosis(self.variables, self.fisher(W0, P, z0, winv))
         if not diag0.identifiable:
             return IdentificationResult.unidentifiable(self.variables, diag0, "start")
-        n = Y.shape[1]
-        lbx = np.full((7, n), -np.inf)
-        lbx[4:6] = 0.0  # cables only pull
-        sB = self.sensors.lB0.sd
-        nlp = self._nlp(n)
-        sol = nlp(x0=np.concatenate([z0, W0[:7].ravel(order="F"), np.zeros(n)]),
-                  p=np.concatenate([Y.ravel(order="F"), P.ravel(order="F"),
-                                    winv.ravel(order="F"), W0[7], [sB]]),
-                  lbx=np.concatenate([self.lower, lbx.ravel(order="F"),
-                                      np.full(n, -np.inf)]),
-                  lbg=0.0, ubg=0.0)
-        stats = nlp.stats()
-        if not stats["success"]:
-            raise ConvergenceError(f"identification: IPOPT stopped with "
-                                   f"{stats['return_status']}", float(np.max(np.abs(sol["g"]))))
-        x = np.asarray(sol["x"]).ravel()
-        z = x[:p]
-        W = np.vstack([x[p:p + 7 * n].reshape(7, n, order="F"), W0[7] + sB * x[p + 7 * n:]])
+        z, W, chi2, iterations = self._solve(Y, winv, P, W0, z0)
+        sd = None
+        if noise == "estimate":  # re-weight each channel until its chi2 is its dof
+            for _ in range(30):
+                factors = noise_factors(Y, self._predict(W, z), winv, p)
+                winv = winv / factors[:, None]
+                z, W, chi2, it = self._solve(Y, winv, P, W0, z0)  # from the start: robust
+                iterations += it
+                if np.all(np.abs(factors - 1) < NOISE_RTOL):
+                    break
+            sd = {ch: float(1 / winv[i][winv[i] > 0][0]) for i, ch in enumerate(CHANNELS)
+                  if i > 0 and np.any(winv[i] > 0)}
         F = self.fisher(W, P, z, winv)
         diag = fisher_diagnosis(self.variables, F)
         if not diag.identifiable:
             return IdentificationResult.unidentifiable(self.variables, diag, "optimum")
-        cov_z = np.linalg.inv(F)
-        cov = cov_z * np.outer(self.scale, self.scale)
+        cov = np.linalg.inv(F) * np.outer(self.scale, self.scale)
         theta = self.start + self.scale * z
         se = np.sqrt(np.diag(cov))
         est = tuple(ParameterEstimate(nm, FITTABLE[nm].unit if nm in FITTABLE else "N",
@@ -351,15 +360,18 @@ class Identifier:
             T = self.curve.transform
             curve = SpringCurveEstimate(self.curve.knots, T @ theta[idx],
                                         T @ cov[np.ix_(idx, idx)] @ T.T, T @ self.curve.start)
-        H = np.asarray(self._h.map(n)(W, np.tile(z[:, None], (1, n))))
         start = (self.robot, self.model.actuator.name, self.sensors)
-        return IdentificationResult.fitted(start, exps, est, cov, diag, W, H, Y, winv,
-                                           float(sol["f"]), int(stats["iter_count"]), curve)
+        return IdentificationResult.fitted(start, exps, est, cov, diag, W, self._predict(W, z), Y,
+                                           winv, chi2, iterations, curve, noise_sd=sd)
 
+    def _predict(self, W: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """Readings (3, N) [m] the model predicts at states ``W`` and scaled parameters ``z``."""
+        n = W.shape[1]
+        return np.asarray(self._h.map(n)(W, np.tile(np.asarray(z)[:, None], (1, n))))
 
 def identify(robot: Robot, experiments: Experiment | Sequence[Experiment],
              fit: str | Sequence[str], sensors: Sensors | None = None,
-             actuator: str | int | None = None,
-             knots: int | Sequence[float] = 5) -> IdentificationResult:
+             actuator: str | int | None = None, knots: int | Sequence[float] = 5, *,
+             noise: str = "declared") -> IdentificationResult:
     """One-call identification: ``Identifier(robot, fit, sensors, actuator, knots).fit(...)``."""
-    return Identifier(robot, fit, sensors, actuator, knots).fit(experiments)
+    return Identifier(robot, fit, sensors, actuator, knots).fit(experiments, noise=noise)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -9,6 +10,7 @@ import numpy as np
 
 from cdpr.errors import InvalidInputError
 from cdpr.identify.diagnosis import Diagnosis
+from cdpr.identify.noise import FitWarning, chi2_p_value, chi2_warning
 from cdpr.identify.parameters import FITTABLE, MODEL_PARAMETERS
 from cdpr.robot import Robot
 from cdpr.sensors.encoder import Sensors
@@ -155,6 +157,13 @@ class IdentificationResult:
         With ``spring_curve`` fitted: the knot forces and their band
         (:class:`SpringCurveEstimate`), else None. ``names`` then
         holds the curve's variables (``spring_curve.F0``, ``spring_curve.dF1``...).
+    noise_sd
+        With ``noise="estimate"``: the reading sd [m] of lA and lE estimated from the residuals
+        (the intervals use them), else None.
+    warnings
+        Sentences on what makes the intervals doubtful: chi2/dof far from 1
+        (:func:`cdpr.identify.noise.chi2_warning`), also emitted as a
+        :class:`~cdpr.identify.noise.FitWarning`.
     """
 
     names: tuple[str, ...]
@@ -173,6 +182,13 @@ class IdentificationResult:
     states: np.ndarray = field(default_factory=lambda: np.zeros((8, 0)))
     iterations: int = 0
     spring_curve: SpringCurveEstimate | None = None
+    noise_sd: dict[str, float] | None = None
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def chi2_per_dof(self) -> float:
+        """``chi2 / dof`` (NaN without degrees of freedom): near 1 when the noise explains the fit."""
+        return self.chi2 / self.dof if self.dof > 0 else float("nan")
 
     def __getitem__(self, name: str) -> ParameterEstimate:
         for e in self.estimates:
@@ -193,8 +209,8 @@ class IdentificationResult:
     def fitted(cls, start: tuple[Robot, str, Sensors], experiments: list[Experiment],
                estimates: tuple[ParameterEstimate, ...], cov: np.ndarray, diag: Diagnosis,
                W: np.ndarray, H: np.ndarray, Y: np.ndarray, winv: np.ndarray, chi2: float,
-               iterations: int, curve: SpringCurveEstimate | None = None
-               ) -> IdentificationResult:
+               iterations: int, curve: SpringCurveEstimate | None = None, *,
+               noise_sd: dict[str, float] | None = None) -> IdentificationResult:
         """A result with estimates (built by the identifier).
 
         ``start`` is the starting robot, the fitted actuator's name and the starting sensors;
@@ -217,6 +233,9 @@ class IdentificationResult:
             par = FITTABLE.get(k)
             if par is not None and par.channel is not None and par.channel in chans:
                 chans[par.channel] = chans[par.channel].with_errors(**{par.field: v})
+        for ch, sd in (noise_sd or {}).items():  # the white noise that gives the estimated sd
+            chans[ch] = chans[ch].with_errors(
+                noise_sd=float(np.sqrt(max(sd**2 - chans[ch].quantisation_sd**2, 0.0))))
         sensors = Sensors(chans["lB0"], chans["lA"], chans.get("lE"))
         res: dict[str, dict[str, np.ndarray]] = {}
         pred: dict[str, dict[str, np.ndarray]] = {}
@@ -232,8 +251,12 @@ class IdentificationResult:
                     pred[key][ch] = H[j, sl]
         n_readings = int(np.count_nonzero(winv))
         dof = n_readings - len(estimates) - W.shape[1]
+        warning = chi2_warning(chi2, dof)
+        if warning:
+            warnings.warn(warning, FitWarning, stacklevel=3)
         return cls(tuple(e.name for e in estimates), True, diag, "optimum", estimates, cov, corr,
-                   robot, sensors, chi2, dof, res, pred, W, iterations, curve)
+                   robot, sensors, chi2, dof, res, pred, W, iterations, curve, noise_sd,
+                   (warning,) if warning else ())
 
     def as_dict(self) -> dict[str, Any]:
         """Plain dict for JSON (the report of ``cdpr identify``)."""
@@ -252,7 +275,9 @@ class IdentificationResult:
             "estimates": [e.as_dict() for e in self.estimates],
             "correlation": self.correlation.tolist(),
             "chi2": self.chi2, "dof": self.dof,
-            "chi2_per_dof": self.chi2 / self.dof if self.dof > 0 else float("nan"),
+            "chi2_per_dof": self.chi2_per_dof, "chi2_p_value": chi2_p_value(self.chi2, self.dof),
+            "warnings": list(self.warnings),
+            "noise_estimated_sd_m": self.noise_sd,
             "iterations": self.iterations,
             "spring_curve": self.spring_curve.as_dict() if self.spring_curve else None,
             "residual_rms_m": {name: {ch: float(np.sqrt(np.mean(r**2))) for ch, r in chans.items()}

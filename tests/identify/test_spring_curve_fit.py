@@ -17,6 +17,7 @@ from cdpr.identify import (
     plot_spring_curve,
     simulate,
 )
+from cdpr.identify.noise import FitWarning
 from cdpr.sensors import Sensors, lx_ep_40, winch_encoder
 
 BASE = load_example("sensors2018_prototype")
@@ -81,8 +82,10 @@ def test_curve_result_band_table_and_model_file(sweeps, tmp_path):
     json.dumps(res.as_dict())  # plain JSON
     plot_spring_curve(res, TRUE.actuator().spring_force, tmp_path / "curve.png")
     assert (tmp_path / "curve.png").is_file()
+    with pytest.warns(FitWarning, match="chi2/dof"):  # a linear spring fitted to a stiffening one
+        linear = Identifier(BASE, "EA_B", SENSORS).fit(measure(up, SENSORS, 5))
     with pytest.raises(InvalidInputError, match="result"):
-        plot_spring_curve(Identifier(BASE, "EA_B", SENSORS).fit(measure(up, SENSORS, 5)))
+        plot_spring_curve(linear)
 
 
 @pytest.mark.parametrize("fit, named", [("spring_curve,kA", {"kA"}),
