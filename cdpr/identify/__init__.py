@@ -6,6 +6,7 @@ from cdpr.identify.diagnosis import (
     Diagnosis,
     fisher_diagnosis,
 )
+from cdpr.identify.noise import FitWarning
 from cdpr.identify.parameters import (
     FITTABLE,
     MODEL_PARAMETERS,
@@ -65,6 +66,7 @@ __all__ = [
     "Z95",
     "CurveParameters",
     "Diagnosis",
+    "FitWarning",
     "IdentificationResult",
     "Identifier",
     "Parameter",

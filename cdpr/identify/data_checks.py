@@ -43,7 +43,12 @@ START_SLACK = 0.25
 
 def _ranges(actuator: CompliantActuator) -> dict[str, tuple[float, float, str]]:
     lo, hi = actuator.lA_range
-    return {"lA": (lo, hi, "the spring's linear range lA0 + spring_range"),
+    what = "the spring's linear range lA0 + spring_range"
+    if actuator.spring_curve is not None:  # a force table may reach beyond the linear range
+        x = actuator.lA0 + np.asarray(actuator.spring_curve)[:, 0]
+        lo, hi = min(lo, float(x.min())), max(hi, float(x.max()))
+        what = "the spring's range lA0 + spring_range and its spring_curve table"
+    return {"lA": (lo, hi, what),
             "lE": (0.0, actuator.rod_length, "EE2's positions on the rod, 0..rod_length")}
 
 
