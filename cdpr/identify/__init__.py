@@ -6,7 +6,7 @@ from cdpr.identify.diagnosis import (
     Diagnosis,
     fisher_diagnosis,
 )
-from cdpr.identify.noise import FitWarning
+from cdpr.identify.noise import Z95, FitWarning
 from cdpr.identify.parameters import (
     FITTABLE,
     MODEL_PARAMETERS,
@@ -24,7 +24,6 @@ from cdpr.identify.problem import (
     identify,
 )
 from cdpr.identify.results import (
-    Z95,
     IdentificationResult,
     ParameterEstimate,
     SpringCurveEstimate,

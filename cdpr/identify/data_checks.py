@@ -1,4 +1,4 @@
-"""Checks of an identification's data before IPOPT: ranges and units, repeats, enough samples.
+"""An identification's data: stacked (:func:`stack`) and checked before IPOPT.
 
 A fit on data that cannot determine its parameters does not fail loudly by itself: IPOPT
 diverges ("Diverging_Iterates") on readings in millimetres or in swapped columns, and repeated
@@ -25,12 +25,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from cdpr.errors import DataFileError
+from cdpr.errors import DataFileError, InvalidInputError
+from cdpr.pose import Pose
 from cdpr.robot import CompliantActuator
 from cdpr.sensors.data import Experiment
 from cdpr.sensors.encoder import Encoder, Sensors
 
-__all__ = ["RANGE_SLACK", "REPEAT_P", "START_SLACK", "check_ranges", "check_samples", "check_start"]
+__all__ = ["RANGE_SLACK", "REPEAT_P", "START_SLACK", "check_ranges", "check_samples", "check_start",
+           "stack"]
 
 #: Readings may leave their physical range by this fraction of its width (plus 5 sd).
 RANGE_SLACK = 0.05
@@ -61,6 +63,52 @@ def _hint(values: np.ndarray, ch: str, ranges: dict[str, tuple[float, float, str
     if np.all(values > 1.0) and np.all((values / 1000 >= lo) & (values / 1000 <= hi)):
         return "; these look like millimetres: give readings in metres"
     return ""
+
+
+def stack(experiments: Sequence[Experiment], sensors: Sensors, pose: Pose
+          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The experiments' samples side by side, in the identification's layout.
+
+    Parameters
+    ----------
+    experiments
+        The experiments.
+    sensors
+        The encoders (their reading sd weight the readings).
+    pose
+        EE1's pose for experiments without a pose column.
+
+    Returns
+    -------
+    Y, winv, P
+        Readings (3, N) [m] of lB0, lA, lE; their weights 1/sd (3, N), 0 where not recorded;
+        EE1's poses (12, N).
+
+    Raises
+    ------
+    InvalidInputError
+        If a recorded channel has no encoder in ``sensors``.
+    """
+    Y, Winv, P = [], [], []
+    base = pose.as_vector()
+    for e in experiments:
+        n = e.n_samples
+        y, wi = np.zeros((3, n)), np.zeros((3, n))
+        for i, ch in enumerate(("lB0", "lA", "lE")):
+            data, enc = getattr(e, ch), sensors.channels().get(ch)
+            if data is None:
+                continue
+            if enc is None:
+                raise InvalidInputError("sensors", sensors,
+                                        f"an encoder for the {ch} recorded in {e.name}")
+            y[i], wi[i] = data, 1.0 / enc.reading_sd
+        Y.append(y)
+        Winv.append(wi)
+        if e.poses is None:
+            P.append(np.tile(base[:, None], (1, n)))
+        else:
+            P.append(np.column_stack([Pose.from_euler(q[:3], q[3:]).as_vector() for q in e.poses]))
+    return np.hstack(Y), np.hstack(Winv), np.hstack(P)
 
 
 def check_ranges(experiments: Sequence[Experiment], sensors: Sensors,

@@ -20,7 +20,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["MEMBER_TOL", "RANK_TOL", "Diagnosis", "fisher_diagnosis", "fisher_matrix"]
+__all__ = ["MEMBER_TOL", "RANK_TOL", "Diagnosis", "fisher_diagnosis", "fisher_matrix", "jacobians",
+           "whitened_jacobians", "without_nuisance"]
 
 #: Smallest eigenvalue of the unit-diagonal Fisher matrix for identifiable parameters.
 RANK_TOL = 1e-8
@@ -99,13 +100,56 @@ def fisher_diagnosis(names: Sequence[str], F: np.ndarray) -> Diagnosis:
                      tuple(float(x) for x in lam), cond, rank)
 
 
+def whitened_jacobians(Jrw: np.ndarray, Jrz: np.ndarray, Jhw: np.ndarray, Jhz: np.ndarray,
+                       winv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Whitened readings' sensitivities to parameters and to each sample's lB0, states eliminated.
+
+    Each sample's state follows the parameters through the implicit function theorem
+    (``dw/dz = -(dr/dw)^-1 dr/dz`` from ``r = 0``; lB0, the state's 8th entry, as a further
+    column).
+
+    Parameters
+    ----------
+    Jrw, Jrz, Jhw, Jhz
+        Per sample (N, 7, 8), (N, 7, q), (N, 3, 8), (N, 3, q): the residual's and the readings'
+        Jacobians in the state and in q parameters.
+    winv
+        Weights 1/sd (3, N) of the readings (0 where not recorded).
+
+    Returns
+    -------
+    A, b
+        (N, 3, q) and (N, 3): whitened readings per parameter and per the sample's lB0.
+    """
+    q = Jrz.shape[2]
+    dx = -np.linalg.solve(Jrw[:, :, :7], np.concatenate([Jrz, Jrw[:, :, 7:]], axis=2))
+    dh = Jhw[:, :, :7] @ dx  # (N, 3, q + 1)
+    return (dh[:, :, :q] + Jhz) * winv.T[:, :, None], (dh[:, :, q] + Jhw[:, :, 7]) * winv.T
+
+
+def without_nuisance(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``A`` (N, 3, q) or (N, 3) with each sample's lB0 direction ``b`` (N, 3) projected out."""
+    bb = np.einsum("kc,kc->k", b, b)
+    on = bb > 0
+    coef = np.zeros(A.shape[:1] + A.shape[2:])
+    coef[on] = np.einsum("kc,kc...->k...", b[on], A[on]) / bb[on].reshape((-1,) + (1,) * (A.ndim - 2))
+    return A - np.einsum("kc,k...->kc...", b, coef)
+
+
+def jacobians(jac: Any, W: np.ndarray, P: np.ndarray, z: np.ndarray) -> list[np.ndarray]:
+    """``jac`` (one sample's ``(w, pose, z) -> Jacobians``) on every sample, as (N, rows, cols)."""
+    n = W.shape[1]
+    out = jac.map(n)(W, P, np.tile(np.asarray(z)[:, None], (1, n)))
+    out = out if isinstance(out, (list, tuple)) else [out]
+    return [np.asarray(o).reshape(o.shape[0], n, -1).transpose(1, 0, 2) for o in out]
+
+
 def fisher_matrix(jac: Any, W: np.ndarray, P: np.ndarray, z: np.ndarray, winv: np.ndarray
                   ) -> np.ndarray:
     """Fisher matrix (p, p) of the fitted variables ``z`` with states and lB0 eliminated.
 
-    Each sample's state is eliminated through the implicit function theorem
-    (``dw/dz = -(dr/dw)^-1 dr/dz`` from ``r = 0``, lB0 as a further column) and its lB0 as a
-    nuisance (a Schur complement of the whitened readings' Jacobian).
+    The whitened readings' Jacobian (:func:`whitened_jacobians`) with each sample's lB0
+    projected out as a nuisance (a Schur complement, :func:`without_nuisance`).
 
     Parameters
     ----------
@@ -118,20 +162,7 @@ def fisher_matrix(jac: Any, W: np.ndarray, P: np.ndarray, z: np.ndarray, winv: n
     winv
         Weights 1/sd (3, N) of the readings (0 where not recorded).
     """
-    p, n = len(z), W.shape[1]
-    out = jac.map(n)(W, P, np.tile(np.asarray(z)[:, None], (1, n)))
-    Jrw, Jrz, Jhw, Jhz = (np.asarray(o) for o in out)
-    Jrw = Jrw.reshape(7, n, 8).transpose(1, 0, 2)
-    Jrz = Jrz.reshape(7, n, p).transpose(1, 0, 2)
-    Jhw = Jhw.reshape(3, n, 8).transpose(1, 0, 2)
-    Jhz = Jhz.reshape(3, n, p).transpose(1, 0, 2)
-    dx = -np.linalg.solve(Jrw[:, :, :7], np.concatenate([Jrz, Jrw[:, :, 7:]], axis=2))
-    dh = Jhw[:, :, :7] @ dx  # (N, 3, p + 1): readings per parameter and per lB0
-    A = (dh[:, :, :p] + Jhz) * winv.T[:, :, None]
-    b = (dh[:, :, p] + Jhw[:, :, 7]) * winv.T
-    F = np.einsum("kci,kcj->ij", A, A)
-    bb = np.einsum("kc,kc->k", b, b)
-    Ab = np.einsum("kci,kc->ki", A, b)
-    on = bb > 0
-    F -= np.einsum("ki,kj->ij", Ab[on] / bb[on, None], Ab[on])
+    A, b = whitened_jacobians(*jacobians(jac, W, P, z), winv)
+    Ap = without_nuisance(A, b)
+    F = np.einsum("kci,kcj->ij", Ap, Ap)
     return 0.5 * (F + F.T)

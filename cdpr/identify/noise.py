@@ -23,7 +23,11 @@ import math
 
 import numpy as np
 
-__all__ = ["CHI2_P", "NOISE_RTOL", "FitWarning", "chi2_p_value", "chi2_warning", "noise_factors"]
+__all__ = ["CHI2_P", "NOISE_RTOL", "Z95", "FitWarning", "chi2_p_value", "chi2_warning",
+           "noise_factors"]
+
+#: Two-sided 95 % quantile of the standard normal distribution.
+Z95 = 1.959963984540054
 
 #: Two-sided probability below which chi2/dof is "far from 1".
 CHI2_P = 1e-3

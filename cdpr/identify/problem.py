@@ -33,8 +33,9 @@ from cdpr.actuator.solver import ActuatorSolver
 from cdpr.cache import cached, thread_key
 from cdpr.checks import content_key
 from cdpr.errors import ConvergenceError, InvalidInputError, UnreachableError
-from cdpr.identify.data_checks import check_ranges, check_samples, check_start
+from cdpr.identify.data_checks import check_ranges, check_samples, check_start, stack
 from cdpr.identify.diagnosis import fisher_diagnosis, fisher_matrix
+from cdpr.identify.held import check_held
 from cdpr.identify.noise import NOISE_RTOL, noise_factors
 from cdpr.identify.parameters import FITTABLE, MODEL_PARAMETERS, check_fit
 from cdpr.identify.results import IdentificationResult, ParameterEstimate, SpringCurveEstimate
@@ -120,6 +121,8 @@ class Identifier:
         self.start, self.scale, self.lower = b["start"], b["scale"], b["lower"]
         self.curve: CurveParameters | None = b["curve"]
         self._r, self._h, self._jac = b["_r"], b["_h"], b["_jac"]
+        self.held: tuple[str, ...] = b["held"]
+        self._held_start, self._jac_held = b["held_start"], b["_jac_held"]
 
     def _functions(self, knots: np.ndarray | None) -> dict[str, Any]:
         """The fit's variables and its CasADi Functions (residual, readings, Jacobians)."""
@@ -156,12 +159,40 @@ class Identifier:
             h.append(gain * w[idx] + offset)
         return {
             "variables": tuple(names), "start": st, "scale": sc, "lower": np.array(lower),
-            "curve": curve,
+            "curve": curve, **self._held_functions(z, value, params),
             "_r": ca.Function("r_fit", [w, pose, z], [s["r"]]),
             "_h": ca.Function("h_fit", [w, z], [ca.vertcat(*h)]),
             "_jac": ca.Function("jac_fit", [w, pose, z], [
                 ca.jacobian(s["r"], w), ca.jacobian(s["r"], z),
                 ca.jacobian(ca.vertcat(*h), w), ca.jacobian(ca.vertcat(*h), z)])}
+
+    def _held_functions(self, z: Any, value: dict[str, Any], params: dict[str, Any]
+                        ) -> dict[str, Any]:
+        """The held parameters and their Jacobians, for :mod:`cdpr.identify.held`.
+
+        Held: every fittable parameter not fitted (a sensor's only with its encoder; not kA
+        when a spring curve replaces the linear law). Returns their names, start values and
+        ``(w, pose, z) -> (dr/dzh, dh/dzh)`` at the held values (``zh = 0``).
+        """
+        held = [n for n in FITTABLE if n not in self.names
+                and (FITTABLE[n].channel is None or self._encoder(FITTABLE[n].channel))
+                and not (n == "kA" and "spring" in params)]
+        zh = ca.SX.sym("zh", len(held))
+        start = np.array([self._start_value(n) for n in held])
+        hv = {n: start[i] + FITTABLE[n].scale * zh[i] for i, n in enumerate(held)}
+        s = self.model.expressions({**params, **{n: v for n, v in hv.items()
+                                                 if n in MODEL_PARAMETERS}})
+        h = []
+        for ch, idx in CHANNELS.items():
+            enc = self._encoder(ch)
+            both = {**value, **hv}
+            offset = both.get(f"{ch}_offset", enc.offset if enc else 0.0)
+            gain = 1 + both.get(f"{ch}_scale", enc.scale_error if enc else 0.0)
+            h.append(gain * s["w"][idx] + offset)
+        at = ca.substitute([ca.jacobian(s["r"], zh), ca.jacobian(ca.vertcat(*h), zh)], [zh],
+                           [ca.SX.zeros(len(held))])
+        return {"held": tuple(held), "held_start": start,
+                "_jac_held": ca.Function("jac_held", [s["w"], s["pose"], z], at)}
 
     def _encoder(self, channel: str) -> Any:
         return self.sensors.channels().get(channel)
@@ -205,31 +236,6 @@ class Identifier:
                 # rest are SI lengths and tensions of order 0.01-10
                 "ipopt.nlp_scaling_method": "none", "ipopt.mu_strategy": "adaptive"}
         return ca.nlpsol(f"identify_{n}", "ipopt", nlp, opts)
-
-    def _data(self, experiments: Sequence[Experiment]) -> tuple[np.ndarray, ...]:
-        """Readings Y (3, N), weights 1/sd (3, N) (0 where not recorded), poses (12, N)."""
-        Y, Winv, P = [], [], []
-        base = self.robot.pose.as_vector()
-        for e in experiments:
-            n = e.n_samples
-            y = np.zeros((3, n))
-            wi = np.zeros((3, n))
-            for i, ch in enumerate(CHANNELS):
-                data = getattr(e, ch)
-                enc = self._encoder(ch)
-                if data is None:
-                    continue
-                if enc is None:
-                    raise InvalidInputError("sensors", self.sensors,
-                                            f"an encoder for the {ch} recorded in {e.name}")
-                y[i], wi[i] = data, 1.0 / enc.reading_sd
-            Y.append(y)
-            Winv.append(wi)
-            if e.poses is None:
-                P.append(np.tile(base[:, None], (1, n)))
-            else:
-                P.append(np.column_stack([Pose.from_euler(q[:3], q[3:]).as_vector() for q in e.poses]))
-        return np.hstack(Y), np.hstack(Winv), np.hstack(P)
 
     def _initial_states(self, Y: np.ndarray, P: np.ndarray) -> np.ndarray:
         """Every sample's equilibrium at the starting values, from the winch readings."""
@@ -319,7 +325,7 @@ class Identifier:
         if not exps or not all(isinstance(e, Experiment) for e in exps):
             raise InvalidInputError("experiments", experiments, "one or more Experiment")
         check_ranges(exps, self.sensors, self.model.actuator)
-        Y, winv, P = self._data(exps)
+        Y, winv, P = stack(exps, self.sensors, self.robot.pose)
         if SPRING_CURVE in self.names and not isinstance(self.knots, np.ndarray):
             enc = self.sensors.lA
             self._build(knots_from_readings((Y[1] - enc.offset) / enc.gain,
@@ -361,8 +367,14 @@ class Identifier:
             curve = SpringCurveEstimate(self.curve.knots, T @ theta[idx],
                                         T @ cov[np.ix_(idx, idx)] @ T.T, T @ self.curve.start)
         start = (self.robot, self.model.actuator.name, self.sensors)
-        return IdentificationResult.fitted(start, exps, est, cov, diag, W, self._predict(W, z), Y,
-                                           winv, chi2, iterations, curve, noise_sd=sd)
+        H = self._predict(W, z)
+        return IdentificationResult.fitted(start, exps, est, cov, diag, W, H, Y, winv, chi2,
+                                           iterations, curve, noise_sd=sd,
+                                           held=check_held(
+                                               (self._jac, self._jac_held), W, P, z, winv,
+                                               Y - H, (self.variables, self.scale, se),
+                                               (self.held, self._held_start),
+                                               chi2 / max(np.count_nonzero(winv[1:]) - p, 1)))
 
     def _predict(self, W: np.ndarray, z: np.ndarray) -> np.ndarray:
         """Readings (3, N) [m] the model predicts at states ``W`` and scaled parameters ``z``."""

@@ -10,7 +10,8 @@ import numpy as np
 
 from cdpr.errors import InvalidInputError
 from cdpr.identify.diagnosis import Diagnosis
-from cdpr.identify.noise import FitWarning, chi2_p_value, chi2_warning
+from cdpr.identify.held import HeldParameter, held_warning
+from cdpr.identify.noise import Z95, FitWarning, chi2_p_value, chi2_warning
 from cdpr.identify.parameters import FITTABLE, MODEL_PARAMETERS
 from cdpr.robot import Robot
 from cdpr.sensors.encoder import Sensors
@@ -19,10 +20,8 @@ from cdpr.spring import curve_force
 if TYPE_CHECKING:  # pragma: no cover
     from cdpr.sensors.data import Experiment
 
-__all__ = ["Z95", "IdentificationResult", "ParameterEstimate", "SpringCurveEstimate"]
+__all__ = ["IdentificationResult", "ParameterEstimate", "SpringCurveEstimate"]
 
-#: Two-sided 95 % quantile of the standard normal distribution.
-Z95 = 1.959963984540054
 
 
 @dataclass(frozen=True)
@@ -164,6 +163,10 @@ class IdentificationResult:
         Sentences on what makes the intervals doubtful: chi2/dof far from 1
         (:func:`cdpr.identify.noise.chi2_warning`), also emitted as a
         :class:`~cdpr.identify.noise.FitWarning`.
+        The held parameters flagged by :mod:`cdpr.identify.held` are named there too.
+    held
+        What releasing each held parameter would do (score test, moves of the fitted ones):
+        :class:`~cdpr.identify.held.HeldParameter`; ``flagged`` ones are likely misspecified.
     """
 
     names: tuple[str, ...]
@@ -184,6 +187,7 @@ class IdentificationResult:
     spring_curve: SpringCurveEstimate | None = None
     noise_sd: dict[str, float] | None = None
     warnings: tuple[str, ...] = ()
+    held: tuple[HeldParameter, ...] = ()
 
     @property
     def chi2_per_dof(self) -> float:
@@ -210,7 +214,8 @@ class IdentificationResult:
                estimates: tuple[ParameterEstimate, ...], cov: np.ndarray, diag: Diagnosis,
                W: np.ndarray, H: np.ndarray, Y: np.ndarray, winv: np.ndarray, chi2: float,
                iterations: int, curve: SpringCurveEstimate | None = None, *,
-               noise_sd: dict[str, float] | None = None) -> IdentificationResult:
+               noise_sd: dict[str, float] | None = None,
+               held: tuple[HeldParameter, ...] = ()) -> IdentificationResult:
         """A result with estimates (built by the identifier).
 
         ``start`` is the starting robot, the fitted actuator's name and the starting sensors;
@@ -251,12 +256,12 @@ class IdentificationResult:
                     pred[key][ch] = H[j, sl]
         n_readings = int(np.count_nonzero(winv))
         dof = n_readings - len(estimates) - W.shape[1]
-        warning = chi2_warning(chi2, dof)
-        if warning:
-            warnings.warn(warning, FitWarning, stacklevel=3)
+        found = [chi2_warning(chi2, dof), held_warning(held)]
+        for w in filter(None, found):
+            warnings.warn(w, FitWarning, stacklevel=3)
         return cls(tuple(e.name for e in estimates), True, diag, "optimum", estimates, cov, corr,
                    robot, sensors, chi2, dof, res, pred, W, iterations, curve, noise_sd,
-                   (warning,) if warning else ())
+                   tuple(filter(None, found)), held)
 
     def as_dict(self) -> dict[str, Any]:
         """Plain dict for JSON (the report of ``cdpr identify``)."""
@@ -278,6 +283,10 @@ class IdentificationResult:
             "chi2_per_dof": self.chi2_per_dof, "chi2_p_value": chi2_p_value(self.chi2, self.dof),
             "warnings": list(self.warnings),
             "noise_estimated_sd_m": self.noise_sd,
+            "held_checked": [h.name for h in self.held],
+            "held_flagged": [h.as_dict() for h in self.held if h.flagged],
+            "held_untestable": [{**h.as_dict(), "message": h.caveat()} for h in self.held
+                                if h.untestable],
             "iterations": self.iterations,
             "spring_curve": self.spring_curve.as_dict() if self.spring_curve else None,
             "residual_rms_m": {name: {ch: float(np.sqrt(np.mean(r**2))) for ch, r in chans.items()}
