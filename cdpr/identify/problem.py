@@ -241,7 +241,10 @@ class Identifier:
         """Every sample's equilibrium at the starting values, from the winch readings."""
         enc = self.sensors.lB0
         lB0 = (Y[0] - enc.offset) / enc.gain
-        poses = [Pose.from_vector(P[:, k]) for k in range(P.shape[1])]
+        if np.all(P == P[:, :1]):  # one pose for every sample (no pose column): built once
+            poses = [Pose.from_vector(P[:, 0])] * P.shape[1]
+        else:
+            poses = [Pose.from_vector(P[:, k]) for k in range(P.shape[1])]
         res = self.solver.trajectory(lB0, poses=poses)
         bad = np.flatnonzero(~np.asarray(res.converged) | ~np.asarray(res.taut_B)
                              | ~np.asarray(res.taut_D))
