@@ -54,12 +54,15 @@ def _ranges(actuator: CompliantActuator) -> dict[str, tuple[float, float, str]]:
             "lE": (0.0, actuator.rod_length, "EE2's positions on the rod, 0..rod_length")}
 
 
-def _hint(values: np.ndarray, ch: str, ranges: dict[str, tuple[float, float, str]]) -> str:
+def _hint(values: np.ndarray, other_values: np.ndarray | None, ch: str,
+          ranges: dict[str, tuple[float, float, str]]) -> str:
+    lo, hi, _ = ranges[ch]
     other = "lE" if ch == "lA" else "lA"
     olo, ohi, _ = ranges[other]
-    if np.all((values >= olo) & (values <= ohi)):
-        return f"; these fit the {other} column's range: are the lA and lE headers swapped?"
-    lo, hi, _ = ranges[ch]
+    if other_values is not None and np.all((values >= olo) & (values <= ohi)) \
+            and np.all((other_values >= lo) & (other_values <= hi)):
+        return f"; these fit the {other} column's range and its values this one's: are the lA" \
+               " and lE headers swapped?"
     if np.all(values > 1.0) and np.all((values / 1000 >= lo) & (values / 1000 <= hi)):
         return "; these look like millimetres: give readings in metres"
     return ""
@@ -112,8 +115,11 @@ def stack(experiments: Sequence[Experiment], sensors: Sensors, pose: Pose
 
 
 def check_ranges(experiments: Sequence[Experiment], sensors: Sensors,
-                 actuator: CompliantActuator) -> None:
+                 actuator: CompliantActuator, fitted: Sequence[str] = ()) -> None:
     """Refuse lA and lE readings outside their physical ranges (see the module docstring).
+
+    A channel whose offset is fitted (``lA_offset`` in ``fitted``) may sit anywhere: only its
+    span must fit in the range.
 
     Raises
     ------
@@ -131,6 +137,9 @@ def check_ranges(experiments: Sequence[Experiment], sensors: Sensors,
             lo, hi, what = ranges[ch]
             x = (y - enc.offset) / enc.gain
             slack = RANGE_SLACK * (hi - lo) + 5 * enc.sd
+            if f"{ch}_offset" in fitted:  # the fit places the readings: only their span counts
+                lo, hi = float(np.min(x)), float(np.min(x)) + (hi - lo)
+                what += " (its span, the offset being fitted)"
             bad = np.flatnonzero((x < lo - slack) | (x > hi + slack))
             if bad.size:
                 r = int(bad[0])
@@ -138,7 +147,8 @@ def check_ranges(experiments: Sequence[Experiment], sensors: Sensors,
                     e.name, float(y[r]), f"{ch} readings in metres within {what}, [{lo:.4g},"
                     f" {hi:.4g}] m (+- {slack:.2g} m); {bad.size} of {x.size} readings are"
                     f" outside, from {float(np.min(y)):.6g} to {float(np.max(y)):.6g}"
-                    + _hint(x, ch, ranges), column=f"{ch} [m]", row=r)
+                    + _hint(x, getattr(e, "lE" if ch == "lA" else "lA"), ch, ranges),
+                    column=f"{ch} [m]", row=r)
 
 
 def check_samples(experiments: Sequence[Experiment], Y: np.ndarray, winv: np.ndarray,
@@ -214,13 +224,19 @@ def _repeats_unexplained(group: int, encoders: Sequence[Encoder]) -> bool:
 
 
 def check_start(experiments: Sequence[Experiment], Y: np.ndarray, H0: np.ndarray,
-                winv: np.ndarray, actuator: CompliantActuator) -> None:
+                winv: np.ndarray, actuator: CompliantActuator, fitted: Sequence[str] = ()
+                ) -> None:
     """Refuse data whose channels the starting model misses by far (module docstring).
 
     Parameters
     ----------
     Y, H0, winv
         Readings, the starting model's predicted readings and the weights (3, N).
+    actuator
+        The actuator (the channels' ranges).
+    fitted
+        The fitted names: a channel whose offset is fitted is judged by the spread of its miss
+        about the median (the offset takes the rest).
 
     Raises
     ------
@@ -236,9 +252,12 @@ def check_start(experiments: Sequence[Experiment], Y: np.ndarray, H0: np.ndarray
             if not np.all(winv[i, sl] > 0):
                 continue
             lo, hi, _ = ranges[ch]
-            dev = float(np.median(np.abs(Y[i, sl] - H0[i, sl])))
+            miss = Y[i, sl] - H0[i, sl]
+            if f"{ch}_offset" in fitted:
+                miss = miss - np.median(miss)
+            dev = float(np.median(np.abs(miss)))
             if dev > START_SLACK * (hi - lo):
-                r = int(np.argmax(np.abs(Y[i, sl] - H0[i, sl])))
+                r = int(np.argmax(np.abs(miss)))
                 raise DataFileError(
                     e.name, float(Y[i, sl][r]), f"{ch} readings near the starting model's: it"
                     f" predicts {float(H0[i, sl][r]):.6g} m here and misses the column by"

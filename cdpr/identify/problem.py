@@ -327,7 +327,7 @@ class Identifier:
         exps = [experiments] if isinstance(experiments, Experiment) else list(experiments)
         if not exps or not all(isinstance(e, Experiment) for e in exps):
             raise InvalidInputError("experiments", experiments, "one or more Experiment")
-        check_ranges(exps, self.sensors, self.model.actuator)
+        check_ranges(exps, self.sensors, self.model.actuator, self.names)
         Y, winv, P = stack(exps, self.sensors, self.robot.pose)
         if SPRING_CURVE in self.names and not isinstance(self.knots, np.ndarray):
             enc = self.sensors.lA
@@ -337,7 +337,7 @@ class Identifier:
         check_samples(exps, Y, winv, P, p, self.sensors)
         W0 = self._initial_states(Y, P)
         z0 = np.zeros(p)
-        check_start(exps, Y, self._predict(W0, z0), winv, self.model.actuator)
+        check_start(exps, Y, self._predict(W0, z0), winv, self.model.actuator, self.names)
         diag0 = fisher_diagnosis(self.variables, self.fisher(W0, P, z0, winv))
         if not diag0.identifiable:
             return IdentificationResult.unidentifiable(self.variables, diag0, "start")

@@ -95,6 +95,19 @@ def test_without_noise_exact_repeats_are_refused():
     assert err.path == "broken.csv" and err.row == 0 and "repeats row 0" in str(err)
 
 
+def test_a_fitted_offset_may_move_the_readings_out_of_the_declared_range():
+    # a 35 mm lA offset: outside the spring's range as declared, fine when the offset is fitted
+    real = Sensors(winch_encoder(), lx_ep_40("lA", offset=0.035, noise_sd=2e-4),
+                   lx_ep_40("lE", noise_sd=2e-4))
+    truth = simulate(BASE.replace_actuator(kA=60.0), np.linspace(0.6276, 0.6742, 40))
+    e = measure(truth, real, 0)
+    res = Identifier(BASE, ["kA", "lA_offset"], NOISY).fit(e)
+    for name, want in (("kA", 60.0), ("lA_offset", 0.035)):
+        assert abs(res[name].value - want) < 5 * res[name].se
+    err = _refused(e, ["kA"])
+    assert err.column == "lA [m]" and "swapped" not in str(err)
+
+
 # ---- properties ---------------------------------------------------------------------------
 
 DEGENERATE = st.sampled_from(["mm", "beyond", "swap", "lE0", "few", "copies", "unrecorded"])
