@@ -284,9 +284,9 @@ def test_no_module_level_cache_outside_the_cache_owner():
 
 
 # ------------------------------------------------------------------- circles, type hints included
-#: Circles that close only through ``if TYPE_CHECKING:`` imports, still to be untied [io/identify].
-TYPE_ONLY_CIRCLES = {frozenset({"cdpr.identify.problem", "cdpr.identify.results",
-                                "cdpr.identify.spring_fit"})}
+#: Circles that close only through ``if TYPE_CHECKING:`` imports, still to be untied (none: the
+#: identify circle problem <-> results <-> spring_fit is gone).
+TYPE_ONLY_CIRCLES: set[frozenset[str]] = set()
 
 
 def test_no_import_circle_inside_a_subpackage_even_through_type_hints():

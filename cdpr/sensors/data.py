@@ -17,7 +17,9 @@ optionally EE2's position ``lE [m]`` or ``lE [count]`` (the paper's Section 8 "l
 EE1's pose as all six of ``x [m]``, ``y [m]``, ``z [m]``, ``rx [rad]``, ``ry [rad]``,
 ``rz [rad]`` (Euler angles, docs/model.md section 1.4). No empty cell, NaN or unknown column is
 accepted: every problem is a :class:`~cdpr.errors.DataFileError` naming the file, the row and
-the column. Counts are converted to readings in metres with the counts given in the header.
+the column. The file is UTF-8, with or without a byte-order mark (a spreadsheet's); another
+encoding is a :class:`~cdpr.errors.DataFileError` naming the byte offset. Counts are converted
+to readings in metres with the counts given in the header.
 
 An NPZ file holds the same columns as arrays keyed by their headers (``"time [s]"``...) and the
 header values as 0-d arrays keyed ``"# winch_zero"``...
@@ -33,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from cdpr.errors import DataFileError
+from cdpr.io.text import read_text
 from cdpr.sensors.encoder import LX_EP_40_COUNTS_PER_MM, winch_count
 
 __all__ = ["GAP_FACTOR", "POSE_COLUMNS", "Experiment", "load_experiment"]
@@ -226,10 +229,7 @@ def _assemble(name: str, cols: dict[str, np.ndarray], meta: dict[str, float],
 
 def _read_csv(path: Path) -> tuple[dict[str, np.ndarray], dict[str, float], list[int]]:
     name = str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        raise DataFileError(name, str(err), "a readable UTF-8 CSV file") from None
+    text = read_text(path, DataFileError, "an experiment file (CSV)")  # UTF-8, optional BOM
     meta: dict[str, float] = {}
     header: list[str] | None = None
     rows: list[list[float]] = []
