@@ -341,6 +341,9 @@ class Robot:
         InvalidInputError
             If no such actuator exists, or ``None`` is given and there is not exactly one.
         """
+        if not self.actuators:
+            raise InvalidInputError("actuator", name, f"a robot with a compliant actuator: {self.name!r}"
+                                    " has none")
         if name is None:
             if len(self.actuators) != 1:
                 raise InvalidInputError(

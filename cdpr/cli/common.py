@@ -26,7 +26,7 @@ from cdpr.pose import Pose
 from cdpr.robot import Robot
 
 __all__ = ["COMMANDS", "add_actuator_argument", "add_pose_argument", "command", "jsonable",
-           "output_file", "output_folder", "pose_from_args", "progress", "text"]
+           "output_file", "output_folder", "pose_from_args", "progress", "require_actuator", "text"]
 
 Runner = Callable[[argparse.Namespace], dict[str, Any]]
 COMMANDS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], None], Runner]] = {}
@@ -182,6 +182,15 @@ def add_pose_argument(p: argparse.ArgumentParser, required: bool = False) -> Non
 def add_actuator_argument(p: argparse.ArgumentParser) -> None:
     """``--actuator NAME``: the compliant actuator to solve; default None, the robot's only one."""
     p.add_argument("--actuator", default=None, help="compliant actuator name (default: the only)")
+
+
+def require_actuator(robot: Robot, command_name: str) -> None:
+    """Refuse a robot without a compliant actuator, naming what to run on it instead."""
+    if not robot.actuators:
+        raise InvalidInputError(
+            "model", robot.name,
+            f"a model with a compliant actuator for `cdpr {command_name}`: this one has none (its"
+            " cables' tensions: `cdpr tensions MODEL`; where it can hold EE1: `cdpr workspace MODEL`)")
 
 
 def pose_from_args(robot: Robot, args: argparse.Namespace) -> Pose:

@@ -13,6 +13,7 @@ from cdpr.cli.common import (
     named_lengths,
     output_file,
     progress,
+    require_actuator,
 )
 from cdpr.control.options import ANTI_WINDUP, ControlOptions
 from cdpr.control.simulate import simulate_control
@@ -67,6 +68,7 @@ def run_control(args: argparse.Namespace) -> dict[str, Any]:
     opts = ControlOptions(dt=args.dt, hold=args.hold, v_max=args.v_max, a_max=args.a_max,
                           tension_max=args.tension_max, anti_windup=args.anti_windup, **gains)
     robot = load_model(args.model)
+    require_actuator(robot, "control")
     plant = _plant(robot, args)
     with progress(args, 1, "control: closed loop") as bar:
         res = simulate_control(robot, args.lE_from, args.lE_to, args.speed, options=opts,

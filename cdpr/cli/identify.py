@@ -14,7 +14,7 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-from cdpr.cli.common import add_actuator_argument, command, jsonable, output_file
+from cdpr.cli.common import add_actuator_argument, command, jsonable, output_file, require_actuator
 from cdpr.identify.noise import FitWarning
 from cdpr.identify.parameters import FITTABLE
 from cdpr.identify.plots import plot_residuals
@@ -54,6 +54,7 @@ def run_identify(args: argparse.Namespace) -> dict[str, Any]:
         if getattr(args, option):  # before the fit: a bad path is not found after the work
             output_file(getattr(args, option), f"--{option}", force=True, suffix=suffix)
     robot = load_model(args.model)
+    require_actuator(robot, "identify")
     exps = [load_experiment(d, allow_gaps=args.allow_gaps) for d in args.data]
     has_lE = any(e.lE is not None for e in exps)
     sensors = Sensors(winch_encoder(), lx_ep_40("lA", noise_sd=args.lA_noise),

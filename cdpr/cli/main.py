@@ -9,7 +9,9 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import warnings
 from importlib.metadata import PackageNotFoundError, version
+from typing import Any
 
 import cdpr.cli.control
 import cdpr.cli.fk
@@ -45,7 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
         if name == "demo":
             p.add_argument("model", nargs="?", default="sensors2018",
                            help="model (default: the built-in sensors2018 prototype)")
-        elif name != "examples":
+        elif name not in ("examples", "help"):
             p.add_argument("model", help="model file path or built-in example name "
                            f"({', '.join(example_names())})")
         p.add_argument("--json", action="store_true", help="machine-readable output")
@@ -55,13 +57,25 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line_warning(command: str) -> Any:
+    """A ``warnings.showwarning`` printing ``cdpr COMMAND: warning: message`` on stderr."""
+
+    def show(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+             file: Any = None, line: str | None = None) -> None:
+        print(f"cdpr {command}: warning: {' '.join(str(message).split())}", file=sys.stderr)
+
+    return show
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``cdpr`` console script; returns the exit code."""
     parser = build_parser()
     args = parser.parse_args(argv)
     _, _, run = COMMANDS[args.command]
     try:
-        out = jsonable(run(args))
+        with warnings.catch_warnings():  # a warning is one clean line, without a source line
+            warnings.showwarning = _one_line_warning(args.command)
+            out = jsonable(run(args))
     except (CdprError, OSError) as err:  # a file system error is the caller's too: one line
         message = " ".join(str(err).split())
         msg = {"error": type(err).__name__, "message": message}
@@ -71,7 +85,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"cdpr {args.command}: {type(err).__name__}: {message}", file=sys.stderr)
         return 2
     try:
-        print(json.dumps(out, indent=2) if args.json else text(out))
+        if args.json:
+            print(json.dumps(out, indent=2))
+        else:
+            print(out if isinstance(out, str) else text(out))
     except BrokenPipeError:  # output piped into head & co.
         sys.stderr.close()
     return 0

@@ -1,20 +1,24 @@
-"""``cdpr show``, ``ik``, ``export`` and ``examples``: a model's summary, its inverse kinematics, files."""
+"""``cdpr show``, ``ik``, ``export``, ``examples``, ``help``: a summary, the IK, files, the reference."""
 
 from __future__ import annotations
 
 import argparse
+import warnings
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from cdpr.cli.common import add_pose_argument, command, output_file, pose_from_args
+from cdpr.errors import InvalidInputError
 from cdpr.io.examples import example_names, example_text, load_example, load_model
 from cdpr.io.model_file import dumps, loads
-from cdpr.kinematics import robot_kinematics
+from cdpr.io.schema import reference_markdown
+from cdpr.kinematics import motion_selection, robot_kinematics, structure_matrix
+from cdpr.pose import Pose
 from cdpr.robot import Robot
 
-__all__ = ["redundancy_text"]
+__all__ = ["DOCS_URL", "HELP_TOPICS", "redundancy_text", "structure_rank"]
 
 
 def redundancy_text(robot: Robot) -> int | str:
@@ -22,6 +26,43 @@ def redundancy_text(robot: Robot) -> int | str:
     if not robot.cables:
         return "EE1 fixed (no ordinary cables)"
     return robot.redundancy
+
+
+def structure_rank(robot: Robot, pose: Pose, n_poses: int = 6, seed: int = 0) -> dict[str, Any]:
+    """Rank of the structure matrix ``S W`` (eq. 3 in the motion pattern's rows) at several poses.
+
+    The poses are ``pose`` and ``n_poses - 1`` seeded perturbations of it (+-2 cm, +-0.05 rad).
+    W's columns: the ordinary cables (:func:`cdpr.kinematics.structure_matrix`) and, for each
+    compliant actuator, its spring branch at A along A -> B (where C lies when the spring is
+    taut and the rod's pull small; the true A -> C needs the actuator's equilibrium). A rank
+    below ``n`` at every pose means the cables can never hold EE1 in its motion pattern: the
+    layout, not the pose, is at fault.
+
+    Returns
+    -------
+    dict
+        ``motion_pattern``, ``n``, ``rank`` (per pose), ``poses``, ``reachable`` (max rank == n),
+        or ``{"reachable": None, ...}`` for a robot whose EE1 is fixed (no ordinary cables).
+    """
+    out: dict[str, Any] = {"motion_pattern": robot.motion_pattern, "n": robot.n}
+    if not robot.cables:
+        return {**out, "rank": [], "poses": 0, "reachable": None}
+    rng = np.random.default_rng(seed)
+    poses = [pose] + [Pose.from_euler(pose.position + rng.uniform(-0.02, 0.02, 3),
+                                      pose.euler + rng.uniform(-0.05, 0.05, 3))
+                      for _ in range(n_poses - 1)]
+    ranks = []
+    for q in poses:
+        kin = robot_kinematics(robot, q)
+        P, U = list(kin.moment_arms), list(kin.unit_vectors)
+        for a in robot.actuators:
+            A = q.to_frame(a.A)
+            P.append(A - q.position)
+            U.append((a.B - A) / np.linalg.norm(a.B - A))
+        W = motion_selection(robot.motion_pattern, q.rotation) @ structure_matrix(np.array(P),
+                                                                                 np.array(U))
+        ranks.append(int(np.linalg.matrix_rank(W)))
+    return {**out, "rank": ranks, "poses": len(poses), "reachable": max(ranks) == robot.n}
 
 
 def _show_arguments(p: argparse.ArgumentParser) -> None:
@@ -46,6 +87,7 @@ def run_show(args: argparse.Namespace) -> dict[str, Any]:
         "m": robot.m,
         "n": robot.n,
         "redundancy": redundancy_text(robot),
+        "structure_rank": structure_rank(robot, pose),
         "pose": {"position_m": pose.position, "euler_rad": pose.euler},
         "cables": [
             {"name": n, "length_m": float(L), "anchor_m": c.anchor,
@@ -60,6 +102,13 @@ def run_show(args: argparse.Namespace) -> dict[str, Any]:
             for a in robot.actuators
         ],
     }
+    rank = out["structure_rank"]
+    if rank["reachable"] is False:
+        warnings.warn(
+            f"the structure matrix has rank {max(rank['rank'])} < n = {rank['n']} at each of"
+            f" {rank['poses']} poses near the pose: the cable layout can never hold EE1 in its"
+            f" motion pattern {rank['motion_pattern']} (change the anchors/attachments, add"
+            " cables, or declare a smaller motion_pattern)", UserWarning, stacklevel=2)
     if getattr(args, "plot", None):
         from cdpr.figures import plt
         from cdpr.view.robot3d import plot_robot
@@ -127,3 +176,30 @@ run_export.arguments = _export_arguments  # type: ignore[attr-defined]
 def run_examples(args: argparse.Namespace) -> dict[str, Any]:
     """Names and descriptions of the built-in examples."""
     return {n: load_example(n).description for n in example_names()}
+
+
+#: Topics of ``cdpr help``: name -> (one-line description, function returning the text).
+HELP_TOPICS: dict[str, tuple[str, Any]] = {
+    "model-file": ("every table and key of a model file (TOML), with units, defaults and ranges",
+                   lambda: reference_markdown()),
+}
+#: Where the documentation lives for a reader without the repository (an installed wheel).
+DOCS_URL = "https://github.com/cdpr-dev/cdpr/tree/main/docs"
+
+
+def _help_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("topic", nargs="?", default=None,
+                   help=f"one of {', '.join(HELP_TOPICS)} (default: list the topics)")
+
+
+@command("help", "print a reference page, e.g. `cdpr help model-file` (the model file's keys)")
+def run_help(args: argparse.Namespace) -> dict[str, Any] | str:
+    """The text of a help topic (Markdown), or the list of topics."""
+    if args.topic is None:
+        return {"topics": {k: v[0] for k, v in HELP_TOPICS.items()}, "documentation": DOCS_URL}
+    if args.topic not in HELP_TOPICS:
+        raise InvalidInputError("topic", args.topic, f"one of {sorted(HELP_TOPICS)}")
+    return HELP_TOPICS[args.topic][1]()
+
+
+run_help.arguments = _help_arguments  # type: ignore[attr-defined]

@@ -13,6 +13,7 @@ from cdpr.cli.common import (
     output_folder,
     pose_from_args,
     progress,
+    require_actuator,
 )
 from cdpr.errors import InvalidInputError
 from cdpr.io.examples import load_model
@@ -56,6 +57,7 @@ def run_plan(args: argparse.Namespace) -> dict[str, Any]:
     if args.samples < 4:
         raise InvalidInputError("--samples", args.samples, "an integer >= 4")
     robot = load_model(args.model)
+    require_actuator(robot, "plan")
     out = output_folder(args.out)
     with progress(args, 3, "plan: model") as bar:
         solver = ActuatorSolver(robot, args.actuator)

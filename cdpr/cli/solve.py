@@ -16,6 +16,7 @@ from cdpr.cli.common import (
     output_folder,
     pose_from_args,
     progress,
+    require_actuator,
 )
 from cdpr.errors import InvalidInputError
 from cdpr.io.examples import load_model
@@ -45,6 +46,7 @@ def _solve_arguments(p: argparse.ArgumentParser) -> None:
 def run_solve(args: argparse.Namespace) -> dict[str, Any]:
     """One equilibrium: prediction, estimation or inverse."""
     robot = load_model(args.model)
+    require_actuator(robot, "solve")
     solver = _solver(robot, args.actuator)
     pose = pose_from_args(robot, args)
     if args.lE is not None:
@@ -77,6 +79,7 @@ def run_sweep(args: argparse.Namespace) -> dict[str, Any]:
     if args.samples < 2:
         raise InvalidInputError("--samples", args.samples, "an integer >= 2")
     robot = load_model(args.model)
+    require_actuator(robot, "sweep")
     out = output_folder(args.out)
     with progress(args, 3, "sweep: model") as bar:
         solver = _solver(robot, args.actuator)

@@ -109,7 +109,8 @@ def _arguments(p: argparse.ArgumentParser) -> None:
                    help="dask://HOST:PORT (a dask.distributed scheduler), processes[:N] or"
                    " threads[:N] (default: serial)")
     p.add_argument("--out", default="cdpr-workspace", help="output folder (PNG + NPZ)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    # One spelling: --quiet (every subcommand's). --no-progress is kept as a hidden, deprecated alias.
+    p.add_argument("--no-progress", dest="quiet", action="store_true", help=argparse.SUPPRESS)
 
 
 @command("workspace", "tension-feasibility map of a slice: figure (PNG) and data (NPZ)")
@@ -126,7 +127,7 @@ def run_workspace(args: argparse.Namespace) -> dict[str, Any]:
     try:
         wmap = compute_map(robot, grid, lE=lE, lE_range=args.lE_range, samples=args.samples,
                            chunk=args.chunk, executor=executor,
-                           progress=False if args.no_progress else None)
+                           progress=False if args.quiet else None)
     finally:
         if close is not None:
             close()

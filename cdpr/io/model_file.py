@@ -44,6 +44,11 @@ _CABLE_REQUIRED = required_keys("cables")
 _ACTUATOR_REQUIRED = required_keys("actuators")
 
 
+#: Where a reader finds the model file's keys, with or without the repository.
+_REFERENCE = ("`cdpr help model-file` or"
+              " https://github.com/cdpr-dev/cdpr/blob/main/docs/model-file.md")
+
+
 def _check_keys(path: str, table: Any, allowed: set[str], required: set[str]) -> None:
     if not isinstance(table, dict):
         raise ModelFileError(path or "<file>", table, "a table")
@@ -54,11 +59,11 @@ def _check_keys(path: str, table: Any, allowed: set[str], required: set[str]) ->
     missing = sorted(k for k in required if k not in table)
     if len(missing) == 1:
         raise ModelFileError(f"{prefix}{missing[0]}", None, "this key (it is missing; it has no"
-                             " default, see docs/model-file.md)")
+                             f" default, see {_REFERENCE})")
     if missing:
         raise ModelFileError(path or "<file>", f"missing keys {missing}",
                              f"the required keys {missing} (they have no default, see"
-                             " docs/model-file.md)")
+                             f" {_REFERENCE})")
 
 
 def _tables(data: dict[str, Any], key: str, allowed: set[str], required: set[str]

@@ -19,7 +19,7 @@ def test_named_lE_gives_the_map_of_the_api(lE, tmp_path, capsys) -> None:
     argv = ["--lE", str(lE)] if not isinstance(lE, dict) else [
         x for k, v in lE.items() for x in ("--lE", f"{k}={v}")]
     code = main(["workspace", "two_actuators", "--slice", "z=0.6", "--step", "0.1", *argv,
-                 "--out", str(tmp_path), "--no-progress", "--json"])
+                 "--out", str(tmp_path), "--quiet", "--json"])
     assert code == 0
     json.loads(capsys.readouterr().out)
     cli = WorkspaceMap.load(tmp_path / "workspace.npz")
@@ -33,7 +33,7 @@ def test_named_lE_changes_the_answer(tmp_path, capsys) -> None:
     for i, lE in enumerate((("left=0.12", "right=0.22"), ("left=0.22", "right=0.12"))):
         out = tmp_path / str(i)
         assert main(["workspace", "two_actuators", "--slice", "z=0.6", "--step", "0.1",
-                     "--lE", lE[0], "--lE", lE[1], "--out", str(out), "--no-progress",
+                     "--lE", lE[0], "--lE", lE[1], "--out", str(out), "--quiet",
                      "--json"]) == 0
         maps.append(WorkspaceMap.load(out / "workspace.npz"))
     capsys.readouterr()
@@ -48,7 +48,7 @@ def test_named_lE_changes_the_answer(tmp_path, capsys) -> None:
 ])
 def test_bad_lE_is_one_typed_line(argv, word, capsys) -> None:
     code = main(["workspace", "two_actuators", "--slice", "z=0.6", "--step", "0.1", *argv,
-                 "--no-progress"])
+                 "--quiet"])
     assert code == 2
     err = capsys.readouterr().err
     assert "InvalidInputError" in err and word in err
