@@ -84,3 +84,19 @@ def test_readme_mechanism_sketch_comes_before_the_letters_are_used():
     sketch = text.index("docs/mechanism.png")
     for letters in ("EE1", "EE2", "B-C", "lE"):
         assert text.index(letters) > text.rindex("\n", 0, sketch), letters
+
+
+PATH_MENTION = re.compile(r"(?<![\w/.-])((?:tests|notebooks|benchmarks|docs|cdpr)/[\w/.-]*\w)")
+
+
+def test_every_repository_path_the_pages_mention_exists():
+    missing, seen = [], 0
+    for page in PAGES:
+        for path in PATH_MENTION.findall(page.read_text(encoding="utf-8")):
+            seen += 1
+            if not (ROOT / path).exists() and not path.startswith("docs/_build"):
+                missing.append(f"{page.relative_to(ROOT)}: {path}")
+    assert seen > 20
+    assert not missing, missing
+    old = "cited as in the former README: tests/test_equilibrium.py"
+    assert PATH_MENTION.findall(old) == ["tests/test_equilibrium.py"]  # the check would see it
