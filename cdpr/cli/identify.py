@@ -27,7 +27,10 @@ from cdpr.sensors.encoder import Sensors, lx_ep_40, winch_encoder
 
 
 def _identify_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("data", nargs="+", help="experiment files (.csv or .npz, see the README)")
+    p.add_argument("data", nargs="+",
+                   help="experiment files (.csv or .npz; the format: the user guide's page"
+                   " https://github.com/cdpr-dev/cdpr/blob/main/docs/guide/estimation-identification.md;"
+                   " a synthetic example ships in the folder data/ of cdpr.identify)")
     p.add_argument("--fit", required=True,
                    help="comma-separated parameters among " + ", ".join(FITTABLE)
                    + ", spring_curve (the spring's monotone force table, see --knots)")

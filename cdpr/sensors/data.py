@@ -1,6 +1,7 @@
 """An experiment's measurements: the CSV and NPZ formats, loading with validation, writing.
 
-Format (one sample per row; docs in README and :func:`load_experiment`)::
+Format (one sample per row; docs in docs/guide/estimation-identification.md and
+:func:`load_experiment`)::
 
     # cdpr-experiment 1
     # winch_zero = 0.545        [m]  lB0 at winch count 0 (needed with a "winch [count]" column)
