@@ -111,3 +111,13 @@ def test_docs_build_with_warnings_as_errors(tmp_path):
     html = tmp_path / "html"
     assert (html / "api" / "generated" / "cdpr.actuator.ActuatorSolver.html").is_file()
     assert (html / "guide" / "tensions.html").is_file()
+
+
+def test_the_api_reference_covers_every_face():
+    import ast
+
+    tree = ast.parse((ROOT / "docs" / "conf.py").read_text(encoding="utf-8"))
+    faces = next(ast.literal_eval(node.value) for node in ast.walk(tree)
+                 if isinstance(node, ast.Assign) and getattr(node.targets[0], "id", "") == "FACES")
+    packages = {"cdpr"} | {f"cdpr.{p.parent.name}" for p in (ROOT / "cdpr").glob("*/__init__.py")}
+    assert sorted(faces) == sorted(packages)
