@@ -248,5 +248,7 @@ def robot_feasibility(robot: Robot | str, poses: Any, state: Any,
         cap = capacity_margin(W[ok], w[ok], np.broadcast_to(tmin, (ok.size, robot.m)),
                               np.broadcast_to(tmax, (ok.size, robot.m)), idx, tA[ok])
         margin[ok] = cap["margin"]
-        feas[ok] = ~cap["singular"] & ~cap["failed"] & (cap["margin"] >= -DEFAULT_TOL)
+        tol = DEFAULT_TOL * cap["scale"]  # relative (cdpr.tensions.problem)
+        feas[ok] = (~cap["singular"] & ~cap["failed"] & (cap["margin"] >= -tol)
+                    & (cap["fixed_clearance"] >= -tol))  # a spring outside its range
     return feas, margin

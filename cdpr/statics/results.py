@@ -88,10 +88,13 @@ class RobotEquilibrium:
     reason
         ``""`` when feasible, otherwise every failed condition in words, separated by ``"; "``.
     margin
-        Tension margin [N] for any redundancy: the largest uniform clearance of every column's
-        tension to its bounds over the admissible distributions (the segment's when one
-        redundancy remains, :func:`cdpr.tensions.margin.capacity_margin` for more); negative:
-        minus the least worst violation. NaN when an actuator gave no finite state.
+        The capacity margin [N] (docs/model.md): the largest uniform clearance of the ordinary
+        cables' tensions to their bounds over the distributions balancing EE1 with each spring
+        branch fixed at its ``tau*`` (the segment's when one redundancy remains,
+        :func:`cdpr.tensions.margin.capacity_margin` for more): the number of ``compute_map``
+        and its colour bar. Negative: minus the least worst violation. NaN when the wrench is
+        outside the span of the cables or an actuator gave no finite state. The springs' own
+        clearance to their linear range is :attr:`spring_clearance`, not part of it.
     residual
         ``|W t + w|_inf`` [N, N m], recomputed here.
     distribution
@@ -162,12 +165,26 @@ class RobotEquilibrium:
                                          reason=self.reason)
         return self
 
+    @property
+    def spring_clearance(self) -> float:
+        """Smallest clearance of a spring branch's tension to its linear range [N] (inf: none).
+
+        ``min(tau* - tension_A(lA_min), tension_A(lA_max) - tau*)`` over the actuators; negative
+        when a spring is outside its range. Not the capacity margin (:attr:`margin`).
+        """
+        springs = [c for c in self.cables if c.kind == "spring"]
+        if not springs:
+            return float("inf")
+        return float(min(min(c.tension - c.tension_min, c.tension_max - c.tension)
+                         for c in springs))
+
     def as_dict(self) -> dict[str, Any]:
-        """Plain dict for JSON: cables, feasibility, margin, residual, EE2 states, segment."""
+        """Plain dict for JSON: cables, feasibility, margin, spring clearance, residual, EE2, segment."""
         out: dict[str, Any] = {
             "pose": {"position_m": self.pose.position.tolist(),
                      "euler_rad": self.pose.euler.tolist()},
             "feasible": self.feasible, "reason": self.reason, "margin_N": self.margin,
+            "spring_clearance_N": self.spring_clearance,
             "residual": self.residual, "solver": self.distribution.solver,
             "objective": self.distribution.objective,
             "cables": [c.as_dict() for c in self.cables],

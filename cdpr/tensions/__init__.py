@@ -34,21 +34,22 @@ Three tools, one convention:
   many poses.
 
 Feasibility is decided everywhere by the same criterion: a tension vector is *admissible* when
-``|W t + w|_inf <= tol`` and no bound is violated by more than ``tol`` [N] (default
-:data:`DEFAULT_TOL`). Infeasibility is an answer (``feasible=False`` with a reason), not an
-exception, unless the caller asks for one (``strict=True`` / :meth:`TensionResult.require`).
+every bound violation is at most ``tol`` (default :data:`DEFAULT_TOL`) times the problem's tension
+scale and ``|W t + w|_inf`` at most ``tol`` times its wrench scale
+(:mod:`cdpr.tensions.problem`); the capacity margin (docs/model.md) is the same number in every
+path. Infeasibility is an answer (``feasible=False`` with a reason), not an exception, unless
+the caller asks for one (``strict=True`` / :meth:`TensionResult.require`).
 
-The package: :mod:`~cdpr.tensions.closed_form`, :mod:`~cdpr.tensions.qp` (its thin single-pose
-steps in :mod:`~cdpr.tensions.exact`, its fast path through buffered CasADi Functions in
-:mod:`~cdpr.tensions.fastpath` and :mod:`~cdpr.tensions.fastcall`, the qpsolvers call and the
-default solver options in :mod:`~cdpr.tensions.qpcall`),
-:mod:`~cdpr.tensions.segment`, :mod:`~cdpr.tensions.margin`, :mod:`~cdpr.tensions.nullspace`
-and the shared input checks in :mod:`~cdpr.tensions.inputs`.
+The package: the tension problem of N poses, defined once, in :mod:`~cdpr.tensions.problem` (the
+elimination of the fixed tensions, the free solutions, the span test, admissibility, relative
+tolerances), on which :mod:`~cdpr.tensions.segment`, :mod:`~cdpr.tensions.margin`,
+:mod:`~cdpr.tensions.batch` and :mod:`~cdpr.tensions.qp` build (the QP built and solved in
+:mod:`~cdpr.tensions.qpcall`); :mod:`~cdpr.tensions.closed_form`,
+:mod:`~cdpr.tensions.nullspace` and the shared input checks in :mod:`~cdpr.tensions.inputs`.
 """
 
 from cdpr.tensions.batch import TensionBatch, distribute_batch
 from cdpr.tensions.closed_form import ClosedForm, closed_form, null_space, particular_solution
-from cdpr.tensions.exact import RANK_RATIO, exact_line, exact_square, line_clearances
 from cdpr.tensions.inputs import DEFAULT_TOL
 from cdpr.tensions.margin import capacity_margin, margin_two
 from cdpr.tensions.qp import OBJECTIVES, distribute
@@ -65,7 +66,6 @@ from cdpr.tensions.wrench_set import (
 __all__ = [
     "DEFAULT_TOL",
     "OBJECTIVES",
-    "RANK_RATIO",
     "SEGMENT_REASONS",
     "SOLVER_OPTIONS",
     "ClosedForm",
@@ -77,10 +77,7 @@ __all__ = [
     "closed_form",
     "distribute",
     "distribute_batch",
-    "exact_line",
-    "exact_square",
     "feasible_segment",
-    "line_clearances",
     "margin_two",
     "null_space",
     "particular_solution",

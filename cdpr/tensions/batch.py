@@ -1,4 +1,8 @@
-r"""The answer of distribute for many poses at once when one redundancy remains (eq. 5), vectorised."""
+r"""The answer of distribute for many poses at once when one redundancy remains (eq. 5), vectorised.
+
+:func:`distribute_batch` is also :func:`cdpr.tensions.qp.distribute`'s exact path: a single
+pose with one free redundancy is a batch of one.
+"""
 
 from __future__ import annotations
 
@@ -7,13 +11,11 @@ from typing import Any
 
 import numpy as np
 
-from cdpr.errors import InvalidInputError, UnknownMethodError
-from cdpr.tensions.inputs import DEFAULT_TOL, checked_array
+from cdpr.tensions.inputs import DEFAULT_TOL, checked_objective
+from cdpr.tensions.problem import admissible
 from cdpr.tensions.segment import TensionSegment, feasible_segment
 
 __all__ = ["TensionBatch", "distribute_batch"]
-
-_OBJECTIVES = ("min-norm", "reference", "weighted")
 
 
 @dataclass(frozen=True)
@@ -25,7 +27,10 @@ class TensionBatch:
     tensions
         (N, m) [N]: the objective's minimiser on the feasible segment where feasible (the
         answer of :func:`~cdpr.tensions.qp.distribute`), the minimum-norm particular solution
-        ``t_p`` where not, NaN on singular poses.
+        ``t_p`` where not, NaN where the wrench is outside the span of the cables (code 3).
+        Where the free cables' wrench matrix has rank below d (no single segment: the segment's
+        ``lambda_min`` is NaN) the tensions at the LP's margin (admissible where feasible, but
+        not the objective's minimiser: :func:`~cdpr.tensions.qp.distribute`'s QP gives that).
     feasible
         (N,) bool.
     reason
@@ -36,7 +41,7 @@ class TensionBatch:
     violation
         (N,) largest bound violation [N].
     margin
-        (N,) the exact capacity margin along the segment [N] (NaN on singular poses).
+        (N,) the capacity margin [N] (docs/model.md; NaN where the wrench is outside the span).
     segment
         The :class:`~cdpr.tensions.segment.TensionSegment` the answers come from.
     """
@@ -53,7 +58,7 @@ class TensionBatch:
 def distribute_batch(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any = None, *,
                      objective: str = "min-norm", reference: Any = None, weights: Any = None,
                      tol: float = DEFAULT_TOL) -> TensionBatch:
-    r"""The exact answer of distribute for N poses with one free redundancy (``m - 6 - k == 1``).
+    r"""The exact answer of distribute for N poses with one free redundancy (``m - d - k == 1``).
 
     On each pose's segment ``t = t_p + lambda n`` (:func:`feasible_segment`) the objective
     ``(t - t_ref)^T D (t - t_ref)`` is minimised at ``lambda = n^T D (t_ref - t_p) / n^T D n``,
@@ -63,8 +68,9 @@ def distribute_batch(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any = None, *,
     Parameters
     ----------
     W, w, tmin, tmax, fixed, tol
-        As :func:`feasible_segment`: W (N, 6, m), w (N, 6) or (6,) [N, N m], bounds (m,) or
-        (N, m) [N], ``fixed`` ``(indices, values (k,) or (N, k))`` or ``{index: tension}``.
+        As :func:`feasible_segment`: W (N, d, m), w (N, d) or (d,) [N, N m], bounds (m,) or
+        (N, m) [N], ``fixed`` ``(indices, values (k,) or (N, k))`` or ``{index: tension}``,
+        ``tol`` relative to the problem's force scale.
     objective, reference, weights
         As :func:`~cdpr.tensions.qp.distribute`: ``"min-norm"``, ``"reference"`` (default the
         mid-range) or ``"weighted"`` (``weights`` > 0, ``reference`` default 0); reference and
@@ -82,40 +88,31 @@ def distribute_batch(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any = None, *,
         Unknown objective.
 
     """
-    if objective not in _OBJECTIVES:
-        raise UnknownMethodError("objective", objective, f"one of {list(_OBJECTIVES)}")
     seg = feasible_segment(W, w, tmin, tmax, fixed, tol=tol)
+    tp, lo, hi = seg.particular, seg.tmin, seg.tmax
+    ref, wts = checked_objective(objective, reference, weights, lo, hi, tp.shape)
+    return segment_answer(np.asarray(W, dtype=float), np.asarray(w, dtype=float), seg, ref, wts,
+                          )
+
+
+def segment_answer(W: np.ndarray, w: np.ndarray, seg: TensionSegment, ref: np.ndarray | None,
+                   wts: np.ndarray | None) -> TensionBatch:
+    """The objective's minimiser on each segment of ``seg`` (``ref``/``wts`` None: min-norm)."""
     tp, n = seg.particular, seg.direction
-    lo, hi = seg.tmin, seg.tmax
-    if objective == "min-norm":
+    if wts is None:  # min-norm: t_p is orthogonal to the unit n, the minimiser is lambda = 0
         lam = -np.einsum("...j,...j->...", n, tp)
     else:
-        if objective == "reference":
-            ref = (lo + hi) / 2 if reference is None else reference  # broadcast below
-            wts = np.ones(tp.shape[-1])
-        else:
-            if weights is None:
-                raise InvalidInputError("weights", None, "positive weights (m,) for 'weighted'")
-            wts = checked_array("weights", weights, None, "finite weights > 0")
-            if wts.shape[-1:] != tp.shape[-1:] or np.any(wts <= 0):
-                raise InvalidInputError("weights", weights, "weights > 0 of shape (m,) or (N, m)")
-            ref = 0.0 if reference is None else reference
-        ref = np.broadcast_to(checked_array("reference", ref, None,
-                                            "finite reference tensions [N]"), tp.shape)
         dn = wts * n
         with np.errstate(invalid="ignore", divide="ignore"):
             lam = (np.einsum("...j,...j->...", dn, ref - tp)
                    / np.einsum("...j,...j->...", dn, n))
     lam = np.minimum(np.maximum(lam, seg.lambda_min), seg.lambda_max)
-    lam = np.where(seg.feasible, lam, 0.0)  # infeasible: the particular solution
+    lam = np.where(seg.feasible & np.isfinite(lam), lam, 0.0)  # infeasible: t_p
     t = tp + lam[..., None] * n
-    singular = seg.reason == 3
-    if singular.any():
-        t[singular] = np.nan
-    r = np.einsum("...ij,...j->...i", np.asarray(W, dtype=float), t)
-    r += np.asarray(w, dtype=float)
-    res = np.abs(r).max(axis=-1)
-    viol = np.maximum(lo - t, t - hi).max(axis=-1)  # one reduction (NaN propagates the same)
-    viol = np.maximum(viol, 0.0, out=viol, where=~np.isnan(viol))
+    outside = seg.reason == 3
+    if outside.any():
+        t[outside] = np.nan
+    lo, hi = np.broadcast_to(seg.tmin, t.shape), np.broadcast_to(seg.tmax, t.shape)
+    res, viol, _ = admissible(W, w, t, lo, hi, 0.0, 1.0)
     t.setflags(write=False)
     return TensionBatch(t, seg.feasible, seg.reason, res, viol, seg.margin, seg)

@@ -9,6 +9,7 @@ import numpy as np
 
 from cdpr.errors import InvalidInputError, SingularGeometryError
 from cdpr.tensions.inputs import checked_array, checked_fixed, checked_wrench_matrix
+from cdpr.tensions.problem import RANK_RTOL, eliminate, svd_solutions
 
 __all__ = ["ClosedForm", "closed_form", "null_space", "particular_solution"]
 
@@ -47,23 +48,22 @@ class ClosedForm:
         return self.particular + self.null_space @ np.asarray(lam, dtype=float)
 
 
-def closed_form_solution(W, w, idx, vals, reference, rtol=1e-10) -> ClosedForm:
+def closed_form_solution(W, w, idx, vals, reference, rtol=RANK_RTOL) -> ClosedForm:
+    """:func:`closed_form` on checked inputs: the elimination of :mod:`cdpr.tensions.problem`."""
     m = W.shape[1]
-    free = np.setdiff1d(np.arange(m), idx)
-    WF = W[:, free]
-    b = -(w + W[:, idx] @ vals)
-    t = np.zeros(m)
-    t[idx] = vals
+    zero = np.zeros(m)
+    E = eliminate(W[None], w[None], zero, zero, idx, vals[None])
+    free = E.free
+    t = E.embed(np.zeros((1, free.size)))[0]
     if free.size == 0:
         return ClosedForm(t, np.zeros((m, 0)), free, idx, 0, float(np.abs(W @ t + w).max()))
-    U, s, Vt = np.linalg.svd(WF)
-    rank = int(np.sum(s > rtol * max(s.max(initial=0.0), 1.0)))
+    WF, b = E.WF[0], E.b[0]
     # t_F = t_ref - W_F^+ (W_F t_ref - b)  (t_ref = 0: the minimum-norm -W^+ w of eq. 2)
     ref = np.zeros(free.size) if reference is None else reference[free]
-    rhs = U[:, :rank].T @ (b - WF @ ref)
-    t[free] = ref + Vt[:rank].T @ (rhs / s[:rank])
-    N = np.zeros((m, free.size - rank))
-    N[free] = Vt[rank:].T
+    tp, NF, rank, _ = svd_solutions(WF, b - WF @ ref, rtol)
+    t[free] = ref + tp
+    N = np.zeros((m, NF.shape[1]))
+    N[free] = NF
     return ClosedForm(t, N, free, idx, rank, float(np.abs(W @ t + w).max()))
 
 

@@ -11,7 +11,8 @@ import qpsolvers
 from cdpr.errors import InvalidInputError, UnknownMethodError
 
 DEFAULT_TOL = 1e-7
-"""Admissibility tolerance [N] (bounds) and [N, N m] (wrench residual)."""
+"""Relative admissibility tolerance: a fraction of the problem's force scale
+(:func:`cdpr.tensions.problem.force_scale`) for the bounds [N] and the wrench residual [N, N m]."""
 
 
 def checked_array(name: str, value: Any, shape: tuple[int, ...] | None, what: str) -> np.ndarray:
@@ -138,3 +139,49 @@ def checked_solver(solver: Any) -> str:
 def bound_text(j: int, side: str, value: float, names: Sequence[str]) -> str:
     """A reason's words for cable ``j`` at a ``side`` ("lower"/"upper"/"fixed") tension [N]."""
     return f"bound {j} ({names[j]}): {side} tension {value:.6g} N"
+
+
+#: The objectives of :func:`cdpr.tensions.qp.distribute` and :func:`cdpr.tensions.batch.distribute_batch`.
+OBJECTIVES = ("min-norm", "reference", "weighted")
+
+
+def checked_objective(objective: Any, reference: Any, weights: Any, lo: np.ndarray,
+                      hi: np.ndarray, shape: tuple[int, ...]
+                      ) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """``(reference, weights)`` of ``objective`` checked against ``shape`` ((m,) or (N, m)).
+
+    ``(None, None)`` for ``"min-norm"`` (``D = I``, ``t_ref = 0``); ``"reference"``: weights one,
+    reference default the mid-range ``(tmin + tmax) / 2``; ``"weighted"``: weights > 0 required,
+    reference default 0. Reference and weights (m,) or ``shape``.
+    """
+    if objective not in OBJECTIVES:
+        raise UnknownMethodError("objective", objective, f"one of {list(OBJECTIVES)}")
+    m = shape[-1]
+    shapes = {(m,), tuple(shape)}
+    what = " or ".join(map(str, sorted(shapes)))
+
+    def array(name: str, value: Any, expected: str) -> np.ndarray:
+        a = checked_array(name, value, None, expected)
+        if a.shape not in shapes:
+            raise InvalidInputError(name, value, f"{expected} of shape {what} (got {a.shape})")
+        return a
+
+    if objective == "min-norm":
+        if reference is not None or weights is not None:
+            raise InvalidInputError(
+                "reference" if reference is not None else "weights",
+                reference if reference is not None else weights,
+                "None with objective='min-norm' (use 'reference' or 'weighted')")
+        return None, None
+    if objective == "reference":
+        ref = (lo + hi) / 2 if reference is None else array(
+            "reference", reference, "finite reference tensions [N]")
+        return np.broadcast_to(ref, shape), np.ones(m)
+    if weights is None:
+        raise InvalidInputError("weights", None, "positive weights (m,) for 'weighted'")
+    wts = array("weights", weights, "finite weights > 0")
+    if np.any(wts <= 0):
+        raise InvalidInputError("weights", weights, "weights > 0 (a positive-definite norm)")
+    ref = np.zeros(m) if reference is None else array(
+        "reference", reference, "finite reference tensions [N]")
+    return np.broadcast_to(ref, shape), np.broadcast_to(wts, shape)

@@ -22,12 +22,14 @@ LP, the reference formulation; a test checks the two agree on grids of CoGiRo po
 
 from __future__ import annotations
 
-import functools
 from typing import Any
 
 import numpy as np
 
-from cdpr.tensions.nullspace import min_norm_null_space
+from cdpr.cache import cached
+from cdpr.tensions.inputs import DEFAULT_TOL
+from cdpr.tensions.problem import clearance, deficient, eliminate, free_solutions, lp_margin
+from cdpr.tensions.segment import line_margin
 
 __all__ = ["capacity_margin", "margin_two"]
 
@@ -91,33 +93,22 @@ def _active_set(C: np.ndarray, a: np.ndarray, max_iter: int) -> tuple[np.ndarray
     return x, certified
 
 
-def _lp_margin(WF: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray
-               ) -> tuple[float, np.ndarray | None, bool]:
-    """One pose by HiGHS: (margin [N], t_F at the optimum, singular = equalities infeasible)."""
-    from scipy.optimize import linprog
-
-    nf = WF.shape[1]
-    c = np.zeros(nf + 1)
-    c[-1] = -1.0
-    eye = np.eye(nf)
-    A_ub = np.block([[-eye, np.ones((nf, 1))], [eye, np.ones((nf, 1))]])
-    res = linprog(c, A_ub=A_ub, b_ub=np.concatenate([-lo, hi]),
-                  A_eq=np.hstack([WF, np.zeros((WF.shape[0], 1))]), b_eq=b,
-                  bounds=[(None, None)] * (nf + 1), method="highs")
-    if res.status == 0:
-        return float(res.x[-1]), res.x[:nf], False
-    return float("nan"), None, res.status == 2
-
-
 def capacity_margin(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-                    fixed_idx: Any = (), fixed_values: Any = None, *, max_iter: int = 60
-                    ) -> dict[str, np.ndarray]:
+                    fixed_idx: Any = (), fixed_values: Any = None, *, max_iter: int = 60,
+                    tol: float = DEFAULT_TOL) -> dict[str, np.ndarray]:
     r"""Capacity margin and the tensions achieving it at N poses, any number of redundancies.
 
-    .. math:: \text{margin} = \max_{t:\ W t + w = 0,\ t_K = \tau^*_K}\ \min_j
+    .. math:: \text{margin} = \max_{t:\ W t + w = 0,\ t_K = \tau^*_K}\ \min_{j \in F}
               \min(t_j - t_{min,j},\ t_{max,j} - t_j)
 
-    over every cable (fixed ones included); negative: minus the least worst violation.
+    over the free cables F (docs/model.md: a fixed tension's clearance to its own bounds is not
+    part of the margin; see ``fixed_clearance``); negative: minus the least worst violation.
+    The problem is divided by its force scale (:func:`cdpr.tensions.problem.force_scale`) and the
+    answers multiplied back, so that they scale exactly with the problem. With no free
+    redundancy the unique solution's clearance; with one the exact line margin of
+    :func:`cdpr.tensions.segment.line_margin`; with two :func:`margin_two`; beyond, the batched
+    active set; a pose without a certificate by scipy's HiGHS, and a pose whose free cables'
+    wrench matrix has rank below d by :func:`cdpr.tensions.problem.deficient`.
 
     Parameters
     ----------
@@ -132,71 +123,83 @@ def capacity_margin(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray
         Fixed cables (k,) and their tensions (N, k) [N].
     max_iter
         Active-set iterations before a pose is handed to the per-pose LP.
+    tol
+        Relative tolerance of the span test (a least-squares residual above ``tol`` times the
+        force scale: the wrench is outside the span of the cables).
 
     Returns
     -------
     dict
-        ``margin`` (N,) [N] (NaN where singular), ``tensions`` (N, m) [N] at the optimum (NaN
-        where singular), ``singular`` (N,) bool (the equalities have no solution), ``failed``
-        (N,) bool (the LP fallback failed), ``fallback`` (N,) bool (solved by the per-pose LP),
-        ``basis`` (N, f, r) the free cables' orthonormal null-space bases (f = m - k free cables
-        in index order, r = f - d; meaningless where singular).
+        ``margin`` (N,) [N] (NaN where singular), ``tensions`` (N, m) [N] at the optimum (the
+        least-squares compromise where singular), ``singular`` (N,) bool (the wrench is outside
+        the span of the cables: the equalities have no solution), ``failed`` (N,) bool (the LP
+        fallback failed), ``fallback`` (N,) bool (solved by the per-pose LP), ``basis`` (N, f, r)
+        the free cables' orthonormal null-space bases (f = m - k free cables in index order,
+        r = f - d; zero where rank deficient), ``fixed_clearance`` (N,) [N] the fixed tensions'
+        smallest clearance to their bounds (inf when none), ``scale`` (N,) the force scale [N],
+        ``regular`` (N,) bool (the free cables' wrench matrix has rank d).
     """
-    n, _, m = W.shape
+    n = W.shape[0]
     idx = np.asarray(fixed_idx, dtype=int).reshape(-1)
-    free = np.setdiff1d(np.arange(m), idx)
     vals = np.zeros((n, 0)) if fixed_values is None else np.asarray(fixed_values, float)
-    if idx.size:
-        WF = W[:, :, free]
-        b = -w - np.einsum("nij,nj->ni", W[:, :, idx], vals)
-        loF, hiF = lo[:, free], hi[:, free]
-    else:  # every cable free: no copies
-        WF, b, loF, hiF = W, -w, lo, hi
-    tp, N, regular = min_norm_null_space(WF, b)
-    t = np.empty((n, m))
-    if N.shape[2] == 2:  # two free redundancies: exact, by the dual's vertices
+    E = eliminate(W, w, lo, hi, idx, vals)
+    sc = E.scale[:, None]
+    b, loF, hiF = E.b / sc, E.loF / sc, E.hiF / sc  # the problem at unit scale
+    tp, N, regular = free_solutions(E.WF, b)
+    r = N.shape[2]
+    ok = regular.copy()
+    tF = tp.copy()
+    if r == 0:  # the unique solution
+        margin = clearance(tp, loF, hiF)
+    elif r == 1:  # the exact line margin (the segment's)
+        margin, lam = line_margin(tp, N[:, :, 0], loF, hiF)
+        tF += lam[:, None] * N[:, :, 0]
+    elif r == 2:  # exact, by the dual's vertices; the uncertified to the active set
         margin, tF, ok = margin_two(tp, N, loF, hiF)
-        if idx.size:
-            t[:, free] = tF
-        else:
-            t = tF
         ok &= regular
-        rest = np.flatnonzero(~ok & regular)
     else:
         margin, ok = np.empty(n), np.zeros(n, bool)
-        rest = np.arange(n)
+    rest = np.flatnonzero(~ok & regular) if r >= 2 else np.zeros(0, int)
     if rest.size:  # the batched active set, certified or handed to the per-pose LP below
         tpr, Nr = tp[rest], N[rest]
-        C = np.concatenate([np.concatenate([-Nr, np.ones((rest.size, free.size, 1))], axis=2),
-                            np.concatenate([Nr, np.ones((rest.size, free.size, 1))], axis=2)],
-                           axis=1)
+        ones = np.ones((rest.size, tp.shape[1], 1))
+        C = np.concatenate([np.concatenate([-Nr, ones], axis=2),
+                            np.concatenate([Nr, ones], axis=2)], axis=1)
         a = np.concatenate([tpr - loF[rest], hiF[rest] - tpr], axis=1)
         x, ok_r = _active_set(C, a, max_iter)
-        ok[rest] = ok_r & regular[rest] & np.all(np.isfinite(x), axis=1)
+        ok[rest] = ok_r & np.all(np.isfinite(x), axis=1)
         margin[rest] = x[:, -1]
-        t[rest[:, None], free] = tpr + np.einsum("nfr,nr->nf", Nr, x[:, :-1])
-    t[:, idx] = vals
+        tF[rest] = tpr + np.einsum("nfr,nr->nf", Nr, x[:, :-1])
     singular = np.zeros(n, bool)
     failed = np.zeros(n, bool)
     fallback = ~ok
     for i in np.flatnonzero(fallback):
-        mg, tF, sing = _lp_margin(WF[i], b[i], loF[i], hiF[i])
-        margin[i], singular[i], failed[i] = mg, sing, not sing and tF is None
-        t[i, free] = np.nan if tF is None else tF
-    if idx.size:
-        fmin = np.minimum(vals - lo[:, idx], hi[:, idx] - vals).min(axis=1)
-        margin = np.minimum(margin, fmin)
+        if regular[i]:
+            mg, t_i = lp_margin(E.WF[i], b[i], loF[i], hiF[i])
+            failed[i] = t_i is None
+        else:
+            singular[i], mg, t_i, _ = deficient(E.WF[i], b[i], loF[i], hiF[i], tol, 1.0)
+        margin[i] = mg
+        tF[i] = np.nan if t_i is None else t_i
+    t = E.embed(tF * sc)
+    margin = margin * E.scale
+    if r and (~regular).any():
+        N = np.where(regular[:, None, None], N, 0.0)
     return {"margin": margin, "tensions": t, "singular": singular, "failed": failed,
-            "fallback": fallback, "basis": N}
-
+            "fallback": fallback, "basis": N, "fixed_clearance": E.fixed_clearance,
+            "scale": E.scale, "regular": regular}
 
 
 #: poses per block of :func:`margin_two` (its (triples, block) arrays stay in the CPU cache)
 _BLOCK = 1024
 
 
-@functools.lru_cache(maxsize=16)
 def _triples(f: int) -> tuple[np.ndarray, ...]:
+    """Pairs and triples of f cables (:func:`_build_triples`, built once per f by :mod:`cdpr.cache`)."""
+    return cached(("tensions.triples", f), lambda: _build_triples(f))
+
+
+def _build_triples(f: int) -> tuple[np.ndarray, ...]:
     """Pairs and triples of f cables in colexicographic order (by largest index, then the rest).
 
     Pair ``(p, q)``, p < q, has index ``q (q - 1) / 2 + p``: the pairs below r are the first

@@ -1,4 +1,9 @@
-"""One qpsolvers call of :func:`cdpr.tensions.qp.distribute` and its default solver options."""
+"""The QP of :func:`cdpr.tensions.qp.distribute`: built (:func:`build_qp`), solved (:func:`solve_qp`).
+
+The build/solve split of pink's ``build_ik``: :func:`build_qp` turns one eliminated pose
+(:func:`cdpr.tensions.problem.eliminate`) into a :class:`qpsolvers.Problem`, :func:`solve_qp`
+sends it to a backend with the budgets of :data:`SOLVER_OPTIONS`.
+"""
 
 from __future__ import annotations
 
@@ -9,8 +14,9 @@ from typing import Any
 import numpy as np
 import qpsolvers
 
-#: qp_call is distribute's own step (like the checks of cdpr.tensions.inputs)
-__all__ = ["SOLVER_OPTIONS"]
+from cdpr.tensions.problem import svd_solutions
+
+__all__ = ["SOLVER_OPTIONS", "build_qp", "solve_qp"]
 
 SOLVER_OPTIONS: dict[str, dict[str, Any]] = {
     "osqp": {
@@ -24,14 +30,17 @@ SOLVER_OPTIONS: dict[str, dict[str, Any]] = {
         "tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10,
         "tol_infeas_abs": 1e-10, "tol_infeas_rel": 1e-10, "max_iter": 500, "time_limit": 2.0,
     },
-    # proxqp has no time limit; its outer iterations are not bounded in time either (10,000 of
-    # them ran for minutes on an infeasible CoGiRo pose, 1,000 take 0.2 s): keep them few
+    # proxqp has no time limit: its budget is its outer iterations (10,000 of them
+    # ran for minutes on an infeasible CoGiRo pose, 1,000 take 0.2 s); distribute never sends it
+    # an infeasible QP (the exact margin decides infeasibility first)
     "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0, "max_iter": 1_000},
     "daqp": {"primal_tol": 1e-10, "dual_tol": 1e-12, "iter_limit": 1_000, "time_limit": 2.0},
+    # piqp (no time limit either): interior point, bounded by its iterations
     "piqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 500},
     "scs": {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iters": 200_000, "time_limit_secs": 2.0},
     "highs": {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10,
               "time_limit": 2.0},
+    # quadprog: a finite dual active-set method (no option); never sent an infeasible QP
     "quadprog": {},
 }
 """Tight default options per qpsolvers backend, each with an iteration and (where the backend has
@@ -42,15 +51,45 @@ one) a time budget, so that every call returns (a backend not listed here gets n
 _DENSE = frozenset({"daqp", "quadprog", "proxqp"})
 
 
-def qp_call(P: np.ndarray, q: np.ndarray, A: np.ndarray, b: np.ndarray, lb: np.ndarray,
-            ub: np.ndarray, solver: str, solver_options: Mapping[str, Any] | None
-            ) -> tuple[np.ndarray, str]:
-    """One qpsolvers call: (x, status) with status "" on success, else what went wrong."""
-    nf = q.size
+def build_qp(WF: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+             ref: np.ndarray | None, wts: np.ndarray | None, scale: float, regular: bool
+             ) -> qpsolvers.Problem:
+    r"""The QP of one eliminated pose, as a :class:`qpsolvers.Problem` in ``x = t_F / scale``.
+
+    .. math:: \min_x \tfrac12 x^T D x - (D t_{ref} / s)^T x \quad\text{s.t.}\quad
+              A x = b / s, \quad t_{min} / s \le x \le t_{max} / s
+
+    ``WF`` (d, f), ``b`` (d,) [N, N m] and the free cables' bounds (f,) [N] from
+    :func:`cdpr.tensions.problem.eliminate`; ``ref``/``wts`` (f,) or None (min-norm,
+    ``D = I``); ``scale`` the force scale [N] (the backends' tolerances are absolute: the QP is
+    posed at unit scale). The equality rows are scaled to unit norm, or, when ``W_F`` is rank
+    deficient (``regular`` False), replaced by an independent set (its left singular vectors).
+    """
+    f = WF.shape[1]
+    if wts is None:
+        P, q = np.eye(f), np.zeros(f)
+    else:
+        P, q = np.diag(wts), -wts * ref / scale
+    if regular:
+        rows = np.sqrt(np.einsum("ij,ij->i", WF, WF))
+        rows[rows == 0.0] = 1.0
+        A, bb = WF / rows[:, None], b / (rows * scale)
+    else:
+        rows = svd_solutions(WF, b)[3]
+        A, bb = rows @ WF, rows @ b / scale
+    return qpsolvers.Problem(P, q, A=A, b=bb, lb=lo / scale, ub=hi / scale)
+
+
+def solve_qp(problem: qpsolvers.Problem, solver: str, solver_options: Mapping[str, Any] | None
+             ) -> tuple[np.ndarray, str]:
+    """One qpsolvers call: ``(x, status)``, status ``""`` on success, else what went wrong.
+
+    The options are :data:`SOLVER_OPTIONS` for ``solver`` updated by ``solver_options``.
+    """
+    nf = problem.q.size
     opts = SOLVER_OPTIONS.get(solver, {})
     if solver_options:
         opts = {**opts, **dict(solver_options)}
-    problem = qpsolvers.Problem(P, q, A=A, b=b, lb=lb, ub=ub)
     try:
         if solver in _DENSE:  # dense backends take the arrays as they are: nothing to silence
             sol = qpsolvers.solve_problem(problem, solver=solver, **opts)
@@ -61,10 +100,7 @@ def qp_call(P: np.ndarray, q: np.ndarray, A: np.ndarray, b: np.ndarray, lb: np.n
     except Exception as err:  # a backend failure is a result, not a crash
         return np.full(nf, np.nan), f"raised {type(err).__name__}: {err}"
     x = sol.x
-    if x is not None and type(x) is np.ndarray and x.shape == (nf,) and x.dtype == np.float64:
-        pass
-    elif x is not None and np.shape(x) == (nf,):
-        x = np.asarray(x, dtype=float)
-    else:
+    if x is None or np.shape(x) != (nf,):
         return np.full(nf, np.nan), "reported no solution"
+    x = np.asarray(x, dtype=float)
     return x, "" if bool(sol.found) else "reported no solution"

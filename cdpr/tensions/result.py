@@ -20,22 +20,24 @@ class TensionResult:
     tensions
         Tensions (m,) [N] (the solver's answer, NaN when it gave none). Read-only.
     feasible
-        True when the tensions are admissible (wrench residual and bound violation <= ``tol``)
-        and the solver reported success.
+        True when the tensions are admissible (wrench residual and bound violation at most
+        ``tol`` times the problem's force scale) and the solver reported success; never with a
+        margin below ``-tol`` times that scale.
     reason
         ``""`` when feasible, else ``"bound i (name) ..."``, ``"wrench outside the span of the
-        cables"`` or ``"solver failed ..."``.
+        cables ..."`` (:data:`cdpr.tensions.segment.SEGMENT_REASONS` code 3) or
+        ``"solver failed ..."``.
     residual
         ``|W t + w|_inf`` [N, N m] (NaN when no tensions).
     violation
         Largest bound violation ``max(tmin - t, t - tmax, 0)`` [N].
     margin
-        Largest, over the tension distributions satisfying the equalities, of the smallest
-        distance of any tension (fixed ones included) to its bounds [N]; negative when infeasible
-        (minus the smallest achievable worst violation). Given by the exact path (at most one
-        free redundancy); on the QP path computed (:func:`cdpr.tensions.margin.capacity_margin`)
-        only when the QP gave no admissible answer, NaN otherwise (the whole-robot
-        :func:`cdpr.statics.equilibrium.solve_robot` always reports it).
+        The capacity margin (docs/model.md): the largest, over the tension distributions
+        satisfying the equalities, of the smallest clearance of a free tension to its bounds [N]
+        (a fixed tension's own clearance is not part of it); negative when infeasible (minus the
+        smallest achievable worst violation); NaN when the wrench is outside the span of the
+        cables. Always computed (:func:`cdpr.tensions.margin.capacity_margin`, the segment's with
+        one free redundancy): the same number as every other path.
     solver, objective
         Names used (``solver`` is ``"exact"`` when the exact path answered).
     time
@@ -52,29 +54,6 @@ class TensionResult:
     solver: str
     objective: str
     time: float
-
-    @classmethod
-    def _fast(cls, tensions: np.ndarray, feasible: bool, reason: str, residual: float,
-              violation: float, margin: float, solver: str, objective: str,
-              time: float) -> TensionResult:
-        """The same instance as ``cls(...)``, built ~3x cheaper (for the single-call fast path).
-
-        The frozen dataclass's ``__init__`` sets each field through ``object.__setattr__``; this
-        fills the instance's ``__dict__`` directly (no ``__post_init__`` or validation is
-        skipped: the class has none). Arguments as the fields, in order.
-        """
-        out = object.__new__(cls)
-        d = out.__dict__
-        d["tensions"] = tensions
-        d["feasible"] = feasible
-        d["reason"] = reason
-        d["residual"] = residual
-        d["violation"] = violation
-        d["margin"] = margin
-        d["solver"] = solver
-        d["objective"] = objective
-        d["time"] = time
-        return out
 
     def require(self) -> TensionResult:
         """Return self if feasible.

@@ -2,7 +2,6 @@ r"""Exact feasible segment when one redundancy remains (eq. 5), vectorised over 
 
 from __future__ import annotations
 
-import functools
 import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -10,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from cdpr.cache import cached
 from cdpr.errors import InvalidInputError
 from cdpr.tensions.inputs import (
     DEFAULT_TOL,
@@ -20,7 +20,7 @@ from cdpr.tensions.inputs import (
     checked_names,
     checked_wrench_matrix,
 )
-from cdpr.tensions.nullspace import min_norm_null_space
+from cdpr.tensions.problem import OUTSIDE_SPAN, deficient, eliminate, free_solutions
 
 __all__ = ["SEGMENT_REASONS", "TensionSegment", "feasible_segment"]
 
@@ -28,16 +28,13 @@ SEGMENT_REASONS = (
     "feasible",
     "bounds",
     "fixed tension outside its bounds",
-    "singular: the free cables' wrench matrix has rank < 6 (the wrench may be outside their span)",
+    f"{OUTSIDE_SPAN} (the free cables' wrench matrix has rank < d)",
     "non-finite input",
+    "bounds (the free cables' wrench matrix has rank < d: no single segment, the LP's margin)",
 )
 """Meaning of :attr:`TensionSegment.reason` codes."""
 
 _CHUNK = 32_768
-
-#: Cholesky pivot (of the row-equilibrated Gram matrix) above which the normal equations are used;
-#: poses below it (nearly singular) are solved by a complete QR
-_NE_RTOL = 1e-2
 
 #: poses per block of :func:`line_margin`
 _BLOCK = 1024
@@ -57,11 +54,17 @@ class TensionSegment:
         Ends of the feasible interval of ``lambda`` [N] (``lambda_min > lambda_max`` when
         infeasible; ``n`` is a unit vector, so ``lambda`` is in newtons).
     feasible
-        ``margin >= -tol`` and the pose is regular (bool).
+        ``margin >= -tol * scale`` (``scale`` the problem's force scale,
+        :func:`cdpr.tensions.problem.force_scale`), every fixed tension inside its bounds to the
+        same tolerance, and the wrench inside the span of the cables (bool).
     margin
-        :math:`\max_\lambda \min_j \min(t_j(\lambda) - t_{min,j},\ t_{max,j} - t_j(\lambda))` [N]
-        over every cable, fixed ones included: the largest uniform clearance to the bounds; when
-        negative, minus the smallest achievable worst violation. NaN on singular poses.
+        The capacity margin (docs/model.md):
+        :math:`\max_\lambda \min_{j \in F} \min(t_j(\lambda) - t_{min,j},\ t_{max,j} -
+        t_j(\lambda))` [N] over the free cables (a fixed tension's own clearance is not part of
+        it: outside its bounds the pose is infeasible, code 2): the largest uniform clearance to
+        the bounds; when negative, minus the smallest achievable worst violation. NaN where the
+        wrench is outside the span of the cables (code 3); where ``W_F`` has rank below d (no
+        single segment, ``lambda_min = lambda_max = NaN``) the LP's margin.
     lambda_margin
         A ``lambda`` achieving the margin [N].
     particular
@@ -120,6 +123,8 @@ class TensionSegment:
             j = int(np.argmax(viol))
             return bound_text(j, "fixed", float(t[j]), nm) + (
                 f" outside [{tmin[j]:g}, {tmax[j]:g}] N")
+        if code == 5:
+            return f"{SEGMENT_REASONS[5]} {float(self.margin[sel]):.3g} N"
         if code != 1:
             return "" if code == 0 else SEGMENT_REASONS[code]
         lo_j, hi_j = int(self.limit_low[sel]), int(self.limit_high[sel])
@@ -147,58 +152,36 @@ def segment_text(lo_j: int, hi_j: int, lo_lower: bool, hi_lower: bool, tmin: Any
 
 
 def _segment_chunk(W, w, lo, hi, idx, vals, tol, rtol):
-    """Core of the exact segment for a chunk: W (n,6,m), w (n,6), lo/hi (n|1,m), vals (n,k)."""
+    """Core of the exact segment for a chunk: W (n,d,m), w (n,d), lo/hi (n|1,m), vals (n,k).
+
+    The elimination and the free solutions are :mod:`cdpr.tensions.problem`'s; a pose whose
+    ``W_F`` has rank below d has no single segment: :func:`~cdpr.tensions.problem.deficient`
+    decides it (outside the span: code 3; inside: the LP's margin, code 0 or 5, lambda NaN).
+    """
     n_pose, _, m = W.shape
-    free = np.setdiff1d(np.arange(m), idx)
-    WF = W[:, :, free]
-    b = -w
-    if idx.size:
-        b = b - np.einsum("nij,nj->ni", W[:, :, idx], vals)
-    # normal equations (min_norm_null_space: t_p = W_F^T G^-1 b and the unit null direction),
-    # well-conditioned poses only; the others by a complete QR, W_F^T = Q R, whose first 6
-    # columns of Q span the rows of W_F and the 7th is the null direction (eq. 2)
-    tp, N, good = min_norm_null_space(WF, b, rtol=_NE_RTOL)
-    tF, nF = tp, N[:, :, 0]
-    regular = good.copy()
-    hard = np.flatnonzero(~good)
-    if hard.size:
-        tF[hard], nF[hard], regular[hard] = _qr_segment(WF[hard], b[hard], rtol)
+    E = eliminate(W, w, lo, hi, idx, np.broadcast_to(vals, (n_pose, idx.size)))
+    free = E.free
+    tF, N, regular = free_solutions(E.WF, E.b, rtol)
+    nF = N[:, :, 0]
     sign = np.where(nF.sum(axis=1) < 0, -1.0, 1.0)
     nF *= sign[:, None]
-    lam_min, lam_max, j_lo, j_hi, margin, lam_margin = line_interval(
-        tF, nF, lo[:, free], hi[:, free]
-    )
-    reason = np.where(lam_min <= lam_max, 0, 1).astype(np.int8)
-    if idx.size:
-        fdist = np.minimum(vals - lo[:, idx], hi[:, idx] - vals)
-        fmin = fdist.min(axis=1)
-        margin = np.minimum(margin, fmin)
-        reason = np.where(fmin < -tol, np.int8(2), reason)
-    feasible = regular & (margin >= -tol)
-    reason = np.where(feasible, np.int8(0), reason)
-    reason = np.where((reason == 0) & ~feasible, np.int8(1), reason)
-    reason = np.where(regular, reason, np.int8(3))
-    margin = np.where(regular, margin, np.nan)
-    t_p = np.zeros((n_pose, m))
-    t_p[:, free] = tF
+    lam_min, lam_max, j_lo, j_hi, margin, lam_margin = line_interval(tF, nF, E.loF, E.hiF)
+    tol_e = tol * E.scale
+    bad_fixed = E.fixed_clearance < -tol_e
+    feasible = regular & (margin >= -tol_e) & ~bad_fixed
+    reason = np.where(feasible, np.int8(0), np.where(bad_fixed, np.int8(2), np.int8(1)))
+    for i in np.flatnonzero(~regular):
+        outside, mg, t_i, _ = deficient(E.WF[i], E.b[i], E.loF[i], E.hiF[i], tol,
+                                        E.scale[i], rtol)
+        tF[i], nF[i], margin[i], lam_margin[i] = t_i, 0.0, mg, 0.0
+        lam_min[i] = lam_max[i] = np.nan
+        feasible[i] = not outside and mg >= -tol_e[i] and not bad_fixed[i]
+        reason[i] = 3 if outside else 0 if feasible[i] else 2 if bad_fixed[i] else 5
+    t_p = E.embed(tF)
     direction = np.zeros((n_pose, m))
     direction[:, free] = nF
-    if idx.size:
-        t_p[:, idx] = vals
     return (lam_min, lam_max, feasible, margin, lam_margin, t_p, direction, reason,
             free[j_lo], free[j_hi])
-
-
-def _qr_segment(WF: np.ndarray, b: np.ndarray, rtol: float
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Minimum-norm solution, null direction and regularity by a complete QR (any conditioning)."""
-    Q, R = np.linalg.qr(WF.transpose(0, 2, 1), mode="complete")
-    R6 = R[:, :6, :]
-    d = np.abs(np.diagonal(R6, axis1=1, axis2=2))
-    regular = d.min(axis=1) > rtol * np.maximum(d.max(axis=1), 1.0)
-    R6 = np.where(regular[:, None, None], R6, np.eye(6))
-    y = np.linalg.solve(R6.transpose(0, 2, 1), b[..., None])
-    return (Q[:, :, :6] @ y)[..., 0], Q[:, :, 6], regular
 
 
 def line_interval(tF, nF, loF, hiF):
@@ -292,11 +275,15 @@ def line_margin(tF: np.ndarray, nF: np.ndarray, loF: np.ndarray, hiF: np.ndarray
     return margin, lam
 
 
-@functools.lru_cache(maxsize=16)
 def _pairs(f: int) -> tuple[np.ndarray, np.ndarray]:
-    """Index arrays (p, q) of the pairs p < q of f cables."""
-    pairs = np.array(list(itertools.combinations(range(f), 2)), dtype=int).reshape(-1, 2)
-    return pairs[:, 0], pairs[:, 1]
+    """Index arrays (p, q) of the pairs p < q of f cables (built once per f, :mod:`cdpr.cache`)."""
+    def build() -> tuple[np.ndarray, np.ndarray]:
+        pairs = np.array(list(itertools.combinations(range(f), 2)), dtype=int).reshape(-1, 2)
+        p, q = pairs[:, 0].copy(), pairs[:, 1].copy()
+        p.setflags(write=False)
+        q.setflags(write=False)
+        return p, q
+    return cached(("tensions.pairs", f), build)
 
 
 def feasible_segment(
@@ -328,17 +315,20 @@ def feasible_segment(
     Parameters
     ----------
     W
-        Wrench matrices, N x 6 x m, or one 6 x m.
+        Wrench matrices, N x d x m, or one d x m (d = 6, or a reduced motion pattern's n).
     w
-        External wrenches, N x 6 (or 6,) [N, N m] about O'.
+        External wrenches, N x d (or d,) [N, N m] about O'.
     tmin, tmax
         Tension bounds, (m,) or (N, m) [N].
     fixed
         ``(indices, values)`` with values (k,) or (N, k) [N], or ``{index: tension}``.
     tol
-        Feasibility tolerance on the margin [N].
+        Relative feasibility tolerance: the margin and the fixed tensions' clearances may be
+        down to ``-tol`` times the problem's force scale
+        (:func:`cdpr.tensions.problem.force_scale`).
     rtol
-        Relative threshold on the diagonal of R below which a pose is singular.
+        Relative threshold on the singular values of ``W_F`` below which a pose is rank
+        deficient.
     chunk
         Poses per chunk.
 
@@ -350,24 +340,27 @@ def feasible_segment(
     ------
     InvalidInputError
         Wrong shapes, NaN / inf, ``tmin > tmax``, fixed index out of range, or
-        ``m - 6 - k != 1``.
+        ``m - d - k != 1``, bad ``tol``.
 
     """
-    W = checked_wrench_matrix(W, batch=True)
+    W = checked_wrench_matrix(W, batch=True, rows=None)
     single = W.ndim == 2
     Wb = W[None] if single else W
-    n_pose, _, m = Wb.shape
+    n_pose, d, m = Wb.shape
     w = checked_array("w", w, None, "finite external wrenches [N, N m]")
-    if w.shape not in ((6,), (n_pose, 6)) or (single and w.shape != (6,)):
-        raise InvalidInputError("w", w, f"wrenches of shape (6,) or ({n_pose}, 6) [N, N m]"
+    if w.shape not in ((d,), (n_pose, d)) or (single and w.shape != (d,)):
+        raise InvalidInputError("w", w, f"wrenches of shape ({d},) or ({n_pose}, {d}) [N, N m]"
                                 f" (got {w.shape})")
-    wb = np.broadcast_to(w, (n_pose, 6))
+    if not (isinstance(tol, (int, float)) and np.isfinite(tol) and tol > 0):
+        raise InvalidInputError("tol", tol, "a finite relative tolerance > 0")
+    wb = np.broadcast_to(w, (n_pose, d))
     lead = () if single else (n_pose,)
     lo, hi = checked_bounds(tmin, tmax, m, lead)
     idx, vals = checked_fixed(fixed, m, lead)
-    if m - 6 - idx.size != 1:
+    if m - d - idx.size != 1:
         raise InvalidInputError(
-            "fixed", idx.tolist(), f"m - 6 - k == 1 free redundancy (m = {m}, k = {idx.size});"
+            "fixed", idx.tolist(), f"m - {d} - k == 1 free redundancy (m = {m}, d = {d},"
+            f" k = {idx.size});"
             " use closed_form or distribute otherwise"
         )
     if not (isinstance(chunk, int) and chunk > 0):

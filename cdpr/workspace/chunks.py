@@ -4,9 +4,9 @@ r"""One chunk of a workspace map: the picklable unit of work sent to executors.
 :class:`~cdpr.workspace.grid.PoseGrid`, the two conditions of :mod:`cdpr.workspace.map`: every
 compliant actuator's equilibrium (in batch, inverse mode,
 :func:`cdpr.statics.loaded.actuator_states`) and the ordinary cables' tension feasibility with
-each spring branch fixed at its ``tau* = tension_A`` (exact segment for one redundancy; otherwise
-:func:`cdpr.tensions.margin.capacity_margin`: exact from the dual's vertices for two, the
-batched active-set LP beyond). It is a
+each spring branch fixed at its ``tau* = tension_A``, by the capacity margin of
+:func:`cdpr.tensions.margin.capacity_margin` (the exact line margin for one redundancy, exact from
+the dual's vertices for two, the batched active-set LP beyond; the LP where rank deficient). It is a
 module-level function of plain arguments (the model as TOML text), so ``ProcessPoolExecutor``
 and ``dask`` pickle it by reference; each process builds the model once (:func:`_context`) and
 the actuators' solvers once (:func:`cdpr.statics.loaded.actuator_solvers`).
@@ -25,6 +25,7 @@ from cdpr.actuator.results import VALIDITY_FLAGS
 from cdpr.errors import InvalidInputError
 from cdpr.io.model_file import dumps, loads, robot_from_dict
 from cdpr.robot import Robot
+from cdpr.tensions.segment import SEGMENT_REASONS
 from cdpr.workspace.grid import PoseGrid, WorkspaceSettings
 
 __all__ = ["REASONS", "TIE_RTOL", "Reason", "evaluate_chunk", "limit_cable"]
@@ -63,7 +64,7 @@ REASONS = (
     "actuator: eq. 29 violated",
     "tensions: a cable's lower bound cannot be met",
     "tensions: a cable's upper bound cannot be met",
-    "tensions: wrench outside the span of the cables (rank < 6)",
+    f"tensions: {SEGMENT_REASONS[3]}",
     "tensions: LP solver failed",
     "geometry: a cable has zero length (EE1's attachment on its anchor)",
     "actuator: EE2 not in equilibrium on its rod",
@@ -164,7 +165,6 @@ def _tensions(robot: Robot, P: np.ndarray, states: Any, settings: WorkspaceSetti
     from cdpr.statics.loaded import loaded_wrenches
     from cdpr.statics.wrench import reduce_to_pattern
     from cdpr.tensions.margin import capacity_margin
-    from cdpr.tensions.segment import feasible_segment
 
     try:
         W, w, tA = loaded_wrenches(robot, P, states)
@@ -185,29 +185,21 @@ def _tensions(robot: Robot, P: np.ndarray, states: Any, settings: WorkspaceSetti
     hi = np.array([c.tension_max for c in robot.cables] + [0.0] * (m - nc))
     fixed_idx = np.arange(nc, m)
     if states is not None:
-        # the spring's range is checked by the actuator (spring_linear): its column gets bounds
-        # wider than any cable margin can be, so the margin is the ordinary cables' one, exactly
+        # the spring's range is checked by the actuator (spring_linear): its column's bounds
+        # are wide enough for its tension; the capacity margin is the free (ordinary) cables'
         span = float(np.max(hi[:nc] - lo[:nc])) + 1.0
         lo = np.broadcast_to(lo, (n, m)).copy()
         hi = np.broadcast_to(hi, (n, m)).copy()
         lo[:, nc:], hi[:, nc:] = tA - span, tA + span
-        fixed = (fixed_idx, tA)
-    else:
-        fixed = None
     W, w = reduce_to_pattern(robot, P, W, w)  # the motion pattern's n rows (3R3T: all six)
     lo2, hi2 = np.broadcast_to(lo, (n, m)), np.broadcast_to(hi, (n, m))
-    failed = np.zeros(n, bool)
-    if robot.n == 6 and m - 6 - fixed_idx.size == 1:
-        seg = feasible_segment(W, w, lo, hi, fixed, tol=settings.tol)
-        t = seg.tensions(seg.lambda_margin)
-        margin, feas = seg.margin, seg.feasible
-        singular = seg.reason == 3
-        basis = seg.direction[:, :nc, None]
-    else:
-        cap = capacity_margin(W, w, lo2, hi2, fixed_idx, tA)
-        margin, t, singular, failed = cap["margin"], cap["tensions"], cap["singular"], cap["failed"]
-        feas = ~singular & ~failed & (margin >= -settings.tol)
-        basis = cap["basis"][:, :nc]  # the free cables are the ordinary ones, first
+    # the one capacity margin of cdpr.tensions (the segment's line margin with one free
+    # redundancy, margin_two with two, the active set beyond; the LP where rank deficient)
+    cap = capacity_margin(W, w, lo2, hi2, fixed_idx, tA if states is not None else None,
+                          tol=settings.tol)
+    margin, t, singular, failed = cap["margin"], cap["tensions"], cap["singular"], cap["failed"]
+    feas = ~singular & ~failed & (margin >= -settings.tol * cap["scale"])
+    basis = cap["basis"][:, :nc]  # the free cables are the ordinary ones, first
     code = np.zeros(n, np.int8)
     limit = np.full(n, -1, np.int16)
     bound = np.flatnonzero(~(feas | singular | failed))  # infeasible by a bound

@@ -26,7 +26,9 @@ valid equilibrium, each spring column is fixed at its own ``tau*`` and every EE2
    for the whole chunk at once by :func:`cdpr.tensions.capacity_margin` (batched active set,
    each pose certified optimal, scipy HiGHS per pose where no certificate is found).
 
-The **margin** [N] is the largest uniform clearance of the cables to their bounds,
+The **margin** [N] is the capacity margin of docs/model.md (the same number as
+:func:`cdpr.tensions.distribute`, :func:`cdpr.statics.equilibrium.solve_robot` and ``cdpr
+tensions``): the largest uniform clearance of the cables to their bounds,
 :math:`\max_t \min_j \min(t_j - t_{min,j}, t_{max,j} - t_j)`, over the ordinary cables only (the
 spring's own range is checked by the actuator's ``spring_linear`` flag); negative: minus the least
 worst violation. Every infeasible pose gets a reason code (:data:`REASONS`) and, for a bound, the

@@ -64,7 +64,7 @@ def plot_map(wmap: WorkspaceMap, path: str | Path | None = None, *, title: str =
     margin = np.where(feas, wmap.margin.reshape(h.size, v.size), np.nan)
     ext = [h[0] - (h[1] - h[0]) / 2, h[-1] + (h[1] - h[0]) / 2,
            v[0] - (v[1] - v[0]) / 2, v[-1] + (v[1] - v[0]) / 2]
-    panels = [(axes[0, 0], margin, "cable margin [N]", "viridis")]
+    panels = [(axes[0, 0], margin, "capacity margin [N]", "viridis")]
     if K > 1:
         span = (wmap.lE_max - wmap.lE_min).reshape(h.size, v.size) * 1e3
         panels.append((axes[0, 1], span, "feasible lE range [mm]", "magma"))

@@ -35,7 +35,8 @@ class WorkspaceMap:
     feasible
         The robot can hold the pose for at least one of the lE values (bool, ``grid.shape``).
     margin
-        Best cable margin over the lE values [N] (NaN where no equilibrium or singular).
+        Best capacity margin (docs/model.md) over the lE values [N] (NaN where no equilibrium or
+        the wrench is outside the span of the cables).
     reason
         Reason code (:data:`REASONS`), 0 where feasible; for an infeasible pose, the reason at the
         lE value that came closest (largest margin, else the first lE).

@@ -1,14 +1,11 @@
-"""distribute's buffered fast path (float64 arrays) against its general numpy path (lists).
+"""distribute answers the same whatever the input's type (float64 arrays or nested lists).
 
-The fast path answers float64 arrays with fixed tensions given as a mapping; any other
-input form (here: nested lists) takes the general numpy path, which is kept as the oracle:
-
-- same tensions (1e-9 N), verdict, reason, margin, residual and violation on random feasible and
-  infeasible problems (one free redundancy, exact path and QP path of every installed backend;
-  two free redundancies, QP path), and the same verdict as the exact segment
-  (:func:`feasible_segment`, an independent batched formulation);
-- bad input raises the same typed errors through the fast path (a NaN never returns a result);
-- two threads calling distribute concurrently on different problems get their own answers.
+One path serves every input type (issue 21 item 1): the same problem given as float64 arrays
+and as lists gets the same tensions, verdict, reason, margin, residual and violation, on random
+feasible and infeasible problems (one free redundancy, exact path and the QP path of every
+installed backend; two free redundancies), and the same verdict and margin as the exact segment
+(:func:`feasible_segment`); bad input raises the same typed errors; two threads calling
+distribute concurrently on different problems get their own answers.
 """
 
 from __future__ import annotations

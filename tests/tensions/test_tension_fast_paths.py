@@ -79,7 +79,7 @@ def test_exact_path_margin_equals_the_segment():
 
 
 def _lp_margin(W, w, lo, hi, fixed_idx, fixed_vals):
-    """max s s.t. W t + w = 0, t_K fixed, lo + s <= t <= hi - s (HiGHS, tight tolerances)."""
+    """max s s.t. W t + w = 0, t_K fixed, lo + s <= t_F <= hi - s (HiGHS, tight tolerances)."""
     m = W.shape[1]
     free = np.setdiff1d(np.arange(m), fixed_idx)
     b = -w - W[:, fixed_idx] @ fixed_vals
@@ -93,9 +93,9 @@ def _lp_margin(W, w, lo, hi, fixed_idx, fixed_vals):
                   options={"primal_feasibility_tolerance": 1e-10,
                            "dual_feasibility_tolerance": 1e-10})
     assert res.status == 0, res.message
-    fixed_margin = np.min(np.minimum(fixed_vals - lo[fixed_idx], hi[fixed_idx] - fixed_vals),
-                          initial=np.inf)
-    return min(float(res.x[-1]), fixed_margin)
+    # the capacity margin is the free cables' (docs/model.md): a fixed tension's own clearance
+    # to its bounds is not part of it
+    return float(res.x[-1])
 
 
 @pytest.mark.parametrize("grid_kind", ["z2", "z3_rotated", "x0"])

@@ -3,8 +3,8 @@
 - With one free redundancy (``r - k == 1``) the answer without a QP (``solver == "exact"``) equals
   the QP's answer of every installed qpsolvers backend, on random feasible and infeasible
   problems (hypothesis); infeasible problems are flagged, and raise with ``strict=True``, alike.
-- The SVD-free line (particular solution and null direction) equals numpy's pseudo-inverse and
-  SVD null vector; the fast input checks refuse what the full checks refuse.
+- Bad input (NaN, inf, unordered bounds, bad fixed tensions) raises InvalidInputError whatever
+  the input's type; integer and list inputs are answered like float arrays.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from cdpr.errors import InfeasibleTensionError, InvalidInputError
-from cdpr.tensions import DEFAULT_TOL, distribute, exact_line
+from cdpr.tensions import DEFAULT_TOL, distribute
 
 SOLVERS = list(qpsolvers.available_solvers)
 AGREE = 1e-6  # [N] exact answer vs a QP backend's (the backends' own tolerances)
@@ -62,20 +62,6 @@ def test_exact_path_equals_the_qp_of_every_backend(solver, problem, objective):
             with pytest.raises(InfeasibleTensionError):
                 distribute(W, w, lo, hi, fixed, objective=objective, solver=solver,
                            exact=False, strict=True, **kw)
-
-
-@settings(max_examples=40, deadline=None)
-@given(problem=problems())
-def test_exact_line_equals_the_svd(problem):
-    W, w, _, _, fixed = problem
-    WF, b = W[:, :7], -w - W[:, 7] * fixed[7]
-    t, n = exact_line(WF, b)
-    ref_t = np.linalg.pinv(WF) @ b
-    v = np.linalg.svd(WF)[2][6]
-    v = v if v.sum() >= 0 else -v
-    scale = max(1.0, float(np.abs(ref_t).max()))
-    np.testing.assert_allclose(t, ref_t, rtol=0, atol=1e-10 * scale)
-    np.testing.assert_allclose(n, v, rtol=0, atol=1e-10)
 
 
 @pytest.mark.parametrize("bad", ["nan_W", "inf_w", "inf_tmax", "order", "float_key",
