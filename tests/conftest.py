@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import qpsolvers
 
 from cdpr import load_example
 from cdpr.actuator import ActuatorSolver
@@ -17,7 +18,14 @@ TOL = {
     "paper_fixed_point_vs_newton": 1e-9,  # [m]
     "solver_vs_solver": 1e-9,  # [m, N]
     "ad_vs_fd_rel": 1e-5,  # relative
+    # tension distribution (relative to the problem's tension scale, max |t_min|, |t_max|)
+    "margin_vs_known_rel": 1e-12,  # exact paths vs a closed-form answer (tests/problems.py)
+    "margin_vs_lp_rel": 1e-7,  # any path vs scipy HiGHS written in the test (its tolerances)
+    "tension_vs_known_rel": 1e-7,  # QP backends vs a closed-form answer
 }
+
+#: The QP backends every tension test runs through (the installed qpsolvers backends).
+SOLVERS = tuple(qpsolvers.available_solvers)
 
 
 # Elementary rotations written out by hand, independent of cdpr.rotations (R = rx ry rz).

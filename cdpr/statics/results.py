@@ -184,12 +184,13 @@ class RobotEquilibrium:
             "pose": {"position_m": self.pose.position.tolist(),
                      "euler_rad": self.pose.euler.tolist()},
             "feasible": self.feasible, "reason": self.reason, "margin_N": self.margin,
-            "spring_clearance_N": self.spring_clearance,
             "residual": self.residual, "solver": self.distribution.solver,
             "objective": self.distribution.objective,
             "cables": [c.as_dict() for c in self.cables],
             "actuators": [s.summary() for s in self.actuators],
         }
+        if self.actuators:  # the springs' clearance to their range: not the margin
+            out["spring_clearance_N"] = self.spring_clearance
         if self.segment is not None:
             seg = self.segment
             out["segment"] = {
