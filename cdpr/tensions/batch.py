@@ -13,7 +13,7 @@ import numpy as np
 
 from cdpr.tensions.inputs import DEFAULT_TOL, checked_objective
 from cdpr.tensions.problem import admissible
-from cdpr.tensions.segment import TensionSegment, feasible_segment
+from cdpr.tensions.segment import CHUNK, TensionSegment, checked_segment, solve_segments
 
 __all__ = ["TensionBatch", "distribute_batch"]
 
@@ -88,31 +88,27 @@ def distribute_batch(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any = None, *,
         Unknown objective.
 
     """
-    seg = feasible_segment(W, w, tmin, tmax, fixed, tol=tol)
-    tp, lo, hi = seg.particular, seg.tmin, seg.tmax
-    ref, wts = checked_objective(objective, reference, weights, lo, hi, tp.shape)
-    return segment_answer(np.asarray(W, dtype=float), np.asarray(w, dtype=float), seg, ref, wts,
-                          )
+    Wb, wb, lo, hi, idx, vals, single = checked_segment(W, w, tmin, tmax, fixed, tol, CHUNK)
+    n_pose, _, m = Wb.shape
+    ref, wts = checked_objective(objective, reference, weights, lo, hi, (n_pose, m))
+    return segment_answer(Wb, wb, np.broadcast_to(lo, (n_pose, m)),
+                          np.broadcast_to(hi, (n_pose, m)), idx, vals, tol, ref, wts, single)
 
 
-def segment_answer(W: np.ndarray, w: np.ndarray, seg: TensionSegment, ref: np.ndarray | None,
-                   wts: np.ndarray | None) -> TensionBatch:
-    """The objective's minimiser on each segment of ``seg`` (``ref``/``wts`` None: min-norm)."""
-    tp, n = seg.particular, seg.direction
-    if wts is None:  # min-norm: t_p is orthogonal to the unit n, the minimiser is lambda = 0
-        lam = -np.einsum("...j,...j->...", n, tp)
-    else:
-        dn = wts * n
-        with np.errstate(invalid="ignore", divide="ignore"):
-            lam = (np.einsum("...j,...j->...", dn, ref - tp)
-                   / np.einsum("...j,...j->...", dn, n))
-    lam = np.minimum(np.maximum(lam, seg.lambda_min), seg.lambda_max)
-    lam = np.where(seg.feasible & np.isfinite(lam), lam, 0.0)  # infeasible: t_p
-    t = tp + lam[..., None] * n
-    outside = seg.reason == 3
-    if outside.any():
-        t[outside] = np.nan
-    lo, hi = np.broadcast_to(seg.tmin, t.shape), np.broadcast_to(seg.tmax, t.shape)
+def segment_answer(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                   idx: np.ndarray, vals: np.ndarray, tol: float, ref: np.ndarray | None,
+                   wts: np.ndarray | None, single: bool = False) -> TensionBatch:
+    """:func:`distribute_batch` on checked inputs (W (N,d,m), w (N,d), lo/hi/ref/wts (N,m)).
+
+    The segments and the objective's minimisers of :func:`~cdpr.tensions.segment.solve_segments`;
+    the residual and the violation of :func:`~cdpr.tensions.problem.admissible`. ``single``:
+    the segment without the pose axis (the tensions keep it).
+    """
+    outs, t = solve_segments(W, w, lo, hi, idx, vals, tol, ref=ref, wts=wts)
+    t[outs[7] == 3] = np.nan  # outside the span: no tensions
     res, viol, _ = admissible(W, w, t, lo, hi, 0.0, 1.0)
+    if single:  # one pose given without the pose axis: answers without it
+        outs, t, res, viol, lo, hi = [o[0] for o in outs], t[0], res[0], viol[0], lo[0], hi[0]
     t.setflags(write=False)
+    seg = TensionSegment(*outs, tmin=lo, tmax=hi)
     return TensionBatch(t, seg.feasible, seg.reason, res, viol, seg.margin, seg)

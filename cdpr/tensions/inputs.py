@@ -176,7 +176,7 @@ def checked_objective(objective: Any, reference: Any, weights: Any, lo: np.ndarr
     if objective == "reference":
         ref = (lo + hi) / 2 if reference is None else array(
             "reference", reference, "finite reference tensions [N]")
-        return np.broadcast_to(ref, shape), np.ones(m)
+        return np.broadcast_to(ref, shape), np.broadcast_to(np.ones(m), shape)
     if weights is None:
         raise InvalidInputError("weights", None, "positive weights (m,) for 'weighted'")
     wts = array("weights", weights, "finite weights > 0")

@@ -28,8 +28,8 @@ import numpy as np
 
 from cdpr.cache import cached
 from cdpr.tensions.inputs import DEFAULT_TOL
+from cdpr.tensions.line import OUT, evaluate, segment_function
 from cdpr.tensions.problem import clearance, deficient, eliminate, free_solutions, lp_margin
-from cdpr.tensions.segment import line_margin
 
 __all__ = ["capacity_margin", "margin_two"]
 
@@ -151,9 +151,13 @@ def capacity_margin(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray
     tF = tp.copy()
     if r == 0:  # the unique solution
         margin = clearance(tp, loF, hiF)
-    elif r == 1:  # the exact line margin (the segment's)
-        margin, lam = line_margin(tp, N[:, :, 0], loF, hiF)
-        tF += lam[:, None] * N[:, :, 0]
+    elif r == 1:  # the exact line margin: the segment's Function (cdpr.tensions.line)
+        f = tp.shape[1]
+        s = np.zeros((n, 2 + 2 * f))
+        s[:, 1], s[:, 2 + f:] = np.inf, 1.0
+        o = evaluate(segment_function(f), tp, N[:, :, 0], loF, hiF, s)
+        margin = o[:, f + OUT.index("margin")]
+        tF += o[:, f + OUT.index("lambda_margin"), None] * N[:, :, 0]
     elif r == 2:  # exact, by the dual's vertices; the uncertified to the active set
         margin, tF, ok = margin_two(tp, N, loF, hiF)
         ok &= regular

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cdpr.cache import cached
 from cdpr.tensions.nullspace import min_norm_null_space
 
 __all__ = ["OUTSIDE_SPAN", "RANK_RTOL", "Eliminated", "admissible", "eliminate", "force_scale",
@@ -116,10 +117,12 @@ def eliminate(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray, idx:
     ``vals`` broadcastable to (N, k) [N].
     """
     n, _, m = W.shape
-    lo, hi = np.broadcast_to(lo, (n, m)), np.broadcast_to(hi, (n, m))
-    vals = np.broadcast_to(vals, (n, idx.size))
+    if lo.shape != (n, m):
+        lo, hi = np.broadcast_to(lo, (n, m)), np.broadcast_to(hi, (n, m))
+    if vals.shape != (n, idx.size):
+        vals = np.broadcast_to(vals, (n, idx.size))
     if idx.size:
-        free = np.setdiff1d(np.arange(m), idx)
+        free = free_cables(m, idx)
         WF = W[:, :, free]
         b = -w - np.einsum("nij,nj->ni", W[:, :, idx], vals)
         loF, hiF = lo[:, free], hi[:, free]
@@ -129,6 +132,15 @@ def eliminate(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray, idx:
         fixed_clearance = np.full(n, np.inf)
     return Eliminated(free, idx, WF, b, loF, hiF, vals, fixed_clearance,
                       force_scale(w, lo, hi, vals))
+
+
+def free_cables(m: int, idx: np.ndarray) -> np.ndarray:
+    """The (read-only) indices of the cables not in ``idx`` among ``m`` (built once, :mod:`cdpr.cache`)."""
+    def build() -> np.ndarray:
+        free = np.setdiff1d(np.arange(m), idx)
+        free.setflags(write=False)
+        return free
+    return cached(("tensions.free", m, idx.dtype.str, idx.tobytes()), build)
 
 
 def free_solutions(WF: np.ndarray, b: np.ndarray, rtol: float = RANK_RTOL

@@ -27,7 +27,7 @@ from cdpr.tensions.margin import capacity_margin
 from cdpr.tensions.problem import admissible, eliminate
 from cdpr.tensions.qpcall import build_qp, solve_qp
 from cdpr.tensions.result import TensionResult
-from cdpr.tensions.segment import SEGMENT_REASONS, feasible_segment
+from cdpr.tensions.segment import SEGMENT_REASONS
 
 __all__ = ["OBJECTIVES", "distribute"]
 
@@ -141,23 +141,24 @@ def distribute(
     ref, wts = checked_objective(objective, reference, weights, lo, hi, (m,))
     nm = checked_names(names, m)
 
-    def done(t, feasible, reason, margin, used=solver):
+    def done(t, feasible, reason, margin, used=solver, res=None, viol=None):
         t = np.array(t, dtype=float)
         t.setflags(write=False)
-        res, viol, _ = admissible(W, w, t, lo, hi, 0.0, 1.0)
+        if res is None:
+            res, viol, _ = admissible(W, w, t, lo, hi, 0.0, 1.0)
         out = TensionResult(t, bool(feasible), reason, float(res), float(viol), float(margin),
                             used, objective, _time.perf_counter() - start)
         return out.require() if strict else out
 
     nf = m - idx.size
     if exact and nf == dof + 1:  # the batch's exact answer on one pose
-        bt = segment_answer(W[None], w[None], feasible_segment(W[None], w[None], lo, hi,
-                                                                (idx, vals), tol=tol),
-                            ref, wts)
+        bt = segment_answer(W[None], w[None], lo[None], hi[None], idx, vals[None], tol,
+                            None if ref is None else ref[None], None if wts is None else wts[None])
         seg = bt.segment
         if not np.isnan(seg.lambda_min[0]) or seg.reason[0] == 3:  # a segment, or no solution
             return done(bt.tensions[0], bt.feasible[0],
-                        "" if bt.feasible[0] else seg.reason_text(0, nm), bt.margin[0], "exact")
+                        "" if bt.feasible[0] else seg.reason_text(0, nm), bt.margin[0], "exact",
+                        bt.residual[0], bt.violation[0])
     cap = capacity_margin(W[None], w[None], lo[None], hi[None], idx, vals[None], tol=tol)
     margin, tc, tol_e = float(cap["margin"][0]), cap["tensions"][0], tol * float(cap["scale"][0])
     if cap["singular"][0]:

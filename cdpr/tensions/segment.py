@@ -2,14 +2,12 @@ r"""Exact feasible segment when one redundancy remains (eq. 5), vectorised over 
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from cdpr.cache import cached
 from cdpr.errors import InvalidInputError
 from cdpr.tensions.inputs import (
     DEFAULT_TOL,
@@ -20,7 +18,14 @@ from cdpr.tensions.inputs import (
     checked_names,
     checked_wrench_matrix,
 )
-from cdpr.tensions.problem import OUTSIDE_SPAN, deficient, eliminate, free_solutions
+from cdpr.tensions.line import evaluate, line_function, segment_function
+from cdpr.tensions.problem import (
+    OUTSIDE_SPAN,
+    RANK_RTOL,
+    deficient,
+    eliminate,
+    free_solutions,
+)
 
 __all__ = ["SEGMENT_REASONS", "TensionSegment", "feasible_segment"]
 
@@ -34,10 +39,8 @@ SEGMENT_REASONS = (
 )
 """Meaning of :attr:`TensionSegment.reason` codes."""
 
-_CHUNK = 32_768
+CHUNK = 32_768
 
-#: poses per block of :func:`line_margin`
-_BLOCK = 1024
 
 
 
@@ -151,139 +154,80 @@ def segment_text(lo_j: int, hi_j: int, lo_lower: bool, hi_lower: bool, tmin: Any
     )
 
 
-def _segment_chunk(W, w, lo, hi, idx, vals, tol, rtol):
-    """Core of the exact segment for a chunk: W (n,d,m), w (n,d), lo/hi (n|1,m), vals (n,k).
+def _segment_chunk(W, w, lo, hi, idx, vals, tol, rtol, ref, wts):
+    """The segments of a chunk: W (n,d,m), w (n,d), lo/hi (n,m), vals (n,k); ref/wts (n,m) or None.
 
-    The elimination and the free solutions are :mod:`cdpr.tensions.problem`'s; a pose whose
-    ``W_F`` has rank below d has no single segment: :func:`~cdpr.tensions.problem.deficient`
-    decides it (outside the span: code 3; inside: the LP's margin, code 0 or 5, lambda NaN).
+    The elimination is :mod:`cdpr.tensions.problem`'s, the segment :mod:`cdpr.tensions.line`'s
+    (its line Function on every pose; where that elimination is ill conditioned, ``t_p`` and
+    ``n`` from :func:`~cdpr.tensions.problem.free_solutions` into its segment Function); a pose
+    whose ``W_F`` has rank below d has no single segment:
+    :func:`~cdpr.tensions.problem.deficient` decides it (outside the span: code 3; inside: the
+    LP's margin, code 0 or 5, lambda NaN). Returns the fields of :class:`TensionSegment` up to
+    ``limit_high``, then the objective's minimiser on each segment (n, m).
     """
-    n_pose, _, m = W.shape
-    E = eliminate(W, w, lo, hi, idx, np.broadcast_to(vals, (n_pose, idx.size)))
+    n_pose, d, m = W.shape
+    E = eliminate(W, w, lo, hi, idx, vals)
     free = E.free
-    tF, N, regular = free_solutions(E.WF, E.b, rtol)
-    nF = N[:, :, 0]
-    sign = np.where(nF.sum(axis=1) < 0, -1.0, 1.0)
-    nF *= sign[:, None]
-    lam_min, lam_max, j_lo, j_hi, margin, lam_margin = line_interval(tF, nF, E.loF, E.hiF)
+    f = free.size
     tol_e = tol * E.scale
-    bad_fixed = E.fixed_clearance < -tol_e
-    feasible = regular & (margin >= -tol_e) & ~bad_fixed
-    reason = np.where(feasible, np.int8(0), np.where(bad_fixed, np.int8(2), np.int8(1)))
-    for i in np.flatnonzero(~regular):
-        outside, mg, t_i, _ = deficient(E.WF[i], E.b[i], E.loF[i], E.hiF[i], tol,
-                                        E.scale[i], rtol)
-        tF[i], nF[i], margin[i], lam_margin[i] = t_i, 0.0, mg, 0.0
-        lam_min[i] = lam_max[i] = np.nan
-        feasible[i] = not outside and mg >= -tol_e[i] and not bad_fixed[i]
-        reason[i] = 3 if outside else 0 if feasible[i] else 2 if bad_fixed[i] else 5
-    t_p = E.embed(tF)
+    s = np.empty((n_pose, 2 + 2 * f))
+    s[:, 0], s[:, 1] = tol_e, E.fixed_clearance
+    s[:, 2:2 + f] = 0.0 if ref is None else ref[:, free]
+    s[:, 2 + f:] = 1.0 if wts is None else wts[:, free]
+    out = evaluate(line_function(d), E.WF.reshape(n_pose, d * f), E.b, E.loF, E.hiF, s)
+    ans, tF, nF = out[:, :f], out[:, f:2 * f], out[:, 2 * f:3 * f]
+    sc = out[:, 3 * f:]
+    bad = np.flatnonzero(sc[:, 0] == 0)
+    if bad.size:  # ill conditioned for the elimination: t_p and n by free_solutions
+        tpb, Nb, regular = free_solutions(E.WF[bad], E.b[bad], rtol)
+        nb = Nb[:, :, 0] * np.where(Nb[:, :, 0].sum(axis=1) < 0, -1.0, 1.0)[:, None]
+        tF[bad], nF[bad] = tpb, nb
+        reg = bad[regular]
+        if reg.size:
+            o = evaluate(segment_function(f), tF[reg], nF[reg], E.loF[reg], E.hiF[reg], s[reg])
+            ans[reg], sc[reg] = o[:, :f], o[:, f:]
+        for i in bad[~regular]:
+            outside, mg, t_i, _ = deficient(E.WF[i], E.b[i], E.loF[i], E.hiF[i], tol,
+                                            E.scale[i], rtol)
+            ok = not outside and mg >= -tol_e[i] and E.fixed_clearance[i] >= -tol_e[i]
+            code = 3 if outside else 0 if ok else 2 if E.fixed_clearance[i] < -tol_e[i] else 5
+            tF[i], ans[i], nF[i] = t_i, t_i, 0.0
+            sc[i, 1:7] = ok, code, mg, np.nan, np.nan, 0.0
+            sc[i, 7:9] = 0
+    feasible = sc[:, 1] == 1
+    reason = sc[:, 2].astype(np.int8)
     direction = np.zeros((n_pose, m))
     direction[:, free] = nF
-    return (lam_min, lam_max, feasible, margin, lam_margin, t_p, direction, reason,
-            free[j_lo], free[j_hi])
+    j_lo, j_hi = free[sc[:, 7].astype(int)], free[sc[:, 8].astype(int)]
+    return (sc[:, 4], sc[:, 5], feasible, sc[:, 3], sc[:, 6], E.embed(tF), direction, reason,
+            j_lo, j_hi, E.embed(ans))
 
 
-def line_interval(tF, nF, loF, hiF):
-    """Feasible interval and margin along lines ``tF + lambda nF`` (n, f), bounds (n|1, f).
+def solve_segments(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                   idx: np.ndarray, vals: np.ndarray, tol: float, rtol: float = RANK_RTOL,
+                   chunk: int = CHUNK, ref: np.ndarray | None = None,
+                   wts: np.ndarray | None = None) -> tuple[list, np.ndarray]:
+    """The segments of N checked poses (W (N,d,m), w (N,d), lo/hi/ref/wts (N,m), vals (N,k)).
 
-    Returns ``lambda_min, lambda_max`` [N], the (local) indices of the cables setting them, the
-    margin [N] and a ``lambda`` achieving it.
+    Returns the fields of :class:`TensionSegment` up to ``limit_high`` (per pose arrays) and
+    the objective's minimiser (N, m) [N] (``ref``/``wts`` None: min-norm), in chunks of
+    ``chunk`` poses.
     """
-    n_pose = tF.shape[0]
-    # one increasing and one decreasing line of lambda per cable:
-    # t_j - tmin_j = (tF_j - tmin_j) + n_j lambda,  tmax_j - t_j = (tmax_j - tF_j) - n_j lambda
-    pos = nF > 0
-    b_abs = np.abs(nF)
-    a_inc = np.where(pos, tF - loF, hiF - tF)
-    a_dec = np.where(pos, hiF - tF, tF - loF)
-    ar = np.arange(n_pose)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        low = np.where(b_abs > 0, -a_inc / b_abs, np.where(a_inc >= 0, -np.inf, np.inf))
-        high = np.where(b_abs > 0, a_dec / b_abs, np.where(a_dec >= 0, np.inf, -np.inf))
-        j_lo = np.argmax(low, axis=1)
-        j_hi = np.argmin(high, axis=1)
-        lam_min = low[ar, j_lo]
-        lam_max = high[ar, j_hi]
-    margin, lam_margin = line_margin(tF, nF, loF, hiF)
-    return lam_min, lam_max, j_lo, j_hi, margin, lam_margin
-
-
-def line_margin(tF: np.ndarray, nF: np.ndarray, loF: np.ndarray, hiF: np.ndarray
-                ) -> tuple[np.ndarray, np.ndarray]:
-    r"""Margin along lines ``tF + lambda nF`` (n, f) within bounds (n|1, f), by the dual's vertices.
-
-    The margin ``max_lambda min_j min(a_j + n_j lambda, b_j - n_j lambda)`` (``a = tF - lo``,
-    ``b = hi - tF``) is, by LP duality, the smallest value at a pair of constraints with
-    opposite slopes: with ``h = (a + b) / 2`` and ``e = (a - b) / 2``, one cable's own pair
-    gives ``h_j`` and two cables p < q give
-
-    .. math:: \frac{|n_q| h_p + |n_p| h_q - |n_q e_p - n_p e_q|}{|n_p| + |n_q|}
-
-    (``f (f - 1) / 2 + f`` candidates; a cable with ``n_j = 0`` gives ``min(a_j, b_j)`` there).
-
-    Returns
-    -------
-    margin : numpy.ndarray
-        (n,) [N].
-    lambda_margin : numpy.ndarray
-        (n,) a ``lambda`` achieving it [N] (where the argmin pair's two lines cross).
-    """
-    n_pose, f = tF.shape
-    lo2 = np.broadcast_to(loF, (n_pose, f))
-    hi2 = np.broadcast_to(hiF, (n_pose, f))
-    if n_pose > _BLOCK:  # in blocks: the (pairs, block) arrays stay in the CPU cache
-        margin, lam = np.empty(n_pose), np.empty(n_pose)
-        for s in range(0, n_pose, _BLOCK):
-            sl = slice(s, min(s + _BLOCK, n_pose))
-            margin[sl], lam[sl] = line_margin(tF[sl], nF[sl], lo2[sl], hi2[sl])
-        return margin, lam
-    pp, qq = _pairs(f)
-    h = np.ascontiguousarray(0.5 * (hi2 - lo2).T)  # (f, n)
-    e = np.ascontiguousarray((tF - 0.5 * (hi2 + lo2)).T)
-    nn = np.ascontiguousarray(nF.T)
-    an = np.abs(nn)
-    S = an[pp] + an[qq]
-    num = an[qq] * h[pp]
-    num += an[pp] * h[qq]
-    E = nn[qq] * e[pp]
-    E -= nn[pp] * e[qq]
-    num -= np.abs(E)
-    zero = S == 0.0
-    S[zero] = 1.0
-    num /= S
-    num[zero] = np.inf
-    cand = np.concatenate([num, h], axis=0)  # (pairs + f, n)
-    k = np.argmin(cand, axis=0)
-    cols = np.arange(n_pose)
-    margin = cand[k, cols]
-    # the two lines of the argmin: s = h_j + sigma_j e_j + sigma_j n_j lambda, opposite slopes
-    npair = pp.size
-    own = k >= npair
-    kp = np.where(own, k - npair, pp[np.minimum(k, npair - 1)])
-    kq = np.where(own, kp, qq[np.minimum(k, npair - 1)])
-    n_p, n_q = nn[kp, cols], nn[kq, cols]
-    e_p, e_q, h_p, h_q = e[kp, cols], e[kq, cols], h[kp, cols], h[kq, cols]
-    sq_ = np.where(n_q >= 0.0, 1.0, -1.0)
-    sp = np.where(sq_ * (n_q * e_p - n_p * e_q) > 0.0, -1.0, 1.0)
-    sq = np.where(own, -sp, -sp * np.where(n_p * n_q >= 0.0, 1.0, -1.0))
-    sq = np.where(n_q == 0.0, np.where(e_q > 0.0, -1.0, 1.0), sq)  # a flat line: its lower one
-    gp, gq = sp * n_p, sq * n_q
-    den = gp - gq
-    with np.errstate(divide="ignore", invalid="ignore"):
-        lam = np.where(den != 0.0, ((h_q + sq * e_q) - (h_p + sp * e_p)) / den, 0.0)
-    return margin, lam
-
-
-def _pairs(f: int) -> tuple[np.ndarray, np.ndarray]:
-    """Index arrays (p, q) of the pairs p < q of f cables (built once per f, :mod:`cdpr.cache`)."""
-    def build() -> tuple[np.ndarray, np.ndarray]:
-        pairs = np.array(list(itertools.combinations(range(f), 2)), dtype=int).reshape(-1, 2)
-        p, q = pairs[:, 0].copy(), pairs[:, 1].copy()
-        p.setflags(write=False)
-        q.setflags(write=False)
-        return p, q
-    return cached(("tensions.pairs", f), build)
+    n_pose, _, m = W.shape
+    if n_pose <= chunk:  # one chunk: its fresh arrays are the answer (no copies)
+        outs = list(_segment_chunk(W, w, lo, hi, idx, vals, tol, rtol, ref, wts))
+        return outs[:-1], outs[-1]
+    outs = [np.empty(n_pose), np.empty(n_pose), np.empty(n_pose, bool), np.empty(n_pose),
+            np.empty(n_pose), np.empty((n_pose, m)), np.empty((n_pose, m)),
+            np.empty(n_pose, np.int8), np.empty(n_pose, np.intp), np.empty(n_pose, np.intp),
+            np.empty((n_pose, m))]
+    for s in range(0, n_pose, chunk):
+        sl = slice(s, min(s + chunk, n_pose))
+        part = _segment_chunk(W[sl], w[sl], lo[sl], hi[sl], idx, vals[sl], tol, rtol,
+                              None if ref is None else ref[sl], None if wts is None else wts[sl])
+        for o, p in zip(outs, part, strict=True):
+            o[sl] = p
+    return outs[:-1], outs[-1]
 
 
 def feasible_segment(
@@ -294,8 +238,8 @@ def feasible_segment(
     fixed: Any = None,
     *,
     tol: float = DEFAULT_TOL,
-    rtol: float = 1e-10,
-    chunk: int = _CHUNK,
+    rtol: float = RANK_RTOL,
+    chunk: int = CHUNK,
 ) -> TensionSegment:
     r"""Exact feasible interval of ``lambda`` when one redundancy remains (eq. 5), vectorised.
 
@@ -308,9 +252,9 @@ def feasible_segment(
               \lambda_{max} = \min_j \frac{t_{b',j} - t_{p,j}}{n_j}
 
     (``t_b`` the lower bound where ``n_j > 0``, the upper one where ``n_j < 0``), and the margin
-    (see :class:`TensionSegment`) is the exact 1-D max-min of the clearances. Everything is
-    computed in numpy over all poses at once (a batched complete QR of ``W_F^T`` gives both
-    ``t_p`` and ``n``), in chunks of ``chunk`` poses to bound the memory.
+    (see :class:`TensionSegment`) is the exact 1-D max-min of the clearances. The segment is
+    :mod:`cdpr.tensions.line`'s CasADi Function, mapped over the poses (in chunks of ``chunk``
+    poses to bound the memory).
 
     Parameters
     ----------
@@ -343,6 +287,21 @@ def feasible_segment(
         ``m - d - k != 1``, bad ``tol``.
 
     """
+    Wb, wb, lo, hi, idx, vals, single = checked_segment(W, w, tmin, tmax, fixed, tol, chunk)
+    n_pose, _, m = Wb.shape
+    outs, _ = solve_segments(Wb, wb, np.broadcast_to(lo, (n_pose, m)),
+                             np.broadcast_to(hi, (n_pose, m)), idx, vals, tol, rtol, chunk)
+    if single:
+        outs = [o[0] for o in outs]
+    return TensionSegment(*outs, tmin=lo, tmax=hi)
+
+
+def checked_segment(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, tol: Any, chunk: Any
+                    ) -> tuple:
+    """:func:`feasible_segment`'s checks: ``(W (N,d,m), w (N,d), lo, hi, idx, vals (N,k), single)``.
+
+    ``lo``, ``hi`` as given ((m,) or (N, m)); InvalidInputError naming a bad argument.
+    """
     W = checked_wrench_matrix(W, batch=True, rows=None)
     single = W.ndim == 2
     Wb = W[None] if single else W
@@ -353,31 +312,14 @@ def feasible_segment(
                                 f" (got {w.shape})")
     if not (isinstance(tol, (int, float)) and np.isfinite(tol) and tol > 0):
         raise InvalidInputError("tol", tol, "a finite relative tolerance > 0")
-    wb = np.broadcast_to(w, (n_pose, d))
     lead = () if single else (n_pose,)
     lo, hi = checked_bounds(tmin, tmax, m, lead)
     idx, vals = checked_fixed(fixed, m, lead)
     if m - d - idx.size != 1:
         raise InvalidInputError(
             "fixed", idx.tolist(), f"m - {d} - k == 1 free redundancy (m = {m}, d = {d},"
-            f" k = {idx.size});"
-            " use closed_form or distribute otherwise"
-        )
+            f" k = {idx.size}); use closed_form or distribute otherwise")
     if not (isinstance(chunk, int) and chunk > 0):
         raise InvalidInputError("chunk", chunk, "a positive integer number of poses")
-    lo2, hi2 = np.broadcast_to(lo, (n_pose, m)), np.broadcast_to(hi, (n_pose, m))
-    vals2 = np.broadcast_to(vals, (n_pose, idx.size))
-    if n_pose <= chunk:  # one chunk: its fresh arrays are the answer (no copies)
-        outs = list(_segment_chunk(Wb, wb, lo2, hi2, idx, vals2, tol, rtol))
-    else:
-        outs = [np.empty(n_pose), np.empty(n_pose), np.empty(n_pose, bool), np.empty(n_pose),
-                np.empty(n_pose), np.empty((n_pose, m)), np.empty((n_pose, m)),
-                np.empty(n_pose, np.int8), np.empty(n_pose, np.intp), np.empty(n_pose, np.intp)]
-        for s in range(0, n_pose, chunk):
-            sl = slice(s, min(s + chunk, n_pose))
-            part = _segment_chunk(Wb[sl], wb[sl], lo2[sl], hi2[sl], idx, vals2[sl], tol, rtol)
-            for o, p in zip(outs, part, strict=True):
-                o[sl] = p
-    if single:
-        outs = [o[0] for o in outs]
-    return TensionSegment(*outs, tmin=lo, tmax=hi)
+    return (Wb, np.broadcast_to(w, (n_pose, d)), lo, hi, idx,
+            np.broadcast_to(vals, (n_pose, idx.size)), single)

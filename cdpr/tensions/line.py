@@ -1,0 +1,216 @@
+r"""The segment of one free redundancy (eq. 5), defined once as CasADi Functions, map-able over poses.
+
+With ``f = d + 1`` free cables the solutions of ``W_F t_F = b`` are the line
+``t_F = t_p + lambda n`` (``t_p`` minimum-norm, ``n`` the unit null direction, oriented with
+``sum(n) >= 0``). Two symbolic pieces, composed:
+
+- *A* (:func:`_line_of`): ``t_p`` and ``n`` of a well-conditioned ``W_F`` (Gaussian elimination of
+  its first d columns with the right-hand sides ``b`` and the last column; the pivots and the null
+  residual checked: ``ok``);
+- *B* (:func:`_segment_of`): on the line, every cable's increasing and decreasing clearance, the
+  interval ``[lambda_min, lambda_max]`` where all are >= 0 and the cables setting it, the capacity
+  margin ``max_lambda min_j`` clearance (the lowest crossing of an increasing and a decreasing
+  clearance) with a ``lambda`` reaching it, the verdict (margin and the fixed tensions' clearance
+  at least ``-tol``) and the objective's minimiser
+  ``lambda = n^T D (t_ref - t_p) / n^T D n`` clipped to the interval (min-norm: ``D = I``,
+  ``t_ref = 0``).
+
+:func:`line_function` is B after A (the whole answer of a regular pose), :func:`segment_function`
+B alone (for poses whose ``t_p``, ``n`` come from an SVD, or from
+:func:`cdpr.tensions.problem.free_solutions`). Both are built once per free-cable count through
+:mod:`cdpr.cache`; :func:`evaluate` runs them on N poses (a buffered call for one pose, a map
+for many). The elimination before and the admissibility check after are
+:mod:`cdpr.tensions.problem`'s.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from cdpr.cache import cached, thread_key
+
+__all__ = ["OUT", "evaluate", "line_function", "segment_function"]
+
+#: A pivot of the elimination below this fraction of the largest: not ``ok`` (the SVD decides).
+PIVOT_RATIO = 1e-8
+#: ``|W_F n|_inf`` above this fraction of the largest pivot: not ``ok``.
+NULL_RESIDUAL = 1e-10
+
+#: Scalar outputs after the f answer tensions (and, for the line Function, ``t_p`` and ``n``).
+OUT = ("ok", "feasible", "code", "margin", "lambda_min", "lambda_max", "lambda_margin", "j_lo",
+       "j_hi", "lo_lower", "hi_lower")
+
+
+def _smin(v: list) -> Any:
+    out = v[0]
+    for x in v[1:]:
+        out = ca.fmin(out, x)
+    return out
+
+
+def _smax(v: list) -> Any:
+    out = v[0]
+    for x in v[1:]:
+        out = ca.fmax(out, x)
+    return out
+
+
+def _line_of(WF: list, b: list) -> tuple[list, list, Any]:
+    """A: ``t_p``, the unit ``n`` (lists of f SX) and ``ok`` of ``W_F`` (d lists of d + 1)."""
+    d = len(b)
+    M = [[*WF[i][:d], b[i], WF[i][d]] for i in range(d)]
+    piv = []
+    for c in range(d):
+        inv = 1.0 / M[c][c]
+        piv.append(M[c][c])
+        for r in range(c + 1, d):
+            lr = M[r][c] * inv
+            for j in range(c + 1, d + 2):
+                M[r][j] = M[r][j] - lr * M[c][j]
+    X = [[None, None] for _ in range(d)]
+    for r in reversed(range(d)):
+        for col in (0, 1):
+            acc = M[r][d + col]
+            for j in range(r + 1, d):
+                acc = acc - M[r][j] * X[j][col]
+            X[r][col] = acc / M[r][r]
+    apiv = [ca.fabs(p) for p in piv]
+    pmax = _smax(apiv)
+    ok = _smin(apiv) > PIVOT_RATIO * pmax
+    n = [-X[i][1] for i in range(d)] + [ca.SX(1.0)]
+    nn = ca.sqrt(sum(v * v for v in n))
+    scale = ca.if_else(sum(n) >= 0, 1.0, -1.0) / nn
+    n = [v * scale for v in n]
+    t0 = [X[i][0] for i in range(d)] + [ca.SX(0.0)]
+    c0 = sum(a * v for a, v in zip(t0, n, strict=True))
+    tp = [a - c0 * v for a, v in zip(t0, n, strict=True)]
+    rn = _smax([ca.fabs(sum(WF[i][j] * n[j] for j in range(d + 1))) for i in range(d)])
+    ok = ca.logic_and(ok, rn <= NULL_RESIDUAL * pmax)
+    return tp, n, ok
+
+
+def _segment_of(tp: list, n: list, lo: list, hi: list, s: Any) -> list:
+    """B: the answer tensions (f) and the scalars of :data:`OUT` after ``ok`` (see the module)."""
+    f = len(tp)
+    tol, fixed_clear = s[0], s[1]
+    ref, wts = [s[2 + j] for j in range(f)], [s[2 + f + j] for j in range(f)]
+    pos = [v > 0 for v in n]
+    bb = [ca.fabs(v) for v in n]
+    flat = [v == 0 for v in bb]
+    c_lo = [tp[j] - lo[j] for j in range(f)]
+    c_hi = [hi[j] - tp[j] for j in range(f)]
+    a_inc = [ca.if_else(pos[j], c_lo[j], c_hi[j]) for j in range(f)]
+    a_dec = [ca.if_else(pos[j], c_hi[j], c_lo[j]) for j in range(f)]
+    inf = ca.inf
+    own = [ca.fmin(c_lo[j], c_hi[j]) for j in range(f)]  # a flat cable's constant clearance
+    safe = [ca.if_else(flat[j], 1.0, bb[j]) for j in range(f)]
+    low = [ca.if_else(flat[j], ca.if_else(own[j] >= 0, -inf, inf), -a_inc[j] / safe[j])
+           for j in range(f)]
+    high = [ca.if_else(flat[j], ca.if_else(own[j] >= 0, inf, -inf), a_dec[j] / safe[j])
+            for j in range(f)]
+    lam_min, j_lo, lo_lower = low[0], ca.SX(0.0), pos[0]
+    lam_max, j_hi, hi_lower = high[0], ca.SX(0.0), ca.logic_not(pos[0])
+    for j in range(1, f):  # the first argmax / argmin, as numpy's
+        up, down = low[j] > lam_min, high[j] < lam_max
+        lam_min, j_lo = ca.if_else(up, low[j], lam_min), ca.if_else(up, j, j_lo)
+        lo_lower = ca.if_else(up, pos[j], lo_lower)
+        lam_max, j_hi = ca.if_else(down, high[j], lam_max), ca.if_else(down, j, j_hi)
+        hi_lower = ca.if_else(down, ca.logic_not(pos[j]), hi_lower)
+    # the margin: the lowest crossing of an increasing clearance (i) and a decreasing one (q)
+    margin, lam_margin = inf, ca.SX(0.0)
+    for i in range(f):
+        for q in range(f):
+            den = safe[i] + safe[q]
+            val = (a_inc[i] * safe[q] + a_dec[q] * safe[i]) / den
+            val = ca.if_else(ca.logic_or(flat[i], flat[q]), inf, val)
+            at = (a_dec[q] - a_inc[i]) / den
+            lower = val < margin
+            margin, lam_margin = ca.if_else(lower, val, margin), ca.if_else(lower, at, lam_margin)
+    for j in range(f):
+        val = ca.if_else(flat[j], own[j], inf)
+        margin = ca.fmin(margin, val)
+    feasible = ca.logic_and(margin >= -tol, fixed_clear >= -tol)
+    code = ca.if_else(feasible, 0.0, ca.if_else(fixed_clear < -tol, 2.0, 1.0))
+    lam = (sum(n[j] * wts[j] * (ref[j] - tp[j]) for j in range(f))
+           / sum(n[j] * wts[j] * n[j] for j in range(f)))
+    lam = ca.fmin(ca.fmax(lam, lam_min), lam_max)
+    t = [ca.if_else(feasible, tp[j] + lam * n[j], tp[j]) for j in range(f)]
+    return [*t, feasible, code, margin, lam_min, lam_max, lam_margin, j_lo, j_hi, lo_lower,
+            hi_lower]
+
+
+def _symbols(f: int) -> tuple:
+    lo, hi = ca.SX.sym("lo", f), ca.SX.sym("hi", f)
+    s = ca.SX.sym("s", 2 + 2 * f)
+    return lo, hi, s, [lo[j] for j in range(f)], [hi[j] for j in range(f)]
+
+
+def line_function(d: int) -> ca.Function:
+    """The whole segment of a regular pose (A then B), ``f = d + 1`` free cables.
+
+    Inputs ``W_F`` (d * f, row-major), ``b`` (d,), ``lo``, ``hi`` (f,),
+    ``s = [tol, fixed clearance, t_ref (f), weights (f)]`` (absolute tolerance [N]). Output:
+    the answer (f), ``t_p`` (f), ``n`` (f), then :data:`OUT`.
+    """
+    def build() -> ca.Function:
+        f = d + 1
+        WFv, b = ca.SX.sym("WF", d * f), ca.SX.sym("b", d)
+        lo, hi, s, lol, hil = _symbols(f)
+        WF = [[WFv[i * f + j] for j in range(f)] for i in range(d)]
+        tp, n, ok = _line_of(WF, [b[i] for i in range(d)])
+        seg = _segment_of(tp, n, lol, hil, s)
+        out = ca.vertcat(*seg[:f], *tp, *n, ok, *seg[f:])
+        return ca.Function("tension_line", [WFv, b, lo, hi, s], [out])
+    return cached(("tensions.line", d), build)
+
+
+def segment_function(f: int) -> ca.Function:
+    """B alone: inputs ``t_p``, ``n``, ``lo``, ``hi`` (f,) and ``s`` as :func:`line_function`.
+
+    Output: the answer (f), then :data:`OUT` (``ok`` always 1).
+    """
+    def build() -> ca.Function:
+        tp, n = ca.SX.sym("tp", f), ca.SX.sym("n", f)
+        lo, hi, s, lol, hil = _symbols(f)
+        seg = _segment_of([tp[j] for j in range(f)], [n[j] for j in range(f)], lol, hil, s)
+        out = ca.vertcat(*seg[:f], ca.SX(1.0), *seg[f:])
+        return ca.Function("tension_segment", [tp, n, lo, hi, s], [out])
+    return cached(("tensions.segment", f), build)
+
+
+def evaluate(fn: ca.Function, *args: np.ndarray) -> np.ndarray:
+    """``fn`` on N poses: each argument (N, k_i) [float]; the output (N, n_out).
+
+    Through CasADi's buffers (no conversion of the arrays): one pose with the thread's own
+    buffers (:func:`cdpr.cache.thread_key`), N poses with a map of ``fn`` reading the arrays in
+    place (an (N, k) C-ordered array is the (k, N) column-major matrix the map takes).
+    """
+    n = args[0].shape[0]
+    if n == 1:
+        _, ev, ins, out = cached(thread_key("tensions.buffer", fn.name(), fn.nnz_in(0),
+                                            fn.nnz_out(0)), lambda: _buffered(fn))
+        for a, x in zip(ins, args, strict=True):
+            a[:] = x[0]
+        ev()
+        return out[None].copy()
+    ins = [np.ascontiguousarray(a, dtype=float) for a in args]
+    out = np.empty((n, fn.nnz_out(0)))
+    buf, ev = fn.map(n).buffer()
+    for i, a in enumerate(ins):
+        buf.set_arg(i, memoryview(a))
+    buf.set_res(0, memoryview(out))
+    ev()
+    return out
+
+
+def _buffered(fn: ca.Function) -> tuple:
+    ins = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]
+    out = np.zeros(fn.nnz_out(0))
+    buf, ev = fn.buffer()
+    for i, a in enumerate(ins):
+        buf.set_arg(i, memoryview(a))
+    buf.set_res(0, memoryview(out))
+    return buf, ev, ins, out
