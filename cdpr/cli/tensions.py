@@ -14,7 +14,7 @@ from cdpr.cli.common import add_pose_argument, command, pose_from_args
 from cdpr.errors import InvalidInputError
 from cdpr.io.examples import load_model
 from cdpr.statics.equilibrium import solve_robot
-from cdpr.tensions.qp import OBJECTIVES
+from cdpr.tensions.inputs import OBJECTIVES
 from cdpr.workspace.grid import outside_frame
 
 

@@ -175,8 +175,9 @@ class RobotEquilibrium:
         springs = [c for c in self.cables if c.kind == "spring"]
         if not springs:
             return float("inf")
-        return float(min(min(c.tension - c.tension_min, c.tension_max - c.tension)
-                         for c in springs))
+        tau = [float(st.tension_A) for st in self.actuators]  # tau*, as each actuator gives it
+        return float(min(min(t - c.tension_min, c.tension_max - t)
+                         for c, t in zip(springs, tau, strict=True)))
 
     def as_dict(self) -> dict[str, Any]:
         """Plain dict for JSON: cables, feasibility, margin, spring clearance, residual, EE2, segment."""

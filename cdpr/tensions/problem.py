@@ -152,7 +152,9 @@ def free_solutions(WF: np.ndarray, b: np.ndarray, rtol: float = RANK_RTOL
     (singular values above ``rtol`` of the largest). Irregular poses get the least-squares
     minimum-norm ``t_p`` and a zero basis (see :func:`deficient`).
     """
-    _, d, f = WF.shape
+    n, d, f = WF.shape
+    if f == 0:  # no free cable: nothing to solve (deficient decides the span)
+        return np.zeros((n, 0)), np.zeros((n, 0, 0)), np.zeros(n, bool)
     tp, N, regular = min_norm_null_space(WF, b, rtol=NE_RTOL)
     hard = np.flatnonzero(~regular)
     if hard.size:
@@ -178,6 +180,10 @@ def deficient(WF: np.ndarray, b: np.ndarray, loF: np.ndarray, hiF: np.ndarray, t
     Otherwise the capacity margin over the (larger) solution set, by :func:`lp_margin` on an
     independent set of rows.
     """
+    if WF.shape[1] == 0:  # no free cable: the margin over none is +inf
+        outside = not np.abs(b).max(initial=0.0) <= tol * max(float(np.abs(b).max(initial=0.0)),
+                                                              scale)
+        return outside, float("nan") if outside else float("inf"), np.zeros(0), 0
     tp, _, rank, rows = svd_solutions(WF, b, rtol)
     if not np.abs(WF @ tp - b).max(initial=0.0) <= tol * wrench_scale(WF, b, scale):
         return True, float("nan"), tp, rank
@@ -226,7 +232,7 @@ def lp_margin(A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray
 
 def clearance(t: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """Smallest clearance ``min_j min(t_j - t_{min,j}, t_{max,j} - t_j)`` [N] along the last axis."""
-    return np.minimum(t - lo, hi - t).min(axis=-1)
+    return np.minimum(t - lo, hi - t).min(axis=-1, initial=np.inf)
 
 
 def admissible(W: np.ndarray, w: np.ndarray, t: np.ndarray, lo: np.ndarray, hi: np.ndarray,

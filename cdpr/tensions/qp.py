@@ -59,10 +59,11 @@ def distribute(
     bounds coincide is fixed at that value. With at most one free redundancy the answer is exact
     and needs no solver (``exact=True``, see below). Otherwise the QP in ``t_F``, posed at unit
     force scale, is sent to the solver with the tight options and budgets of
-    :data:`SOLVER_OPTIONS` (overridable). The answer is re-checked here: it is admissible only when
-    ``|W t + w|_inf`` and every bound violation are at most ``tol`` times the problem's force
-    scale (an answer off the equalities by the solver's tolerance is projected back onto them
-    first); otherwise the reason says the solver failed on a feasible problem.
+    :data:`SOLVER_OPTIONS` (overridable). The answer is polished (re-solved on its active set,
+    projected onto the equalities) and re-checked here: it is admissible only when every bound
+    violation is at most ``tol`` times the problem's tension scale and ``|W t + w|_inf`` at most
+    ``tol`` times its wrench scale (:func:`cdpr.tensions.problem.admissible`); otherwise the
+    reason says the solver failed on a feasible problem.
 
     One path for every input type, built on :mod:`cdpr.tensions.problem` (the elimination, the
     free solutions, the span test, admissibility): with one free redundancy the exact answer is
@@ -179,6 +180,8 @@ def distribute(
                     f" {lo[j] if side == 'lower' else hi[j]:g} N", margin,
                     "exact" if exact else solver)
     regular = bool(cap["regular"][0])
+    if nf == 0:  # every tension fixed, the wrench balanced: nothing to distribute
+        return done(tc, True, "", margin, "exact")
     if exact and nf == dof and regular:  # no redundancy: the unique solution
         return done(tc, True, "", margin, "exact")
     # the QP, a cable whose bounds coincide fixed at that tension (a QP bound lb == ub upsets
