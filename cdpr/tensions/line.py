@@ -25,6 +25,8 @@ for many). The elimination before and the admissibility check after are
 
 from __future__ import annotations
 
+import os
+import shutil
 from typing import Any
 
 import casadi as ca
@@ -32,7 +34,7 @@ import numpy as np
 
 from cdpr.cache import cached, thread_key
 
-__all__ = ["OUT", "evaluate", "line_function", "segment_function"]
+__all__ = ["JIT_POSES", "OUT", "compiled", "evaluate", "line_function", "segment_function"]
 
 #: A pivot of the elimination below this fraction of the largest: not ``ok`` (the SVD decides).
 PIVOT_RATIO = 1e-8
@@ -181,12 +183,40 @@ def segment_function(f: int) -> ca.Function:
     return cached(("tensions.segment", f), build)
 
 
+#: From this many poses on, :func:`evaluate` runs the C-compiled Function (:func:`compiled`).
+JIT_POSES = 256
+#: Poses per map call of :func:`evaluate` (a map is built once per size: its cost grows with it).
+BLOCK = 512
+
+
+def compiled(fn: ca.Function) -> ca.Function:
+    """``fn`` compiled to C by CasADi's JIT (once per process, :mod:`cdpr.cache`), else ``fn``.
+
+    The same expression graph, evaluated as machine code (about 5x faster than CasADi's
+    interpreter for these Functions); without a C compiler (``$CC``, ``cc``, ``gcc``), with
+    ``CDPR_JIT=0`` or when the compilation fails, the interpreted ``fn`` itself.
+    """
+    def build() -> ca.Function:
+        cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+        if not cc or os.environ.get("CDPR_JIT", "1") == "0":
+            return fn
+        ins = fn.sx_in()
+        opts = {"jit": True, "compiler": "shell", "jit_cleanup": True, "jit_temp_suffix": True,
+                "jit_options": {"compiler": cc, "flags": ["-O1"], "verbose": False}}
+        try:
+            return ca.Function(f"{fn.name()}_c", ins, fn.call(ins), opts)
+        except RuntimeError:  # no working compiler: the interpreter
+            return fn
+    return cached(("tensions.jit", fn.name(), fn.nnz_in(0), fn.nnz_out(0)), build)
+
+
 def evaluate(fn: ca.Function, *args: np.ndarray) -> np.ndarray:
     """``fn`` on N poses: each argument (N, k_i) [float]; the output (N, n_out).
 
     Through CasADi's buffers (no conversion of the arrays): one pose with the thread's own
-    buffers (:func:`cdpr.cache.thread_key`), N poses with a map of ``fn`` reading the arrays in
-    place (an (N, k) C-ordered array is the (k, N) column-major matrix the map takes).
+    buffers (:func:`cdpr.cache.thread_key`), N poses with a map of ``fn`` over blocks of
+    :data:`BLOCK` poses (:func:`compiled` from :data:`JIT_POSES` poses on) reading the arrays
+    in place (an (N, k) C-ordered array is the (k, N) column-major matrix the map takes).
     """
     n = args[0].shape[0]
     if n == 1:
@@ -198,11 +228,24 @@ def evaluate(fn: ca.Function, *args: np.ndarray) -> np.ndarray:
         return out[None].copy()
     ins = [np.ascontiguousarray(a, dtype=float) for a in args]
     out = np.empty((n, fn.nnz_out(0)))
-    buf, ev = fn.map(n).buffer()
-    for i, a in enumerate(ins):
-        buf.set_arg(i, memoryview(a))
-    buf.set_res(0, memoryview(out))
-    ev()
+    jit = n >= JIT_POSES
+    size = BLOCK if n >= BLOCK else 1 << (n - 1).bit_length()  # a power of two: few maps
+    buf, ev = cached(thread_key("tensions.map", fn.name(), fn.nnz_in(0), fn.nnz_out(0), jit,
+                                size), lambda: (compiled(fn) if jit else fn).map(size).buffer())
+    for s in range(0, n, size):
+        e = min(s + size, n)
+        if e - s == size:  # a whole block: read and written in place
+            blk, res = [a[s:e] for a in ins], out[s:e]
+        else:  # the last, partial block: padded with its last pose
+            blk = [np.concatenate([a[s:e], np.repeat(a[e - 1:e], size - (e - s), axis=0)])
+                   for a in ins]
+            res = np.empty((size, out.shape[1]))
+        for i, a in enumerate(blk):
+            buf.set_arg(i, memoryview(a))
+        buf.set_res(0, memoryview(res))
+        ev()
+        if e - s != size:
+            out[s:e] = res[:e - s]
     return out
 
 
