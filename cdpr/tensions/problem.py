@@ -55,12 +55,13 @@ def force_scale(w: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     1 where everything is. The bounds' tolerance is ``tol`` times it, the wrench residual's
     ``tol`` times :func:`wrench_scale`.
     """
-    parts = [np.abs(lo).max(axis=-1), np.abs(hi).max(axis=-1)]
+    s = np.maximum(np.abs(lo).max(axis=-1), np.abs(hi).max(axis=-1))
     if vals is not None and vals.shape[-1]:
-        parts.append(np.abs(vals).max(axis=-1))
-    s = np.maximum.reduce(np.broadcast_arrays(*parts))
-    s = np.where(s > 0, s, np.abs(w).max(axis=-1))
-    return np.where(s > 0, s, 1.0)
+        s = np.maximum(s, np.abs(vals).max(axis=-1))
+    if not np.all(s > 0):  # no bound and no fixed tension: the wrench's scale, else 1
+        s = np.where(s > 0, s, np.abs(w).max(axis=-1))
+        s = np.where(s > 0, s, 1.0)
+    return s
 
 
 def wrench_scale(W: np.ndarray, w: np.ndarray, scale: np.ndarray) -> np.ndarray:
