@@ -59,8 +59,9 @@ def test_wirex_import_equals_the_file_and_agrees_with_caspr():
     assert w.platform.mass == 25.0
     # the two tools' models of IPAnema 1 give the same structure matrix at a common pose
     pose = c.pose
-    np.testing.assert_allclose(robot_kinematics(w, pose).W, robot_kinematics(c, pose).W,
-                               atol=1e-15)
+    # (WireX's pulleys off: CASPR's IPAnema 1 has point anchors)
+    np.testing.assert_allclose(robot_kinematics(w, pose, pulleys=False).W,
+                               robot_kinematics(c, pose).W, atol=1e-15)
 
 
 def test_round_trip_toml_caspr_toml():
@@ -103,7 +104,7 @@ def test_bad_files_raise_model_file_errors(tmp_path):
     with pytest.raises(ModelFileError):
         read_caspr(tmp_path / "missing.xml", CABLES)
     with pytest.raises(ModelFileError, match="SPATIAL_EULER_XYZ"):
-        read_caspr(BODIES.read_text().replace("SPATIAL_EULER_XYZ", "PLANAR_XY"), CABLES)
+        read_caspr(BODIES.read_text().replace("SPATIAL_EULER_XYZ", "S_EULER_XYZ"), CABLES)
 
 
 def test_cli_import(tmp_path, capsys):
