@@ -23,6 +23,12 @@ def _arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cable-set", default=None, help="CASPR: cable set id (default: the file's)")
     p.add_argument("--name", default=None, help="model name (default: the file's)")
     p.add_argument("--out", default=None, help="cdpr model file to write (.toml)")
+    p.add_argument("--EA", type=float, default=None,
+                   help="axial stiffness [N] where the file has none (CASPR: every cable; WireX:"
+                        " a cable type without elasticity); default: cdpr's, with a warning")
+    p.add_argument("--tension-max", type=float, default=None,
+                   help="WireX: largest tension [N] of chains whose winch type the file lacks;"
+                        " default 100 N, with a warning")
 
 
 @command("import", "read a CASPR model (bodies + --cables XML) or a WireX .wcrfx into cdpr TOML")
@@ -33,9 +39,9 @@ def run_import(args: argparse.Namespace) -> dict[str, Any]:
     if fmt == "caspr":
         if args.cables is None:
             raise InvalidInputError("--cables", None, "the CASPR cables XML file")
-        robot = read_caspr(src, args.cables, args.cable_set, name=args.name)
+        robot = read_caspr(src, args.cables, args.cable_set, name=args.name, EA=args.EA)
     else:
-        robot = read_wcrfx(src, name=args.name)
+        robot = read_wcrfx(src, name=args.name, EA=args.EA, tension_max=args.tension_max)
     out: dict[str, Any] = {"name": robot.name, "format": fmt, "m": robot.m,
                            "cables": [c.name for c in robot.cables], "source": robot.source}
     if args.out:
