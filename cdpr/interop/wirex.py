@@ -133,7 +133,10 @@ def read_wcrfx(source: str | Path, *, name: str | None = None, EA: float | None 
             raise ModelFileError(f"{path}.{err.name.split('.')[-1]}", err.value,
                                  err.expected) from err
     if unmatched:
-        why = "no winch type of the file matches chains " + ", ".join(unmatched)
+        why = "no winch type of the file matches chains " + ", ".join(unmatched) + " (the" \
+            " file's winches: " + (", ".join(f"{n!r} f_max {w.find('cable').get('f_max')} N"
+                                             for n, w in winches.items()
+                                             if w.find("cable") is not None) or "none") + ")"
         if tension_max is None:
             notes.default("tension_max", f"{DEFAULT_TENSION_MAX:g} N", why)
         else:

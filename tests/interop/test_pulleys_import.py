@@ -127,35 +127,55 @@ def test_wirex_round_trip_keeps_pulleys_and_pattern():
     assert again.motion_pattern == "1R2T" and again.pose == planar.pose
 
 
-@pytest.mark.parametrize(("model", "pattern"), [("KNTU_planar", "1R2T"),
-                                                ("Example_planar_XY", "1R2T"),
-                                                ("Example_point_XZ", "2T")])
-def test_planar_caspr_models_lengths_from_the_xml(model, pattern):
-    bodies, cables = CASPR / f"{model}_bodies.xml", CASPR / f"{model}_cables.xml"
-    robot, _ = _quiet(read_caspr, bodies, cables, EA=100.0)
+def _rot(axis, th):
+    c, s = np.cos(th), np.sin(th)
+    i, j = [k for k in range(3) if k != axis]
+    R = np.eye(3)
+    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
+    return R
+
+
+@pytest.mark.parametrize(("model", "q", "pattern"), [
+    ("KNTU_planar", (0.1, -0.2, 0.3), "1R2T"),
+    ("Example_planar_XY", (0.2, 0.1, -0.25), "1R2T"),
+    ("Passive_springs_planar", (0.3, -0.2, 0.4), "1R2T"),  # PLANAR_YZ, springs left out
+    ("Example_point_XZ", (1.1, 0.9), "2T"),
+])
+def test_planar_caspr_models_lengths_from_the_xml(model, q, pattern):
+    bodies_text = (CASPR / f"{model}_bodies.xml").read_text()
+    broot = ET.fromstring(bodies_text)
+    joint = broot.find("./links/link_rigid/joint")
+    bodies_text = bodies_text.replace(f'q_initial="{joint.get("q_initial")}"',
+                                      f'q_initial="{" ".join(map(str, q))}"')
+    croot = ET.parse(CASPR / f"{model}_cables.xml").getroot()
+    cset = croot.find(f"cable_set[@id='{croot.get('default_cable_set')}']")
+    for c in [c for c in cset if c.tag != "cable_ideal"]:  # passive springs: not cdpr cables
+        cset.remove(c)
+    robot, _ = _quiet(read_caspr, bodies_text, ET.tostring(croot, encoding="unicode"),
+                      EA=100.0)
     assert robot.motion_pattern == pattern
-    joint = ET.parse(bodies).getroot().find("./links/link_rigid/joint")
-    q = np.array(joint.get("q_initial").split(), float)
     kind = joint.get("type")
-    croot = ET.parse(cables).getroot()
-    cset = {s.get("id"): s for s in croot.findall("cable_set")}[croot.get("default_cable_set")]
-    com = np.array(ET.parse(bodies).getroot().find(".//com_location").text.split(), float)
-    # the joint's pose in CASPR's own frame, by hand; lengths do not depend on the frame
-    if kind == "PLANAR_XY":
-        r, th = np.array([q[0], q[1], 0.0]), q[2]
-        R = np.array([[np.cos(th), -np.sin(th), 0], [np.sin(th), np.cos(th), 0], [0, 0, 1]])
-    else:  # P_XZ
-        r, R = np.array([q[0], 0.0, q[1]]), np.eye(3)
+    com = np.array(broot.find(".//com_location").text.split(), float)
+    # the joint's pose in CASPR's own frame, by hand (CASPR's joint classes); lengths do not
+    # depend on the frame cdpr turns the plane into
+    plane = ["XYZ".index(a) for a in kind.split("_")[1]]
+    r = np.zeros(3)
+    r[plane] = q[:2]
+    R = _rot(3 - sum(plane), q[2]) if kind.startswith("PLANAR") else np.eye(3)
     L = robot_kinematics(robot).lengths
+    assert len(L) == len(cset)
     for i, c in enumerate(cset):
         loc = {int(a.find("link").text): np.array(a.find("location").text.split(), float)
                for a in c.findall("./attachments/attachment")}
         b = loc[1] + (com if c.get("attachment_reference") == "com" else 0)
         assert abs(L[i] - np.linalg.norm(loc[0] - r - R @ b)) < 1e-12
-    # gravity stays in the plane of motion (cdpr's x-y plane) or normal to it
-    g = robot.gravity
-    assert np.linalg.norm(g) == pytest.approx(9.81)
-    assert (pattern, kind) != ("2T", "P_XZ") or g[2] == 0
+    # the plane of motion is cdpr's x-y plane: EE1 moves in it and turns about z
+    assert robot.pose.position[2] == 0.0
+    np.testing.assert_allclose(robot.pose.rotation[:, 2], [0.0, 0.0, 1.0], atol=1e-15)
+    assert np.linalg.norm(robot.pose.position) == pytest.approx(np.linalg.norm(q[:2]))
+    # CASPR's gravity (-z) keeps its size; in the x-z and y-z planes it lies in cdpr's x-y plane
+    assert np.linalg.norm(robot.gravity) == pytest.approx(9.81, abs=1e-15)
+    assert robot.gravity[2] == (-9.81 if 2 not in plane else 0.0)
 
 
 def test_refused_models_name_the_reason():
