@@ -6,9 +6,9 @@ centre of gravity and inertia, one ``cable`` type (Young's modulus ``elasticity`
 [m], ``minimum_load`` [N]) and winch types with their largest force ``f_max`` [N]. cdpr maps
 
 - ``base`` -> ``anchor``, ``base@radius`` -> ``pulley_radius`` with the swivel axis
-  ``pulley_axis`` = the z column ``(a13, a23, a33)`` of the base's rotation matrix (WireLib's
-  ``doInverseKinematicsPulley``: the pulley turns about that axis; a base without a matrix has the
-  identity), ``platform`` -> ``attachment``;
+  ``pulley_axis`` = minus the z column ``(a13, a23, a33)`` of the base's rotation matrix
+  (WireLib's ``doInverseKinematicsPulley``: the pulley turns about that column, which points
+  away from the winch; a base without a matrix has the identity), ``platform`` -> ``attachment``;
 - ``f_max`` of the chain's winch -> ``tension_max``, the cable's ``minimum_load`` ->
   ``tension_min``, ``EA = elasticity * pi * radius^2``;
 - ``inertiatensor`` -> inertia, the platform's ``centerofgravity`` -> centre of mass;
@@ -18,7 +18,8 @@ centre of gravity and inertia, one ``cable`` type (Young's modulus ``elasticity`
 Values the file lacks (elasticity, a chain's winch, ``minimum_load``, ``Iyy``/``Izz`` (then
 ``Ixx``'s value), the centre of gravity) are the caller's (``EA=``, ``tension_max=``) or cdpr's
 defaults, each with an :class:`~cdpr.interop.common.ImportDefaultWarning` and an entry in
-``source``. The file has no pose: the nominal pose is ``pose=``, else the centroid of the frame
+``source``. WireLib's files have no pose: the nominal pose is ``pose=``, else the file's
+``cdpr_pose`` (written by :func:`write_wcrfx`), else the centroid of the frame
 points, unrotated, if it is wrench-feasible, else the largest capacity margin on the vertical
 below it (:func:`~cdpr.interop.common.feasible_vertical_pose`), reported in a warning and in
 ``source``.
@@ -145,8 +146,13 @@ def read_wcrfx(source: str | Path, *, name: str | None = None, EA: float | None 
     centre = np.mean([c.anchor for c in cables], axis=0)
     out = Robot(label, tuple(cables), Platform(mass, com, I, pose or Pose.from_euler(centre)),
                 motion_pattern=pattern)
+    stored = robot.find("cdpr_pose")
     if pose is not None:
-        notes.note("pose: given by the user (the file has none)")
+        notes.note("pose: given by the user")
+    elif stored is not None:  # written by write_wcrfx (WireLib ignores the element)
+        out = out.with_pose(Pose(_xyz(stored, "robot.cdpr_pose"), _rotation(stored,
+                                                                        "robot.cdpr_pose")))
+        notes.note("pose: the file's cdpr_pose")
     else:
         found, margin, moved = feasible_vertical_pose(out)
         if moved:
@@ -167,15 +173,25 @@ def _fmt(v: np.ndarray) -> str:
     return "(" + ", ".join(f"{float(x):.6g}" for x in v) + ")"
 
 
-def _swivel_axis(base: ET.Element, path: str) -> np.ndarray:
-    """The pulley's swivel axis: the z column (a13, a23, a33) of the base's rotation matrix."""
+def _rotation(el: ET.Element, path: str) -> np.ndarray:
+    """The rotation matrix of an element's a11..a33 (the identity when it has none)."""
     keys = [f"a{i}{j}" for j in (1, 2, 3) for i in (1, 2, 3)]
-    if all(base.get(k) is None for k in keys):
-        return np.array([0.0, 0.0, 1.0])  # WireLib's base frame is the identity by default
-    A = np.array([_float(base, k, f"{path}.base") for k in keys]).reshape(3, 3).T
+    if all(el.get(k) is None for k in keys):
+        return np.eye(3)  # WireLib's frames are the identity by default
+    A = np.array([_float(el, k, path) for k in keys]).reshape(3, 3).T
     if np.abs(A.T @ A - np.eye(3)).max() > 1e-6 or np.linalg.det(A) <= 0:
-        raise ModelFileError(f"{path}.base@a11..a33", A.round(6).tolist(), "a rotation matrix")
-    return -A[:, 2] / np.linalg.norm(A[:, 2])
+        raise ModelFileError(f"{path}@a11..a33", A.round(6).tolist(), "a rotation matrix")
+    return A
+
+
+def _swivel_axis(base: ET.Element, path: str) -> np.ndarray:
+    """The pulley's swivel axis: minus the z column (a13, a23, a33) of the base's rotation.
+
+    WireLib's pulley turns about that column, which points away from where the cable comes from
+    (its winch); cdpr's ``pulley_axis`` points towards it.
+    """
+    z = _rotation(base, f"{path}.base")[:, 2]
+    return -z / np.linalg.norm(z)
 
 
 def _cable_type(el: ET.Element | None, EA: float | None,
@@ -227,7 +243,8 @@ def write_wcrfx(robot: Robot) -> str:
     WireX has one cable type: its ``minimum_load`` is the smallest ``tension_min`` and its
     elasticity gives the first cable's EA with a 1 mm radius. Pulleys are written as the radius
     and a base rotation whose z column is ``-pulley_axis``, the motion pattern as
-    ``motionpattern``. The pose is not written (the format has none).
+    ``motionpattern``, the nominal pose as a ``cdpr_pose`` element (WireLib has no pose and
+    ignores it; :func:`read_wcrfx` reads it back).
 
     Raises
     ------
@@ -265,7 +282,8 @@ def write_wcrfx(robot: Robot) -> str:
             f'      <inertiatensor Ixx="{float(I[0, 0])!r}" Iyy="{float(I[1, 1])!r}"'
             f' Izz="{float(I[2, 2])!r}" />\n'
             f"      <centerofgravity {xyz(robot.platform.center_of_mass)} />\n"
-            f"    </platform>\n  </robot>\n"
+            f"    </platform>\n    <cdpr_pose {xyz(robot.pose.position)}"
+            f" {_matrix(robot.pose.rotation)} />\n  </robot>\n"
             f'  <cable name="cdpr" elasticity="{float(E)!r}" radius="{r!r}" minimum_load='
             f'"{tmins.pop()!r}" />\n{winches}</models>\n')
 
@@ -279,6 +297,10 @@ def _frame(axis: np.ndarray | None) -> str:
         x = np.cross([0.0, 1.0, 0.0] if abs(z[1]) < 0.9 else [1.0, 0.0, 0.0], z)
         x /= np.linalg.norm(x)
         A = np.column_stack([x, np.cross(z, x), z])
+    return _matrix(A)
+
+
+def _matrix(A: np.ndarray) -> str:
     return " ".join(f'a{i + 1}{j + 1}="{float(A[i, j])!r}"' for j in range(3) for i in range(3))
 
 

@@ -113,12 +113,25 @@ def test_caspr_rotating_pulleys_equal_casprs_formula():
         np.testing.assert_array_equal(a.pulley_axis, b.pulley_axis)
 
 
-def test_wirex_round_trip_keeps_pulleys_and_pattern():
-    robot, _ = _quiet(read_wcrfx, DATA / "wirex" / "IPAnema.wcrfx")
-    again, _ = _quiet(read_wcrfx, write_wcrfx(robot), pose=robot.pose)
+@pytest.mark.parametrize("stem", ["IPAnema", "CoGiRo", "HRPCables", "MACARM"])
+def test_wirex_round_trip_writes_what_it_read(stem):
+    robot, _ = _quiet(read_wcrfx, DATA / "wirex" / f"{stem}.wcrfx")
+    again, msgs = _quiet(read_wcrfx, write_wcrfx(robot))
+    assert not msgs  # every value is in the written file, the pose included
+    assert again.motion_pattern == robot.motion_pattern and again.name == robot.name
+    np.testing.assert_array_equal(again.pose.position, robot.pose.position)
+    np.testing.assert_allclose(again.pose.rotation, robot.pose.rotation, atol=1e-15)
     for a, b in zip(robot.cables, again.cables, strict=True):
-        assert a.pulley_radius == b.pulley_radius
+        assert (a.name, a.tension_min, a.tension_max, a.pulley_radius) == \
+            (b.name, b.tension_min, b.tension_max, b.pulley_radius)
+        np.testing.assert_array_equal(a.anchor, b.anchor)
+        np.testing.assert_array_equal(a.attachment, b.attachment)
         np.testing.assert_allclose(b.pulley_axis, a.pulley_axis, atol=1e-15)
+        assert b.EA == pytest.approx(a.EA, rel=1e-15)
+    assert again.platform == robot.platform
+
+
+def test_caspr_and_wirex_planar_round_trips():
     planar, _ = _quiet(read_caspr, CASPR / "KNTU_planar_bodies.xml",
                        CASPR / "KNTU_planar_cables.xml", EA=100.0)
     back, _ = _quiet(read_wcrfx, write_wcrfx(planar), pose=planar.pose)
