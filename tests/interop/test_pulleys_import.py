@@ -18,8 +18,8 @@ from scipy.spatial.transform import Rotation
 
 from cdpr import ModelFileError, Pose, robot_kinematics
 from cdpr.cli import main
+from cdpr.interop import ImportDefaultWarning
 from cdpr.interop.caspr import read_caspr, write_caspr
-from cdpr.interop.common import ImportDefaultWarning
 from cdpr.interop.wirex import read_wcrfx, write_wcrfx
 from cdpr.io import load
 
