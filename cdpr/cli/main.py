@@ -44,7 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
         p = sub.add_parser(name, help=help_text, description=help_text)
         if name == "demo":
             p.add_argument("model", nargs="?", default="sensors2018",
-                           help="model (default: the built-in sensors2018 prototype)")
+                           help="model (default: the built-in sensors2018, the paper's simulated mechanism)")
         elif name != "examples":
             p.add_argument("model", help="model file path or built-in example name "
                            f"({', '.join(example_names())})")

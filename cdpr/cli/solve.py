@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import sys
+import time
 from typing import Any
 
 import numpy as np
@@ -109,26 +111,44 @@ def _demo_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--samples", type=int, default=400, help="ramp samples (default 400)")
 
 
-@command("demo", "the paper's simulated experiment on the built-in prototype (Figs. 12-15, Tables 4-6)")
+#: Expected run time of ``cdpr demo`` at 400 samples [s] with the compile cache warm and cold
+#: (measured on 2 loaded cores: 5.8 s warm, 7.3 s cold at load 3.3-3.7; printed at the start).
+DEMO_SECONDS = (10, 30)
+
+
+def _say(args: argparse.Namespace, line: str) -> None:
+    """One progress line on stderr (not with ``--quiet``)."""
+    if not getattr(args, "quiet", False):
+        print(line, file=sys.stderr, flush=True)
+
+
+@command("demo", "the paper's simulated experiment on the built-in sensors2018 model (Figs. 12-15,"
+         " Tables 4-6)")
 def run_demo(args: argparse.Namespace) -> dict[str, Any]:
     """Run :func:`cdpr.paper.experiment.paper_experiment` on MODEL (default sensors2018) and write files."""
-    from cdpr.paper.experiment import STAGES, paper_experiment
-
     if args.samples < 2:
         raise InvalidInputError("--samples", args.samples, "an integer >= 2")
+    start = time.perf_counter()
     robot = load_model(args.model)
     out = output_folder(args.out)
-    with progress(args, len(STAGES), "demo") as bar:
-        def step(stage: str) -> None:
-            bar.set_description(f"demo: {stage}")
-            bar.update()
+    warm, cold = (max(round(t * args.samples / 400), 1) for t in DEMO_SECONDS)
+    _say(args, f"cdpr demo: the paper's experiment, {args.samples} samples against two references;"
+         f" expected about {warm} s (up to {cold} s on the first run, which compiles)")
+    from cdpr.paper.experiment import STAGES, paper_experiment
 
-        res = paper_experiment(robot, samples=args.samples, out=out, progress=step)
+    count = iter(range(1, len(STAGES) + 1))
+
+    def step(stage: str) -> None:
+        _say(args, f"  [{next(count)}/{len(STAGES)}] {stage} done"
+             f" ({time.perf_counter() - start:.1f} s)")
+
+    res = paper_experiment(robot, samples=args.samples, out=out, progress=step)
     return {"summary_table": res.table,
+            "dynamic_table": res.comparisons["dynamic"].table,
             "files": {"summary": out / "summary.md", "figure": out / "figures_12_15.png",
+                      "figure_dynamic": out / "figures_12_15_dynamic.png",
                       "simulation_csv": out / "simulation.csv",
-                      "methods_csv": out / "methods.csv",
-                      "paper_scheme_csv": out / "paper_scheme.csv"}}
+                      "methods_csv": out / "methods.csv"}}
 
 
 run_demo.arguments = _demo_arguments  # type: ignore[attr-defined]

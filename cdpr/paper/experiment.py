@@ -1,23 +1,29 @@
 """The paper's simulated experiment (Section 7) on the built-in prototype, end to end.
 
 The paper fed MSC ADAMS outputs (lB and the sensor's lA, 400 samples every 0.025 s at about
-18 mm/s) to its one-iteration scheme and compared lE, tB and tD with the simulation (Tables 4-6).
-Here the *simulation* is cdpr's full equilibrium of the same mechanism with the simulation's node
-mass (0.01 kg, as the ADAMS model), which :mod:`cdpr.mujoco.check` independently confirms; the
-methods under test are given (lB0, lA) as the paper's were, and use its massless-node model:
+18 mm/s) to its one-iteration scheme and compared LD (cdpr's lE), tB and tD with the simulation
+(Tables 4-6). cdpr has no ADAMS; it compares against two references, each named in every table:
+
+- ``quasi-static``: cdpr's full equilibrium of the same mechanism with the simulation's node mass
+  (0.01 kg, as the ADAMS model), which :mod:`cdpr.mujoco.check` independently confirms;
+- ``dynamic``: the closest analogue of ADAMS cdpr has, :mod:`cdpr.dynamics` (node C of 0.01 kg,
+  EE2 on its rod) driven at 18 mm/s from rest, with the prototype's 5 mm swivel pulley at B
+  (:data:`PULLEY_AXIS`, vertical as the paper's) and a Coulomb friction of EE2 on the rod
+  (:data:`ROD_FRICTION`). What differs from ADAMS is in :data:`DYNAMIC_CAPTION`.
+
+The methods under test are given (lB0, lA) of each reference, as the paper's were, and use its
+massless-node model:
 
 - ``paper``: the paper's scheme, one geometric + one wrench iteration per sample;
 - ``fixed-point``: the same iterated to convergence per sample;
 - ``newton``: the square estimation system (one Newton solve per sample, warm-started);
 - ``newton-predict``: prediction from lB0 alone (no sensor).
 
-The paper's last step takes tD from EE2's balance on the rod (eq. 39, ``tau_C = G_L / cos``);
-that is the ``tD`` reported here for every method (for the Newton methods computed from their
-own C and D, :func:`rod_balance_tension`), with the force balance at C (eq. 30, the force
-triangle) kept as ``tD_triangle``. The tables give what the paper tabulates (Tables 4-6): per
-quantity the mean signed error (eq. 40: calculated - simulated), its standard deviation, the
-largest absolute error, the mean absolute error (eq. 41) and the mean signed relative error
-(eq. 42).
+Both schemes run their compiled fast path (:mod:`cdpr.paper.fast`, tested against the reference
+implementation in tests/paper/test_paper_fast.py). The paper's last step takes tD from EE2's
+balance on the rod (eq. 39, ``tau_C = G_L / cos``); that is the ``tD`` reported for every method
+(:func:`rod_balance_tension`, from each method's own C and D), with the force balance at C (eq. 30,
+the force triangle) kept as ``tD_triangle``. The tables are the paper's (:mod:`cdpr.paper.tables`).
 """
 
 from __future__ import annotations
@@ -32,16 +38,27 @@ import numpy as np
 from cdpr.actuator.results import EquilibriumResult, write_csv
 from cdpr.actuator.solver import ActuatorSolver
 from cdpr.io.examples import load_example
+from cdpr.paper.fast import fast_paper_scheme
 from cdpr.paper.plots import plot_experiment
+from cdpr.paper.references import (
+    DYNAMIC_CAPTION,
+    RANGE_NOTE,
+    Reference,
+    dynamic_reference,
+    quasi_static_reference,
+)
+from cdpr.paper.tables import paper_layout
 from cdpr.robot import Robot
 
-__all__ = ["FINDINGS", "QUANTITIES", "STAGES", "ExperimentResult", "error_statistics",
-           "paper_experiment", "rod_balance_tension"]
+__all__ = ["DYNAMIC_CAPTION", "FINDINGS", "QUANTITIES", "RANGE_NOTE", "STAGES", "Comparison",
+           "ExperimentResult", "Reference", "error_statistics", "paper_experiment",
+           "rod_balance_tension"]
 
 #: The paper's simulated experiment: 400 samples, 0.025 s apart, winch at about 18 mm/s.
 SAMPLES, DT, SPEED = 400, 0.025, 0.018
 #: Steps reported to ``progress`` by :func:`paper_experiment`, in order.
-STAGES = ("simulation", "paper scheme", "fixed point", "Newton estimate", "Newton prediction",
+STAGES = ("quasi-static reference", "dynamic reference (cdpr.dynamics)",
+          "methods against the quasi-static reference", "methods against the dynamic reference",
           "files")
 #: Tabulated quantities: (key, field of the estimate, unit, scale to that unit).
 QUANTITIES = (("lE", "lE", "mm", 1e3), ("tB", "tension_B", "N", 1.0), ("tD", "tension_D", "N", 1.0),
@@ -68,6 +85,47 @@ FINDINGS = (
 
 
 @dataclass(frozen=True)
+class Comparison:
+    """The methods run on one :class:`Reference`'s inputs, and their error statistics.
+
+    Attributes
+    ----------
+    reference
+        The reference.
+    methods
+        ``{name: EquilibriumResult}`` of the methods under test.
+    estimates
+        ``{name: {"lE", "tension_B", "tension_D", "tension_D_triangle", "valid"}}`` (N,) arrays:
+        what the tables compare, with the paper's eq. 39 tD as ``tension_D``; ``valid`` marks the
+        samples a method answered (a rootfinder converged, the paper's scheme found its geometry).
+    table
+        One row per method (:func:`error_statistics` per quantity), the time per sample [us] and
+        ``unanswered``, the compared samples the method gave no answer for.
+    """
+
+    reference: Reference
+    methods: dict[str, EquilibriumResult]
+    estimates: dict[str, dict[str, np.ndarray]]
+    table: list[dict[str, Any]]
+
+    def markdown(self) -> str:
+        """Tables 4-6 in the paper's layout against this reference, the triangle's tD, timings."""
+        ref = self.reference
+        out = [paper_layout(self.table, f"{ref.name} reference {ref.caption[:3]}")]
+        out.append("tD of each method's force balance at C (eq. 30, the force triangle) [N]:"
+                   " signed mean / std, absolute mean\n\n| method | signed mean | std | abs mean |"
+                   "\n|---|---|---|---|\n")
+        for r in self.table:
+            out.append(f"| {r['method']} | {r['tD_triangle_mean_N']:.4f} | "
+                       f"{r['tD_triangle_std_N']:.4f} | {r['tD_triangle_abs_N']:.4f} |\n")
+        out.append("\n| method | time/sample [us] | compared samples without an answer |\n"
+                   "|---|---|---|\n")
+        out += [f"| {r['method']} | {r['time_us']:.1f} | {r['unanswered']} |\n"
+                for r in self.table]
+        return "".join(out)
+
+
+@dataclass(frozen=True)
 class ExperimentResult:
     """Outcome of :func:`paper_experiment`.
 
@@ -75,50 +133,49 @@ class ExperimentResult:
     ----------
     lB0
         Winch ramp [m], (N,).
-    reference
-        The simulated truth (node mass as in the paper's simulation).
-    methods
-        ``{name: EquilibriumResult}`` of the methods under test (for the paper's scheme,
-        ``tension_D`` is the force triangle's value, eq. 30).
-    table
-        One row per method, the Tables 4-6 analogues (:func:`error_statistics`), plus the time
-        per sample [us] and the number of flagged samples.
-    estimates
-        ``{name: {"lE", "tension_B", "tension_D", "tension_D_triangle", "valid"}}`` (N,) arrays:
-        what the tables compare, with the paper's eq. 39 tD as ``tension_D``; ``valid`` marks
-        the samples a method answered (a rootfinder converged, the paper's scheme found its
-        geometry; the scheme's lag is judged in ``methods[name].converged``, as for Newton).
-    mask
-        Samples where the truth has both cables taut and EE2 on the rod (the errors' samples).
+    simulation
+        The quasi-static truth as a full result (node mass as in the paper's simulation).
+    comparisons
+        ``{"quasi-static": Comparison, "dynamic": Comparison}`` (the second absent with
+        ``dynamic=False``).
     """
 
     lB0: np.ndarray
-    reference: EquilibriumResult
-    methods: dict[str, EquilibriumResult]
-    table: list[dict[str, Any]]
-    estimates: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
-    mask: np.ndarray | None = None
+    simulation: EquilibriumResult
+    comparisons: dict[str, Comparison] = field(default_factory=dict)
+
+    @property
+    def reference(self) -> EquilibriumResult:
+        """The quasi-static truth (:attr:`simulation`)."""
+        return self.simulation
+
+    def _qs(self) -> Comparison:
+        return self.comparisons["quasi-static"]
+
+    @property
+    def methods(self) -> dict[str, EquilibriumResult]:
+        """The methods' results against the quasi-static reference."""
+        return self._qs().methods
+
+    @property
+    def estimates(self) -> dict[str, dict[str, np.ndarray]]:
+        """The compared values against the quasi-static reference."""
+        return self._qs().estimates
+
+    @property
+    def table(self) -> list[dict[str, Any]]:
+        """The rows against the quasi-static reference."""
+        return self._qs().table
+
+    @property
+    def mask(self) -> np.ndarray:
+        """The compared samples of the quasi-static reference."""
+        return self._qs().reference.compared
 
     def markdown(self) -> str:
-        """The Tables 4-6 analogues as Markdown, one table per quantity (mm, N, %, us)."""
-        out = []
-        names = {"lE": "Table 4 analogue: lE [mm]", "tB": "Table 5 analogue: tB [N]",
-                 "tD": "Table 6 analogue: tD [N] (eq. 39, rod balance)",
-                 "tD_triangle": "tD of each method's force balance at C (eq. 30, the force triangle)"
-                 " [N]"}
-        for key, _, unit, _ in QUANTITIES:
-            out.append(f"**{names[key]}**\n\n| method | mean error | std | max abs error | mean abs"
-                       " error | mean relative error [%] |\n|---|---|---|---|---|---|\n")
-            for r in self.table:
-                if not np.isfinite(r.get(f"{key}_mean_{unit}", np.nan)):
-                    continue
-                out.append(f"| {r['method']} | {r[f'{key}_mean_{unit}']:.4f} | "
-                           f"{r[f'{key}_std_{unit}']:.4f} | {r[f'{key}_max_{unit}']:.4f} | "
-                           f"{r[f'{key}_abs_{unit}']:.4f} | {r[f'{key}_rel_pct']:.3f} |\n")
-            out.append("\n")
-        out.append("| method | time/sample [us] | flagged samples |\n|---|---|---|\n")
-        out += [f"| {r['method']} | {r['time_us']:.1f} | {r['flagged']} |\n" for r in self.table]
-        return "".join(out)
+        """Tables 4-6 in the paper's layout, one set per reference, as Markdown."""
+        return "\n".join(f"### Against {c.reference.caption}\n\n" + c.markdown()
+                         for c in self.comparisons.values())
 
 
 def error_statistics(estimate: np.ndarray, truth: np.ndarray, scale: float = 1.0
@@ -135,20 +192,22 @@ def error_statistics(estimate: np.ndarray, truth: np.ndarray, scale: float = 1.0
     Returns
     -------
     dict
-        ``mean`` (signed, eq. 40), ``std``, ``max`` (largest absolute), ``abs`` (mean absolute,
-        eq. 41), ``rel_pct`` (mean signed relative error, eq. 42, in %); NaN without samples.
+        ``mean`` (signed, eq. 40) and its ``std``; ``abs`` (mean absolute, eq. 41) and its
+        standard deviation ``abs_std`` (Table 5); ``max`` (largest absolute); ``rel_pct`` (mean
+        signed relative error, eq. 42, in %); NaN without samples.
     """
     e = np.asarray(estimate, float) - np.asarray(truth, float)
     if e.size == 0 or not np.all(np.isfinite(e)):
-        return dict.fromkeys(("mean", "std", "max", "abs", "rel_pct"), float("nan"))
+        return dict.fromkeys(("mean", "std", "max", "abs", "abs_std", "rel_pct"), float("nan"))
     return {"mean": float(np.mean(e) * scale), "std": float(np.std(e) * scale),
             "max": float(np.max(np.abs(e)) * scale), "abs": float(np.mean(np.abs(e)) * scale),
+            "abs_std": float(np.std(np.abs(e)) * scale),
             "rel_pct": float(np.mean(e / np.asarray(truth, float)) * 100)}
 
 
-def _row(name: str, est: dict[str, np.ndarray], res: EquilibriumResult, ref: EquilibriumResult,
-         mask: np.ndarray) -> dict[str, Any]:
-    ok = mask & est["valid"]
+def _row(name: str, est: dict[str, np.ndarray], res: EquilibriumResult, ref: Reference
+         ) -> dict[str, Any]:
+    ok = ref.compared & est["valid"]
     row: dict[str, Any] = {"method": name}
     for key, fld, unit, scale in QUANTITIES:
         truth_field = "tension_D" if fld == "tension_D_triangle" else fld
@@ -157,7 +216,7 @@ def _row(name: str, est: dict[str, np.ndarray], res: EquilibriumResult, ref: Equ
         for stat, v in stats.items():
             row[f"{key}_rel_pct" if stat == "rel_pct" else f"{key}_{stat}_{unit}"] = v
     row["time_us"] = res.time_s / max(res.n_samples, 1) * 1e6
-    row["flagged"] = int(np.sum(mask & ~est["valid"]))
+    row["unanswered"] = int(np.sum(ref.compared & ~est["valid"]))
     return row
 
 
@@ -175,22 +234,41 @@ def rod_balance_tension(robot: Robot, res: EquilibriumResult) -> np.ndarray:
     return -act.mass_EE2 * float(robot.gravity @ axis) / (u @ axis)
 
 
-def _estimates(res: EquilibriumResult, tD_rod: np.ndarray, answered: np.ndarray | None = None
+def _estimates(robot: Robot, res: EquilibriumResult, answered: np.ndarray
                ) -> dict[str, np.ndarray]:
-    """What the tables compare; ``valid``: ``answered``, by default the result's ``converged``."""
-    valid = np.asarray(res.converged if answered is None else answered, bool).reshape(-1)
+    """What the tables compare: eq. 39's tD from the result's own C and D; ``valid``: answered."""
     return {"lE": np.asarray(res.lE, float).reshape(-1),
             "tension_B": np.asarray(res.tension_B, float).reshape(-1),
-            "tension_D": np.asarray(tD_rod, float).reshape(-1),
+            "tension_D": np.asarray(rod_balance_tension(robot, res), float).reshape(-1),
             "tension_D_triangle": np.asarray(res.tension_D, float).reshape(-1),
-            "valid": valid}
+            "valid": np.asarray(answered, bool).reshape(-1)}
+
+
+def _compare(robot: Robot, model: ActuatorSolver, ref: Reference) -> Comparison:
+    """Run the four methods on the reference's inputs and tabulate their errors."""
+    lA = np.where(np.isfinite(ref.lA), ref.lA, np.nanmean(ref.lA))
+    methods: dict[str, EquilibriumResult] = {}
+    estimates: dict[str, dict[str, np.ndarray]] = {}
+    for name in ("paper", "fixed-point"):
+        res = fast_paper_scheme(robot, ref.lB0, lA, method=name)
+        methods[name] = res
+        # the samples the scheme answered (the paper's tables): its judged ``converged`` also
+        # holds its one-iteration lag against Newton's tolerance
+        estimates[name] = _estimates(robot, res, np.isfinite(res.lE))
+    methods["newton"] = model.trajectory(ref.lB0, mode="estimate", lA=lA)
+    methods["newton-predict"] = model.trajectory(ref.lB0)
+    for name in ("newton", "newton-predict"):
+        estimates[name] = _estimates(robot, methods[name], methods[name].converged)
+    table = [_row(name, estimates[name], res, ref) for name, res in methods.items()]
+    return Comparison(ref, methods, estimates, table)
 
 
 def paper_experiment(robot: Robot | None = None, *, lB0_start: float = 0.545,
                      samples: int = SAMPLES, dt: float = DT, speed: float = SPEED,
-                     mass_C_simulation: float = 0.01, out: str | Path | None = None,
+                     mass_C_simulation: float = 0.01, dynamic: bool = True,
+                     out: str | Path | None = None,
                      progress: Callable[[str], None] | None = None) -> ExperimentResult:
-    """Run the paper's simulated experiment and compare the methods against the simulation.
+    """Run the paper's simulated experiment and compare the methods against both references.
 
     Parameters
     ----------
@@ -198,84 +276,79 @@ def paper_experiment(robot: Robot | None = None, *, lB0_start: float = 0.545,
         Default: the built-in ``sensors2018`` prototype (node massless in the model).
     lB0_start
         First winch length [m]; the ramp runs ``samples`` steps of ``speed * dt`` (0.45 mm):
-        the default 0.545 m ends at 0.7246 m, just before B-C goes slack, and starts where the
-        spring is stretched beyond its 120 mm linear range (as the paper's sweep down to lE =
-        100 mm must have been), just above where the paper's iteration diverges
-        (:data:`FINDINGS`). Errors are over the samples where the simulation has both cables
-        taut and EE2 on the rod; the spring's range is reported apart.
+        the default 0.545 m ends at 0.7246 m, just before B-C goes slack. Why it cannot be the
+        paper's lE = 100-270 mm: :data:`RANGE_NOTE`. Errors are over the samples where the
+        reference has both cables taut and EE2 on the rod; the spring's range is reported apart.
     samples, dt, speed
         Ramp definition: number of samples, sample period [s], winch speed [m/s].
     mass_C_simulation
-        Node mass of the "simulation" [kg] (the paper's ADAMS model used 0.01 kg).
+        Node mass of both references [kg] (the paper's ADAMS model used 0.01 kg).
+    dynamic
+        Also compare against the dynamic reference (:data:`DYNAMIC_CAPTION`).
     out
-        Folder for ``simulation.csv``, ``paper_scheme.csv``, ``methods.csv`` (every method's
-        lE, tB, tD and validity per sample, what the tables compare), ``figures_12_15.png`` and
-        ``summary.md`` (optional).
+        Folder for ``simulation.csv``, ``dynamic.csv``, ``methods.csv`` (every method's lE, tB,
+        tD and validity per sample against each reference), ``figures_12_15.png`` (quasi-static),
+        ``figures_12_15_dynamic.png`` and ``summary.md`` (optional).
     progress
         Called with each stage's name (:data:`STAGES`) when it is done (optional).
     """
-    from cdpr.paper.reference import paper_scheme_report
-
     done = progress if progress is not None else (lambda _stage: None)
     robot = load_example("sensors2018") if robot is None else robot
     lB0 = lB0_start + speed * dt * np.arange(samples)
-    sim = ActuatorSolver(robot.replace_actuator(mass_C=mass_C_simulation))
-    model = ActuatorSolver(robot.replace_actuator(mass_C=0.0))
-    ref = sim.trajectory(lB0)
+    sim = ActuatorSolver(robot.replace_actuator(mass_C=mass_C_simulation)).trajectory(lB0)
+    refs = [quasi_static_reference(sim, lB0)]
     done(STAGES[0])
-    mask = np.asarray(ref.converged & ref.taut_B & ref.taut_D & ref.on_rod, bool).reshape(-1)
-    lA = np.where(np.isfinite(ref.lA), ref.lA, np.nanmean(ref.lA))
-    methods: dict[str, EquilibriumResult] = {}
-    estimates: dict[str, dict[str, np.ndarray]] = {}
-    for name, stage in (("paper", STAGES[1]), ("fixed-point", STAGES[2])):
-        report = paper_scheme_report(robot, lB0, lA, method=name)
-        methods[name] = report.result
-        # the samples the scheme answered (the paper's tables): its judged ``converged`` also
-        # holds its one-iteration lag against Newton's tolerance
-        estimates[name] = _estimates(report.result, report.tension_C_rod,
-                                     np.isfinite(report.result.lE))
+    if dynamic:
+        refs.append(dynamic_reference(robot, lB0, dt, speed, mass_C_simulation))
+        done(STAGES[1])
+    model = ActuatorSolver(robot.replace_actuator(mass_C=0.0))
+    comparisons = {}
+    for ref, stage in zip(refs, STAGES[2:4], strict=False):
+        comparisons[ref.name] = _compare(robot, model, ref)
         done(stage)
-    methods["newton"] = model.trajectory(lB0, mode="estimate", lA=lA)
-    done(STAGES[3])
-    methods["newton-predict"] = model.trajectory(lB0)
-    done(STAGES[4])
-    for name in ("newton", "newton-predict"):  # the same eq. 39 from their own geometry
-        estimates[name] = _estimates(methods[name], rod_balance_tension(robot, methods[name]))
-    table = [_row(name, estimates[name], res, ref, mask) for name, res in methods.items()]
-    result = ExperimentResult(lB0, ref, methods, table, estimates, mask)
+    result = ExperimentResult(lB0, sim, comparisons)
     if out is not None:
-        _write(result, robot, Path(out), lA, samples, dt, speed, mass_C_simulation)
-    done(STAGES[5])
+        _write(result, robot, Path(out), samples, dt, speed, mass_C_simulation)
+    done(STAGES[4])
     return result
 
 
-def _write(result: ExperimentResult, robot: Robot, folder: Path, lA: np.ndarray, samples: int,
-           dt: float, speed: float, mass_C: float) -> None:
+def _write(result: ExperimentResult, robot: Robot, folder: Path, samples: int, dt: float,
+           speed: float, mass_C: float) -> None:
     folder.mkdir(parents=True, exist_ok=True)
-    ref, lB0, mask = result.reference, result.lB0, result.mask
-    ref.save_csv(folder / "simulation.csv")
-    result.methods["paper"].save_csv(folder / "paper_scheme.csv")
-    cols: dict[str, np.ndarray] = {"lB0_m": lB0, "lA_input_m": np.asarray(lA, float),
-                                   "compared": np.asarray(mask, int)}
-    for name, est in result.estimates.items():
-        for fld, unit in (("lE", "m"), ("tension_B", "N"), ("tension_D", "N"),
-                          ("tension_D_triangle", "N")):
-            cols[f"{name}_{fld}_{unit}"] = est[fld]
-        cols[f"{name}_valid"] = est["valid"].astype(int)
+    lB0 = result.lB0
+    result.simulation.save_csv(folder / "simulation.csv")
+    cols: dict[str, np.ndarray] = {"sample": np.arange(len(lB0)), "lB0_m": lB0}
+    for ref_name, comp in result.comparisons.items():
+        ref, tag = comp.reference, ref_name.replace("-", "_")
+        cols[f"{tag}_lA_input_m"] = ref.lA
+        cols[f"{tag}_compared"] = ref.compared.astype(int)
+        for fld, unit in (("lE", "m"), ("tension_B", "N"), ("tension_D", "N")):
+            cols[f"{tag}_truth_{fld}_{unit}"] = getattr(ref, fld)
+        for name, est in comp.estimates.items():
+            for fld, unit in (("lE", "m"), ("tension_B", "N"), ("tension_D", "N"),
+                              ("tension_D_triangle", "N")):
+                cols[f"{tag}_{name}_{fld}_{unit}"] = est[fld]
+            cols[f"{tag}_{name}_valid"] = est["valid"].astype(int)
+        fig = "figures_12_15.png" if ref_name == "quasi-static" else f"figures_12_15_{tag}.png"
+        plot_experiment(comp, folder / fig,
+                        title=f"{robot.name} against the {ref_name} reference: Figs. 12-15"
+                        f" analogues ({samples} samples, {dt} s apart, {speed * 1e3:g} mm/s)")
     write_csv(cols, folder / "methods.csv")
-    shown = {k: result.estimates[k] for k in ("paper", "fixed-point", "newton", "newton-predict")}
-    plot_experiment(lB0, ref, shown, folder / "figures_12_15.png",
-                    title=f"{robot.name}: the paper's simulated experiment, errors against the"
-                    f" simulation ({samples} samples at {speed * 1e3:g} mm/s)")
     findings = "".join(f"- {f}\n" for f in FINDINGS)
+    qs = result.comparisons["quasi-static"].reference
     (folder / "summary.md").write_text(
         f"# Paper's simulated experiment on {robot.name}\n\n"
         f"{samples} samples, {dt} s apart, winch at {speed * 1e3:g} mm/s, lB0 from "
-        f"{lB0[0]:.4f} to {lB0[-1]:.4f} m. Simulation: node mass {mass_C} kg;"
-        f" {int(mask.sum())} samples with both cables taut and EE2 on the rod (errors are"
-        f" over those), {int(np.sum(mask & ~ref.spring_linear))} of them with the spring"
-        f" beyond its linear range. Errors are calculated - simulated (eq. 40); the paper's"
-        f" tD is EE2's balance on the rod (eq. 39), the force triangle's (eq. 30) is shown"
-        f" apart. Every method is given the simulation's lA.\n\n" + result.markdown()
+        f"{lB0[0]:.4f} to {lB0[-1]:.4f} m (lE {np.nanmin(qs.lE) * 1e3:.1f} to"
+        f" {np.nanmax(qs.lE) * 1e3:.1f} mm). {RANGE_NOTE}\n\n"
+        f"Errors are calculated - simulated (eq. 40) over the samples where the reference has both"
+        f" cables taut and EE2 on the rod ({int(qs.compared.sum())} quasi-static, of them"
+        f" {int(np.sum(qs.compared & ~qs.spring_linear))} with the spring beyond its linear"
+        f" range). The paper's tD is EE2's balance on the rod (eq. 39); the force triangle's"
+        f" (eq. 30) is shown apart. Every method is given the reference's lB0 and lA. The paper's"
+        f" LD is negative downwards (-100 to -270 mm), cdpr's lE positive: the paper's signed"
+        f" Table 4 LD error is minus cdpr's; relative errors (Table 6) have the same sign.\n\n"
+        + result.markdown()
         + "\n## Where the paper's experiment cannot be reproduced as printed\n\n" + findings,
         encoding="utf-8")

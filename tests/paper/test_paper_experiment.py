@@ -9,7 +9,7 @@ import pytest
 from cdpr import UnreachableError, load_example
 from cdpr.actuator import ActuatorSolver, plot_sweep
 from cdpr.actuator.plots import FAINT_NOTE
-from cdpr.paper import paper_experiment, paper_scheme
+from cdpr.paper import paper_experiment, paper_scheme, paper_scheme_report
 
 ROBOT = load_example("sensors2018")
 
@@ -38,24 +38,83 @@ def test_tables_match_an_independent_recomputation_from_the_csvs(demo):
     np.testing.assert_allclose(est["lB0_m"], sim["lB0"])
     compared = ((sim["converged"] == 1) & (sim["taut_B"] == 1) & (sim["taut_D"] == 1)
                 & (sim["on_rod"] == 1))
-    np.testing.assert_array_equal(compared, est["compared"] == 1)
-    rows = {r["method"]: r for r in res.table}
-    assert set(rows) == {"paper", "fixed-point", "newton", "newton-predict"}
-    for method, row in rows.items():
-        ok = compared & (est[f"{method}_valid"] == 1)
-        for key, col, truth_col, unit, scale in (
-                ("lE", "lE_m", "lE", "mm", 1e3), ("tB", "tension_B_N", "tension_B", "N", 1.0),
-                ("tD", "tension_D_N", "tension_D", "N", 1.0),
-                ("tD_triangle", "tension_D_triangle_N", "tension_D", "N", 1.0)):
-            e = est[f"{method}_{col}"][ok] - sim[truth_col][ok]  # eq. 40: calculated - simulated
-            assert row[f"{key}_mean_{unit}"] == pytest.approx(e.mean() * scale, rel=1e-9, abs=1e-12)
-            assert row[f"{key}_std_{unit}"] == pytest.approx(e.std() * scale, rel=1e-9, abs=1e-12)
-            assert row[f"{key}_max_{unit}"] == pytest.approx(np.abs(e).max() * scale, rel=1e-9)
-            assert row[f"{key}_abs_{unit}"] == pytest.approx(np.abs(e).mean() * scale, rel=1e-9)
-            rel = np.mean(e / sim[truth_col][ok]) * 100  # eq. 42, signed
-            assert row[f"{key}_rel_pct"] == pytest.approx(rel, rel=1e-9, abs=1e-12)
-    # the same equations: the converged fixed point and Newton's estimate agree
-    assert rows["fixed-point"]["tD_abs_N"] == pytest.approx(rows["newton"]["tD_abs_N"], abs=1e-6)
+    np.testing.assert_array_equal(compared, est["quasi_static_compared"] == 1)
+    np.testing.assert_allclose(est["quasi_static_truth_lE_m"], sim["lE"])
+    # the dynamic reference: compared where both cables pull and EE2 is on its 0.26 m rod
+    lE_d = est["dynamic_truth_lE_m"]
+    np.testing.assert_array_equal(
+        est["dynamic_compared"] == 1, (est["dynamic_truth_tension_B_N"] > 0)
+        & (est["dynamic_truth_tension_D_N"] > 0) & (lE_d >= 0) & (lE_d <= 0.26))
+    assert set(res.comparisons) == {"quasi-static", "dynamic"}
+    for ref, comp in res.comparisons.items():
+        tag = ref.replace("-", "_")
+        rows = {r["method"]: r for r in comp.table}
+        assert set(rows) == {"paper", "fixed-point", "newton", "newton-predict"}
+        ok_ref = est[f"{tag}_compared"] == 1
+        for method, row in rows.items():
+            ok = ok_ref & (est[f"{tag}_{method}_valid"] == 1)
+            for key, col, truth_col, unit, scale in (
+                    ("lE", "lE_m", "lE_m", "mm", 1e3), ("tB", "tension_B_N", "tension_B_N", "N", 1.0),
+                    ("tD", "tension_D_N", "tension_D_N", "N", 1.0),
+                    ("tD_triangle", "tension_D_triangle_N", "tension_D_N", "N", 1.0)):
+                truth = est[f"{tag}_truth_{truth_col}"][ok]
+                e = est[f"{tag}_{method}_{col}"][ok] - truth  # eq. 40: calculated - simulated
+                assert row[f"{key}_mean_{unit}"] == pytest.approx(e.mean() * scale, rel=1e-9,
+                                                                   abs=1e-12)
+                assert row[f"{key}_std_{unit}"] == pytest.approx(e.std() * scale, rel=1e-9,
+                                                                  abs=1e-12)
+                assert row[f"{key}_max_{unit}"] == pytest.approx(np.abs(e).max() * scale, rel=1e-9)
+                assert row[f"{key}_abs_{unit}"] == pytest.approx(np.abs(e).mean() * scale, rel=1e-9)
+                assert row[f"{key}_abs_std_{unit}"] == pytest.approx(np.abs(e).std() * scale,
+                                                                      rel=1e-9, abs=1e-12)
+                rel = np.mean(e / truth) * 100  # eq. 42, signed
+                assert row[f"{key}_rel_pct"] == pytest.approx(rel, rel=1e-9, abs=1e-12)
+        # the same equations: the converged fixed point and Newton's estimate agree
+        assert rows["fixed-point"]["tD_abs_N"] == pytest.approx(rows["newton"]["tD_abs_N"],
+                                                                abs=1e-6)
+
+
+#: The paper's printed Tables 4-6 (Section 7), typed from the paper: (mean, std) per quantity.
+PAPER_TABLE_4 = {"LD": ("-1.53", "1.71"), "tau_B": ("-0.05", "0.27"), "tau_D": ("0.01", "0.01")}
+PAPER_TABLE_5 = {"LD": ("2.09", "0.95"), "tau_B": ("0.24", "0.13"), "tau_D": ("0.01", "0.01")}
+PAPER_TABLE_6 = {"LD": "0.63", "tau_B": "-1.74", "tau_D": "0.34"}
+
+
+def _md_tables(text):
+    """{title: [row cells]} of every Markdown table preceded by a bold title."""
+    tables, title = {}, None
+    for line in text.splitlines():
+        if line.startswith("**") and line.endswith("**"):
+            title = line.strip("*")
+            tables[title] = []
+        elif line.startswith("|") and title is not None and not line.startswith("|---"):
+            tables[title].append([c.strip() for c in line.strip("|").split("|")])
+        elif not line.strip() and title is not None and tables[title]:
+            title = None  # a blank line ends the table
+    return tables
+
+
+def test_summary_has_the_papers_tables_4_to_6_with_its_numbers_against_both_references(demo):
+    res, out = demo
+    tables = _md_tables((out / "summary.md").read_text())
+    for ref in ("quasi-static reference (a)", "dynamic reference (b)"):
+        for number, printed in (("4", PAPER_TABLE_4), ("5", PAPER_TABLE_5), ("6", PAPER_TABLE_6)):
+            [title] = [t for t in tables if t.startswith(f"Table {number}:") and ref in t]
+            head, *rows = tables[title]
+            assert head[:3] == ["quantity", "unit", "paper vs ADAMS" + (": mean" if number != "6"
+                                                                         else "")]
+            assert [r[0].split()[0] for r in rows] == ["LD", "tau_B", "tau_D"]  # the paper's rows
+            for r in rows:
+                want = printed[r[0].split()[0]]
+                assert (r[2:4] == list(want)) if number != "6" else (r[2] == want)
+            # cdpr's columns: the table's numbers are the comparison's rows
+            comp = res.comparisons[ref.split()[0]]
+            key = {"4": "lE_mean_mm", "5": "lE_abs_mm", "6": "lE_rel_pct"}[number]
+            col = head.index("cdpr newton" + (": mean" if number != "6" else ""))
+            row_newton = next(r for r in comp.table if r["method"] == "newton")
+            assert float(rows[0][col]) == pytest.approx(row_newton[key], abs=6e-4)
+    summary = (out / "summary.md").read_text()
+    assert "pulley" in summary and "0.05 N" in summary  # what differs from ADAMS is named
 
 
 def test_eq39_tD_is_the_rod_balance_of_each_state(demo):
@@ -63,15 +122,23 @@ def test_eq39_tD_is_the_rod_balance_of_each_state(demo):
     est = read_csv(out / "methods.csv")
     pred = res.methods["newton-predict"]
     # a full equilibrium balances EE2 on the rod: eq. 39 and eq. 30 give the same tD
-    np.testing.assert_allclose(est["newton-predict_tension_D_N"], pred.tension_D, atol=1e-7)
+    np.testing.assert_allclose(est["quasi_static_newton-predict_tension_D_N"], pred.tension_D,
+                               atol=1e-7)
     # independently: the rod balance along the axis for the Newton estimate's own C and D
     new = res.methods["newton"]
     a = ROBOT.pose.rotation @ ROBOT.actuator().rod_axis
     u = (new.C - new.D) / np.linalg.norm(new.C - new.D, axis=1, keepdims=True)
     weight_along = ROBOT.actuator().mass_EE2 * (ROBOT.gravity @ a)
-    np.testing.assert_allclose(est["newton_tension_D_N"] * (u @ a) + weight_along, 0, atol=1e-9)
+    np.testing.assert_allclose(est["quasi_static_newton_tension_D_N"] * (u @ a) + weight_along, 0,
+                               atol=1e-9)
+    # the paper's scheme (fast path in the demo): the same eq. 39 as the reference
+    # implementation's own tC = G_L / cos (eqs. 35-39), on the first samples
+    k = 8
+    report = paper_scheme_report(ROBOT, res.lB0[:k], res.reference.lA[:k], method="paper")
+    np.testing.assert_allclose(est["quasi_static_paper_tension_D_N"][:k], report.tension_C_rod,
+                               rtol=1e-9)
     summary = (out / "summary.md").read_text()
-    assert "eq. 39" in summary and "Table 6 analogue" in summary
+    assert "eq. 39" in summary and "Table 6:" in summary
 
 
 def test_sweep_figure_draws_no_negative_tension_past_slack():
@@ -94,20 +161,63 @@ def test_sweep_figure_draws_no_negative_tension_past_slack():
     assert FAINT_NOTE in labels
 
 
-def test_demo_figure_draws_errors_not_the_shared_input(demo):
+def test_demo_figures_are_the_papers_figs_12_to_15_over_the_sample_number(demo):
     res, out = demo
     from cdpr.paper import plot_experiment
+    from cdpr.paper.plots import METHOD_COLORS, SPRING_NOTE
 
-    fig = plot_experiment(res.lB0, res.reference, res.estimates)
     assert (out / "figures_12_15.png").stat().st_size > 0
-    ylabels = " ".join(ax.get_ylabel() for ax in fig.axes)
-    assert "lA" not in ylabels and "error" in ylabels
-    lE_err_ax = fig.axes[1]
-    lines = {line.get_label(): np.asarray(line.get_ydata(), float)
-             for line in lE_err_ax.get_lines()}
-    ok = res.mask & res.estimates["newton"]["valid"]
-    expect = (res.estimates["newton"]["lE"] - res.reference.lE) * 1e3
-    np.testing.assert_allclose(lines["newton"][ok], expect[ok], atol=1e-12)
+    assert (out / "figures_12_15_dynamic.png").stat().st_size > 0
+    est_csv = read_csv(out / "methods.csv")
+    for ref, comp in res.comparisons.items():
+        fig = plot_experiment(comp)
+        titles = [ax.get_title() for ax in fig.axes]
+        for name in ("Fig. 12", "Fig. 13(a)", "Fig. 13(b)", "Fig. 14", "Fig. 15"):
+            assert sum(name in t for t in titles) == 1, (name, titles)
+        n = len(res.lB0)
+        colors = {}
+        for ax in fig.axes:
+            assert ax.get_legend() is None  # one legend, below the panels, over no data
+            for line in ax.get_lines():
+                x = np.asarray(line.get_xdata(), float)
+                if x.size == n:
+                    np.testing.assert_array_equal(x, np.arange(n))  # over the sample number
+        # one colour per method in every panel: each method's lE error in (f) and its tB in (d)
+        # (recomputed from the CSV) are drawn in the same colour, and only in that colour
+        tag = ref.replace("-", "_")
+        ok = (est_csv[f"{tag}_compared"] == 1)
+        for method, color in METHOD_COLORS.items():
+            ok_m = ok & (est_csv[f"{tag}_{method}_valid"] == 1)
+            err = (est_csv[f"{tag}_{method}_lE_m"] - est_csv[f"{tag}_truth_lE_m"]) * 1e3
+            tB = est_csv[f"{tag}_{method}_tension_B_N"]
+            for ax, want in ((fig.axes[5], err), (fig.axes[3], tB)):
+                [line] = [line for line in ax.get_lines() if line.get_gid() == method]
+                assert line.get_color() == color, (ref, method)
+                np.testing.assert_allclose(np.asarray(line.get_ydata(), float)[ok_m], want[ok_m],
+                                           atol=1e-9)
+            colors[method] = color
+        assert len(set(colors.values())) == len(colors)
+        # Fig. 15's tD is a tension (about 3-4 N), not a residual at 0
+        tD_lines = [np.asarray(line.get_ydata(), float) for line in fig.axes[4].get_lines()]
+        assert all(np.nanmin(y) > 1.0 for y in tD_lines if np.isfinite(y).any())
+        # every legend entry is a line one can see: a method drawn on top of another is drawn
+        # with markers and its entry names the one it hides under
+        [legend] = fig.legends
+        labels = [t.get_text() for t in legend.get_texts()]
+        assert SPRING_NOTE in labels and "flagged" not in " ".join(labels)
+        for line in fig.axes[0].get_lines():
+            if "(= " in line.get_label():
+                assert line.get_marker() not in (None, "", "None") and line.get_linestyle() == "None"
+        assert sum("(= fixed-point" in lab for lab in labels) == 1  # newton == fixed point
+        # the grey bands are the samples with the spring beyond its linear range
+        shaded = np.zeros(n, bool)
+        for patch in fig.axes[0].patches:
+            x0 = patch.get_x() if hasattr(patch, "get_x") else patch.get_xy()[0][0]
+            w = patch.get_width() if hasattr(patch, "get_width") else 0
+            shaded |= (np.arange(n) > x0) & (np.arange(n) < x0 + w)
+        ref_obj = comp.reference
+        np.testing.assert_array_equal(shaded, ref_obj.compared & ~ref_obj.spring_linear)
+    assert "flagged" not in (out / "summary.md").read_text().split("## Where")[0]
 
 
 def _gain(solver, lB0):
