@@ -70,12 +70,14 @@ FINDINGS = (
     " (spectral radius of its Jacobian at the fixed point) that crosses 1 at lB0 = 0.5440 m with"
     " the massless model's own (consistent) sensor readings: below it the fixed point repels and"
     " the iteration diverges (from the default pre-tension the spheres of eq. 14 stop meeting),"
-    " above it the iteration converges, slowly (gain 0.92-0.95 up to 0.548 m). Fed the 0.01 kg"
-    " node's readings (inconsistent with the massless model) the estimation equations have two"
-    " solutions for lB0 < 0.544 m: the one the iteration converges to (gain about 0.85, down to"
-    " lB0 = 0.5395 m; at 0.539 m the spheres stop meeting) and the one Newton warm-starts onto"
-    " (lE about 7 mm lower, gain about 1.28). The start of the ramp (0.545 m) is therefore just"
-    " above the massless model's divergence.",
+    " above it the iteration converges, slowly: gain 0.978 at 0.545 m, 0.957 at 0.546 m, 0.916"
+    " at 0.548 m. There d lE / d lA is 299 (0.545 m) and 51 (0.55 m), against 2.9 at 0.65 m. Fed"
+    " the 0.01 kg node's readings (inconsistent with the massless model) the estimation"
+    " equations have two taut solutions that pass the paper's selection rules on both sides of"
+    " 0.544 m, from lB0 = 0.522 to 0.567 m (lE = 113.9 and 121.2 mm at 0.545 m): the iteration"
+    " converges to the upper one (gain 0.83 at 0.545 m) down to lB0 = 0.5395 m and fails at"
+    " 0.539 m; the lower one repels it (gain 1.28 at 0.540 m). The start of the ramp (0.545 m)"
+    " is therefore just above the massless model's divergence.",
     "The paper's sweep to lE = 270 mm is unreachable: the rod is 260 mm long and B-C goes slack"
     " first, at lE = 246.6 mm (lB0 = 0.7276 m) with the simulation's 0.01 kg node and at"
     " lE = 245.1 mm (lB0 = 0.7270 m) with the massless model.",

@@ -125,6 +125,9 @@ def plot_experiment(comp: Any, path: str | Path | None = None, *, title: str = "
     handles.append(Patch(color="0.85"))
     labels.append(SPRING_NOTE)
     fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=8, frameon=False)
-    fig.suptitle(title or f"Figs. 12-15 analogues against the {ref.name} reference", fontsize=10)
+    note = ("methods in colour, the reference thick grey; (f) and summary.md's tables give the"
+            " differences, small on the scales of (a), (d) and (e)")
+    fig.suptitle((title or f"Figs. 12-15 analogues against the {ref.name} reference")
+                 + "\n" + note, fontsize=10)
     fig.tight_layout(rect=(0, 0.07, 1, 0.97))
     return save_figure(fig, path)

@@ -258,3 +258,61 @@ def test_example_EA_is_the_rounded_cable_stiffness():
     assert exact == pytest.approx(1102.699, abs=5e-4)
     assert ROBOT.actuator().EA_B == round(exact, 1) == 1102.7
     assert "1102.699" in ROBOT.source
+
+
+def test_fixed_point_gain_at_the_start_of_the_ramp_is_close_to_one():
+    # docs/model.md 4.3 item 2, as measured by an independent check (issue 23)
+    s = ActuatorSolver(ROBOT)
+    for lB0, gain in ((0.545, 0.978), (0.546, 0.957), (0.548, 0.916)):
+        assert _gain(s, lB0) == pytest.approx(gain, abs=2e-3), lB0
+
+
+def test_estimation_sensitivity_grows_at_the_start_of_the_ramp():
+    """d lE / d lA by central differences of the estimate (docs/model.md 4.3 item 7)."""
+    s = ActuatorSolver(ROBOT)
+    for lB0, slope, tol in ((0.65, 2.9, 0.05), (0.55, 51.0, 1.0), (0.545, 299.0, 5.0)):
+        p = s.predict(lB0, strict=False)
+        g = np.r_[np.asarray(p.C).ravel(), float(p.lE), float(p.tension_B), float(p.tension_D)]
+        h = 1e-8
+        up, down = (s.estimate(lB0, float(p.lA) + d, strict=False, guess=g) for d in (h, -h))
+        assert bool(up.converged) and bool(down.converged)
+        assert (float(up.lE) - float(down.lE)) / (2 * h) == pytest.approx(slope, abs=tol), lB0
+
+
+def _is_solution(lB0, lA, r):
+    """The estimation equations and the paper's selection rules, in plain numpy."""
+    act, pose = ROBOT.actuator(), ROBOT.pose
+    A, E = pose.to_frame(act.A), pose.to_frame(act.E)
+    B, C = act.B, np.asarray(r.C, float).ravel()
+    D = E + float(r.lE) * (pose.rotation @ act.rod_axis)
+    tB, tD = float(r.tension_B), float(r.tension_D)
+    tA = act.F_enc + act.kA * (lA - act.lA0)
+    u = [(p - C) / np.linalg.norm(p - C) for p in (B, D, A)]
+    force = tB * u[0] + tD * u[1] + tA * u[2]  # massless node (Hypothesis 2)
+    d = np.linalg.norm(A - B)
+    C_star = B + (np.linalg.norm(C - B) ** 2 - lA ** 2 + d ** 2) / (2 * d) * (A - B) / d
+    return (np.abs(force).max() < 1e-6
+            and abs(np.linalg.norm(C - B) - lB0 * (1 + tB / act.EA_B)) < 1e-9
+            and abs(np.linalg.norm(C - D) - act.lD0 * (1 + tD / act.EA_D)) < 1e-9
+            and abs(np.linalg.norm(C - A) - lA) < 1e-9
+            and tB > 0 and tD > 0  # taut
+            and D[2] < C[2] and C[2] < C_star[2]  # eq. 6; C below C*
+            and 0 <= float(r.lE) <= act.rod_length)
+
+
+def test_two_estimation_solutions_on_both_sides_of_the_divergence():
+    """With the 0.01 kg node's readings, two taut solutions pass the rules below and above 0.544 m."""
+    s = ActuatorSolver(ROBOT)
+    sim = ActuatorSolver(ROBOT.replace_actuator(mass_C=0.01))
+    starts = [s.predict(lg, strict=False) for lg in np.linspace(0.50, 0.66, 17)]
+    guesses = [np.r_[np.asarray(p.C).ravel(), float(p.lE), float(p.tension_B), float(p.tension_D)]
+               for p in starts if bool(p.converged)]
+    for lB0 in (0.540, 0.560):
+        lA = float(sim.predict(lB0, strict=False).lA)
+        found = []
+        for g in guesses:
+            r = s.estimate(lB0, lA, strict=False, guess=g)
+            if bool(r.converged) and _is_solution(lB0, lA, r):
+                if all(abs(float(r.lE) - q) > 1e-4 for q in found):
+                    found.append(float(r.lE))
+        assert len(found) == 2, (lB0, found)
