@@ -43,7 +43,6 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
-from scipy.stats import chi2
 
 from cdpr.actuator.compiled import compile_function
 from cdpr.actuator.model import EQ, MODES, ActuatorModel, S
@@ -122,6 +121,8 @@ class FilterResult:
         n = np.convolve(np.ones(window), ~self.gated.any(axis=1), "full")[: nis.size]
         total = np.convolve(np.ones(window), nis, "full")[: nis.size]
         gate_threshold(probability)  # a probability in (0, 1), or a typed error
+        from scipy.stats import chi2  # imported here: scipy.stats costs ~0.3 s at import cdpr
+
         limit = chi2.ppf(probability, 2 * np.maximum(n, 1))
         out = total > limit
         out[: window - 1] = False

@@ -24,7 +24,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
 
 from cdpr.errors import UnreachableError
 from cdpr.paper.wrench import unit, wrench_resolution
@@ -136,6 +135,8 @@ def candidate_roots(
 
     """
     E, V = np.asarray(E, dtype=float), np.asarray(V, dtype=float)
+
+    from scipy.optimize import brentq, minimize_scalar  # here: scipy.optimize is slow to import
 
     def f(t: float) -> float:
         return float(_closure(circle, t, E, V, l_D))
