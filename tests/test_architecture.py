@@ -230,16 +230,10 @@ NOT_CACHES = {
     "cdpr.actuator.registry:METHODS",  # the method registry (register / lookup)
     "cdpr.cli.common:COMMANDS",  # the subcommand registry
     "cdpr.actuator.compiled:_WARNED",  # warn once per cache folder
-    "cdpr.tensions.exact:_free",  # index arrays of the free cables, by (m, fixed)
-    "cdpr.tensions.margin:_triples",  # index arrays of pairs/triples of f cables
-    "cdpr.tensions.segment:_pairs",  # index arrays of pairs of f cables
 }
 #: Caches of built objects still outside cdpr.cache, to be moved there (issue 21 item 2); shrink
 #: this list as they go. Owner in brackets.
-CACHES_TO_MOVE = {
-    "cdpr.tensions.fastcall:_FUNCTIONS",  # tension Functions per shape [tensions]
-    "cdpr.tensions.fastcall:_LOCAL",  # per-thread buffers of those Functions [tensions]
-}
+CACHES_TO_MOVE: set[str] = set()
 _CONTAINERS = {"dict", "OrderedDict", "defaultdict", "WeakValueDictionary", "WeakKeyDictionary",
                "set", "list", "local"}
 _CACHE_DECORATORS = {"lru_cache", "cache"}
