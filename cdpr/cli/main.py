@@ -11,6 +11,7 @@ import json
 import sys
 from importlib.metadata import PackageNotFoundError, version
 
+import cdpr.cli.calibrate
 import cdpr.cli.control
 import cdpr.cli.fk
 import cdpr.cli.identify
