@@ -17,7 +17,6 @@ with or without a byte-order mark (:mod:`cdpr.io.text`).
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,6 +26,7 @@ import numpy as np
 
 from cdpr.errors import DataFileError
 from cdpr.io.text import read_text
+from cdpr.sensors.data import number_row
 
 __all__ = ["POSE_NAMES", "CalibrationData", "load_calibration_data"]
 
@@ -175,17 +175,7 @@ def load_calibration_data(path: str | Path) -> CalibrationData:
                 raise DataFileError(name, cells, "at least one cable length column (headed by"
                                     " the cable's name)", line=ln)
             continue
-        if len(cells) != len(header):
-            raise DataFileError(name, len(cells), f"{len(header)} cells as in the header",
-                                row=len(rows), line=ln)
-        row: list[float] = []
-        for c, cell in zip(header, cells, strict=True):
-            try:
-                row.append(float(cell) if cell else math.nan)
-            except ValueError:
-                raise DataFileError(name, cell, "a number", column=c, row=len(rows),
-                                    line=ln) from None
-        rows.append(row)
+        rows.append(number_row(name, header, cells, len(rows), ln))  # typed errors
         lines.append(ln)
     if header is None or not rows:
         raise DataFileError(name, None, "a header row and at least one data row")

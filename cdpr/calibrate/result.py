@@ -87,13 +87,12 @@ class Calibration:
         InvalidInputError
             An unknown name, or a calibration that is not identifiable.
         """
-        for e in self.estimates:
-            if e.name == name:
-                return e
-        if name in self.names:
+        found = {e.name: e for e in self.estimates}
+        if name not in found:
             raise InvalidInputError("name", name, "an identifiable parameter: "
-                                    + self.diagnosis.message())
-        raise InvalidInputError("name", name, f"one of the fitted {list(self.names)}")
+                                    + self.diagnosis.message() if name in self.names else
+                                    f"one of the fitted {list(self.names)}")
+        return found[name]
 
     @property
     def values(self) -> np.ndarray:

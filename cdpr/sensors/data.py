@@ -38,7 +38,7 @@ from cdpr.errors import DataFileError
 from cdpr.io.text import read_text
 from cdpr.sensors.encoder import LX_EP_40_COUNTS_PER_MM, winch_count
 
-__all__ = ["GAP_FACTOR", "POSE_COLUMNS", "Experiment", "load_experiment"]
+__all__ = ["GAP_FACTOR", "POSE_COLUMNS", "Experiment", "load_experiment", "number_row"]
 
 #: A time step longer than this many median steps is a dropped sample.
 GAP_FACTOR = 1.5
@@ -227,6 +227,39 @@ def _assemble(name: str, cols: dict[str, np.ndarray], meta: dict[str, float],
                             line=lines[err.row]) from None
 
 
+def number_row(name: str, header: list[str], cells: list[str], row: int, line: int
+               ) -> list[float]:
+    """One CSV data row as numbers, an empty cell as NaN (for the caller's finite check).
+
+    Parameters
+    ----------
+    name
+        The file (for the message).
+    header
+        The column names.
+    cells
+        The row's cells, stripped.
+    row, line
+        The data row's index (0-based) and its line in the file (1-based).
+
+    Raises
+    ------
+    DataFileError
+        Another number of cells than the header's, or a cell that is not a number, naming the
+        file, line, row and column.
+    """
+    if len(cells) != len(header):
+        raise DataFileError(name, len(cells), f"{len(header)} cells as in the header", row=row,
+                            line=line)
+    out = []
+    for c, cell in zip(header, cells, strict=True):
+        try:
+            out.append(float(cell) if cell else math.nan)
+        except ValueError:
+            raise DataFileError(name, cell, "a number", column=c, row=row, line=line) from None
+    return out
+
+
 def _read_csv(path: Path) -> tuple[dict[str, np.ndarray], dict[str, float], list[int]]:
     name = str(path)
     text = read_text(path, DataFileError, "an experiment file (CSV)")  # UTF-8, optional BOM
@@ -259,17 +292,7 @@ def _read_csv(path: Path) -> tuple[dict[str, np.ndarray], dict[str, float], list
                 raise DataFileError(name, sorted(dup), "each column once", column=sorted(dup)[0],
                                     line=ln)
             continue
-        if len(cells) != len(header):
-            raise DataFileError(name, len(cells), f"{len(header)} cells as in the header",
-                                row=len(rows), line=ln)
-        row = []
-        for c, cell in zip(header, cells, strict=True):
-            try:
-                row.append(float(cell) if cell else math.nan)
-            except ValueError:
-                raise DataFileError(name, cell, "a number", column=c, row=len(rows),
-                                    line=ln) from None
-        rows.append(row)
+        rows.append(number_row(name, header, cells, len(rows), ln))
         lines.append(ln)
     if header is None or not rows:
         raise DataFileError(name, None, "a header row and at least one data row")
