@@ -49,3 +49,30 @@ def cogiro_case(seed: int, n: int = 30, noise: float = 0.0, rotate: bool = True)
     L = lengths(A, B, o, poses) + rng.normal(0, noise, (n, 8)) * (noise > 0)
     data = CalibrationData(poses, L, tuple(c.name for c in robot.cables))
     return robot, data, np.column_stack([A, B, o]).ravel()
+
+
+def pulley_lengths(A: np.ndarray, k: np.ndarray, r: float, B: np.ndarray, o: np.ndarray,
+                   poses: np.ndarray) -> np.ndarray:
+    """(N, m) lengths [m] over swivel pulleys of radius r, swivel axis k (towards the winch).
+
+    Derived here: the cable arrives at the anchor a moving along -k, the pulley's circle touches
+    the axis at a with its centre M = a + r e (e: the attachment's direction normal to k). On
+    the circle c(beta) = M - r (cos beta e + sin beta k) (c(0) = a, moving along -k), the cable
+    leaves where its tangent (sin beta, -cos beta) points at the attachment: with (x, y) the
+    attachment's coordinates from M along (e, k), x cos beta + y sin beta = -r with
+    x sin beta - y cos beta > 0, i.e. beta = atan2(y, x) + arccos(-r / d) (mod 2 pi); the length
+    is the arc r beta plus the free tangent sqrt(d^2 - r^2).
+    """
+    out = np.empty((len(poses), len(A)))
+    for j, p in enumerate(poses):
+        R = rotation(*p[3:])
+        for i in range(len(A)):
+            b = p[:3] + R @ B[i]
+            h = (b - A[i]) - ((b - A[i]) @ k) * k
+            e = h / np.sqrt(h @ h)
+            M = A[i] + r * e
+            x, y = (b - M) @ e, (b - M) @ k
+            d = np.hypot(x, y)
+            beta = np.mod(np.arctan2(y, x) + np.arccos(-r / d), 2 * np.pi)
+            out[j, i] = r * beta + np.sqrt(d * d - r * r) + o[i]
+    return out

@@ -11,7 +11,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from calibration_oracle import cogiro_case, lengths
+from calibration_oracle import cogiro_case, lengths, pulley_lengths
 
 import cdpr
 from cdpr import ConvergenceError, DataFileError, InvalidInputError
@@ -124,22 +124,20 @@ def test_a_subset_of_cables_is_calibrated():
 
 
 def test_pulleys_are_in_the_model():
-    """With pulleys, lengths from cdpr's pulley kinematics are recovered exactly and the point
-    model's lengths (the numpy oracle) are not those (a consistency check, not an oracle)."""
+    """Lengths over swivel pulleys (the oracle's own pulley geometry) are recovered exactly."""
     robot, data, truth = cogiro_case(6)
     T = truth.reshape(8, 7)
-    cables = tuple(dataclasses.replace(c, anchor=T[i, :3], attachment=T[i, 3:6],
-                                       pulley_radius=0.05, pulley_axis=np.array([0.0, 0, 1]))
-                   for i, c in enumerate(robot.cables))
-    true = dataclasses.replace(robot, cables=cables)
-    L = np.array([cdpr.robot_kinematics(true, cdpr.Pose.from_euler(p[:3], p[3:])).lengths
-                  for p in data.poses]) + T[:, 6]
+    k, r = np.array([0.0, 0.0, 1.0]), 0.05
+    L = pulley_lengths(T[:, :3], k, r, T[:, 3:6], T[:, 6], data.poses)
     assert np.abs(L - data.lengths).max() > 1e-3  # the pulleys change the lengths
-    start = dataclasses.replace(true, cables=tuple(
-        dataclasses.replace(c, anchor=a.anchor, attachment=a.attachment)
-        for c, a in zip(true.cables, robot.cables, strict=True)))
+    start = dataclasses.replace(robot, cables=tuple(
+        dataclasses.replace(c, pulley_radius=r, pulley_axis=k) for c in robot.cables))
     res = calibrate(start, CalibrationData(data.poses, L, data.cables))
     assert np.abs(res.values - truth).max() < 1e-9
+    assert all(c.pulley_radius == r for c in res.robot.cables)
+    # the point model cannot explain them: its anchors absorb most of the 23 mm, not all
+    # (0.12 mm rms left, against 1e-15 m with the pulleys)
+    assert calibrate(robot, CalibrationData(data.poses, L, data.cables)).rms > 1e-5
 
 
 def test_bad_requests_are_typed_errors():
