@@ -11,7 +11,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from calibration_oracle import cogiro_case, lengths, pulley_lengths
+from calibration_oracle import cogiro_case, lengths, pulley_lengths, rotation
 
 import cdpr
 from cdpr import ConvergenceError, DataFileError, InvalidInputError
@@ -181,3 +181,25 @@ def test_bad_cable_names_are_typed_errors():
     for cables in [("a", "a"), ("a", ""), (), "ab"]:
         with pytest.raises(DataFileError, match="each once"):
             CalibrationData(np.zeros((5, 6)), np.ones((5, 2)), cables)
+
+
+def test_the_frame_is_the_one_the_poses_are_measured_in():
+    """No gauge freedom: poses measured in a moved frame give the anchors in that frame.
+
+    A rigid motion (Rg, tg) of the poses and the anchors together leaves every length as it
+    is; calibrating from the moved poses recovers the moved anchors (and the same attachments
+    and offsets), from the unmoved model as start.
+    """
+    from scipy.spatial.transform import Rotation
+
+    robot, data, truth = cogiro_case(8)
+    T = truth.reshape(8, 7)
+    Rg = Rotation.from_euler("XYZ", [0.01, -0.02, 0.05]).as_matrix()
+    tg = np.array([0.1, -0.05, 0.02])
+    moved = np.array([[*(Rg @ p[:3] + tg), *Rotation.from_matrix(Rg @ rotation(*p[3:]))
+                       .as_euler("XYZ")] for p in data.poses])  # intrinsic XYZ: Rx Ry Rz
+    A = T[:, :3] @ Rg.T + tg
+    L = lengths(A, T[:, 3:6], T[:, 6], moved)
+    assert np.abs(L - data.lengths).max() < 1e-12
+    res = calibrate(robot, CalibrationData(moved, L, data.cables))
+    assert np.abs(res.values - np.column_stack([A, T[:, 3:]]).ravel()).max() < 1e-9
