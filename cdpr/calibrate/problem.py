@@ -109,7 +109,13 @@ def _evaluate(funs: list[ca.Function], Z: np.ndarray, O: np.ndarray, Rv: np.ndar
     return L, J
 
 
-def _check(robot: Robot, data: CalibrationData, k: int, noise_sd: float | None) -> list[int]:
+def _positive(value: object) -> bool:
+    return (isinstance(value, (int, float)) and not isinstance(value, bool)
+            and bool(np.isfinite(value)) and value > 0)
+
+
+def _check(robot: Robot, data: CalibrationData, k: int, noise_sd: float | None, tol: float,
+           max_iter: int) -> list[int]:
     if not isinstance(robot, Robot):
         raise InvalidInputError("robot", robot, "a cdpr.Robot")
     if not isinstance(data, CalibrationData):
@@ -124,10 +130,13 @@ def _check(robot: Robot, data: CalibrationData, k: int, noise_sd: float | None) 
                                 f" each cable's {k} parameters are determined by its own"
                                 f" {data.n_poses} lengths alone, and at least one more is needed"
                                 " to see the noise")
-    if noise_sd is not None and not (isinstance(noise_sd, (int, float)) and noise_sd > 0
-                                     and np.isfinite(noise_sd)):
+    if noise_sd is not None and not _positive(noise_sd):
         raise InvalidInputError("noise_sd", noise_sd, "a finite sd > 0 [m] of the length"
                                 " readings, or None to estimate it from the residuals")
+    if not _positive(tol):
+        raise InvalidInputError("tol", tol, "a finite step tolerance > 0 [m]")
+    if not (isinstance(max_iter, int) and not isinstance(max_iter, bool) and max_iter >= 1):
+        raise InvalidInputError("max_iter", max_iter, "an iteration limit, an integer >= 1")
     return [names.index(c) for c in data.cables]
 
 
@@ -164,8 +173,8 @@ def calibrate(robot: Robot, data: CalibrationData,
     Raises
     ------
     InvalidInputError
-        Bad ``fit`` or ``noise_sd``, a measured cable the robot lacks, or no more poses than
-        parameters per cable. Bad data are refused when
+        Bad ``fit``, ``noise_sd``, ``tol`` or ``max_iter``, a measured cable the robot lacks,
+        or no more poses than parameters per cable. Bad data are refused when
         :class:`~cdpr.calibrate.data.CalibrationData` is built
         (:class:`~cdpr.errors.DataFileError`).
     ConvergenceError
@@ -173,7 +182,7 @@ def calibrate(robot: Robot, data: CalibrationData,
     """
     groups = _fit_groups(fit)
     cols = _columns(groups)
-    idx = _check(robot, data, len(cols), noise_sd)
+    idx = _check(robot, data, len(cols), noise_sd, tol, max_iter)
     names = parameter_names(data.cables, groups)
     cables = [robot.cables[i] for i in idx]
     funs = [length_function(c.pulley) for c in cables]

@@ -149,8 +149,15 @@ def test_bad_requests_are_typed_errors():
         calibrate(robot, data, "anchors,pulleys")
     with pytest.raises(InvalidInputError, match="fit"):
         calibrate(robot, data, [])
-    with pytest.raises(InvalidInputError, match="noise_sd"):
-        calibrate(robot, data, noise_sd=-1.0)
+    for bad in (-1.0, 0, np.nan, True, "1e-4"):
+        with pytest.raises(InvalidInputError, match="noise_sd"):
+            calibrate(robot, data, noise_sd=bad)
+    with pytest.raises(InvalidInputError, match="tol"):
+        calibrate(robot, data, tol=0.0)
+    with pytest.raises(InvalidInputError, match="max_iter"):
+        calibrate(robot, data, max_iter=0)
+    with pytest.raises(ConvergenceError, match="did not converge in 1 iter"):
+        calibrate(robot, data, max_iter=1)
     with pytest.raises(InvalidInputError, match="ordinary"):
         calibrate(robot, CalibrationData(data.poses, data.lengths[:, :1], ("A1",)))
     with pytest.raises(InvalidInputError, match="robot"):
