@@ -210,3 +210,15 @@ def test_the_frame_is_the_one_the_poses_are_measured_in():
     assert np.abs(L - data.lengths).max() < 1e-12
     res = calibrate(robot, CalibrationData(moved, L, data.cables))
     assert np.abs(res.values - np.column_stack([A, T[:, 3:]]).ravel()).max() < 1e-9
+
+
+def test_a_model_far_off_still_converges_to_the_truth():
+    """Anchors 1 m and attachments 0.33 m (sd) off the truth: the same exact answer."""
+    robot, data, truth = cogiro_case(0)
+    rng = np.random.default_rng(9)
+    start = dataclasses.replace(robot, cables=tuple(
+        dataclasses.replace(c, anchor=c.anchor + rng.normal(0, 1.0, 3),
+                            attachment=c.attachment + rng.normal(0, 0.33, 3))
+        for c in robot.cables))
+    res = calibrate(start, data)
+    assert np.abs(res.values - truth).max() < 1e-9 and res.iterations < 20
