@@ -13,6 +13,7 @@ import warnings
 from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
+import cdpr.cli.calibrate
 import cdpr.cli.control
 import cdpr.cli.fk
 import cdpr.cli.identify
