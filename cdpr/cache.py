@@ -76,10 +76,12 @@ def cached(key: Hashable, build: Callable[[], T]) -> T:
                 return _TABLE[key]
         try:
             value = build()
-        finally:
+        except BaseException:
             with _LOCK:
                 _BUILDING.pop(key, None)
-        with _LOCK:
+            raise
+        with _LOCK:  # stored before the gate goes: a thread arriving now finds the value
+            _BUILDING.pop(key, None)
             _STATS["misses"] += 1
             _TABLE[key] = value
             _TABLE.move_to_end(key)

@@ -33,7 +33,7 @@ _CONVERGED, _TB, _TD, _ROD = (row_index(n) for n in ("converged", "tension_B", "
 
 
 def _curve_table(solver: ActuatorCore, mode: str) -> tuple[np.ndarray, np.ndarray]:
-    """The characteristic's guesses at its own abscissae, at the model's pose (cached per solver).
+    """The characteristic's guesses at its own abscissae, at the model's pose (cached).
 
     Returns ``(q, X)``: the abscissae (lB0, or lE for the inverse) [m], ascending and unique, and
     :func:`~cdpr.actuator.batch.characteristic_guesses` at each (N, nx). The guesses are piecewise
@@ -51,7 +51,7 @@ def _curve_table(solver: ActuatorCore, mode: str) -> tuple[np.ndarray, np.ndarra
         X.setflags(write=False)
         return q, X
 
-    return solver.cached(("buffered-curve-table", mode), build)
+    return solver.cached(("buffered-curve-table", mode), build, judged=False)
 
 
 class BufferedSolver:

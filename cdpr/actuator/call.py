@@ -23,6 +23,7 @@ import threading
 import casadi as ca
 import numpy as np
 
+from cdpr import cache
 from cdpr.actuator.compiled import compile_function
 from cdpr.actuator.judge import FINITE, NOT_FINITE, VALID, judge_function
 from cdpr.actuator.model import EQUATIONS, MODES, STATE, ActuatorModel
@@ -30,7 +31,7 @@ from cdpr.actuator.results import ROW_SIZE
 from cdpr.errors import InvalidInputError
 
 __all__ = ["CHUNK", "FINITE", "NOT_FINITE", "VALID", "SolveCall", "chunk_sizes", "judged_function",
-           "residual_ok"]
+           "residual_ok", "solve_function"]
 
 #: Samples per mapped call of a batch: large enough to amortise the call, small enough to keep
 #: memory flat (a few MB per chunk).
@@ -91,6 +92,31 @@ def judged_function(model: ActuatorModel, mode: str, method: str, tol: float,
     return (fc, True) if fc is not None else (f, False)
 
 
+def solve_function(model: ActuatorModel, mode: str, method: str, *, size: int = 1,
+                   compiled: bool = False, judge: tuple[float, float, float] | None = None
+                   ) -> tuple[ca.Function, bool]:
+    """The Function a :class:`SolveCall` evaluates, and whether it is compiled (built once).
+
+    ``solve_<mode>_<method>`` (:meth:`ActuatorModel.solve_and_check
+    <cdpr.actuator.model.ActuatorModel.solve_and_check>`), or with ``judge`` the judged call
+    (:func:`judged_function`), mapped over ``size`` samples and C-compiled where possible. Pure
+    (every call has its own buffers and memory), so it is kept in :mod:`cdpr.cache` under the
+    robot's content and the actuator's name and shared by every call object and thread.
+    """
+    def build() -> tuple[ca.Function, bool]:
+        if judge is not None:
+            return judged_function(model, mode, method, *judge, size=size, compiled=compiled)
+        f = model.solve_and_check(mode, method)
+        if size > 1:
+            f = f.map(size)
+        fc = compile_function(f) if compiled else None
+        return (fc, True) if fc is not None else (f, False)
+
+    key = ("actuator.solve_function", model.robot.fingerprint, model.actuator.name, mode, method,
+           size, bool(compiled), judge)
+    return cache.cached(key, build)
+
+
 class SolveCall:
     """A solve-and-check Function of one mode with its own input/output buffers.
 
@@ -124,7 +150,9 @@ class SolveCall:
     Notes
     -----
     One call at a time: :meth:`__call__` holds the instance's lock while it fills the inputs,
-    evaluates and copies the outputs, so a call object shared between threads is safe.
+    evaluates and copies the outputs, so a call object shared between threads is safe; the
+    solvers keep one per thread anyway (:meth:`ActuatorCore.call
+    <cdpr.actuator.core.ActuatorCore.call>`). The Function is shared (:func:`solve_function`).
     """
 
     def __init__(self, model: ActuatorModel, mode: str, method: str = "newton", *, size: int = 1,
@@ -134,18 +162,11 @@ class SolveCall:
         self.row: np.ndarray | None = None
         self.flag: np.ndarray | None = None
         outputs = []
+        self.function, self.compiled = solve_function(model, m.name, method, size=size,
+                                                      compiled=compiled, judge=judge)
         if judge is not None:
-            self.function, self.compiled = judged_function(model, m.name, method, *judge,
-                                                           size=size, compiled=compiled)
             self.row, self.flag = np.zeros((size, ROW_SIZE)), np.zeros((size, 1))
             outputs = [self.row, self.flag]
-        else:
-            f = model.solve_and_check(m.name, method)
-            if size > 1:
-                f = f.map(size)
-            fc = compile_function(f) if compiled else None
-            self.function = fc or f
-            self.compiled = fc is not None
         self.mode, self.method, self.size = m.name, method, size
         self.x0 = np.zeros((size, len(m.unknowns)))
         self.p = np.zeros((size, 12 + len(m.given)))
@@ -193,6 +214,7 @@ class SolveCall:
         X0, P = np.atleast_2d(X0), np.atleast_2d(P)
         k = X0.shape[0]
         self.x0[:k], self.p[:k] = X0, P
+        self._pose = None  # the pose row is overwritten: judged_row must store its own
         if k < self.size:
             self.x0[k:], self.p[k:] = X0[0], P[0]
         self._eval()

@@ -1,8 +1,13 @@
 """What every solve of one compliant actuator shares: inputs, cold starts, calls, results, checks.
 
-:class:`ActuatorCore` holds the robot, the actuator's symbolic model, the tolerances, one lock and
-the cache of :class:`~cdpr.actuator.call.SolveCall` objects. The modules above it (cold starts and
-continuation, single solves, batches, sensitivities) take a core; the public
+:class:`ActuatorCore` holds the robot, the tolerances and one lock; what it builds lives in
+:mod:`cdpr.cache`, keyed by the robot's content (:attr:`~cdpr.robot.Robot.fingerprint`), the
+actuator's name and the settings a value depends on, so every core of an equal robot shares it:
+the symbolic :class:`~cdpr.actuator.model.ActuatorModel` and its judges (pure, shared by threads),
+characteristics and the other values of :meth:`ActuatorCore.cached`, and the
+:class:`~cdpr.actuator.call.SolveCall` objects, whose numpy buffers make them one per thread
+(:func:`cdpr.cache.thread_key`). The modules above it (cold starts and continuation, single
+solves, batches, sensitivities) take a core; the public
 :class:`~cdpr.actuator.solver.ActuatorSolver` is one.
 """
 
@@ -16,6 +21,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from cdpr import cache
 from cdpr.actuator.call import SolveCall, chunk_sizes
 from cdpr.actuator.judge import judge_function
 from cdpr.actuator.model import MODES, STATE, ActuatorModel, Mode
@@ -68,27 +74,32 @@ class ActuatorCore:
     Notes
     -----
     Thread-safe: every public entry point of the solver holds :attr:`lock` (re-entrant), so one
-    solver may be shared by threads; calls are serialised (CasADi holds the GIL anyway), so use
-    processes for parallel speed.
+    solver may be shared by threads, except the warm single solve (a guess given), which only
+    touches the calling thread's own solve call. Built objects are shared with every core of an
+    equal robot through :mod:`cdpr.cache` (bounded, so per-pose values such as characteristics
+    do not accumulate); the IPOPT solvers of the shared model run under the model's own lock.
     """
 
     def __init__(self, robot: Robot | str, actuator: str | int | None = None, *,
                  tol: float = FORCE_TOL, sensor_sigma: float = SENSOR_SIGMA,
                  n_sigma: float = 3.0) -> None:
         self.robot = load_model(robot)
-        self.model = ActuatorModel(self.robot, actuator)
-        self.actuator = self.model.actuator
+        self.actuator = self.robot.actuator(actuator)
+        #: The key of this actuator's built objects in :mod:`cdpr.cache` (robot content, name).
+        self.key = (self.robot.fingerprint, self.actuator.name)
+        self.model: ActuatorModel = cache.cached(
+            ("actuator.model", *self.key), lambda: ActuatorModel(self.robot, self.actuator.name))
         self.tol = scalar("tol", tol, "N or m", low=0.0, strict=True)
         self.sensor_sigma = scalar("sensor_sigma", sensor_sigma, "m", low=0.0, strict=True)
         self.n_sigma = scalar("n_sigma", n_sigma, "standard deviations", low=0.0, strict=True)
         if float(np.linalg.norm(self.robot.gravity)) == 0.0:
             raise InvalidInputError("robot.gravity", self.robot.gravity.tolist(),
                                     "a nonzero gravity vector [m/s^2]: EE2 hangs on its rod by it")
+        self.judge_settings = (self.tol, self.sensor_sigma, self.n_sigma)
         self.lock = threading.RLock()
-        self._calls: dict[tuple[Any, ...], Any] = {}  # SolveCalls and judges
-        self._cache: dict[Hashable, Any] = {}
+        self.local = threading.local()  # per thread: the warm paths found (solver.py)
         self._pose_memo: tuple[Pose, np.ndarray] | None = None
-        self._found: dict[tuple[str, str], Any] = {}  # (method, its warm path) by (name, mode)
+        self._built = 0  # values this core built through cached()
 
     # -- inputs ----------------------------------------------------------------------------------
 
@@ -153,56 +164,55 @@ class ActuatorCore:
         return g
 
     def call(self, mode: str, method: str, size: int = 1, compiled: bool = False) -> SolveCall:
-        """The cached :class:`~cdpr.actuator.call.SolveCall` of a mode, method and size."""
-        key = (mode, method, size, compiled)
-        with self.lock:
-            if key not in self._calls:
-                lookup(method, mode, rootfinder_only=True)
-                self._calls[key] = SolveCall(self.model, mode, method, size=size, compiled=compiled)
-            return self._calls[key]
+        """The calling thread's :class:`~cdpr.actuator.call.SolveCall` of a mode, method and size.
+
+        One per thread and robot content in :mod:`cdpr.cache` (its buffers are per call); the
+        Function it evaluates is shared (:func:`~cdpr.actuator.call.solve_function`).
+        """
+        def build() -> SolveCall:
+            lookup(method, mode, rootfinder_only=True)
+            return SolveCall(self.model, mode, method, size=size, compiled=compiled)
+
+        return cache.cached(cache.thread_key("actuator.call", *self.key, mode, method, size,
+                                             bool(compiled)), build)
 
     def judged_call(self, mode: str, method: str, compiled: bool = False, size: int = 1
                     ) -> SolveCall:
-        """The cached judged :class:`~cdpr.actuator.call.SolveCall` of a mode, method and size.
+        """The calling thread's judged :class:`~cdpr.actuator.call.SolveCall` (see :meth:`call`).
 
         The result rows and verdicts are evaluated in the call, with this solver's tolerances.
         """
-        judge = (self.tol, self.sensor_sigma, self.n_sigma)
-        key = ("judged", mode, method, compiled, judge, size)
-        call = self._calls.get(key)  # built once (under the lock below), then only read
-        if call is not None:
-            return call
-        with self.lock:
-            if key not in self._calls:
-                lookup(method, mode, rootfinder_only=True)
-                self._calls[key] = SolveCall(self.model, mode, method, size=size,
-                                             compiled=compiled, judge=judge)
-            return self._calls[key]
+        def build() -> SolveCall:
+            lookup(method, mode, rootfinder_only=True)
+            return SolveCall(self.model, mode, method, size=size, compiled=compiled,
+                             judge=self.judge_settings)
 
-    def cached_call(self, key: tuple[Any, ...], value: Any = None) -> Any:
-        """The call-like object stored under ``key`` (None if none); stores ``value`` if given.
+        return cache.cached(cache.thread_key("actuator.judged_call", *self.key, mode, method,
+                                             size, bool(compiled), self.judge_settings), build)
 
-        For the solve paths' own callables (judges, warm solves), next to the solve calls.
+    def cached(self, key: Hashable, build: Callable[[], Any], *, judged: bool = True) -> Any:
+        """``build()`` once per ``key`` for this actuator's content (characteristics, planners...).
+
+        The value lives in :mod:`cdpr.cache` under ``("actuator.cached", robot fingerprint,
+        actuator name, settings, key)``, shared by every core of an equal robot and thread (it must
+        be pure data, or safe to share) and dropped least recently used first. ``settings`` is
+        :attr:`tol` alone when ``judged`` is False (the value does not depend on the estimation's
+        ``sensor_sigma`` and ``n_sigma``), else the three of them.
         """
-        if value is not None:
+        settings = self.judge_settings if judged else (self.tol,)
+
+        def counted() -> Any:
+            value = build()
             with self.lock:
-                return self._calls.setdefault(key, value)
-        return self._calls.get(key)
+                self._built += 1
+            return value
 
-    def cached(self, key: Hashable, build: Callable[[], Any]) -> Any:
-        """``build()`` once per ``key`` for this solver (characteristics, planners, Jacobians...).
-
-        The value lives as long as the solver; thread-safe (built under :attr:`lock`).
-        """
-        with self.lock:
-            if key not in self._cache:
-                self._cache[key] = build()
-            return self._cache[key]
+        return cache.cached(("actuator.cached", *self.key, settings, key), counted)
 
     def cache_size(self) -> int:
-        """Number of values :meth:`cached` holds (to tell whether a call built a new one)."""
+        """Number of values :meth:`cached` has built for this core (to tell whether a call built one)."""
         with self.lock:
-            return len(self._cache)
+            return self._built
 
     # -- cold starts -----------------------------------------------------------------------------
 
@@ -219,7 +229,7 @@ class ActuatorCore:
         c0 = 0.5 * (a.B + A) + 0.1 * np.linalg.norm(a.B - A) * down
         y0 = np.r_[c0, 0.5 * a.rod_length, 0.0, 0.0]
         inf = np.inf
-        with self.lock:
+        with self.lock, self.model.lock:
             sol = self.model.energy_solver(
                 x0=y0, p=np.r_[pose.as_vector(), lB0],
                 lbx=[-inf, -inf, -inf, 0.0, 0.0, 0.0], ubx=[inf, inf, inf, a.rod_length, inf, inf],
@@ -231,20 +241,20 @@ class ActuatorCore:
 
     # -- results ---------------------------------------------------------------------------------
 
-    def judge(self, mode: str, lsq: bool = False) -> ca.Function:
-        """The cached judge of a mode with this solver's tolerances (:mod:`cdpr.actuator.judge`).
+    def judge(self, mode: str, lsq: bool = False, size: int = 1) -> ca.Function:
+        """The judge of a mode with this solver's tolerances (:mod:`cdpr.actuator.judge`).
 
-        ``lsq`` judges IPOPT's least-squares estimation (its misfit, not a residual).
+        ``lsq`` judges IPOPT's least-squares estimation (its misfit, not a residual); ``size``
+        maps it over that many samples. Pure, shared through :mod:`cdpr.cache`.
         """
-        key = ("judge", mode, lsq, 0)
-        f = self._calls.get(key)
-        if f is None:
-            with self.lock:
-                if key not in self._calls:
-                    self._calls[key] = judge_function(self.model, mode, self.tol,
-                                                      self.sensor_sigma, self.n_sigma, lsq=lsq)
-                f = self._calls[key]
-        return f
+        def build() -> ca.Function:
+            if size != 1:
+                return self.judge(mode, lsq).map(size)
+            return judge_function(self.model, mode, self.tol, self.sensor_sigma, self.n_sigma,
+                                  lsq=lsq)
+
+        return cache.cached(("actuator.judge", *self.key, mode, bool(lsq), size,
+                             self.judge_settings), build)
 
     def assemble(self, mode: str, X: np.ndarray, P: np.ndarray, success: Any,
                  iterations: Any, *, method: str, time_s: float, single: bool = False,
@@ -266,11 +276,7 @@ class ActuatorCore:
         start = 0
         with self.lock:
             for size in chunk_sizes(n):  # maps of a few sizes, each built once
-                key = ("judge", mode, lsq, size)
-                g = self._calls.get(key)
-                if g is None:
-                    f = self.judge(mode, lsq)
-                    g = self._calls[key] = f if size == 1 else f.map(size)
+                g = self.judge(mode, lsq, size)
                 stop = start + size
                 rows[start:stop] = np.asarray(g(X[start:stop].T, P[start:stop].T,
                                                 ok[None, start:stop], mis[None, start:stop])[2]).T

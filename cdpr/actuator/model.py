@@ -30,6 +30,7 @@ enters as a 12-vector ``[O'(3), R(9, column-major)]`` (:meth:`cdpr.robot.Pose.as
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
@@ -110,13 +111,17 @@ class ActuatorModel:
     Notes
     -----
     Functions are built lazily on first use and cached on the instance (``cached_property`` and a
-    per-method dict), so one model serves any number of solves.
+    per-method dict), so one model serves any number of solves; the solvers share one model per
+    robot content and actuator (:mod:`cdpr.cache`).
     """
 
     def __init__(self, robot: Robot, actuator: str | int | None = None) -> None:
         self.robot = robot
         self.actuator: CompliantActuator = robot.actuator(actuator)
         self._rootfinders: dict[tuple[str, str], ca.Function] = {}
+        #: Held around the calls of its IPOPT solvers and their ``stats()`` (one model is shared
+        #: by every solver of an equal robot, :mod:`cdpr.cache`), and while building a Function.
+        self.lock = threading.RLock()
 
     # -- symbols ---------------------------------------------------------------------------------
 
@@ -268,12 +273,17 @@ class ActuatorModel:
             If ``method`` is not a rootfinder plugin available in this CasADi build.
         """
         m, key = self.mode(mode), (mode, method)
-        if key not in self._rootfinders:
-            self._rootfinders[key] = self._plugin(f"rf_{m.name}", method, self.mode_residual(mode)) \
-                if not m.closed else reduced_rootfinder(m.name, self.mode_residual(mode), [
-                    (m.x(u), m.equations.index(EQ[e])) for u, e in m.closed], method, self._plugin,
-                    [m.x("tB"), m.x("tD")])
-        return self._rootfinders[key]
+        found = self._rootfinders.get(key)
+        if found is not None:
+            return found
+        with self.lock:
+            if key not in self._rootfinders:
+                self._rootfinders[key] = self._plugin(
+                    f"rf_{m.name}", method, self.mode_residual(mode)) if not m.closed else \
+                    reduced_rootfinder(m.name, self.mode_residual(mode), [
+                        (m.x(u), m.equations.index(EQ[e])) for u, e in m.closed], method,
+                        self._plugin, [m.x("tB"), m.x("tD")])
+            return self._rootfinders[key]
 
     @staticmethod
     def _plugin(name: str, method: str, residual: ca.Function) -> ca.Function:
@@ -365,16 +375,17 @@ class ActuatorModel:
         One Function per sample, so a batch maps (and compiles) a single call.
         """
         key = ("solve_check", mode, method)
-        if key not in self._rootfinders:
-            rf = self.rootfinder(mode, method)
-            x0 = ca.MX.sym("x0", rf.size1_in(0))
-            p = ca.MX.sym("p", rf.size1_in(1))
-            x = rf(x0, p)
-            w = self.mode_state(mode)(x, p)
-            r = self.all_residuals(mode)(x, p)
-            self._rootfinders[key] = ca.Function(
-                f"solve_{mode}_{method}", [x0, p], [x, w, r], ["x0", "p"], ["x", "w", "r"])
-        return self._rootfinders[key]
+        with self.lock:
+            if key not in self._rootfinders:
+                rf = self.rootfinder(mode, method)
+                x0 = ca.MX.sym("x0", rf.size1_in(0))
+                p = ca.MX.sym("p", rf.size1_in(1))
+                x = rf(x0, p)
+                w = self.mode_state(mode)(x, p)
+                r = self.all_residuals(mode)(x, p)
+                self._rootfinders[key] = ca.Function(
+                    f"solve_{mode}_{method}", [x0, p], [x, w, r], ["x0", "p"], ["x", "w", "r"])
+            return self._rootfinders[key]
 
     def all_residuals(self, mode: str) -> ca.Function:
         """``residual_all_<mode>(x, p) -> r[7]``: every equation, including a mode's checks."""

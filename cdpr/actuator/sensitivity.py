@@ -104,4 +104,4 @@ def _jacobian_function(solver: ActuatorCore, mode: str) -> ca.Function:
         return ca.Function(f"jac_{mode}", [x, p],
                            [-ca.solve(ca.jacobian(res, x), ca.jacobian(res, p))])
 
-    return solver.cached(("jacobian", mode), build)
+    return solver.cached(("jacobian", mode), build, judged=False)

@@ -78,7 +78,9 @@ def solve_rootfinder(core: ActuatorCore, mode: str, given: np.ndarray, pose: Pos
 
 def warm_solve(core: ActuatorCore, mode: str, method: str
                ) -> Callable[..., EquilibriumResult]:
-    """``solve(given, pose_vector, guess[, t0]) -> EquilibriumResult``: one judged call, cached.
+    """``solve(given, pose_vector, guess[, t0]) -> EquilibriumResult``: one judged call.
+
+    The solve is bound to the calling thread's judged call (keep it in that thread).
 
     The lean path of a sample with a checked guess: the inputs are stored into the judged
     call's buffers (the pose only when it is another array than the last call's), the call
@@ -86,11 +88,7 @@ def warm_solve(core: ActuatorCore, mode: str, method: str
     <cdpr.actuator.results.EquilibriumResult.from_row>`); ``time_s`` counts from ``t0``
     (``time.perf_counter()``, default: the call's start).
     """
-    key = ("warm", mode, method)
-    found = core.cached_call(key)
-    if found is not None:
-        return found
-    call = core.judged_call(mode, method, method == "fast_newton")
+    call = core.judged_call(mode, method, method == "fast_newton")  # the calling thread's
     judged_row, from_row, clock = call.judged_row, EquilibriumResult.from_row, time.perf_counter
 
     def solve(given: Any, pose_vector: np.ndarray, guess: np.ndarray, t0: float | None = None
@@ -100,7 +98,7 @@ def warm_solve(core: ActuatorCore, mode: str, method: str
         row = judged_row(guess, pose_vector, given)
         return from_row(row, method=method, mode=mode, time_s=clock() - t0)
 
-    return core.cached_call(key, solve)
+    return solve
 
 
 def solve_ipopt(core: ActuatorCore, mode: str, given: np.ndarray, pose: Pose, guess: Any, *,
@@ -121,7 +119,7 @@ def solve_ipopt(core: ActuatorCore, mode: str, given: np.ndarray, pose: Pose, gu
             return slack
     lo, hi = core.model.tension_bounds(mode)
     if mode != "estimate":
-        with core.lock:
+        with core.lock, core.model.lock:  # (the model, and so its solvers, may be shared)
             solver = core.model.square_ipopt[mode]
             sol = solver(x0=x0, p=p, lbx=lo, ubx=hi, lbg=0.0, ubg=0.0)
             st = solver.stats()
@@ -131,7 +129,7 @@ def solve_ipopt(core: ActuatorCore, mode: str, given: np.ndarray, pose: Pose, gu
     sig = np.asarray(sigma, dtype=float)
     if sig.shape != (7,) or not np.all(np.isfinite(sig)) or np.any(sig <= 0):
         raise InvalidInputError("sigma", sigma, "7 finite standard deviations > 0")
-    with core.lock:
+    with core.lock, core.model.lock:
         solver = core.model.lsq_solver
         sol = solver(x0=x0, p=np.r_[p, sig], lbx=lo, ubx=hi)
         st = solver.stats()

@@ -98,10 +98,11 @@ class ActuatorSolver(ActuatorCore):
              strict: bool, options: dict[str, Any]) -> EquilibriumResult:
         """:meth:`solve` after its inputs ``g`` (float array of the mode's length) are checked."""
         with self.lock:
-            found = self._found.get((method, mode)) if isinstance(method, str) else None
+            known = self.local.__dict__  # this thread's: a warm path holds its own solve call
+            found = known.get((method, mode)) if isinstance(method, str) else None
             if found is None or METHODS.get(method) is not found[0]:
                 meth = lookup(method, mode)  # checked once per (name, mode, registration)
-                found = self._found[(method, mode)] = (
+                found = known[(method, mode)] = (
                     meth, None if meth.warm is None else meth.warm(self, mode))
             meth, warm = found
             pose = self.check_pose(pose)

@@ -130,7 +130,7 @@ def characteristic(solver: ActuatorCore, pose: Pose | None = None, n: int = 81,
                    lB0: np.ndarray | None = None) -> Characteristic:
     """lE(lB0) by continuation: a cold start mid-range, then Newton warm starts both ways.
 
-    Cached on the solver per pose (for the default grid).
+    Cached per robot content, tolerance and pose (for the default grid) in :mod:`cdpr.cache`.
 
     Parameters
     ----------
@@ -148,7 +148,8 @@ def characteristic(solver: ActuatorCore, pose: Pose | None = None, n: int = 81,
     pose = solver.check_pose(pose)
     if lB0 is None:
         return solver.cached(("characteristic", pose.as_vector().tobytes(), n),
-                             lambda: _characteristic(solver, pose, _grid(solver, pose, n), refine=True))
+                             lambda: _characteristic(solver, pose, _grid(solver, pose, n),
+                                                     refine=True), judged=False)
     grid = np.asarray(lB0, dtype=float)
     if grid.ndim != 1 or grid.size < 3 or not np.all(np.isfinite(grid)) or np.any(grid <= 0) \
             or np.any(np.diff(grid) <= 0):

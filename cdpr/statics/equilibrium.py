@@ -166,8 +166,6 @@ def solve_robot(
                 reasons.append(f"actuator {a.name!r}: winch cable tension"
                                f" {float(st.tension_B):.6g} N above the winch's limit"
                                f" {a.tension_max:g} N")
-        if mode == "inverse" and max(act.cache_size() for act in solvers) > SOLVER_ENTRIES:
-            cache.clear("statics.actuator_solvers")  # each new pose kept a characteristic
 
     # 2. tension distribution with the spring tensions fixed (eqs. 4-5)
     P = pose.as_vector()[None, :]  # a Pose is checked when built: trusted below
@@ -344,10 +342,6 @@ def _actuator_state(act: ActuatorSolver, mode: str, value: Any, pose: Pose, meth
         last.pop(key, None)
     return st
 
-
-#: Values a shared actuator solver may hold (an inverse solve keeps the characteristic of each new
-#: pose, about 30 KiB) before :func:`solve_robot` lets the solvers be rebuilt.
-SOLVER_ENTRIES = 256
 
 #: Largest change of the pose (position [m], rotation entries) and of ``lB0`` [m] from the last
 #: answer, relative to ``lB0``, for a warm start of the prediction (a speed heuristic: the warm

@@ -15,12 +15,10 @@ import numpy as np
 import pytest
 from test_robot_equilibrium import BALANCE_TOL, net_wrench
 
-import cdpr.statics.equilibrium as equilibrium
 from cdpr import InvalidInputError, Pose, cache, load_example
 from cdpr.actuator.core import ActuatorCore
 from cdpr.statics import actuator_wrench, external_wrench, robot_wrench_matrices, solve_robot
 from cdpr.statics.balance import loaded_wrench_function
-from cdpr.statics.loaded import actuator_solvers
 
 #: Warm against cold [m] and relative to the largest tension: both end on the same root.
 SAME = 1e-12
@@ -194,13 +192,17 @@ def test_degenerate_geometry_keeps_its_typed_error():
 
 
 def test_inverse_solves_at_many_poses_stay_bounded(eight, monkeypatch):
-    monkeypatch.setattr(equilibrium, "SOLVER_ENTRIES", 3)
+    # each new pose of an inverse solve keeps a characteristic (cdpr.cache): the cache's bound,
+    # not the solver, limits them, the oldest dropped first
     cache.clear()
     poses = path(eight, 6)
-    first = actuator_solvers(eight)[0]
+    solve_robot(eight, poses[0], lE=0.2)
+    base = cache.info()["entries"]
+    monkeypatch.setattr(cache, "MAX_ENTRIES", base + 2)
+    evictions = cache.info()["evictions"]
     warm = [solve_robot(eight, p, lE=0.2) for p in poses]
-    assert actuator_solvers(eight)[0] is not first  # rebuilt once it held too much
-    assert actuator_solvers(eight)[0].cache_size() <= 3 + 1
+    info = cache.info()
+    assert info["entries"] <= base + 2 and info["evictions"] > evictions
     for p, w in zip(poses, warm, strict=True):
         cache.clear()
         assert_same(w, solve_robot(eight, p, lE=0.2))
