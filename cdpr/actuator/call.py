@@ -146,6 +146,10 @@ class SolveCall:
     row, flag
         Judged calls only: result rows (size, :data:`~cdpr.actuator.results.ROW_SIZE`) and
         verdicts (size, 1), else None.
+    pose
+        The pose vector (an array object) whose values the first row of :attr:`p` holds, for a
+        caller that stores the pose only when it changes (:meth:`judged_row`); None when
+        unknown (any other store resets it).
 
     Notes
     -----
@@ -179,7 +183,7 @@ class SolveCall:
         for i, a in enumerate((self.x, self.w, self.r, *outputs)):
             self._buf.set_res(i, memoryview(a))
         self._lock = threading.Lock()
-        self._pose: np.ndarray | None = None  # the pose row last stored by judged_row
+        self.pose: np.ndarray | None = None  # the pose row last stored by a warm solve
         self._views = (self.x0[0], self.p[0, :12], self.p[0, 12:],
                        None if self.row is None else self.row[0])
 
@@ -214,7 +218,7 @@ class SolveCall:
         X0, P = np.atleast_2d(X0), np.atleast_2d(P)
         k = X0.shape[0]
         self.x0[:k], self.p[:k] = X0, P
-        self._pose = None  # the pose row is overwritten: judged_row must store its own
+        self.pose = None  # the pose row is overwritten: a warm solve must store its own
         if k < self.size:
             self.x0[k:], self.p[k:] = X0[0], P[0]
         self._eval()
@@ -232,11 +236,11 @@ class SolveCall:
             x0_[:] = x0
             if given is None:
                 self.p[0] = p
-                self._pose = None
+                self.pose = None
             else:
-                if p is not self._pose:
+                if p is not self.pose:
                     pose_[:] = p
-                    self._pose = p
+                    self.pose = p
                 given_[:] = given
             self._eval()
             row = row_.copy()

@@ -98,7 +98,8 @@ class ActuatorCore:
         self.judge_settings = (self.tol, self.sensor_sigma, self.n_sigma)
         self.lock = threading.RLock()
         self.local = threading.local()  # per thread: the warm paths found (solver.py)
-        self._pose_memo: tuple[Pose, np.ndarray] | None = None
+        #: The last pose :meth:`check_pose` accepted and its vector (poses are immutable).
+        self.pose_memo: tuple[Pose, np.ndarray] | None = None
         self._built = 0  # values this core built through cached()
 
     # -- inputs ----------------------------------------------------------------------------------
@@ -115,7 +116,7 @@ class ActuatorCore:
         """
         if pose is None:
             pose = self.robot.pose
-        memo = self._pose_memo
+        memo = self.pose_memo
         if memo is not None and pose is memo[0]:  # poses are immutable: checked once
             return pose
         if not isinstance(pose, Pose):
@@ -129,12 +130,12 @@ class ActuatorCore:
             raise SingularGeometryError(
                 f"the winch exit B = {a.B.tolist()} m coincides with the spring attachment A at this"
                 " pose: the branch directions at node C are undefined")
-        self._pose_memo = (pose, pose.as_vector())
+        self.pose_memo = (pose, pose.as_vector())
         return pose
 
     def pose_vector(self, pose: Pose) -> np.ndarray:
         """``pose.as_vector()`` [m, -], reused for the last pose :meth:`check_pose` accepted."""
-        memo = self._pose_memo
+        memo = self.pose_memo
         return memo[1] if memo is not None and pose is memo[0] else pose.as_vector()
 
     def check_mode(self, mode: Any) -> Mode:

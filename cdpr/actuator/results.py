@@ -158,12 +158,13 @@ class EquilibriumResult:
 
     @classmethod
     def from_row(cls, row: np.ndarray, *, method: str, mode: str, time_s: float,
-                 iterations: int = -1) -> EquilibriumResult:
+                 iterations: int = -1, valid: bool | None = None) -> EquilibriumResult:
         """One sample from a read-only result row in the layout of :data:`ROW_FIELDS`.
 
         The light construction of a single solve: no field is built until it is read, then it is
         a read-only 0-d (points (3,)) view of ``row`` (flags as booleans), the same fields as
         the constructor makes. ``row`` must not change afterwards (pass a read-only copy).
+        ``valid``: the judge's verdict on the row (every flag holds), when the caller has it.
         """
         out = object.__new__(cls)
         if iterations == -1:
@@ -171,7 +172,8 @@ class EquilibriumResult:
         else:
             it = np.array(iterations)
             it.setflags(write=False)
-        out.__dict__.update(_row=row, iterations=it, method=method, mode=mode, time_s=time_s)
+        out.__dict__.update(_row=row, iterations=it, method=method, mode=mode, time_s=time_s,
+                            _valid=None if valid is None else _TRUE if valid else _FALSE)
         return out
 
     @classmethod
@@ -190,31 +192,14 @@ class EquilibriumResult:
         return cls(**out, iterations=np.asarray(iterations), method=method, mode=mode,
                    time_s=time_s)
 
-    def __getattr__(self, name: str) -> Any:
-        """A field of a :meth:`from_row` result not read yet: its view of the row, kept."""
-        d = self.__dict__
-        row = d.get("_row")
-        if row is not None:
-            at = _LAZY_FIELDS.get(name)
-            if at is not None:
-                v = d[name] = row[at]
-                return v
-            k = _LAZY_FLAGS.get(name)
-            if k is not None:
-                flags = d.get("_flags")
-                if flags is None:
-                    flags = d["_flags"] = row[_ROW_FLAGS:] != 0.0
-                    flags.setflags(write=False)
-                v = d[name] = flags[k, ...]
-                return v
-        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
-
     @property
     def valid(self) -> np.ndarray:
         """True where every validity check holds (bool, scalar or (N,))."""
-        row = self.__dict__.get("_row")
-        if row is not None:  # one sample from a row: its flags, at once
-            return _FALSE if 0.0 in row[_ROW_FLAGS:].tolist() else _TRUE
+        d = self.__dict__
+        row = d.get("_row")
+        if row is not None:  # one sample from a row: the judge's verdict, or its flags at once
+            v = d["_valid"]
+            return v if v is not None else _FALSE if 0.0 in row[_ROW_FLAGS:].tolist() else _TRUE
         out = np.ones(np.shape(self.lE), dtype=bool)
         for name in VALIDITY_FLAGS:
             out &= getattr(self, name)
@@ -293,6 +278,40 @@ class EquilibriumResult:
             kwargs[k] = str(kwargs[k])
         kwargs["time_s"] = float(kwargs["time_s"])
         return cls(**kwargs)
+
+
+class _RowField:
+    """A field of a :meth:`EquilibriumResult.from_row` result, read from its row once.
+
+    The view of the row is made on first read and kept in the instance: a non-data descriptor, so
+    a value in the instance wins and the constructor's fields never reach it.
+    """
+
+    __slots__ = ("at", "flag", "name")
+
+    def __init__(self, name: str) -> None:
+        self.name, self.at, self.flag = name, _LAZY_FIELDS.get(name), _LAZY_FLAGS.get(name)
+
+    def __get__(self, obj: Any, owner: Any = None) -> Any:
+        if obj is None:
+            return self
+        d = obj.__dict__
+        row = d.get("_row")
+        if row is None:
+            raise AttributeError(f"{type(obj).__name__!r} object has no attribute {self.name!r}")
+        if self.at is not None:
+            v = d[self.name] = row[self.at]
+            return v
+        flags = d.get("_flags")
+        if flags is None:
+            flags = d["_flags"] = row[_ROW_FLAGS:] != 0.0
+            flags.setflags(write=False)
+        v = d[self.name] = flags[self.flag, ...]
+        return v
+
+
+for _name in (*_LAZY_FIELDS, *_LAZY_FLAGS):  # after the dataclass: not taken for defaults
+    setattr(EquilibriumResult, _name, _RowField(_name))
 
 
 def write_csv(columns: dict[str, np.ndarray], path: str | Path) -> Path:

@@ -12,12 +12,14 @@ Each is a ``solve(core, mode, given, pose, guess, **options)`` registered in
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 
+from cdpr.actuator.call import VALID
 from cdpr.actuator.core import ActuatorCore
 from cdpr.actuator.model import MODES, ROOTFINDERS
 from cdpr.actuator.registry import Method, register
@@ -25,6 +27,8 @@ from cdpr.actuator.results import EquilibriumResult
 from cdpr.actuator.start import cold_start
 from cdpr.errors import InvalidInputError
 from cdpr.pose import Pose
+
+_F64 = np.dtype(np.float64)
 
 __all__ = ["DEFAULT_SIGMA", "IPOPT_LSQ_OK", "solve_ipopt", "solve_rootfinder", "start",
            "warm_solve"]
@@ -67,36 +71,79 @@ def solve_rootfinder(core: ActuatorCore, mode: str, given: np.ndarray, pose: Pos
     compiler is present (the call a :class:`~cdpr.actuator.buffered.BufferedSolver` uses); the
     other plugins do not generate code and are interpreted.
     """
+    t0 = time.perf_counter()
     if guess is None:
-        t0 = time.perf_counter()
         guess, slack = start(core, mode, given, pose, method)
         if slack is not None:
             return slack
-        return warm_solve(core, mode, method)(given, core.pose_vector(pose), guess, t0)
-    return warm_solve(core, mode, method)(given, core.pose_vector(pose), guess)
+    return warm_solve(core, mode, method)(given, pose, guess, t0)
 
 
 def warm_solve(core: ActuatorCore, mode: str, method: str
                ) -> Callable[..., EquilibriumResult]:
-    """``solve(given, pose_vector, guess[, t0]) -> EquilibriumResult``: one judged call.
+    """``solve(given, pose, guess[, t0]) -> EquilibriumResult``: one judged call, lean.
 
-    The solve is bound to the calling thread's judged call (keep it in that thread).
-
-    The lean path of a sample with a checked guess: the inputs are stored into the judged
-    call's buffers (the pose only when it is another array than the last call's), the call
-    solves and judges, and the result reads the row it wrote (:meth:`EquilibriumResult.from_row
-    <cdpr.actuator.results.EquilibriumResult.from_row>`); ``time_s`` counts from ``t0``
-    (``time.perf_counter()``, default: the call's start).
+    The path of a single sample with a guess: ``given`` the mode's checked inputs (floats),
+    ``pose`` a Pose or None (checked as :meth:`ActuatorCore.check_pose
+    <cdpr.actuator.core.ActuatorCore.check_pose>`, once per pose object), ``guess`` the mode's
+    unknowns (checked as :meth:`ActuatorCore.check_guess
+    <cdpr.actuator.core.ActuatorCore.check_guess>`, with a quick path for a float64 array or a
+    list of numbers; a NaN or inf in a guess, which gives no valid root, is looked for when the
+    verdict is not valid and then raises the check's error). The inputs are stored into the
+    calling thread's judged call (the pose only when it is another array than the last call's),
+    the call solves and judges, and the result reads a copy of the row it wrote, its verdict
+    taken from the call's
+    (:meth:`EquilibriumResult.from_row <cdpr.actuator.results.EquilibriumResult.from_row>`);
+    ``time_s`` counts from ``t0`` (``time.perf_counter()``, default: the call's start). Bound to
+    the calling thread's call: keep it in that thread.
     """
     call = core.judged_call(mode, method, method == "fast_newton")  # the calling thread's
-    judged_row, from_row, clock = call.judged_row, EquilibriumResult.from_row, time.perf_counter
+    from_row, clock, check_pose, check_guess = (EquilibriumResult.from_row, time.perf_counter,
+                                                core.check_pose, core.check_guess)
+    x0, p, ev = call.x0[0], call.p[0], call.eval
+    x0_, given_, pose_, flag_, row_ = (memoryview(x0), memoryview(p[12:]), memoryview(p[:12]),
+                                       memoryview(call.flag[0]), memoryview(call.row[0]))
+    nx, n, robot, isfinite, frombuffer = x0.size, p.size - 12, core.robot, math.isfinite, \
+        np.frombuffer
+    always = mode == "inverse"  # its closed forms ignore some guesses: check them first
 
-    def solve(given: Any, pose_vector: np.ndarray, guess: np.ndarray, t0: float | None = None
+    def store_guess(guess: Any) -> None:
+        """x0 = guess: a float64 vector by one buffer copy, a list of numbers by numpy."""
+        try:
+            x0_[:] = memoryview(guess)  # format 'd' and shape (nx,), or it raises
+        except (TypeError, ValueError):
+            if (type(guess) is not list and type(guess) is not tuple) or len(guess) != nx:
+                x0[:] = check_guess(mode, guess)  # the exact check, or its typed error
+                return
+            try:
+                x0[:] = guess
+            except (TypeError, ValueError):
+                x0[:] = check_guess(mode, guess)
+                return
+        if always and not isfinite(sum(x0_.tolist())):
+            check_guess(mode, guess)  # its typed error
+
+    def solve(given: Any, pose: Pose | None, guess: Any, t0: float | None = None
               ) -> EquilibriumResult:
         if t0 is None:
             t0 = clock()
-        row = judged_row(guess, pose_vector, given)
-        return from_row(row, method=method, mode=mode, time_s=clock() - t0)
+        memo = core.pose_memo
+        if memo is None or (pose is not memo[0] and (pose is not None or robot.pose
+                                                     is not memo[0])):
+            check_pose(pose)
+            memo = core.pose_memo
+        store_guess(guess)
+        if memo[1] is not call.pose:
+            pose_[:] = memoryview(memo[1])
+            call.pose = memo[1]
+        for k in range(n):
+            given_[k] = given[k]
+        ev()
+        valid = flag_[0] == VALID
+        if not valid and not isfinite(sum(x0_.tolist())):
+            check_guess(mode, guess)  # a non-finite guess is the caller's: its typed error
+        return from_row(frombuffer(bytes(row_)), method=method, mode=mode,
+                        time_s=clock() - t0, valid=valid)
 
     return solve
 

@@ -94,9 +94,21 @@ class ActuatorSolver(ActuatorCore):
             raise InvalidInputError("given", given, f"{len(m.given)} value(s) for {m.name}")
         return self._run(m.name, g, pose, method, guess, strict, options)
 
-    def _run(self, mode: str, g: np.ndarray, pose: Pose | None, method: str, guess: Any,
+    def _run(self, mode: str, g: Any, pose: Pose | None, method: str, guess: Any,
              strict: bool, options: dict[str, Any]) -> EquilibriumResult:
-        """:meth:`solve` after its inputs ``g`` (float array of the mode's length) are checked."""
+        """:meth:`solve` after its inputs ``g`` (the mode's floats, checked) are checked.
+
+        A sample with a guess and no options takes the method's warm path found before in this
+        thread (:attr:`Method.warm <cdpr.actuator.registry.Method>`: one judged call on the
+        thread's own buffers, no lock); anything else runs under :attr:`lock`.
+        """
+        if guess is not None and not options and type(method) is str:
+            found = self.local.__dict__.get((method, mode))  # this thread's
+            if found is not None and found[1] is not None and METHODS.get(method) is found[0]:
+                res = found[1](g, pose, guess)
+                if strict and not res.valid:  # (one look at the verdict when all hold)
+                    self.raise_if_invalid(res)
+                return res
         with self.lock:
             known = self.local.__dict__  # this thread's: a warm path holds its own solve call
             found = known.get((method, mode)) if isinstance(method, str) else None
@@ -105,10 +117,11 @@ class ActuatorSolver(ActuatorCore):
                 found = known[(method, mode)] = (
                     meth, None if meth.warm is None else meth.warm(self, mode))
             meth, warm = found
-            pose = self.check_pose(pose)
             if guess is not None and warm is not None and not options:  # the lean path
-                res = warm(g, self.pose_vector(pose), self.check_guess(mode, guess))
+                res = warm(g, pose, guess)
             else:
+                pose = self.check_pose(pose)
+                g = np.array(g, dtype=float)
                 res = self._solve_with(meth, mode, g, pose, guess, strict, options)
         if strict and not res.valid:  # (one look at the flags when all hold)
             self.raise_if_invalid(res)
@@ -167,7 +180,7 @@ class ActuatorSolver(ActuatorCore):
         """
         if type(lB0) is not float or not 0.0 < lB0 < math.inf:  # (the common case, quickly)
             lB0 = scalar("lB0", lB0, "m", low=0.0, strict=True)
-        return self._run("predict", np.array([lB0]), pose, method, guess, strict, {})
+        return self._run("predict", (lB0,), pose, method, guess, strict, {})
 
     def inverse(self, lE: float, *, pose: Pose | None = None, method: str = "fast_newton",
                 guess: Any = None, strict: bool = True) -> EquilibriumResult:
@@ -222,13 +235,15 @@ class ActuatorSolver(ActuatorCore):
             As :meth:`predict`; ``UnreachableError`` with ``limit="rod_balance"`` (``strict``)
             when the reading is inconsistent: EE2 would not be in equilibrium on its rod.
         """
-        lB0 = scalar("lB0", lB0, "m", low=0.0, strict=True)
-        lA = scalar("lA", lA, "m")
+        if type(lB0) is not float or not 0.0 < lB0 < math.inf:  # (the common case, quickly)
+            lB0 = scalar("lB0", lB0, "m", low=0.0, strict=True)
+        if type(lA) is not float or not -math.inf < lA < math.inf:
+            lA = scalar("lA", lA, "m")
         lo, hi = self.actuator.lA_range
         if strict and not lo <= lA <= hi:
             raise InvalidInputError("lA", lA, f"a sensor reading in the spring's linear range"
                                     f" [{lo:g}, {hi:g}] m (or strict=False for a flagged result)")
-        return self._run("estimate", np.array([lA, lB0]), pose, method, guess, strict, options)
+        return self._run("estimate", (lA, lB0), pose, method, guess, strict, options)
 
     def trajectory(self, values: Any, **kwargs: Any) -> EquilibriumResult:
         """Warm-started sequence of samples; see :func:`cdpr.actuator.batch.trajectory`."""

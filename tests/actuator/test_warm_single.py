@@ -1,0 +1,86 @@
+"""The warm single solve (a guess given): every kind of guess gives the checked path's answer or
+its typed error, and its verdict is the judge's.
+
+Oracle: the same solve from the guess as a plain float64 array, and the result rebuilt from the
+same row by :meth:`EquilibriumResult.from_rows` (every flag read from the row, not the verdict).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cdpr import InvalidInputError, load_example
+from cdpr.actuator import ActuatorSolver, EquilibriumResult
+from cdpr.actuator.results import ROW_SIZE
+
+
+@pytest.fixture(scope="module")
+def warm():
+    solver = ActuatorSolver(load_example("sensors2018"))
+    r = solver.predict(0.65)
+    g = np.r_[r.C, r.lE, r.tension_B, r.tension_D, r.lA]
+    gi = np.r_[r.C, r.tension_B, r.tension_D, r.lA, r.lB0]
+    return solver, r, {"predict": g, "estimate": g[:6], "inverse": gi}
+
+
+def run(solver, r, mode, guess, strict=True):
+    if mode == "predict":
+        return solver.predict(0.651, guess=guess, strict=strict)
+    if mode == "estimate":
+        return solver.estimate(0.6502, float(r.lA), guess=guess, strict=strict)
+    return solver.inverse(float(r.lE) + 1e-3, guess=guess, strict=strict)
+
+
+def same(a, b):
+    np.testing.assert_equal(a.as_dict() | {"time_s": 0}, b.as_dict() | {"time_s": 0})
+
+
+@pytest.mark.parametrize("mode", ["predict", "estimate", "inverse"])
+def test_every_kind_of_guess_gives_the_same_answer(warm, mode):
+    solver, r, guesses = warm
+    g = guesses[mode]
+    ref = run(solver, r, mode, g)
+    assert bool(ref.valid)
+    wide = np.zeros((g.size, 2))
+    wide[:, 0] = g
+    for other in (g.tolist(), tuple(g.tolist()), [np.float64(v) for v in g],
+                  [np.array(v) for v in g], g[None, :], wide[:, 0], g.astype(">f8"),
+                  g.astype(np.float32).astype(float), np.asfortranarray(g)):
+        got = run(solver, r, mode, other)
+        if other is not None and np.array_equal(np.asarray(other, float).ravel(), g):
+            same(got, ref)
+        else:
+            assert bool(got.valid)
+
+
+@pytest.mark.parametrize("mode", ["predict", "estimate", "inverse"])
+@pytest.mark.parametrize("strict", [True, False])
+def test_a_bad_guess_raises_the_typed_error(warm, mode, strict):
+    solver, r, guesses = warm
+    g = guesses[mode]
+    for k in range(g.size):  # NaN or inf in any entry, also those the inverse's closed forms skip
+        for bad in (np.nan, np.inf):
+            b = g.copy()
+            b[k] = bad
+            for kind in (b, b.tolist()):
+                with pytest.raises(InvalidInputError, match="guess"):
+                    run(solver, r, mode, kind, strict)
+    for bad in (g[:-1], g.tolist() + [1.0], "abc", [None] * g.size, 1.0, [g.tolist()] * 2):
+        with pytest.raises(InvalidInputError, match="guess"):
+            run(solver, r, mode, bad, strict)
+
+
+def test_the_verdict_is_the_rows_flags(warm):
+    solver, r, guesses = warm
+    g = guesses["predict"]
+    for b in (0.64, 0.651, 0.9, 0.3):  # valid, and flagged (slack, off the rod or unconverged)
+        got = solver.predict(b, guess=g, strict=False)
+        rows = np.asarray(got._row, float)[None, :]
+        assert rows.shape == (1, ROW_SIZE)
+        full = EquilibriumResult.from_rows(rows, iterations=[-1], method="x", mode="predict",
+                                           time_s=0.0)
+        assert bool(got.valid) == bool(full.valid[0])
+        assert got.reasons() == full.reasons()
+        with pytest.raises(ValueError):
+            got.lE[...] = 0.0  # read-only, as every result
