@@ -66,13 +66,13 @@ def test_a_bad_guess_raises_the_typed_error(warm, mode, strict):
             for kind in (b, b.tolist()):
                 with pytest.raises(InvalidInputError, match="guess"):
                     run(solver, r, mode, kind, strict)
-    for bad in (g[:-1], g.tolist() + [1.0], "abc", [None] * g.size, 1.0, [g.tolist()] * 2):
+    for bad in (g[:-1], [*g.tolist(), 1.0], "abc", [None] * g.size, 1.0, [g.tolist()] * 2):
         with pytest.raises(InvalidInputError, match="guess"):
             run(solver, r, mode, bad, strict)
 
 
 def test_the_verdict_is_the_rows_flags(warm):
-    solver, r, guesses = warm
+    solver, _, guesses = warm
     g = guesses["predict"]
     for b in (0.64, 0.651, 0.9, 0.3):  # valid, and flagged (slack, off the rod or unconverged)
         got = solver.predict(b, guess=g, strict=False)
