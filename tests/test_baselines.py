@@ -62,6 +62,32 @@ def test_actuator_baseline_predict_and_estimate_equal_cdpr(sensors):
     assert est["residual"].max() < 1e-9
 
 
+def test_actuator_baseline_consistent_reading_equals_cdpr(sensors):
+    # the checked estimate ramp's consistent reading is cdpr's lA_consistent, on readings off the
+    # model by up to a few sensor counts (verdicts both ways) and on the exact ones
+    params = actuator_params(sensors.actuators[0], sensors.gravity)
+    pose = pose_vector(sensors.pose.position, sensors.pose.rotation)
+    solver = ActuatorSolver(sensors)
+    lB0 = np.linspace(0.62, 0.70, 9)
+    exact = np.asarray(solver.trajectory(lB0).lA)
+    off = exact + np.random.default_rng(3).normal(0.0, 8e-4, lB0.shape)
+    for lA in (exact, off):
+        base = act.warm_ramp_checked(params, pose, lB0, lA, compiled=COMPILED)
+        assert base["consistent_residual"].max() < 1e-9
+        ours = [solver.estimate(float(x), float(y), strict=False) for x, y in zip(lB0, lA,
+                                                                                  strict=True)]
+        np.testing.assert_allclose(base["lA_consistent"], [float(e.lA_consistent) for e in ours],
+                                   rtol=0, atol=TOL["state"])
+        if lA is exact:  # (off the model, the estimate's system has other roots a warm chain
+            # may follow: its estimates are compared in the test above)
+            np.testing.assert_allclose(base["x"][:, 3], [float(e.lE) for e in ours], rtol=0,
+                                       atol=TOL["state"])
+    sigma = solver.sensor_sigma * solver.n_sigma
+    flagged = np.abs(off - base["lA_consistent"]) > sigma
+    assert flagged.any() and not flagged.all()  # both verdicts occur: the check is exercised
+    assert [not bool(e.valid) for e in ours] == flagged.tolist()
+
+
 def _eight_cable_problems(n: int, seed: int = 0):
     """W (n, 6, 8): eight_cable's 7 cables at random poses plus a spring column, w, tau."""
     robot = load_example("eight_cable")

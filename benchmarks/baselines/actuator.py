@@ -151,3 +151,58 @@ def warm_ramp(params: dict, pose: np.ndarray, lB0: np.ndarray, lA: np.ndarray | 
     r = np.array([np.max(np.abs(np.asarray(res(x, pose, q)).ravel()[list(MODES[mode][1])]))
                   for x in X])
     return {"x": X, "residual": r, "seconds": seconds, "per_sample": seconds / n}
+
+
+def warm_ramp_checked(params: dict, pose: np.ndarray, lB0: np.ndarray, lA: np.ndarray,
+                      guess: np.ndarray | None = None, compiled: bool = True) -> dict[str, Any]:
+    """The warm ``estimate`` loop of :func:`warm_ramp` plus, per sample, the consistent reading.
+
+    The floor of an exact verdict on a reading (docs/model.md, estimation's rod balance): after
+    each estimate, the full prediction system (r0-r6, lA free, the sample's lB0) is solved by the
+    compiled ``fast_newton`` from the estimate's state with lA = the reading; its lA is the
+    consistent reading, and the reading is judged by its distance to it.
+
+    Returns
+    -------
+    dict
+        As :func:`warm_ramp` (``x`` the estimates), plus ``lA_consistent`` (N,) [m] and
+        ``consistent_residual`` (N,) the prediction system's largest residual at that root.
+    """
+    est, pred = solver("estimate", compiled), solver("predict", compiled)
+    q = param_vector(params)
+    lB0, lA = np.asarray(lB0, float), np.asarray(lA, float)
+    G = np.column_stack([lA, lB0])
+    n = len(lB0)
+    if guess is None:
+        guess = warm_ramp(params, pose, lB0[:1], compiled=compiled)["x"][0, :6]
+    z, g, out = np.array(guess, float), np.zeros(2), np.zeros(6)
+    y, b, yout = np.zeros(7), np.zeros(1), np.zeros(7)
+    pose_in, q_in = np.array(pose, float), q.copy()
+    buf_e, run_e = est.buffer()
+    for k, arr in enumerate((z, g, pose_in, q_in)):
+        buf_e.set_arg(k, memoryview(arr))
+    buf_e.set_res(0, memoryview(out))
+    buf_p, run_p = pred.buffer()
+    for k, arr in enumerate((y, b, pose_in, q_in)):
+        buf_p.set_arg(k, memoryview(arr))
+    buf_p.set_res(0, memoryview(yout))
+    Z, Y = np.empty((n, 6)), np.empty((n, 7))
+    t0 = time.perf_counter()
+    for k in range(n):
+        g[:] = G[k]
+        run_e()
+        z[:] = out
+        Z[k] = out
+        y[:6] = out  # the prediction from the estimate's state, lA = the reading
+        y[6] = g[0]
+        b[0] = g[1]
+        run_p()
+        Y[k] = yout
+    seconds = time.perf_counter() - t0
+    X = np.column_stack([Z, G])
+    res = residual_function()
+    r = np.array([np.max(np.abs(np.asarray(res(x, pose, q)).ravel()[:6])) for x in X])
+    rc = np.array([np.max(np.abs(np.asarray(res(np.r_[yk, bk], pose, q)).ravel()))
+                   for yk, bk in zip(Y, lB0, strict=True)])
+    return {"x": X, "residual": r, "lA_consistent": Y[:, 6], "consistent_residual": rc,
+            "seconds": seconds, "per_sample": seconds / n}

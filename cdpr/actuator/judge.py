@@ -15,7 +15,9 @@ In estimate mode the sensor's reading lA is given and EE2's balance on its rod (
 check. A reading is judged by its distance to the nearest *consistent* reading on the model: from
 the estimate's state, Newton on the full prediction system (all 7 equations, lA free, lB0 given;
 the model's ``fast_newton`` prediction rootfinder) finds the equilibrium the winch length gives;
-its lA is the consistent reading ``lA_consistent`` and
+its lA is the consistent reading ``lA_consistent`` (the estimate's own state when it already
+satisfies every equation within ``tol`` with both cables taut: then the reading is consistent by
+definition and the solve is skipped) and
 
     lA_inconsistency = |lA - lA_consistent| / sensor_sigma,
 
@@ -140,7 +142,14 @@ def judge_function(model: ActuatorModel, mode: str, tol: float, sensor_sigma: fl
     p = ca.MX.sym("p", 12 + len(m.given))
     ok, misfit = ca.MX.sym("ok"), ca.MX.sym("misfit")
     rf = model.rootfinder("predict", "fast_newton")
-    y = rf(ca.vertcat(x, p[12]), ca.vertcat(p[:12], p[13]))  # lA free, from the reading
+    y0, q = ca.vertcat(x, p[12]), ca.vertcat(p[:12], p[13])  # lA free, from the reading
+    r0 = model.mode_residual("predict")(y0, q)
+    # the estimate already is a physical root of the prediction within tol (its rod balance
+    # holds): it is the consistent state itself, so the prediction solve is skipped (exactly:
+    # the same test as the judge's `found`, on y0)
+    root = ca.mmin(ca.vertcat(ca.fabs(y0) < ca.inf, ca.fabs(r0) <= tol, y0[4] > 0.0,
+                              y0[5] > 0.0))
+    y = ca.if_else(root, y0, rf(y0, q), True)  # short-circuit: Newton runs only if needed
     out = rows(x, p, ok, misfit, y)
     return ca.Function(f"judge_{mode}", [x, p, ok, misfit], list(out),
                        ["x", "p", "ok", "misfit"], ["w", "r", "row", "flag"])

@@ -84,3 +84,19 @@ def test_the_verdict_is_the_rows_flags(warm):
         assert got.reasons() == full.reasons()
         with pytest.raises(ValueError):
             got.lE[...] = 0.0  # read-only, as every result
+
+
+def test_a_consistent_reading_is_its_own_consistent_reading(warm):
+    # the judge skips the prediction solve exactly when the estimate already satisfies all seven
+    # equations within tol: then lA_consistent is the reading itself; otherwise it is the
+    # prediction's lA at that lB0 (the oracle: a prediction solved on its own)
+    solver, _, _ = warm
+    for b in (0.62, 0.65, 0.68):
+        pred = solver.predict(b)
+        exact = solver.estimate(b, float(pred.lA))
+        assert abs(float(exact.rod_residual)) <= solver.tol
+        assert float(exact.lA_consistent) == float(pred.lA) and float(exact.lA_inconsistency) == 0
+        off = solver.estimate(b, float(pred.lA) + 5e-4, strict=False)
+        assert abs(float(off.rod_residual)) > solver.tol
+        assert abs(float(off.lA_consistent) - float(pred.lA)) < 1e-9
+        assert float(off.lA_inconsistency) == pytest.approx(5e-4 / solver.sensor_sigma, rel=1e-5)
