@@ -279,4 +279,4 @@ class BufferedSolver:
         """The checked :class:`~cdpr.actuator.results.EquilibriumResult` of the last solve."""
         row = self.call.row[0].copy()
         row.setflags(write=False)
-        return EquilibriumResult.from_row(row, method="buffered", mode=self.mode, time_s=0.0)
+        return EquilibriumResult.judged_row(row, "buffered", self.mode, 0.0, self.valid)

@@ -158,13 +158,12 @@ class EquilibriumResult:
 
     @classmethod
     def from_row(cls, row: np.ndarray, *, method: str, mode: str, time_s: float,
-                 iterations: int = -1, valid: bool | None = None) -> EquilibriumResult:
+                 iterations: int = -1) -> EquilibriumResult:
         """One sample from a read-only result row in the layout of :data:`ROW_FIELDS`.
 
         The light construction of a single solve: no field is built until it is read, then it is
         a read-only 0-d (points (3,)) view of ``row`` (flags as booleans), the same fields as
         the constructor makes. ``row`` must not change afterwards (pass a read-only copy).
-        ``valid``: the judge's verdict on the row (every flag holds), when the caller has it.
         """
         out = object.__new__(cls)
         if iterations == -1:
@@ -173,7 +172,20 @@ class EquilibriumResult:
             it = np.array(iterations)
             it.setflags(write=False)
         out.__dict__.update(_row=row, iterations=it, method=method, mode=mode, time_s=time_s,
-                            _valid=None if valid is None else _TRUE if valid else _FALSE)
+                            _valid=None)
+        return out
+
+    @classmethod
+    def judged_row(cls, row: np.ndarray, method: str, mode: str, time_s: float, valid: bool
+                   ) -> EquilibriumResult:
+        """:meth:`from_row` with the judge's verdict ``valid`` (every flag holds), no iterations.
+
+        The warm single solve's construction (positional, one dict of six entries).
+        """
+        out = object.__new__(cls)
+        d = out.__dict__
+        d["_row"], d["iterations"], d["method"], d["mode"], d["time_s"], d["_valid"] = (
+            row, _NOT_REPORTED, method, mode, time_s, _TRUE if valid else _FALSE)
         return out
 
     @classmethod

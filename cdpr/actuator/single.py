@@ -98,30 +98,24 @@ def warm_solve(core: ActuatorCore, mode: str, method: str
     the calling thread's call: keep it in that thread.
     """
     call = core.judged_call(mode, method, method == "fast_newton")  # the calling thread's
-    from_row, clock, check_pose, check_guess = (EquilibriumResult.from_row, time.perf_counter,
-                                                core.check_pose, core.check_guess)
+    result, clock, check_pose, check_guess = (EquilibriumResult.judged_row, time.perf_counter,
+                                              core.check_pose, core.check_guess)
     x0, p, ev = call.x0[0], call.p[0], call.eval
     x0_, given_, pose_, flag_, row_ = (memoryview(x0), memoryview(p[12:]), memoryview(p[:12]),
                                        memoryview(call.flag[0]), memoryview(call.row[0]))
-    nx, n, robot, isfinite, frombuffer = x0.size, p.size - 12, core.robot, math.isfinite, \
+    nx, two, robot, isfinite, frombuffer = x0.size, p.size == 14, core.robot, math.isfinite, \
         np.frombuffer
     always = mode == "inverse"  # its closed forms ignore some guesses: check them first
 
     def store_guess(guess: Any) -> None:
-        """x0 = guess: a float64 vector by one buffer copy, a list of numbers by numpy."""
+        """x0 = guess, not a float64 vector: a list of numbers by numpy, else checked."""
+        if (type(guess) is not list and type(guess) is not tuple) or len(guess) != nx:
+            x0[:] = check_guess(mode, guess)  # the exact check, or its typed error
+            return
         try:
-            x0_[:] = memoryview(guess)  # format 'd' and shape (nx,), or it raises
+            x0[:] = guess
         except (TypeError, ValueError):
-            if (type(guess) is not list and type(guess) is not tuple) or len(guess) != nx:
-                x0[:] = check_guess(mode, guess)  # the exact check, or its typed error
-                return
-            try:
-                x0[:] = guess
-            except (TypeError, ValueError):
-                x0[:] = check_guess(mode, guess)
-                return
-        if always and not isfinite(sum(x0_.tolist())):
-            check_guess(mode, guess)  # its typed error
+            x0[:] = check_guess(mode, guess)
 
     def solve(given: Any, pose: Pose | None, guess: Any, t0: float | None = None
               ) -> EquilibriumResult:
@@ -132,18 +126,23 @@ def warm_solve(core: ActuatorCore, mode: str, method: str
                                                      is not memo[0])):
             check_pose(pose)
             memo = core.pose_memo
-        store_guess(guess)
+        try:
+            x0_[:] = memoryview(guess)  # a float64 vector: format 'd' and shape (nx,), or raises
+        except (TypeError, ValueError):
+            store_guess(guess)
+        if always and not isfinite(sum(x0_.tolist())):
+            check_guess(mode, guess)  # its typed error
         if memo[1] is not call.pose:
             pose_[:] = memoryview(memo[1])
             call.pose = memo[1]
-        for k in range(n):
-            given_[k] = given[k]
+        given_[0] = given[0]
+        if two:
+            given_[1] = given[1]
         ev()
         valid = flag_[0] == VALID
         if not valid and not isfinite(sum(x0_.tolist())):
             check_guess(mode, guess)  # a non-finite guess is the caller's: its typed error
-        return from_row(frombuffer(bytes(row_)), method=method, mode=mode,
-                        time_s=clock() - t0, valid=valid)
+        return result(frombuffer(bytes(row_)), method, mode, clock() - t0, valid)
 
     return solve
 
