@@ -103,8 +103,8 @@ def warm_solve(core: ActuatorCore, mode: str, method: str
     x0, p, ev = call.x0[0], call.p[0], call.eval
     x0_, given_, pose_, flag_, row_ = (memoryview(x0), memoryview(p[12:]), memoryview(p[:12]),
                                        memoryview(call.flag[0]), memoryview(call.row[0]))
-    nx, two, robot, isfinite, frombuffer = x0.size, p.size == 14, core.robot, math.isfinite, \
-        np.frombuffer
+    nx, two, robot, isfinite, frombuffer, ndarray = x0.size, p.size == 14, core.robot, \
+        math.isfinite, np.frombuffer, np.ndarray
     always = mode == "inverse"  # its closed forms ignore some guesses: check them first
 
     def store_guess(guess: Any) -> None:
@@ -126,9 +126,12 @@ def warm_solve(core: ActuatorCore, mode: str, method: str
                                                      is not memo[0])):
             check_pose(pose)
             memo = core.pose_memo
-        try:
-            x0_[:] = memoryview(guess)  # a float64 vector: format 'd' and shape (nx,), or raises
-        except (TypeError, ValueError):
+        if type(guess) is ndarray:
+            try:
+                x0_[:] = memoryview(guess)  # float64 (nx,): the memoryview checks, or raises
+            except (TypeError, ValueError):
+                store_guess(guess)
+        else:
             store_guess(guess)
         if always and not isfinite(sum(x0_.tolist())):
             check_guess(mode, guess)  # its typed error
