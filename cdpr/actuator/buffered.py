@@ -6,8 +6,9 @@ inputs into the call's buffers, evaluates (the solve, every residual, the validi
 verdict, all in the compiled call), and warm-starts the next call from the solution. Python does
 one store per input, one call, one read of the verdict and one copy of the solution. A sample
 whose warm start cannot be trusted starts, as in the batch, from the characteristic's guess,
-interpolated in a table built once per solver and mode (the characteristic is computed on the
-first BufferedSolver of a solver).
+interpolated in a table built once per robot content, tolerance and mode (:mod:`cdpr.cache`; the
+characteristic is computed on the first BufferedSolver of an equal robot). Its call object and
+buffers are its own; the compiled Function is shared.
 """
 
 from __future__ import annotations
@@ -77,7 +78,7 @@ class BufferedSolver:
         it there; a wrong root shows as a slack cable, EE2 off balance, eq. 6 or eq. 29
         violated, or the spring out of its range) are solved from the batch's start, the
         characteristic curve's guess (:func:`~cdpr.actuator.batch.characteristic_guesses`,
-        interpolated in a table cached on the solver, about a microsecond), and, where the batch
+        interpolated in a table cached per robot content, about a microsecond), and, where the batch
         retries (not converged, a cable slack, EE2's rod balance off by more than
         :data:`~cdpr.actuator.batch.WARM_START_ROD_FRACTION` of its weight), from a cold start
         (:func:`~cdpr.actuator.start.cold_start`, milliseconds). So outside a run of valid
