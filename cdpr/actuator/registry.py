@@ -43,8 +43,10 @@ class Method:
     description
         One line for error messages and the CLI.
     warm
-        ``warm(core, mode) -> solve(given, pose_vector, guess)``: the method's lean path for a
-        sample with a checked guess and no options (a rootfinder's judged call), or None.
+        ``warm(core, mode) -> solve(given, pose, guess, strict)``: the method's lean path for a
+        sample with a guess and no options (a rootfinder's judged call), or None; ``given``
+        the mode's checked floats, ``pose`` and ``guess`` as the user gave them (the path checks
+        them, :func:`cdpr.actuator.single.warm_solve`); bound to the calling thread.
     """
 
     name: str

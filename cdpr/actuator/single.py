@@ -76,12 +76,12 @@ def solve_rootfinder(core: ActuatorCore, mode: str, given: np.ndarray, pose: Pos
         guess, slack = start(core, mode, given, pose, method)
         if slack is not None:
             return slack
-    return warm_solve(core, mode, method)(given, pose, guess, t0)
+    return warm_solve(core, mode, method)(given, pose, guess, t0=t0)
 
 
 def warm_solve(core: ActuatorCore, mode: str, method: str
                ) -> Callable[..., EquilibriumResult]:
-    """``solve(given, pose, guess[, t0]) -> EquilibriumResult``: one judged call, lean.
+    """``solve(given, pose, guess, strict=False, t0=None) -> EquilibriumResult``: one judged call.
 
     The path of a single sample with a guess: ``given`` the mode's checked inputs (floats),
     ``pose`` a Pose or None (checked as :meth:`ActuatorCore.check_pose
@@ -94,12 +94,15 @@ def warm_solve(core: ActuatorCore, mode: str, method: str
     the call solves and judges, and the result reads a copy of the row it wrote, its verdict
     taken from the call's
     (:meth:`EquilibriumResult.from_row <cdpr.actuator.results.EquilibriumResult.from_row>`);
-    ``time_s`` counts from ``t0`` (``time.perf_counter()``, default: the call's start). Bound to
-    the calling thread's call: keep it in that thread.
+    ``time_s`` counts from ``t0`` (``time.perf_counter()``, default: the call's start);
+    ``strict`` raises the typed error of a failed check
+    (:meth:`~cdpr.actuator.core.ActuatorCore.raise_if_invalid`). Bound to the calling thread's
+    call: keep it in that thread.
     """
     call = core.judged_call(mode, method, method == "fast_newton")  # the calling thread's
-    result, clock, check_pose, check_guess = (EquilibriumResult.judged_row, time.perf_counter,
-                                              core.check_pose, core.check_guess)
+    result, clock, check_pose, check_guess, raise_if_invalid = (
+        EquilibriumResult.judged_row, time.perf_counter, core.check_pose, core.check_guess,
+        core.raise_if_invalid)
     x0, p, ev = call.x0[0], call.p[0], call.eval
     x0_, given_, pose_, flag_, row_ = (memoryview(x0), memoryview(p[12:]), memoryview(p[:12]),
                                        memoryview(call.flag[0]), memoryview(call.row[0]))
@@ -117,8 +120,8 @@ def warm_solve(core: ActuatorCore, mode: str, method: str
         except (TypeError, ValueError):
             x0[:] = check_guess(mode, guess)
 
-    def solve(given: Any, pose: Pose | None, guess: Any, t0: float | None = None
-              ) -> EquilibriumResult:
+    def solve(given: Any, pose: Pose | None, guess: Any, strict: bool = False,
+              t0: float | None = None) -> EquilibriumResult:
         if t0 is None:
             t0 = clock()
         memo = core.pose_memo
@@ -145,7 +148,10 @@ def warm_solve(core: ActuatorCore, mode: str, method: str
         valid = flag_[0] == VALID
         if not valid and not isfinite(sum(x0_.tolist())):
             check_guess(mode, guess)  # a non-finite guess is the caller's: its typed error
-        return result(frombuffer(bytes(row_)), method, mode, clock() - t0, valid)
+        res = result(frombuffer(bytes(row_)), method, mode, clock() - t0, valid)
+        if strict and not valid:
+            raise_if_invalid(res)
+        return res
 
     return solve
 

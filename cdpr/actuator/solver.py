@@ -105,10 +105,7 @@ class ActuatorSolver(ActuatorCore):
         if guess is not None and not options and type(method) is str:
             found = self.local.__dict__.get((method, mode))  # this thread's
             if found is not None and found[1] is not None and METHODS.get(method) is found[0]:
-                res = found[1](g, pose, guess)
-                if strict and not res.valid:  # (one look at the verdict when all hold)
-                    self.raise_if_invalid(res)
-                return res
+                return found[1](g, pose, guess, strict)
         with self.lock:
             known = self.local.__dict__  # this thread's: a warm path holds its own solve call
             found = known.get((method, mode)) if isinstance(method, str) else None
