@@ -64,9 +64,11 @@ def test_a_changed_robot_shares_nothing_stale():
     assert float(r1.tension_D) > float(r0.tension_D)  # EE2's heavier weight hangs on C-D
 
 
-def test_two_solvers_in_two_threads_give_the_serial_answers():
+@pytest.mark.parametrize("same_robot", [True, False])
+def test_two_solvers_in_two_threads_give_the_serial_answers(same_robot):
     cache.clear()
-    robots = load_example("sensors2018"), load_example("sensors2018")
+    one = load_example("sensors2018")
+    robots = (one, one) if same_robot else (one, load_example("sensors2018"))
     serial = answers(ActuatorSolver(robots[0]))
     out: dict[int, list] = {}
 
