@@ -23,6 +23,7 @@ import threading
 import casadi as ca
 import numpy as np
 
+from cdpr import cache
 from cdpr.actuator.compiled import compile_function
 from cdpr.actuator.judge import FINITE, NOT_FINITE, VALID, judge_function
 from cdpr.actuator.model import EQUATIONS, MODES, STATE, ActuatorModel
@@ -30,7 +31,7 @@ from cdpr.actuator.results import ROW_SIZE
 from cdpr.errors import InvalidInputError
 
 __all__ = ["CHUNK", "FINITE", "NOT_FINITE", "VALID", "SolveCall", "chunk_sizes", "judged_function",
-           "residual_ok"]
+           "residual_ok", "solve_function"]
 
 #: Samples per mapped call of a batch: large enough to amortise the call, small enough to keep
 #: memory flat (a few MB per chunk).
@@ -91,6 +92,31 @@ def judged_function(model: ActuatorModel, mode: str, method: str, tol: float,
     return (fc, True) if fc is not None else (f, False)
 
 
+def solve_function(model: ActuatorModel, mode: str, method: str, *, size: int = 1,
+                   compiled: bool = False, judge: tuple[float, float, float] | None = None
+                   ) -> tuple[ca.Function, bool]:
+    """The Function a :class:`SolveCall` evaluates, and whether it is compiled (built once).
+
+    ``solve_<mode>_<method>`` (:meth:`ActuatorModel.solve_and_check
+    <cdpr.actuator.model.ActuatorModel.solve_and_check>`), or with ``judge`` the judged call
+    (:func:`judged_function`), mapped over ``size`` samples and C-compiled where possible. Pure
+    (every call has its own buffers and memory), so it is kept in :mod:`cdpr.cache` under the
+    robot's content and the actuator's name and shared by every call object and thread.
+    """
+    def build() -> tuple[ca.Function, bool]:
+        if judge is not None:
+            return judged_function(model, mode, method, *judge, size=size, compiled=compiled)
+        f = model.solve_and_check(mode, method)
+        if size > 1:
+            f = f.map(size)
+        fc = compile_function(f) if compiled else None
+        return (fc, True) if fc is not None else (f, False)
+
+    key = ("actuator.solve_function", model.robot.fingerprint, model.actuator.name, mode, method,
+           size, bool(compiled), judge)
+    return cache.cached(key, build)
+
+
 class SolveCall:
     """A solve-and-check Function of one mode with its own input/output buffers.
 
@@ -120,11 +146,17 @@ class SolveCall:
     row, flag
         Judged calls only: result rows (size, :data:`~cdpr.actuator.results.ROW_SIZE`) and
         verdicts (size, 1), else None.
+    pose
+        The pose vector (an array object) whose values the first row of :attr:`p` holds, for a
+        caller that stores the pose only when it changes (:meth:`judged_row`); None when
+        unknown (any other store resets it).
 
     Notes
     -----
     One call at a time: :meth:`__call__` holds the instance's lock while it fills the inputs,
-    evaluates and copies the outputs, so a call object shared between threads is safe.
+    evaluates and copies the outputs, so a call object shared between threads is safe; the
+    solvers keep one per thread anyway (:meth:`ActuatorCore.call
+    <cdpr.actuator.core.ActuatorCore.call>`). The Function is shared (:func:`solve_function`).
     """
 
     def __init__(self, model: ActuatorModel, mode: str, method: str = "newton", *, size: int = 1,
@@ -134,18 +166,11 @@ class SolveCall:
         self.row: np.ndarray | None = None
         self.flag: np.ndarray | None = None
         outputs = []
+        self.function, self.compiled = solve_function(model, m.name, method, size=size,
+                                                      compiled=compiled, judge=judge)
         if judge is not None:
-            self.function, self.compiled = judged_function(model, m.name, method, *judge,
-                                                           size=size, compiled=compiled)
             self.row, self.flag = np.zeros((size, ROW_SIZE)), np.zeros((size, 1))
             outputs = [self.row, self.flag]
-        else:
-            f = model.solve_and_check(m.name, method)
-            if size > 1:
-                f = f.map(size)
-            fc = compile_function(f) if compiled else None
-            self.function = fc or f
-            self.compiled = fc is not None
         self.mode, self.method, self.size = m.name, method, size
         self.x0 = np.zeros((size, len(m.unknowns)))
         self.p = np.zeros((size, 12 + len(m.given)))
@@ -158,7 +183,7 @@ class SolveCall:
         for i, a in enumerate((self.x, self.w, self.r, *outputs)):
             self._buf.set_res(i, memoryview(a))
         self._lock = threading.Lock()
-        self._pose: np.ndarray | None = None  # the pose row last stored by judged_row
+        self.pose: np.ndarray | None = None  # the pose row last stored by a warm solve
         self._views = (self.x0[0], self.p[0, :12], self.p[0, 12:],
                        None if self.row is None else self.row[0])
 
@@ -193,6 +218,7 @@ class SolveCall:
         X0, P = np.atleast_2d(X0), np.atleast_2d(P)
         k = X0.shape[0]
         self.x0[:k], self.p[:k] = X0, P
+        self.pose = None  # the pose row is overwritten: a warm solve must store its own
         if k < self.size:
             self.x0[k:], self.p[k:] = X0[0], P[0]
         self._eval()
@@ -210,11 +236,11 @@ class SolveCall:
             x0_[:] = x0
             if given is None:
                 self.p[0] = p
-                self._pose = None
+                self.pose = None
             else:
-                if p is not self._pose:
+                if p is not self.pose:
                     pose_[:] = p
-                    self._pose = p
+                    self.pose = p
                 given_[:] = given
             self._eval()
             row = row_.copy()
