@@ -671,7 +671,7 @@ def _main() -> None:
 
     from cdpr import load_example
     from cdpr.actuator import ActuatorSolver
-    from cdpr.actuator.compiled import c_compiler
+    from cdpr.codegen import c_compiler
     from cdpr.mujoco import ramp
 
     t_start = time.perf_counter()

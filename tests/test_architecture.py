@@ -229,7 +229,7 @@ CACHE_OWNER = "cdpr.cache"
 NOT_CACHES = {
     "cdpr.actuator.registry:METHODS",  # the method registry (register / lookup)
     "cdpr.cli.common:COMMANDS",  # the subcommand registry
-    "cdpr.actuator.compiled:_WARNED",  # warn once per cache folder
+    "cdpr.codegen:_WARNED",  # warn once per cache folder
 }
 #: Caches of built objects still outside cdpr.cache, to be moved there (issue 21 item 2); shrink
 #: this list as they go. Owner in brackets.

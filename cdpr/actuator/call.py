@@ -23,7 +23,7 @@ import threading
 import casadi as ca
 import numpy as np
 
-from cdpr.actuator.compiled import compile_function
+from cdpr.codegen import compile_function
 from cdpr.actuator.judge import FINITE, NOT_FINITE, VALID, judge_function
 from cdpr.actuator.model import EQUATIONS, MODES, STATE, ActuatorModel
 from cdpr.actuator.results import ROW_SIZE

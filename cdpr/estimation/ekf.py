@@ -45,7 +45,7 @@ import casadi as ca
 import numpy as np
 from scipy.stats import chi2
 
-from cdpr.actuator.compiled import compile_function
+from cdpr.codegen import compile_function
 from cdpr.actuator.model import EQ, MODES, ActuatorModel, S
 from cdpr.actuator.newton import rootfinder
 from cdpr.actuator.solver import ActuatorSolver
@@ -317,7 +317,7 @@ class QuasiStaticEKF:
     def compiled_step(self) -> ca.Function:
         """The step compiled to C, or :attr:`step` itself without a compiler or cache.
 
-        Compiled by :func:`cdpr.actuator.compiled.compile_function` (cached on disk), the loaded
+        Compiled by :func:`cdpr.codegen.compile_function` (cached on disk), the loaded
         library kept by :mod:`cdpr.cache`.
         """
         return cached(self._step_key("compiled_step"),

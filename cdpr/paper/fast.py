@@ -30,7 +30,7 @@ import casadi as ca
 import numpy as np
 
 from cdpr import cache
-from cdpr.actuator.compiled import compile_function
+from cdpr.codegen import compile_function
 from cdpr.actuator.core import ActuatorCore
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.errors import UnreachableError

@@ -11,7 +11,7 @@ three components does), EE2's rod balance (eqs. 35-39) and wrench (eq. 36).
 Everything that describes the robot and the pose enters as the parameter vector ``p``
 (:func:`step_parameters`), so the Function, and its C library, are the same for every robot and
 every pose: it is built and compiled once per process (and cached on disk by
-:func:`cdpr.actuator.compiled.compile_function`).
+:func:`cdpr.codegen.compile_function`).
 
 Layout of the inputs and of the output vector (:data:`OUT`) is fixed here; :mod:`cdpr.paper.fast`
 drives the Function sample by sample through CasADi buffers.
@@ -25,7 +25,7 @@ import casadi as ca
 import numpy as np
 
 from cdpr import cache
-from cdpr.actuator.compiled import compile_function
+from cdpr.codegen import compile_function
 
 __all__ = ["step_function", "step_parameters"]
 
@@ -169,7 +169,7 @@ def step_function(compiled: bool = True) -> tuple[ca.Function, bool]:
     Parameters
     ----------
     compiled
-        Try :func:`cdpr.actuator.compiled.compile_function` (returns None without a compiler).
+        Try :func:`cdpr.codegen.compile_function` (returns None without a compiler).
 
     Returns
     -------

@@ -17,7 +17,7 @@ import pytest
 
 from cdpr.actuator import ActuatorSolver, BufferedSolver
 from cdpr.actuator.batch import characteristic_guesses
-from cdpr.actuator.compiled import c_compiler
+from cdpr.codegen import c_compiler
 
 SAMPLES, DT, SPEED, LB0_START = 400, 0.025, 0.018, 0.545  # the paper's ramp (cdpr.paper)
 COUNT = 4e-4  # the sensor's count [m]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from cdpr.actuator import BufferedSolver
-from cdpr.actuator.compiled import c_compiler
+from cdpr.codegen import c_compiler
 
 
 @pytest.mark.parametrize("compiled", [False, True])

@@ -14,7 +14,7 @@ import pytest
 
 from cdpr.actuator import VALIDITY_FLAGS, BufferedSolver
 from cdpr.actuator.call import FINITE, NOT_FINITE, VALID, SolveCall
-from cdpr.actuator.compiled import c_compiler
+from cdpr.codegen import c_compiler
 from cdpr.actuator.results import ROW_FIELDS, ROW_SIZE
 
 

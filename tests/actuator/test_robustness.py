@@ -18,7 +18,7 @@ from conftest import rz
 import cdpr
 from cdpr import CdprError, InvalidInputError, Pose, SingularGeometryError, UnreachableError
 from cdpr.actuator import ActuatorSolver
-from cdpr.actuator.compiled import c_compiler
+from cdpr.codegen import c_compiler
 
 # -- estimation: valid means EE2 is in equilibrium -------------------------------------------
 

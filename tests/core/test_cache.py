@@ -14,7 +14,7 @@ import pytest
 
 import cdpr
 from cdpr import cache
-from cdpr.actuator import compiled
+import cdpr.codegen as compiled
 
 
 def test_built_once_and_shared():
@@ -118,7 +118,7 @@ def test_stale_or_corrupted_compiled_library_is_rebuilt(tmp_path, monkeypatch):
                    lambda: replace(lib, b""),  # zero bytes
                    lambda: replace(record, b"1 " + b"0" * 64)):  # stale record
         damage()
-        cache.clear("actuator.compiled")  # a new process: only the disk is left
+        cache.clear("codegen")  # a new process: only the disk is left
         np.testing.assert_allclose(value(), want, rtol=1e-15)  # verified, rebuilt, right
         size, digest = record.read_text().split()  # the library on disk is whole again
         assert lib.stat().st_size == int(size) and hashlib.sha256(lib.read_bytes()).hexdigest() == digest

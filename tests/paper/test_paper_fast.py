@@ -18,7 +18,7 @@ import pytest
 import cdpr
 import cdpr.paper.fast as fast_module
 from cdpr.actuator import VALIDITY_FLAGS, ActuatorSolver
-from cdpr.actuator.compiled import c_compiler
+from cdpr.codegen import c_compiler
 from cdpr.paper import (
     FastPaperScheme,
     fast_paper_scheme,

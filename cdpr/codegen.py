@@ -1,7 +1,7 @@
 """C code generation of CasADi Functions, with a verified on-disk cache.
 
 CasADi's default call from Python converts every argument to a ``DM`` and back; the compiled and
-buffered call of :mod:`cdpr.actuator.call` avoids both. :func:`compile_function` generates C for a
+buffered calls of :mod:`cdpr.actuator.call` and :mod:`cdpr.tensions.line` avoid both. :func:`compile_function` generates C for a
 Function, compiles it with the system's C compiler (``$CC``, ``cc`` or ``gcc``) into a shared
 library cached on disk by content hash, and loads it with ``casadi.external``.
 
@@ -95,7 +95,7 @@ def compile_function(fn: ca.Function) -> ca.Function | None:
     digest = hashlib.sha1(fn.serialize().encode()).hexdigest()[:16]
     lib = cache_dir() / f"{fn.name()}_{digest}.so"
     try:  # loaded once per library path (cdpr.cache); a failure is not kept: tried again
-        return cache.cached(("actuator.compiled", str(lib)), lambda: _load(fn, cc, lib))
+        return cache.cached(("codegen", str(lib)), lambda: _load(fn, cc, lib))
     except _NotBuilt:
         return None
 
