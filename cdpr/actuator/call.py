@@ -23,10 +23,10 @@ import threading
 import casadi as ca
 import numpy as np
 
-from cdpr.codegen import compile_function
 from cdpr.actuator.judge import FINITE, NOT_FINITE, VALID, judge_function
 from cdpr.actuator.model import EQUATIONS, MODES, STATE, ActuatorModel
 from cdpr.actuator.results import ROW_SIZE
+from cdpr.codegen import compile_function
 from cdpr.errors import InvalidInputError
 
 __all__ = ["CHUNK", "FINITE", "NOT_FINITE", "VALID", "SolveCall", "chunk_sizes", "judged_function",

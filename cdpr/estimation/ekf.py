@@ -45,11 +45,11 @@ import casadi as ca
 import numpy as np
 from scipy.stats import chi2
 
-from cdpr.codegen import compile_function
 from cdpr.actuator.model import EQ, MODES, ActuatorModel, S
 from cdpr.actuator.newton import rootfinder
 from cdpr.actuator.solver import ActuatorSolver
 from cdpr.cache import cached
+from cdpr.codegen import compile_function
 from cdpr.errors import ConvergenceError, InvalidInputError
 from cdpr.estimation.gating import check_outliers, gate, gate_threshold, used_innovation
 from cdpr.estimation.stepper import FilterStepper

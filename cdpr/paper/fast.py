@@ -30,9 +30,9 @@ import casadi as ca
 import numpy as np
 
 from cdpr import cache
-from cdpr.codegen import compile_function
 from cdpr.actuator.core import ActuatorCore
 from cdpr.actuator.results import EquilibriumResult
+from cdpr.codegen import compile_function
 from cdpr.errors import UnreachableError
 from cdpr.paper.reference import (
     FORCE_TOL,

@@ -14,8 +14,8 @@ import pytest
 
 from cdpr.actuator import VALIDITY_FLAGS, BufferedSolver
 from cdpr.actuator.call import FINITE, NOT_FINITE, VALID, SolveCall
-from cdpr.codegen import c_compiler
 from cdpr.actuator.results import ROW_FIELDS, ROW_SIZE
+from cdpr.codegen import c_compiler
 
 
 def _old_path(solver, mode, method, x0, p, compiled=False):

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 import cdpr
-from cdpr import cache
 import cdpr.codegen as compiled
+from cdpr import cache
 
 
 def test_built_once_and_shared():
