@@ -2,8 +2,9 @@
 
 CasADi's default call from Python converts every argument to a ``DM`` and back; the compiled and
 buffered calls of :mod:`cdpr.actuator.call` and :mod:`cdpr.tensions.line` avoid both.
-:func:`compile_function` generates C for a Function, compiles it with the system's C compiler (``$CC``, ``cc`` or ``gcc``) into a shared
-library cached on disk by content hash, and loads it with ``casadi.external``.
+:func:`compile_function` generates C for a Function, compiles it with the system's C compiler
+(``$CC``, ``cc`` or ``gcc``) into a shared library cached on disk by content hash, and loads it
+with ``casadi.external``.
 
 The cache is part of the contract: a library is loaded only if its size and SHA-256 match the
 record written when it was built (a truncated or zero-byte file, or one replaced behind cdpr's
