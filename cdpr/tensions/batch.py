@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from cdpr.tensions.inputs import DEFAULT_TOL, checked_objective
-from cdpr.tensions.problem import admissible
+from cdpr.tensions.problem import residual_violation
 from cdpr.tensions.segment import CHUNK, TensionSegment, checked_segment, solve_segments
 
 __all__ = ["TensionBatch", "distribute_batch"]
@@ -101,12 +101,12 @@ def segment_answer(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     """:func:`distribute_batch` on checked inputs (W (N,d,m), w (N,d), lo/hi/ref/wts (N,m)).
 
     The segments and the objective's minimisers of :func:`~cdpr.tensions.segment.solve_segments`;
-    the residual and the violation of :func:`~cdpr.tensions.problem.admissible`. ``single``:
+    the residual and the violation of :func:`~cdpr.tensions.problem.residual_violation`. ``single``:
     the segment without the pose axis (the tensions keep it).
     """
     outs, t = solve_segments(W, w, lo, hi, idx, vals, tol, ref=ref, wts=wts)
     t[outs[7] == 3] = np.nan  # outside the span: no tensions
-    res, viol, _ = admissible(W, w, t, lo, hi, 0.0, 1.0)
+    res, viol = residual_violation(W, w, t, lo, hi)
     if single:  # one pose given without the pose axis: answers without it
         outs, t, res, viol, lo, hi = [o[0] for o in outs], t[0], res[0], viol[0], lo[0], hi[0]
     t.setflags(write=False)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -16,7 +17,14 @@ DEFAULT_TOL = 1e-7
 
 
 def checked_array(name: str, value: Any, shape: tuple[int, ...] | None, what: str) -> np.ndarray:
-    """``value`` as a finite float array of ``shape`` (any if None); InvalidInputError naming ``name``."""
+    """``value`` as a finite float array of ``shape`` (any if None); InvalidInputError naming ``name``.
+
+    A float64 array of the right shape whose sum is finite (so is every entry) is returned at
+    once; anything else goes through the full checks (the same errors).
+    """
+    if (type(value) is np.ndarray and value.dtype == np.float64
+            and (shape is None or value.shape == shape) and math.isfinite(value.sum())):
+        return value
     try:
         a = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -30,6 +38,11 @@ def checked_array(name: str, value: Any, shape: tuple[int, ...] | None, what: st
 
 def checked_wrench_matrix(W: Any, batch: bool, rows: int | None = 6) -> np.ndarray:
     """Checked wrench matrix: ``rows`` rows (6; a reduced motion pattern's n), None: 1..6."""
+    if (type(W) is np.ndarray and W.dtype == np.float64 and W.ndim in ((2, 3) if batch else (2,))
+            and W.shape[-1] >= 1 and (W.shape[-2] == rows if rows is not None
+                                      else 1 <= W.shape[-2] <= 6)
+            and math.isfinite(W.sum())):  # fast path: a finite float array of a good shape
+        return W
     d = "d" if rows is None else str(rows)
     what = (f"a finite wrench matrix W, {d} x m" + (f" or N x {d} x m" if batch else "")
             + (" (d = 1..6 rows)" if rows is None else ""))
@@ -82,6 +95,11 @@ def checked_fixed(fixed: Any, m: int, lead: tuple[int, ...] = ()) -> tuple[np.nd
     )
     if fixed is None:
         return np.zeros(0, dtype=int), np.zeros((*lead, 0))
+    if (not lead and type(fixed) is dict and all(type(j) is int and 0 <= j < m for j in fixed)
+            and all(type(v) is float and math.isfinite(v) for v in fixed.values())):
+        # fast path (one pose, {int: float}): the sorted indices and their tensions
+        idx = sorted(fixed)
+        return np.array(idx, dtype=int), np.array([fixed[j] for j in idx], dtype=float)
     if isinstance(fixed, Mapping):
         items = sorted(fixed.items())
         idx_raw, val_raw = [k for k, _ in items], [v for _, v in items]

@@ -18,23 +18,22 @@ With ``f = d + 1`` free cables the solutions of ``W_F t_F = b`` are the line
 :func:`line_function` is B after A (the whole answer of a regular pose), :func:`segment_function`
 B alone (for poses whose ``t_p``, ``n`` come from an SVD, or from
 :func:`cdpr.tensions.problem.free_solutions`). Both are built once per free-cable count through
-:mod:`cdpr.cache`; :func:`evaluate` runs them on N poses (a buffered call for one pose, a map
-for many). The elimination before and the admissibility check after are
-:mod:`cdpr.tensions.problem`'s.
+:mod:`cdpr.cache` and compiled to C once per machine (:func:`compiled`); :func:`evaluate`
+runs them on N poses (a buffered call for one pose, a map for many). The elimination before
+and the admissibility check after are :mod:`cdpr.tensions.problem`'s.
 """
 
 from __future__ import annotations
 
-import os
-import shutil
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from cdpr.cache import cached, thread_key
+from cdpr.codegen import compile_function
 
-__all__ = ["JIT_POSES", "OUT", "compiled", "evaluate", "line_function", "segment_function"]
+__all__ = ["OUT", "compiled", "evaluate", "line_function", "segment_function"]
 
 #: A pivot of the elimination below this fraction of the largest: not ``ok`` (the SVD decides).
 PIVOT_RATIO = 1e-8
@@ -165,7 +164,7 @@ def line_function(d: int) -> ca.Function:
         tp, n, ok = _line_of(WF, [b[i] for i in range(d)])
         seg = _segment_of(tp, n, lol, hil, s)
         out = ca.vertcat(*seg[:f], *tp, *n, ok, *seg[f:])
-        return ca.Function("tension_line", [WFv, b, lo, hi, s], [out])
+        return ca.Function(f"tension_line_{d}", [WFv, b, lo, hi, s], [out])
     return cached(("tensions.line", d), build)
 
 
@@ -179,59 +178,47 @@ def segment_function(f: int) -> ca.Function:
         lo, hi, s, lol, hil = _symbols(f)
         seg = _segment_of([tp[j] for j in range(f)], [n[j] for j in range(f)], lol, hil, s)
         out = ca.vertcat(*seg[:f], ca.SX(1.0), *seg[f:])
-        return ca.Function("tension_segment", [tp, n, lo, hi, s], [out])
+        return ca.Function(f"tension_segment_{f}", [tp, n, lo, hi, s], [out])
     return cached(("tensions.segment", f), build)
 
 
-#: From this many poses on, :func:`evaluate` runs the C-compiled Function (:func:`compiled`).
-JIT_POSES = 256
 #: Poses per map call of :func:`evaluate` (a map is built once per size: its cost grows with it).
 BLOCK = 512
 
 
 def compiled(fn: ca.Function) -> ca.Function:
-    """``fn`` compiled to C by CasADi's JIT (once per process, :mod:`cdpr.cache`), else ``fn``.
+    """``fn`` compiled to C (:func:`cdpr.codegen.compile_function`, cached on disk), else ``fn``.
 
     The same expression graph, evaluated as machine code (about 5x faster than CasADi's
-    interpreter for these Functions); without a C compiler (``$CC``, ``cc``, ``gcc``), with
-    ``CDPR_JIT=0`` or when the compilation fails, the interpreted ``fn`` itself.
+    interpreter for these Functions, and built once per machine: the library is kept in the
+    verified on-disk cache); without a C compiler, or when the compilation fails, the
+    interpreted ``fn`` itself.
     """
-    def build() -> ca.Function:
-        cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-        if not cc or os.environ.get("CDPR_JIT", "1") == "0":
-            return fn
-        ins = fn.sx_in()
-        opts = {"jit": True, "compiler": "shell", "jit_cleanup": True, "jit_temp_suffix": True,
-                "jit_options": {"compiler": cc, "flags": ["-O1"], "verbose": False}}
-        try:
-            return ca.Function(f"{fn.name()}_c", ins, fn.call(ins), opts)
-        except RuntimeError:  # no working compiler: the interpreter
-            return fn
-    return cached(("tensions.jit", fn.name(), fn.nnz_in(0), fn.nnz_out(0)), build)
+    return cached(("tensions.compiled", fn.name()), lambda: compile_function(fn) or fn)
 
 
 def evaluate(fn: ca.Function, *args: np.ndarray) -> np.ndarray:
-    """``fn`` on N poses: each argument (N, k_i) [float]; the output (N, n_out).
+    """``fn`` (compiled, :func:`compiled`) on N poses: each argument (N, k_i) [float]; (N, n_out).
 
     Through CasADi's buffers (no conversion of the arrays): one pose with the thread's own
     buffers (:func:`cdpr.cache.thread_key`), N poses with a map of ``fn`` over blocks of
-    :data:`BLOCK` poses (:func:`compiled` from :data:`JIT_POSES` poses on) reading the arrays
-    in place (an (N, k) C-ordered array is the (k, N) column-major matrix the map takes).
+    :data:`BLOCK` poses reading the arrays in place (an (N, k) C-ordered array is the (k, N)
+    column-major matrix the map takes).
     """
     n = args[0].shape[0]
+    name = fn.name()
     if n == 1:
-        _, ev, ins, out = cached(thread_key("tensions.buffer", fn.name(), fn.nnz_in(0),
-                                            fn.nnz_out(0)), lambda: _buffered(fn))
+        _, ev, ins, out = cached(thread_key("tensions.buffer", name),
+                                 lambda: _buffered(compiled(fn)))
         for a, x in zip(ins, args, strict=True):
             a[:] = x[0]
         ev()
         return out[None].copy()
     ins = [np.ascontiguousarray(a, dtype=float) for a in args]
     out = np.empty((n, fn.nnz_out(0)))
-    jit = n >= JIT_POSES
     size = BLOCK if n >= BLOCK else 1 << (n - 1).bit_length()  # a power of two: few maps
-    buf, ev = cached(thread_key("tensions.map", fn.name(), fn.nnz_in(0), fn.nnz_out(0), jit,
-                                size), lambda: (compiled(fn) if jit else fn).map(size).buffer())
+    buf, ev = cached(thread_key("tensions.map", name, size),
+                     lambda: compiled(fn).map(size).buffer())
     for s in range(0, n, size):
         e = min(s + size, n)
         if e - s == size:  # a whole block: read and written in place

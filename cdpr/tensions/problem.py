@@ -34,7 +34,7 @@ from cdpr.cache import cached
 from cdpr.tensions.nullspace import min_norm_null_space
 
 __all__ = ["OUTSIDE_SPAN", "RANK_RTOL", "Eliminated", "admissible", "eliminate", "force_scale",
-           "wrench_scale"]
+           "residual_violation", "wrench_scale"]
 
 #: The reason of a pose whose wrench no tension distribution balances (every path uses it).
 OUTSIDE_SPAN = "wrench outside the span of the cables"
@@ -236,19 +236,29 @@ def clearance(t: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return np.minimum(t - lo, hi - t).min(axis=-1, initial=np.inf)
 
 
-def admissible(W: np.ndarray, w: np.ndarray, t: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-               tol: float, scale: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The admissibility check of tensions ``t`` (N, m): ``(residual, violation, admissible)``.
+def residual_violation(W: np.ndarray, w: np.ndarray, t: np.ndarray, lo: np.ndarray,
+                       hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``|W t + w|_inf`` [N, N m] and ``max(t_min - t, t - t_max, 0)`` [N] of tensions ``t`` (N, m).
 
-    ``residual = |W t + w|_inf`` [N, N m], ``violation = max(t_min - t, t - t_max, 0)`` [N] (NaN
-    for non-finite tensions); admissible: the violation at most ``tol * scale`` (``scale`` the
-    tension scale, :func:`force_scale`) and the residual at most ``tol`` times the wrench
-    scale (:func:`wrench_scale`).
+    The violation is NaN for non-finite tensions. The measures :func:`admissible` judges.
     """
     r = np.einsum("...ij,...j->...i", W, t)
     r += w
     res = np.abs(r).max(axis=-1)
     viol = np.maximum(lo - t, t - hi).max(axis=-1)
     viol = np.where(np.isnan(viol), viol, np.maximum(viol, 0.0))
+    return res, viol
+
+
+def admissible(W: np.ndarray, w: np.ndarray, t: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+               tol: float, scale: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The admissibility check of tensions ``t`` (N, m): ``(residual, violation, admissible)``.
+
+    ``residual = |W t + w|_inf`` [N, N m], ``violation = max(t_min - t, t - t_max, 0)`` [N] (NaN
+    for non-finite tensions, :func:`residual_violation`); admissible: the violation at most
+    ``tol * scale`` (``scale`` the tension scale, :func:`force_scale`) and the residual at most
+    ``tol`` times the wrench scale (:func:`wrench_scale`).
+    """
+    res, viol = residual_violation(W, w, t, lo, hi)
     ok = (res <= tol * wrench_scale(W, w, scale)) & (viol <= tol * scale)
     return res, viol, ok

@@ -24,7 +24,7 @@ from cdpr.tensions.inputs import (
     checked_wrench_matrix,
 )
 from cdpr.tensions.margin import capacity_margin
-from cdpr.tensions.problem import admissible, eliminate
+from cdpr.tensions.problem import admissible, eliminate, residual_violation
 from cdpr.tensions.qpcall import build_qp, solve_qp
 from cdpr.tensions.result import TensionResult
 from cdpr.tensions.segment import SEGMENT_REASONS
@@ -143,10 +143,12 @@ def distribute(
     nm = checked_names(names, m)
 
     def done(t, feasible, reason, margin, used=solver, res=None, viol=None):
-        t = np.array(t, dtype=float)
-        t.setflags(write=False)
+        t = np.asarray(t, dtype=float)
+        if t.flags.writeable:  # a read-only answer (the batch's) is kept as it is
+            t = t.copy()
+            t.setflags(write=False)
         if res is None:
-            res, viol, _ = admissible(W, w, t, lo, hi, 0.0, 1.0)
+            res, viol = residual_violation(W, w, t, lo, hi)
         out = TensionResult(t, bool(feasible), reason, float(res), float(viol), float(margin),
                             used, objective, _time.perf_counter() - start)
         return out.require() if strict else out

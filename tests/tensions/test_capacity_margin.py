@@ -281,17 +281,20 @@ def test_every_backend_has_a_budget():
 
 
 def test_the_compiled_segment_is_the_interpreted_one():
-    """Batches of JIT_POSES poses or more run the C-compiled Function of the same graph."""
-    from cdpr.tensions.line import JIT_POSES, compiled, evaluate, line_function
+    """One pose and batches (whole blocks, a padded last one) run the C-compiled Function of the
+    same graph: equal to CasADi's interpreter on the same inputs."""
+    from cdpr.tensions.line import BLOCK, compiled, evaluate, line_function
 
     rng = np.random.default_rng(5)
-    n = JIT_POSES + 37  # whole blocks and a padded last one
+    n = BLOCK + 37  # whole blocks and a padded last one
     f = line_function(6)
     args = [rng.normal(size=(n, 42)), rng.normal(size=(n, 6)), rng.uniform(0, 2, (n, 7)),
             rng.uniform(40, 60, (n, 7)), np.column_stack([np.full(n, 1e-6), np.full(n, np.inf),
                                                           np.zeros((n, 7)), np.ones((n, 7))])]
     fast = evaluate(f, *args)
     one = np.vstack([evaluate(f, *[a[i:i + 1] for a in args]) for i in range(0, n, 41)])
-    np.testing.assert_allclose(fast[::41], one, rtol=1e-12, atol=1e-12)
-    if compiled(f) is not f:  # a C compiler is present: the map ran compiled code
-        assert compiled(f).name().endswith("_c")
+    interp = np.array(f.map(n)(*[a.T for a in args])).T  # the interpreter, DM in and out
+    np.testing.assert_allclose(fast, interp, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(one, interp[::41], rtol=1e-12, atol=1e-12)
+    if compiled(f) is not f:  # a C compiler is present: the calls ran compiled code
+        assert compiled(f).class_name() == "External"
