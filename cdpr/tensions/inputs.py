@@ -65,7 +65,7 @@ def checked_bounds(tmin: Any, tmax: Any, m: int, lead: tuple[int, ...] = ()) -> 
     if (not lead and type(tmin) is np.ndarray and type(tmax) is np.ndarray
             and tmin.shape == tmax.shape == (m,) and tmin.dtype == tmax.dtype == np.float64):
         # fast path (one pose, float arrays): one vectorised test for finiteness and order
-        if np.isfinite(tmin).all() and np.isfinite(tmax).all() and (tmin <= tmax).all():
+        if math.isfinite(tmin.sum() + tmax.sum()) and (tmin <= tmax).all():
             return tmin, tmax
     shapes = ((m,), (*lead, m)) if lead else ((m,),)
     lo = checked_array("tmin", tmin, None, "finite lower tension bounds [N]")

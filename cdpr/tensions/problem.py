@@ -55,10 +55,9 @@ def force_scale(w: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     1 where everything is. The bounds' tolerance is ``tol`` times it, the wrench residual's
     ``tol`` times :func:`wrench_scale`.
     """
-    s = np.maximum(np.abs(lo).max(axis=-1), np.abs(hi).max(axis=-1))
-    if vals is not None and vals.shape[-1]:
-        s = np.maximum(s, np.abs(vals).max(axis=-1))
-    if not np.all(s > 0):  # no bound and no fixed tension: the wrench's scale, else 1
+    parts = (lo, hi, vals) if vals is not None and vals.shape[-1] else (lo, hi)
+    s = np.abs(np.concatenate(parts, axis=-1)).max(axis=-1)
+    if not (s > 0).all():  # no bound and no fixed tension: the wrench's scale, else 1
         s = np.where(s > 0, s, np.abs(w).max(axis=-1))
         s = np.where(s > 0, s, 1.0)
     return s
@@ -245,8 +244,7 @@ def residual_violation(W: np.ndarray, w: np.ndarray, t: np.ndarray, lo: np.ndarr
     r = np.einsum("...ij,...j->...i", W, t)
     r += w
     res = np.abs(r).max(axis=-1)
-    viol = np.maximum(lo - t, t - hi).max(axis=-1)
-    viol = np.where(np.isnan(viol), viol, np.maximum(viol, 0.0))
+    viol = np.maximum(np.maximum(lo - t, t - hi).max(axis=-1), 0.0)  # NaN stays NaN
     return res, viol
 
 

@@ -140,7 +140,8 @@ def distribute(
     if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
         raise InvalidInputError("tol", tol, "a finite relative tolerance > 0")
     ref, wts = checked_objective(objective, reference, weights, lo, hi, (m,))
-    nm = checked_names(names, m)
+    if names is not None:  # checked now; the default names are made when a reason needs them
+        names = checked_names(names, m)
 
     def done(t, feasible, reason, margin, used=solver, res=None, viol=None):
         t = np.asarray(t, dtype=float)
@@ -160,9 +161,10 @@ def distribute(
         seg = bt.segment
         if not np.isnan(seg.lambda_min[0]) or seg.reason[0] == 3:  # a segment, or no solution
             return done(bt.tensions[0], bt.feasible[0],
-                        "" if bt.feasible[0] else seg.reason_text(0, nm), bt.margin[0], "exact",
+                        "" if bt.feasible[0] else seg.reason_text(0, names), bt.margin[0], "exact",
                         bt.residual[0], bt.violation[0])
     cap = capacity_margin(W[None], w[None], lo[None], hi[None], idx, vals[None], tol=tol)
+    nm = checked_names(names, m)
     margin, tc, tol_e = float(cap["margin"][0]), cap["tensions"][0], tol * float(cap["scale"][0])
     if cap["singular"][0]:
         return done(np.full(m, np.nan), False, SEGMENT_REASONS[3], margin,
