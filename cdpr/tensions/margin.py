@@ -137,7 +137,8 @@ def capacity_margin(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray
         the free cables' orthonormal null-space bases (f = m - k free cables in index order,
         r = f - d; zero where rank deficient), ``fixed_clearance`` (N,) [N] the fixed tensions'
         smallest clearance to their bounds (inf when none), ``scale`` (N,) the force scale [N],
-        ``regular`` (N,) bool (the free cables' wrench matrix has rank d).
+        ``regular`` (N,) bool (the free cables' wrench matrix has rank d), ``eliminated`` the
+        :class:`~cdpr.tensions.problem.Eliminated` problem (unscaled).
     """
     n = W.shape[0]
     idx = np.asarray(fixed_idx, dtype=int).reshape(-1)
@@ -191,7 +192,7 @@ def capacity_margin(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray
         N = np.where(regular[:, None, None], N, 0.0)
     return {"margin": margin, "tensions": t, "singular": singular, "failed": failed,
             "fallback": fallback, "basis": N, "fixed_clearance": E.fixed_clearance,
-            "scale": E.scale, "regular": regular}
+            "scale": E.scale, "regular": regular, "eliminated": E}
 
 
 #: poses per block of :func:`margin_two` (its (triples, block) arrays stay in the CPU cache)

@@ -193,7 +193,8 @@ def distribute(
     pinned = np.setdiff1d(np.flatnonzero(hi - lo <= 0.0), idx)
     qidx = np.concatenate([idx, pinned]) if pinned.size else idx
     qvals = np.concatenate([vals, lo[pinned]]) if pinned.size else vals
-    E = eliminate(W[None], w[None], lo[None], hi[None], qidx, qvals[None])
+    E = (eliminate(W[None], w[None], lo[None], hi[None], qidx, qvals[None]) if pinned.size
+         else cap["eliminated"])  # the margin's own elimination when no cable is pinned
     sc = float(cap["scale"][0]) / QP_RANGE
     rf = None if wts is None else ref[E.free]
     wf = None if wts is None else wts[E.free]
