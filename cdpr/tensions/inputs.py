@@ -19,11 +19,11 @@ DEFAULT_TOL = 1e-7
 def checked_array(name: str, value: Any, shape: tuple[int, ...] | None, what: str) -> np.ndarray:
     """``value`` as a finite float array of ``shape`` (any if None); InvalidInputError naming ``name``.
 
-    A float64 array of the right shape whose sum is finite (so is every entry) is returned at
-    once; anything else goes through the full checks (the same errors).
+    A finite float64 array of the right shape is returned at once; anything else goes through
+    the full checks (the same errors).
     """
     if (type(value) is np.ndarray and value.dtype == np.float64
-            and (shape is None or value.shape == shape) and math.isfinite(value.sum())):
+            and (shape is None or value.shape == shape) and np.isfinite(value).all()):
         return value
     try:
         a = np.asarray(value, dtype=float)
@@ -41,7 +41,7 @@ def checked_wrench_matrix(W: Any, batch: bool, rows: int | None = 6) -> np.ndarr
     if (type(W) is np.ndarray and W.dtype == np.float64 and W.ndim in ((2, 3) if batch else (2,))
             and W.shape[-1] >= 1 and (W.shape[-2] == rows if rows is not None
                                       else 1 <= W.shape[-2] <= 6)
-            and math.isfinite(W.sum())):  # fast path: a finite float array of a good shape
+            and np.isfinite(W).all()):  # fast path: a finite float array of a good shape
         return W
     d = "d" if rows is None else str(rows)
     what = (f"a finite wrench matrix W, {d} x m" + (f" or N x {d} x m" if batch else "")
@@ -65,7 +65,7 @@ def checked_bounds(tmin: Any, tmax: Any, m: int, lead: tuple[int, ...] = ()) -> 
     if (not lead and type(tmin) is np.ndarray and type(tmax) is np.ndarray
             and tmin.shape == tmax.shape == (m,) and tmin.dtype == tmax.dtype == np.float64):
         # fast path (one pose, float arrays): one vectorised test for finiteness and order
-        if math.isfinite(tmin.sum() + tmax.sum()) and (tmin <= tmax).all():
+        if np.isfinite(tmin).all() and np.isfinite(tmax).all() and (tmin <= tmax).all():
             return tmin, tmax
     shapes = ((m,), (*lead, m)) if lead else ((m,),)
     lo = checked_array("tmin", tmin, None, "finite lower tension bounds [N]")

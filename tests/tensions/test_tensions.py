@@ -8,6 +8,8 @@ Table 3), with the spring tension fixed at 5 N (eqs. 4-5). One redundancy remain
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 import qpsolvers
@@ -434,3 +436,60 @@ def test_segment_bad_input(prob):
     with pytest.raises(InvalidInputError) as err:
         closed_form(W, w, {9: 1.0})
     assert err.value.name == "fixed"
+
+
+def _outcome(**args):
+    """``distribute``'s answer, or the (type, argument, expectation) of the error it raised."""
+    try:
+        r = distribute(**args)
+    except InvalidInputError as err:
+        return type(err), err.name, err.expected
+    return np.asarray(r.tensions), r.feasible, r.reason, r.residual, r.violation, r.margin
+
+
+def _as_lists(args):
+    return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in args.items()}
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {},
+        {"W": np.vstack([np.full((1, 8), np.inf), -np.full((1, 8), np.inf), np.ones((4, 8))])},
+        {"w": np.array([np.inf, -np.inf, 0, 0, 0, 0])},
+        {"tmin": np.array([-np.inf, np.inf] * 4)},
+        {"tmax": np.full(8, 1e308)},  # finite, but the sum overflows: the full checks accept
+        {"tmin": np.full(8, 50.0)},
+        {"fixed": {True: 5.0}},
+        {"fixed": {np.int64(SPRING): TAU_STAR}},
+        {"fixed": {SPRING: 5}},
+        {"fixed": {SPRING: float("nan")}},
+        {"fixed": {SPRING: float("inf")}},
+        {"fixed": {9: 5.0}},
+        {"fixed": {}},
+    ],
+)
+def test_fast_input_checks_are_the_full_checks(prob, kwargs):
+    """Finite float64 arrays and ``{int: float}`` fixed tensions take the fast checks; the same
+    problem as Python lists (and object arrays) takes the full ones: same answer, or the
+    same error (type, argument and expectation)."""
+    W, w, tmin, tmax, _ = prob
+    args = {"W": W, "w": w, "tmin": tmin, "tmax": tmax, "fixed": FIXED, **kwargs}
+    # C-ordered, as np.asarray makes a list (numpy's sums follow the memory layout)
+    args = {k: np.ascontiguousarray(v) if isinstance(v, np.ndarray) else v
+            for k, v in args.items()}
+    with warnings.catch_warnings():  # the fast checks warn of nothing (overflow, inf - inf)
+        warnings.simplefilter("error", RuntimeWarning)
+        fast = _outcome(**args)
+    for other in (_as_lists(args),
+                  {k: (v.astype(object) if isinstance(v, np.ndarray) else v)
+                   for k, v in args.items()}):
+        full = _outcome(**other)
+        assert len(fast) == len(full)
+        for a, b in zip(fast, full, strict=True):
+            if isinstance(a, np.ndarray):
+                np.testing.assert_array_equal(a, b)
+            elif isinstance(a, float) and np.isnan(a):
+                assert np.isnan(b)
+            else:
+                assert a == b
