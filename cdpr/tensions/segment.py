@@ -177,7 +177,7 @@ def _segment_chunk(W, w, lo, hi, idx, vals, tol, rtol, ref, wts):
     out = evaluate(line_function(d), E.WF.reshape(n_pose, d * f), E.b, E.loF, E.hiF, s)
     ans, tF, nF = out[:, :f], out[:, f:2 * f], out[:, 2 * f:3 * f]
     sc = out[:, 3 * f:]
-    bad = np.flatnonzero(sc[:, 0] == 0)
+    bad = np.zeros(0, int) if sc[:, 0].all() else np.flatnonzero(sc[:, 0] == 0)
     if bad.size:  # ill conditioned for the elimination: t_p and n by free_solutions
         tpb, Nb, regular = free_solutions(E.WF[bad], E.b[bad], rtol)
         nb = Nb[:, :, 0] * np.where(Nb[:, :, 0].sum(axis=1) < 0, -1.0, 1.0)[:, None]
@@ -198,7 +198,7 @@ def _segment_chunk(W, w, lo, hi, idx, vals, tol, rtol, ref, wts):
     reason = sc[:, 2].astype(np.int8)
     direction = np.zeros((n_pose, m))
     direction[:, free] = nF
-    j_lo, j_hi = free[sc[:, 7].astype(int)], free[sc[:, 8].astype(int)]
+    j_lo, j_hi = free[sc[:, 7:9].astype(int)].T
     return (sc[:, 4], sc[:, 5], feasible, sc[:, 3], sc[:, 6], E.embed(tF), direction, reason,
             j_lo, j_hi, E.embed(ans))
 
