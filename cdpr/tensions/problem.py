@@ -34,7 +34,7 @@ from cdpr.cache import cached
 from cdpr.tensions.nullspace import min_norm_null_space
 
 __all__ = ["OUTSIDE_SPAN", "RANK_RTOL", "Eliminated", "admissible", "eliminate", "force_scale",
-           "wrench_scale"]
+           "residual_violation", "wrench_scale"]
 
 #: The reason of a pose whose wrench no tension distribution balances (every path uses it).
 OUTSIDE_SPAN = "wrench outside the span of the cables"
@@ -55,10 +55,9 @@ def force_scale(w: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     1 where everything is. The bounds' tolerance is ``tol`` times it, the wrench residual's
     ``tol`` times :func:`wrench_scale`.
     """
-    s = np.maximum(np.abs(lo).max(axis=-1), np.abs(hi).max(axis=-1))
-    if vals is not None and vals.shape[-1]:
-        s = np.maximum(s, np.abs(vals).max(axis=-1))
-    if not np.all(s > 0):  # no bound and no fixed tension: the wrench's scale, else 1
+    parts = (lo, hi, vals) if vals is not None and vals.shape[-1] else (lo, hi)
+    s = np.abs(np.concatenate(parts, axis=-1)).max(axis=-1)
+    if not (s > 0).all():  # no bound and no fixed tension: the wrench's scale, else 1
         s = np.where(s > 0, s, np.abs(w).max(axis=-1))
         s = np.where(s > 0, s, 1.0)
     return s
@@ -236,19 +235,28 @@ def clearance(t: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return np.minimum(t - lo, hi - t).min(axis=-1, initial=np.inf)
 
 
+def residual_violation(W: np.ndarray, w: np.ndarray, t: np.ndarray, lo: np.ndarray,
+                       hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``|W t + w|_inf`` [N, N m] and ``max(t_min - t, t - t_max, 0)`` [N] of tensions ``t`` (N, m).
+
+    The violation is NaN for non-finite tensions. The measures :func:`admissible` judges.
+    """
+    r = np.einsum("...ij,...j->...i", W, t)
+    r += w
+    res = np.abs(r).max(axis=-1)
+    viol = np.maximum(np.maximum(lo - t, t - hi).max(axis=-1), 0.0)  # NaN stays NaN
+    return res, viol
+
+
 def admissible(W: np.ndarray, w: np.ndarray, t: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                tol: float, scale: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The admissibility check of tensions ``t`` (N, m): ``(residual, violation, admissible)``.
 
     ``residual = |W t + w|_inf`` [N, N m], ``violation = max(t_min - t, t - t_max, 0)`` [N] (NaN
-    for non-finite tensions); admissible: the violation at most ``tol * scale`` (``scale`` the
-    tension scale, :func:`force_scale`) and the residual at most ``tol`` times the wrench
-    scale (:func:`wrench_scale`).
+    for non-finite tensions, :func:`residual_violation`); admissible: the violation at most
+    ``tol * scale`` (``scale`` the tension scale, :func:`force_scale`) and the residual at most
+    ``tol`` times the wrench scale (:func:`wrench_scale`).
     """
-    r = np.einsum("...ij,...j->...i", W, t)
-    r += w
-    res = np.abs(r).max(axis=-1)
-    viol = np.maximum(lo - t, t - hi).max(axis=-1)
-    viol = np.where(np.isnan(viol), viol, np.maximum(viol, 0.0))
+    res, viol = residual_violation(W, w, t, lo, hi)
     ok = (res <= tol * wrench_scale(W, w, scale)) & (viol <= tol * scale)
     return res, viol, ok
