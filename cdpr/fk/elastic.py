@@ -32,17 +32,17 @@ import casadi as ca
 import numpy as np
 
 from cdpr import cache
-from cdpr.actuator.model import ActuatorModel
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.checks import scalar
 from cdpr.errors import CdprError, ConvergenceError, InvalidInputError, UnreachableError
 from cdpr.fk.common import Iteration, pose_symbols, solve_least_squares
 from cdpr.fk.rigid import default_starts, rigid_fk
-from cdpr.kinematics import cable_kinematics, gravity_wrench, robot_kinematics, structure_matrix
+from cdpr.kinematics import gravity_wrench, robot_kinematics
 from cdpr.pose import Pose
 from cdpr.robot import Robot
 from cdpr.statics.balance import loaded_balance_function
 from cdpr.statics.loaded import actuator_solvers, per_actuator
+from cdpr.statics.stiffness import elastic_equations
 
 __all__ = ["ElasticFK", "elastic_fk"]
 
@@ -83,31 +83,14 @@ class ElasticFK:
 
 
 def _function(robot: Robot) -> ca.Function:
+    """The residual and its Jacobian: :func:`cdpr.statics.stiffness.elastic_equations`."""
     z, Rk, O, R = pose_symbols()
-    nc = len(robot.cables)
-    na = len(robot.actuators)
+    nc, na = len(robot.cables), len(robot.actuators)
     t = ca.SX.sym("t", nc)
     x = ca.SX.sym("x", 7 * na)
     L0 = ca.SX.sym("L0", nc + na)  # the cables' then the winch's unstretched lengths
     zz = ca.vertcat(z, t, x)
-    pose12 = ca.vertcat(O, ca.reshape(R, 9, 1))
-    arms, units, eqs = [], [], []
-    for i, c in enumerate(robot.cables):
-        p, length, u = cable_kinematics(ca.DM(c.anchor), ca.DM(c.attachment), O, R, c.pulley)
-        arms.append(p)
-        units.append(u)
-        eqs.append(length - L0[i] * (1 + t[i] / c.EA))  # eq. 32
-    if na:
-        for j in range(na):  # each actuator's own 7 equations
-            model = ActuatorModel(robot, j)
-            eqs.append(model.residual(ca.vertcat(x[7 * j:7 * j + 7], L0[nc + j]), pose12))
-        eqs.append(loaded_balance_function(robot)(x, pose12, t))
-    else:
-        W = structure_matrix(arms, units)
-        g = ca.DM(robot.gravity) * robot.platform.mass
-        com = ca.mtimes(R, ca.DM(robot.platform.center_of_mass))
-        eqs.append(ca.mtimes(W, t) + ca.vertcat(g, ca.cross(com, g)))
-    r = ca.vertcat(*eqs)
+    r = elastic_equations(robot, O, R, t, x, L0)
     return ca.Function("elastic_fk", [zz, Rk, L0], [r, ca.jacobian(r, zz)])
 
 

@@ -1,13 +1,14 @@
 """The whole robot's statics.
 
-Wrench matrices of cables and compliant actuators, and the equilibrium of EE1 + EE2 with a
-tension distribution.
+Wrench matrices of cables and compliant actuators, the equilibrium of EE1 + EE2 with a tension
+distribution, EE1's stiffness matrix and natural frequencies.
 """
 
 from cdpr.statics.balance import balance_function, loaded_balance_function
 from cdpr.statics.equilibrium import solve_robot
 from cdpr.statics.loaded import ActuatorStates, actuator_states
 from cdpr.statics.results import CABLE_KINDS, CableTension, RobotEquilibrium
+from cdpr.statics.stiffness import natural_frequencies, stiffness_matrix
 from cdpr.statics.wrench import (
     actuator_wrench,
     ee2_force,
@@ -28,8 +29,10 @@ __all__ = [
     "ee2_force",
     "external_wrench",
     "loaded_balance_function",
+    "natural_frequencies",
     "point_wrench",
     "reduce_to_pattern",
     "robot_wrench_matrices",
     "solve_robot",
+    "stiffness_matrix",
 ]

@@ -1,7 +1,13 @@
 """Tension-feasibility maps over grids of poses."""
 
 from cdpr.workspace.chunks import REASONS, Reason
-from cdpr.workspace.criteria import CableInterference, PlatformInterference, WrenchClosure, WrenchFeasible
+from cdpr.workspace.criteria import (
+    CableInterference,
+    PlatformInterference,
+    StiffnessCriterion,
+    WrenchClosure,
+    WrenchFeasible,
+)
 from cdpr.workspace.grid import PoseGrid, WorkspaceSettings
 from cdpr.workspace.hull import orientation_workspace, robot_hull, total_workspace
 from cdpr.workspace.hull2d import planar_hull
@@ -15,6 +21,7 @@ __all__ = [
     "PlatformInterference",
     "PoseGrid",
     "Reason",
+    "StiffnessCriterion",
     "WorkspaceMap",
     "WorkspaceSettings",
     "WrenchClosure",

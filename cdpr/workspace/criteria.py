@@ -18,6 +18,9 @@ record which one decided each pose.
   least ``diameter`` apart (two cylinders of that diameter do not touch).
 - :class:`PlatformInterference`: no cable comes within ``diameter / 2`` of an edge of EE1 (edges
   given in {M}; edges through the cable's own attachment are skipped).
+- :class:`StiffnessCriterion`: the smallest eigenvalue of EE1's stiffness matrix
+  (:func:`cdpr.statics.stiffness.stiffness_matrix`, at the pose's tension distribution) on the
+  motion pattern's coordinates is at least a bound [N/m].
 """
 
 from __future__ import annotations
@@ -29,13 +32,14 @@ from typing import Any
 import numpy as np
 
 from cdpr.actuator.core import FORCE_TOL
-from cdpr.errors import InvalidInputError
+from cdpr.errors import InvalidInputError, SingularGeometryError
 from cdpr.kinematics import pulley_exit
 from cdpr.robot import Robot
 from cdpr.tensions.inputs import DEFAULT_TOL
 
-__all__ = ["CableInterference", "PlatformInterference", "WrenchClosure", "WrenchFeasible",
-           "cable_segments", "check_criteria", "first_failure", "segment_distance", "with_lE"]
+__all__ = ["CableInterference", "PlatformInterference", "StiffnessCriterion", "WrenchClosure",
+           "WrenchFeasible", "cable_segments", "check_criteria", "first_failure", "segment_distance",
+           "with_lE"]
 
 
 def segment_distance(p1: Any, q1: Any, p2: Any, q2: Any) -> np.ndarray:
@@ -290,3 +294,72 @@ def with_lE(criteria: tuple[Any, ...], lE: Any) -> tuple[Any, ...]:
         return tuple(criteria)
     return tuple(dataclasses.replace(c, lE=lE) if dataclasses.is_dataclass(c)
                  and hasattr(c, "lE") and c.lE is None else c for c in criteria)
+
+
+@dataclass(frozen=True)
+class StiffnessCriterion:
+    """EE1's smallest stiffness eigenvalue is at least ``min_eigenvalue`` [N/m].
+
+    At each pose the robot's equilibrium (:func:`cdpr.statics.equilibrium.solve_robot`: the
+    actuators at ``lE``, the ordinary cables' tensions by ``objective``) gives the stiffness
+    matrix at fixed unstretched lengths (:func:`cdpr.statics.stiffness.stiffness_matrix`); its
+    eigenvalues on the motion pattern's coordinates, rotations scaled by ``length``
+    (:func:`cdpr.statics.stiffness.pattern_eigenvalues`), are compared with the bound. A pose
+    with no admissible equilibrium fails. One pose at a time: for small grids.
+
+    Attributes
+    ----------
+    min_eigenvalue
+        Smallest accepted eigenvalue [N/m] (rotational rows count ``length`` m per rad).
+    length
+        Characteristic length [m] turning N m/rad into N/m (``K_rot / length^2``).
+    objective
+        Tension distribution of the ordinary cables (:func:`cdpr.tensions.distribute`).
+    lE
+        Robots with compliant actuators: each actuator's target lE [m] (as
+        :class:`WrenchFeasible`; filled in by the map through :func:`with_lE`).
+    name
+        Label recorded in maps and hulls.
+    """
+
+    min_eigenvalue: float
+    length: float = 1.0
+    objective: str = "min-norm"
+    lE: Any = None
+    name: str = "stiffness"
+
+    def __post_init__(self) -> None:
+        for key, low in (("min_eigenvalue", None), ("length", 0.0)):
+            v = getattr(self, key)
+            ok = isinstance(v, (int, float)) and np.isfinite(v) and (low is None or v > low)
+            if not ok:
+                raise InvalidInputError(key, v, "a finite number [N/m]" if low is None
+                                        else "a characteristic length > 0 [m]")
+
+    def values(self, robot: Robot, P: np.ndarray) -> np.ndarray:
+        """(n,) smallest eigenvalue [N/m] at each pose (NaN: no admissible equilibrium)."""
+        from cdpr.pose import Pose
+        from cdpr.statics.equilibrium import solve_robot
+        from cdpr.statics.stiffness import pattern_eigenvalues, stiffness_matrix
+
+        if robot.actuators and self.lE is None:
+            raise InvalidInputError("lE", None, "each compliant actuator's target lE [m] for a"
+                                    f" stiffness criterion on {robot.name!r}")
+        nc = len(robot.cables)
+        out = np.full(len(P), np.nan)
+        for k, row in enumerate(np.asarray(P, dtype=float)):
+            pose = Pose(row[:3], row[3:12].reshape(3, 3, order="F"))
+            eq = solve_robot(robot, pose, lE=self.lE if robot.actuators else None,
+                             objective=self.objective)
+            if not eq.feasible:
+                continue
+            try:
+                K = stiffness_matrix(robot, pose, eq.tensions[:nc], eq.actuators or None)
+            except SingularGeometryError:  # a degenerate branch: no stiffness to speak of
+                continue
+            out[k] = pattern_eigenvalues(robot, K, pose, self.length)[0]
+        return out
+
+    def evaluate(self, robot: Robot, P: np.ndarray) -> np.ndarray:
+        """(n,) bool: True where the smallest eigenvalue reaches ``min_eigenvalue``."""
+        return self.values(robot, P) >= self.min_eigenvalue
