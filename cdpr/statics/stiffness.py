@@ -44,8 +44,8 @@ from cdpr.robot import Robot
 from cdpr.statics.balance import loaded_balance_function
 from cdpr.statics.loaded import per_actuator
 
-__all__ = ["elastic_equations", "mass_matrix", "natural_frequencies", "pattern_eigenvalues",
-           "stiffness_matrix"]
+__all__ = ["directional_stiffness", "elastic_equations", "mass_matrix", "natural_frequencies",
+           "pattern_eigenvalues", "stiffness_matrix"]
 
 #: Default largest residual of the given state accepted as an equilibrium [N, N m, m].
 EQUILIBRIUM_TOL = 1e-6
@@ -264,6 +264,35 @@ def pattern_eigenvalues(robot: Robot, stiffness: Any, pose: Pose | None = None,
         raise InvalidInputError("length", length, "a characteristic length > 0 [m]")
     pose = robot.pose if pose is None else pose
     return np.linalg.eigvalsh(_reduced(robot, stiffness, pose, float(length)))
+
+
+def directional_stiffness(robot: Robot, stiffness: Any, direction: Any, pose: Pose | None = None,
+                          length: float = 1.0) -> float:
+    r"""Stiffness along a chosen direction [N/m]: :math:`1 / (d^T K_r^{-1} d)`.
+
+    The load along the unit direction ``d`` per displacement along it when every other
+    coordinate is free (a compliance, not the Rayleigh quotient). ``d``: n numbers on the motion
+    pattern's coordinates, rotations scaled by ``length`` [m] as in :func:`pattern_eigenvalues`
+    (for 3R3T ``(0, 0, 1, 0, 0, 0)`` is a vertical push). 0 where K is singular on them.
+
+    Raises
+    ------
+    InvalidInputError
+        A direction of the wrong size or zero, or a bad length.
+    """
+    pose = robot.pose if pose is None else pose
+    d = np.asarray(direction, dtype=float).ravel()
+    if d.shape != (robot.n,) or not np.all(np.isfinite(d)) or not np.any(d):
+        raise InvalidInputError("direction", direction, f"{robot.n} finite numbers, not all zero,"
+                                f" on the {robot.motion_pattern} pattern's coordinates")
+    pattern_eigenvalues(robot, stiffness, pose, length)  # checks K and the length
+    Kr = _reduced(robot, stiffness, pose, float(length))
+    d = d / np.linalg.norm(d)
+    try:
+        compliance = float(d @ np.linalg.solve(Kr, d))
+    except np.linalg.LinAlgError:
+        return 0.0
+    return 1.0 / compliance if compliance > 0 else 0.0
 
 
 def natural_frequencies(robot: Robot, stiffness: Any, pose: Pose | None = None,

@@ -298,19 +298,21 @@ def with_lE(criteria: tuple[Any, ...], lE: Any) -> tuple[Any, ...]:
 
 @dataclass(frozen=True)
 class StiffnessCriterion:
-    """EE1's smallest stiffness eigenvalue is at least ``min_eigenvalue`` [N/m].
+    """EE1's smallest stiffness eigenvalue (or its stiffness along a direction) >= a bound [N/m].
 
     At each pose the robot's equilibrium (:func:`cdpr.statics.equilibrium.solve_robot`: the
     actuators at ``lE``, the ordinary cables' tensions by ``objective``) gives the stiffness
     matrix at fixed unstretched lengths (:func:`cdpr.statics.stiffness.stiffness_matrix`); its
     eigenvalues on the motion pattern's coordinates, rotations scaled by ``length``
-    (:func:`cdpr.statics.stiffness.pattern_eigenvalues`), are compared with the bound. A pose
-    with no admissible equilibrium fails. One pose at a time: for small grids.
+    (:func:`cdpr.statics.stiffness.pattern_eigenvalues`), are compared with the bound; with a
+    ``direction``, the stiffness along it (:func:`cdpr.statics.stiffness.directional_stiffness`).
+    A pose with no admissible equilibrium fails. One pose at a time: for small grids.
 
     Attributes
     ----------
     min_eigenvalue
-        Smallest accepted eigenvalue [N/m] (rotational rows count ``length`` m per rad).
+        Smallest accepted eigenvalue [N/m] (rotational rows count ``length`` m per rad), or
+        smallest stiffness along ``direction``.
     length
         Characteristic length [m] turning N m/rad into N/m (``K_rot / length^2``).
     objective
@@ -318,6 +320,9 @@ class StiffnessCriterion:
     lE
         Robots with compliant actuators: each actuator's target lE [m] (as
         :class:`WrenchFeasible`; filled in by the map through :func:`with_lE`).
+    direction
+        None (the smallest eigenvalue), or n numbers on the motion pattern's coordinates: the
+        stiffness ``1 / (d^T K^-1 d)`` along that unit direction, the others free.
     name
         Label recorded in maps and hulls.
     """
@@ -326,6 +331,7 @@ class StiffnessCriterion:
     length: float = 1.0
     objective: str = "min-norm"
     lE: Any = None
+    direction: Any = None
     name: str = "stiffness"
 
     def __post_init__(self) -> None:
@@ -337,10 +343,17 @@ class StiffnessCriterion:
                                         else "a characteristic length > 0 [m]")
 
     def values(self, robot: Robot, P: np.ndarray) -> np.ndarray:
-        """(n,) smallest eigenvalue [N/m] at each pose (NaN: no admissible equilibrium)."""
+        """(n,) smallest eigenvalue (or directional stiffness) [N/m] at each pose.
+
+        NaN where the pose has no admissible equilibrium.
+        """
         from cdpr.pose import Pose
         from cdpr.statics.equilibrium import solve_robot
-        from cdpr.statics.stiffness import pattern_eigenvalues, stiffness_matrix
+        from cdpr.statics.stiffness import (
+            directional_stiffness,
+            pattern_eigenvalues,
+            stiffness_matrix,
+        )
 
         if robot.actuators and self.lE is None:
             raise InvalidInputError("lE", None, "each compliant actuator's target lE [m] for a"
@@ -357,7 +370,8 @@ class StiffnessCriterion:
                 K = stiffness_matrix(robot, pose, eq.tensions[:nc], eq.actuators or None)
             except SingularGeometryError:  # a degenerate branch: no stiffness to speak of
                 continue
-            out[k] = pattern_eigenvalues(robot, K, pose, self.length)[0]
+            out[k] = (pattern_eigenvalues(robot, K, pose, self.length)[0] if self.direction is None
+                      else directional_stiffness(robot, K, self.direction, pose, self.length))
         return out
 
     def evaluate(self, robot: Robot, P: np.ndarray) -> np.ndarray:

@@ -16,12 +16,14 @@ import numpy as np
 import pytest
 import scipy.integrate
 import scipy.linalg
+from scipy.spatial.transform import Rotation
 
 import cdpr
 from cdpr import Cable, Platform, Pose, Robot
 from cdpr.fk import elastic_fk
 from cdpr.rotations import euler_to_matrix
 from cdpr.statics import natural_frequencies, solve_robot, stiffness_matrix
+from cdpr.statics.stiffness import directional_stiffness
 from cdpr.workspace import PoseGrid, StiffnessCriterion, compute_map
 
 
@@ -205,6 +207,8 @@ def test_bad_input_is_refused():
         stiffness_matrix(two, two.pose, np.zeros(len(two.cables)))
     with pytest.raises(cdpr.InvalidInputError, match="stiffness"):
         natural_frequencies(robot, np.triu(np.ones((6, 6))))
+    with pytest.raises(cdpr.InvalidInputError, match="direction"):
+        directional_stiffness(robot, stiffness_matrix(robot, robot.pose, eq.tensions), [1, 0])
     with pytest.raises(cdpr.InvalidInputError, match="min_eigenvalue"):
         StiffnessCriterion(min_eigenvalue=float("nan"))
 
@@ -230,19 +234,38 @@ def test_natural_frequencies_against_scipy_and_the_free_response():
     assert np.allclose(modes.T @ M @ modes, np.eye(6), atol=1e-9)
     assert np.allclose(K @ modes, M @ modes * (2 * np.pi * f) ** 2, rtol=1e-8,
                        atol=1e-8 * np.abs(K).max())
-    # free response of M q'' + K q = 0 from a push along x: its spectrum peaks at a frequency
-    A = np.block([[np.zeros((6, 6)), np.eye(6)], [-np.linalg.solve(M, K), np.zeros((6, 6))]])
-    T, n = 200.0, 2**12
+    # free response of the nonlinear platform (numpy cable forces t = EA (l / L0 - 1), no K) from
+    # a 1 mm push along x: small amplitude, so M [dv; domega] = w(q) (velocity terms dropped)
+    anchors = np.array([c.anchor for c in robot.cables])
+    att = np.array([c.attachment for c in robot.cables])
+    EA = np.array([c.EA for c in robot.cables])
+    t = equilibrium(robot, pose).tensions
+    L0 = np.linalg.norm(anchors - pose.position - att @ pose.rotation.T, axis=1) / (1 + t / EA)
+    m, c_M, g = robot.platform.mass, robot.platform.center_of_mass, robot.gravity
+
+    def wrench(q):
+        R = Rotation.from_rotvec(q[3:]).as_matrix() @ pose.rotation
+        b = att @ R.T
+        d = anchors - pose.position - q[:3] - b
+        length = np.linalg.norm(d, axis=1)
+        force = (EA * (length / L0 - 1))[:, None] * d / length[:, None]
+        return np.r_[force.sum(0) + m * g, np.cross(b, force).sum(0) + np.cross(R @ c_M, m * g)]
+
+    assert np.abs(wrench(np.zeros(6))).max() < 1e-9
+    Minv = np.linalg.inv(M)
+    T, n = 100.0, 2**11
     ts = np.linspace(0.0, T, n, endpoint=False)
-    sol = scipy.integrate.solve_ivp(lambda _, y: A @ y, (0, T), np.r_[np.zeros(6), 1, 0, 0,
-                                    np.zeros(3)], t_eval=ts, rtol=1e-9, atol=1e-12)
-    spectrum = np.abs(np.fft.rfft(sol.y[0] * np.hanning(n)))
-    freq = np.fft.rfftfreq(n, ts[1])
-    peak = freq[np.argmax(spectrum)]
-    assert np.min(np.abs(f - peak)) <= 1.0 / T
-    # the peak is the mode with the largest x-response: |phi_x| * (phi^T M e_x) / omega
-    weight = np.abs(modes[0] * (modes.T @ M[:, 0])) / f
-    assert abs(peak - f[np.argmax(weight)]) <= 1.0 / T
+    sol = scipy.integrate.solve_ivp(lambda _, y: np.r_[y[6:], Minv @ wrench(y[:6])], (0, T),
+                                    np.r_[1e-3, np.zeros(11)], t_eval=ts, rtol=1e-8, atol=1e-12,
+                                    method="DOP853")
+    weight = np.abs(modes * (modes.T @ M[:, 0])) / f  # each mode's share of each coordinate
+    peaks = []
+    for k in (0, 5):  # along x and the rotation about z: the spectrum's peak
+        spectrum = np.abs(np.fft.rfft(sol.y[k] * np.hanning(n), 8 * n))
+        peak = np.fft.rfftfreq(8 * n, ts[1])[np.argmax(spectrum)]
+        assert abs(peak - f[np.argmax(weight[k])]) <= 0.5 / T
+        peaks.append(peak)
+    assert abs(peaks[0] - peaks[1]) > 0.1  # two different modes
 
 
 def test_planar_frequencies_on_the_pattern_coordinates():
@@ -281,6 +304,20 @@ def test_criterion_on_a_small_grid_against_per_pose_eigenvalues():
     assert np.array_equal(flat, expect)
     assert flat.any() and (base.feasible.ravel() & ~flat).any()
     assert mp.criteria_names == ("stiffness",)
+    # the stiffness along y (gravity's axis), the rotation free: 1 / (e_y^T K_r^-1 e_y)
+    along = StiffnessCriterion(min_eigenvalue=0.0, direction=[0, 1, 0], length=0.5)
+    expect = []
+    for row in P:
+        pose = Pose(row[:3], row[3:12].reshape(3, 3, order="F"))
+        eq = solve_robot(robot, pose)
+        if not eq.feasible:
+            expect.append(np.nan)
+            continue
+        D = np.diag([1, 1, 1, 2, 2, 2.0])
+        Kr = S @ D @ stiffness_matrix(robot, pose, eq.tensions) @ D @ S.T
+        expect.append(1.0 / np.linalg.inv(Kr)[1, 1])
+    assert np.allclose(along.values(robot, P), expect, rtol=1e-9, equal_nan=True)
+    assert np.all(np.array(expect)[ok] >= direct[ok] * (1 - 1e-12))  # >= the smallest eigenvalue
 
 
 def test_criterion_on_a_robot_with_compliant_actuators():
