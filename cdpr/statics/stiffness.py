@@ -47,7 +47,8 @@ from cdpr.statics.loaded import per_actuator
 __all__ = ["directional_stiffness", "elastic_equations", "mass_matrix", "natural_frequencies",
            "pattern_eigenvalues", "stiffness_matrix"]
 
-#: Default largest residual of the given state accepted as an equilibrium [N, N m, m].
+#: Default largest residual of the given state accepted as an equilibrium, relative to
+#: ``1 + `` the force scale (largest tension, EE1's weight) [N, N m, m].
 EQUILIBRIUM_TOL = 1e-6
 
 
@@ -168,8 +169,8 @@ def stiffness_matrix(
         The cables' unstretched lengths [m] (nc,); default: the ones that give ``tensions`` at
         ``pose`` (the elastic laws solved for them, exactly: they are affine in L0).
     tol
-        Largest residual [N, N m, m] of the equations at the given state accepted as an
-        equilibrium.
+        Largest residual of the equations at the given state [N, N m, m] accepted as an
+        equilibrium, relative to ``1 +`` the force scale (the largest tension [N], EE1's weight).
 
     Returns
     -------
@@ -207,9 +208,12 @@ def stiffness_matrix(
             raise InvalidInputError("unstretched", unstretched, f"{nc} finite lengths > 0 [m]")
     r, r_q, r_s, _ = (np.asarray(v, dtype=float) for v in fun(p12, s, np.r_[L0, winch]))
     worst = float(np.abs(r).max(initial=0.0))
-    if not worst <= tol:
-        raise InvalidInputError("tensions", t.tolist(), f"an equilibrium at the pose within {tol:g}"
-                                f" (N, N m, m): the equations leave a residual of {worst:.3g}")
+    scale = 1.0 + max(np.abs(s).max(initial=0.0),
+                      robot.platform.mass * float(np.linalg.norm(robot.gravity)))
+    if not worst <= tol * scale:
+        raise InvalidInputError("tensions", t.tolist(), f"an equilibrium at the pose within"
+                                f" {tol * scale:.3g} (N, N m, m): the equations leave a residual"
+                                f" of {worst:.3g}")
     m = len(s)
     g_q, g_s, f_q, f_s = r_q[:m], r_s[:m], r_q[m:], r_s[m:]
     if m:

@@ -16,6 +16,8 @@ import numpy as np
 import pytest
 import scipy.integrate
 import scipy.linalg
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 import cdpr
@@ -70,14 +72,12 @@ def test_point_mass_equals_the_hand_derived_cable_stiffness():
     assert hand[2, 2] > 0  # out of the plane only the tension-dependent term holds it
 
 
-def test_spatial_platform_equals_the_hand_derived_formula():
-    robot = cdpr.load_example("cogiro")
-    assert all(c.pulley is None for c in robot.cables)
-    pose = Pose(robot.pose.position + np.array([0.3, -0.2, 0.1]), np.asarray(euler_to_matrix([0.05, -0.04,
-                                                                                    0.08])))
-    eq = equilibrium(robot, pose)
-    t = eq.tensions
-    K = stiffness_matrix(robot, pose, t)
+def hand_spatial(robot, pose, t):
+    """K of a platform on point-anchored cables, from w_i = t_i [u_i; p_i x u_i] and the weight.
+
+    With dq = [dO', dtheta], dp_i = dtheta x p_i: dl = -u^T G^T dq, du = -(I - u u^T) G^T dq / l,
+    d(p x u) adds skew(u) skew(p) dtheta, the weight's moment skew(f) skew(c) dtheta.
+    """
     hand = np.zeros((6, 6))
     for c, ti in zip(robot.cables, t, strict=True):
         p = pose.rotation @ c.attachment
@@ -85,14 +85,38 @@ def test_spatial_platform_equals_the_hand_derived_formula():
         length = np.linalg.norm(d)
         u = d / length
         G = np.vstack([np.eye(3), skew(p)])  # wrench column = G u
-        k = c.EA * (1 + ti / c.EA) / length
+        k = c.EA * (1 + ti / c.EA) / length  # EA / L0
         hand += k * G @ np.outer(u, u) @ G.T + ti / length * G @ (np.eye(3) - np.outer(u, u)) @ G.T
         hand[3:, 3:] -= ti * skew(u) @ skew(p)
     f = robot.platform.mass * robot.gravity
-    hand[3:, 3:] -= skew(f) @ skew(pose.rotation @ robot.platform.center_of_mass)  # weight
-    assert np.allclose(K, hand, rtol=1e-10, atol=1e-8 * np.abs(hand).max())
+    hand[3:, 3:] -= skew(f) @ skew(pose.rotation @ robot.platform.center_of_mass)
+    return hand
+
+
+def test_spatial_platform_equals_the_hand_derived_formula():
+    robot = cdpr.load_example("cogiro")
+    assert all(c.pulley is None for c in robot.cables)
+    pose = Pose(robot.pose.position + np.array([0.3, -0.2, 0.1]),
+                np.asarray(euler_to_matrix([0.05, -0.04, 0.08])))
+    t = equilibrium(robot, pose).tensions
+    K, hand = stiffness_matrix(robot, pose, t), hand_spatial(robot, pose, t)
+    assert np.allclose(K, hand, rtol=1e-10, atol=1e-10 * np.abs(hand).max())
     assert np.abs(K - K.T).max() < 1e-10 * np.abs(K).max()  # conservative, at an equilibrium
     assert np.linalg.eigvalsh(K).min() > 0
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3),
+       st.lists(st.floats(-0.15, 0.15), min_size=3, max_size=3))
+def test_hand_formula_and_symmetry_over_random_poses(offset, angles):
+    robot = cdpr.load_example("cogiro")
+    pose = Pose(robot.pose.position + np.array(offset), np.asarray(euler_to_matrix(angles)))
+    eq = solve_robot(robot, pose)
+    assume(eq.residual < 1e-9)  # the tensions balance EE1 (bounds aside)
+    K = stiffness_matrix(robot, pose, eq.tensions)
+    hand = hand_spatial(robot, pose, eq.tensions)
+    assert np.allclose(K, hand, rtol=1e-9, atol=1e-9 * np.abs(hand).max())
+    assert np.abs(K - K.T).max() < 1e-9 * np.abs(K).max()
 
 
 def _fd_pose(fk_plus, fk_minus, h):
