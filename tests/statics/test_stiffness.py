@@ -158,14 +158,24 @@ def test_inverse_is_the_elastic_fk_pose_change_per_external_wrench():
     assert np.abs(np.linalg.solve(K, dW) - dQ).max() < 1e-6 * np.abs(dQ).max()
 
 
-def test_compliant_actuator_against_elastic_fk():
-    """A robot with a compliant actuator: node C, EE2 on its rod, springs in series.
+def with_pulleys_at_B(robot):
+    for a in robot.actuators:
+        robot = robot.replace_actuator(a.name, pulley_axis=np.array([0.0, 0.0, 1.0]),
+                                       pulley_radius=0.005)
+    return robot
+
+
+@pytest.mark.parametrize("pulleys", [False, True])
+def test_compliant_actuator_against_elastic_fk(pulleys):
+    """A robot with compliant actuators: node C, EE2 on its rod, springs in series.
 
     Shortening cable i by dL0 at a fixed pose changes the net wrench by ``W_i dt_i`` with
-    ``dt_i = -EA l / L0^2 dL0`` (t = EA (l / L0 - 1); the actuator does not see L0), so the
-    pose moves by ``K^-1 W_i dt_i``; a heavier EE1 adds its weight ``dm g`` at the centre of mass.
+    ``dt_i = -EA l / L0^2 dL0`` (t = EA (l / L0 - 1); the actuators do not see L0), so the
+    pose moves by ``K^-1 W_i dt_i``; a heavier EE1 or a moved centre of mass adds the external
+    wrench ``[dm g; c x dm g]`` or ``[0; (R dc) x m g]``.
     """
     robot = cdpr.load_example("two_actuators")
+    robot = with_pulleys_at_B(robot) if pulleys else robot
     pose = robot.pose
     eq = equilibrium(robot, pose, lE=0.1)
     nc = len(robot.cables)
@@ -188,10 +198,28 @@ def test_compliant_actuator_against_elastic_fk():
     dQ, dW = np.array(dQ).T, np.array(dW).T
     assert np.linalg.matrix_rank(dW) == 6
     assert np.abs(np.linalg.solve(K, dW) - dQ).max() < 1e-5 * np.abs(dQ).max()
+    if not pulleys:  # an external wrench: EE1's weight and its moment
+        m, c, g, h = robot.platform.mass, robot.platform.center_of_mass, robot.gravity, 1e-4
+        platforms = [(replace(robot.platform, mass=m + h), replace(robot.platform, mass=m - h),
+                      np.r_[g, np.cross(pose.rotation @ c, g)])]
+        for e in np.eye(3)[:2]:
+            platforms.append((replace(robot.platform, center_of_mass=c + h * e),
+                              replace(robot.platform, center_of_mass=c - h * e),
+                              np.r_[np.zeros(3), np.cross(pose.rotation @ e, m * g)]))
+        dQ = np.array([_fd_pose(*(elastic_fk(replace(robot, platform=p), L0, lB0, start=pose)
+                                  for p in (plus, minus)), h)
+                       for plus, minus, _ in platforms]).T
+        dW = np.array([w for *_, w in platforms]).T
+        assert np.abs(np.linalg.solve(K, dW) - dQ).max() < 1e-6 * np.abs(dQ).max()
     # the actuators matter: without their branches the stiffness differs
     bare = replace(robot, actuators=())
     assert np.abs(stiffness_matrix(bare, pose, t, tol=np.inf) - K).max() > 1e-3 * np.abs(K).max()
     assert np.abs(K - K.T).max() < 1e-9 * np.abs(K).max()
+    if pulleys:  # the pulleys at B matter too
+        plain = cdpr.load_example("two_actuators")
+        eq0 = equilibrium(plain, pose, lE=0.1)
+        K0 = stiffness_matrix(plain, pose, eq0.tensions[:nc], eq0.actuators)
+        assert np.abs(K0 - K).max() > 1e-5 * np.abs(K).max()  # 1.7e-4 measured
 
 
 def test_pulleys_enter_through_the_one_model():
