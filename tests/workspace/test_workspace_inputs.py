@@ -91,7 +91,8 @@ def test_cli_tensions_reports_a_margin_for_two_redundancies(capsys):
 
 
 def test_cli_tensions_pose_outside_the_frame_warns(capsys):
-    with pytest.warns(UserWarning, match="outside the frame"):
-        main(["tensions", "eight_cable", "--lE", "0.2", "--pose", "5", "0", "0.6", "0", "0", "0"])
-    capsys.readouterr()
+    # the CLI turns every Python warning into one stderr line "cdpr CMD: warning: ..."
+    main(["tensions", "eight_cable", "--lE", "0.2", "--pose", "5", "0", "0.6", "0", "0", "0"])
+    err = capsys.readouterr().err
+    assert "cdpr tensions: warning:" in err and "outside the frame" in err
 
