@@ -57,10 +57,13 @@ def force_scale(w: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     """
     parts = (lo, hi, vals) if vals is not None and vals.shape[-1] else (lo, hi)
     s = np.abs(np.concatenate(parts, axis=-1)).max(axis=-1)
+    wmax = np.abs(w).max(axis=-1)
     if not (s > 0).all():  # no bound and no fixed tension: the wrench's scale, else 1
-        s = np.where(s > 0, s, np.abs(w).max(axis=-1))
+        s = np.where(s > 0, s, wmax)
         s = np.where(s > 0, s, 1.0)
-    return s
+    # bounds 1e200 times below the wrench (e.g. a subnormal tension_max) would overflow the
+    # problem posed at unit scale: such a problem is infeasible, and this floor keeps it finite
+    return np.maximum(s, wmax * 1e-200)
 
 
 def wrench_scale(W: np.ndarray, w: np.ndarray, scale: np.ndarray) -> np.ndarray:

@@ -298,3 +298,16 @@ def test_the_compiled_segment_is_the_interpreted_one():
     np.testing.assert_allclose(one, interp[::41], rtol=1e-12, atol=1e-12)
     if compiled(f) is not f:  # a C compiler is present: the calls ran compiled code
         assert compiled(f).class_name() == "External"
+
+
+def test_subnormal_bounds_are_infeasible_not_an_overflow():
+    # a tension_max of 2.2e-311 N (found by the interop property test through a WireX f_max):
+    # posing the problem at the bounds' scale overflowed into scipy's "b_eq must not contain inf"
+    robot = load_example("cogiro")
+    P = robot.pose.as_vector()[None, :]
+    W, w = robot_wrench_matrices(robot, P), external_wrench(robot, P)
+    lo, hi = np.zeros((1, 8)), np.full((1, 8), 2.225073858507e-311)
+    out = capacity_margin(W, w, lo, hi)
+    assert np.isfinite(out["margin"][0]) and out["margin"][0] < 0  # infeasible: negative margin
+    res = distribute(W[0], w[0], lo[0], hi[0])
+    assert not res.feasible and res.reason
