@@ -23,6 +23,7 @@ import numpy as np
 from cdpr.cable import Cable
 from cdpr.checks import content_key, fields_equal, optional_axis, real_array, scalar, text, vector
 from cdpr.errors import InvalidInputError
+from cdpr.obstacles import Box, Mesh, Sphere
 from cdpr.pose import Pose
 from cdpr.spring import check_curve, curve_force
 
@@ -255,6 +256,10 @@ class Robot:
         (a beam along {M}'s z axis, whose spin is not controlled), ``"3T"`` a point mass,
         ``"1R2T"`` planar in {F}'s x-y plane with rotation about z, ``"2T"`` a point in the x-y
         plane, ``"1T"`` along x.
+    obstacles
+        Obstacles in the workspace (:mod:`cdpr.obstacles`: ``Box``, ``Sphere``, ``Mesh``, in {F});
+        empty (default): none. Used by the interference criteria of
+        :mod:`cdpr.workspace.criteria`, not by the statics.
     """
 
     name: str
@@ -265,6 +270,7 @@ class Robot:
     description: str = ""
     source: str = ""
     motion_pattern: str = "3R3T"
+    obstacles: tuple[Box | Sphere | Mesh, ...] = ()
 
     def __post_init__(self) -> None:
         text("name", self.name)
@@ -273,13 +279,20 @@ class Robot:
                                     f"one of {list(MOTION_PATTERNS)}")
         object.__setattr__(self, "cables", tuple(self.cables))
         object.__setattr__(self, "actuators", tuple(self.actuators))
+        if isinstance(self.obstacles, (str, bytes)) or not hasattr(self.obstacles, "__iter__"):
+            raise InvalidInputError("obstacles", self.obstacles, "a sequence of obstacles"
+                                    " (cdpr.obstacles.Box, Sphere, Mesh)")
+        object.__setattr__(self, "obstacles", tuple(self.obstacles))
         for kind, items, cls in (
             ("cables", self.cables, Cable),
             ("actuators", self.actuators, CompliantActuator),
+            ("obstacles", self.obstacles, (Box, Sphere, Mesh)),
         ):
             for i, item in enumerate(items):
                 if not isinstance(item, cls):
-                    raise InvalidInputError(f"{kind}[{i}]", item, f"a cdpr.{cls.__name__}")
+                    what = ("an obstacle (cdpr.obstacles.Box, Sphere or Mesh)"
+                            if isinstance(cls, tuple) else f"a cdpr.{cls.__name__}")
+                    raise InvalidInputError(f"{kind}[{i}]", item, what)
         seen: set[str] = set()
         paths = [(f"cables[{i}].name", c.name) for i, c in enumerate(self.cables)]
         paths += [(f"actuators[{i}].name", a.name) for i, a in enumerate(self.actuators)]

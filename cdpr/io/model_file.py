@@ -6,7 +6,7 @@ from :data:`cdpr.io.schema.SCHEMA`, the schema this loader checks against. In sh
 and ``position`` required); any number of ``[[cables]]`` (``name``, ``anchor``, ``attachment``
 required; tension bounds, EA and pulley radius have stated defaults); any number of
 ``[[actuators]]`` (every physical parameter required; only ``rod_axis`` and ``pulley_radius`` have
-defaults).
+defaults); optional ``[[obstacles]]`` (``kind`` = box, sphere or mesh, and that kind's keys).
 
 Loading rejects unknown keys, missing keys, wrong types and lengths, NaN and out-of-range values
 with a :class:`~cdpr.errors.ModelFileError` naming the dotted field path (``cables[2].tension_min``).
@@ -24,8 +24,9 @@ import numpy as np
 
 from cdpr.cable import Cable
 from cdpr.errors import InvalidInputError, ModelFileError
-from cdpr.io.schema import allowed_keys, required_keys
+from cdpr.io.schema import OBSTACLE_KEYS, allowed_keys, required_keys
 from cdpr.io.text import decode
+from cdpr.obstacles import OBSTACLE_KINDS
 from cdpr.pose import Pose
 from cdpr.robot import CompliantActuator, Platform, Robot
 
@@ -42,6 +43,7 @@ _CABLE = allowed_keys("cables")
 _ACTUATOR = allowed_keys("actuators")
 _CABLE_REQUIRED = required_keys("cables")
 _ACTUATOR_REQUIRED = required_keys("actuators")
+_OBSTACLE = allowed_keys("obstacles")
 
 
 def _check_keys(path: str, table: Any, allowed: set[str], required: set[str]) -> None:
@@ -128,6 +130,8 @@ def robot_from_dict(data: dict[str, Any]) -> Robot:
             raise ModelFileError(f"actuators[{i}].spring_curve", rows,
                                  "an array of [extension, force] pairs [m, N]")
         actuators.append(_build(f"actuators[{i}]", CompliantActuator, kwargs))
+    obstacles = [_obstacle(f"obstacles[{i}]", o)
+                 for i, o in _tables(data, "obstacles", _OBSTACLE, required_keys("obstacles"))]
     for key in ("description", "source", "motion_pattern"):
         if key in data and not isinstance(data[key], str):
             raise ModelFileError(key, data[key], "a string")
@@ -141,9 +145,20 @@ def robot_from_dict(data: dict[str, Any]) -> Robot:
             description=data.get("description", ""),
             source=data.get("source", ""),
             motion_pattern=data.get("motion_pattern", "3R3T"),
+            obstacles=tuple(obstacles),
         )
     except InvalidInputError as err:
         raise ModelFileError(err.name, err.value, err.expected) from err
+
+
+def _obstacle(path: str, table: dict[str, Any]) -> Any:
+    """One ``[[obstacles]]`` table: its kind's keys checked, the obstacle built."""
+    kind = table["kind"]
+    if not isinstance(kind, str) or kind not in OBSTACLE_KEYS:
+        raise ModelFileError(f"{path}.kind", kind, f"one of {sorted(OBSTACLE_KEYS)}")
+    required, optional = OBSTACLE_KEYS[kind]
+    _check_keys(path, table, required | optional | {"kind"}, set(required))
+    return _build(path, OBSTACLE_KINDS[kind], {k: v for k, v in table.items() if k != "kind"})
 
 
 def loads(text: str) -> Robot:
@@ -201,6 +216,10 @@ def robot_to_dict(robot: Robot) -> dict[str, Any]:
     }
     out["cables"] = [_as_plain(c) for c in robot.cables]
     out["actuators"] = [_as_plain(a) for a in robot.actuators]
+    if robot.obstacles:  # none: no key, so a model without obstacles writes what it did before
+        out["obstacles"] = [{"kind": o.kind, **{k: v for k, v in _as_plain(o).items()
+                                                if not (k == "name" and v == "")}}
+                            for o in robot.obstacles]
     return out
 
 
@@ -227,7 +246,9 @@ def _as_plain(obj: Any) -> dict[str, Any]:
 def _toml_value(v: Any) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
-    if isinstance(v, (int, float)):
+    if isinstance(v, (int, np.integer)):  # indices (a mesh's triangles); quantities are floats
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
         f = float(v)
         if not math.isfinite(f):
             raise ModelFileError("value", v, "a finite number")
@@ -267,8 +288,8 @@ def dumps(robot: Robot) -> str:
             lines.append(f"{key} = {_toml_value(d[key])}")
     lines += ["", "[platform]"]
     lines += [f"{k} = {_toml_value(v)}" for k, v in d["platform"].items()]
-    for table in ("cables", "actuators"):
-        for item in d[table]:
+    for table in ("cables", "actuators", "obstacles"):
+        for item in d.get(table, []):
             lines += ["", f"[[{table}]]"]
             lines += [f"{k} = {_toml_value(v)}" for k, v in item.items()]
     return "\n".join(lines) + "\n"

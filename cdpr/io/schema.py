@@ -13,7 +13,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["REQUIRED", "SCHEMA", "Key", "allowed_keys", "reference_markdown", "required_keys"]
+__all__ = ["OBSTACLE_KEYS", "REQUIRED", "SCHEMA", "Key", "allowed_keys", "reference_markdown",
+           "required_keys"]
 
 #: Marker of a key without a default.
 REQUIRED = "required"
@@ -26,7 +27,7 @@ class Key:
     Attributes
     ----------
     table
-        ``""`` (top level), ``"platform"``, ``"cables"`` or ``"actuators"``.
+        ``""`` (top level), ``"platform"``, ``"cables"``, ``"actuators"`` or ``"obstacles"``.
     key
         The key's name.
     type
@@ -130,18 +131,42 @@ SCHEMA: tuple[Key, ...] = (
         " interpolated piecewise linearly and continued linearly beyond the first and last rows;"
         " it replaces kA (lA - lA0) in the equilibrium, the dynamics and the identification, so"
         " tA = F_enc + F(lA - lA0)"),
+    Key("obstacles", "kind", "string", "-", _R, "box, sphere, mesh",
+        "what the obstacle is: a solid box, a solid sphere, or a triangle mesh (its surface)"),
+    Key("obstacles", "name", "string", "-", "", "any", "label"),
+    Key("obstacles", "center", _V3, "m", "required (box, sphere)", _FIN,
+        "centre of the box or sphere in {F}"),
+    Key("obstacles", "size", _V3, "m", "required (box)", "finite, each > 0",
+        "the box's edge lengths along its own axes"),
+    Key("obstacles", "euler", _V3, "rad", [0.0, 0.0, 0.0], "finite; box only",
+        "rotation of the box's axes in {F}, (rx, ry, rz) with R = Rx Ry Rz (zero: axis-aligned)"),
+    Key("obstacles", "radius", "float", "m", "required (sphere)", _POS, "the sphere's radius"),
+    Key("obstacles", "vertices", "n x 3 floats", "m", "required (mesh)", "finite, n >= 3",
+        "the mesh's vertices in {F}"),
+    Key("obstacles", "triangles", "t x 3 integers", "-", "required (mesh)",
+        "t >= 1 rows of vertex indices from 0, each triangle of non-zero area",
+        "the mesh's triangles, three vertex indices each"),
 )
+
+#: Keys of an ``[[obstacles]]`` table by its ``kind``: (required, optional), besides ``kind``.
+OBSTACLE_KEYS: dict[str, tuple[frozenset[str], frozenset[str]]] = {
+    "box": (frozenset({"center", "size"}), frozenset({"euler", "name"})),
+    "sphere": (frozenset({"center", "radius"}), frozenset({"name"})),
+    "mesh": (frozenset({"vertices", "triangles"}), frozenset({"name"})),
+}
 
 _TITLES = {"": "Top level", "platform": "[platform] (EE1)",
            "cables": "[[cables]] (any number of ordinary cables)",
-           "actuators": "[[actuators]] (compliant actuators)"}
+           "actuators": "[[actuators]] (compliant actuators)",
+           "obstacles": "[[obstacles]] (optional: boxes, spheres, triangle meshes for the"
+                        " interference criteria)"}
 
 
 def allowed_keys(table: str) -> set[str]:
     """Keys allowed in ``table`` (``""`` for the top level, which also holds the tables)."""
     keys = {k.key for k in SCHEMA if k.table == table}
     if table == "":
-        keys |= {"platform", "cables", "actuators"}
+        keys |= {"platform", "cables", "actuators", "obstacles"}
     return keys
 
 
@@ -191,7 +216,10 @@ def reference_markdown() -> str:
         lines.append("")
     lines += [
         "Vectors are TOML arrays (`[0.0, 0.0, 1.0]`); integers are accepted where floats are,"
-        " booleans and strings are not numbers. Names may hold any printable text; control"
+        " booleans and strings are not numbers. An obstacle's table holds `kind` and the keys of"
+        " that kind only (box: center, size, euler; sphere: center, radius; mesh: vertices,"
+        " triangles; any: name); a model without obstacles writes no `[[obstacles]]`."
+        " Names may hold any printable text; control"
         " characters are written as TOML escapes by `cdpr.save`.",
         "",
     ]

@@ -6,12 +6,14 @@ from cdpr.workspace.grid import PoseGrid, WorkspaceSettings
 from cdpr.workspace.hull import orientation_workspace, robot_hull, total_workspace
 from cdpr.workspace.hull2d import planar_hull
 from cdpr.workspace.map import compute_map
+from cdpr.workspace.obstacles import ObstacleInterference
 from cdpr.workspace.plots import plot_map
 from cdpr.workspace.result import WorkspaceMap
 
 __all__ = [
     "REASONS",
     "CableInterference",
+    "ObstacleInterference",
     "PlatformInterference",
     "PoseGrid",
     "Reason",

@@ -18,6 +18,8 @@ record which one decided each pose.
   least ``diameter`` apart (two cylinders of that diameter do not touch).
 - :class:`PlatformInterference`: no cable comes within ``diameter / 2`` of an edge of EE1 (edges
   given in {M}; edges through the cable's own attachment are skipped).
+- Obstacles (boxes, spheres, meshes of :mod:`cdpr.obstacles`): the cables and EE1 against them,
+  :class:`~cdpr.workspace.obstacles.ObstacleInterference`.
 """
 
 from __future__ import annotations
@@ -30,44 +32,13 @@ import numpy as np
 
 from cdpr.actuator.core import FORCE_TOL
 from cdpr.errors import InvalidInputError
+from cdpr.geometry import segment_distance
 from cdpr.kinematics import pulley_exit
 from cdpr.robot import Robot
 from cdpr.tensions.inputs import DEFAULT_TOL
 
 __all__ = ["CableInterference", "PlatformInterference", "WrenchClosure", "WrenchFeasible",
            "cable_segments", "check_criteria", "first_failure", "segment_distance", "with_lE"]
-
-
-def segment_distance(p1: Any, q1: Any, p2: Any, q2: Any) -> np.ndarray:
-    """Smallest distance [m] between segments ``p1-q1`` and ``p2-q2``, vectorised (..., 3).
-
-    The closest points of two segments (Ericson, *Real-Time Collision Detection*, 5.1.9):
-    the unconstrained line parameters clamped to [0, 1] in turn; degenerate (point) segments
-    and parallel segments included.
-    """
-    p1, q1, p2, q2 = (np.asarray(a, dtype=float) for a in (p1, q1, p2, q2))
-    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
-    a = (d1 * d1).sum(-1)
-    e = (d2 * d2).sum(-1)
-    f = (d2 * r).sum(-1)
-    c = (d1 * r).sum(-1)
-    b = (d1 * d2).sum(-1)
-    tiny = 1e-300
-    denom = a * e - b * b
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(denom > 1e-14 * np.maximum(a * e, tiny),
-                     np.clip((b * f - c * e) / np.where(denom > 0, denom, 1.0), 0.0, 1.0), 0.0)
-        s = np.where(e <= tiny, np.clip(-c / np.where(a > tiny, a, 1.0), 0.0, 1.0), s)
-        s = np.where(a <= tiny, 0.0, s)
-        t = np.where(e > tiny, (b * s + f) / np.where(e > tiny, e, 1.0), 0.0)
-        # t outside [0, 1]: clamp it and recompute s for that end
-        t_c = np.clip(t, 0.0, 1.0)
-        s_new = np.where(a > tiny, np.clip((t_c * b - c) / np.where(a > tiny, a, 1.0), 0.0, 1.0),
-                         0.0)
-        s = np.where(t != t_c, s_new, s)
-    c1 = p1 + s[..., None] * d1
-    c2 = p2 + t_c[..., None] * d2
-    return np.linalg.norm(c1 - c2, axis=-1)
 
 
 def cable_segments(robot: Robot, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -290,3 +261,4 @@ def with_lE(criteria: tuple[Any, ...], lE: Any) -> tuple[Any, ...]:
         return tuple(criteria)
     return tuple(dataclasses.replace(c, lE=lE) if dataclasses.is_dataclass(c)
                  and hasattr(c, "lE") and c.lE is None else c for c in criteria)
+
