@@ -26,6 +26,9 @@ from cdpr.rotations import euler_to_matrix
 
 __all__ = ["OBSTACLE_KINDS", "Box", "Mesh", "Sphere"]
 
+#: Triangles of a mesh taken at once by :meth:`Mesh.distance` (its temporaries scale with it).
+_BLOCK = 16
+
 
 def _name(value: Any) -> str:
     if not isinstance(value, str):
@@ -189,7 +192,11 @@ class Mesh(_Obstacle):
         """Distances [m] (...) from segments ``p-q`` (..., 3) in {F} to the nearest triangle."""
         T = self.vertices[self.triangles]
         p, q = np.asarray(p, dtype=float)[..., None, :], np.asarray(q, dtype=float)[..., None, :]
-        return segment_triangle_distance(p, q, T[:, 0], T[:, 1], T[:, 2]).min(-1)
+        out = np.full(np.broadcast_shapes(p.shape, q.shape)[:-2], np.inf)
+        for k in range(0, len(T), _BLOCK):  # a block of triangles at a time: bounded memory
+            B = T[k:k + _BLOCK]
+            out = np.minimum(out, segment_triangle_distance(p, q, B[:, 0], B[:, 1], B[:, 2]).min(-1))
+        return out
 
     @property
     def edges(self) -> np.ndarray:
