@@ -344,7 +344,12 @@ def cable_ends_by_hand(robot, P):
 def test_map_removes_exactly_the_poses_the_brute_force_says():
     box = Box([0.45, 0.0, 0.55], [0.3, 0.4, 0.3], [0.0, 0.3, 0.2])
     sphere = Sphere([-0.5, -0.5, -0.3], 0.15)
-    robot = frame_robot((box, sphere))
+    # a wall panel: a rectangle (two triangles), its brute force a box of zero thickness
+    w_c, w_size, w_eul = np.array([-0.1, 0.6, -0.5]), np.array([0.6, 0.0, 0.6]), [0.2, 0.0, 0.3]
+    corners = np.array([[-1, 0, -1], [1, 0, -1], [1, 0, 1], [-1, 0, 1]]) * 0.5 * w_size
+    wall = Mesh(corners @ Rotation.from_euler("XYZ", w_eul).as_matrix().T + w_c,
+                [[0, 1, 2], [0, 2, 3]])
+    robot = frame_robot((box, sphere, wall))
     grid = PoseGrid.slice(robot, "z", 0.0, step=0.1, bounds=((-0.6, 0.6), (-0.6, 0.6), (0.0, 0.0)))
     clearance = 0.03
     crit = ObstacleInterference(clearance)
@@ -356,13 +361,16 @@ def test_map_removes_exactly_the_poses_the_brute_force_says():
         d = []
         for a, b in segs:
             for f in (lambda X: point_box(X, box.center, box.size, box.euler),
-                      lambda X: point_sphere(X, sphere.center, sphere.radius)):
+                      lambda X: point_sphere(X, sphere.center, sphere.radius),
+                      lambda X: point_box(X, w_c, w_size, w_eul)):
                 upper, slack = brute(a, b, f)
                 assert not (clearance - slack - 1e-9 <= upper <= clearance + 1e-9)  # unambiguous
                 d.append(upper)
         expected.append(min(d) > clearance)
     expected = np.array(expected)
     assert 0 < (~expected & base.feasible.ravel()).sum() < base.feasible.sum()  # it bites
+    D = crit.cable_distances(robot, P).min(1)  # (n, obstacles): each obstacle removes poses
+    assert np.all((D <= clearance).sum(0) > 0), (D <= clearance).sum(0)
     np.testing.assert_array_equal(wmap.feasible.ravel(), base.feasible.ravel() & expected)
     np.testing.assert_array_equal(crit.evaluate(robot, P), expected)
 
