@@ -103,11 +103,13 @@ def segment_box_distance(p: Any, q: Any, half: Any) -> np.ndarray:
 
     The box is axis-aligned and centred at the origin (give the segments in the box's frame).
     Zero where the segment meets the box (slab test: the parameter intervals inside each pair of
-    faces intersect within [0, 1]); otherwise the closest pair is on an edge of the box
-    (:func:`segment_distance`) or is a segment end (its distance to the box,
-    ``|max(|x| - half, 0)|``).
+    faces intersect within [0, 1]). Otherwise the squared distance of ``x(t) = p + t (q - p)``,
+    ``sum_i max(|x_i| - half_i, 0)^2``, is convex and, between the parameters where a coordinate
+    crosses a face's plane (at most six), a quadratic in t: its minimum on each such interval,
+    clamped into it, is a candidate, and the smallest candidate's distance is the answer.
     """
     p, q = np.asarray(p, dtype=float), np.asarray(q, dtype=float)
+    p, q = np.broadcast_arrays(p, q)
     h = np.asarray(half, dtype=float)
     d = q - p
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -118,8 +120,21 @@ def segment_box_distance(p: Any, q: Any, half: Any) -> np.ndarray:
         hi = np.where(flat, np.inf, np.maximum(t1, t2)).min(-1)
     inside_flat = np.all(~flat | (np.abs(p) <= h), axis=-1)
     hit = inside_flat & (np.maximum(lo, 0.0) <= np.minimum(hi, 1.0))
-    E = box_edges(h)
-    edge = segment_distance(p[..., None, :], q[..., None, :], E[:, 0], E[:, 1]).min(-1)
-    ends = np.minimum(np.linalg.norm(np.maximum(np.abs(p) - h, 0.0), axis=-1),
-                      np.linalg.norm(np.maximum(np.abs(q) - h, 0.0), axis=-1))
-    return np.where(hit, 0.0, np.minimum(edge, ends))
+    # the pieces: breakpoints in [0, 1], sorted (a flat coordinate has none: 0 stands in)
+    ts = np.concatenate([np.where(flat, 0.0, t1), np.where(flat, 0.0, t2),
+                         np.zeros((*p.shape[:-1], 1)), np.ones((*p.shape[:-1], 1))], axis=-1)
+    ts = np.sort(np.clip(ts, 0.0, 1.0), axis=-1)  # (..., 8)
+    t_lo, t_hi = ts[..., :-1], ts[..., 1:]  # (..., 7)
+    mid = 0.5 * (t_lo + t_hi)
+    x_mid = p[..., None, :] + mid[..., None] * d[..., None, :]  # (..., 7, 3)
+    side = np.where(x_mid > h, 1.0, np.where(x_mid < -h, -1.0, 0.0))  # the piece's active faces
+    act = side != 0.0
+    off = p[..., None, :] - side * h  # x_i - side_i h_i = off_i + t d_i on active coordinates
+    dd = np.where(act, d[..., None, :] ** 2, 0.0).sum(-1)
+    od = np.where(act, off * d[..., None, :], 0.0).sum(-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_star = np.where(dd > 0, -od / np.where(dd > 0, dd, 1.0), t_lo)
+    t = np.clip(t_star, t_lo, t_hi)
+    x = p[..., None, :] + t[..., None] * d[..., None, :]
+    dist = np.linalg.norm(np.maximum(np.abs(x) - h, 0.0), axis=-1).min(-1)
+    return np.where(hit, 0.0, dist)

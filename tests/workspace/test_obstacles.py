@@ -105,6 +105,35 @@ def test_segment_box_touching_grazing_parallel_and_through():
         check(got, upper, slack)
 
 
+def test_random_parallel_and_in_plane_segments_box_and_triangle():
+    """Segments along a box's axes (parallel to its faces and edges, some in a face's plane) and
+    in a triangle's plane or parallel to an edge: the degenerate branches of both formulas."""
+    for k in range(30):
+        center, size = RNG.uniform(-0.5, 0.5, 3), RNG.uniform(0.3, 1.2, 3)
+        euler = RNG.uniform(-np.pi, np.pi, 3)
+        R = Rotation.from_euler("XYZ", euler).as_matrix()
+        axis = k % 3
+        local = RNG.uniform(-1.0, 1.0, 3) * size
+        if k % 2:  # on a face's plane
+            other = (axis + 1) % 3
+            local[other] = 0.5 * size[other] * RNG.choice([-1, 1])
+        p = center + R @ local
+        q = p + R[:, axis] * RNG.uniform(-2.0, 2.0)
+        upper, slack = brute(p, q, lambda X, c=center, s=size, e=euler: point_box(X, c, s, e))
+        check(float(Box(center, size, euler).distance(p, q)), upper, slack)
+    for k in range(12):
+        a, b, c = RNG.uniform(-1.0, 1.0, (3, 3))
+        if np.linalg.norm(np.cross(b - a, c - a)) < 0.2:
+            continue
+        n = np.cross(b - a, c - a)
+        n /= np.linalg.norm(n)
+        p = a + RNG.uniform(-0.5, 1.0) * (b - a) + RNG.uniform(-0.5, 1.0) * (c - a)
+        p = p + (0.0 if k % 2 else RNG.uniform(-0.3, 0.3)) * n
+        q = p + (b - a) * RNG.uniform(-1.5, 1.5) if k % 3 else p + (c - a) - (b - a)
+        upper, slack = _tri_brute(p, q, a, b, c)
+        check(float(Mesh(np.array([a, b, c]), [[0, 1, 2]]).distance(p, q)), upper, slack)
+
+
 def test_segment_sphere_random_and_tangent():
     for _ in range(40):
         c, r = RNG.uniform(-0.5, 0.5, 3), RNG.uniform(0.1, 1.0)
