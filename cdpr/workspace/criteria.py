@@ -261,4 +261,3 @@ def with_lE(criteria: tuple[Any, ...], lE: Any) -> tuple[Any, ...]:
         return tuple(criteria)
     return tuple(dataclasses.replace(c, lE=lE) if dataclasses.is_dataclass(c)
                  and hasattr(c, "lE") and c.lE is None else c for c in criteria)
-

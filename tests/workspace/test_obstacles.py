@@ -305,6 +305,31 @@ def test_model_file_round_trip_and_unchanged_without_obstacles():
     assert dumps(with_obs).startswith(text)  # the obstacles are appended
 
 
+def test_schema_keys_are_the_obstacle_classes_fields():
+    from cdpr.io import SCHEMA
+    from cdpr.io.schema import OBSTACLE_KEYS
+    from cdpr.obstacles import OBSTACLE_KINDS
+
+    keys = {k.key: k for k in SCHEMA if k.table == "obstacles"}
+    assert set(OBSTACLE_KEYS) == set(OBSTACLE_KINDS)
+    listed = {"kind"}
+    for kind, (required, optional) in OBSTACLE_KEYS.items():
+        fields = {f.name: f for f in dataclasses.fields(OBSTACLE_KINDS[kind])}
+        assert set(fields) == required | optional
+        for name in optional:  # the schema's default is the constructor's
+            f = fields[name]
+            default = f.default_factory() if f.default is dataclasses.MISSING else f.default
+            if isinstance(default, str):
+                assert keys[name].default == default
+            else:
+                np.testing.assert_array_equal(default, keys[name].default)
+        for name in required:
+            assert fields[name].default is dataclasses.MISSING
+            assert kind in keys[name].default  # "required (box, sphere)"
+        listed |= required | optional
+    assert listed == set(keys)
+
+
 BASE = dumps(load_example("planar4"))
 
 
