@@ -4,11 +4,10 @@ Each obstacle is immutable, validated at construction (an
 :class:`~cdpr.errors.InvalidInputError` naming the field), given in the fixed frame {F} [m], and
 answers :meth:`distance`: the exact smallest distance [m] from segments (or points) to it,
 vectorised (:mod:`cdpr.geometry`). Boxes and spheres are solid (a segment inside is at distance
-0); a mesh is its triangles' surface (an open or closed shell: a segment wholly inside a closed
-mesh does not touch it). :attr:`cdpr.robot.Robot.obstacles` holds them, the model file's
-``[[obstacles]]`` tables declare them, and the workspace criteria
-:class:`~cdpr.workspace.criteria.ObstacleInterference` and
-:class:`~cdpr.workspace.criteria.PlatformObstacleInterference` check them.
+0); a mesh is its triangles' surface, or with ``closed=True`` the solid it bounds.
+:attr:`cdpr.robot.Robot.obstacles` holds them, the model file's ``[[obstacles]]`` tables declare
+them, and the workspace criterion :class:`~cdpr.workspace.obstacles.ObstacleInterference` checks
+the cables and EE1 against them.
 """
 
 from __future__ import annotations
@@ -145,7 +144,7 @@ class Sphere(_Obstacle):
 
 @dataclass(frozen=True, eq=False)
 class Mesh(_Obstacle):
-    """A triangle mesh (its surface): vertices in {F} and triangles by vertex index.
+    """A triangle mesh: vertices in {F} and triangles by vertex index; a surface or a solid.
 
     Parameters
     ----------
@@ -153,12 +152,17 @@ class Mesh(_Obstacle):
         (V, 3) vertices in {F} [m].
     triangles
         (T, 3) vertex indices (integers in [0, V)), T >= 1; no triangle of zero area.
+    closed
+        False (default): the triangles' surface only. True: a closed surface (every edge in
+        exactly two triangles) bounding a solid; a point inside (winding number, the triangles'
+        solid angles summed, Van Oosterom and Strackee 1983) is at distance 0.
     name
         Optional label.
     """
 
     vertices: np.ndarray
     triangles: np.ndarray
+    closed: bool = False
     name: str = ""
     kind: ClassVar[str] = "mesh"
 
@@ -183,20 +187,48 @@ class Mesh(_Obstacle):
             bad = int(np.flatnonzero(area <= 1e-12 * scale * scale)[0])
             raise InvalidInputError("mesh.triangles", t[bad].tolist(), f"triangle {bad} with a"
                                     " non-zero area (three vertices not on one line)")
+        if not isinstance(self.closed, bool):
+            raise InvalidInputError("mesh.closed", self.closed, "True or False")
+        if self.closed:
+            e = np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1)
+            _, counts = np.unique(e, axis=0, return_counts=True)
+            if np.any(counts != 2):
+                raise InvalidInputError("mesh.closed", True, "a closed surface: every edge in"
+                                        f" exactly two triangles ({int((counts != 2).sum())}"
+                                        " edges are not), or closed = False")
         t.setflags(write=False)
         object.__setattr__(self, "vertices", v)
         object.__setattr__(self, "triangles", t)
         object.__setattr__(self, "name", _name(self.name))
 
     def distance(self, p: Any, q: Any) -> np.ndarray:
-        """Distances [m] (...) from segments ``p-q`` (..., 3) in {F} to the nearest triangle."""
+        """Distances [m] (...) from segments ``p-q`` (..., 3) in {F} to the mesh.
+
+        To the nearest triangle; 0 where an end is inside a :attr:`closed` mesh (a segment
+        crossing the surface is at distance 0 from a triangle).
+        """
         T = self.vertices[self.triangles]
         p, q = np.asarray(p, dtype=float)[..., None, :], np.asarray(q, dtype=float)[..., None, :]
         out = np.full(np.broadcast_shapes(p.shape, q.shape)[:-2], np.inf)
         for k in range(0, len(T), _BLOCK):  # a block of triangles at a time: bounded memory
             B = T[k:k + _BLOCK]
             out = np.minimum(out, segment_triangle_distance(p, q, B[:, 0], B[:, 1], B[:, 2]).min(-1))
+        if self.closed:
+            out = np.where(self.inside(p[..., 0, :]) | self.inside(q[..., 0, :]), 0.0, out)
         return out
+
+    def inside(self, x: Any) -> np.ndarray:
+        """(...) bool: points ``x`` (..., 3) [m] inside the closed mesh (|winding number| > 1/2)."""
+        T = self.vertices[self.triangles]
+        x = np.asarray(x, dtype=float)[..., None, :]
+        w = np.zeros(x.shape[:-2])
+        for k in range(0, len(T), _BLOCK):
+            A, B, C = (T[k:k + _BLOCK, i] - x for i in range(3))
+            la, lb, lc = (np.linalg.norm(v, axis=-1) for v in (A, B, C))
+            num = (A * np.cross(B, C)).sum(-1)
+            den = la * lb * lc + (A * B).sum(-1) * lc + (B * C).sum(-1) * la + (C * A).sum(-1) * lb
+            w += 2.0 * np.arctan2(num, den).sum(-1)  # each triangle's solid angle [sr]
+        return np.abs(w) > 2.0 * np.pi
 
     @property
     def edges(self) -> np.ndarray:

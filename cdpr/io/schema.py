@@ -146,13 +146,16 @@ SCHEMA: tuple[Key, ...] = (
     Key("obstacles", "triangles", "t x 3 integers", "-", "required (mesh)",
         "t >= 1 rows of vertex indices from 0, each triangle of non-zero area",
         "the mesh's triangles, three vertex indices each"),
+    Key("obstacles", "closed", "boolean", "-", False, "true, false; true: every edge in exactly two"
+        " triangles; mesh only", "true: the mesh is a closed surface bounding a solid (a cable end"
+        " or EE1 inside it interferes); false: its surface only"),
 )
 
 #: Keys of an ``[[obstacles]]`` table by its ``kind``: (required, optional), besides ``kind``.
 OBSTACLE_KEYS: dict[str, tuple[frozenset[str], frozenset[str]]] = {
     "box": (frozenset({"center", "size"}), frozenset({"euler", "name"})),
     "sphere": (frozenset({"center", "radius"}), frozenset({"name"})),
-    "mesh": (frozenset({"vertices", "triangles"}), frozenset({"name"})),
+    "mesh": (frozenset({"vertices", "triangles"}), frozenset({"closed", "name"})),
 }
 
 _TITLES = {"": "Top level", "platform": "[platform] (EE1)",
@@ -185,6 +188,8 @@ def _default_text(k: Key) -> str:
         return f'"{k.default}"' if k.default == "" else k.default
     if k.default is None:
         return "absent"
+    if isinstance(k.default, bool):
+        return f"`{str(k.default).lower()}`"
     return f"`{k.default}`"
 
 
@@ -218,7 +223,7 @@ def reference_markdown() -> str:
         "Vectors are TOML arrays (`[0.0, 0.0, 1.0]`); integers are accepted where floats are,"
         " booleans and strings are not numbers. An obstacle's table holds `kind` and the keys of"
         " that kind only (box: center, size, euler; sphere: center, radius; mesh: vertices,"
-        " triangles; any: name); a model without obstacles writes no `[[obstacles]]`."
+        " triangles, closed; any: name); a model without obstacles writes no `[[obstacles]]`."
         " Names may hold any printable text; control"
         " characters are written as TOML escapes by `cdpr.save`.",
         "",

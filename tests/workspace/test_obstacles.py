@@ -198,6 +198,41 @@ def test_mesh_is_its_nearest_triangle_and_vectorises():
         assert D[i, j] == mesh.distance(P[i, j], Q[i, j])
 
 
+def box_mesh(center, size, euler, outward=True):
+    """A box's surface as 12 triangles (a closed mesh), the corners from scipy's rotation."""
+    R = Rotation.from_euler("XYZ", euler).as_matrix()
+    V = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)], float)
+    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    T = [t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))]
+    if not outward:
+        T = [t[::-1] for t in T]
+    return (0.5 * V * size) @ R.T + center, T
+
+
+def test_closed_mesh_is_a_solid_and_equals_the_box():
+    for k in range(10):
+        center, size = RNG.uniform(-0.5, 0.5, 3), RNG.uniform(0.3, 1.2, 3)
+        euler = RNG.uniform(-np.pi, np.pi, 3)
+        V, T = box_mesh(center, size, euler, outward=bool(k % 2))  # either orientation
+        solid, shell = Mesh(V, T, closed=True), Mesh(V, T)
+        box = Box(center, size, euler)
+        P = np.concatenate([RNG.uniform(-2, 2, (20, 3)), center + RNG.uniform(-0.1, 0.1, (5, 3))])
+        Q = np.concatenate([RNG.uniform(-2, 2, (20, 3)), center + RNG.uniform(-0.1, 0.1, (5, 3))])
+        np.testing.assert_allclose(solid.distance(P, Q), box.distance(P, Q), atol=1e-12)
+        assert np.all(shell.distance(P[20:], Q[20:]) > 0)  # wholly inside: the shell is apart
+        X = RNG.uniform(-1.5, 1.5, (200, 3))
+        np.testing.assert_array_equal(solid.inside(X), point_box(X, center, size, euler) == 0)
+    tet = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
+    mesh = Mesh(tet, [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]], closed=True)
+    X = RNG.uniform(-0.2, 1.0, (400, 3))
+    bary_inside = (X >= 0).all(1) & (X.sum(1) <= 1)  # the tetrahedron's barycentric test
+    np.testing.assert_array_equal(mesh.inside(X), bary_inside)
+    for bad, value in [({"closed": True}, True), ({"closed": "yes"}, "yes")]:
+        with pytest.raises(InvalidInputError) as info:
+            Mesh(tet, [[0, 2, 1], [0, 1, 3], [0, 3, 2]], **bad)  # one face missing
+        assert info.value.name == "mesh.closed" and info.value.value == value
+
+
 def box_surface(center, size, R, n=25):
     """Points on a box's six faces (n x n each) in {F} and the grid's spacing bound."""
     g = np.linspace(-0.5, 0.5, n)
@@ -296,11 +331,12 @@ def test_model_file_round_trip_and_unchanged_without_obstacles():
     text = dumps(robot)
     assert "obstacles" not in text and loads(text) == robot
     obs = (Box([0.1, 0.2, 0.3], [0.1, 0.2, 0.3], [0.1, -0.2, 0.3], name="crate"),
-           Box([0.5, 0.5, 0.0], [1.0, 1.0, 0.02]), Sphere([0.2, 0.8, 0.4], 0.07), MESH)
+           Box([0.5, 0.5, 0.0], [1.0, 1.0, 0.02]), Sphere([0.2, 0.8, 0.4], 0.07), MESH,
+           Mesh(*box_mesh([0.3, 0.3, 0.3], [0.1, 0.2, 0.1], [0.0, 0.0, 0.5]), closed=True))
     with_obs = dataclasses.replace(robot, obstacles=obs)
     again = loads(dumps(with_obs))
     assert again == with_obs  # bit-exact: euler, not a matrix, is stored
-    assert again.obstacles[3].triangles.dtype.kind == "i"
+    assert again.obstacles[3].triangles.dtype.kind == "i" and again.obstacles[4].closed
     assert dumps(again) == dumps(with_obs)
     assert dumps(with_obs).startswith(text)  # the obstacles are appended
 
@@ -347,6 +383,8 @@ BASE = dumps(load_example("planar4"))
      "triangles = [[0, 1, 5]]", "obstacles[0].triangles"),
     ('kind = "mesh"\nvertices = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]',
      "obstacles[0].triangles"),
+    ('kind = "mesh"\nvertices = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]\n'
+     "triangles = [[0, 1, 2]]\nclosed = true", "obstacles[0].closed"),
     ('kind = "mesh"\nvertices = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]\n'
      "triangles = [[0.0, 1.0, 2.0]]", "obstacles[0].triangles"),
 ])
