@@ -6,7 +6,10 @@ Oracles written here, independent of cdpr.geometry: points sampled densely along
 (and on triangles and box faces), each point's distance to a box by clamping into it in the box's
 frame (the rotation from scipy's ``Rotation.from_euler("XYZ")``), to a sphere by the norm, to a
 triangle by a dense barycentric grid; the sampled minimum is an upper bound of the true distance
-and, the distance being 1-Lipschitz in the point, lies within half a sampling step of it.
+and, the distance being 1-Lipschitz in the point, lies within half a sampling step of it. A
+closed mesh is checked against the solid Box on the box's 12 triangles and against a
+tetrahedron's barycentric inside test; the map's cables come from the pose by hand (the pulley's
+tangent point from its circle), the actuator's branches from ``solve_robot``.
 """
 
 from __future__ import annotations
