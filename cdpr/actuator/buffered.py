@@ -6,8 +6,9 @@ inputs into the call's buffers, evaluates (the solve, every residual, the validi
 verdict, all in the compiled call), and warm-starts the next call from the solution. Python does
 one store per input, one call, one read of the verdict and one copy of the solution. A sample
 whose warm start cannot be trusted starts, as in the batch, from the characteristic's guess,
-interpolated in a table built once per solver and mode (the characteristic is computed on the
-first BufferedSolver of a solver).
+interpolated in a table built once per robot content, tolerance and mode (:mod:`cdpr.cache`; the
+characteristic is computed on the first BufferedSolver of an equal robot). Its call object and
+buffers are its own; the compiled Function is shared.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ _CONVERGED, _TB, _TD, _ROD = (row_index(n) for n in ("converged", "tension_B", "
 
 
 def _curve_table(solver: ActuatorCore, mode: str) -> tuple[np.ndarray, np.ndarray]:
-    """The characteristic's guesses at its own abscissae, at the model's pose (cached per solver).
+    """The characteristic's guesses at its own abscissae, at the model's pose (cached).
 
     Returns ``(q, X)``: the abscissae (lB0, or lE for the inverse) [m], ascending and unique, and
     :func:`~cdpr.actuator.batch.characteristic_guesses` at each (N, nx). The guesses are piecewise
@@ -51,7 +52,7 @@ def _curve_table(solver: ActuatorCore, mode: str) -> tuple[np.ndarray, np.ndarra
         X.setflags(write=False)
         return q, X
 
-    return solver.cached(("buffered-curve-table", mode), build)
+    return solver.cached(("buffered-curve-table", mode), build, judged=False)
 
 
 class BufferedSolver:
@@ -77,7 +78,7 @@ class BufferedSolver:
         it there; a wrong root shows as a slack cable, EE2 off balance, eq. 6 or eq. 29
         violated, or the spring out of its range) are solved from the batch's start, the
         characteristic curve's guess (:func:`~cdpr.actuator.batch.characteristic_guesses`,
-        interpolated in a table cached on the solver, about a microsecond), and, where the batch
+        interpolated in a table cached per robot content, about a microsecond), and, where the batch
         retries (not converged, a cable slack, EE2's rod balance off by more than
         :data:`~cdpr.actuator.batch.WARM_START_ROD_FRACTION` of its weight), from a cold start
         (:func:`~cdpr.actuator.start.cold_start`, milliseconds). So outside a run of valid
@@ -279,4 +280,4 @@ class BufferedSolver:
         """The checked :class:`~cdpr.actuator.results.EquilibriumResult` of the last solve."""
         row = self.call.row[0].copy()
         row.setflags(write=False)
-        return EquilibriumResult.from_row(row, method="buffered", mode=self.mode, time_s=0.0)
+        return EquilibriumResult.judged_row(row, "buffered", self.mode, 0.0, self.valid)

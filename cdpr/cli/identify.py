@@ -14,7 +14,7 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-from cdpr.cli.common import add_actuator_argument, command, jsonable, output_file
+from cdpr.cli.common import add_actuator_argument, command, jsonable, output_file, require_actuator
 from cdpr.identify.noise import FitWarning
 from cdpr.identify.parameters import FITTABLE
 from cdpr.identify.plots import plot_residuals
@@ -27,7 +27,10 @@ from cdpr.sensors.encoder import Sensors, lx_ep_40, winch_encoder
 
 
 def _identify_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("data", nargs="+", help="experiment files (.csv or .npz, see the README)")
+    p.add_argument("data", nargs="+",
+                   help="experiment files (.csv or .npz; the format: the user guide's page"
+                   " https://github.com/cdpr-dev/cdpr/blob/main/docs/guide/estimation-identification.md;"
+                   " a synthetic example ships in the folder data/ of cdpr.identify)")
     p.add_argument("--fit", required=True,
                    help="comma-separated parameters among " + ", ".join(FITTABLE)
                    + ", spring_curve (the spring's monotone force table, see --knots)")
@@ -54,6 +57,7 @@ def run_identify(args: argparse.Namespace) -> dict[str, Any]:
         if getattr(args, option):  # before the fit: a bad path is not found after the work
             output_file(getattr(args, option), f"--{option}", force=True, suffix=suffix)
     robot = load_model(args.model)
+    require_actuator(robot, "identify")
     exps = [load_experiment(d, allow_gaps=args.allow_gaps) for d in args.data]
     has_lE = any(e.lE is not None for e in exps)
     sensors = Sensors(winch_encoder(), lx_ep_40("lA", noise_sd=args.lA_noise),

@@ -24,7 +24,7 @@ from cdpr.tensions.inputs import (
     checked_wrench_matrix,
 )
 from cdpr.tensions.margin import capacity_margin
-from cdpr.tensions.problem import admissible, eliminate
+from cdpr.tensions.problem import admissible, eliminate, residual_violation
 from cdpr.tensions.qpcall import build_qp, solve_qp
 from cdpr.tensions.result import TensionResult
 from cdpr.tensions.segment import SEGMENT_REASONS
@@ -140,13 +140,16 @@ def distribute(
     if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
         raise InvalidInputError("tol", tol, "a finite relative tolerance > 0")
     ref, wts = checked_objective(objective, reference, weights, lo, hi, (m,))
-    nm = checked_names(names, m)
+    if names is not None:  # checked now; the default names are made when a reason needs them
+        names = checked_names(names, m)
 
     def done(t, feasible, reason, margin, used=solver, res=None, viol=None):
-        t = np.array(t, dtype=float)
-        t.setflags(write=False)
+        t = np.asarray(t, dtype=float)
+        if t.flags.writeable:  # a read-only answer (the batch's) is kept as it is
+            t = t.copy()
+            t.setflags(write=False)
         if res is None:
-            res, viol, _ = admissible(W, w, t, lo, hi, 0.0, 1.0)
+            res, viol = residual_violation(W, w, t, lo, hi)
         out = TensionResult(t, bool(feasible), reason, float(res), float(viol), float(margin),
                             used, objective, _time.perf_counter() - start)
         return out.require() if strict else out
@@ -158,9 +161,10 @@ def distribute(
         seg = bt.segment
         if not np.isnan(seg.lambda_min[0]) or seg.reason[0] == 3:  # a segment, or no solution
             return done(bt.tensions[0], bt.feasible[0],
-                        "" if bt.feasible[0] else seg.reason_text(0, nm), bt.margin[0], "exact",
+                        "" if bt.feasible[0] else seg.reason_text(0, names), bt.margin[0], "exact",
                         bt.residual[0], bt.violation[0])
     cap = capacity_margin(W[None], w[None], lo[None], hi[None], idx, vals[None], tol=tol)
+    nm = checked_names(names, m)
     margin, tc, tol_e = float(cap["margin"][0]), cap["tensions"][0], tol * float(cap["scale"][0])
     if cap["singular"][0]:
         return done(np.full(m, np.nan), False, SEGMENT_REASONS[3], margin,
@@ -189,7 +193,8 @@ def distribute(
     pinned = np.setdiff1d(np.flatnonzero(hi - lo <= 0.0), idx)
     qidx = np.concatenate([idx, pinned]) if pinned.size else idx
     qvals = np.concatenate([vals, lo[pinned]]) if pinned.size else vals
-    E = eliminate(W[None], w[None], lo[None], hi[None], qidx, qvals[None])
+    E = (eliminate(W[None], w[None], lo[None], hi[None], qidx, qvals[None]) if pinned.size
+         else cap["eliminated"])  # the margin's own elimination when no cable is pinned
     sc = float(cap["scale"][0]) / QP_RANGE
     rf = None if wts is None else ref[E.free]
     wf = None if wts is None else wts[E.free]
