@@ -60,7 +60,7 @@ def best(fns: dict, rounds: int = ROUNDS) -> tuple[dict, dict]:
 
 def row(target: str, path: str, cdpr_s: float, baseline: str, base_s: float | None,
         goal: str, met: bool | None, unit: str = "us", note: str = "") -> None:
-    scale = 1e6 if unit == "us" else 1.0
+    scale = 1e6 if unit == "us" else 1.0  # seconds to us; rates and seconds as given
     ROWS.append({"target": target, "cdpr path": path, "cdpr": cdpr_s * scale, "baseline": baseline,
                  "baseline time": np.nan if base_s is None else base_s * scale,
                  "ratio": np.nan if not base_s else cdpr_s / base_s, "unit": unit, "goal": goal,
@@ -86,15 +86,20 @@ def actuator_rows() -> None:
     b_act.warm_ramp(params, pose, lB0[:2], lA=lA[:2])
     loop_p, loop_e = BufferedSolver(solver, "predict"), BufferedSolver(solver, "estimate")
 
+    r0 = solver.predict(float(lB0[0]))  # the first guess, solved outside the timing (as the baseline's)
+    g_p0 = [*r0.C, r0.lE, r0.tension_B, r0.tension_D, r0.lA]
+    e0 = solver.estimate(float(lB0[0]), float(lA[0]))
+    g_e0 = [*e0.C, e0.lE, e0.tension_B, e0.tension_D]
+
     def predict_warm():
-        g = None
+        g = g_p0
         for x in lB0:
             r = solver.predict(float(x), guess=g)
             g = [*r.C, r.lE, r.tension_B, r.tension_D, r.lA]
         return r
 
     def estimate_warm():
-        g = None
+        g = g_e0
         for x, y in zip(lB0, lA, strict=True):
             r = solver.estimate(float(x), float(y), guess=g)
             g = [*r.C, r.lE, r.tension_B, r.tension_D]
@@ -122,7 +127,27 @@ def actuator_rows() -> None:
     for key, base, what in (("buf_p", "base_p", "predict"), ("buf_e", "base_e", "estimate")):
         r = t[key] / t[base]
         row("BufferedSolver <= 1.2x", f"BufferedSolver(solver, {what!r}).solve", t[key] / n,
-            "compiled fast_newton warm loop (baselines.actuator)", t[base] / n, "<= 1.2x", r <= 1.2)
+            "compiled fast_newton warm loop (baselines.actuator)", t[base] / n, "<= 1.2x", r <= 1.2,
+            note="exact readings" if what == "estimate" else "")
+    # noisy readings (0.1 mm): the exact verdict solves the prediction system at every sample
+    # (lA_consistent); the floor of that verdict is the baseline loop plus the same solve
+    lA_n = lA + np.random.default_rng(3).normal(0.0, 1e-4, n)
+    b_act.warm_ramp_checked(params, pose, lB0[:2], lA_n[:2])
+
+    def buffered_noisy():
+        for x, y in zip(lB0, lA_n, strict=True):
+            loop_e.solve(float(y), float(x))
+
+    t, _ = best({"buf": buffered_noisy,
+                 "bare": lambda: b_act.warm_ramp(params, pose, lB0, lA=lA_n),
+                 "checked": lambda: b_act.warm_ramp_checked(params, pose, lB0, lA_n)})
+    row("BufferedSolver <= 1.2x", "BufferedSolver(solver, 'estimate').solve, 0.1 mm noise",
+        t["buf"] / n, "the same warm loop without a verdict (baselines.actuator)", t["bare"] / n,
+        "<= 1.2x", t["buf"] / t["bare"] <= 1.2, note="an exact verdict needs a second solve")
+    row("BufferedSolver <= 1.2x", "BufferedSolver(solver, 'estimate').solve, 0.1 mm noise",
+        t["buf"] / n, "warm loop + the consistency solve: the floor of the same verdict"
+        " (baselines.actuator.warm_ramp_checked)", t["checked"] / n, "<= 1.2x",
+        t["buf"] / t["checked"] <= 1.2)
 
 
 # -- solve_robot warm ------------------------------------------------------------------------------
@@ -251,9 +276,65 @@ def map_rows() -> None:
         rate >= 1.5e5, unit="poses/s", note="verdicts vs one HiGHS LP per pose: tests/workspace")
 
 
+# -- identification refits and the closed loop ------------------------------------------------------
+
+def identify_rows() -> None:
+    from importlib.resources import files
+
+    from cdpr import cache
+    from cdpr.identify import Identifier
+    from cdpr.sensors import Sensors, load_experiment, lx_ep_40, winch_encoder
+
+    data = files("cdpr.identify") / "data"
+    exps = [load_experiment(data / f"synthetic_prototype_{d}.csv") for d in ("up", "down")]
+    robot = cdpr.load_example("sensors2018_prototype")
+    has_lE = any(e.lE is not None for e in exps)
+    sensors = Sensors(winch_encoder(), lx_ep_40("lA", noise_sd=2e-4),
+                      lx_ep_40("lE", noise_sd=2e-4) if has_lE else None)
+    cache.clear("identify.nlp")
+    cache.clear("identify.functions")
+    t0 = time.perf_counter()
+    first = Identifier(robot, "EA_B,kA,lA_offset", sensors).fit(exps)
+    t_first = time.perf_counter() - t0
+    t, out = best({"refit": lambda: Identifier(robot, "EA_B,kA,lA_offset", sensors).fit(exps)},
+                  rounds=3)
+    same = max(abs(out["refit"][k].value - first[k].value) for k in ("EA_B", "kA", "lA_offset"))
+    row("identification refits without rebuilding", "Identifier(...).fit, a refit on the same"
+        " problem (NLP from cdpr.cache)", t["refit"], "the first fit (builds the NLP)", t_first,
+        "refit < first", t["refit"] < t_first, unit="s", note=f"same estimates to {same:.1g}")
+
+
+def control_rows() -> None:
+    from cdpr.control import ControlOptions, simulate_control
+
+    eight = cdpr.load_example("eight_cable")
+
+    def path(t: float) -> cdpr.Pose:
+        return cdpr.Pose(eight.pose.position + np.array([-0.06 * min(t / 0.3, 1.0), 0, 0]),
+                         eight.pose.rotation)
+
+    from cdpr import cache
+
+    cache.clear()
+    t0 = time.perf_counter()
+    r = simulate_control(eight, 0.21, 0.213, 0.018, ee1_path=path, seed=0,
+                         options=ControlOptions(dt=0.02, hold=0.3))
+    t_cold = time.perf_counter() - t0
+    t, out = best({"warm": lambda: simulate_control(eight, 0.21, 0.213, 0.018, ee1_path=path, seed=0,
+                                                     options=ControlOptions(dt=0.02, hold=0.3))},
+                  rounds=2)
+    n = out["warm"].t.size
+    rate = n / t["warm"]
+    row("closed loop >= 200 samples/s", f"simulate_control, eight_cable, EE1 moving ({n} samples),"
+        " samples/s", rate, "", None, ">= 200/s after <= 5 s set-up",
+        rate >= 200 and t_cold - t["warm"] <= 5, unit="samples/s",
+        note=f"first run {t_cold:.2f} s (set-up {max(t_cold - t['warm'], 0):.2f} s), violations"
+             f" {sum(r.violations().values())}")
+
+
 def main() -> None:
     t0 = time.perf_counter()
-    for part in (actuator_rows, solve_robot_rows, tension_rows, map_rows):
+    for part in (actuator_rows, solve_robot_rows, tension_rows, map_rows, identify_rows, control_rows):
         part()
     load = os.getloadavg()[0]
     lines = [
@@ -269,7 +350,7 @@ def main() -> None:
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in ROWS:
-        fmt = (lambda v: f"{v:.3g}") if r["unit"] == "poses/s" else (lambda v: f"{v:.2f}")
+        fmt = (lambda v: f"{v:.3g}") if r["unit"].endswith("/s") else (lambda v: f"{v:.2f}")
         base = "" if np.isnan(r["baseline time"]) else f"{fmt(r['baseline time'])} {r['unit']}"
         ratio = "" if np.isnan(r["ratio"]) else f"{r['ratio']:.2f}"
         lines.append(f"| {r['target']} | {r['cdpr path']} | {fmt(r['cdpr'])} {r['unit']} |"
