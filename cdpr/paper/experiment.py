@@ -20,7 +20,7 @@ massless-node model:
 - ``newton-predict``: prediction from lB0 alone (no sensor).
 
 Both schemes run their compiled fast path (:mod:`cdpr.paper.fast`, tested against the reference
-implementation in tests/paper/test_paper_fast.py). The paper's last step takes tD from EE2's
+implementation in tests/paper/test_paper_scheme_compiled.py). The paper's last step takes tD from EE2's
 balance on the rod (eq. 39, ``tau_C = G_L / cos``); that is the ``tD`` reported for every method
 (:func:`rod_balance_tension`, from each method's own C and D), with the force balance at C (eq. 30,
 the force triangle) kept as ``tD_triangle``. The tables are the paper's (:mod:`cdpr.paper.tables`).

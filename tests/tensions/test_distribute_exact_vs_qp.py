@@ -1,4 +1,4 @@
-"""The thin paths of ``distribute`` (issue 16) against the QP and an SVD written here.
+"""distribute with one free redundancy: the exact answer (no QP) against the QP and an SVD written here.
 
 - With one free redundancy (``r - k == 1``) the answer without a QP (``solver == "exact"``) equals
   the QP's answer of every installed qpsolvers backend, on random feasible and infeasible
