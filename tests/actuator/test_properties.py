@@ -108,7 +108,8 @@ def test_batches_agree_with_single_solves(robot, us):
     lB0 = [_valid_lB0(solver, u) for u in us]
     if lB0[0] is None:
         return
-    res = solver.batch(np.array(lB0), compiled=False)  # compiled = interpreted: tests/actuator/test_rootfinder_methods.py
+    # compiled = interpreted: tests/actuator/test_rootfinder_methods.py
+    res = solver.batch(np.array(lB0), compiled=False)
     a = solver.actuator
     for k, b in enumerate(lB0):
         single = solver.predict(b, strict=False)
