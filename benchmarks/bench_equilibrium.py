@@ -98,14 +98,17 @@ class Run:
     extra: dict[str, float] = field(default_factory=dict)
 
 
-#: Flags a method's answer must pass to count as a success (the spring's linear range apart: the
-#: paper's ramp starts beyond it).
+#: Flags a method's answer must pass to count as answered (the spring's linear range apart: the
+#: paper's ramp starts beyond it). For the paper's one iteration per sample not "converged": it
+#: never converges (its lag exceeds the tolerance, so cdpr's judge calls it invalid), and its lag
+#: is exactly the solver error this benchmark measures.
 PHYSICAL = ("converged", "taut_B", "taut_D", "on_rod", "hypothesis_1", "eq_29")
 
 
 def physical(res: Any) -> np.ndarray:
     ok = np.isfinite(np.asarray(res.lE, float))
-    for flag in PHYSICAL:
+    lagging = getattr(res, "method", "") == "paper"  # one iteration per sample: scored on its lag
+    for flag in PHYSICAL[1:] if lagging else PHYSICAL:
         ok &= np.asarray(getattr(res, flag), bool)
     return ok
 
@@ -892,7 +895,10 @@ def write_md(env: dict[str, str], build_times: list[tuple[str, float]], head_row
              f"*ratio* = time over that of *{BASE}* in the **same tier** (never across tiers); "
              "*solver err* = |lE - exact| max and mean [mm], |tB - exact| max [N]; *model err* = "
              "|lE - truth| mean and max [mm], |tB|, |tD - truth| mean [N]; *flagged* = reported "
-             "failure or a failed physical check, *silent* = accepted but > 1 mm from exact.\n")
+             "failure or a failed physical check (converged, cables taut, EE2 on its rod, eqs. 6 and "
+             "29; for the one-iteration scheme not convergence: it never converges, its lag is its "
+             "solver error, and cdpr's judge calls those answers invalid), *silent* = answered but "
+             "> 1 mm from exact.\n")
     L.append("Rows: *paper (1 iteration)* and *fixed-point* are `cdpr.paper.FastPaperScheme` "
              "(warm Newton in theta from the previous sample, closed-form force triangle, one "
              "CasADi step Function, 16 samples or iterations per call, the reference's full "
