@@ -30,7 +30,10 @@ def rootfinder(name: str, method: str, residual: ca.Function) -> ca.Function:
 
     ``method`` is a plugin name the caller has checked (``casadi.has_rootfinder``).
     """
-    opts: dict[str, Any] = {"error_on_fail": False}
+    # error_on_fail: a failed solve is an answer the judge flags; show_eval_warnings: CasADi's own
+    # "NaN detected" prints (a Newton step through a non-physical state) never reach a user: a
+    # non-finite answer is flagged by the judge and named by the typed error
+    opts: dict[str, Any] = {"error_on_fail": False, "show_eval_warnings": False}
     if method in ("newton", "fast_newton"):
         opts.update({"abstol": 1e-12, "abstolStep": 1e-14, "max_iter": 60})
     if method == "newton":
