@@ -146,12 +146,30 @@ def run_demo(args: argparse.Namespace) -> dict[str, Any]:
              f" ({time.perf_counter() - start:.1f} s)")
 
     res = paper_experiment(robot, samples=args.samples, out=out, progress=step)
-    return {"summary_table": res.table,
-            "dynamic_table": res.comparisons["dynamic"].table,
-            "files": {"summary": out / "summary.md", "figure": out / "figures_12_15.png",
-                      "figure_dynamic": out / "figures_12_15_dynamic.png",
-                      "simulation_csv": out / "simulation.csv",
-                      "methods_csv": out / "methods.csv"}}
+    files = {"summary": out / "summary.md", "figure": out / "figures_12_15.png",
+             "figure_dynamic": out / "figures_12_15_dynamic.png",
+             "simulation_csv": out / "simulation.csv", "methods_csv": out / "methods.csv"}
+    static, dynamic = res.table, res.comparisons["dynamic"].table
+    if getattr(args, "json", False):
+        return {"summary_table": static, "dynamic_table": dynamic, "files": files}
+    return _demo_text(static, dynamic, files)
+
+
+def _demo_text(static: list[dict[str, Any]], dynamic: list[dict[str, Any]],
+               files: dict[str, Any]) -> str:
+    """The demo's answer in a few lines: Table 5's mean absolute errors and where the files are."""
+    dyn = {r["method"]: r for r in dynamic}
+    lines = ["mean |error| against the quasi-static reference / the dynamic one (the paper's"
+             " Table 5; every table in summary.md):",
+             f"  {'method':<16}{'lE [mm]':>18}{'tB [N]':>18}{'tD [N]':>20}"]
+    for r in static:
+        d = dyn.get(r["method"], {})
+        cells = [f"{r[k] * f:{w}} / {d.get(k, float('nan')) * f:{w}}" for k, f, w in
+                 (("lE_abs_mm", 1, ".3f"), ("tB_abs_N", 1, ".3f"), ("tD_abs_N", 1, ".4f"))]
+        lines.append(f"  {r['method']:<16}{cells[0]:>18}{cells[1]:>18}{cells[2]:>20}")
+    lines.append("files:")
+    lines += [f"  {k}: {v}" for k, v in files.items()]
+    return "\n".join(lines)
 
 
 run_demo.arguments = _demo_arguments  # type: ignore[attr-defined]

@@ -39,3 +39,12 @@ def test_demo_help_names_the_model_it_runs(capsys):
         build_parser().parse_args(["demo", "--help"])
     text = capsys.readouterr().out
     assert "sensors2018" in text and "prototype" not in text
+
+
+def test_demo_text_output_is_a_short_table(tmp_path, capsys):
+    assert main(["demo", "--samples", "4", "--out", str(tmp_path / "d"), "--quiet"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("mean |error|") and len(out) < 20
+    rows = {line.split()[0] for line in out[2:] if line.startswith("  ") and " / " in line}
+    assert rows == {"paper", "fixed-point", "newton", "newton-predict"}
+    assert any(line.strip().startswith("summary:") for line in out)
