@@ -70,8 +70,12 @@ def _show_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plot", default=None, metavar="PATH",
                    help="also write a 3-D view of the robot at the pose (PNG/PDF), cables"
                    " coloured by tension")
+    p.add_argument("--html", default=None, metavar="PATH",
+                   help="also write an interactive 3-D view (a self-contained .html file, needs"
+                   ' the view extra: pip install "cdpr[view]"), cables coloured by tension')
     p.add_argument("--lE", type=float, default=None,
-                   help="EE2's position along each rod for --plot [m] (default: mid-rod)")
+                   help="EE2's position along each rod for --plot and --html [m] (default:"
+                   " mid-rod)")
 
 
 @command("show", "readable summary of a model: cables, lengths at the pose, redundancy")
@@ -116,6 +120,12 @@ def run_show(args: argparse.Namespace) -> dict[str, Any]:
         fig = plot_robot(robot, pose, lE=args.lE if robot.actuators else None, path=args.plot)
         plt.close(fig)
         out["plot"] = args.plot
+    if getattr(args, "html", None):
+        from cdpr.view.html import html_view
+
+        target = output_file(args.html, "--html", force=True, suffix=".html")
+        out["html"] = html_view(robot, pose, lE=args.lE if robot.actuators else None,
+                                path=target)
     return out
 
 

@@ -22,7 +22,30 @@ from cdpr.robot import Robot
 from cdpr.statics.results import RobotEquilibrium
 from cdpr.view.robot3d import overlay_robot, plot_robot
 
-__all__ = ["plot_hull"]
+__all__ = ["hull_arrays", "plot_hull"]
+
+
+def hull_arrays(hull: Any) -> tuple[np.ndarray, np.ndarray | None]:
+    """A hull's vertices [m] and triangles: ``(V (n, 3), F (f, 3))``, or ``(V (n, 2), None)``.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``hull`` is neither a 3-D hull (``vertices`` (V, 3), ``faces`` (F, 3)) nor a planar
+        polygon (``vertices`` (V, 2)).
+    """
+    V = np.asarray(getattr(hull, "vertices", None), dtype=float)
+    if V.ndim != 2 or V.shape[1] not in (2, 3) or len(V) < 3 or not np.all(np.isfinite(V)):
+        raise InvalidInputError("hull", type(hull).__name__, "a hull with finite vertices (V, 3)"
+                                " and faces, or a planar polygon's vertices (V, 2) [m]")
+    if V.shape[1] == 2:
+        return V, None
+    F = np.asarray(getattr(hull, "faces", None))
+    if F.ndim != 2 or F.shape[1] != 3 or not np.issubdtype(F.dtype, np.integer) or (
+            F.size and (F.min() < 0 or F.max() >= len(V))):
+        raise InvalidInputError("hull.faces", getattr(F, "shape", None),
+                                "triangles (F, 3) of indices into the vertices")
+    return V, F
 
 
 def plot_hull(hull: Any, robot: Robot | str, pose: Pose | None = None, *, lE: Any = None,
@@ -56,16 +79,10 @@ def plot_hull(hull: Any, robot: Robot | str, pose: Pose | None = None, *, lE: An
     InvalidInputError
         If ``hull`` has neither form.
     """
-    V = np.asarray(getattr(hull, "vertices", None), dtype=float)
-    if V.ndim != 2 or V.shape[1] not in (2, 3) or len(V) < 3 or not np.all(np.isfinite(V)):
-        raise InvalidInputError("hull", type(hull).__name__, "a hull with finite vertices (V, 3)"
-                                " and faces, or a planar polygon's vertices (V, 2) [m]")
-    if V.shape[1] == 3:
+    V, F = hull_arrays(hull)
+    if F is not None:
         from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-        F = np.asarray(getattr(hull, "faces", None))
-        if F.ndim != 2 or F.shape[1] != 3:
-            raise InvalidInputError("hull.faces", getattr(F, "shape", None), "triangles (F, 3)")
         fig = plot_robot(robot, pose, lE=lE, lB0=lB0, equilibrium=equilibrium, title=title)
         ax = fig.axes[0]
         art = Poly3DCollection(V[F], facecolor=color, edgecolor=color, linewidths=0.2,

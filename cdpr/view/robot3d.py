@@ -27,7 +27,8 @@ from cdpr.robot import Robot
 from cdpr.statics.equilibrium import solve_robot
 from cdpr.statics.results import RobotEquilibrium
 
-__all__ = ["RobotSegments", "overlay_robot", "plot_robot", "robot_segments"]
+__all__ = ["RobotSegments", "hull_faces", "overlay_robot", "plot_robot", "robot_segments",
+           "view_equilibrium"]
 
 _AXES = {"x": 0, "y": 1, "z": 2}
 
@@ -86,8 +87,9 @@ def robot_segments(robot: Robot, equilibrium: RobotEquilibrium) -> RobotSegments
                          tuple(rods), tuple(nodes))
 
 
-def _equilibrium(robot: Robot, pose: Pose | None, lE: Any, lB0: Any,
-                 equilibrium: RobotEquilibrium | None) -> RobotEquilibrium:
+def view_equilibrium(robot: Robot, pose: Pose | None, lE: Any, lB0: Any,
+                     equilibrium: RobotEquilibrium | None) -> RobotEquilibrium:
+    """The equilibrium drawn: ``equilibrium`` if given, else ``solve_robot`` (EE2 at mid-rod by default)."""
     if equilibrium is not None:
         if not isinstance(equilibrium, RobotEquilibrium):
             raise InvalidInputError("equilibrium", equilibrium, "a cdpr.statics.RobotEquilibrium")
@@ -97,7 +99,7 @@ def _equilibrium(robot: Robot, pose: Pose | None, lE: Any, lB0: Any,
     return solve_robot(robot, pose, lE=lE, lB0=lB0)
 
 
-def _hull_faces(points: np.ndarray) -> list[np.ndarray]:
+def hull_faces(points: np.ndarray) -> list[np.ndarray]:
     """Triangles of the 3-D convex hull, or one polygon when the points are (nearly) coplanar."""
     from scipy.spatial import ConvexHull, QhullError
 
@@ -168,7 +170,7 @@ def plot_robot(
     from cdpr.io.examples import load_model
 
     robot = load_model(robot)
-    eq = _equilibrium(robot, pose, lE, lB0, equilibrium)
+    eq = view_equilibrium(robot, pose, lE, lB0, equilibrium)
     segs = robot_segments(robot, eq)
     tensions = np.array([s[3] for s in segs.segments])
     finite = tensions[np.isfinite(tensions)]
@@ -186,7 +188,7 @@ def plot_robot(
             ax.plot(*xyz, color=mappable.to_rgba(t), lw=2.0, gid=gid)
         else:
             ax.plot(*xyz, color="0.6", lw=1.0, ls="--", gid=gid)
-    faces = _hull_faces(segs.hull_points)
+    faces = hull_faces(segs.hull_points)
     if faces:
         ax.add_collection3d(Poly3DCollection(faces, facecolor="tab:orange", alpha=0.35,
                                              edgecolor="tab:orange", gid="EE1"))
@@ -264,7 +266,7 @@ def overlay_robot(
         raise InvalidInputError("plane", plane, "two distinct letters of 'xyz', e.g. 'xy'")
     dh, dv = _AXES[plane[0]], _AXES[plane[1]]
     robot = load_model(robot)
-    segs = robot_segments(robot, _equilibrium(robot, pose, lE, lB0, equilibrium))
+    segs = robot_segments(robot, view_equilibrium(robot, pose, lE, lB0, equilibrium))
     for gid, p0, p1, _ in segs.segments:
         ax.plot([p0[dh], p1[dh]], [p0[dv], p1[dv]], "-", color=color, lw=0.8, gid=gid)
     pts = segs.hull_points[:, [dh, dv]]
