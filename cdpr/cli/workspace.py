@@ -1,8 +1,9 @@
-r"""``cdpr workspace``: tension-feasibility maps of a slice from the command line.
+r"""``cdpr workspace`` and ``cdpr hull``: feasibility maps of a slice and hulls by ray bisection.
 
 Example::
 
     cdpr workspace eight_cable --slice z=0.6 --step 0.01 --lE 0.2 --out ws
+    cdpr hull cogiro --centre 0 0 2 --criterion wrench --directions 258 --out hull.npz
     cdpr workspace two_actuators --slice z=0.6 --lE left=0.15 --lE right=0.2
     cdpr workspace eight_cable --slice z=0.6 --lE-range 0.15 0.25 --samples 6 \\
         --executor dask://127.0.0.1:8786
@@ -16,10 +17,15 @@ import os
 from pathlib import Path
 from typing import Any
 
-from cdpr.cli.common import command, named_lengths
+import numpy as np
+
+from cdpr.cli.common import command, named_lengths, output_file
 from cdpr.errors import InvalidInputError
 from cdpr.io.examples import load_model
+from cdpr.pose import Pose
+from cdpr.workspace.criteria import CableInterference, WrenchClosure, WrenchFeasible
 from cdpr.workspace.grid import PoseGrid
+from cdpr.workspace.hull import robot_hull
 from cdpr.workspace.map import compute_map
 from cdpr.workspace.plots import plot_map
 
@@ -139,3 +145,95 @@ def run_workspace(args: argparse.Namespace) -> dict[str, Any]:
 
 
 run_workspace.arguments = _arguments  # type: ignore[attr-defined]
+
+
+#: ``cdpr hull --criterion`` names -> the criterion built from the parsed arguments.
+HULL_CRITERIA = {
+    "wrench": lambda args: WrenchFeasible(),
+    "closure": lambda args: WrenchClosure(),
+    "cable-interference": lambda args: CableInterference(args.diameter),
+}
+
+
+def _depth(directions: int) -> int:
+    """Smallest subdivision depth whose ``4 * 4^depth + 2`` rays are at least ``directions``."""
+    if isinstance(directions, bool) or not isinstance(directions, int) or not (
+            1 <= directions <= 4 * 4**8 + 2):
+        raise InvalidInputError("--directions", directions, f"a ray count in 1..{4 * 4**8 + 2}")
+    return next(d for d in range(9) if 4 * 4**d + 2 >= directions)
+
+
+def _hull_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--centre", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"),
+                   help="the rays' origin O' [m]: a position that passes every criterion")
+    p.add_argument("--euler", nargs=3, type=float, default=None, metavar=("RX", "RY", "RZ"),
+                   help="EE1's constant orientation, Euler angles [rad], R = Rx Ry Rz (default:"
+                   " the model's)")
+    p.add_argument("--lE", action="append", default=None, metavar="[NAME=]LE",
+                   help="target position of EE2 along the rod [m]: one value for every"
+                   " compliant actuator, or NAME=LE once per actuator (repeat the option)")
+    p.add_argument("--criterion", action="append", choices=sorted(HULL_CRITERIA), default=None,
+                   help="criterion every vertex passes (repeat for several; default: wrench,"
+                   " gravity held within the tension bounds)")
+    p.add_argument("--diameter", type=float, default=0.0,
+                   help="cable diameter [m] of --criterion cable-interference (default 0)")
+    p.add_argument("--directions", type=int, default=258,
+                   help="number of rays, rounded up to a subdivided octahedron's 4 * 4^d + 2"
+                   " (6, 18, 66, 258, 1026, ...; default 258)")
+    p.add_argument("--tol", type=float, default=1e-3,
+                   help="bisection bracket width [m] (default 1e-3)")
+    p.add_argument("--length", type=float, default=None,
+                   help="search length along each ray [m] (default: the distance from the centre"
+                   " to the farthest corner of the anchors' bounding box)")
+    p.add_argument("--out", default=None, metavar="PATH.npz",
+                   help="also write the hull (centre, directions, radius, faces, vertices,"
+                   " clipped, decided, criteria) to an NPZ file")
+
+
+@command("hull", "constant-orientation workspace hull by ray bisection: volume, vertices (NPZ)")
+def run_hull(args: argparse.Namespace) -> dict[str, Any]:
+    """Hull of MODEL around ``--centre`` (:func:`cdpr.workspace.hull.robot_hull`).
+
+    Raises
+    ------
+    InvalidInputError
+        A bad option, a centre outside the workspace, a robot with compliant actuators without
+        ``--lE`` (reported by :func:`cdpr.cli.main.main`).
+    """
+    robot = load_model(args.model)
+    if robot.actuators and not args.lE and "wrench" in (args.criterion or ["wrench"]):
+        raise InvalidInputError("--lE", None, "--lE V (or NAME=LE per actuator) for a robot with"
+                                " a compliant actuator")
+    depth = _depth(args.directions)
+    target = None if args.out is None else output_file(args.out, "--out", force=True,
+                                                        suffix=".npz")
+    centre = np.asarray(args.centre, dtype=float)
+    rotation = None if args.euler is None else Pose.from_euler(centre, args.euler).rotation
+    if args.length is None:
+        pts = np.array([c.anchor for c in robot.cables] + [a.B for a in robot.actuators])
+        far = np.maximum(np.abs(pts.min(axis=0) - centre), np.abs(pts.max(axis=0) - centre))
+        length = float(np.linalg.norm(far))  # to the box's farthest corner
+    else:
+        length = args.length
+    names = args.criterion or ["wrench"]
+    criteria = [HULL_CRITERIA[n](args) for n in dict.fromkeys(names)]
+    hull = robot_hull(robot, centre, criteria, rotation=rotation, depth=depth, tol=args.tol,
+                      length=length, lE=_lE(args.lE))
+    decided = {n: int(np.sum(hull.decided == i)) for i, n in enumerate(hull.criteria_names)}
+    out: dict[str, Any] = {
+        "model": robot.name, "centre_m": centre, "criteria": list(hull.criteria_names),
+        "volume_m3": hull.volume, "surface_m2": hull.surface, "centroid_m": hull.centroid,
+        "vertices": len(hull.directions), "faces": len(hull.faces), "depth": depth,
+        "tol_m": args.tol, "length_m": length, "clipped": int(hull.clipped.sum()),
+        "decided_by": decided,
+    }
+    if target is not None:
+        np.savez(target, centre=hull.centre, directions=hull.directions, radius=hull.radius,
+                 faces=hull.faces, vertices=hull.vertices, clipped=hull.clipped,
+                 decided=hull.decided, criteria_names=np.array(hull.criteria_names),
+                 volume=hull.volume)
+        out["files"] = {"npz": target}
+    return out
+
+
+run_hull.arguments = _hull_arguments  # type: ignore[attr-defined]
