@@ -73,6 +73,10 @@ def _show_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--html", default=None, metavar="PATH",
                    help="also write an interactive 3-D view (a self-contained .html file, needs"
                    ' the view extra: pip install "cdpr[view]"), cables coloured by tension')
+    p.add_argument("--hull", default=None, metavar="HULL.npz",
+                   help="with --html: a hull's surface (a `cdpr hull --out` file)")
+    p.add_argument("--map", default=None, metavar="WORKSPACE.npz",
+                   help="with --html: a map's feasible poses (a `cdpr workspace` workspace.npz)")
     p.add_argument("--lE", type=float, default=None,
                    help="EE2's position along each rod for --plot and --html [m] (default:"
                    " mid-rod)")
@@ -121,12 +125,30 @@ def run_show(args: argparse.Namespace) -> dict[str, Any]:
         plt.close(fig)
         out["plot"] = args.plot
     if getattr(args, "html", None):
-        from cdpr.view.html import html_view
-
-        target = output_file(args.html, "--html", force=True, suffix=".html")
-        out["html"] = html_view(robot, pose, lE=args.lE if robot.actuators else None,
-                                path=target)
+        out["html"] = _html(robot, pose, args)
+    elif getattr(args, "hull", None) or getattr(args, "map", None):
+        raise InvalidInputError("--hull/--map", args.hull or args.map, "--html PATH as well"
+                                " (they are drawn on the interactive view)")
     return out
+
+
+def _html(robot: Robot, pose: Pose, args: argparse.Namespace) -> Path:
+    """``cdpr show --html``: the interactive view, with ``--hull`` and ``--map`` drawn on it."""
+    from cdpr.cli.workspace import read_hull
+    from cdpr.view.html import html_view
+    from cdpr.workspace.result import WorkspaceMap
+
+    target = output_file(args.html, "--html", force=True, suffix=".html")
+    hull = None if args.hull is None else read_hull(args.hull)
+    wmap = None
+    if args.map is not None:
+        try:
+            wmap = WorkspaceMap.load(args.map)
+        except (OSError, KeyError, ValueError) as err:
+            raise InvalidInputError("--map", args.map, "a workspace.npz written by `cdpr"
+                                    f" workspace` ({type(err).__name__})") from None
+    return html_view(robot, pose, lE=args.lE if robot.actuators else None, hull=hull,
+                     wmap=wmap, path=target)
 
 
 run_show.arguments = _show_arguments  # type: ignore[attr-defined]

@@ -25,7 +25,7 @@ from cdpr.io.examples import load_model
 from cdpr.pose import Pose
 from cdpr.workspace.criteria import CableInterference, WrenchClosure, WrenchFeasible
 from cdpr.workspace.grid import PoseGrid
-from cdpr.workspace.hull import robot_hull
+from cdpr.workspace.hull import Hull, robot_hull
 from cdpr.workspace.map import compute_map
 from cdpr.workspace.plots import plot_map
 
@@ -234,6 +234,25 @@ def run_hull(args: argparse.Namespace) -> dict[str, Any]:
                  volume=hull.volume)
         out["files"] = {"npz": target}
     return out
+
+
+def read_hull(path: str | Path, option: str = "--hull") -> Hull:
+    """The :class:`~cdpr.workspace.hull.Hull` of a ``cdpr hull --out`` NPZ file.
+
+    Raises
+    ------
+    InvalidInputError
+        Naming ``option``: a missing file, or an NPZ without a hull's arrays.
+    """
+    keys = ("centre", "directions", "radius", "faces", "clipped", "decided", "criteria_names")
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            a = {k: f[k] for k in keys}
+    except (OSError, KeyError, ValueError) as err:
+        raise InvalidInputError(option, str(path), "an NPZ file written by `cdpr hull --out`"
+                                f" ({type(err).__name__}: {err})") from None
+    return Hull(a["centre"], a["directions"], a["radius"], a["faces"], a["clipped"],
+                a["decided"], tuple(str(n) for n in a["criteria_names"]))
 
 
 run_hull.arguments = _hull_arguments  # type: ignore[attr-defined]

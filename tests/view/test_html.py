@@ -146,3 +146,27 @@ def test_cli_show_html(tmp_path, capsys):
     assert DIV_ID in page and "plotly" in page
     assert main(["show", "sensors2018", "--html", str(tmp_path / "robot.png")]) == 2
     assert "--html" in capsys.readouterr().err
+
+
+def test_cli_show_html_draws_a_saved_hull_and_map(tmp_path, capsys):
+    import json
+
+    from cdpr.cli.workspace import read_hull
+
+    hull_npz, ws = tmp_path / "hull.npz", tmp_path / "ws"
+    assert main(["hull", "cogiro", "--centre", "0", "0", "2", "--directions", "18", "--tol", "0.05",
+                 "--out", str(hull_npz), "--json"]) == 0
+    volume = json.loads(capsys.readouterr().out)["volume_m3"]
+    hull = read_hull(hull_npz)
+    assert hull.volume == pytest.approx(volume, rel=1e-12) and len(hull.vertices) == 18
+    assert main(["workspace", "cogiro", "--slice", "z=2", "--step", "1.0", "--out", str(ws),
+                 "--quiet"]) == 0
+    capsys.readouterr()
+    page = tmp_path / "view.html"
+    assert main(["show", "cogiro", "--html", str(page), "--hull", str(hull_npz), "--map",
+                 str(ws / "workspace.npz")]) == 0
+    text = page.read_text(encoding="utf-8")
+    assert f"hull (volume {volume:.4g} m^3)" in text and "feasible poses (" in text
+    assert main(["show", "cogiro", "--hull", str(hull_npz)]) == 2  # --hull needs --html
+    assert main(["show", "cogiro", "--html", str(page), "--hull", str(page)]) == 2
+    assert "--hull" in capsys.readouterr().err
