@@ -170,3 +170,15 @@ def test_cli_show_html_draws_a_saved_hull_and_map(tmp_path, capsys):
     assert main(["show", "cogiro", "--hull", str(hull_npz)]) == 2  # --hull needs --html
     assert main(["show", "cogiro", "--html", str(page), "--hull", str(page)]) == 2
     assert "--hull" in capsys.readouterr().err
+
+
+def test_planar_polygon_is_drawn_in_the_plane_of_the_pose():
+    from cdpr.workspace import planar_hull
+
+    planar = load_example("planar4")
+    poly = planar_hull(planar, [0.0, 0.0], rays=16, tol=1e-3, length=1.0)
+    mesh = _traces(plotly_figure(planar, hull=poly))["hull"]
+    P = np.column_stack([mesh.x, mesh.y, mesh.z])
+    np.testing.assert_allclose(P[:, :2], poly.vertices, atol=1e-12)
+    np.testing.assert_allclose(P[:, 2], planar.pose.position[2], atol=1e-12)
+    assert len(mesh.i) == len(poly.vertices) - 2  # a fan over the polygon
