@@ -79,7 +79,7 @@ class Hull:
     directions
         Unit ray directions (V, 3).
     radius
-        Distance [m] from the centre to each vertex (inside end of the bracket).
+        Distance [m] from the centre to each vertex (the bracket's inside end or midpoint).
     faces
         Triangles (F, 3), indices into the vertices, counter-clockwise seen from outside.
     clipped
@@ -131,7 +131,7 @@ class Hull:
 def ray_hull(inside: Callable[[np.ndarray], np.ndarray], centre: Any, *, depth: int = 3,
              tol: float = 1e-3, length: float = 1.0,
              decide: Callable[[np.ndarray], np.ndarray] | None = None,
-             criteria_names: Sequence[str] = ()) -> Hull:
+             criteria_names: Sequence[str] = (), vertex: str = "inside") -> Hull:
     """Hull of a star-shaped set by bisection along rays from ``centre``.
 
     Parameters
@@ -149,6 +149,9 @@ def ray_hull(inside: Callable[[np.ndarray], np.ndarray], centre: Any, *, depth: 
     decide, criteria_names
         Optional: points (n, 3) -> (n,) index of the criterion rejecting each point, recorded
         for the point just outside each vertex.
+    vertex
+        ``"inside"`` (the bracket's inside end, default) or ``"midpoint"`` (its middle, as
+        WireX's line search): see :func:`~cdpr.workspace.rays.bisect_rays`.
 
     Raises
     ------
@@ -159,7 +162,8 @@ def ray_hull(inside: Callable[[np.ndarray], np.ndarray], centre: Any, *, depth: 
     if c.shape != (3,) or not np.all(np.isfinite(c)):
         raise InvalidInputError("centre", centre, "a finite point (3,) [m]")
     D, F = sphere_directions(depth)
-    lo, clipped, decided = bisect_rays(inside, c, D, tol=tol, length=length, decide=decide)
+    lo, clipped, decided = bisect_rays(inside, c, D, tol=tol, length=length, decide=decide,
+                                       vertex=vertex)
     return Hull(c, D, lo, F, clipped, decided, tuple(criteria_names))
 
 
@@ -171,7 +175,8 @@ def _poses(points: np.ndarray, R: np.ndarray) -> np.ndarray:
 
 
 def robot_hull(robot: Robot, centre: Any, criteria: Any = None, *, rotation: Any = None,
-               depth: int = 3, tol: float = 1e-3, length: float = 1.0, lE: Any = None) -> Hull:
+               depth: int = 3, tol: float = 1e-3, length: float = 1.0, lE: Any = None,
+               vertex: str = "inside") -> Hull:
     """Constant-orientation hull of ``robot`` for a list of criteria (ray bisection).
 
     Parameters
@@ -185,7 +190,7 @@ def robot_hull(robot: Robot, centre: Any, criteria: Any = None, *, rotation: Any
         and every compliant actuator's wrench at ``lE``, held within the bounds).
     rotation
         EE1's orientation (3 x 3; default: the model's).
-    depth, tol, length
+    depth, tol, length, vertex
         See :func:`ray_hull`.
     lE
         Robots with compliant actuators: each actuator's target lE [m] (one for all, a
@@ -200,7 +205,7 @@ def robot_hull(robot: Robot, centre: Any, criteria: Any = None, *, rotation: Any
         return first_failure(robot, _poses(points, R), crit)
 
     return ray_hull(lambda pts: fail(pts) < 0, centre, depth=depth, tol=tol, length=length,
-                    decide=fail, criteria_names=[c.name for c in crit])
+                    decide=fail, criteria_names=[c.name for c in crit], vertex=vertex)
 
 
 @dataclass(frozen=True)

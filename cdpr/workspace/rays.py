@@ -15,6 +15,9 @@ import numpy as np
 
 from cdpr.errors import InvalidInputError
 
+#: Where a ray's vertex is placed in its final bracket (:func:`bisect_rays`).
+VERTICES = ("inside", "midpoint")
+
 
 def positive_length(name: str, value: Any) -> float:
     """``value`` as a finite length > 0 [m], or an :class:`InvalidInputError` naming ``name``."""
@@ -26,7 +29,7 @@ def positive_length(name: str, value: Any) -> float:
 
 def bisect_rays(inside: Callable[[np.ndarray], Any], centre: np.ndarray, directions: np.ndarray,
                 *, tol: float, length: float,
-                decide: Callable[[np.ndarray], Any] | None = None
+                decide: Callable[[np.ndarray], Any] | None = None, vertex: str = "inside"
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Radius of a star-shaped set along each ray from ``centre``.
 
@@ -45,20 +48,26 @@ def bisect_rays(inside: Callable[[np.ndarray], Any], centre: np.ndarray, directi
     decide
         Optional points (n, d) -> (n,) int: the criterion rejecting each point, evaluated at the
         first point outside each unclipped ray.
+    vertex
+        Where the radius is taken in each unclipped ray's final bracket ``[lo, hi]``:
+        ``"inside"`` (``lo``, a point that passed) or ``"midpoint"`` (``(lo + hi) / 2``, WireX's
+        line search).
 
     Returns
     -------
     radius, clipped, decided
-        (n_rays,) last inside distance [m], (n_rays,) bool (the far end is inside: radius =
-        length), (n_rays,) int16 index of the rejecting criterion (-1 when clipped or without
-        ``decide``).
+        (n_rays,) distance [m] (the last inside one, or the bracket's midpoint), (n_rays,)
+        bool (the far end is inside: radius = length), (n_rays,) int16 index of the rejecting
+        criterion (-1 when clipped or without ``decide``).
 
     Raises
     ------
     InvalidInputError
-        ``tol`` or ``length`` not a finite length > 0, or a centre outside the set.
+        ``tol`` or ``length`` not a finite length > 0, a centre outside the set, or an unknown ``vertex``.
     """
     tol, length = positive_length("tol", tol), positive_length("length", length)
+    if vertex not in VERTICES:
+        raise InvalidInputError("vertex", vertex, f"one of {list(VERTICES)}")
     if not bool(np.asarray(inside(centre[None]))[0]):
         raise InvalidInputError("centre", centre.tolist(), "a point inside the workspace (the rays'"
                                 " origin must pass every criterion)")
@@ -77,4 +86,5 @@ def bisect_rays(inside: Callable[[np.ndarray], Any], centre: np.ndarray, directi
     if decide is not None and np.any(~clipped):
         out = np.flatnonzero(~clipped)
         decided[out] = np.asarray(decide(centre + hi[out, None] * directions[out]))
-    return lo, clipped, decided
+    radius = lo if vertex == "inside" else np.where(clipped, lo, 0.5 * (lo + hi))
+    return radius, clipped, decided

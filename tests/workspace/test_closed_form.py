@@ -1,0 +1,138 @@
+"""Pott's closed-form criteria and the hull's vertex placement, against independent numpy / HiGHS.
+
+The published value: WiPy's unit example (WireX, github.com/gldkhoward/WireX, README.md, commit
+8a0db466: ``applyModel("IPAnema1Design"); calculateWorkspace(); calculateWorkspaceProperties()``
+gives volume 5.731436529861277 m^3, surface 17.789244457956457 m^2). Its settings, read from
+WireX's sources: IPAnema1Design's geometry (frame 4 x 3 x 2 m, flat platform 0.12 x 0.12 m, the
+numbers of tests/interop/data/IPAnema.wcrfx), no pulleys, force limits 1..10 N, zero wrench,
+closed-form distribution with the feasible test, centre (0, 0, 1), identity orientation,
+IterationDepth 3, eps 1e-4, searchMax 12, the vertex at the final bracket's midpoint.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.optimize import linprog
+
+from cdpr.errors import InvalidInputError
+from cdpr.interop.wirex import read_wcrfx
+from cdpr.statics.wrench import robot_wrench_matrices
+from cdpr.tensions.closed_batch import closed_form_tensions
+from cdpr.workspace.closed_form import ClosedFormFeasible, ImprovedClosedFormFeasible
+from cdpr.workspace.hull import ray_hull, robot_hull
+
+DATA = Path(__file__).parents[1] / "interop" / "data" / "IPAnema.wcrfx"
+
+
+@pytest.fixture(scope="module")
+def ipanema():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = read_wcrfx(DATA, EA=1e5, tension_max=10.0)
+    cables = tuple(dataclasses.replace(c, tension_min=1.0, tension_max=10.0, pulley_radius=0.0,
+                                       pulley_axis=None) for c in r.cables)
+    return dataclasses.replace(r, cables=cables)
+
+
+def _poses(points):
+    P = np.zeros((len(points), 12))
+    P[:, :3] = points
+    P[:, 3:] = np.eye(3).reshape(-1)
+    return P
+
+
+def test_wipy_hull_volume(ipanema):
+    h = robot_hull(ipanema, [0, 0, 1], [ClosedFormFeasible(wrench=np.zeros(6))],
+                   rotation=np.eye(3), depth=3, tol=1e-4, length=12.0, vertex="midpoint")
+    assert h.volume == pytest.approx(5.731436529861277, rel=1e-9)
+    assert h.surface == pytest.approx(17.789244457956457, rel=1e-9)
+    assert len(h.radius) == 258
+
+
+def _pott(W, w, lo, hi):
+    """Independent: the pseudo-inverse formula, numpy's pinv."""
+    tm = (lo + hi) / 2
+    return tm - np.linalg.pinv(W) @ (w + W @ tm)
+
+
+def _improved(W, w, lo, hi):
+    """Independent: WireX's recursion written from its definition (remove the worst cable)."""
+    t = _pott(W, w, lo, hi)
+    v = np.maximum(lo - t, t - hi)
+    if v.max() <= 1e-9:
+        return t, True
+    if W.shape[1] == W.shape[0]:
+        return t, False
+    j = int(np.argmax(v))
+    tj = lo[j] if t[j] < lo[j] else hi[j]
+    keep = np.arange(W.shape[1]) != j
+    tr, ok = _improved(W[:, keep], w + W[:, j] * tj, lo[keep], hi[keep])
+    out = np.empty(W.shape[1])
+    out[keep], out[j] = tr, tj
+    return out, ok
+
+
+def _lp_feasible(W, w, lo, hi):
+    res = linprog(np.zeros(W.shape[1]), A_eq=W, b_eq=-w, bounds=list(zip(lo, hi, strict=True)),
+                  method="highs")
+    return res.status == 0
+
+
+def test_tensions_against_numpy_and_lp(ipanema):
+    rng = np.random.default_rng(3)
+    P = _poses(rng.uniform([-1.8, -1.3, 0.1], [1.8, 1.3, 1.9], (60, 3)))
+    W = robot_wrench_matrices(ipanema, P)
+    w = rng.normal(0, 3, (60, 6)) * [1, 1, 1, 0.1, 0.1, 0.1]
+    lo, hi = np.ones(8), np.full(8, 10.0)
+    t1, f1 = closed_form_tensions(W, w, lo, hi)
+    t2, f2 = closed_form_tensions(W, w, lo, hi, improved=True)
+    n_cf = n_imp = 0
+    for k in range(60):
+        ref = _pott(W[k], w[k], lo, hi)
+        np.testing.assert_allclose(t1[k], ref, atol=1e-9)
+        assert f1[k] == bool(np.all((ref >= lo - 1e-9) & (ref <= hi + 1e-9)))
+        ti, ok = _improved(W[k], w[k], lo, hi)
+        assert f2[k] == ok
+        if ok:
+            np.testing.assert_allclose(t2[k], ti, atol=1e-8)
+            np.testing.assert_allclose(W[k] @ t2[k] + w[k], 0, atol=1e-9)
+        # inclusions: closed form => improved => some admissible distribution (HiGHS)
+        assert not f1[k] or f2[k]
+        assert not f2[k] or _lp_feasible(W[k], w[k], lo, hi)
+        n_cf, n_imp = n_cf + f1[k], n_imp + f2[k]
+    assert 0 < n_cf < n_imp < 60  # the sample exercises all three outcomes
+
+
+def test_criteria_on_a_map_of_poses(ipanema):
+    P = _poses(np.array([[0, 0, 1], [1.5, 1.0, 1.0], [1.9, 1.4, 1.9]]))
+    cf = ClosedFormFeasible(wrench=np.zeros(6)).evaluate(ipanema, P)
+    imp = ImprovedClosedFormFeasible(wrench=np.zeros(6)).evaluate(ipanema, P)
+    assert cf[0] and imp[0] and not imp[2]
+    assert np.all(imp >= cf)
+
+
+def test_bad_inputs(ipanema):
+    P = _poses(np.array([[0, 0, 1.0]]))
+    with pytest.raises(InvalidInputError, match="wrench"):
+        ClosedFormFeasible(wrench=np.zeros(3)).evaluate(ipanema, P)
+    with pytest.raises(InvalidInputError, match="vertex"):
+        robot_hull(ipanema, [0, 0, 1], [ClosedFormFeasible(wrench=np.zeros(6))], depth=0,
+                   vertex="outside")
+
+
+def test_vertex_midpoint_on_a_ball():
+    # a ball of radius 0.7: the inside end is below it, within tol; the midpoint tol/2 further
+    def inside(p):
+        return np.linalg.norm(p, axis=1) <= 0.7
+    a = ray_hull(inside, [0, 0, 0], depth=2, tol=1e-2, length=1.0)
+    b = ray_hull(inside, [0, 0, 0], depth=2, tol=1e-2, length=1.0, vertex="midpoint")
+    assert np.all((a.radius <= 0.7) & (a.radius > 0.7 - 1e-2))
+    d = b.radius - a.radius
+    assert np.all((d > 0) & (d <= 0.5e-2))
+    c = ray_hull(inside, [0, 0, 0], depth=1, tol=1e-2, length=0.5, vertex="midpoint")
+    assert np.all(c.clipped) and np.all(c.radius == 0.5)  # a clipped ray stays at the length
