@@ -164,16 +164,17 @@ OBJECTIVES = ("min-norm", "reference", "weighted")
 
 
 def checked_objective(objective: Any, reference: Any, weights: Any, lo: np.ndarray,
-                      hi: np.ndarray, shape: tuple[int, ...]
+                      hi: np.ndarray, shape: tuple[int, ...], extra: tuple[str, ...] = ()
                       ) -> tuple[np.ndarray | None, np.ndarray | None]:
     """``(reference, weights)`` of ``objective`` checked against ``shape`` ((m,) or (N, m)).
 
     ``(None, None)`` for ``"min-norm"`` (``D = I``, ``t_ref = 0``); ``"reference"``: weights one,
     reference default the mid-range ``(tmin + tmax) / 2``; ``"weighted"``: weights > 0 required,
-    reference default 0. Reference and weights (m,) or ``shape``.
+    reference default 0. Reference and weights (m,) or ``shape``. ``extra``: the caller's further
+    objectives, named in the unknown objective's error (they are checked as ``"min-norm"``).
     """
     if objective not in OBJECTIVES:
-        raise UnknownMethodError("objective", objective, f"one of {list(OBJECTIVES)}")
+        raise UnknownMethodError("objective", objective, f"one of {list(OBJECTIVES + extra)}")
     m = shape[-1]
     shapes = {(m,), tuple(shape)}
     what = " or ".join(map(str, sorted(shapes)))

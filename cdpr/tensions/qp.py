@@ -24,6 +24,7 @@ from cdpr.tensions.inputs import (
     checked_wrench_matrix,
 )
 from cdpr.tensions.margin import capacity_margin
+from cdpr.tensions.objectives_extra import EXTRA_OBJECTIVES, distribute_extra
 from cdpr.tensions.problem import admissible, eliminate, residual_violation
 from cdpr.tensions.qpcall import build_qp, solve_qp
 from cdpr.tensions.result import TensionResult
@@ -87,7 +88,10 @@ def distribute(
     objective
         ``"min-norm"`` (minimum 2-norm, ``D = I``, ``t_ref = 0``), ``"reference"`` (closest to
         ``reference``, default the mid-range ``(tmin + tmax) / 2``: the QP version of Pott's
-        improved closed form), ``"weighted"`` (``D = diag(weights)``, ``t_ref = reference`` or 0).
+        improved closed form), ``"weighted"`` (``D = diag(weights)``, ``t_ref = reference`` or 0);
+        without a QP (:mod:`~cdpr.tensions.objectives_extra`): ``"min-inf"`` (minimum
+        infinity-norm, an LP), ``"puncture"`` (the puncture method) and ``"barycentre"`` (the
+        feasible polytope's centroid, at most two free redundancies).
     reference
         Reference tensions (m,) [N].
     weights
@@ -139,7 +143,14 @@ def distribute(
     solver = checked_solver(solver)
     if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
         raise InvalidInputError("tol", tol, "a finite relative tolerance > 0")
-    ref, wts = checked_objective(objective, reference, weights, lo, hi, (m,))
+    extra = objective in EXTRA_OBJECTIVES
+    if extra and (reference is not None or weights is not None):
+        raise InvalidInputError("reference" if reference is not None else "weights",
+                                reference if reference is not None else weights,
+                                f"None with objective={objective!r} (it takes no reference or"
+                                " weights)")
+    ref, wts = checked_objective("min-norm" if extra else objective, reference, weights, lo, hi,
+                                 (m,), extra=EXTRA_OBJECTIVES)
     if names is not None:  # checked now; the default names are made when a reason needs them
         names = checked_names(names, m)
 
@@ -154,6 +165,8 @@ def distribute(
                             used, objective, _time.perf_counter() - start)
         return out.require() if strict else out
 
+    if extra:  # min-inf, puncture, barycentre: :mod:`cdpr.tensions.objectives_extra`
+        return done(*distribute_extra(W, w, lo, hi, idx, vals, objective, tol))
     nf = m - idx.size
     if exact and nf == dof + 1:  # the batch's exact answer on one pose
         bt = segment_answer(W[None], w[None], lo[None], hi[None], idx, vals[None], tol,
