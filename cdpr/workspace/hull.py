@@ -3,15 +3,15 @@ r"""Hull workspaces by ray bisection, and orientation workspaces.
 Hull
     From a centre inside the workspace, rays along the vertices of an octahedron subdivided
     ``depth`` times (each triangle split in four, the new vertices pushed onto the unit sphere:
-    ``4 * 4^depth + 2`` rays, ``8 * 4^depth`` triangles) are bisected between 0 and
-    ``length`` until the boundary is bracketed within ``tol`` [m]; the inside end of each bracket
-    is a vertex of the triangulated hull (a ray still inside at ``length`` stops there,
-    ``clipped``). This assumes a star-shaped workspace seen from the centre (the usual
-    assumption of WireX's and CASPR's hulls): where a ray crosses the boundary several times,
-    the bisection finds one crossing. Volume, surface and centroid are those of the
-    triangulated polyhedron (a fan of tetrahedra from the centre). :func:`ray_hull` takes any
-    vectorised membership test; :func:`robot_hull` the robot's criteria at a fixed orientation,
-    and records which criterion rejected the point just outside each vertex.
+    ``4 * 4^depth + 2`` rays, ``8 * 4^depth`` triangles) are bisected between 0 and ``length``
+    until the boundary is bracketed within ``tol`` [m]; the inside end of each bracket (or its
+    midpoint, ``vertex="midpoint"``, as WireX) is a vertex of the triangulated hull (a ray still
+    inside at ``length`` stops there, ``clipped``). This assumes a star-shaped workspace seen from
+    the centre (the usual assumption of WireX's and CASPR's hulls): where a ray crosses the
+    boundary several times, the bisection finds one crossing. Volume, surface and centroid are
+    those of the triangulated polyhedron (a fan of tetrahedra from the centre). :func:`ray_hull`
+    takes any vectorised membership test; :func:`robot_hull` the robot's criteria at a fixed
+    orientation, and records which criterion rejected the point just outside each vertex.
 
 Orientation workspaces
     :func:`orientation_workspace`: the feasible orientations at one position on a grid of Euler

@@ -126,6 +126,19 @@ def test_puncture_against_its_construction(seed, m):
     np.testing.assert_allclose(res.tensions, t0 + lp.x[0] * d, atol=1e-7 * hi.max())
 
 
+def test_barycentre_with_a_fixed_tension():
+    # 9 cables, one fixed: two free redundancies; the oracle enumerates the reduced problem's
+    W, _, lo, hi = _problem(5, 9)
+    t = np.random.default_rng(6).uniform(lo + 0.5, hi - 0.5)
+    w = -W @ t
+    res = distribute(W, w, lo, hi, fixed={4: float(t[4])}, objective="barycentre")
+    free = np.arange(9) != 4
+    WF, wF = W[:, free], w + W[:, 4] * t[4]
+    expect = _centroid(_vertices(WF, wF, lo[free], hi[free]), WF)
+    assert res.feasible and res.tensions[4] == t[4]
+    np.testing.assert_allclose(res.tensions[free], expect, atol=1e-7 * hi.max())
+
+
 def test_refusals_and_infeasible():
     W, w, lo, hi = _problem(1, 10)  # four redundancies: no exact barycentre
     with pytest.raises(InvalidInputError, match="barycentre"):

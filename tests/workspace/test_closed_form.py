@@ -11,32 +11,31 @@ IterationDepth 3, eps 1e-4, searchMax 12, the vertex at the final bracket's midp
 
 from __future__ import annotations
 
-import dataclasses
-import warnings
-from pathlib import Path
-
 import numpy as np
 import pytest
 from scipy.optimize import linprog
 
+from cdpr.cable import Cable
 from cdpr.errors import InvalidInputError
-from cdpr.interop.wirex import read_wcrfx
+from cdpr.io.examples import load_example
+from cdpr.pose import Pose
+from cdpr.robot import Platform, Robot
 from cdpr.statics.wrench import robot_wrench_matrices
 from cdpr.tensions.closed_batch import closed_form_tensions
 from cdpr.workspace.closed_form import ClosedFormFeasible, ImprovedClosedFormFeasible
 from cdpr.workspace.hull import ray_hull, robot_hull
 
-DATA = Path(__file__).parents[1] / "interop" / "data" / "IPAnema.wcrfx"
-
 
 @pytest.fixture(scope="module")
 def ipanema():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        r = read_wcrfx(DATA, EA=1e5, tension_max=10.0)
-    cables = tuple(dataclasses.replace(c, tension_min=1.0, tension_max=10.0, pulley_radius=0.0,
-                                       pulley_axis=None) for c in r.cables)
-    return dataclasses.replace(r, cables=cables)
+    """WireX's IPAnema1Design (WireLib/GeometryGenerator.cpp): frame 4 x 3 x 2 m, platform 0.12 m."""
+    corners = [(-1, 1), (1, 1), (1, -1), (-1, -1)]
+    anchors = [(2.0 * x, 1.5 * y, z) for z in (2.0, 0.0) for x, y in corners]
+    attach = [(0.06 * x, 0.06 * y, 0.0) for _ in (0, 1) for x, y in corners]
+    cables = tuple(Cable(f"c{i}", np.array(a), np.array(b), tension_min=1.0, tension_max=10.0)
+                   for i, (a, b) in enumerate(zip(anchors, attach, strict=True)))
+    pose = Pose(np.array([0.0, 0.0, 1.0]), np.eye(3))
+    return Robot("IPAnema1Design", cables, Platform(1.0, np.zeros(3), np.eye(3), pose))
 
 
 def _poses(points):
@@ -120,6 +119,9 @@ def test_bad_inputs(ipanema):
     P = _poses(np.array([[0, 0, 1.0]]))
     with pytest.raises(InvalidInputError, match="wrench"):
         ClosedFormFeasible(wrench=np.zeros(3)).evaluate(ipanema, P)
+    eight = load_example("eight_cable")  # a compliant actuator: its tension is not the closed form's
+    with pytest.raises(InvalidInputError, match="no compliant actuator"):
+        ClosedFormFeasible().evaluate(eight, _poses(eight.pose.position[None]))
     with pytest.raises(InvalidInputError, match="vertex"):
         robot_hull(ipanema, [0, 0, 1], [ClosedFormFeasible(wrench=np.zeros(6))], depth=0,
                    vertex="outside")
