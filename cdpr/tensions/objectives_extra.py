@@ -6,11 +6,13 @@ the bounds (the *feasible polytope*, of dimension ``r = f - rank``):
 
 - ``"min-inf"``: the smallest largest free tension magnitude, ``min |t_F|_inf`` (an LP in
   ``(lambda, s)``: ``-s <= t_j <= s``, solved by scipy's HiGHS on the problem at unit scale);
-- ``"puncture"`` (Mikelsons, Bruckmann et al. 2008): on the line of the solution set from the
-  minimum-norm tensions ``t_0 = t_p`` through the mid-range tensions' projection
-  ``t_c = t_m - W_F^+ (W_F t_m - b)`` (Pott's closed form), the point where the line enters the
-  bounds (the lowest tensions of the feasible part of that line). WireX's implementation takes
-  its improved closed form for ``t_c``; this module the plain one;
+- ``"puncture"`` (Mikelsons, Bruckmann et al. 2008, as WireX computes it): on the line of the
+  solution set from the minimum-norm tensions ``t_0 = t_p`` through the improved closed form
+  ``t_c`` (:func:`cdpr.tensions.closed_batch.closed_form_tensions`: Pott's
+  ``t_m - W_F^+ (W_F t_m - b)``, saturated cables fixed at their bounds while a redundancy
+  remains), the point where the line enters the bounds (the lowest tensions of the feasible part
+  of that line). Where the improved closed form fails, its last iterate (still a solution of
+  the equalities) gives the line, which may then miss the bounds: no answer;
 - ``"barycentre"``: the centroid of the feasible polytope, exact for ``r <= 2`` (the segment's
   midpoint, the polygon's area centroid from its vertices); refused for ``r > 2``.
 
@@ -24,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from cdpr.errors import InvalidInputError
+from cdpr.tensions.closed_batch import closed_form_tensions
 from cdpr.tensions.problem import admissible, eliminate, force_scale, svd_solutions
 
 __all__ = ["EXTRA_OBJECTIVES", "distribute_extra", "extra_tensions"]
@@ -109,8 +112,9 @@ def extra_tensions(WF: np.ndarray, b: np.ndarray, loF: np.ndarray, hiF: np.ndarr
     if objective == "min-inf":
         return _min_inf(tp, N, loF, hiF)
     if objective == "puncture":
-        tm = (loF + hiF) / 2
-        tc = tm + svd_solutions(WF, b - WF @ tm)[0]
+        tc = closed_form_tensions(WF[None], -b[None], loF, hiF, improved=True)[0][0]
+        if not np.all(np.isfinite(tc)):
+            return None
         d = tc - tp
         if np.abs(d).max(initial=0.0) <= atol:  # t_0 = t_c: the line is a point
             return tp

@@ -3,8 +3,9 @@
 min-inf: scipy's HiGHS LP on the full problem (tensions and the norm bound as variables, the
 equalities kept); barycentre: brute-force enumeration of the polytope's vertices (every choice of
 r cables at a bound, the rest solved), their centroid by scipy's ConvexHull; puncture: the
-definition's construction (the line from numpy's minimum-norm solution through the mid-range's
-projection, the smallest parameter inside the bounds by a 1-D LP).
+definition's construction (the line from numpy's minimum-norm solution through the improved
+closed form of tests/closed_form_reference.py, the smallest parameter inside the bounds by a
+1-D LP).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import itertools
 
 import numpy as np
 import pytest
+from closed_form_reference import improved_closed_form
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.linalg import null_space
@@ -113,8 +115,7 @@ def test_puncture_against_its_construction(seed, m):
     W, w, lo, hi = _problem(seed, m)
     res = distribute(W, w, lo, hi, objective="puncture")
     t0 = np.linalg.pinv(W) @ -w
-    tm = (lo + hi) / 2
-    tc = tm - np.linalg.pinv(W) @ (W @ tm + w)
+    tc, _ = improved_closed_form(W, w, lo, hi)  # WireX's line: through its improved closed form
     d = tc - t0
     # smallest s with lo <= t0 + s d <= hi: a 1-D LP
     lp = linprog([1.0], A_ub=np.concatenate([d, -d])[:, None],

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from closed_form_reference import improved_closed_form as _improved
+from closed_form_reference import pott_closed_form as _pott
 from scipy.optimize import linprog
 
 from cdpr.cable import Cable
@@ -53,33 +55,26 @@ def test_wipy_hull_volume(ipanema):
     assert len(h.radius) == 258
 
 
-def _pott(W, w, lo, hi):
-    """Independent: the pseudo-inverse formula, numpy's pinv."""
-    tm = (lo + hi) / 2
-    return tm - np.linalg.pinv(W) @ (w + W @ tm)
-
-
-def _improved(W, w, lo, hi):
-    """Independent: WireX's recursion written from its definition (remove the worst cable)."""
-    t = _pott(W, w, lo, hi)
-    v = np.maximum(lo - t, t - hi)
-    if v.max() <= 1e-9:
-        return t, True
-    if W.shape[1] == W.shape[0]:
-        return t, False
-    j = int(np.argmax(v))
-    tj = lo[j] if t[j] < lo[j] else hi[j]
-    keep = np.arange(W.shape[1]) != j
-    tr, ok = _improved(W[:, keep], w + W[:, j] * tj, lo[keep], hi[keep])
-    out = np.empty(W.shape[1])
-    out[keep], out[j] = tr, tj
-    return out, ok
-
-
 def _lp_feasible(W, w, lo, hi):
     res = linprog(np.zeros(W.shape[1]), A_eq=W, b_eq=-w, bounds=list(zip(lo, hi, strict=True)),
                   method="highs")
     return res.status == 0
+
+
+def test_hull_inclusions(ipanema):
+    # closed form inside improved inside wrench-feasible (the exact criterion), ray by ray
+    import dataclasses
+
+    from cdpr.workspace.criteria import WrenchFeasible
+
+    weightless = dataclasses.replace(ipanema, gravity=np.zeros(3))
+    kw = dict(rotation=np.eye(3), depth=2, tol=1e-3, length=12.0)
+    cf, imp = (robot_hull(ipanema, [0, 0, 1], [c(wrench=np.zeros(6))], **kw)
+               for c in (ClosedFormFeasible, ImprovedClosedFormFeasible))
+    wf = robot_hull(weightless, [0, 0, 1], [WrenchFeasible()], **kw)
+    assert np.all(cf.radius <= imp.radius + 1e-3) and np.all(imp.radius <= wf.radius + 1e-3)
+    assert cf.volume < 0.7 * imp.volume
+    assert imp.volume == pytest.approx(wf.volume, rel=1e-3)  # on this robot, the same hull
 
 
 def test_tensions_against_numpy_and_lp(ipanema):
