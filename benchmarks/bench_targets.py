@@ -320,8 +320,10 @@ def control_rows() -> None:
     r = simulate_control(eight, 0.21, 0.213, 0.018, ee1_path=path, seed=0,
                          options=ControlOptions(dt=0.02, hold=0.3))
     t_cold = time.perf_counter() - t0
+    # the rate per sample over a longer run (EE1 moves for 0.3 s, then 2 s held), so the run's own
+    # fixed cost (its reference plan) weighs less than in bench_control's 24-sample case
     t, out = best({"warm": lambda: simulate_control(eight, 0.21, 0.213, 0.018, ee1_path=path, seed=0,
-                                                     options=ControlOptions(dt=0.02, hold=0.3))},
+                                                     options=ControlOptions(dt=0.02, hold=2.0))},
                   rounds=2)
     n = out["warm"].t.size
     rate = n / t["warm"]
