@@ -141,15 +141,21 @@ def test_batched_margin_any_redundancy_and_its_fallback():
                                    else TOL["margin_lp"])
 
 
-@pytest.mark.parametrize("solver", SOLVERS)
-@pytest.mark.parametrize("scale", [1e5, 1e-6])
-def test_scaled_wrench_matrix_is_still_feasible(solver, scale):
+def _cogiro_nominal():
+    """CoGiRo's wrench matrix, weight wrench and bounds at its nominal pose."""
     robot = load_example("cogiro")
     P = robot.pose.as_vector()[None]
     W = robot_wrench_matrices(robot, P, None)[0]
     w = external_wrench(robot, P)[0]
     lo = np.array([c.tension_min for c in robot.cables])
     hi = np.array([c.tension_max for c in robot.cables])
+    return W, w, lo, hi
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+@pytest.mark.parametrize("scale", [1e5, 1e-6])
+def test_scaled_wrench_matrix_is_still_feasible(solver, scale):
+    W, w, lo, hi = _cogiro_nominal()
     ref = distribute(W, w, lo, hi, solver=solver)
     assert ref.feasible, ref.reason
     # the same equilibrium with the wrench rows in other units
@@ -160,12 +166,7 @@ def test_scaled_wrench_matrix_is_still_feasible(solver, scale):
 
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_coinciding_bounds_are_a_fixed_tension(solver):
-    robot = load_example("cogiro")
-    P = robot.pose.as_vector()[None]
-    W = robot_wrench_matrices(robot, P, None)[0]
-    w = external_wrench(robot, P)[0]
-    lo = np.array([c.tension_min for c in robot.cables])
-    hi = np.array([c.tension_max for c in robot.cables])
+    W, w, lo, hi = _cogiro_nominal()
     t0 = distribute(W, w, lo, hi).tensions
     lo2, hi2 = lo.copy(), hi.copy()
     lo2[2] = hi2[2] = t0[2]  # tmin == tmax on one cable, at a value that admits a solution
