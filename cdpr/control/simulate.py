@@ -12,11 +12,13 @@ At every sample ``t_k`` (period ``options.dt``):
    cables stay tension-feasible (:func:`cdpr.statics.equilibrium.solve_robot` at the command;
    if not, bisection towards the feedforward, which was checked feasible, and the sample is
    flagged); the winch's PID gives the speed within its speed and acceleration limits;
-4. the dynamic model is integrated to ``t_{k+1}`` with that speed held (CVODES), EE1 at its pose.
+4. the plant is integrated to ``t_{k+1}`` with that speed held: EE1 held at its pose (CVODES,
+   :class:`cdpr.control.plant.ActuatorPlant`) or, when EE1 moves, the whole robot in motion
+   (:class:`cdpr.control.plant.RobotPlant`, EE1's cables on the path's static plan).
 
-The EKF's random walk of lB0 per sample is ``max(1 mm, v_max dt)`` (the winch moves by up to
-``v_max dt`` between samples; the filter has no input), its gate and outlier handling are
-``options.gate`` and ``options.outliers``; gated readings are flagged per sample. The period is
+The readings and the EKF's update are :class:`cdpr.control.readings.FilterLoop`'s (its random walk
+of lB0 per sample ``max(1 mm, v_max dt)``, its gate and outlier handling ``options.gate`` and
+``options.outliers``); gated readings are flagged per sample. The period is
 checked before the run (:mod:`cdpr.control.sampling`); the plant's own limits (spring range,
 slack, rod ends, winch tension) and a limit cycle are flagged in the result
 (:meth:`~cdpr.control.result.ControlResult.violations`, :meth:`~.ControlResult.warnings`).
@@ -38,30 +40,33 @@ import numpy as np
 from cdpr.actuator.solver import ActuatorSolver
 from cdpr.control.controller import CascadeController
 from cdpr.control.options import ControlOptions
+from cdpr.control.plant import DEFAULT_DYNAMICS, DEFAULT_PLANT, ActuatorPlant, RobotPlant
+from cdpr.control.readings import FilterLoop, loop_sensors
 from cdpr.control.reference import ee1_feasibility, limit_command, plan_reference
 from cdpr.control.result import ControlResult
 from cdpr.control.sampling import check_modes, plant_modes
 from cdpr.dynamics.model import ActuatorDynamics, DynamicsOptions
+from cdpr.dynamics.state import RobotDynamicsOptions
 from cdpr.errors import ConvergenceError, InvalidInputError
-from cdpr.estimation.ekf import QuasiStaticEKF
 from cdpr.io.examples import load_model
 from cdpr.pose import Pose
 from cdpr.robot import Robot
-from cdpr.sensors.encoder import Encoder, Sensors, lx_ep_40, winch_encoder
+from cdpr.sensors.encoder import Encoder, Sensors
 
-__all__ = ["DEFAULT_DYNAMICS", "simulate_control"]
+__all__ = ["PLANTS", "simulate_control"]
 
-#: Damping of the simulated prototype (as the damped case of benchmarks/bench_dynamics.py).
-DEFAULT_DYNAMICS = DynamicsOptions(damping_C=0.5, friction_viscous=5.0, damping_B=0.5,
-                                   damping_D=0.5)
+#: The plant models of :func:`simulate_control` (``plant_model=``), ``"auto"`` choosing one.
+PLANTS = ("auto", "actuator", "robot")
 
 
 def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: float, *,
                      options: ControlOptions | None = None,
-                     dynamics: DynamicsOptions | None = None, sensors: Sensors | None = None,
+                     dynamics: DynamicsOptions | RobotDynamicsOptions | None = None,
+                     sensors: Sensors | None = None,
                      seed: int | None = 0, ee1_path: Callable[[float], Pose] | None = None,
                      actuator: str | int | None = None, plant: Robot | str | None = None,
-                     hold: Any = None, reltol: float = 1e-8, abstol: float = 1e-10) -> ControlResult:
+                     hold: Any = None, plant_model: str = "auto", reltol: float = 1e-8,
+                     abstol: float = 1e-10) -> ControlResult:
     """Track ``lE_from -> lE_to`` at ``speed`` in closed loop (see the module docstring).
 
     Parameters
@@ -76,7 +81,11 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
     options
         Controller options (gains, limits, period, hold, anti-windup).
     dynamics
-        Damping and friction of the simulated plant; default :data:`DEFAULT_DYNAMICS`.
+        Damping and friction of the simulated plant: the actuator's
+        (:class:`~cdpr.dynamics.DynamicsOptions`, default :data:`DEFAULT_DYNAMICS`; with
+        ``plant_model="robot"`` the whole robot's :data:`~cdpr.control.plant.DEFAULT_PLANT` with
+        these actuator options) or, with ``plant_model="robot"``, the whole robot's
+        (:class:`~cdpr.dynamics.RobotDynamicsOptions`, its ``inputs`` set to ``"rate"``).
     sensors
         The encoders (winch lB0 and spring branch lA); default the prototype's winch encoder and
         LX-EP-40 with 0.4 mm of noise. The EKF uses the same models.
@@ -98,8 +107,16 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
         dynamics and the sensors' truths are the plant's, everything the controller computes
         (feedforward, gains, clamps, EKF, EE1's check) the nominal robot's. It must have the
         same actuator (by name). None: the nominal robot (no mismatch).
+    plant_model
+        ``"actuator"``: the actuator's dynamics with EE1 held at each sample's pose
+        (:class:`~cdpr.control.plant.ActuatorPlant`, CVODES); ``"robot"``: the whole robot in
+        motion (:class:`~cdpr.control.plant.RobotPlant`: EE1 moved by its cables on the path's
+        static plan, EE2 riding on it; compiled RK4); ``"auto"`` (default): ``"robot"`` when
+        ``ee1_path`` is given, else ``"actuator"`` (whose answers with EE1 still are unchanged).
+        A held pose that jumps at every sample stretches or slackens the branches by the jump
+        (see :mod:`cdpr.control.plant`): the robot plant is the one for a moving EE1.
     reltol, abstol
-        Integrator tolerances.
+        The actuator plant's integrator tolerances.
 
     Returns
     -------
@@ -117,10 +134,9 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
     robot = load_model(robot)
     plant = robot if plant is None else _load_plant(plant)
     o = options if options is not None else ControlOptions()
-    if sensors is None:
-        sensors = Sensors(winch_encoder(), lx_ep_40("lA", noise_sd=4e-4))
-    if not isinstance(sensors, Sensors):
-        raise InvalidInputError("sensors", sensors, "a cdpr.sensors.Sensors or None")
+    sensors = loop_sensors(sensors)
+    kind = _plant_kind(plant_model, ee1_path)
+    actuator_dynamics, robot_dynamics = _dynamics_options(dynamics, kind)
     solver = ActuatorSolver(robot, actuator)
     held = _held_winches(robot, solver.actuator.name, hold, ee1_path)
     matched = plant is robot or plant == robot
@@ -128,24 +144,24 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
     ref = plan_reference(solver, lE_from, lE_to, speed, options=o, ee1_path=ee1_path,
                          robot=robot, held=held)
     pose0 = Pose.from_vector(ref.poses[0])
-    dyn = ActuatorDynamics(plant, solver.actuator.name,
-                           options=dynamics if dynamics is not None else DEFAULT_DYNAMICS,
-                           pose=pose0)
+    dyn = ActuatorDynamics(plant, solver.actuator.name, options=actuator_dynamics, pose=pose0)
     # the plant may break its own limits (flagged in the result): only a rest state is needed
     st0 = plant_solver.predict(float(ref.lB0[0]), pose=pose0, strict=False)
     if not bool(st0.converged):
         raise ConvergenceError(f"the plant has no static equilibrium at the plan's first winch "
                                f"length lB0 = {float(ref.lB0[0]):.6g} m to start from")
     _check_period(dyn, plant_solver, ref.lB0, st0, pose0, o.dt)
-    F = dyn.integrator(np.array([0.0, o.dt]), reltol=reltol, abstol=abstol)
-    x = dyn.rest_state(float(ref.lB0[0]), float(st0.lE), np.asarray(st0.C))
+    if kind == "actuator":
+        sim: ActuatorPlant | RobotPlant = ActuatorPlant(
+            dyn, dyn.rest_state(float(ref.lB0[0]), float(st0.lE), np.asarray(st0.C)), o.dt,
+            reltol, abstol)
+    else:
+        sim = RobotPlant(plant, robot, solver.actuator.name, held, ref, o.dt, robot_dynamics)
     rng = np.random.default_rng(seed) if seed is not None else None
     enc_B, enc_A = sensors.lB0, sensors.lA
     if seed is None:
         enc_B, enc_A = enc_B.with_errors(noise_sd=0.0), enc_A.with_errors(noise_sd=0.0)
-    ekf = QuasiStaticEKF(robot, solver.actuator.name, lB0_sensor=enc_B, lA_sensor=enc_A,
-                         q_e=o.q_e, q_lB0=max(1e-3, o.v_max * o.dt), pose=pose0,
-                         gate=o.gate, outliers=o.outliers)
+    ekf = FilterLoop(robot, solver.actuator.name, o, pose0, enc_B, enc_A)
     ctrl = CascadeController(o)
     moving = ee1_path is not None
     check_ee1 = bool(robot.cables)
@@ -156,24 +172,11 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
     flags = {k: np.zeros(n, bool) for k in ("tension_limited", "speed_limited", "accel_limited",
                                             "ee1_limited", "lB0_gated", "lA_gated")}
     feasible = np.ones(n, bool)
-    p = np.zeros(13)
-    stepper = None
-    out = _Outputs(dyn)
     for k in range(n):
         pose = ref.poses[k]
-        y = out(x, ctrl.u_prev, pose)  # lA (geometry), tA, tB, tD
-        zB = _read(enc_B, x[8], rng)
-        zA = _read(enc_A, y[0], rng)
-        if stepper is None:
-            stepper = ekf.stepper(zB)
-        if moving:
-            stepper.pose[:] = pose
-        stepper.z[0], stepper.z[1] = zB, zA
-        try:
-            stepper.update()
-        except ConvergenceError as exc:
-            raise ConvergenceError(f"the EKF update failed at sample {k} (t = {ref.t[k]:.4g} s): "
-                                   f"{exc}") from exc
+        y = sim.outputs(ctrl.u_prev, pose)  # lA (geometry), tA, tB, tD
+        zB, stepper = ekf.update(sim.lB0, y[0], rng, pose if moving else None, k,
+                                 float(ref.t[k]))
         lE_est = float(stepper.y[0])
         flags["lB0_gated"][k], flags["lA_gated"][k] = stepper.gated > 0.5
         rec["lA_true"][k] = y[0]
@@ -205,18 +208,14 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
         else:
             rec["ee1_margin"][k] = np.nan
         rec["tB_pred"][k] = (ref.tension_B[k] + ref.dtB_dlB0[k] * (step.lB0_cmd - ref.lB0[k]))
-        y = out(x, step.u, pose)  # tensions with the applied speed
-        for name, v in (("lE_true", x[3]), ("lE_est", lE_est), ("lE_sigma", stepper.sigma[0]),
-                        ("lB0_cmd", step.lB0_cmd), ("lB0_true", x[8]), ("u", step.u),
+        y = sim.outputs(step.u, pose)  # tensions with the applied speed
+        for name, v in (("lE_true", sim.lE), ("lE_est", lE_est), ("lE_sigma", stepper.sigma[0]),
+                        ("lB0_cmd", step.lB0_cmd), ("lB0_true", sim.lB0), ("u", step.u),
                         ("tension_A", y[1]), ("tension_B", y[2]), ("tension_D", y[3])):
             rec[name][k] = v
         if k == n - 1:
             break
-        p[0], p[1:] = step.u, pose
-        try:
-            x = np.array(F(x0=x, p=p)["xf"]).ravel()
-        except RuntimeError as exc:
-            raise ConvergenceError(f"the integrator failed after sample {k}: {exc}") from exc
+        sim.advance(step.u, pose, k)
     return ControlResult(
         t=ref.t, lE_ref=ref.lE, lE_true=rec["lE_true"], lE_est=rec["lE_est"],
         lE_sigma=rec["lE_sigma"], lB0_ff=ref.lB0, lB0_cmd=rec["lB0_cmd"],
@@ -239,20 +238,26 @@ def _check_period(dyn: ActuatorDynamics, solver: ActuatorSolver, lB0: np.ndarray
                                     pose.as_vector()), dt)
 
 
-class _Outputs:
-    """``dyn.outputs(x, u, pose)`` evaluated in place through preallocated buffers."""
+def _plant_kind(plant_model: Any, ee1_path: Any) -> str:
+    """``"actuator"`` or ``"robot"`` from :func:`simulate_control`'s ``plant_model``."""
+    if not isinstance(plant_model, str) or plant_model not in PLANTS:
+        raise InvalidInputError("plant_model", plant_model, f"one of {list(PLANTS)}")
+    if plant_model == "auto":
+        return "robot" if ee1_path is not None else "actuator"
+    return plant_model
 
-    def __init__(self, dyn: ActuatorDynamics) -> None:
-        self.x, self.u, self.pose, self.y = np.zeros(9), np.zeros(1), np.zeros(12), np.zeros(4)
-        self._buf, self._eval = dyn.outputs.buffer()
-        for i, a in enumerate((self.x, self.u, self.pose)):
-            self._buf.set_arg(i, memoryview(a))
-        self._buf.set_res(0, memoryview(self.y))
 
-    def __call__(self, x: np.ndarray, u: float, pose: np.ndarray) -> np.ndarray:
-        self.x[:], self.u[0], self.pose[:] = x, u, pose
-        self._eval()
-        return self.y
+def _dynamics_options(dynamics: Any, kind: str) -> tuple[DynamicsOptions, RobotDynamicsOptions]:
+    """The actuator's and the whole robot's dynamics options of :func:`simulate_control`."""
+    if dynamics is None:
+        return DEFAULT_DYNAMICS, DEFAULT_PLANT
+    if isinstance(dynamics, DynamicsOptions):
+        return dynamics, RobotDynamicsOptions(actuator=dynamics,
+                                              damping_cables=DEFAULT_PLANT.damping_cables)
+    if isinstance(dynamics, RobotDynamicsOptions) and kind == "robot":
+        return dynamics.actuator, dynamics
+    raise InvalidInputError("dynamics", dynamics, "a cdpr.dynamics.DynamicsOptions, None, or "
+                            "with plant_model='robot' a cdpr.dynamics.RobotDynamicsOptions")
 
 
 def _held_winches(robot: Robot, name: str, hold: Any,
@@ -300,11 +305,6 @@ def _plant_solver(plant: Robot, name: str) -> ActuatorSolver:
     if name not in [a.name for a in plant.actuators]:
         raise InvalidInputError("plant", plant.name, f"a robot with the model's actuator {name!r}")
     return ActuatorSolver(plant, name)
-
-
-def _read(enc: Encoder, truth: float, rng: np.random.Generator | None) -> float:
-    """The length an encoder reports for a true length [m] (counts, then the length)."""
-    return float(enc.length(enc.counts(truth, rng)))
 
 
 def _lE_sensor_sd(solver: ActuatorSolver, lB0: float, enc: Encoder, pose: Pose) -> float:

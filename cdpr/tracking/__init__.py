@@ -10,8 +10,9 @@ through :mod:`cdpr.control`'s cascade; :func:`mismatched` builds a plant that di
 model.
 """
 
+from cdpr.control.plant import DEFAULT_PLANT
 from cdpr.tracking.ctc import ComputedTorque, TrackingStep
-from cdpr.tracking.loop import DEFAULT_PLANT, mismatched, track
+from cdpr.tracking.loop import mismatched, track
 from cdpr.tracking.mpc import ModelPredictive
 from cdpr.tracking.options import CONTROLLERS, TrackingOptions
 from cdpr.tracking.result import TrackingResult

@@ -38,16 +38,16 @@ from cdpr.actuator.solver import ActuatorSolver
 from cdpr.codegen import compile_function
 from cdpr.control.controller import CascadeController
 from cdpr.control.options import ControlOptions
+from cdpr.control.plant import DEFAULT_PLANT
+from cdpr.control.readings import FilterLoop, loop_sensors
 from cdpr.control.reference import Reference, limit_command
-from cdpr.control.simulate import DEFAULT_DYNAMICS
 from cdpr.dynamics.robot import RobotDynamics
 from cdpr.dynamics.state import RobotDynamicsOptions
 from cdpr.errors import ConvergenceError, InvalidInputError, UnreachableError
-from cdpr.estimation.ekf import QuasiStaticEKF
 from cdpr.io.examples import load_model
 from cdpr.robot import Robot
 from cdpr.rotations import matrix_to_euler, quaternion_to_matrix
-from cdpr.sensors.encoder import Sensors, lx_ep_40, winch_encoder
+from cdpr.sensors.encoder import Sensors
 from cdpr.tracking.ctc import ComputedTorque
 from cdpr.tracking.model import BufferedCall, pose_vector
 from cdpr.tracking.mpc import ModelPredictive
@@ -55,10 +55,7 @@ from cdpr.tracking.options import CONTROLLERS, TrackingOptions
 from cdpr.tracking.result import TrackingResult
 from cdpr.trajectory.core import Trajectory
 
-__all__ = ["DEFAULT_PLANT", "mismatched", "track"]
-
-#: The simulated plant's damping: the cascade's damped actuator and 2 N s/m per cable.
-DEFAULT_PLANT = RobotDynamicsOptions(actuator=DEFAULT_DYNAMICS, damping_cables=2.0)
+__all__ = ["mismatched", "track"]
 
 
 def mismatched(robot: Robot, *, mass: float = 1.0, inertia: float = 1.0, EA: float = 1.0,
@@ -124,7 +121,7 @@ def track(robot: Robot | str, trajectory: Trajectory, *, controller: str = "ctc"
     plant
         The simulated robot when it differs from the model (:func:`mismatched`); None: the model.
     dynamics
-        The plant's damping and friction (default :data:`DEFAULT_PLANT`).
+        The plant's damping and friction (default :data:`cdpr.control.plant.DEFAULT_PLANT`).
     sensors
         The winch and spring-branch encoders (default: the prototype's, 0.4 mm on lA).
     seed
@@ -165,10 +162,7 @@ def track(robot: Robot | str, trajectory: Trajectory, *, controller: str = "ctc"
         raise InvalidInputError("plant", truth.name, "a robot with the model's cables and "
                                 "actuators (same names, same order)")
     ramps = _ramps(model, lE)
-    sensors = sensors if sensors is not None else Sensors(winch_encoder(),
-                                                          lx_ep_40("lA", noise_sd=4e-4))
-    if not isinstance(sensors, Sensors):
-        raise InvalidInputError("sensors", sensors, "a cdpr.sensors.Sensors or None")
+    sensors = loop_sensors(sensors)
     dt, N = o.dt, o.horizon
     n = math.floor((trajectory.duration + hold) / dt + 1e-9) + 1
     t0 = float(trajectory.times[0])
@@ -177,12 +171,15 @@ def track(robot: Robot | str, trajectory: Trajectory, *, controller: str = "ctc"
 
     # EE2's cascades (one per actuator) on the desired path
     e2 = replace(ee2 if ee2 is not None else ControlOptions(), dt=dt)
+    rng = np.random.default_rng(seed) if seed is not None else None
+    enc_B, enc_A = sensors.lB0, sensors.lA
+    if seed is None:
+        enc_B, enc_A = enc_B.with_errors(noise_sd=0.0), enc_A.with_errors(noise_sd=0.0)
     cascades = []
     for a, (lo, hi) in zip(model.actuators, ramps, strict=True):
         r = _ee2_reference(ActuatorSolver(model, a.name), lo, hi, trajectory.duration, ref, n, e2)
-        ekf = QuasiStaticEKF(model, a.name, lB0_sensor=sensors.lB0, lA_sensor=sensors.lA,
-                             q_e=e2.q_e, q_lB0=max(1e-3, e2.v_max * dt), pose=pose0,
-                             gate=e2.gate, outliers=e2.outliers)
+        ekf = FilterLoop(model, a.name, e2, pose0, sensors.lB0, sensors.lA,
+                         readers=(enc_B, enc_A))
         cascades.append((a, r, ekf, CascadeController(e2)))
 
     # the plant at rest on the path's first pose, each EE2 at its ramp's start
@@ -197,10 +194,6 @@ def track(robot: Robot | str, trajectory: Trajectory, *, controller: str = "ctc"
     ctrl: ComputedTorque | ModelPredictive = (
         ComputedTorque(model, o) if controller == "ctc" else
         ModelPredictive(model, o, solver="nlpsol" if controller == "mpc-nlpsol" else "conic"))
-    rng = np.random.default_rng(seed) if seed is not None else None
-    enc_B, enc_A = sensors.lB0, sensors.lA
-    if seed is None:
-        enc_B, enc_A = enc_B.with_errors(noise_sd=0.0), enc_A.with_errors(noise_sd=0.0)
     nc, k = len(model.cables), len(model.actuators)
     rec_q, rec_t = np.zeros((n, 6)), np.zeros((n, nc + 3 * k))
     rec_b = np.full((n, nc + 3 * k), np.nan)  # before each command (none at the first)
@@ -208,7 +201,6 @@ def track(robot: Robot | str, trajectory: Trajectory, *, controller: str = "ctc"
     rec_lE, rec_lEr, rec_lEe = np.zeros((n, k)), np.zeros((n, k)), np.zeros((n, k))
     feasible, cost = np.ones(n, bool), np.zeros(n)
     reasons: list[str] = []
-    steppers: list[Any] = [None] * k
     lB0 = np.array(u[nc:], dtype=float)
     q_prev, qd_est = None, np.zeros(6)
     t_prev = None
@@ -234,18 +226,7 @@ def track(robot: Robot | str, trajectory: Trajectory, *, controller: str = "ctc"
         for j, (a, r, ekf, cas) in enumerate(cascades):
             C_true = x[lay.slice(f"C/{a.name}")]
             lA_true = float(np.linalg.norm(C_true - O - R @ a.A))
-            zB = float(enc_B.length(enc_B.counts(lB0[j], rng)))
-            zA = float(enc_A.length(enc_A.counts(lA_true, rng)))
-            if steppers[j] is None:
-                steppers[j] = ekf.stepper(zB)
-            st = steppers[j]
-            st.pose[:] = pose_meas
-            st.z[0], st.z[1] = zB, zA
-            try:
-                st.update()
-            except ConvergenceError as exc:
-                raise ConvergenceError(f"the EKF of actuator {a.name!r} failed at sample {i} "
-                                       f"(t = {i * dt:.4g} s): {exc}") from exc
+            zB, st = ekf.update(float(lB0[j]), lA_true, rng, pose_meas, i, i * dt)
             y = np.array(st.y, dtype=float)
             kr = min(i, r.t.size - 1)
             C_est = y[1:4]
