@@ -9,7 +9,8 @@ the feedforward alone (outer gains zero). Then the same ramps with a plant/model
 (``simulate_control(..., plant=...)``: the plant's winch cable EA_B 30 % lower, EE2 20 % heavier,
 the spring's lA0 2 mm longer, F_enc 0.5 N higher; the controller, feedforward and EKF nominal),
 feedforward alone vs closed loop, 5 seeds. Then EE1 moving on ``eight_cable`` (0.06 m along -x in
-0.3 s while EE2 moves 3 mm): EE1's tension feasibility at every sample.
+0.3 s while EE2 moves 3 mm): EE1's tension feasibility at every sample, on the whole-robot plant
+(the default with EE1 moving) and on the held-pose plant.
 
 EKF per-update cost from Python, one process, interleaved rounds, best of 7: the compiled step
 through the ping-pong buffers (``FilterStepper.update``), the same step called with numpy
@@ -38,7 +39,7 @@ from _common import cpu_label, write_rows_csv
 import cdpr
 from cdpr import load_example
 from cdpr.actuator import ActuatorSolver
-from cdpr.control import ControlOptions, simulate_control
+from cdpr.control import ControlOptions, ControlResult, simulate_control
 from cdpr.estimation import QuasiStaticEKF
 
 OUT = Path(__file__).resolve().parent / "results"
@@ -183,6 +184,17 @@ def mismatch_table(rows: list[dict]) -> list[str]:
     return L
 
 
+def _row(case: str, speed: float, seed: int, r: ControlResult) -> dict:
+    """One closed-loop run's row of control.csv (errors in mm)."""
+    lim, vio = r.limit_counts(), r.violations()
+    return {"case": case, "speed_mm_s": speed * 1e3, "seed": seed, "samples": r.t.size,
+            "rms_error_mm": r.rms_error * 1e3, "max_error_mm": r.max_error * 1e3,
+            "final_error_mm": float(r.error[-1]) * 1e3, "lE_sensor_sd_mm": r.lE_sensor_sd * 1e3,
+            "max_tB_N": float(r.tension_B.max()),
+            "max_speed_mm_s": float(np.abs(r.u).max()) * 1e3,
+            **{f"active_{k}": n for k, n in lim.items()}, "violations": sum(vio.values())}
+
+
 def main() -> None:
     t_all = time.perf_counter()
     robot = load_example("sensors2018")
@@ -192,32 +204,22 @@ def main() -> None:
                             ("feedforward only", ControlOptions(kp_outer=0.0, ki_outer=0.0))):
             for seed in SEEDS:
                 r = simulate_control(robot, LE_FROM, LE_TO, v, seed=seed, options=opts)
-                lim, vio = r.limit_counts(), r.violations()
-                rows.append({"case": f"sensors2018 {label}", "speed_mm_s": v * 1e3, "seed": seed,
-                             "samples": r.t.size, "rms_error_mm": r.rms_error * 1e3,
-                             "max_error_mm": r.max_error * 1e3,
-                             "final_error_mm": float(r.error[-1]) * 1e3,
-                             "lE_sensor_sd_mm": r.lE_sensor_sd * 1e3,
-                             "max_tB_N": float(r.tension_B.max()),
-                             "max_speed_mm_s": float(np.abs(r.u).max()) * 1e3,
-                             **{f"active_{k}": n for k, n in lim.items()},
-                             "violations": sum(vio.values())})
+                rows.append(_row(f"sensors2018 {label}", v, seed, r))
     eight = load_example("eight_cable")
 
     def path(t: float) -> cdpr.Pose:
         return cdpr.Pose(eight.pose.position + np.array([-0.06 * min(t / 0.3, 1.0), 0, 0]),
                          eight.pose.rotation)
 
-    r = simulate_control(eight, 0.21, 0.213, 0.018, ee1_path=path, seed=0,
-                         options=ControlOptions(dt=0.02, hold=0.3))
-    lim, vio = r.limit_counts(), r.violations()
-    rows.append({"case": "eight_cable, EE1 moving, closed loop", "speed_mm_s": 18.0, "seed": 0,
-                 "samples": r.t.size, "rms_error_mm": r.rms_error * 1e3,
-                 "max_error_mm": r.max_error * 1e3, "final_error_mm": float(r.error[-1]) * 1e3,
-                 "lE_sensor_sd_mm": r.lE_sensor_sd * 1e3, "max_tB_N": float(r.tension_B.max()),
-                 "max_speed_mm_s": float(np.abs(r.u).max()) * 1e3,
-                 **{f"active_{k}": n for k, n in lim.items()}, "violations": sum(vio.values())})
-    ee1_min_margin = float(np.nanmin(r.ee1_margin))
+    for case, plant_model in (("eight_cable, EE1 moving, closed loop (whole-robot plant)", "auto"),
+                              ("eight_cable, EE1 moving, closed loop (held-pose plant)",
+                               "actuator")):
+        r = simulate_control(eight, 0.21, 0.213, 0.018, ee1_path=path, seed=0,
+                             options=ControlOptions(dt=0.02, hold=0.3), plant_model=plant_model)
+        rows.append(_row(case, 0.018, 0, r))
+        if plant_model == "auto":
+            ee1_min_margin = float(np.nanmin(r.ee1_margin))
+            cable_min = float(np.nanmin(r.cable_margin))
     mis = mismatch_rows(robot)
     t_sim = time.perf_counter() - t_all
     cost = ekf_cost()
@@ -259,8 +261,14 @@ def main() -> None:
     L += ["",
           "Violations count every sample where the model's predicted tB at the command exceeds "
           "the limit, |u| > v_max, the acceleration exceeds a_max, or EE1's cables are "
-          f"infeasible at the command (`solve_robot`); EE1's smallest margin on eight_cable: "
-          f"{ee1_min_margin:.3g} N. The feedback acts on the EKF's quasi-static estimate: with "
+          f"infeasible at the command (`solve_robot`), and the plant's own limits (true tB, "
+          "spring range, slack branches, rod ends; with EE1 moving its ordinary cables' bounds)"
+          f"; EE1's smallest margin on eight_cable: {ee1_min_margin:.3g} N, its cables' "
+          f"smallest clearance in the whole-robot plant {cable_min:.3g} N. With EE1 moving, the "
+          "plant is by default the whole robot (`RobotDynamics`, EE1 moved by its cables on "
+          "the path's static plan); the held-pose plant (`plant_model='actuator'`) jumps EE1's "
+          "pose at every sample under node C, and its C-D reads slack while EE1 moves. The "
+          "feedback acts on the EKF's quasi-static estimate: with "
           "the model exact, it cannot beat the exact feedforward (same plant) and adds the "
           "estimate's noise; its errors stay within 3 sd of the sensor's lE uncertainty of the "
           "feedforward's. The lag of EE2 at 90 mm/s (dynamics, ~4 mm) is the plant's, seen by "

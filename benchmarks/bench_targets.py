@@ -448,11 +448,17 @@ def control_rows() -> None:
                   rounds=2)
     n = out["warm"].t.size
     rate = n / t["warm"]
+    # the held-pose plant of before on the same run: its C-D reads slack while EE1 moves
+    held = simulate_control(eight, 0.21, 0.213, 0.018, ee1_path=path, seed=0,
+                            options=ControlOptions(dt=0.02, hold=0.3), plant_model="actuator")
     row("closed loop >= 200 samples/s", f"simulate_control, eight_cable, EE1 moving ({n} samples),"
         " samples/s", rate, "", None, ">= 200/s after <= 5 s set-up",
         rate >= 200 and t_cold - t["warm"] <= 5, unit="samples/s",
-        note=f"first run {t_cold:.2f} s (set-up {max(t_cold - t['warm'], 0):.2f} s), violations"
-             f" {sum(r.violations().values())}")
+        note=f"plant: the whole robot (RobotDynamics, compiled RK4; EE1 moved by its cables); "
+             f"first run {t_cold:.2f} s (set-up {max(t_cold - t['warm'], 0):.2f} s), violations"
+             f" {sum(r.violations().values())} (EE1's cables included, smallest clearance "
+             f"{np.nanmin(r.cable_margin):.2f} N); the held-pose plant (plant_model='actuator'):"
+             f" violations {sum(held.violations().values())}, C-D slack as EE1's pose jumps")
 
 
 PARTS = {"actuator": actuator_rows, "solve_robot": solve_robot_rows, "tensions": tension_rows,

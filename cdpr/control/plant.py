@@ -28,7 +28,7 @@ from cdpr.control.reference import Reference, winch_lengths
 from cdpr.dynamics.model import ActuatorDynamics, DynamicsOptions
 from cdpr.dynamics.robot import RobotDynamics
 from cdpr.dynamics.state import RobotDynamicsOptions
-from cdpr.errors import ConvergenceError
+from cdpr.errors import ConvergenceError, InvalidInputError
 from cdpr.pose import Pose
 from cdpr.robot import Robot
 from cdpr.statics.equilibrium import solve_robot
@@ -97,6 +97,27 @@ class ActuatorPlant:
             raise ConvergenceError(f"the integrator failed after sample {k}: {exc}") from exc
 
 
+def _lengths(dyn: RobotDynamics, pose: Pose, lB0: float | dict[str, float],
+             objective: str) -> np.ndarray:
+    """The ordinary cables' unstretched lengths [m] of EE1's static plan at ``pose``.
+
+    The tensions of :func:`cdpr.statics.equilibrium.solve_robot` at the winch lengths ``lB0``:
+    with one redundancy its segment's capacity-margin point (the largest uniform clearance to
+    the bounds, the most room for the dynamic tensions), else the ``objective``'s distribution;
+    each elastic law (eq. 32) solved for L0 (:meth:`RobotDynamics.unstretched_lengths`).
+
+    Raises
+    ------
+    InfeasibleTensionError, UnreachableError
+        If EE1 has no feasible static equilibrium there.
+    """
+    eq = solve_robot(dyn.robot, pose, lB0=lB0, objective=objective, strict=True)
+    nc = len(dyn.robot.cables)
+    seg = eq.segment
+    t = eq.tensions[:nc] if seg is None else seg.tensions(seg.lambda_margin)[:nc]
+    return dyn.unstretched_lengths(pose, t)
+
+
 class RobotPlant:
     """The whole robot in motion, EE1's winches on the path's static plan (module docstring).
 
@@ -122,6 +143,8 @@ class RobotPlant:
 
     Raises
     ------
+    InvalidInputError
+        If the plant's ordinary cables are not the model's.
     InfeasibleTensionError, UnreachableError
         If EE1 has no static equilibrium on a sample of the plan.
     """
@@ -129,11 +152,17 @@ class RobotPlant:
     def __init__(self, plant: Robot, model: Robot, name: str, held: Mapping[str, float] | None,
                  ref: Reference, dt: float, options: RobotDynamicsOptions,
                  objective: str = "reference") -> None:
+        if [c.name for c in plant.cables] != [c.name for c in model.cables]:
+            raise InvalidInputError("plant", plant.name, "a robot with the model's ordinary cables"
+                                    " (same names, same order) for the whole-robot plant")
         self.dyn = RobotDynamics(plant, replace(options, inputs="rate"))
         lay = self.dyn.layout
         self._nc = nc = len(plant.cables)
         self._j = nc + [a.name for a in plant.actuators].index(name)
         self._A = plant.actuators[self._j - nc].A
+        self._lo = np.array([c.tension_min for c in plant.cables])
+        self._hi = np.array([c.tension_max for c in plant.cables])
+        self._t = np.zeros(lay.nu + 2 * len(plant.actuators))
         self._iC, self._iE = lay.slice(f"C/{name}"), lay.index(f"lE/{name}")
         self._iL, self._iq = lay.slice("lengths").start, lay.slice("quaternion")
         nominal = self.dyn if model == plant else RobotDynamics(model, self.dyn.options)
@@ -142,15 +171,16 @@ class RobotPlant:
         for k in range(ref.t.size):
             key = (ref.poses[k].tobytes(), float(ref.lB0[k]))
             if key not in plans:
-                pose = Pose.from_vector(ref.poses[k])
-                eq = solve_robot(model, pose, lB0=winch_lengths(name, key[1], held),
-                                 objective=objective, strict=True)
-                plans[key] = nominal.unstretched_lengths(pose, eq.tensions[:nc])
+                plans[key] = _lengths(nominal, Pose.from_vector(ref.poses[k]),
+                                      winch_lengths(name, key[1], held), objective)
             L0[k] = plans[key]
         self._rates = np.diff(L0, axis=0) / dt
-        self.x, self._u = self.dyn.rest_state(Pose.from_vector(ref.poses[0]),
-                                              lB0=winch_lengths(name, float(ref.lB0[0]), held),
-                                              objective=objective)
+        pose0, lB0 = Pose.from_vector(ref.poses[0]), winch_lengths(name, float(ref.lB0[0]), held)
+        self.x, self._u = self.dyn.rest_state(pose0, lB0=lB0, objective=objective)
+        # the plant at rest on its own lengths of the plan's rule (any distribution balances EE1
+        # at the pose with the same actuator state)
+        self.x[self._iL:self._iL + nc] = L0[0] if nominal is self.dyn else \
+            _lengths(self.dyn, pose0, lB0, objective)
         self._F = self.dyn.step(dt, method="rk4",
                                 substeps=self.dyn.rk4_substeps(dt, self.x, self._u))
         self._dt = dt
@@ -179,13 +209,22 @@ class RobotPlant:
         x = self.x
         O, R = x[0:3], Pose.from_quaternion(x[0:3], x[self._iq]).rotation
         lA = float(np.linalg.norm(x[self._iC] - O - R @ self._A))
-        t = np.asarray(self.dyn.outputs(x, self._u)[1], dtype=float).ravel()
+        t = self._t = np.asarray(self.dyn.outputs(x, self._u)[1], dtype=float).ravel()
         i = self._nc + 3 * (self._j - self._nc)
         return np.array([lA, t[i], t[i + 1], t[i + 2]])
 
-    def tensions(self) -> np.ndarray:
-        """The ordinary cables' true tensions [N] at the state and the last applied rates."""
-        return np.asarray(self.dyn.outputs(self.x, self._u)[1], dtype=float).ravel()[:self._nc]
+    def cable_margin(self) -> float:
+        """The ordinary cables' smallest distance to their bounds [N] at the last :meth:`outputs`.
+
+        ``min_i min(t_i - tmin_i, tmax_i - t_i)`` of the plant's tensions (damping included):
+        negative when a cable is out of its bounds; NaN for a robot without ordinary cables.
+        """
+        t = self._t[:self._nc]
+        return float(np.min(np.minimum(t - self._lo, self._hi - t))) if self._nc else np.nan
+
+    def ee1_offset(self, pose: np.ndarray) -> float:
+        """EE1's distance [m] from the position of ``pose`` (12,), the path's."""
+        return float(np.linalg.norm(self.x[0:3] - pose[0:3]))
 
     def advance(self, u: float, pose: np.ndarray | None, k: int) -> None:
         """One RK4 period: EE1's cables ramp to the plan's sample ``k + 1``, the winch at ``u``."""

@@ -55,6 +55,13 @@ class ControlResult:
         The plant's spring linear range in lA [m] (:attr:`CompliantActuator.lA_range`).
     rod_length
         The plant's rod length [m] (EE2's travel ``0 <= lE <= rod_length``).
+    cable_margin
+        The whole-robot plant's ordinary cables: their smallest distance to their tension bounds
+        [N] per sample (:meth:`cdpr.control.plant.RobotPlant.cable_margin`; negative: a cable
+        out of bounds; NaN without ordinary cables); None with EE1 held (the actuator plant).
+    ee1_offset
+        The whole-robot plant's EE1: its distance from the path's position [m] per sample; None
+        with EE1 held at the path's pose (the actuator plant).
     """
 
     t: np.ndarray
@@ -85,6 +92,8 @@ class ControlResult:
     lA_true: np.ndarray
     lA_range: tuple[float, float]
     rod_length: float
+    cable_margin: np.ndarray | None = None
+    ee1_offset: np.ndarray | None = None
 
     @property
     def error(self) -> np.ndarray:
@@ -118,8 +127,17 @@ class ControlResult:
         true tB above the limit (``"tension_B"``), its spring beyond its linear range
         (``"spring_range"``, lA outside :attr:`lA_range` by more than ``length_tol`` [m]), a slack
         winch or plain cable (``"slack_B"``, ``"slack_D"``: tension <= 0), EE2 past a rod end
-        (``"rod_end"``).
+        (``"rod_end"``), with EE1 in motion an ordinary cable out of its tension bounds by more
+        than ``tension_tol`` (``"cables"``, :attr:`cable_margin`; only for a run with EE1 in the
+        plant).
         """
+        out = self._violations(tension_tol, length_tol)
+        if self.cable_margin is not None:
+            out["cables"] = int(np.sum(self.cable_margin < -tension_tol))
+        return out
+
+    def _violations(self, tension_tol: float, length_tol: float) -> dict[str, int]:
+        """The limits every run has (:meth:`violations` without EE1's cables)."""
         dt = np.diff(self.t)
         acc = np.abs(np.diff(np.r_[0.0, self.u])) / np.r_[dt[:1], dt] if self.t.size > 1 else \
             np.zeros(self.t.size)

@@ -112,7 +112,8 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
         (:class:`~cdpr.control.plant.ActuatorPlant`, CVODES); ``"robot"``: the whole robot in
         motion (:class:`~cdpr.control.plant.RobotPlant`: EE1 moved by its cables on the path's
         static plan, EE2 riding on it; compiled RK4); ``"auto"`` (default): ``"robot"`` when
-        ``ee1_path`` is given, else ``"actuator"`` (whose answers with EE1 still are unchanged).
+        ``ee1_path`` is given and the robot has ordinary cables, else ``"actuator"`` (whose
+        answers with EE1 still are unchanged).
         A held pose that jumps at every sample stretches or slackens the branches by the jump
         (see :mod:`cdpr.control.plant`): the robot plant is the one for a moving EE1.
     reltol, abstol
@@ -135,7 +136,7 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
     plant = robot if plant is None else _load_plant(plant)
     o = options if options is not None else ControlOptions()
     sensors = loop_sensors(sensors)
-    kind = _plant_kind(plant_model, ee1_path)
+    kind = _plant_kind(plant_model, ee1_path, robot)
     actuator_dynamics, robot_dynamics = _dynamics_options(dynamics, kind)
     solver = ActuatorSolver(robot, actuator)
     held = _held_winches(robot, solver.actuator.name, hold, ee1_path)
@@ -168,7 +169,7 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
     n = ref.t.size
     rec = {k: np.zeros(n) for k in ("lE_true", "lE_est", "lE_sigma", "lB0_cmd", "lB0_true", "u",
                                     "tension_B", "tension_A", "tension_D", "tB_pred",
-                                    "ee1_margin", "lA_true")}
+                                    "ee1_margin", "lA_true", "cable_margin", "ee1_offset")}
     flags = {k: np.zeros(n, bool) for k in ("tension_limited", "speed_limited", "accel_limited",
                                             "ee1_limited", "lB0_gated", "lA_gated")}
     feasible = np.ones(n, bool)
@@ -213,6 +214,8 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
                         ("lB0_cmd", step.lB0_cmd), ("lB0_true", sim.lB0), ("u", step.u),
                         ("tension_A", y[1]), ("tension_B", y[2]), ("tension_D", y[3])):
             rec[name][k] = v
+        if kind == "robot":  # EE1 in the plant: its cables' bounds and its offset from the path
+            rec["cable_margin"][k], rec["ee1_offset"][k] = sim.cable_margin(), sim.ee1_offset(pose)
         if k == n - 1:
             break
         sim.advance(step.u, pose, k)
@@ -225,7 +228,9 @@ def simulate_control(robot: Robot | str, lE_from: float, lE_to: float, speed: fl
         tension_max=ref.tension_max, v_max=o.v_max, a_max=o.a_max,
         lE_sensor_sd=_lE_sensor_sd(solver, float(rec["lB0_true"][-1]), enc_A, pose0),
         lA_true=rec["lA_true"], lA_range=plant_solver.actuator.lA_range,
-        rod_length=float(plant_solver.actuator.rod_length), **flags)
+        rod_length=float(plant_solver.actuator.rod_length), **flags,
+        **({"cable_margin": rec["cable_margin"], "ee1_offset": rec["ee1_offset"]}
+           if kind == "robot" else {}))
 
 
 def _check_period(dyn: ActuatorDynamics, solver: ActuatorSolver, lB0: np.ndarray, first: Any,
@@ -238,12 +243,15 @@ def _check_period(dyn: ActuatorDynamics, solver: ActuatorSolver, lB0: np.ndarray
                                     pose.as_vector()), dt)
 
 
-def _plant_kind(plant_model: Any, ee1_path: Any) -> str:
+def _plant_kind(plant_model: Any, ee1_path: Any, robot: Robot) -> str:
     """``"actuator"`` or ``"robot"`` from :func:`simulate_control`'s ``plant_model``."""
     if not isinstance(plant_model, str) or plant_model not in PLANTS:
         raise InvalidInputError("plant_model", plant_model, f"one of {list(PLANTS)}")
     if plant_model == "auto":
-        return "robot" if ee1_path is not None else "actuator"
+        return "robot" if ee1_path is not None and robot.cables else "actuator"
+    if plant_model == "robot" and not robot.cables:
+        raise InvalidInputError("plant_model", plant_model, f"'actuator': robot {robot.name!r} "
+                                "has no ordinary cables to move EE1")
     return plant_model
 
 

@@ -83,3 +83,61 @@ def test_one_whole_robot_equilibrium_per_sample(robot: cdpr.Robot, monkeypatch) 
     res = simulate_control(robot, 0.21, 0.212, 0.018, seed=2,
                            options=ControlOptions(dt=0.04, hold=0.1))
     assert not res.ee1_limited.any() and len(calls) == 2 * res.t.size
+
+
+def _ramp(robot: cdpr.Robot):
+    """EE1 0.06 m along -x in 0.3 s (0.2 m/s, from and to rest), then held."""
+    return lambda t: _shifted(robot, -0.06 * min(t / 0.3, 1.0))
+
+
+@pytest.fixture(scope="module")
+def moving(robot: cdpr.Robot) -> dict:
+    o = ControlOptions(dt=0.02, hold=2.0)
+    run = {"cl": simulate_control(robot, 0.21, 0.213, 0.018, ee1_path=_ramp(robot), seed=0,
+                                  options=o),
+           "ff": simulate_control(robot, 0.21, 0.213, 0.018, ee1_path=_ramp(robot), seed=0,
+                                  options=ControlOptions(dt=0.02, hold=2.0, kp_outer=0.0,
+                                                         ki_outer=0.0))}
+    return run
+
+
+def test_ee1_moving_on_the_whole_robot_breaks_no_limit(moving: dict, robot: cdpr.Robot) -> None:
+    # EE1 moving: by default the plant is the whole robot (RobotDynamics), EE1 moved by its
+    # cables. No limit of the controller or of the plant is broken, EE1's cables included. (On
+    # the held-pose plant of before, this run read C-D slack on 15 samples: the test fails there.)
+    cl, ff = moving["cl"], moving["ff"]
+    assert cl.violations() == {"tension_B_predicted": 0, "speed": 0, "acceleration": 0,
+                               "ee1": 0, "tension_B": 0, "spring_range": 0, "slack_B": 0,
+                               "slack_D": 0, "rod_end": 0, "cables": 0}
+    assert np.all(cl.tension_D > 0) and np.all(cl.cable_margin > 0)
+    # EE1 really moves in the plant: it starts on the path and lags behind it while moving
+    assert cl.ee1_offset[0] < 1e-9 and cl.ee1_offset.max() > 1e-4
+    # bounds from the sensor (3 sd of the lA encoder's lE uncertainty), as on the fixed EE1:
+    # settled after the hold; the feedback no worse than the feedforward alone on the same
+    # plant and noise by more than that
+    sd = cl.lE_sensor_sd
+    assert abs(cl.error[-1]) <= 3 * sd
+    assert cl.max_error <= ff.max_error + 3 * sd
+    assert cl.rms_error <= ff.rms_error + 3 * sd
+
+
+def test_the_held_pose_plant_slackens_c_d_while_ee1_moves(robot: cdpr.Robot) -> None:
+    # the cause of the old violations: EE1's pose jumps 4 mm per sample under a node C left
+    # where the last step put it; only the samples of the motion read C-D slack
+    res = simulate_control(robot, 0.21, 0.213, 0.018, ee1_path=_ramp(robot), seed=0,
+                           options=ControlOptions(dt=0.02, hold=0.3), plant_model="actuator")
+    slack = res.tension_D <= 0
+    assert res.cable_margin is None and "cables" not in res.violations()
+    assert slack.any() and np.all((res.t[slack] > 0) & (res.t[slack] <= 0.3 + 1e-9))
+    assert not slack[res.t > 0.3 + 1e-9].any()
+
+
+def test_whole_robot_plant_starts_at_the_plans_capacity_margin(robot: cdpr.Robot) -> None:
+    # EE1's cables are planned at the capacity-margin point of the tension segment (the most
+    # room for dynamic tensions): at rest, the plant's smallest clearance to the bounds is the
+    # margin of an independent whole-robot equilibrium at the first pose
+    res = simulate_control(robot, 0.21, 0.211, 0.018, seed=None, plant_model="robot",
+                           options=ControlOptions(dt=0.02, hold=0.1))
+    eq = solve_robot(robot, robot.pose, lB0=float(res.lB0_ff[0]))
+    assert res.cable_margin[0] == pytest.approx(eq.margin, abs=1e-6)
+    assert res.ee1_offset[0] < 1e-9

@@ -77,3 +77,12 @@ def test_bad_arguments(no_simulation: None) -> None:
         simulate_control("sensors2018", 0.2, 0.21, 0.018, sensors="lx")
     with pytest.raises(InvalidInputError, match="ee1_path"):
         simulate_control("sensors2018", 0.2, 0.21, 0.018, ee1_path=lambda t: t)
+    with pytest.raises(InvalidInputError, match="plant_model"):
+        simulate_control("eight_cable", 0.21, 0.212, 0.018, plant_model="quasi-static")
+    with pytest.raises(InvalidInputError, match=r"plant_model.*no ordinary cables"):
+        simulate_control("sensors2018", 0.2, 0.21, 0.018, plant_model="robot")
+    from cdpr.dynamics import RobotDynamicsOptions
+    with pytest.raises(InvalidInputError, match="dynamics"):  # the actuator plant's options
+        simulate_control("eight_cable", 0.21, 0.212, 0.018, dynamics=RobotDynamicsOptions())
+    with pytest.raises(InvalidInputError, match="dynamics"):
+        simulate_control("eight_cable", 0.21, 0.212, 0.018, plant_model="robot", dynamics=2.0)
