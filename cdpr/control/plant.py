@@ -24,6 +24,8 @@ from dataclasses import replace
 
 import numpy as np
 
+from cdpr import cache
+from cdpr.checks import content_key
 from cdpr.control.reference import Reference, winch_lengths
 from cdpr.dynamics.model import ActuatorDynamics, DynamicsOptions
 from cdpr.dynamics.robot import RobotDynamics
@@ -181,8 +183,12 @@ class RobotPlant:
         # at the pose with the same actuator state)
         self.x[self._iL:self._iL + nc] = L0[0] if nominal is self.dyn else \
             _lengths(self.dyn, pose0, lB0, objective)
-        self._F = self.dyn.step(dt, method="rk4",
-                                substeps=self.dyn.rk4_substeps(dt, self.x, self._u))
+        # RK4 substeps for the rest state's fastest mode (its Jacobian's eigenvalues), kept per
+        # robot, options, period and rest state: a repeated run reuses them
+        key = ("control.rk4_substeps", plant.fingerprint, content_key(self.dyn.options), dt,
+               self.x.tobytes())
+        n = cache.cached(key, lambda: self.dyn.rk4_substeps(dt, self.x, self._u))
+        self._F = self.dyn.step(dt, method="rk4", substeps=n)
         self._dt = dt
 
     @property

@@ -173,7 +173,12 @@ def plan_reference(solver: ActuatorSolver, lE_from: float, lE_to: float, speed: 
             f"(it needs {abs(u[k]):.4g} m/s at lE = {lE[k]:.6g} m)")
     gain, dtB = _sensitivities(solver, lB0, Pose.from_vector(poses[0]))
     if robot is not None and robot.cables:
+        seen = set()  # a sample equal to one checked (EE1 and EE2 held) is not solved again
         for k in range(t.size):
+            key = (poses[k].tobytes(), float(lB0[k]))
+            if key in seen:
+                continue
+            seen.add(key)
             eq = solve_robot(robot, Pose.from_vector(poses[k]),
                              lB0=winch_lengths(solver.actuator.name, float(lB0[k]), held))
             if not eq.feasible:

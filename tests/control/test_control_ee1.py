@@ -68,8 +68,9 @@ def test_plan_follows_ee1(robot: cdpr.Robot) -> None:
 
 
 def test_one_whole_robot_equilibrium_per_sample(robot: cdpr.Robot, monkeypatch) -> None:
-    # the plan checks EE1 at each sample, the loop once more at each command (its limit's
-    # verdict is reused for the recorded feasibility): 2 solves per sample when nothing binds
+    # the plan checks EE1 at each distinct sample (a held sample equal to the last is not
+    # solved again), the loop once more at each command (its limit's verdict is reused for the
+    # recorded feasibility): one solve per sample and per distinct plan sample when nothing binds
     import cdpr.control.reference as reference
 
     calls = []
@@ -82,7 +83,9 @@ def test_one_whole_robot_equilibrium_per_sample(robot: cdpr.Robot, monkeypatch) 
     monkeypatch.setattr(reference, "solve_robot", counted)
     res = simulate_control(robot, 0.21, 0.212, 0.018, seed=2,
                            options=ControlOptions(dt=0.04, hold=0.1))
-    assert not res.ee1_limited.any() and len(calls) == 2 * res.t.size
+    distinct = len(set(res.lB0_ff.tolist()))  # EE1 fixed: the plan's samples differ by lB0
+    assert res.t.size - distinct == 2  # the hold repeats the last sample twice
+    assert not res.ee1_limited.any() and len(calls) == res.t.size + distinct
 
 
 def _ramp(robot: cdpr.Robot):
