@@ -86,3 +86,21 @@ def test_bad_arguments(no_simulation: None) -> None:
         simulate_control("eight_cable", 0.21, 0.212, 0.018, dynamics=RobotDynamicsOptions())
     with pytest.raises(InvalidInputError, match="dynamics"):
         simulate_control("eight_cable", 0.21, 0.212, 0.018, plant_model="robot", dynamics=2.0)
+
+
+def test_a_failed_filter_update_names_the_actuator_and_the_sample(monkeypatch) -> None:
+    # the EKF's closed-loop update (cdpr.control.readings, the one tracking steps too)
+    from cdpr.control.readings import FilterLoop, loop_sensors
+    from cdpr.errors import ConvergenceError
+
+    robot = cdpr.load_example("sensors2018")
+    s = loop_sensors(None)
+    f = FilterLoop(robot, robot.actuators[0].name, ControlOptions(), robot.pose, s.lB0, s.lA)
+    zB, st = f.update(0.65, 0.07, None, None, 0, 0.0)
+    assert zB == pytest.approx(0.65, abs=s.lB0.count) and np.isfinite(st.y[0])
+
+    def fail() -> None:
+        raise ConvergenceError("no root")
+    monkeypatch.setattr(st, "update", fail)
+    with pytest.raises(ConvergenceError, match=r"actuator '.*' failed at sample 7 \(t = 0\.07 s\)"):
+        f.update(0.65, 0.07, None, None, 7, 0.07)

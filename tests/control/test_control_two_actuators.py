@@ -52,3 +52,18 @@ def test_hold_is_required_and_checked(robot: cdpr.Robot) -> None:
         simulate_control(robot, 0.14, 0.143, 0.018, actuator="left", hold={"left": 0.15})
     with pytest.raises(InvalidInputError, match="hold"):
         simulate_control("sensors2018", 0.19, 0.2, 0.018, hold=0.15)
+
+
+def test_ee1_moving_with_the_other_actuator_held(robot: cdpr.Robot) -> None:
+    # the whole-robot plant with two actuators: EE1 30 mm along -x while "left" is controlled and
+    # "right" holds its winch; no limit broken (EE1's cables included, spread by the objective
+    # when more than one redundancy remains), EE2 settled within 3 sd of the lA sensor
+    def path(t: float) -> cdpr.Pose:
+        return cdpr.Pose(robot.pose.position + np.array([-0.03 * min(t / 0.3, 1.0), 0.0, 0.0]),
+                         robot.pose.rotation)
+
+    res = simulate_control(robot, 0.14, 0.143, 0.018, actuator="left", hold=0.15, seed=1,
+                           ee1_path=path, options=ControlOptions(dt=0.02, hold=0.5))
+    assert set(res.violations().values()) == {0} and "cables" in res.violations()
+    assert res.ee1_offset[0] < 1e-9 and np.all(res.cable_margin > 0)
+    assert abs(res.error[-1]) <= 3 * res.lE_sensor_sd
