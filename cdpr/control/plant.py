@@ -10,8 +10,9 @@ r"""The plants :func:`cdpr.control.simulate.simulate_control` closes its loop on
   length rates as inputs, a compiled RK4 step): EE1 is moved by its ordinary cables, each EE2
   rides on it (its inertia and the rod's reaction on EE1), node C moves with EE1. EE1's winches
   follow the *static plan* of the path, open loop: at each sample ``k`` the ordinary cables'
-  unstretched lengths ``L0_k`` of the controller's model at the path's pose (tensions of
-  :func:`cdpr.statics.equilibrium.solve_robot` with the planned winch length, each elastic law,
+  unstretched lengths ``L0_k`` of the controller's model at the path's pose (the tensions of
+  :func:`cdpr.statics.equilibrium.solve_robot` with the planned winch length at the tension
+  segment's capacity-margin point, the most room for the dynamic tensions; each elastic law,
   eq. 32, solved for L0), ramped linearly over the step (rates ``(L0_{k+1} - L0_k) / dt``); the
   controlled winch's rate is the cascade's speed, the other actuators' winches are held. EE1
   then follows the path up to its own dynamics (the step to the motion's start and stop).
@@ -200,10 +201,6 @@ class RobotPlant:
     def lB0(self) -> float:
         """The controlled winch's true length [m]."""
         return self.x[self._iL + self._j]
-
-    def pose(self) -> Pose:
-        """EE1's true pose."""
-        return self.dyn.pose(self.x)
 
     def outputs(self, u: float, pose: np.ndarray | None = None) -> np.ndarray:
         """``[lA, tA, tB, tD]`` [m, N] at the state with winch speed ``u`` [m/s] (EE1's own pose).
