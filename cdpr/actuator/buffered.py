@@ -126,9 +126,12 @@ class BufferedSolver:
 
     def _solver(self) -> Callable[..., np.ndarray]:
         # memoryviews of the call's buffers: item and slice stores without numpy's per-call cost
+        # the call's own trigger (no Python frame around it); every name the common path reads
+        # is a local of this closure, none an attribute or a global
         x0, p, x, ev = memoryview(self._x0), memoryview(self._p), memoryview(self._x), \
-            self.call.eval
-        flag, row = memoryview(self._flag), memoryview(self.call.row[0])
+            self.call.trigger
+        flag, row, out, valid = memoryview(self._flag), memoryview(self.call.row[0]), self._x, \
+            VALID
         n, nx, me, recover = self._n_given, self._x0.size, self, self.recover
         keys, last, iq = self._keys, len(self._keys) - 1, 11 + n  # iq: p's index of lB0 or lE
         a, estimate = self.solver.actuator, self.mode == "estimate"
@@ -201,18 +204,18 @@ class BufferedSolver:
                 store(given)  # numpy converts, or the typed error
             if me._seed:
                 ev()
-                if flag[0] == VALID:  # the common case: one call
+                if flag[0] == valid:  # the common case: one call
                     x0[:] = x
-                    return me._x
+                    return out
                 if recover:  # warm, maybe off the branch: as the batch
                     batch_way()
             else:
                 batch_way()
             f = flag[0]
-            me._seed = f == VALID if recover else f != NOT_FINITE  # NaN must not seed
+            me._seed = f == valid if recover else f != NOT_FINITE  # NaN must not seed
             if me._seed:
                 x0[:] = x
-            return me._x
+            return out
 
         solve.__doc__ = BufferedSolver.solve.__doc__
         return solve

@@ -146,6 +146,9 @@ class SolveCall:
     row, flag
         Judged calls only: result rows (size, :data:`~cdpr.actuator.results.ROW_SIZE`) and
         verdicts (size, 1), else None.
+    trigger
+        The Function's buffer evaluation itself (no argument): :meth:`eval` without its Python
+        frame, for a caller's hot loop.
     pose
         The pose vector (an array object) whose values the first row of :attr:`p` holds, for a
         caller that stores the pose only when it changes (:meth:`judged_row`); None when
@@ -177,7 +180,7 @@ class SolveCall:
         self.x = np.zeros((size, len(m.unknowns)))
         self.w = np.zeros((size, len(STATE)))
         self.r = np.zeros((size, len(EQUATIONS)))
-        self._buf, self._eval = self.function.buffer()
+        self._buf, self.trigger = self.function.buffer()
         for i, a in enumerate((self.x0, self.p)):
             self._buf.set_arg(i, memoryview(a))
         for i, a in enumerate((self.x, self.w, self.r, *outputs)):
@@ -192,7 +195,7 @@ class SolveCall:
 
         For a caller that owns this call object (one thread) and fills the buffers itself.
         """
-        self._eval()
+        self.trigger()
 
     def __call__(self, X0: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Solve ``k <= size`` samples from guesses ``X0`` (k, nx) at parameters ``P`` (k, np).
@@ -221,7 +224,7 @@ class SolveCall:
         self.pose = None  # the pose row is overwritten: a warm solve must store its own
         if k < self.size:
             self.x0[k:], self.p[k:] = X0[0], P[0]
-        self._eval()
+        self.trigger()
         return k
 
     def judged_row(self, x0: np.ndarray, p: np.ndarray, given: np.ndarray | None = None
@@ -242,7 +245,7 @@ class SolveCall:
                     pose_[:] = p
                     self.pose = p
                 given_[:] = given
-            self._eval()
+            self.trigger()
             row = row_.copy()
         row.setflags(write=False)
         return row

@@ -122,7 +122,7 @@ def warm_solve(core: ActuatorCore, mode: str, method: str
         time.perf_counter, core.check_pose, core.check_guess, core.raise_if_invalid)
     new, result, not_reported, true, false = (object.__new__, EquilibriumResult, NOT_REPORTED,
                                               ONE_TRUE, ONE_FALSE)
-    x0, p, ev = call.x0[0], call.p[0], call.eval
+    x0, p, ev = call.x0[0], call.p[0], call.trigger
     x0_, given_, pose_, flag_, row_ = (memoryview(x0), memoryview(p[12:]), memoryview(p[:12]),
                                        memoryview(call.flag[0]), memoryview(call.row[0]))
     x0b, runs, row_bytes = x0_.cast("B"), _state_runs(mode), 8 * ROW_SIZE

@@ -72,6 +72,25 @@ def test_warm_loop_flags_what_the_batch_flags_and_accepts_no_wrong_answer(
     assert bs.n_cold_starts <= 3
 
 
+@pytest.mark.parametrize("mode", ["predict", "estimate"])
+def test_a_valid_ramp_takes_one_call_per_sample(prototype, mode):
+    # the benchmark's ramp, twice (the second pass starts with the jump back to its start): every
+    # sample after the first is one warm call (no curve or cold restart), and the answers are
+    # the batch's (each sample alone, from the characteristic's guess) to solver precision
+    solver = ActuatorSolver(prototype)
+    lB0 = np.linspace(0.62, 0.70, 100)
+    batch = solver.batch(lB0)
+    assert np.all(np.asarray(batch.valid))
+    lA = np.asarray(batch.lA)
+    bs = BufferedSolver(solver, mode, compiled=c_compiler() is not None)
+    for _ in range(2):
+        for k, b in enumerate(lB0.tolist()):
+            x = bs.solve(b) if mode == "predict" else bs.solve(float(lA[k]), b)
+            assert bs.valid, k
+            assert abs(x[3] - float(batch.lE[k])) <= 1e-9, k
+    assert (bs.n_curve_starts, bs.n_cold_starts) == (1, 0)  # the first sample alone
+
+
 def test_without_recovery_the_warm_loop_accepts_wrong_answers_or_flags_more(massless, experiment):
     # the defect recovery repairs, so the test above is not vacuous
     lB0, cases = experiment
