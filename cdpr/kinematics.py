@@ -39,6 +39,7 @@ __all__ = [
     "pulley_exit",
     "robot_kinematics",
     "structure_matrix",
+    "unstretched_length_straight",
     "unstretched_lengths",
 ]
 
@@ -272,6 +273,29 @@ def robot_kinematics(robot: Robot, pose: Pose | None = None, *,
 
 
 
+def unstretched_length_straight(length: Any, tension: Any, EA: Any) -> Any:
+    """A straight cable's elastic law (eq. 32) solved for its unstretched length [m].
+
+    ``L0 = l / (1 + t / EA)``: the one inverse of eq. 32, used by :func:`unstretched_lengths`
+    and by the sagging statics (a straight cable's L0, a catenary's straight start).
+
+    Parameters
+    ----------
+    length
+        The stretched length l [m] (with a swivel pulley, its wrapped arc included).
+    tension
+        The tension t [N].
+    EA
+        The axial stiffness [N].
+
+    Returns
+    -------
+    Any
+        ``L0`` [m]: numpy arrays broadcast; CasADi expressions give one.
+    """
+    return length / (1.0 + tension / EA)
+
+
 def unstretched_lengths(robot: Robot, pose: Pose | None, tensions: Any) -> np.ndarray:
     """Unstretched lengths of the ordinary cables holding ``tensions`` at EE1 (inverse kinematics).
 
@@ -286,8 +310,8 @@ def unstretched_lengths(robot: Robot, pose: Pose | None, tensions: Any) -> np.nd
     Returns
     -------
     numpy.ndarray
-        ``L0`` [m], (m,): ``l / (1 + t / EA)`` for a straight cable (eq. 32, ``l`` its length of
-        :func:`robot_kinematics`); for a catenary cable (:attr:`cdpr.robot.Cable.model`) the
+        ``L0`` [m], (m,): :func:`unstretched_length_straight` for a straight cable (eq. 32, ``l``
+        its length of :func:`robot_kinematics`); for a catenary cable (:attr:`cdpr.robot.Cable.model`) the
         length whose elastic catenary from its exit point to its attachment has that tension at
         the attachment (:func:`cdpr.catenary.cables.unstretched_length`, the taut branch), with
         weight per metre ``mass_per_length * |gravity|`` along the robot's gravity. With a pulley
@@ -309,7 +333,7 @@ def unstretched_lengths(robot: Robot, pose: Pose | None, tensions: Any) -> np.nd
                                 "ordinary cable")
     kin = robot_kinematics(robot, pose)
     EA = np.array([c.EA for c in robot.cables])
-    out = kin.lengths / (1.0 + t / EA)
+    out = unstretched_length_straight(kin.lengths, t, EA)
     sag = [i for i, c in enumerate(robot.cables) if c.model == "catenary"]
     if sag:
         g = float(np.linalg.norm(robot.gravity))

@@ -29,6 +29,7 @@ from cdpr import cache
 from cdpr.catenary.equations import catenary_residual
 from cdpr.codegen import compile_function
 from cdpr.errors import InvalidInputError
+from cdpr.kinematics import unstretched_length_straight
 from cdpr.robot import Robot
 
 __all__ = ["SagTable", "catenary_terms", "sag_table", "shape_start", "shape_steps",
@@ -220,9 +221,10 @@ def shape_steps(steps: int) -> Any:
 def shape_start(span: Any, rise: Any, T: Any, EA: Any, w: Any) -> np.ndarray:
     """The straight elastic cable of tension ``T`` at b, its weight shared by the ends.
 
-    ``(..., 3)`` starts ``[L0, H, V]`` of :func:`shape_steps` (numpy, broadcast).
+    ``(..., 3)`` starts ``[L0, H, V]`` of :func:`shape_steps` (numpy, broadcast); L0 is the
+    chord's :func:`~cdpr.kinematics.unstretched_length_straight` (eq. 32).
     """
     chord = np.hypot(span, rise)
-    L0 = chord / (1 + T / EA)
+    L0 = unstretched_length_straight(chord, T, EA)
     return np.stack(np.broadcast_arrays(L0, T * span / chord, T * rise / chord + w * L0 / 2),
                     axis=-1)

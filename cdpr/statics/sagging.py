@@ -33,6 +33,7 @@ import numpy as np
 
 from cdpr import cache
 from cdpr.errors import InfeasibleTensionError, InvalidInputError, SingularGeometryError
+from cdpr.kinematics import unstretched_length_straight
 from cdpr.pose import Pose
 from cdpr.robot import Robot
 from cdpr.statics.balance import loaded_balance_function
@@ -277,7 +278,8 @@ def _answer(robot: Robot, base: RobotEquilibrium, sol: Any, tab: Any, reasons: l
         Ta[st] = Tb[st] = t[st]
         H[st] = t[st] * np.linalg.norm(u[:, st] - np.outer(tab.up, tab.up @ u[:, st]), axis=0)
         V[st] = -t[st] * (tab.up @ u[:, st])
-        L0[st] = lengths[st] / (1 + t[st] / np.array([robot.cables[i].EA for i in st]))
+        L0[st] = unstretched_length_straight(lengths[st], t[st],
+                                             np.array([robot.cables[i].EA for i in st]))
         H[sg], V[sg], L0[sg] = t[sg], z[nc:nc + k] * F, z[nc + k:nc + 2 * k]
         Tb[sg] = np.hypot(H[sg], V[sg])
         Ta[sg] = np.hypot(H[sg], V[sg] - tab.weight * L0[sg])

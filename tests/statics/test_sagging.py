@@ -99,6 +99,23 @@ def test_partly_sagging_robot(cogiro):
     assert eq.feasible and eq.residual < 1e-8
 
 
+def test_straight_cables_among_catenaries_obey_the_elastic_law(cogiro):
+    """Every other cable a catenary: each straight one's L0 gives its tension at its chord by
+    eq. 32 forward, ``t = EA (|b - a| / L0 - 1)`` (numpy geometry, tests/sag_reference.py)."""
+    cables = tuple(dataclasses.replace(c, model="catenary", **ROPE) if i % 2 else c
+                   for i, c in enumerate(cogiro.cables))
+    robot = dataclasses.replace(cogiro, cables=cables)
+    pose = Pose.from_euler([0.8, -0.4, 2.2], [0.04, -0.02, 0.08])
+    eq = solve_sagging(robot, pose)
+    a, b, *_ = geometry(robot, pose.position, pose.rotation)
+    chord = np.linalg.norm(b - a, axis=1)
+    st = ~eq.sagging
+    assert st.sum() == 4 and eq.residual < 1e-8
+    EA = np.array([c.EA for c in robot.cables])[st]
+    np.testing.assert_allclose(EA * (chord[st] / eq.unstretched[st] - 1),
+                               eq.tension_attachment[st], rtol=1e-9)
+
+
 def test_straight_paths_refuse_sagging_cables_by_name(heavy):
     """solve_robot, elastic_fk and the stiffness never treat a catenary as straight."""
     from cdpr.fk import elastic_fk
