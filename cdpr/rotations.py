@@ -22,7 +22,8 @@ import numpy as np
 
 from cdpr.errors import InvalidInputError
 
-__all__ = ["euler_to_matrix", "matrix_to_euler", "matrix_to_quaternion", "quaternion_to_matrix"]
+__all__ = ["euler_to_matrices", "euler_to_matrix", "matrix_to_euler", "matrix_to_quaternion",
+           "quaternion_to_matrix"]
 
 
 def _is_symbolic(*xs: Any) -> bool:
@@ -32,25 +33,32 @@ def _is_symbolic(*xs: Any) -> bool:
 def _rx(a: Any, sym: bool) -> Any:
     c, s = (ca.cos(a), ca.sin(a)) if sym else (np.cos(a), np.sin(a))
     rows = [[1, 0, 0], [0, c, -s], [0, s, c]]
-    return _assemble(rows, sym)
+    return _assemble(rows, sym, () if sym else np.shape(a))
 
 
 def _ry(a: Any, sym: bool) -> Any:
     c, s = (ca.cos(a), ca.sin(a)) if sym else (np.cos(a), np.sin(a))
     rows = [[c, 0, s], [0, 1, 0], [-s, 0, c]]
-    return _assemble(rows, sym)
+    return _assemble(rows, sym, () if sym else np.shape(a))
 
 
 def _rz(a: Any, sym: bool) -> Any:
     c, s = (ca.cos(a), ca.sin(a)) if sym else (np.cos(a), np.sin(a))
     rows = [[c, -s, 0], [s, c, 0], [0, 0, 1]]
-    return _assemble(rows, sym)
+    return _assemble(rows, sym, () if sym else np.shape(a))
 
 
-def _assemble(rows: list[list[Any]], sym: bool) -> Any:
+def _assemble(rows: list[list[Any]], sym: bool, shape: tuple[int, ...] = ()) -> Any:
+    """The 3 x 3 matrix of ``rows`` (CasADi, or numpy: (*shape, 3, 3) for angles of ``shape``)."""
     if sym:
         return ca.vertcat(*[ca.horzcat(*r) for r in rows])
-    return np.array(rows, dtype=float)
+    if not shape:
+        return np.array(rows, dtype=float)
+    out = np.empty((*shape, 3, 3))
+    for i, r in enumerate(rows):
+        for j, v in enumerate(r):
+            out[..., i, j] = v
+    return out
 
 
 def _numbers(x: Any) -> np.ndarray | None:
@@ -86,6 +94,33 @@ def euler_to_matrix(angles: Any) -> Any:
     if a is None or a.shape != (3,) or not np.all(np.isfinite(a)):
         raise InvalidInputError("angles", angles, "three finite Euler angles (rx, ry, rz) [rad]")
     return _rx(a[0], False) @ _ry(a[1], False) @ _rz(a[2], False)
+
+
+def euler_to_matrices(angles: Any) -> np.ndarray:
+    """The rotation matrices ``R = Rx Ry Rz`` of n Euler angle triples, in one numpy evaluation.
+
+    The factors of :func:`euler_to_matrix`, on arrays: the same matrices, vectorised.
+
+    Parameters
+    ----------
+    angles
+        ``(n, 3)`` rows ``(rx, ry, rz)`` [rad].
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(n, 3, 3)``.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``angles`` is not finite numbers of shape (n, 3).
+    """
+    a = _numbers(angles)
+    if a is None or a.ndim != 2 or a.shape[1] != 3 or not np.all(np.isfinite(a)):
+        raise InvalidInputError("angles", angles, "finite Euler angles (rx, ry, rz) [rad], one"
+                                " row of three per rotation (n, 3)")
+    return _rx(a[:, 0], False) @ _ry(a[:, 1], False) @ _rz(a[:, 2], False)
 
 
 def matrix_to_euler(R: np.ndarray) -> np.ndarray:

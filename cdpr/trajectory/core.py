@@ -33,7 +33,7 @@ from cdpr.checks import scalar
 from cdpr.dynamics.platform import euler_rate_matrix
 from cdpr.errors import InvalidInputError
 from cdpr.pose import Pose
-from cdpr.rotations import euler_to_matrix, matrix_to_euler
+from cdpr.rotations import euler_to_matrices, matrix_to_euler
 from cdpr.trajectory.hermite import DEGREES, coefficients, derivatives, evaluate, extremes
 
 __all__ = ["COORDINATES", "Geodesic", "Trajectory", "TrajectorySample"]
@@ -69,22 +69,9 @@ def _omega_function() -> ca.Function:
     return cache.cached(("trajectory.omega",), build)
 
 
-def _rotation_function() -> ca.Function:
-    """``rotation(phi) -> R`` (9, column-major) of :func:`cdpr.rotations.euler_to_matrix`, batched."""
-    def build() -> ca.Function:
-        phi = ca.SX.sym("phi", 3)
-        return ca.Function("rotation", [phi], [ca.reshape(euler_to_matrix(phi), 9, 1)])
-
-    return cache.cached(("trajectory.rotation",), build)
-
-
 def _rotations(angles: np.ndarray) -> np.ndarray:
-    """(n, 3, 3) ``R = Rx Ry Rz`` of Euler angles (n, 3) [rad], all samples in one call."""
-    if len(angles) <= 8:  # a few samples: the numpy path is cheaper than a Function call
-        return np.stack([euler_to_matrix(a) for a in angles]) if len(angles) else np.zeros(
-            (0, 3, 3))
-    cols = np.asarray(_rotation_function()(angles.T), dtype=float)  # (9, n), column-major R
-    return cols.T.reshape(-1, 3, 3).transpose(0, 2, 1)
+    """(n, 3, 3) ``R = Rx Ry Rz`` of Euler angles (n, 3) [rad] (:func:`~cdpr.rotations.euler_to_matrices`)."""
+    return euler_to_matrices(angles)
 
 
 def _euler_from_omega(angles: np.ndarray, omega: np.ndarray, alpha: np.ndarray

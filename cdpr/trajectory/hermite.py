@@ -19,6 +19,8 @@ exact: the real roots of the next derivative inside each piece, and the pieces' 
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import numpy as np
 
 __all__ = ["DEGREES", "coefficients", "derivatives", "evaluate", "extremes"]
@@ -72,12 +74,43 @@ def derivatives(c: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return c, d1, _derivative(d1)
 
 
+#: Samples per run of one piece from which a run is evaluated as one contraction with the
+#: piece's coefficients (three calls per run, each worth about 20 gathered samples); below it
+#: every sample gathers its piece's coefficients. The two sum in the same order: the same bits.
+_GROUPED = 64
+
+
 def evaluate(cs: tuple[np.ndarray, ...], piece: np.ndarray, tau: np.ndarray) -> np.ndarray:
     """Value, first and second derivative (3, n, d) of pieces ``piece`` (n,) at local ``tau`` (n,).
 
-    ``cs`` is :func:`derivatives` of the pieces' coefficients.
+    ``cs`` is :func:`derivatives` of the pieces' coefficients. Each sample is its row of powers
+    ``[1, tau, tau^2, ...]`` times its piece's coefficients: per run of samples on one piece
+    (the samples sorted by piece when they are not) when the runs are long, else with each
+    sample's coefficients gathered.
     """
-    powers = tau[:, None] ** np.arange(cs[0].shape[1])[None, :]
+    k, m, d = cs[0].shape
+    n = len(tau)
+    powers = tau[:, None] ** np.arange(m)[None, :]
+    order = None
+    if n > 1 and np.any(piece[1:] < piece[:-1]):
+        if n < _GROUPED * k:  # even sorted (at most k runs) too short to group
+            return _gathered(cs, piece, powers)
+        order = np.argsort(piece, kind="stable")
+        piece, powers = piece[order], powers[order]
+    starts = np.flatnonzero(piece[1:] != piece[:-1]) + 1
+    if n < _GROUPED * (starts.size + 1):  # (never once sorted: then n >= _GROUPED k)
+        return _gathered(cs, piece, powers)
+    out = np.empty((3, n, d))
+    for a, b in pairwise([0, *starts.tolist(), n]):
+        for j, c in enumerate(cs):
+            np.einsum("nm,md->nd", powers[a:b, :c.shape[1]], c[piece[a]], out=out[j, a:b])
+    if order is not None:
+        out[:, order] = out.copy()
+    return out
+
+
+def _gathered(cs: tuple[np.ndarray, ...], piece: np.ndarray, powers: np.ndarray) -> np.ndarray:
+    """:func:`evaluate` with each sample's coefficients gathered (samples in any order)."""
     return np.stack([np.einsum("nm,nmd->nd", powers[:, :c.shape[1]], c[piece]) for c in cs])
 
 

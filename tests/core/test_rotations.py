@@ -10,6 +10,7 @@ from scipy.spatial.transform import Rotation
 
 from cdpr import InvalidInputError
 from cdpr.rotations import (
+    euler_to_matrices,
     euler_to_matrix,
     matrix_to_euler,
     matrix_to_quaternion,
@@ -37,6 +38,20 @@ def test_euler_is_product_rx_ry_rz(a):
     np.testing.assert_allclose(
         euler_to_matrix(a), rx(a[0]) @ ry(a[1]) @ rz(a[2]), atol=1e-13
     )
+
+
+def test_euler_batch_is_scipy_and_each_single_rotation():
+    a = np.random.default_rng(4).uniform(-np.pi, np.pi, (50, 3))
+    R = euler_to_matrices(a)
+    assert R.shape == (50, 3, 3)
+    np.testing.assert_allclose(R, Rotation.from_euler("XYZ", a).as_matrix(), atol=1e-13)
+    np.testing.assert_array_equal(R, [euler_to_matrix(x) for x in a])  # the same factors
+    assert euler_to_matrices(a[:0]).shape == (0, 3, 3)
+    for bad in (np.zeros((4, 2)), np.zeros((2, 2, 3)), np.zeros(3), [[0.0, np.nan, 0.0]]):
+        with pytest.raises(InvalidInputError, match="angles"):
+            euler_to_matrices(bad)
+    with pytest.raises(InvalidInputError, match="angles"):
+        euler_to_matrix(a)  # one rotation only
 
 
 def test_euler_differs_from_extrinsic_xyz():

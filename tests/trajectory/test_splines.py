@@ -108,6 +108,36 @@ def test_each_piece_is_a_polynomial_of_its_degree(kind, degree):
         assert np.abs(low(t) - q[:, 0]).max() > 1e-9  # not of a lower degree
 
 
+def test_samples_do_not_depend_on_their_order_or_number():
+    """Long runs per piece (one product per run), short runs (gathered), times shuffled: the
+    same bits; and the positions are numpy's polynomial of each piece's coefficients."""
+    P = np.array([START, GOAL, START + 0.05, GOAL, START])
+    tr = via_points(P, [0.0, 1.0, 1.7, 3.0, 3.4])
+    t = np.linspace(-0.2, 3.6, 2001)  # ~500 samples per piece, and both ends held
+    s = tr.sample(t)
+    perm = np.random.default_rng(5).permutation(t.size)
+    shuffled = tr.sample(t[perm])
+    for name in ("q", "q_dot", "q_ddot", "rotation"):
+        np.testing.assert_array_equal(getattr(shuffled, name), getattr(s, name)[perm], name)
+    few = tr.sample(t[::97])  # 21 samples over 4 pieces: gathered
+    for name in ("q", "q_dot", "q_ddot", "rotation"):
+        np.testing.assert_array_equal(getattr(few, name), getattr(s, name)[::97], name)
+    def rows(tau_):  # d^nu/dt^nu [1, t, ..., t^5] at tau_, nu = 0, 1, 2
+        p = np.arange(6)
+        return [np.where(p >= nu, np.prod([p - i for i in range(nu)], axis=0)
+                         * float(tau_) ** np.maximum(p - nu, 0), 0.0) for nu in range(3)]
+
+    inside = (t >= tr.times[0]) & (t <= tr.times[-1])
+    for i in range(4):  # each piece's quintic from its end states, solved by numpy
+        h = tr.times[i + 1] - tr.times[i]
+        M = np.array(rows(0.0) + rows(h))
+        on = inside & (t >= tr.times[i]) & (t <= tr.times[i + 1])
+        for j in range(6):
+            c = np.linalg.solve(M, np.r_[tr.start[i, :, j], tr.end[i, :, j]])
+            np.testing.assert_allclose(s.q[on, j], np.polynomial.polynomial.polyval(
+                t[on] - tr.times[i], c), rtol=0, atol=1e-12)
+
+
 def test_given_times_are_only_stretched():
     tr = via_points([START, GOAL], [0.0, 100.0], velocity_limit=1.0, acceleration_limit=1.0)
     assert tr.duration == 100.0
