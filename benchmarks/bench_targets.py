@@ -140,7 +140,7 @@ def actuator_rows() -> None:
     def judged_floor(call, G):
         """The warm loop on the solver's own compiled judged call, no Python around it."""
         x0, p, x, ev = memoryview(call.x0[0]), memoryview(call.p[0]), memoryview(call.x[0]), \
-            call.eval
+            call.trigger
         x0[:] = x
         t0 = time.perf_counter()
         for g in G:

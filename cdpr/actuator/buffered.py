@@ -125,9 +125,9 @@ class BufferedSolver:
         self.set_pose(pose)
 
     def _solver(self) -> Callable[..., np.ndarray]:
-        # memoryviews of the call's buffers: item and slice stores without numpy's per-call cost
-        # the call's own trigger (no Python frame around it); every name the common path reads
-        # is a local of this closure, none an attribute or a global
+        # memoryviews of the call's buffers (item and slice stores without numpy's per-call
+        # cost), the call's trigger (no Python frame around it); every name the common path
+        # reads is a local of this closure, none an attribute or a global
         x0, p, x, ev = memoryview(self._x0), memoryview(self._p), memoryview(self._x), \
             self.call.trigger
         flag, row, out, valid = memoryview(self._flag), memoryview(self.call.row[0]), self._x, \
