@@ -36,6 +36,7 @@ import numpy as np
 from cdpr import cache
 from cdpr.actuator.core import FORCE_TOL
 from cdpr.errors import InvalidInputError
+from cdpr.kinematics import unstretched_length_straight
 from cdpr.robot import Robot
 from cdpr.statics.sag_terms import sag_table, shape_start, shape_steps, straight_robot
 from cdpr.tensions.inputs import DEFAULT_TOL
@@ -128,7 +129,8 @@ def sag_margins(robot: Robot, P: np.ndarray, *, lE: Any = None, passes: int = 4,
                 y = shape_start(span, rise, T, EA, wt)
             else:  # the last shape, scaled to the new tension
                 r = T / T0[act]
-                y = np.stack([L0[act] * (1 + T0[act] / EA[act]) / (1 + T / EA[act]),
+                y = np.stack([unstretched_length_straight(L0[act] * (1 + T0[act] / EA[act]),
+                                                          T, EA[act]),
                               H[act] * r, (V[act] - wt[act] * L0[act] / 2) * r
                               + wt[act] * L0[act] / 2], axis=-1)
             ys, err = _shapes(START_STEPS if j == 0 else STEPS, a[act], b[act], T, EA[act],
