@@ -1,11 +1,9 @@
-"""Immutable robot description: cables, EE1 (the platform) and compliant actuators.
+"""Immutable robot description: cables, EE1 (the platform), compliant actuators, passive springs.
 
-All quantities are SI: lengths [m], forces [N], masses [kg], stiffness EA [N] (axial stiffness of a
-cable, ``k = EA / L`` per paper eq. 32), spring stiffness [N/m], angles [rad].
+SI units: lengths [m], forces [N], masses [kg], EA [N] (``k = EA / L``, eq. 32), springs [N/m].
 
-Frames (paper Section 4): {F} is fixed, z up; {M} is EE1's frame with origin O' (centre of EE1's top
-face). Frame anchors and the winch exits B are given in {F}; attachment points, A, E and the rod axis
-are given in {M}.
+Frames (paper Section 4): {F} fixed, z up; {M} EE1's frame, origin O' (centre of EE1's top face).
+Anchors and winch exits B are in {F}; attachment points, A, E and the rod axis in {M}.
 
 Every constructor validates its fields and raises :class:`~cdpr.errors.InvalidInputError` naming the
 field, its value and what was expected; the model file loader (:mod:`cdpr.io.model_file`) reports the
@@ -24,6 +22,7 @@ from cdpr.cable import Cable, added_field, cable_model
 from cdpr.checks import content_key, fields_equal, optional_axis, real_array, scalar, text, vector
 from cdpr.errors import InvalidInputError
 from cdpr.obstacles import Box, Mesh, Sphere
+from cdpr.passive import PassiveSpring, check_springs
 from cdpr.pose import Pose
 from cdpr.spring import check_curve, curve_force
 
@@ -212,9 +211,7 @@ class Platform:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mass", scalar("platform.mass", self.mass, "kg", low=0.0))
-        object.__setattr__(
-            self, "center_of_mass", vector("platform.center_of_mass", self.center_of_mass)
-        )
+        object.__setattr__(self, "center_of_mass", vector("platform.center_of_mass", self.center_of_mass))
         inertia = real_array(self.inertia)
         if inertia is not None and inertia.shape == (3,):
             inertia = np.diag(inertia)
@@ -268,6 +265,9 @@ class Robot:
         Obstacles in the workspace (:mod:`cdpr.obstacles`: ``Box``, ``Sphere``, ``Mesh``, in {F});
         empty (default): none. Used by the interference criteria of
         :mod:`cdpr.workspace.criteria`, not by the statics.
+    springs
+        Passive linear springs frame -> EE1 (:class:`cdpr.passive.PassiveSpring`, CASPR's passive
+        springs): known forces ``K (l - l0)`` in EE1's external wrench; empty (default): none.
     """
 
     name: str
@@ -279,18 +279,19 @@ class Robot:
     source: str = ""
     motion_pattern: str = "3R3T"
     obstacles: tuple[Box | Sphere | Mesh, ...] = ()
+    springs: tuple[PassiveSpring, ...] = added_field(())
 
     def __post_init__(self) -> None:
         text("name", self.name)
         if not isinstance(self.motion_pattern, str) or self.motion_pattern not in MOTION_PATTERNS:
-            raise InvalidInputError("motion_pattern", self.motion_pattern,
-                                    f"one of {list(MOTION_PATTERNS)}")
+            raise InvalidInputError("motion_pattern", self.motion_pattern, f"one of {list(MOTION_PATTERNS)}")
         object.__setattr__(self, "cables", tuple(self.cables))
         object.__setattr__(self, "actuators", tuple(self.actuators))
         if isinstance(self.obstacles, (str, bytes)) or not hasattr(self.obstacles, "__iter__"):
             raise InvalidInputError("obstacles", self.obstacles, "a sequence of obstacles"
                                     " (cdpr.obstacles.Box, Sphere, Mesh)")
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
+        object.__setattr__(self, "springs", check_springs(self.springs))
         for kind, items, cls in (
             ("cables", self.cables, Cable),
             ("actuators", self.actuators, CompliantActuator),
@@ -304,9 +305,10 @@ class Robot:
         seen: set[str] = set()
         paths = [(f"cables[{i}].name", c.name) for i, c in enumerate(self.cables)]
         paths += [(f"actuators[{i}].name", a.name) for i, a in enumerate(self.actuators)]
+        paths += [(f"springs[{i}].name", s.name) for i, s in enumerate(self.springs)]
         for path, item_name in paths:
             if item_name in seen:
-                raise InvalidInputError(path, item_name, "a name unique across cables and actuators")
+                raise InvalidInputError(path, item_name, "a name unique across cables, actuators, springs")
             seen.add(item_name)
         if not self.cables and not self.actuators:
             raise InvalidInputError("cables", self.cables, "at least one cable or actuator")
@@ -361,13 +363,11 @@ class Robot:
             If no such actuator exists, or ``None`` is given and there is not exactly one.
         """
         if not self.actuators:
-            raise InvalidInputError("actuator", name, f"a robot with a compliant actuator: {self.name!r}"
-                                    " has none")
+            raise InvalidInputError("actuator", name,
+                                    f"a robot with a compliant actuator: {self.name!r} has none")
         if name is None:
             if len(self.actuators) != 1:
-                raise InvalidInputError(
-                    "actuator", None, f"a name among {[a.name for a in self.actuators]}"
-                )
+                raise InvalidInputError("actuator", None, f"a name among {[a.name for a in self.actuators]}")
             return self.actuators[0]
         if isinstance(name, int) and 0 <= name < len(self.actuators):
             return self.actuators[name]

@@ -6,7 +6,9 @@ from :data:`cdpr.io.schema.SCHEMA`, the schema this loader checks against. In sh
 and ``position`` required); any number of ``[[cables]]`` (``name``, ``anchor``, ``attachment``
 required; tension bounds, EA and pulley radius have stated defaults); any number of
 ``[[actuators]]`` (every physical parameter required; only ``rod_axis`` and ``pulley_radius`` have
-defaults); optional ``[[obstacles]]`` (``kind`` = box, sphere or mesh, and that kind's keys).
+defaults); optional ``[[springs]]`` (passive springs: ``name``, ``anchor``, ``attachment``,
+``stiffness``, ``rest_length``, all required) and ``[[obstacles]]`` (``kind`` = box, sphere or
+mesh, and that kind's keys).
 
 Loading rejects unknown keys, missing keys, wrong types and lengths, NaN and out-of-range values
 with a :class:`~cdpr.errors.ModelFileError` naming the dotted field path (``cables[2].tension_min``).
@@ -28,6 +30,7 @@ from cdpr.errors import InvalidInputError, ModelFileError
 from cdpr.io.schema import OBSTACLE_KEYS, allowed_keys, required_keys
 from cdpr.io.text import decode
 from cdpr.obstacles import OBSTACLE_KINDS
+from cdpr.passive import PassiveSpring
 from cdpr.pose import Pose
 from cdpr.robot import CompliantActuator, Platform, Robot
 
@@ -45,6 +48,7 @@ _ACTUATOR = allowed_keys("actuators")
 _CABLE_REQUIRED = required_keys("cables")
 _ACTUATOR_REQUIRED = required_keys("actuators")
 _OBSTACLE = allowed_keys("obstacles")
+_SPRING = allowed_keys("springs")
 
 
 #: Where a reader finds the model file's keys, with or without the repository.
@@ -136,6 +140,8 @@ def robot_from_dict(data: dict[str, Any]) -> Robot:
             raise ModelFileError(f"actuators[{i}].spring_curve", rows,
                                  "an array of [extension, force] pairs [m, N]")
         actuators.append(_build(f"actuators[{i}]", CompliantActuator, kwargs))
+    springs = [_build(f"springs[{i}]", PassiveSpring, dict(t))
+               for i, t in _tables(data, "springs", _SPRING, required_keys("springs"))]
     obstacles = [_obstacle(f"obstacles[{i}]", o)
                  for i, o in _tables(data, "obstacles", _OBSTACLE, required_keys("obstacles"))]
     for key in ("description", "source", "motion_pattern"):
@@ -152,6 +158,7 @@ def robot_from_dict(data: dict[str, Any]) -> Robot:
             source=data.get("source", ""),
             motion_pattern=data.get("motion_pattern", "3R3T"),
             obstacles=tuple(obstacles),
+            springs=tuple(springs),
         )
     except InvalidInputError as err:
         raise ModelFileError(err.name, err.value, err.expected) from err
@@ -222,6 +229,8 @@ def robot_to_dict(robot: Robot) -> dict[str, Any]:
     }
     out["cables"] = [_as_plain(c) for c in robot.cables]
     out["actuators"] = [_as_plain(a) for a in robot.actuators]
+    if robot.springs:  # none: no key (a model without springs writes what it did before)
+        out["springs"] = [_as_plain(s) for s in robot.springs]
     if robot.obstacles:  # none: no key, so a model without obstacles writes what it did before
         out["obstacles"] = [{"kind": o.kind, **{k: v for k, v in _as_plain(o).items()
                                                 if not (k == "name" and v == "")}}
@@ -296,7 +305,7 @@ def dumps(robot: Robot) -> str:
             lines.append(f"{key} = {_toml_value(d[key])}")
     lines += ["", "[platform]"]
     lines += [f"{k} = {_toml_value(v)}" for k, v in d["platform"].items()]
-    for table in ("cables", "actuators", "obstacles"):
+    for table in ("cables", "actuators", "springs", "obstacles"):
         for item in d.get(table, []):
             lines += ["", f"[[{table}]]"]
             lines += [f"{k} = {_toml_value(v)}" for k, v in item.items()]

@@ -27,7 +27,8 @@ class Key:
     Attributes
     ----------
     table
-        ``""`` (top level), ``"platform"``, ``"cables"``, ``"actuators"`` or ``"obstacles"``.
+        ``""`` (top level), ``"platform"``, ``"cables"``, ``"actuators"``, ``"springs"`` or
+        ``"obstacles"``.
     key
         The key's name.
     type
@@ -141,6 +142,14 @@ SCHEMA: tuple[Key, ...] = (
         "model of the winch cable B-C: straight or catenary (it sags into node C)"),
     Key("actuators", "mass_per_length_B", "float", "kg/m", 0.0, _NONNEG,
         "mass per unit unstretched length of the winch cable B-C"),
+    Key("springs", "name", "string", "-", _R, "non-empty, unique across cables, actuators and"
+        " springs", "spring name"),
+    Key("springs", "anchor", _V3, "m", _R, _FIN, "fixed end a in {F}"),
+    Key("springs", "attachment", _V3, "m", _R, _FIN, "end b on EE1, in {M}"),
+    Key("springs", "stiffness", "float", "N/m", _R, _POS, "spring rate K"),
+    Key("springs", "rest_length", "float", "m", _R, _NONNEG,
+        "rest length l0: the force K (l - l0) pulls EE1 towards the anchor, pushes it (< 0) below"
+        " l0 (CASPR's cable_passive_linear_spring); a known force in EE1's external wrench"),
     Key("obstacles", "kind", "string", "-", _R, "box, sphere, mesh",
         "what the obstacle is: a solid box, a solid sphere, or a triangle mesh (its surface)"),
     Key("obstacles", "name", "string", "-", "", "any", "label"),
@@ -171,6 +180,7 @@ OBSTACLE_KEYS: dict[str, tuple[frozenset[str], frozenset[str]]] = {
 _TITLES = {"": "Top level", "platform": "[platform] (EE1)",
            "cables": "[[cables]] (any number of ordinary cables)",
            "actuators": "[[actuators]] (compliant actuators)",
+           "springs": "[[springs]] (optional: passive linear springs from the frame to EE1)",
            "obstacles": "[[obstacles]] (optional: boxes, spheres, triangle meshes for the"
                         " interference criteria)"}
 
@@ -179,7 +189,7 @@ def allowed_keys(table: str) -> set[str]:
     """Keys allowed in ``table`` (``""`` for the top level, which also holds the tables)."""
     keys = {k.key for k in SCHEMA if k.table == table}
     if table == "":
-        keys |= {"platform", "cables", "actuators", "obstacles"}
+        keys |= {"platform", "cables", "actuators", "springs", "obstacles"}
     return keys
 
 
@@ -233,7 +243,8 @@ def reference_markdown() -> str:
         "Vectors are TOML arrays (`[0.0, 0.0, 1.0]`); integers are accepted where floats are,"
         " booleans and strings are not numbers. An obstacle's table holds `kind` and the keys of"
         " that kind only (box: center, size, euler; sphere: center, radius; mesh: vertices,"
-        " triangles, closed; any: name); a model without obstacles writes no `[[obstacles]]`."
+        " triangles, closed; any: name); a model without obstacles writes no `[[obstacles]]`,"
+        " one without springs no `[[springs]]`."
         " Names may hold any printable text; control"
         " characters are written as TOML escapes by `cdpr.save`.",
         "",

@@ -6,6 +6,7 @@ import casadi as ca
 
 from cdpr.errors import InvalidInputError
 from cdpr.kinematics import cable_kinematics, structure_matrix
+from cdpr.passive_wrench import spring_wrench
 from cdpr.robot import Robot
 from cdpr.statics.wrench import ee2_force, point_wrench, robot_actuator
 
@@ -43,8 +44,9 @@ def _loaded_terms(robot: Robot, x: ca.SX, pose: ca.SX) -> tuple[ca.SX, ca.SX, ca
 
     ``x``: the k actuators' prediction unknowns (7 k); the columns are the ordinary cables, then
     each actuator's spring branch at A towards C (eq. 3); ``w`` is EE1's weight plus every EE2's
-    rod reaction (eqs. 34-36); the lengths are the cables' (a pulley's wrapped arc included) and
-    the spring branches' ``|C A|`` [m]; the spring tensions ``tau*`` are eq. 4 at ``lA``.
+    rod reaction (eqs. 34-36) and the passive springs' pull (:func:`spring_wrench`); the lengths
+    are the cables' (a pulley's wrapped arc included) and the spring branches' ``|C A|`` [m]; the
+    spring tensions ``tau*`` are eq. 4 at ``lA``.
     """
     O, R = pose[0:3], ca.reshape(pose[3:12], 3, 3)
     g = ca.DM(robot.gravity)
@@ -56,6 +58,7 @@ def _loaded_terms(robot: Robot, x: ca.SX, pose: ca.SX) -> tuple[ca.SX, ca.SX, ca
         lengths.append(length)
     f_ext = robot.platform.mass * g  # eq. 34
     w = point_wrench(O + ca.mtimes(R, ca.DM(robot.platform.center_of_mass)), O, f_ext)
+    w += spring_wrench(robot, O, R)  # the passive springs' known pull (cdpr.passive_wrench)
     for j, a in enumerate(robot.actuators):
         xj = x[7 * j:7 * j + 7]
         C, lE, tD, lA = xj[0:3], xj[3], xj[5], xj[6]

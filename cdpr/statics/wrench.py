@@ -31,6 +31,7 @@ import numpy as np
 from cdpr.actuator.results import EquilibriumResult
 from cdpr.errors import InvalidInputError
 from cdpr.kinematics import motion_selection, pulley_exit
+from cdpr.passive_wrench import spring_wrenches
 from cdpr.pose import Pose
 from cdpr.robot import CompliantActuator, Robot
 from cdpr.statics.sag_terms import straight_only
@@ -340,12 +341,16 @@ def robot_wrench_matrices(robot: Robot, poses: Any, C_by_actuator: Any = None, *
     return W.transpose(2, 0, 1)  # (n, 6, m), a view of the component-major array
 
 
-def external_wrench(robot: Robot, poses: Any, *, check: bool = True) -> np.ndarray:
-    r"""EE1's weight as a wrench about O' for N poses (eq. 34) [N, N m].
+def external_wrench(robot: Robot, poses: Any, *, check: bool = True, springs: bool = True
+                    ) -> np.ndarray:
+    r"""EE1's weight and the passive springs' pull as a wrench about O' for N poses [N, N m].
 
-    .. math:: w_{ext} = [m_1 g;\ (R c) \times m_1 g]
+    .. math:: w_{ext} = [m_1 g;\ (R c) \times m_1 g] + w_s \qquad (eq. 34)
 
-    (:func:`cdpr.kinematics.gravity_wrench`, vectorised; ``c`` the centre of mass in {M}).
+    (:func:`cdpr.kinematics.gravity_wrench`, vectorised; ``c`` the centre of mass in {M}), with
+    ``w_s`` the springs' wrench ``sum_j K_j (l_j - l_0j) [u_j; (R b_j) x u_j]``
+    (:func:`cdpr.passive_wrench.spring_wrenches`, the CasADi expression EE1's symbolic balance
+    holds too); a robot without :attr:`~cdpr.robot.Robot.springs` has EE1's weight only.
 
     Parameters
     ----------
@@ -355,6 +360,9 @@ def external_wrench(robot: Robot, poses: Any, *, check: bool = True) -> np.ndarr
         N poses of EE1 ((N, 12) array or a list of Pose).
     check
         Check the poses (False: trusted (N, 12) array, see :func:`pose_array`).
+    springs
+        Include the passive springs' wrench (default); False: EE1's weight alone (for a caller
+        whose other terms hold the weight, e.g. an inverse dynamics).
 
     Returns
     -------
@@ -370,7 +378,8 @@ def external_wrench(robot: Robot, poses: Any, *, check: bool = True) -> np.ndarr
     P = pose_array(poses, check)
     f = np.broadcast_to(robot.platform.mass * robot.gravity, (P.shape[0], 3))
     arm = _rotations(P) @ robot.platform.center_of_mass
-    return point_wrench(arm, np.zeros(3), f)  # eq. 34, about O' (arm from O')
+    w = point_wrench(arm, np.zeros(3), f)  # eq. 34, about O' (arm from O')
+    return w + spring_wrenches(robot, P) if springs and robot.springs else w
 
 
 def reduce_to_pattern(robot: Robot, poses: Any, W: np.ndarray, w: np.ndarray

@@ -225,7 +225,8 @@ def check_trajectory(robot: Robot, trajectory: Trajectory, *, lE: Any = None,
     if rows.size:
         Pr = P[rows]
         W, w, tA = loaded_wrenches(robot, Pr, states if robot.actuators else None)
-        w = w - external_wrench(robot, Pr, check=False) - w_dyn[rows]  # EE1's weight is in w_dyn
+        # EE1's weight is in w_dyn (the passive springs' pull stays in w)
+        w = w - external_wrench(robot, Pr, check=False, springs=False) - w_dyn[rows]
         if robot.actuators and ee2_inertia:
             w = w + _ee2_inertia(robot, Pr, states, nu[rows], nud[rows])
         Wc, wc = ordinary_system(robot, W, w, tA)
