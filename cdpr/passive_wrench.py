@@ -31,7 +31,7 @@ from cdpr import cache
 from cdpr.kinematics import cable_kinematics, structure_matrix
 from cdpr.robot import Robot
 
-__all__ = ["spring_function", "spring_terms", "spring_wrench", "spring_wrenches"]
+__all__ = ["spring_energy", "spring_function", "spring_terms", "spring_wrench", "spring_wrenches"]
 
 
 def spring_terms(robot: Robot, O: Any, R: Any) -> tuple[Any, Any, Any]:
@@ -58,6 +58,13 @@ def spring_wrench(robot: Robot, O: Any, R: Any) -> Any:
         return ca.DM.zeros(6)
     W, _, f = spring_terms(robot, O, R)
     return ca.mtimes(W, f)
+
+
+def spring_energy(robot: Robot, O: Any, R: Any) -> Any:
+    """The springs' potential energy ``sum_j K_j (l_j - l_0j)^2 / 2`` [J] (CasADi, 0 without)."""
+    _, L, _ = spring_terms(robot, O, R)
+    return sum((s.stiffness / 2 * (L[j] - s.rest_length) ** 2 for j, s in enumerate(robot.springs)),
+               ca.DM(0.0))
 
 
 def spring_function(robot: Robot) -> ca.Function:

@@ -8,7 +8,7 @@ from typing import Any
 
 from cdpr.cli.common import command, output_file
 from cdpr.errors import InvalidInputError, ModelFileError
-from cdpr.interop.caspr import read_caspr
+from cdpr.interop.caspr import PASSIVE_SPRINGS, read_caspr
 from cdpr.interop.caspr_cables import PASSIVE
 from cdpr.interop.wirex import read_wcrfx
 from cdpr.io.model_file import save
@@ -30,10 +30,11 @@ def _arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tension-max", type=float, default=None,
                    help="WireX: largest tension [N] of chains whose winch type the file lacks;"
                         " default 100 N, with a warning")
-    p.add_argument("--passive-springs", choices=("refuse", "omit"), default="refuse",
-                   help="CASPR: a cable set with passive springs (tension K (l - l0) set by the"
-                        " geometry) is refused (default) or loaded without them, with a warning"
-                        " naming each spring and the wrench they exert at the nominal pose")
+    p.add_argument("--passive-springs", choices=PASSIVE_SPRINGS, default="model",
+                   help="CASPR: passive springs (force K (l - l0) set by the geometry) are"
+                        " modelled as the robot's springs (default: their pull is in every"
+                        " analysis), omitted (a warning naming each spring and the wrench they"
+                        " exert at the nominal pose) or refused")
 
 
 @command("import", "read a CASPR model (bodies + --cables XML) or a WireX .wcrfx into cdpr TOML")
@@ -65,11 +66,12 @@ def run_import(args: argparse.Namespace) -> dict[str, Any]:
             if err.value != PASSIVE:
                 raise
             raise ModelFileError(err.name, err.value, f"{err.expected} (here: cdpr import"
-                                 " --passive-springs omit)") from None
+                                 " --passive-springs model, or omit)") from None
     else:
         robot = read_wcrfx(src, name=args.name, EA=args.EA, tension_max=args.tension_max)
     out: dict[str, Any] = {"name": robot.name, "format": fmt, "m": robot.m,
-                           "cables": [c.name for c in robot.cables], "source": robot.source}
+                           "cables": [c.name for c in robot.cables],
+                           "springs": [s.name for s in robot.springs], "source": robot.source}
     if args.out:
         out["path"] = save(robot, args.out)
     return out

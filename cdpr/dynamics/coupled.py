@@ -37,6 +37,7 @@ import numpy as np
 from cdpr.actuator.model import EQ, ActuatorModel
 from cdpr.dynamics.model import DynamicsOptions, affine_root, damped_branches
 from cdpr.dynamics.platform import PlatformDynamics, quaternion_rate, rigid_body_terms, skew
+from cdpr.passive_wrench import spring_energy
 from cdpr.robot import Robot
 from cdpr.rotations import quaternion_to_matrix
 from cdpr.spring import curve_energy
@@ -172,6 +173,7 @@ def equations_of_motion(robot: Robot, layout: Any, options: Any) -> dict[str, An
     energy_kin += 0.5 * ca.dot(nu, ca.mtimes(M1 + k * M2, nu))
     energy_pot -= robot.platform.mass * ca.dot(
         g, O + ca.mtimes(Rs, ca.DM(robot.platform.center_of_mass)))
+    energy_pot += spring_energy(robot, O, Rs)  # the passive springs' K (l - l0)^2 / 2
     for i, c in enumerate(robot.cables):
         energy_pot += c.EA / (2 * L[i]) * ca.fmax(0, s_cables[i]) ** 2
     for j, a in enumerate(robot.actuators):

@@ -11,15 +11,17 @@ centre; a joint in the y-z or x-z plane is turned into cdpr's x-y plane, gravity
 ``source`` says so), placed at its ``parent`` location, and the cables of one cable set (by id,
 default the file's ``default_cable_set``) going from the frame to link 1, each kind as
 :mod:`cdpr.interop.caspr_cables` says (ideal, linear-spring and variable-stiffness cables; point,
-rotating-pulley and screw-drive frame ends; passive springs only on request,
-``passive_springs="omit"``). ``q_initial`` becomes the nominal pose. Duplicate cable names are
+rotating-pulley and screw-drive frame ends; CASPR's passive springs as cdpr's
+:class:`~cdpr.passive.PassiveSpring`, ``passive_springs="model"``, or left out or refused on
+request). ``q_initial`` becomes the nominal pose. Duplicate cable names are
 renamed by :func:`cdpr.interop.common.unique_names` (MACARM's second ``"1"`` becomes ``"1#2"``).
 
 CASPR's ideal cables carry no stiffness: EA is the caller's (``EA=``) or cdpr's default, with an
 :class:`~cdpr.interop.common.ImportDefaultWarning` and a ``source`` entry. The exporter writes
 each cable as CASPR's ``cable_linear_spring`` with ``K = EA`` (CASPR's stiffness ``K / l`` is
 cdpr's ``EA / l``, so EA survives a round trip; pulleys with an axis are written) and refuses
-compliant actuators, which CASPR cannot describe.
+compliant actuators, which CASPR cannot describe; passive springs are written back as CASPR's
+``cable_passive_linear_spring`` (``K = stiffness``, ``l0 = rest_length``).
 """
 
 from __future__ import annotations
@@ -37,9 +39,9 @@ from cdpr.interop.caspr_cables import (
     SCREW_SAMPLES,
     caspr_cable,
     numbers,
-    omit_springs,
     passive_spring,
     screw_error,
+    spring_notes,
 )
 from cdpr.interop.common import DEFAULT_EA, FileNotes, unique_names
 from cdpr.io.text import parse_xml
@@ -52,6 +54,9 @@ __all__ = ["read_caspr", "write_caspr"]
 def _parse(path_or_text: str | Path, what: str) -> ET.Element:
     return parse_xml(path_or_text, what, f"a CASPR {what} XML file", ModelFileError)
 
+
+#: What :func:`read_caspr` does with CASPR's passive springs (``passive_springs=``).
+PASSIVE_SPRINGS = ("model", "omit", "refuse")
 
 #: CASPR's gravity [m/s^2] (``SystemModel.GRAVITY_CONSTANT``), along -z of its frame.
 GRAVITY = 9.81
@@ -94,7 +99,7 @@ def _joint_pose(kind: str, q: np.ndarray) -> Pose:
 
 def read_caspr(bodies: str | Path, cables: str | Path, cable_set: str | None = None,
                *, name: str | None = None, EA: float | None = None,
-               passive_springs: str = "refuse") -> Robot:
+               passive_springs: str = "model") -> Robot:
     """A cdpr robot from CASPR's bodies and cables XML (paths or XML text).
 
     Parameters
@@ -110,23 +115,28 @@ def read_caspr(bodies: str | Path, cables: str | Path, cable_set: str | None = N
         cdpr's default, with an :class:`~cdpr.interop.common.ImportDefaultWarning`. Spring and
         variable-stiffness cables take theirs from the file (:mod:`cdpr.interop.caspr_cables`).
     passive_springs
-        What to do with CASPR's passive springs (``cable_passive_linear_spring``, tension
-        ``K (l - l0)`` set by the geometry): ``"refuse"`` (default) raises, ``"omit"`` loads the
-        robot without them, with a warning and a ``source`` entry per spring (K, l0, and the
-        wrench the springs exert at the nominal pose, which cdpr's analyses then lack).
+        What to do with CASPR's passive springs (``cable_passive_linear_spring``, force
+        ``K (l - l0)`` set by the geometry, CASPR's ``CableModelPassiveLinearSpring``):
+        ``"model"`` (default) makes each a :class:`~cdpr.passive.PassiveSpring` of the robot
+        (``stiffness = K``, ``rest_length = l0``; a ``source`` entry per spring with its force at
+        the nominal pose, and the springs' wrench there), so every analysis holds their pull;
+        ``"omit"`` loads the robot without them, with a warning and a ``source`` entry per
+        spring (the wrench the springs exert at the nominal pose, which cdpr's analyses then
+        lack); ``"refuse"`` raises.
 
     Raises
     ------
     ModelFileError
         Unreadable XML, not one rigid link, a joint cdpr has no motion pattern for (``JOINTS``),
-        an unknown cable set, an unknown cable kind, a passive spring without
-        ``passive_springs="omit"``, a cable that does not go from the frame to link 1, or values
-        cdpr rejects (named by their XML path).
+        an unknown cable set, an unknown cable kind, a passive spring with
+        ``passive_springs="refuse"`` or over a pulley, a cable that does not go from the frame to
+        link 1, or values cdpr rejects (named by their XML path).
     InvalidInputError
-        ``passive_springs`` not ``"refuse"`` or ``"omit"``.
+        ``passive_springs`` not one of ``"model"``, ``"omit"``, ``"refuse"``.
     """
-    if passive_springs not in ("refuse", "omit"):
-        raise InvalidInputError("passive_springs", passive_springs, "'refuse' or 'omit'")
+    if passive_springs not in PASSIVE_SPRINGS:
+        raise InvalidInputError("passive_springs", passive_springs,
+                                f"one of {', '.join(map(repr, PASSIVE_SPRINGS))}")
     broot, croot = _parse(bodies, "bodies"), _parse(cables, "cables")
     links = broot.findall("./links/link_rigid")
     if len(links) != 1:
@@ -169,12 +179,12 @@ def read_caspr(bodies: str | Path, cables: str | Path, cable_set: str | None = N
         raise ModelFileError("cable_set", set_id, f"one of {sorted(k for k in sets if k)}")
     elements = list(sets[set_id])
     springs = [k for k, c in enumerate(elements) if c.tag == PASSIVE]
-    if springs and passive_springs != "omit":
+    if springs and passive_springs == "refuse":
         raise ModelFileError(f"cable_set[{set_id}][{springs[0]}].tag", PASSIVE,
-                             "an active cable: cdpr's cables have winches, a passive spring's"
-                             " tension K (l - l0) is set by the geometry; read_caspr("
-                             "passive_springs='omit') loads the robot without the springs and"
-                             " reports the wrench they exert")
+                             "an active cable (passive_springs='refuse'): read_caspr("
+                             "passive_springs='model') models each passive spring (force"
+                             " K (l - l0) set by the geometry) as a cdpr.passive.PassiveSpring,"
+                             " passive_springs='omit' loads the robot without them")
     if any(c.tag == "cable_ideal" for c in elements):
         if EA is None:
             notes.default("EA", f"{DEFAULT_EA:g} N", "CASPR's ideal cables have no stiffness")
@@ -195,12 +205,13 @@ def read_caspr(bodies: str | Path, cables: str | Path, cable_set: str | None = N
         notes.note(f"frame: cdpr's (x, y, z) = CASPR's {_axes(Q)} ({kind}: cdpr's planar"
                    " patterns are in its x-y plane)")
     head = f"imported from CASPR XML (cable set {set_id!r}, joint {kind})"
+    read = [passive_spring(elements[k], f"cable_set[{set_id}][{k}]", names[k], com, Q, notes)
+            for k in springs]
     robot = Robot(label, tuple(c for c, _ in built), Platform(mass, Q @ com, Q @ I @ Q.T, pose),
                   gravity=Q @ np.array([0.0, 0.0, -GRAVITY]), motion_pattern=pattern,
-                  source=head)
-    if springs:
-        omit_springs(robot, [passive_spring(elements[k], f"cable_set[{set_id}][{k}]",
-                                            names[k], com, Q, notes) for k in springs], notes)
+                  source=head, springs=tuple(read) if passive_springs == "model" else ())
+    if read:
+        spring_notes(robot, read, notes, omitted=passive_springs == "omit")
     screws = [s for _, s in built if s is not None]
     if screws:
         lo = _joint_values(joint, "q_min", nq, kind, None)
@@ -250,7 +261,8 @@ def write_caspr(robot: Robot, cable_set: str = "cdpr") -> tuple[str, str]:
         robot's spherical joint (``S_EULER_XYZ``) is placed at O' by its parent location; a
         planar robot whose gravity is cdpr's -y is written in CASPR's x-z plane (``PLANAR_XZ``,
         ``P_XZ``), turned back as :func:`read_caspr` turned it. Also if the gravity is not
-        CASPR's (9.81 m/s^2 along -z of its frame), which CASPR cannot describe.
+        CASPR's (9.81 m/s^2 along -z of its frame), which CASPR cannot describe. Passive springs
+        are written as CASPR's ``cable_passive_linear_spring`` (``K``, ``l0``).
     """
     if robot.actuators:
         raise InvalidInputError("robot.actuators", [a.name for a in robot.actuators],
@@ -309,6 +321,14 @@ def write_caspr(robot: Robot, cable_set: str = "cdpr") -> tuple[str, str]:
       </attachments>
     </cable_linear_spring>
 """ for c in cables_out]
+    rows += [f"""    <cable_passive_linear_spring name="{_escape(sp.name)}" attachment_reference="joint">
+      <properties><K>{sp.stiffness!r}</K><l0>{sp.rest_length!r}</l0></properties>
+      <attachments>
+        <attachment><link>0</link><location>{_vec(T @ sp.anchor)}</location></attachment>
+        <attachment><link>1</link><location>{_vec(T @ sp.attachment)}</location></attachment>
+      </attachments>
+    </cable_passive_linear_spring>
+""" for sp in robot.springs]
     cables = (f'<?xml version="1.0" encoding="utf-8"?>\n<cables default_cable_set='
               f'"{_escape(cable_set)}">\n  <cable_set id="{_escape(cable_set)}">\n'
               + "".join(rows) + "  </cable_set>\n</cables>\n")

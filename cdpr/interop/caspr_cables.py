@@ -15,8 +15,9 @@ in cdpr's frame (``Q`` applied), with a note in ``source`` for what it could not
   is not modelled, and each such cable gets a warning and a ``source`` entry naming the device's
   parameters as the file gives them.
 - ``cable_passive_linear_spring`` (``f = K (l - l0)``, no winch: ``CableModelPassiveLinearSpring``)
-  is not a cdpr cable: :func:`passive_spring` reads it for the importer, which leaves it out only
-  when asked to and says what is lost (:func:`cdpr.interop.caspr.read_caspr`).
+  is not a cdpr cable but cdpr's :class:`~cdpr.passive.PassiveSpring` (``stiffness = K``,
+  ``rest_length = l0``): :func:`passive_spring` reads it, :func:`spring_notes` records it
+  (:func:`cdpr.interop.caspr.read_caspr` models it by default, or leaves it out on request).
 - Frame ends: a point, a ``base_rotating_pulley`` (``fixed_location`` -> ``anchor``,
   ``pulley_radius``, ``pulley_axis = -cable_entry_vector``: cdpr's pulley model exactly), or a
   ``screw_base_rotating_pulley``, whose pulley slides along ``winch_vector`` by ``h / (pi D)`` per
@@ -37,11 +38,13 @@ from cdpr.cable import Cable
 from cdpr.errors import InvalidInputError, ModelFileError, PhysicsError
 from cdpr.interop.common import FileNotes
 from cdpr.kinematics import cable_kinematics, gravity_wrench, motion_selection
+from cdpr.passive import PassiveSpring
+from cdpr.passive_wrench import spring_function
 from cdpr.pose import Pose
 from cdpr.robot import Robot
 
-__all__ = ["PASSIVE", "SCREW_OUTLET_START", "SCREW_SAMPLES", "PassiveSpring", "ScrewDrive",
-           "caspr_cable", "numbers", "omit_springs", "passive_spring", "screw_error"]
+__all__ = ["PASSIVE", "SCREW_OUTLET_START", "SCREW_SAMPLES", "ScrewDrive", "caspr_cable",
+           "numbers", "passive_spring", "screw_error", "spring_notes"]
 
 #: Where CASPR's screw-drive pulley starts along ``winch_vector`` [m]: its
 #: ``obtainInitialOutletPose`` (encoder 28032 counts * 1e-6 + 0.038819).
@@ -89,25 +92,6 @@ class ScrewDrive:
     direction: np.ndarray
     pitch: float
     start: np.ndarray
-
-
-@dataclass(frozen=True)
-class PassiveSpring:
-    """A CASPR passive spring element (``f = K (l - l0)``), geometry in cdpr's frame.
-
-    Attributes
-    ----------
-    geometry
-        The spring's two ends as a cable (its tension bounds are not used).
-    K
-        Stiffness [N/m].
-    l0
-        Rest length [m].
-    """
-
-    geometry: Cable
-    K: float
-    l0: float
 
 
 def _ends(c: ET.Element, path: str, name: str, Q: np.ndarray, notes: FileNotes
@@ -218,14 +202,24 @@ def caspr_cable(c: ET.Element, path: str, name: str, com: np.ndarray, Q: np.ndar
 
 def passive_spring(c: ET.Element, path: str, name: str, com: np.ndarray, Q: np.ndarray,
                    notes: FileNotes) -> PassiveSpring:
-    """A ``cable_passive_linear_spring``'s geometry, stiffness K [N/m] and rest length l0 [m]."""
+    """A ``cable_passive_linear_spring`` as cdpr's :class:`~cdpr.passive.PassiveSpring`.
+
+    CASPR's ``K`` [N/m] is the stiffness, ``l0`` [m] the rest length (``f = K (l - l0)``,
+    ``CableModelPassiveLinearSpring.update``); its two ends as a cable's, in cdpr's frame. A
+    spring over a rotating pulley or a screw drive is refused (cdpr's springs are straight).
+    """
     props = c.find("properties")
     K, l0 = _value(props, "K", path), _value(props, "l0", path)
     geometry, screw = _geometry(c, path, name, com, Q, notes, 0.0, 1.0, 1.0)
-    if screw is not None:
-        raise ModelFileError(f"{path}.attachments", "screw_base_rotating_pulley",
-                             "a point or a rotating pulley for a passive spring")
-    return PassiveSpring(geometry, K, l0)
+    if screw is not None or geometry.pulley_axis is not None:
+        raise ModelFileError(f"{path}.attachments", "screw_base_rotating_pulley" if screw else
+                             "base_rotating_pulley", "two point attachments for a passive spring"
+                             " (cdpr's springs are straight segments)")
+    try:
+        return PassiveSpring(name, geometry.anchor, geometry.attachment, K, l0)
+    except InvalidInputError as err:
+        key = {"stiffness": "K", "rest_length": "l0"}.get(err.name.split(".")[-1], "")
+        raise ModelFileError(f"{path}.{key}", err.value, err.expected) from err
 
 
 #: CASPR's passive spring element tag.
@@ -236,35 +230,38 @@ PASSIVE = "cable_passive_linear_spring"
 SCREW_SAMPLES = 64
 
 
-def _pull(cable: Cable, pose: Pose) -> tuple[float, np.ndarray]:
-    """Length [m] and wrench column ``[u; p x u]`` of a cable's geometry at a pose."""
-    p, length, u = cable_kinematics(cable.anchor, cable.attachment, pose.position,
-                                    pose.rotation, cable.pulley)
-    return float(length), np.concatenate([u, np.cross(p, u)])
+def _pull(cable: Cable, pose: Pose) -> float:
+    """Length [m] of a cable's geometry at a pose."""
+    return float(cable_kinematics(cable.anchor, cable.attachment, pose.position, pose.rotation,
+                                  cable.pulley)[1])
 
 
-def omit_springs(robot: Robot, springs: list[PassiveSpring], notes: FileNotes) -> None:
-    """Record (and warn about) passive springs left out of ``robot``, with their measured wrench.
+def spring_notes(robot: Robot, springs: list[PassiveSpring], notes: FileNotes, omitted: bool
+                 ) -> None:
+    """Record what each passive spring is and its pull at the nominal pose, kept or omitted.
 
-    Each spring's tension ``K (l - l0)`` [N] at the nominal pose is noted, then the springs'
-    total wrench in the motion pattern's rows against EE1's weight's (both [N, N m] about O').
+    Each spring's force ``K (l - l0)`` [N] at the nominal pose and the springs' total wrench in
+    the motion pattern's rows against EE1's weight's (both [N, N m] about O'), from
+    :func:`cdpr.passive_wrench.spring_function` (the expression cdpr's statics use). ``omitted``:
+    the springs were left out (each warned about, cdpr's analyses lack their wrench).
     """
     pose = robot.pose
     S = motion_selection(robot.motion_pattern, pose.rotation)
-    total = np.zeros(6)
-    for s in springs:
-        length, col = _pull(s.geometry, pose)
-        t = s.K * (length - s.l0)
-        total += t * col
-        notes.note(f"passive spring {s.geometry.name!r} omitted ({PASSIVE}: K = {s.K:g} N/m,"
-                   f" l0 = {s.l0:g} m, anchor {s.geometry.anchor.tolist()}, attachment"
-                   f" {s.geometry.attachment.tolist()}): tension K (l - l0) = {t:.6g} N at the"
-                   " nominal pose", warn=True)
-    w = gravity_wrench(robot.platform.mass, robot.platform.center_of_mass, pose, robot.gravity)
-    notes.note(f"the omitted springs' wrench at the nominal pose is {np.round(S @ total, 6)}"
-               f" (norm {np.linalg.norm(S @ total):.6g}) against EE1's weight's"
-               f" {np.round(S @ w, 6)} (norm {np.linalg.norm(S @ w):.6g}; {robot.motion_pattern}"
-               " rows, N and N m about O'): cdpr's analyses of this robot lack it", warn=True)
+    w, _, f = (np.asarray(v, dtype=float).ravel() for v in spring_function(
+        dataclasses.replace(robot, springs=tuple(springs)))(pose.as_vector()))
+    what = "omitted" if omitted else "modelled"
+    for s, t in zip(springs, f, strict=True):
+        notes.note(f"passive spring {s.name!r} {what} ({PASSIVE}: K = {s.stiffness:g} N/m, l0 ="
+                   f" {s.rest_length:g} m, anchor {s.anchor.tolist()}, attachment"
+                   f" {s.attachment.tolist()}): force K (l - l0) = {t:.6g} N at the nominal pose",
+                   warn=omitted)
+    g = gravity_wrench(robot.platform.mass, robot.platform.center_of_mass, pose, robot.gravity)
+    tail = (": cdpr's analyses of this robot lack it" if omitted else
+            ": part of EE1's external wrench in cdpr's analyses")
+    notes.note(f"the {what} springs' wrench at the nominal pose is {np.round(S @ w, 6)}"
+               f" (norm {np.linalg.norm(S @ w):.6g}) against EE1's weight's"
+               f" {np.round(S @ g, 6)} (norm {np.linalg.norm(S @ g):.6g}; {robot.motion_pattern}"
+               f" rows, N and N m about O'){tail}", warn=omitted)
 
 
 def screw_error(robot: Robot, screws: list[ScrewDrive], poses: list[Pose] | None,
@@ -292,7 +289,7 @@ def screw_error(robot: Robot, screws: list[ScrewDrive], poses: list[Pose] | None
                 dL = max(np.roots([1 - k**2 * (v @ v), 2 * l0 + 2 * k * (c @ v), l0**2 - c @ c]
                                   ).real)
                 moved = dataclasses.replace(cable, anchor=cable.anchor + k * dL * v)
-                rows.append((abs(_pull(moved, pose)[0] - _pull(cable, pose)[0]),
+                rows.append((abs(_pull(moved, pose) - _pull(cable, pose)),
                              abs(k * dL) * float(np.linalg.norm(v))))
         except PhysicsError:
             continue

@@ -16,6 +16,7 @@ import numpy as np
 from cdpr.cable import Cable
 from cdpr.errors import PhysicsError
 from cdpr.kinematics import gravity_wrench, motion_selection, robot_kinematics
+from cdpr.passive_wrench import spring_wrenches
 from cdpr.pose import Pose
 from cdpr.robot import Robot
 from cdpr.tensions.margin import capacity_margin
@@ -87,7 +88,7 @@ def unique_names(names: Sequence[str], notes: FileNotes) -> list[str]:
 
 
 def _margins(robot: Robot, poses: list[Pose]) -> np.ndarray:
-    """Capacity margin [N] of EE1's weight at each pose (-inf where singular or no solution)."""
+    """Capacity margin [N] of EE1's weight (and springs) at each pose (-inf: singular, none)."""
     lo = np.array([c.tension_min for c in robot.cables])
     hi = np.array([c.tension_max for c in robot.cables])
     out = np.full(len(poses), -np.inf)
@@ -98,7 +99,7 @@ def _margins(robot: Robot, poses: list[Pose]) -> np.ndarray:
             continue
         S = motion_selection(robot.motion_pattern, pose.rotation)
         w = gravity_wrench(robot.platform.mass, robot.platform.center_of_mass, pose,
-                           robot.gravity)
+                           robot.gravity) + spring_wrenches(robot, pose.as_vector()[None])[0]
         m = capacity_margin((S @ W)[None], (S @ w)[None], lo[None], hi[None])["margin"][0]
         out[k] = m if np.isfinite(m) else -np.inf
     return out

@@ -250,12 +250,17 @@ def write_wcrfx(robot: Robot) -> str:
     Raises
     ------
     InvalidInputError
-        If the robot has compliant actuators, cables with different EA or ``tension_min``
-        (the format has one cable type), or a motion pattern WireLib does not have (``3R``).
+        If the robot has compliant actuators or passive springs, cables with different EA or
+        ``tension_min`` (the format has one cable type), or a motion pattern WireLib does not
+        have (``3R``).
     """
     if robot.actuators:
         raise InvalidInputError("robot.actuators", [a.name for a in robot.actuators],
                                 "none: WireX cannot describe a compliant actuator")
+    if robot.springs:
+        raise InvalidInputError("robot.springs", [s.name for s in robot.springs],
+                                "none: WireX's format has no passive spring (write_caspr keeps"
+                                " them)")
     if robot.motion_pattern not in WIREX_PATTERNS:
         raise InvalidInputError("robot.motion_pattern", robot.motion_pattern,
                                 f"one of {list(WIREX_PATTERNS)} (WireLib's motion patterns)")

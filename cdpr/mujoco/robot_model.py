@@ -70,10 +70,11 @@ class MujocoRobotModel:
             raise InvalidInputError("inertia_EE2", inertia_EE2, "three moments >= 0 [kg m^2]")
         if any(c.pulley is not None or c.model != "straight" for c in robot.cables) or any(
                 a.pulley is not None or a.spring_curve is not None or a.cable_model != "straight"
-                for a in robot.actuators):
+                for a in robot.actuators) or robot.springs:
             raise InvalidInputError("robot", robot.name, "a robot without swivel pulleys, spring"
-                                    " curves and sagging cables (MuJoCo's straight tendons,"
-                                    " linear springs)")
+                                    " curves, sagging cables and passive springs (MuJoCo's"
+                                    " straight tendons, linear springs; the passive springs are"
+                                    " not in this model)")
         self.robot = robot
         self.nc, self.k = len(robot.cables), len(robot.actuators)
         self.xml = self._mjcf(robot, mass_C_reg, np.maximum(I2, 1e-12), timestep)

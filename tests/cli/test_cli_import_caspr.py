@@ -1,6 +1,7 @@
-"""``cdpr import`` of CASPR's passive springs: refused by default with the flag named, or omitted
-with ``--passive-springs omit``; the cables kept are the file's active ones (read here with
-ElementTree, independently of the importer)."""
+"""``cdpr import`` of CASPR's passive springs: modelled by default (the file's K and l0, read here
+with ElementTree independently of the importer), refused with ``--passive-springs refuse`` (the
+flag named), or omitted with ``--passive-springs omit``; the cables kept are the file's active
+ones."""
 
 import json
 import xml.etree.ElementTree as ET
@@ -28,11 +29,31 @@ def _file_cables():
 
 
 def test_passive_springs_refused_naming_the_flag(capsys):
-    assert main(["import", str(BODIES), "--cables", str(CABLES), "--EA", "100"]) == 2
+    assert main(["import", str(BODIES), "--cables", str(CABLES), "--EA", "100",
+                 "--passive-springs", "refuse"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "Traceback" not in err[0]
     assert err[0].startswith("cdpr import: ModelFileError: ")
-    assert "cable_passive_linear_spring" in err[0] and "--passive-springs omit" in err[0]
+    assert "cable_passive_linear_spring" in err[0] and "--passive-springs model" in err[0]
+
+
+def test_passive_springs_modelled_by_default(capsys, tmp_path):
+    active, passive = _file_cables()
+    out = tmp_path / "springs.toml"
+    assert main(["import", str(BODIES), "--cables", str(CABLES), "--EA", "100",
+                 "--out", str(out), "--json"]) == 0
+    js = json.loads(capsys.readouterr().out)
+    assert js["cables"] == active and js["springs"] == passive and js["m"] == 4
+    robot = load(out)
+    root = ET.parse(CABLES).getroot()
+    sets = {s.get("id"): s for s in root.findall("cable_set")}
+    rows = [e for e in sets[root.get("default_cable_set")]
+            if e.tag == "cable_passive_linear_spring"]
+    assert [s.name for s in robot.springs] == passive
+    for s, e in zip(robot.springs, rows, strict=True):
+        assert s.stiffness == float(e.find("properties/K").text)
+        assert s.rest_length == float(e.find("properties/l0").text)
+        assert f"passive spring {s.name!r} modelled" in robot.source
 
 
 def test_passive_springs_omitted_on_request(capsys, tmp_path):
@@ -52,7 +73,7 @@ def test_passive_springs_omitted_on_request(capsys, tmp_path):
     assert np.all([c.EA == 100.0 for c in robot.cables])
 
 
-def test_passive_springs_flag_takes_only_refuse_or_omit(capsys):
+def test_passive_springs_flag_takes_only_model_omit_or_refuse(capsys):
     with pytest.raises(SystemExit) as info:
         main(["import", str(BODIES), "--cables", str(CABLES), "--passive-springs", "keep"])
     assert info.value.code == 2

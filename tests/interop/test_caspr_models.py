@@ -239,7 +239,7 @@ def test_passive_springs_refused_or_omitted_with_their_wrench():
     bodies = CASPR / "Passive_springs_planar_bodies.xml"
     cables = CASPR / "Passive_springs_planar_cables.xml"
     with pytest.raises(ModelFileError, match="passive_springs='omit'"):
-        read_caspr(bodies, cables, EA=100.0)
+        read_caspr(bodies, cables, EA=100.0, passive_springs="refuse")
     robot, msgs = _quiet(read_caspr, bodies, cables, EA=100.0, passive_springs="omit")
     rows = [r for r in cable_rows(bodies, cables, "four_springs") if r["tag"] == PASSIVE]
     assert len(rows) == 4 and robot.m == 4

@@ -181,11 +181,12 @@ def test_planar_caspr_models_lengths_from_the_xml(model, q, pattern):
 
 
 def test_refused_models_name_the_reason():
-    # passive springs are refused unless asked for (tests/interop/test_caspr_models.py)
+    # passive springs are refused when asked to (modelled by default: tests/interop/test_springs.py)
     for set_id in ("one_spring", "four_springs"):
         with pytest.raises(ModelFileError, match="cable_passive_linear_spring"):
             read_caspr(CASPR / "Passive_springs_planar_bodies.xml",
-                       CASPR / "Passive_springs_planar_cables.xml", set_id, EA=1.0)
+                       CASPR / "Passive_springs_planar_cables.xml", set_id, EA=1.0,
+                       passive_springs="refuse")
     # a joint cdpr has no motion pattern for (a universal joint)
     text = (CASPR / "Myorob_shoulder_bodies.xml").read_text().replace(
         'type="S_EULER_XYZ" q_initial="0 0 0"', 'type="U_XY" q_initial="0 0"')
