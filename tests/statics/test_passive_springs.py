@@ -231,3 +231,31 @@ def test_stiffness_with_springs_is_the_energy_hessian():
     h = 1e-8
     H = np.array([(grad(q0 + h * e) - grad(q0 - h * e)) / (2 * h) for e in np.eye(3)])
     np.testing.assert_allclose(Kr, H, rtol=1e-6, atol=1e-6 * np.abs(H).max())
+
+
+def test_workspace_map_with_springs_against_highs_feasibility():
+    from cdpr.workspace import PoseGrid, compute_map
+    robot = _read()
+    cables, springs = _rows()
+    xs, ys = np.linspace(-1.5, 1.5, 7), np.linspace(-2.0, 2.0, 7)
+    wmap = compute_map(robot, PoseGrid(xs, ys, np.array([0.0]), np.eye(3)), progress=False)
+    lo = np.array([float(r["props"]["force_min"]) for r in cables])
+    hi = np.array([float(r["props"]["force_max"]) for r in cables])
+    differ = 0
+    for i, x in enumerate(xs):
+        for j, y in enumerate(ys):
+            q = (x, y, 0.0)  # cdpr's (x, y) in the plane = CASPR's (y, z)
+            o, R = _caspr_pose(q)
+            U = np.array([unit_vector(r, o, R) for r in cables])
+            W = np.vstack([U.T, np.cross((R @ np.array([r["b"] for r in cables]).T).T, U).T])
+            w = _spring_wrench_caspr(q, springs) + _weight_caspr(q, robot.platform.mass,
+                                                                 np.zeros(3))
+            res = linprog(np.zeros(len(cables)), A_eq=W[[1, 2, 3]], b_eq=-_joint_rows(w),
+                          bounds=list(zip(lo, hi, strict=True)), method="highs")
+            assert bool(wmap.feasible[0, i, j, 0]) == (res.status == 0), (x, y)
+            bare = _spring_wrench_caspr(q, []) + _weight_caspr(q, robot.platform.mass,
+                                                               np.zeros(3))
+            differ += linprog(np.zeros(len(cables)), A_eq=W[[1, 2, 3]], b_eq=-_joint_rows(bare),
+                              bounds=list(zip(lo, hi, strict=True)), method="highs").status != \
+                res.status
+    assert differ > 0  # the springs change which poses are feasible
