@@ -22,6 +22,7 @@ import numpy as np
 
 from cdpr.errors import InvalidInputError
 from cdpr.figures import plt, save_figure
+from cdpr.passive_wrench import spring_function
 from cdpr.pose import Pose
 from cdpr.robot import Robot
 from cdpr.statics.equilibrium import solve_robot
@@ -41,8 +42,9 @@ class RobotSegments:
     ----------
     segments
         ``(gid, start, end, tension)`` of every cable: ordinary cables from their anchor to their
-        attachment on EE1; per actuator its winch cable B-C, spring branch C-A and plain cable C-D.
-        Tension [N] (NaN when unknown).
+        attachment on EE1; per actuator its winch cable B-C, spring branch C-A and plain cable C-D;
+        each passive spring (``"passive:<name>"``) with its force ``K (l - l0)``. Tension [N]
+        (NaN when unknown).
     anchors
         Frame anchors and winch exits, (k, 3).
     hull_points
@@ -82,7 +84,14 @@ def robot_segments(robot: Robot, equilibrium: RobotEquilibrium) -> RobotSegments
         rods.append((f"rod:{a.name}", E, E + a.rod_length * V))
         nodes += [(f"C:{a.name}", C), (f"EE2:{a.name}", D)]
         hull += [A, E]
-    anchors = np.array([c.anchor for c in robot.cables] + [a.B for a in robot.actuators])
+    if robot.springs:  # passive springs, "tension" their force K (l - l0) (< 0: pushing)
+        forces = np.asarray(spring_function(robot)(pose.as_vector())[2], dtype=float).ravel()
+        for sp, f in zip(robot.springs, forces, strict=True):
+            segs.append((f"passive:{sp.name}", sp.anchor.copy(), pose.to_frame(sp.attachment),
+                         float(f)))
+            hull.append(pose.to_frame(sp.attachment))
+    anchors = np.array([c.anchor for c in robot.cables] + [a.B for a in robot.actuators]
+                       + [sp.anchor for sp in robot.springs])
     return RobotSegments(tuple(segs), anchors.reshape(-1, 3), np.array(hull).reshape(-1, 3),
                          tuple(rods), tuple(nodes))
 
@@ -185,7 +194,8 @@ def plot_robot(
     for gid, p0, p1, t in segs.segments:
         xyz = np.array([p0, p1]).T
         if np.isfinite(t):
-            ax.plot(*xyz, color=mappable.to_rgba(t), lw=2.0, gid=gid)
+            ax.plot(*xyz, color=mappable.to_rgba(t), lw=2.0, gid=gid,
+                    ls=":" if gid.startswith("passive:") else "-")  # passive springs dotted
         else:
             ax.plot(*xyz, color="0.6", lw=1.0, ls="--", gid=gid)
     faces = hull_faces(segs.hull_points)

@@ -233,3 +233,18 @@ def test_trajectory_check_at_rest_holds_the_springs():
         need = -(_weight(robot, pose) + _numpy_spring_wrench(springs, pose))
         rows = [0, 1, 5]  # 1R2T
         np.testing.assert_allclose(check.wrench[k][rows], need[rows], rtol=0, atol=1e-9)
+
+
+def test_the_view_draws_each_spring_with_its_force():
+    from cdpr.statics import solve_robot
+    from cdpr.view import robot_segments
+    robot = _caspr()
+    segs = {g: (p0, p1, t) for g, p0, p1, t in robot_segments(robot, solve_robot(robot)).segments}
+    pose = robot.pose
+    for s in robot.springs:
+        p0, p1, t = segs[f"passive:{s.name}"]
+        end = pose.position + pose.rotation @ s.attachment
+        np.testing.assert_array_equal(p0, s.anchor)
+        np.testing.assert_allclose(p1, end, rtol=0, atol=1e-15)
+        assert t == pytest.approx(s.stiffness * (np.linalg.norm(s.anchor - end) - s.rest_length),
+                                  rel=1e-12)
