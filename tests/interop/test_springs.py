@@ -136,6 +136,10 @@ def test_property_springs_round_trip_the_model_file_and_keep_old_fingerprints(sp
     assert robot.fingerprint != base.fingerprint
     assert dataclasses.replace(robot, springs=()).fingerprint == base.fingerprint
     assert "springs" not in dumps(base)
+    # and through CASPR's XML: each spring a cable_passive_linear_spring, read back as written
+    bodies, cables = write_caspr(robot)
+    assert len(list(ET.fromstring(cables).iter(PASSIVE_TAG))) == len(specs)
+    assert read_caspr(bodies, cables).springs == robot.springs
 
 
 def test_every_example_writes_no_springs_table():
