@@ -1,10 +1,11 @@
 """RobotDynamics with passive springs: Newton-Euler with their pull, energy with their potential.
 
-Oracles written here in numpy: EE1's Newton and Euler laws with the external forces (each cable's
-pull from the model's tension along its direction, EE1's weight, and each spring's
-``K (l - l0)`` along it, the force law of CASPR's passive spring); the springs' potential
-``K (l - l0)^2 / 2`` in the conserved energy (its rate along the ODE's motion is zero without
-damping); at the static equilibrium of ``solve_robot`` with the springs, EE1 is at rest.
+Oracles in numpy: EE1's Newton and Euler laws (tests/dynamics/test_robot_momentum.py's momentum
+rates and external forces: each cable's pull from the model's tension along its direction, EE1's
+weight) plus each spring's ``K (l - l0)`` along it, written here (CASPR's passive spring); the
+springs' potential ``K (l - l0)^2 / 2`` in the conserved energy (its rate along the ODE's motion
+is zero without damping); at the static equilibrium of ``solve_robot`` with the springs, EE1 is
+at rest.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from test_robot_momentum import _external, _momentum_rates
 
 import cdpr
 from cdpr.dynamics.robot import RobotDynamics
@@ -62,19 +64,9 @@ def test_newton_euler_and_energy_hold_the_springs(case):
         x[lay.slice("velocity")] = rng.normal(scale=0.05, size=3)
         x[lay.slice("omega")] = rng.normal(scale=0.05, size=3)
         xdot = np.asarray(dyn.rhs(x, u), dtype=float).ravel()
-        O, om = x[lay.slice("position")], x[lay.slice("omega")]
-        a, al = xdot[lay.slice("velocity")], xdot[lay.slice("omega")]
-        R = dyn.pose(x).rotation
-        c = R @ p.center_of_mass
-        G, aG = O + c, a + np.cross(al, c) + np.cross(om, np.cross(om, c))
-        IF = R @ p.inertia @ R.T
-        dP, dH = p.mass * aG, p.mass * np.cross(G, aG) + IF @ al + np.cross(om, IF @ om)
-        t = dyn.tensions(x, u)
-        F, M = p.mass * robot.gravity, np.cross(G, p.mass * robot.gravity)
-        for i, cab in enumerate(robot.cables):
-            P = O + R @ cab.attachment
-            f = t[i] * (cab.anchor - P) / np.linalg.norm(cab.anchor - P)
-            F, M = F + f, M + np.cross(P, f)
+        dP, dH = _momentum_rates(robot, dyn, x, xdot)  # EE1's, in numpy
+        F, M = _external(robot, dyn, x, u)  # the cables' pulls and the weight, in numpy
+        O, R, t = x[lay.slice("position")], dyn.pose(x).rotation, dyn.tensions(x, u)
         Fs, Ms = _spring_forces(robot, O, R)
         scale = 1.0 + np.abs(t).sum() + p.mass * 9.81
         assert np.abs(dP - (F + Fs)).max() <= 1e-9 * scale
