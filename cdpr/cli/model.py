@@ -15,6 +15,7 @@ from cdpr.io.examples import example_names, example_text, load_example, load_mod
 from cdpr.io.model_file import dumps, loads
 from cdpr.io.schema import reference_markdown
 from cdpr.kinematics import motion_selection, robot_kinematics, structure_matrix
+from cdpr.passive_wrench import spring_function
 from cdpr.pose import Pose
 from cdpr.robot import Robot
 
@@ -110,6 +111,14 @@ def run_show(args: argparse.Namespace) -> dict[str, Any]:
             for a in robot.actuators
         ],
     }
+    if robot.springs:  # passive springs: their length and force K (l - l0) at the pose
+        _, lengths, forces = (np.asarray(v, dtype=float).ravel()
+                              for v in spring_function(robot)(pose.as_vector()))
+        out["springs"] = [
+            {"name": s.name, "anchor_m": s.anchor, "stiffness_N_per_m": s.stiffness,
+             "rest_length_m": s.rest_length, "length_m": float(L), "force_N": float(f)}
+            for s, L, f in zip(robot.springs, lengths, forces, strict=True)
+        ]
     rank = out["structure_rank"]
     if rank["reachable"] is False:
         warnings.warn(

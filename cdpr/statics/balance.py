@@ -79,8 +79,9 @@ def loaded_wrench_function(robot: Robot) -> ca.Function:
 
     ``wrench(x, pose) -> (W, w, L)``: the wrench matrix ``W`` (6, m) of every column (ordinary
     cables, then one spring branch per actuator, eq. 3), the external wrench ``w`` (6,) [N, N m]
-    (EE1's weight and every EE2's rod reaction, eqs. 34-36) and the columns' lengths ``L`` (m,)
-    [m], from the actuators' prediction unknowns ``x`` (7 k) and the pose's 12-vector: the same
+    (EE1's weight, the passive springs' pull and every EE2's rod reaction, eqs. 34-36) and the
+    columns' lengths ``L`` (m,) [m], from the actuators' prediction unknowns ``x`` (7 k) and the
+    pose's 12-vector: the same
     terms as :func:`loaded_balance_function` (``r = W [t; tau*] + w``) and as the vectorised
     :func:`~cdpr.statics.wrench.robot_wrench_matrices`, :func:`~cdpr.statics.wrench.external_wrench`
     and :func:`~cdpr.statics.wrench.actuator_wrench` (a test holds them equal).

@@ -78,8 +78,8 @@ class RobotEquilibrium:
     W
         Wrench matrix (6, m) of those columns (:func:`robot_wrench_matrices`).
     w
-        External wrench on EE1 (6,) [N, N m] about O': EE1's weight plus every EE2's reaction
-        (:func:`external_wrench` + :func:`actuator_wrench`).
+        External wrench on EE1 (6,) [N, N m] about O': EE1's weight, the passive springs' pull
+        and every EE2's reaction (:func:`external_wrench` + :func:`actuator_wrench`).
     actuators
         Each actuator's equilibrium (EE2's state, 0-d fields), model order.
     feasible

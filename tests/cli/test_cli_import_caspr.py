@@ -54,6 +54,13 @@ def test_passive_springs_modelled_by_default(capsys, tmp_path):
         assert s.stiffness == float(e.find("properties/K").text)
         assert s.rest_length == float(e.find("properties/l0").text)
         assert f"passive spring {s.name!r} modelled" in robot.source
+    # cdpr show lists each spring with its length and force K (l - l0) at the pose
+    assert main(["show", str(out), "--json"]) == 0
+    shown = json.loads(capsys.readouterr().out)["springs"]
+    for s, row in zip(robot.springs, shown, strict=True):
+        length = np.linalg.norm(s.anchor - robot.pose.position - robot.pose.rotation @ s.attachment)
+        assert row["name"] == s.name and abs(row["length_m"] - length) < 1e-12
+        assert abs(row["force_N"] - s.stiffness * (length - s.rest_length)) < 1e-12
 
 
 def test_passive_springs_omitted_on_request(capsys, tmp_path):
