@@ -5,7 +5,7 @@ rates and external forces: each cable's pull from the model's tension along its 
 weight) plus each spring's ``K (l - l0)`` along it, written here (CASPR's passive spring); the
 springs' potential ``K (l - l0)^2 / 2`` in the conserved energy (its rate along the ODE's motion
 is zero without damping); at the static equilibrium of ``solve_robot`` with the springs, EE1 is
-at rest.
+at rest. On the same robot, the sagging statics' weightless limit keeps the springs.
 """
 
 from __future__ import annotations
@@ -76,3 +76,17 @@ def test_newton_euler_and_energy_hold_the_springs(case):
         rate = (dyn.energy(x + h * xdot, u) - dyn.energy(x - h * xdot, u)) / (2 * h)
         power = abs(Fs @ x[lay.slice("velocity")]) + 1.0  # the springs' power, for scale
         assert abs(rate) < 1e-5 * power
+
+
+def test_sagging_statics_hold_the_springs(case):
+    # nearly weightless catenaries (1 mg/m) are straight cables: the tensions of the sagging
+    # statics with the springs tend to the straight ones with the springs, not to those without
+    from cdpr.statics import solve_robot, solve_sagging
+    robot, _ = case
+    sag = dataclasses.replace(robot, cables=tuple(
+        dataclasses.replace(c, model="catenary", mass_per_length=1e-6) for c in robot.cables))
+    t_sag = solve_sagging(sag, sag.pose).tension_attachment
+    t = solve_robot(robot).tensions
+    t_bare = solve_robot(dataclasses.replace(robot, springs=())).tensions
+    assert np.abs(t_sag - t).max() < 1e-3 * np.abs(t).max()
+    assert np.abs(t_bare - t).max() > 10.0
