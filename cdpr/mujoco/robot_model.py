@@ -15,7 +15,8 @@ cdpr's model is used. SI units; the MuJoCo model:
 - every ordinary cable: a spatial tendon from its anchor to its attachment, stiffness ``EA / L0``
   with the dead band ``springlength = (0, L0)``: tension ``EA (l - L0) / L0`` above L0, none below
   (eq. 32); likewise B-C (``EA_B / lB0``) and C-D (``EA_D / lD0``); the spring C-A two-sided,
-  ``kA`` and ``springlength = lA0``, with the encoder's pull ``F_enc`` as a tendon motor.
+  ``kA`` and ``springlength = lA0``, with the encoder's pull ``F_enc`` as a tendon motor; each
+  passive spring two-sided, ``stiffness`` and ``springlength = rest_length`` (``K (l - l0)``).
 
 The inputs (unstretched lengths ``L0`` of the cables, then ``lB0`` of each winch) set the
 tendons' stiffness and dead band; they are held over each sample of :meth:`MujocoRobotModel.simulate`.
@@ -70,11 +71,10 @@ class MujocoRobotModel:
             raise InvalidInputError("inertia_EE2", inertia_EE2, "three moments >= 0 [kg m^2]")
         if any(c.pulley is not None or c.model != "straight" for c in robot.cables) or any(
                 a.pulley is not None or a.spring_curve is not None or a.cable_model != "straight"
-                for a in robot.actuators) or robot.springs:
+                for a in robot.actuators):
             raise InvalidInputError("robot", robot.name, "a robot without swivel pulleys, spring"
-                                    " curves, sagging cables and passive springs (MuJoCo's"
-                                    " straight tendons, linear springs; the passive springs are"
-                                    " not in this model)")
+                                    " curves and sagging cables (MuJoCo's straight tendons,"
+                                    " linear springs)")
         self.robot = robot
         self.nc, self.k = len(robot.cables), len(robot.actuators)
         self.xml = self._mjcf(robot, mass_C_reg, np.maximum(I2, 1e-12), timestep)
@@ -136,6 +136,12 @@ class MujocoRobotModel:
                            f' springlength="{num(a.lA0)}">'
                            f'<site site="C_{n}"/><site site="A_{n}"/></spatial>')
             motors.append(f'<motor name="encoder_{n}" tendon="CA_{n}" gear="1"/>')
+        for j, sp in enumerate(robot.springs):  # after every cable's tendon: their indices hold
+            world.append(f'<site name="pa{j}" pos="{vec(sp.anchor)}"/>')
+            ee1.append(f'<site name="pb{j}" pos="{vec(sp.attachment)}"/>')
+            tendons.append(f'<spatial name="passive{j}" stiffness="{num(sp.stiffness)}"'
+                           f' springlength="{num(sp.rest_length)}">'
+                           f'<site site="pa{j}"/><site site="pb{j}"/></spatial>')
         return f"""
 <mujoco model="cdpr_robot">
   <option gravity="{vec(robot.gravity)}" timestep="{num(timestep)}" integrator="RK4"/>

@@ -213,14 +213,9 @@ def test_a_spring_over_a_pulley_is_refused_not_straightened():
             read_caspr(BODIES, text, EA=1e4)
 
 
-def test_paths_that_cannot_take_springs_refuse_them():
-    robot = _caspr()
+def test_the_wirex_writer_refuses_springs_rather_than_drop_them():
     with pytest.raises(InvalidInputError, match="springs"):
-        write_wcrfx(robot)
-    pytest.importorskip("mujoco")
-    from cdpr.mujoco import MujocoRobotModel
-    with pytest.raises(InvalidInputError, match="passive springs"):
-        MujocoRobotModel(robot)
+        write_wcrfx(_caspr())
 
 
 def test_trajectory_check_at_rest_holds_the_springs():
