@@ -51,6 +51,7 @@ from cdpr.errors import (
 from cdpr.fk.common import Iteration, pattern_pose_symbols, solve_least_squares
 from cdpr.fk.rigid import default_starts, on_pattern, rigid_fk
 from cdpr.kinematics import gravity_wrench, motion_selection, robot_kinematics
+from cdpr.passive_wrench import spring_wrenches
 from cdpr.pose import Pose
 from cdpr.robot import Robot
 from cdpr.statics.balance import loaded_balance_function
@@ -124,6 +125,8 @@ def _start(robot: Robot, L0: np.ndarray, lB0: list[float], start: Pose
     nc = len(robot.cables)
     x = np.zeros(0)
     w = gravity_wrench(robot.platform.mass, robot.platform.center_of_mass, start, robot.gravity)
+    if robot.springs:  # their known pull at the start (the balance below holds it too)
+        w = w + spring_wrenches(robot, start.as_vector()[None])[0]
     if robot.actuators:
         parts = []
         for solver, v in zip(actuator_solvers(robot), lB0, strict=True):
