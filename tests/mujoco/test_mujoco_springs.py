@@ -50,13 +50,7 @@ def test_robot_dynamics_with_springs_equal_mujoco(name, lE):
     amp = 0.2 if name == "cogiro" else 0.02  # [m/s]: CoGiRo's cables are stiffer
     U[:, 0] = amp * np.cos(2 * np.pi * t)  # one cable paid out and hauled in
     X = dyn.simulate(x, U, dt)
-    mj = MujocoRobotModel(robot, timestep=5e-5)
-    names = [a.name for a in robot.actuators]
-    mj.set_state(x[lay.slice("position")], x[lay.slice("quaternion")],
-                 x[lay.slice("velocity")], x[lay.slice("omega")],
-                 [x[lay.slice(f"C/{a}")] for a in names], [x[lay.index(f"lE/{a}")] for a in names],
-                 [x[lay.slice(f"vC/{a}")] for a in names], [x[lay.index(f"vE/{a}")] for a in names])
-    S = mj.simulate(U, dt, lengths=x[lay.slice("lengths")])
+    S = _mujoco_run(robot, dyn, x, U, dt)
     assert np.abs(S["position"] - X[:, lay.slice("position")]).max() <= 1e-6
     R_mj = np.array([cdpr.Pose.from_quaternion(p, q).rotation
                      for p, q in zip(S["position"], S["quaternion"], strict=True)])
@@ -64,12 +58,19 @@ def test_robot_dynamics_with_springs_equal_mujoco(name, lE):
     assert np.abs(R_mj - R).max() <= 1e-6
     assert np.abs(X[:, 0:3] - X[0, 0:3]).max() > 1e-4  # EE1 moved
     # MuJoCo without the springs, from the same state, leaves that path: they are in its model
-    bare = MujocoRobotModel(replace(robot, springs=()), timestep=5e-5)
-    bare.set_state(x[lay.slice("position")], x[lay.slice("quaternion")],
-                   x[lay.slice("velocity")], x[lay.slice("omega")],
-                   [x[lay.slice(f"C/{a}")] for a in names],
-                   [x[lay.index(f"lE/{a}")] for a in names],
-                   [x[lay.slice(f"vC/{a}")] for a in names],
-                   [x[lay.index(f"vE/{a}")] for a in names])
-    B = bare.simulate(U, dt, lengths=x[lay.slice("lengths")])
+    B = _mujoco_run(replace(robot, springs=()), dyn, x, U, dt)
     assert np.abs(B["position"] - X[:, lay.slice("position")]).max() > 1e-4
+
+
+def _mujoco_run(robot, dyn, x, U, dt):
+    """MuJoCo's motion from cdpr's state ``x`` under the length rates ``U``."""
+    lay, names = dyn.layout, [a.name for a in robot.actuators]
+
+    def each(key, at):
+        return [x[at(f"{key}/{a}")] for a in names]
+
+    mj = MujocoRobotModel(robot, timestep=5e-5)
+    mj.set_state(*(x[lay.slice(k)] for k in ("position", "quaternion", "velocity", "omega")),
+                 each("C", lay.slice), each("lE", lay.index), each("vC", lay.slice),
+                 each("vE", lay.index))
+    return mj.simulate(U, dt, lengths=x[lay.slice("lengths")])
