@@ -6,7 +6,7 @@ EE1's coordinates are ``q = [O'(3) [m], phi(3) [rad]]`` with Euler XYZ angles (`
 branches (tensions ``tau*``, eq. 4) must supply
 
 .. math:: W(q) \begin{bmatrix} t \\ \tau^* \end{bmatrix} = w_{req}, \qquad
-          w_{req} = M \dot\nu + b - w_g - s \sum_j w_{EE2,j}
+          w_{req} = M \dot\nu + b - w_g - s \sum_j w_{EE2,j} - w_s
 
 where ``M nu_dot + b - w_g`` is EE1's Newton-Euler inverse dynamics
 (:attr:`cdpr.dynamics.platform.PlatformDynamics.inverse_euler_function`), ``W`` the wrench matrix
@@ -21,6 +21,8 @@ with ``r`` the rod's axis in {F} and ``a_P = a + alpha x (D - O') + omega x (ome
 the acceleration of EE1's point at D (EE2 slides freely along ``r``: the rod passes on only the
 component of EE2's inertia perpendicular to it; the Coriolis term of EE2's sliding speed is
 neglected). ``s`` switches EE2's reaction on (1) or off (0), to compare the two controllers.
+``w_s`` is the passive springs' pull on EE1 (:func:`cdpr.passive_wrench.spring_wrench`; zero
+without springs).
 
 The actuators' states ``x = [C(3), lE, tB, tD, lA]`` per actuator (7 k, the prediction unknowns
 of :data:`cdpr.actuator.model.MODES`) are the EKF's estimates in the loop.
@@ -38,6 +40,7 @@ from cdpr.dynamics.ee2 import ee2_inertia_function
 from cdpr.dynamics.platform import PlatformDynamics
 from cdpr.dynamics.robot import RobotDynamics
 from cdpr.errors import InvalidInputError
+from cdpr.passive_wrench import spring_wrench
 from cdpr.robot import Robot
 from cdpr.rotations import euler_to_matrix
 from cdpr.statics.balance import loaded_wrench_function
@@ -100,7 +103,10 @@ class TrackingModel:
             D = O + ca.mtimes(R, ca.DM(act.E)) + lE * ca.mtimes(R, ca.DM(act.rod_axis))
             w_ee2 += (point_wrench(D, O, ee2_force(tD, C, D, act.mass_EE2, g))
                       + ee2_inertia_function(act)(pose[3:12], D - O, nu, nud))
-        return W, w_id - s * w_ee2, L, pose
+        w_req = w_id - s * w_ee2
+        if self.robot.springs:  # the passive springs' pull is part of the robot's known wrench
+            w_req -= spring_wrench(self.robot, O, R)
+        return W, w_req, L, pose
 
     @cached_property
     def function(self) -> ca.Function:

@@ -283,3 +283,31 @@ def test_step_equals_distribute_without_actuators_or_cables(name):
         np.testing.assert_allclose(st.L0, ref.L0, rtol=1e-9)
     if not robot.cables:
         assert not st.feasible and "span" in st.reason
+
+
+def test_required_wrench_holds_the_passive_springs_pull():
+    """A passive spring added to cogiro changes the CTC's required wrench by minus its wrench,
+    ``K (l - l0) [u; (R b) x u]`` written here in numpy, at rest and in motion."""
+    from dataclasses import replace
+
+    from cdpr.passive import PassiveSpring
+    from cdpr.rotations import euler_to_matrix
+
+    robot = cdpr.load_example("cogiro")
+    a = np.asarray(robot.cables[0].anchor) + np.array([0.3, -0.2, 0.1])
+    b = np.array([0.05, 0.1, -0.2])
+    spring = PassiveSpring(name="s1", anchor=a, attachment=b, stiffness=350.0, rest_length=1.5)
+    plain, sprung = ComputedTorque(robot), ComputedTorque(replace(robot, springs=(spring,)))
+    q0 = np.r_[robot.pose.position, robot.pose.euler]
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        q = q0 + np.r_[rng.uniform(-0.05, 0.05, 3), rng.uniform(-0.05, 0.05, 3)]
+        qd, qdd = rng.normal(0, 0.1, 6), rng.normal(0, 1.0, 6)
+        R = euler_to_matrix(q[3:6])
+        d = a - (q[:3] + R @ b)
+        length = np.linalg.norm(d)
+        f = 350.0 * (length - 1.5) * d / length
+        w_spring = np.r_[f, np.cross(R @ b, f)]
+        _, w0, _ = plain.terms(q, qd, qdd, np.zeros(0))
+        _, w1, _ = sprung.terms(q, qd, qdd, np.zeros(0))
+        np.testing.assert_allclose(w1, w0 - w_spring, rtol=0, atol=1e-9 * max(1.0, abs(f).max()))
