@@ -17,12 +17,22 @@ from typing import Any
 
 import casadi as ca
 
-__all__ = ["NEWTON_STEPS", "eliminate", "reduced_rootfinder", "rootfinder", "unrolled_steps"]
+__all__ = ["ABSTOL", "NEWTON_STEPS", "eliminate", "reduced_rootfinder", "rootfinder",
+           "unrolled_steps"]
 
 #: Plain Newton steps unrolled before a reduced system's ``newton``/``fast_newton`` rootfinder,
-#: which then only checks convergence (one evaluation) or goes on. Four steps bring the inverse
-#: batch from the characteristic's guesses within 1e-12 on the eight_cable workspace grid.
+#: which goes on from where they stop. They do not converge by themselves: on the eight_cable
+#: workspace grid (86400 poses, inverse mode, lE = 0.2 m, from the characteristic's guesses) the
+#: reduced residual after four steps has a median of 2.4e-7 N and is above 1e-12 N on 78518
+#: poses (six steps: 11213); the rootfinder then takes one to three more iterations on most
+#: poses, up to its limit (60) on about 170. Four is kept because any other count changes the
+#: iterates, hence a few verdicts on the edge of convergence (0, 2, 3, 5 or 6 steps: 13 to 16
+#: of the 86400 verdicts of that grid differ), for about 5 % of the judged call's time at most.
 NEWTON_STEPS = 4
+
+#: Residual tolerance [N, m] of the ``newton`` / ``fast_newton`` rootfinders (``abstol``): a
+#: rootfinder started at a point whose every residual is within it returns that point unchanged.
+ABSTOL = 1e-12
 
 
 def rootfinder(name: str, method: str, residual: ca.Function) -> ca.Function:
@@ -35,11 +45,11 @@ def rootfinder(name: str, method: str, residual: ca.Function) -> ca.Function:
     # non-finite answer is flagged by the judge and named by the typed error
     opts: dict[str, Any] = {"error_on_fail": False, "show_eval_warnings": False}
     if method in ("newton", "fast_newton"):
-        opts.update({"abstol": 1e-12, "abstolStep": 1e-14, "max_iter": 60})
+        opts.update({"abstol": ABSTOL, "abstolStep": 1e-14, "max_iter": 60})
     if method == "newton":
         opts["print_iteration"] = False
     if method == "kinsol":
-        opts.update({"abstol": 1e-12, "print_level": 0})
+        opts.update({"abstol": ABSTOL, "print_level": 0})
     return ca.rootfinder(f"{name}_{method}", method, residual, opts)
 
 
@@ -118,16 +128,37 @@ def reduced_rootfinder(name: str, residual: ca.Function, pairs: Sequence[tuple[i
     the full system within ``tol`` and the unknowns of ``positive`` > 0: no slack cable), and
     otherwise from ``x0``: a converged sample costs it one evaluation, a failed one gets the
     full system's own answer, so no sample is worse off than without the closed forms.
+
+    ``newton`` and ``fast_newton`` return their start unchanged where every residual is within
+    :data:`ABSTOL` (their first test, before any step), so where the closed forms' root already
+    has every residual of the full system within ``ABSTOL / 2`` (half: room for the rounding of
+    the rootfinder's own evaluation of the same residual) the full system's rootfinder is not
+    called (a branch of the Function, skipped in the compiled code): the same answer, bit for
+    bit, without its Jacobian.
     """
     keep, reduced, unknowns = eliminate(name, residual, pairs)
     x0 = ca.MX.sym("x0", residual.size1_in(0))
     p = ca.MX.sym("p", residual.size1_in(1))
     y = x0[keep]
-    if method in ("newton", "fast_newton"):
+    newton = method in ("newton", "fast_newton")
+    if newton:
         y = unrolled_steps(reduced)(y, p)
     x = unknowns(plugin(f"rf_reduced_{name}", method, reduced)(y, p), p)
-    ok = ca.mmax(ca.fabs(residual(x, p))) <= tol  # NaN <= tol is false
+    worst = ca.mmax(ca.fabs(residual(x, p)))
+    ok = worst <= tol  # NaN <= tol is false
     for k in positive:
         ok = ca.logic_and(ok, x[k] > 0)
-    x = plugin(f"rf_full_{name}", method, residual)(ca.if_else(ok, x, x0), p)
+    full = plugin(f"rf_full_{name}", method, residual)
+    start = ca.if_else(ok, x, x0)
+    if not newton:
+        return ca.Function(f"rf_closed_{name}_{method}", [x0, p], [full(start, p)], ["x0", "p"],
+                           ["x"])
+    # the branch Functions take the values they need as inputs (an MX if_else with short
+    # circuit would rebuild each branch from x0 and p: the whole solve twice)
+    xa, xb = ca.MX.sym("xa", x0.numel()), ca.MX.sym("xb", x0.numel())
+    q = ca.MX.sym("q", p.numel())
+    polish = ca.Function.if_else(
+        f"polish_{name}_{method}", ca.Function("converged", [xa, xb, q], [xa]),
+        ca.Function("full", [xa, xb, q], [full(xb, q)]))
+    x = polish(ca.logic_and(ok, worst <= 0.5 * ABSTOL), x, start, p)
     return ca.Function(f"rf_closed_{name}_{method}", [x0, p], [x], ["x0", "p"], ["x"])
