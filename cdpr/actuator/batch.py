@@ -214,8 +214,12 @@ def characteristic_guesses(solver: ActuatorCore, mode: str, G: np.ndarray, P: np
             ("tension_B", "tension_D", "lA", "lB0", "lE")}
     C = np.asarray(r.C)[ok][order]
     q = G[:, -1] if mode != "inverse" else G[:, 0]
-    interp = {k: np.interp(q, key, v) for k, v in cols.items()}
-    Ci = np.column_stack([np.interp(q, key, C[:, i]) for i in range(3)])
+    if q.size > 1 and q[0] == q[-1] and np.all(q == q[0]):  # one input (a map's lE): once
+        interp = {k: np.broadcast_to(np.interp(q[:1], key, v), q.shape) for k, v in cols.items()}
+        Ci = np.column_stack([np.interp(q[:1], key, C[:, i]) for i in range(3)])
+    else:
+        interp = {k: np.interp(q, key, v) for k, v in cols.items()}
+        Ci = np.column_stack([np.interp(q, key, C[:, i]) for i in range(3)])
     a = solver.actuator
     A_nom = solver.robot.pose.to_frame(a.A)
     Rm = P[:, 3:12].reshape(-1, 3, 3).transpose(0, 2, 1)

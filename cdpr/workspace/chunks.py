@@ -78,6 +78,9 @@ _ACTUATOR_CODE = dict(zip(VALIDITY_FLAGS, (
     Reason.ACTUATOR_NOT_CONVERGED, Reason.WINCH_SLACK, Reason.PLAIN_SLACK, Reason.SPRING_RANGE,
     Reason.EE2_OFF_ROD, Reason.D_NOT_BELOW_C, Reason.EQ_29, Reason.ROD_BALANCE), strict=True))
 
+#: the reason codes of :data:`_ACTUATOR_CODE` as an array, indexed by the check's position
+_CHECK_CODES = np.array([_ACTUATOR_CODE[f] for f in VALIDITY_FLAGS], np.int8)
+
 
 def _context(model_text: str) -> Robot:
     """The robot of a model text, built once per process (kept in :mod:`cdpr.cache`)."""
@@ -138,9 +141,10 @@ def evaluate_chunk(model: str | dict, grid: PoseGrid, settings: WorkspaceSetting
     for k in range(K):
         st = actuator_states(robot, P, list(settings.targets(k)), tol=settings.actuator_tol,
                              retry=settings.retry)
-        code = np.zeros((na, n), np.int8)
-        for flag in reversed(VALIDITY_FLAGS):  # the first failed check wins
-            code[~st.flags[flag]] = _ACTUATOR_CODE[flag]
+        held = np.stack([st.flags[f] for f in VALIDITY_FLAGS], axis=-1)  # (na, n, checks)
+        first_check = np.argmin(held, axis=-1)  # the first failed check wins (0 if none)
+        code = np.where(held[np.arange(na)[:, None], np.arange(n), first_check], np.int8(0),
+                        _CHECK_CODES[first_check])
         code[~st.down] = Reason.ROD_UPWARDS
         failed = code != 0
         first = np.argmax(failed, axis=0)  # the first actuator (model order) that failed
@@ -149,7 +153,9 @@ def evaluate_chunk(model: str | dict, grid: PoseGrid, settings: WorkspaceSetting
         out["actuator"][:, k] = np.where(bad, first, -1)
         out["lB0"][:, k] = st.lB0[0] if na == 1 else st.lB0.T
         ok = np.flatnonzero(~bad)
-        if ok.size:
+        if ok.size == n:  # every actuator valid at every pose: no copies
+            _tensions(robot, P, st, settings, out, k, ok)
+        elif ok.size:
             _tensions(robot, P[ok], st.subset(ok), settings, out, k, ok)
     return out
 
