@@ -263,11 +263,11 @@ def limit_cable(t: np.ndarray, lo: np.ndarray, hi: np.ndarray, basis: np.ndarray
     low, high = t - lo, hi - t
     clear = np.minimum(low, high)
     clear = np.where(np.isfinite(clear), clear, np.inf)
-    worst = clear.min(axis=1)
-    span = (hi - lo).max(axis=1)
+    worst = _across(np.minimum, clear)
+    span = _across(np.maximum, hi - lo)
     tied = clear <= (worst + TIE_RTOL * np.maximum(np.abs(worst), span))[:, None]
     weight = tied.astype(float)
-    vertex = np.flatnonzero(tied.sum(axis=1) == r + 1)
+    vertex = np.flatnonzero(_across(np.add, tied.astype(np.int16)) == r + 1)
     if vertex.size and r in (1, 2):
         idx = np.nonzero(tied[vertex])[1].reshape(-1, r + 1)  # the r + 1 tied, ascending
         R = basis[vertex[:, None], idx]  # (v, r + 1, r)
@@ -278,10 +278,23 @@ def limit_cable(t: np.ndarray, lo: np.ndarray, hi: np.ndarray, basis: np.ndarray
                 return R[:, a, 0] * R[:, b, 1] - R[:, a, 1] * R[:, b, 0]
             y = np.abs(np.stack([cross(1, 2), cross(0, 2), cross(0, 1)], axis=1))
         weight[vertex[:, None], idx] = y
-    best = weight >= (weight.max(axis=1) * (1.0 - TIE_RTOL))[:, None]
+    best = weight >= (_across(np.maximum, weight) * (1.0 - TIE_RTOL))[:, None]
     j = np.argmax(tied & best, axis=1)
     ar = np.arange(n)
     return j.astype(np.int16), low[ar, j] > high[ar, j]
+
+
+def _across(op: np.ufunc, a: np.ndarray) -> np.ndarray:
+    """``op`` reduced across the columns of ``a`` (n, c), one column at a time: (n,).
+
+    The same values as ``op.reduce(a, axis=1)`` for ``minimum``, ``maximum`` (NaN propagates)
+    and the sum of small integers, several times faster for a few columns (numpy's reductions
+    along a short contiguous axis are slow).
+    """
+    out = a[:, 0].copy()
+    for c in range(1, a.shape[1]):
+        op(out, a[:, c], out=out)
+    return out
 
 
 def _degenerate(robot: Robot, P: np.ndarray, C: np.ndarray | None) -> np.ndarray:
