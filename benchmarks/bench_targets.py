@@ -36,7 +36,7 @@ from cdpr.actuator.model import MODES
 from cdpr.actuator.results import VALIDITY_FLAGS, row_index
 from cdpr.kinematics import gravity_wrench, robot_kinematics
 from cdpr.statics import external_wrench, solve_robot
-from cdpr.statics.loaded import actuator_solvers, actuator_states
+from cdpr.statics.loaded import actuator_solvers, actuator_states, loaded_wrenches
 from cdpr.tensions import (
     SOLVER_OPTIONS,
     TensionResult,
@@ -44,7 +44,11 @@ from cdpr.tensions import (
     distribute,
     distribute_batch,
 )
+from cdpr.tensions.formulas import elimination_function
+from cdpr.tensions.line import evaluate, line_function
+from cdpr.tensions.problem import eliminate
 from cdpr.workspace import PoseGrid, compute_map
+from cdpr.workspace.chunks import tension_bounds
 
 QUICK = os.environ.get("CDPR_BENCH_QUICK", "") not in ("", "0")
 ROUNDS = 2 if QUICK else 5
@@ -357,6 +361,27 @@ def map_rows() -> None:
     def judged(X):
         return lambda: batch_rows(solver, mode, G, PG, X, retry=False)
 
+    # the tensions' own floor: their compiled Functions alone (the elimination of the spring
+    # columns and the line margin, cdpr.tensions) on the poses where the actuator is valid,
+    # inputs prepared outside the timing as capacity_margin prepares them
+    st = actuator_states(robot, P, [0.2])
+    ok = np.flatnonzero(st.valid[0])
+    W, w, tA = loaded_wrenches(robot, P[ok], st.subset(ok))
+    lo, hi = tension_bounds(robot, ok.size, tA)
+    idx = np.arange(len(robot.cables), robot.m)
+    E = eliminate(W, w, lo, hi, idx, tA)
+    d, f = E.WF.shape[1:]
+    s = np.zeros((ok.size, 2 + 2 * f))
+    s[:, 1], s[:, 2 + f:] = np.inf, 1.0
+    sc = E.scale[:, None]
+    elim_in = (np.ascontiguousarray(W.reshape(ok.size, -1)), w, lo, hi, tA)
+    line_in = (np.ascontiguousarray(E.WF.reshape(ok.size, -1)), E.b / sc, E.loF / sc,
+               E.hiF / sc, s)
+
+    def tension_calls():
+        evaluate(elimination_function(d, robot.m, tuple(idx.tolist())), *elim_in)
+        return evaluate(line_function(d), *line_in)
+
     t, out = best({
         "cdpr": lambda: compute_map(robot, grid, lE=0.2, progress=False),
         "numpy": lambda: b_map.map_numpy(*args),
@@ -364,6 +389,7 @@ def map_rows() -> None:
         "actuator": actuator_alone,
         "judged": judged(X0),
         "judged_warm": judged(X1),
+        "tension_calls": tension_calls,
     }, rounds=max(2, ROUNDS - 2))
     valid = row_index("converged"), row_index("converged") + len(VALIDITY_FLAGS)
     differ = int(np.sum((out["judged"][:, valid[0]:valid[1]] != 0).all(axis=1)
@@ -382,11 +408,20 @@ def map_rows() -> None:
         t["actuator"] / n, "", None,
         note=f"the tensions and the rest: {(t['cdpr'] - t['actuator']) / n * 1e6:.2f} us/pose;"
              f" the actuator alone caps the rate at {n / t['actuator']:.3g}/s, its compiled"
-             f" judged calls alone (the floor: 4 unrolled Newton steps, the reduced and the full"
-             f" fast_newton, the judge) at {n / t['judged']:.3g}/s"
+             f" judged calls alone (4 unrolled Newton steps, the reduced fast_newton, the full"
+             f" one where the reduced root is not already a root of the full system, the judge)"
+             f" at {n / t['judged']:.3g}/s"
              f" ({t['judged'] / n * 1e6:.2f} us/pose from the characteristic's guesses;"
              f" {t['judged_warm'] / n * 1e6:.2f} us/pose from the previous pose's solution,"
              f" which changes {differ}/{n} verdicts, so the map does not warm-start)")
+    compiled_s = t["judged"] + t["tension_calls"]
+    row("eight_cable map floor", "compute_map, seconds per pose", t["cdpr"] / n,
+        "the map's compiled calls alone (the actuator's judged calls and the tensions'"
+        " elimination and line Functions, inputs ready)", compiled_s / n, "", None,
+        note=f"the floor: {n / compiled_s:.3g} poses/s with no numpy or Python around the"
+             f" compiled calls (the tensions' {t['tension_calls'] / n * 1e6:.2f} us/pose on the"
+             f" {ok.size} poses whose actuator is valid); numpy and Python between them"
+             f" {(t['cdpr'] - compiled_s) / n * 1e6:.2f} us/pose")
     cog = cdpr.load_example("cogiro")
     g2 = PoseGrid.box(cog, 0.5 if QUICK else 0.25, bounds=[(-7, 7), (-5, 5), (0.5, 5.5)])
     compute_map(cog, PoseGrid.slice(cog, "z", 2.0, 1.0), progress=False)

@@ -28,7 +28,7 @@ from cdpr.robot import Robot
 from cdpr.tensions.segment import SEGMENT_REASONS
 from cdpr.workspace.grid import PoseGrid, WorkspaceSettings
 
-__all__ = ["REASONS", "TIE_RTOL", "Reason", "evaluate_chunk", "limit_cable"]
+__all__ = ["REASONS", "TIE_RTOL", "Reason", "evaluate_chunk", "limit_cable", "tension_bounds"]
 
 
 class Reason(IntEnum):
@@ -186,18 +186,9 @@ def _tensions(robot: Robot, P: np.ndarray, states: Any, settings: WorkspaceSetti
                       out, k, rows[keep])
         return
     n, nc, m = len(P), len(robot.cables), robot.m
-    lo = np.array([c.tension_min for c in robot.cables] + [0.0] * (m - nc))
-    hi = np.array([c.tension_max for c in robot.cables] + [0.0] * (m - nc))
     fixed_idx = np.arange(nc, m)
-    if states is not None:
-        # the spring's range is checked by the actuator (spring_linear): its column's bounds
-        # are wide enough for its tension; the capacity margin is the free (ordinary) cables'
-        span = float(np.max(hi[:nc] - lo[:nc])) + 1.0
-        lo = np.broadcast_to(lo, (n, m)).copy()
-        hi = np.broadcast_to(hi, (n, m)).copy()
-        lo[:, nc:], hi[:, nc:] = tA - span, tA + span
+    lo2, hi2 = tension_bounds(robot, n, tA if states is not None else None)
     W, w = reduce_to_pattern(robot, P, W, w)  # the motion pattern's n rows (3R3T: all six)
-    lo2, hi2 = np.broadcast_to(lo, (n, m)), np.broadcast_to(hi, (n, m))
     # the one capacity margin of cdpr.tensions (the segment's line margin with one free
     # redundancy, margin_two with two, the active set beyond; the LP where rank deficient)
     cap = capacity_margin(W, w, lo2, hi2, fixed_idx, tA if states is not None else None,
@@ -218,6 +209,27 @@ def _tensions(robot: Robot, P: np.ndarray, states: Any, settings: WorkspaceSetti
     out["margin"][rows, k] = np.where(singular, np.nan, margin)
     out["reason"][rows, k] = code
     out["limit_cable"][rows, k] = limit
+
+
+def tension_bounds(robot: Robot, n: int, tA: np.ndarray | None
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """The map's tension bounds (n, m) [N] at n poses: the cables', then the spring columns'.
+
+    ``tA`` (n, k) are the spring tensions tau* the spring columns carry (None without
+    actuators). The spring's range is checked by the actuator (``spring_linear``): its column's
+    bounds are ``tau*`` plus or minus more than any cable's range, so the capacity margin is the
+    free (ordinary) cables'.
+    """
+    nc, m = len(robot.cables), robot.m
+    lo = np.array([c.tension_min for c in robot.cables] + [0.0] * (m - nc))
+    hi = np.array([c.tension_max for c in robot.cables] + [0.0] * (m - nc))
+    if tA is None:
+        return np.broadcast_to(lo, (n, m)), np.broadcast_to(hi, (n, m))
+    span = float(np.max(hi[:nc] - lo[:nc])) + 1.0
+    lo = np.broadcast_to(lo, (n, m)).copy()
+    hi = np.broadcast_to(hi, (n, m)).copy()
+    lo[:, nc:], hi[:, nc:] = tA - span, tA + span
+    return lo, hi
 
 
 #: Relative tolerance of :func:`limit_cable`'s ties (violations, then dual weights).
