@@ -26,8 +26,9 @@ __all__ = ["ABSTOL", "NEWTON_STEPS", "eliminate", "reduced_rootfinder", "rootfin
 #: reduced residual after four steps has a median of 2.4e-7 N and is above 1e-12 N on 78518
 #: poses (six steps: 11213); the rootfinder then takes one to three more iterations on most
 #: poses, up to its limit (60) on about 170. Four is kept because any other count changes the
-#: iterates, hence a few verdicts on the edge of convergence (0, 2, 3, 5 or 6 steps: 13 to 16
-#: of the 86400 verdicts of that grid differ), for about 5 % of the judged call's time at most.
+#: iterates, hence the validity flags of a few poses on the edge of convergence (0, 2, 3, 5 or 6
+#: steps: 13 to 16 of the grid's first 81920 poses), for about 5 % of the judged call's time at
+#: most (5 steps).
 NEWTON_STEPS = 4
 
 #: Residual tolerance [N, m] of the ``newton`` / ``fast_newton`` rootfinders (``abstol``): a
