@@ -415,7 +415,7 @@ def map_rows() -> None:
              f" {t['judged_warm'] / n * 1e6:.2f} us/pose from the previous pose's solution,"
              f" which changes {differ}/{n} verdicts, so the map does not warm-start)")
     compiled_s = t["judged"] + t["tension_calls"]
-    row("eight_cable map floor", "compute_map, seconds per pose", t["cdpr"] / n,
+    row("eight_cable map floor (compiled)", "compute_map, seconds per pose", t["cdpr"] / n,
         "the map's compiled calls alone (the actuator's judged calls and the tensions'"
         " elimination and line Functions, inputs ready)", compiled_s / n, "", None,
         note=f"the floor: {n / compiled_s:.3g} poses/s with no numpy or Python around the"
