@@ -28,7 +28,7 @@ from cdpr.robot import Robot
 from cdpr.tensions.segment import SEGMENT_REASONS
 from cdpr.workspace.grid import PoseGrid, WorkspaceSettings
 
-__all__ = ["REASONS", "TIE_RTOL", "Reason", "evaluate_chunk", "limit_cable"]
+__all__ = ["REASONS", "TIE_RTOL", "Reason", "evaluate_chunk", "limit_cable", "tension_bounds"]
 
 
 class Reason(IntEnum):
@@ -77,6 +77,9 @@ REASONS = (
 _ACTUATOR_CODE = dict(zip(VALIDITY_FLAGS, (
     Reason.ACTUATOR_NOT_CONVERGED, Reason.WINCH_SLACK, Reason.PLAIN_SLACK, Reason.SPRING_RANGE,
     Reason.EE2_OFF_ROD, Reason.D_NOT_BELOW_C, Reason.EQ_29, Reason.ROD_BALANCE), strict=True))
+
+#: the reason codes of :data:`_ACTUATOR_CODE` as an array, indexed by the check's position
+_CHECK_CODES = np.array([_ACTUATOR_CODE[f] for f in VALIDITY_FLAGS], np.int8)
 
 
 def _context(model_text: str) -> Robot:
@@ -138,9 +141,10 @@ def evaluate_chunk(model: str | dict, grid: PoseGrid, settings: WorkspaceSetting
     for k in range(K):
         st = actuator_states(robot, P, list(settings.targets(k)), tol=settings.actuator_tol,
                              retry=settings.retry)
-        code = np.zeros((na, n), np.int8)
-        for flag in reversed(VALIDITY_FLAGS):  # the first failed check wins
-            code[~st.flags[flag]] = _ACTUATOR_CODE[flag]
+        held = np.stack([st.flags[f] for f in VALIDITY_FLAGS], axis=-1)  # (na, n, checks)
+        first_check = np.argmin(held, axis=-1)  # the first failed check wins (0 if none)
+        code = np.where(held[np.arange(na)[:, None], np.arange(n), first_check], np.int8(0),
+                        _CHECK_CODES[first_check])
         code[~st.down] = Reason.ROD_UPWARDS
         failed = code != 0
         first = np.argmax(failed, axis=0)  # the first actuator (model order) that failed
@@ -149,7 +153,9 @@ def evaluate_chunk(model: str | dict, grid: PoseGrid, settings: WorkspaceSetting
         out["actuator"][:, k] = np.where(bad, first, -1)
         out["lB0"][:, k] = st.lB0[0] if na == 1 else st.lB0.T
         ok = np.flatnonzero(~bad)
-        if ok.size:
+        if ok.size == n:  # every actuator valid at every pose: no copies
+            _tensions(robot, P, st, settings, out, k, ok)
+        elif ok.size:
             _tensions(robot, P[ok], st.subset(ok), settings, out, k, ok)
     return out
 
@@ -180,18 +186,9 @@ def _tensions(robot: Robot, P: np.ndarray, states: Any, settings: WorkspaceSetti
                       out, k, rows[keep])
         return
     n, nc, m = len(P), len(robot.cables), robot.m
-    lo = np.array([c.tension_min for c in robot.cables] + [0.0] * (m - nc))
-    hi = np.array([c.tension_max for c in robot.cables] + [0.0] * (m - nc))
     fixed_idx = np.arange(nc, m)
-    if states is not None:
-        # the spring's range is checked by the actuator (spring_linear): its column's bounds
-        # are wide enough for its tension; the capacity margin is the free (ordinary) cables'
-        span = float(np.max(hi[:nc] - lo[:nc])) + 1.0
-        lo = np.broadcast_to(lo, (n, m)).copy()
-        hi = np.broadcast_to(hi, (n, m)).copy()
-        lo[:, nc:], hi[:, nc:] = tA - span, tA + span
+    lo2, hi2 = tension_bounds(robot, n, tA if states is not None else None)
     W, w = reduce_to_pattern(robot, P, W, w)  # the motion pattern's n rows (3R3T: all six)
-    lo2, hi2 = np.broadcast_to(lo, (n, m)), np.broadcast_to(hi, (n, m))
     # the one capacity margin of cdpr.tensions (the segment's line margin with one free
     # redundancy, margin_two with two, the active set beyond; the LP where rank deficient)
     cap = capacity_margin(W, w, lo2, hi2, fixed_idx, tA if states is not None else None,
@@ -212,6 +209,27 @@ def _tensions(robot: Robot, P: np.ndarray, states: Any, settings: WorkspaceSetti
     out["margin"][rows, k] = np.where(singular, np.nan, margin)
     out["reason"][rows, k] = code
     out["limit_cable"][rows, k] = limit
+
+
+def tension_bounds(robot: Robot, n: int, tA: np.ndarray | None
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """The map's tension bounds (n, m) [N] at n poses: the cables', then the spring columns'.
+
+    ``tA`` (n, k) are the spring tensions tau* the spring columns carry (None without
+    actuators). The spring's range is checked by the actuator (``spring_linear``): its column's
+    bounds are ``tau*`` plus or minus more than any cable's range, so the capacity margin is the
+    free (ordinary) cables'.
+    """
+    nc, m = len(robot.cables), robot.m
+    lo = np.array([c.tension_min for c in robot.cables] + [0.0] * (m - nc))
+    hi = np.array([c.tension_max for c in robot.cables] + [0.0] * (m - nc))
+    if tA is None:
+        return np.broadcast_to(lo, (n, m)), np.broadcast_to(hi, (n, m))
+    span = float(np.max(hi[:nc] - lo[:nc])) + 1.0
+    lo = np.broadcast_to(lo, (n, m)).copy()
+    hi = np.broadcast_to(hi, (n, m)).copy()
+    lo[:, nc:], hi[:, nc:] = tA - span, tA + span
+    return lo, hi
 
 
 #: Relative tolerance of :func:`limit_cable`'s ties (violations, then dual weights).
@@ -257,11 +275,11 @@ def limit_cable(t: np.ndarray, lo: np.ndarray, hi: np.ndarray, basis: np.ndarray
     low, high = t - lo, hi - t
     clear = np.minimum(low, high)
     clear = np.where(np.isfinite(clear), clear, np.inf)
-    worst = clear.min(axis=1)
-    span = (hi - lo).max(axis=1)
+    worst = _across(np.minimum, clear)
+    span = _across(np.maximum, hi - lo)
     tied = clear <= (worst + TIE_RTOL * np.maximum(np.abs(worst), span))[:, None]
     weight = tied.astype(float)
-    vertex = np.flatnonzero(tied.sum(axis=1) == r + 1)
+    vertex = np.flatnonzero(_across(np.add, tied.astype(np.int16)) == r + 1)
     if vertex.size and r in (1, 2):
         idx = np.nonzero(tied[vertex])[1].reshape(-1, r + 1)  # the r + 1 tied, ascending
         R = basis[vertex[:, None], idx]  # (v, r + 1, r)
@@ -272,10 +290,23 @@ def limit_cable(t: np.ndarray, lo: np.ndarray, hi: np.ndarray, basis: np.ndarray
                 return R[:, a, 0] * R[:, b, 1] - R[:, a, 1] * R[:, b, 0]
             y = np.abs(np.stack([cross(1, 2), cross(0, 2), cross(0, 1)], axis=1))
         weight[vertex[:, None], idx] = y
-    best = weight >= (weight.max(axis=1) * (1.0 - TIE_RTOL))[:, None]
+    best = weight >= (_across(np.maximum, weight) * (1.0 - TIE_RTOL))[:, None]
     j = np.argmax(tied & best, axis=1)
     ar = np.arange(n)
     return j.astype(np.int16), low[ar, j] > high[ar, j]
+
+
+def _across(op: np.ufunc, a: np.ndarray) -> np.ndarray:
+    """``op`` reduced across the columns of ``a`` (n, c), one column at a time: (n,).
+
+    The same values as ``op.reduce(a, axis=1)`` for ``minimum``, ``maximum`` (NaN propagates)
+    and the sum of small integers, several times faster for a few columns (numpy's reductions
+    along a short contiguous axis are slow).
+    """
+    out = a[:, 0].copy()
+    for c in range(1, a.shape[1]):
+        op(out, a[:, c], out=out)
+    return out
 
 
 def _degenerate(robot: Robot, P: np.ndarray, C: np.ndarray | None) -> np.ndarray:
