@@ -28,6 +28,7 @@ import casadi as ca
 import numpy as np
 
 from cdpr import cache
+from cdpr.errors import InvalidInputError
 from cdpr.kinematics import cable_kinematics, structure_matrix
 from cdpr.robot import Robot
 
@@ -83,10 +84,27 @@ def spring_function(robot: Robot) -> ca.Function:
     return cache.cached(("passive.springs", robot.fingerprint), build)
 
 
+#: A spring shorter than this [m] has no direction: its wrench is undefined (as a cable's).
+ZERO_LENGTH = 1e-12
+
+
 def spring_wrenches(robot: Robot, P: np.ndarray) -> np.ndarray:
-    """The springs' wrenches (N, 6) [N, N m about O'] at N poses ``P`` (N, 12); zeros without."""
+    """The springs' wrenches (N, 6) [N, N m about O'] at N poses ``P`` (N, 12); zeros without.
+
+    Raises
+    ------
+    InvalidInputError
+        At a pose where a spring's anchor and attachment coincide (length < 1e-12 m): its unit
+        vector, hence its wrench, is undefined (the wrench would be NaN).
+    """
     P = np.asarray(P, dtype=float)
     if not robot.springs:
         return np.zeros((P.shape[0], 6))
-    w = spring_function(robot)(P.T)[0]
+    w, L, _ = spring_function(robot)(P.T)
+    L = np.asarray(L, dtype=float).reshape(len(robot.springs), P.shape[0])
+    if not np.all(L >= ZERO_LENGTH):
+        j, i = (int(x) for x in np.argwhere(~(L >= ZERO_LENGTH))[0])
+        raise InvalidInputError("poses", P[i].tolist(), f"a pose where spring"
+                                f" {robot.springs[j].name!r} has a non-zero length (its anchor and"
+                                " attachment coincide: its direction is undefined)")
     return np.asarray(w, dtype=float).reshape(6, P.shape[0]).T

@@ -26,6 +26,7 @@ from cdpr.actuator.results import EquilibriumResult
 from cdpr.actuator.solver import ActuatorSolver
 from cdpr.errors import InvalidInputError, UnknownMethodError
 from cdpr.kinematics import robot_kinematics
+from cdpr.passive_wrench import spring_wrenches
 from cdpr.pose import Pose
 from cdpr.robot import Robot
 from cdpr.statics.balance import loaded_wrench_function
@@ -265,13 +266,16 @@ def _wrench_system(robot: Robot, P: np.ndarray, states: list[EquilibriumResult]
     One call of the robot's wrench Function (:func:`loaded_wrench_function`, built once per robot
     and thread). Where it gives non-finite values with finite states (a cable of zero length, a
     free end inside its pulley, C on A), the vectorised numpy functions decide and raise their
-    typed errors.
+    typed errors; a passive spring of zero length is refused by
+    :func:`~cdpr.passive_wrench.spring_wrenches`.
     """
     call = cache.cached(cache.thread_key("statics.wrench_call", robot.fingerprint),
                         lambda: _WrenchCall(robot))
     x = np.concatenate([state_vector(st) for st in states]) if states else call.x
     W, w, L = call(x, P[0])
     nc = len(robot.cables)
+    if robot.springs:  # a spring whose ends meet has no direction: a typed error, not a wrench
+        spring_wrenches(robot, P)  # of rounding noise (its length is not among L's columns)
     if (np.isfinite(x).all() and not (np.isfinite(W).all() and np.isfinite(w).all()
                                       and np.isfinite(L).all() and L.min(initial=1.0) >= 1e-12)):
         C_all = [np.asarray(st.C, dtype=float)[None, :] for st in states]
