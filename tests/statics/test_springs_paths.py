@@ -18,6 +18,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from scipy.optimize import linprog
 
 import cdpr
 from cdpr import InvalidInputError, Pose
@@ -99,3 +100,127 @@ def test_the_map_marks_a_zero_length_spring_pose_and_maps_the_others():
     wmap = compute_map(robot, grid, progress=False)
     assert wmap.reason[0, 0, 0, 0] == Reason.ZERO_LENGTH
     assert wmap.reason[1, 0, 0, 0] != Reason.ZERO_LENGTH
+
+
+# --------------------------------------------------------------------------------------------
+# a robot with a compliant actuator: the symbolic balance and the map's actuator path
+
+
+def _loaded_np(robot, pose, state):
+    """(W (6, nc + 1), w (6,)): the cables and the spring branch at A, the weight, the springs'
+    pull and EE2's push (eq. 36) at the actuator's equilibrium ``state`` (numpy)."""
+    a = robot.actuators[0]
+    O, R = pose.position, pose.rotation
+    C, D, tD = (np.asarray(x, dtype=float) for x in (state.C, state.D, state.tension_D))
+    A = O + R @ a.A
+    u_A = (C - A) / np.linalg.norm(C - A)
+    W = np.column_stack([_cables_np(robot, O, R), np.r_[u_A, np.cross(R @ a.A, u_A)]])
+    f2 = tD * (C - D) / np.linalg.norm(C - D) + a.mass_EE2 * robot.gravity
+    w = _weight_np(robot, R) + np.r_[f2, np.cross(D - O, f2)] + _spring_np(robot.springs, O, R)
+    return W, w
+
+
+def test_solve_robot_with_an_actuator_balances_the_springs_pull():
+    base = cdpr.load_example("eight_cable")
+    robot = _with(base, EIGHT_SPRING)
+    eq = solve_robot(robot, robot.pose, lE=0.2)
+    assert eq.feasible
+    W, w = _loaded_np(robot, robot.pose, eq.actuators[0])
+    assert np.abs(W @ eq.tensions + w).max() < 1e-9
+    spring = _spring_np(robot.springs, robot.pose.position, robot.pose.rotation)
+    assert np.abs(spring[:3]).max() > 1.0  # a pull of newtons against EE1's 3.9 N weight
+    bare = solve_robot(base, base.pose, lE=0.2)
+    assert np.abs(bare.tensions - eq.tensions).max() > 0.5  # the pull is not ignored
+
+
+def test_the_map_of_a_robot_with_an_actuator_holds_the_springs_against_highs():
+    from cdpr.workspace import PoseGrid, compute_map
+
+    base = cdpr.load_example("eight_cable")
+    robot = _with(base, EIGHT_SPRING)
+    x0, y0, z0 = base.pose.position
+    xs, ys = x0 + np.array([-0.1, 0.0, 0.1]), y0 + np.array([-0.1, 0.0, 0.1])
+    grid = PoseGrid(xs, ys, np.array([z0]), np.eye(3))
+    verdicts = [compute_map(r, grid, lE=0.2, progress=False).feasible.reshape(3, 3)
+                for r in (robot, base)]  # one rotation, one z, one lE sample
+    differ = 0
+    for i, x in enumerate(xs):
+        for j, y in enumerate(ys):
+            pose = Pose([x, y, z0], np.eye(3))
+            a = base.actuators[0]
+            # EE2's equilibrium holds EE1 fixed: the springs do not change it (cdpr's state)
+            state = solve_robot(base, pose, lE=0.2).actuators[0]
+            for r, verdict in zip((robot, base), verdicts, strict=True):
+                W, w = _loaded_np(r, pose, state)
+                tA = float(a.tension_A(state.lA))
+                lo = [c.tension_min for c in r.cables] + [tA]
+                hi = [c.tension_max for c in r.cables] + [tA]
+                res = linprog(np.zeros(W.shape[1]), A_eq=W, b_eq=-w,
+                              bounds=list(zip(lo, hi, strict=True)), method="highs")
+                assert bool(verdict[i, j]) == (res.status == 0), (r.springs, x, y)
+            differ += bool(verdicts[0][i, j]) != bool(verdicts[1][i, j])
+    assert differ > 0  # the springs change which poses are feasible
+
+
+# --------------------------------------------------------------------------------------------
+# Pott's closed-form criterion
+
+
+def test_the_closed_form_criterion_holds_the_springs_pull():
+    from cdpr.workspace.closed_form import ClosedFormFeasible
+
+    base = cdpr.load_example("cogiro")
+    robot = _with(base, COGIRO_SPRING)
+    rng = np.random.default_rng(7)
+    poses = [Pose([x, y, z], np.eye(3)) for x, y, z in
+             np.c_[rng.uniform(-2, 2, (6, 2)), rng.uniform(1.0, 3.0, 6)]]
+    P = np.array([p.as_vector() for p in poses])
+    t, _ = ClosedFormFeasible().tensions(robot, P)
+    lo = np.array([c.tension_min for c in robot.cables])
+    hi = np.array([c.tension_max for c in robot.cables])
+    tm = (lo + hi) / 2
+    for k, p in enumerate(poses):
+        W = _cables_np(robot, p.position, p.rotation)
+        w = _weight_np(robot, p.rotation) + _spring_np(robot.springs, p.position, p.rotation)
+        ref = tm - np.linalg.pinv(W) @ (w + W @ tm)  # Pott's closed form
+        np.testing.assert_allclose(t[k], ref, rtol=0, atol=1e-9 * hi.max())
+    t_bare, _ = ClosedFormFeasible().tensions(base, P)
+    assert np.abs(t_bare - t).max() > 10.0
+
+
+# --------------------------------------------------------------------------------------------
+# the sagging capacity margin (sag_margins, SagFeasible)
+
+
+def _margin_lp(W, w, lo, hi):
+    """Capacity margin [N]: max s with lo + s <= t <= hi - s and W t + w = 0 (HiGHS)."""
+    m = W.shape[1]
+    c = np.r_[np.zeros(m), -1.0]
+    A_ub = np.block([[-np.eye(m), np.ones((m, 1))], [np.eye(m), np.ones((m, 1))]])
+    b_ub = np.r_[-lo, hi]
+    res = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=np.c_[W, np.zeros(6)], b_eq=-w,
+                  bounds=[(None, None)] * (m + 1), method="highs")
+    assert res.status == 0
+    return -res.fun
+
+
+def test_the_sagging_margin_of_light_cables_holds_the_springs_pull():
+    from cdpr.workspace.sag import sag_margins
+
+    base = cdpr.load_example("cogiro")
+    light = dataclasses.replace(base, cables=tuple(
+        dataclasses.replace(c, model="catenary", mass_per_length=1e-7) for c in base.cables))
+    robot = _with(light, COGIRO_SPRING)
+    poses = [Pose([0.0, 0.0, 2.0], np.eye(3)), Pose([1.0, -0.5, 2.5], np.eye(3))]
+    P = np.array([p.as_vector() for p in poses])
+    got = sag_margins(robot, P)["margin"]
+    bare = sag_margins(light, P)["margin"]
+    lo = np.array([c.tension_min for c in base.cables])
+    hi = np.array([c.tension_max for c in base.cables])
+    for k, p in enumerate(poses):
+        W = _cables_np(base, p.position, p.rotation)
+        w = _weight_np(base, p.rotation) + _spring_np(robot.springs, p.position, p.rotation)
+        # 1e-7 kg/m of cable over ~10 m: its sag moves the margin by far less than 1e-3 N
+        assert abs(got[k] - _margin_lp(W, w, lo, hi)) < 1e-3
+        assert abs(bare[k] - _margin_lp(W, _weight_np(base, p.rotation), lo, hi)) < 1e-3
+    assert np.abs(got - bare).min() > 10.0
