@@ -224,3 +224,50 @@ def test_the_sagging_margin_of_light_cables_holds_the_springs_pull():
         assert abs(got[k] - _margin_lp(W, w, lo, hi)) < 1e-3
         assert abs(bare[k] - _margin_lp(W, _weight_np(base, p.rotation), lo, hi)) < 1e-3
     assert np.abs(got - bare).min() > 10.0
+
+
+def test_sagging_fk_of_light_cables_returns_to_the_equilibrium_with_springs():
+    from cdpr.fk import sagging_fk
+    from cdpr.kinematics import robot_kinematics
+
+    base = cdpr.load_example("cogiro")
+    light = dataclasses.replace(base, cables=tuple(
+        dataclasses.replace(c, model="catenary", mass_per_length=1e-7) for c in base.cables))
+    pose = Pose([0.5, -0.3, 2.2], np.eye(3))
+    eq = solve_robot(_with(base, COGIRO_SPRING), pose)
+    assert eq.feasible
+    W = _cables_np(base, pose.position, pose.rotation)
+    w = _weight_np(base, pose.rotation) + _spring_np([COGIRO_SPRING], pose.position, pose.rotation)
+    assert np.abs(W @ eq.tensions + w).max() < 1e-9 * np.abs(w).max()  # the springs' balance
+    EA = np.array([c.EA for c in base.cables])
+    L0 = robot_kinematics(base, pose).lengths / (1 + eq.tensions / EA)  # eq. 32
+    fk = sagging_fk(_with(light, COGIRO_SPRING), L0)
+    assert np.abs(fk.pose.position - pose.position).max() < 1e-6  # 1e-7 kg/m: sag ~ 1e-7 m
+    assert np.abs(fk.pose.rotation - pose.rotation).max() < 1e-6
+    # without the spring the same lengths cannot hold EE1 there
+    assert np.abs(sagging_fk(light, L0).pose.position - pose.position).max() > 0.1
+
+
+# --------------------------------------------------------------------------------------------
+# the planner's whole-robot feasibility
+
+
+def test_the_planners_feasibility_margin_holds_the_springs_against_highs():
+    from cdpr.planning import robot_feasibility
+
+    base = cdpr.load_example("eight_cable")
+    robot = _with(base, EIGHT_SPRING)
+    pose = base.pose
+    state = solve_robot(base, pose, lE=0.2).actuators[0]  # EE2's equilibrium: EE1 held
+    tA = float(base.actuators[0].tension_A(state.lA))
+    lo = np.array([c.tension_min for c in base.cables])
+    hi = np.array([c.tension_max for c in base.cables])
+    margins = []
+    for r in (robot, base):
+        feasible, margin = robot_feasibility(r, pose.as_vector()[None], state)
+        W, w = _loaded_np(r, pose, state)
+        ref = _margin_lp(W[:, :-1], w + W[:, -1] * tA, lo, hi)  # the branch's tA fixed
+        assert abs(margin[0] - ref) < 1e-9 * hi.max()
+        assert bool(feasible[0]) == (ref >= 0)
+        margins.append(margin[0])
+    assert abs(margins[0] - margins[1]) > 1.0
