@@ -271,3 +271,24 @@ def test_the_planners_feasibility_margin_holds_the_springs_against_highs():
         assert bool(feasible[0]) == (ref >= 0)
         margins.append(margin[0])
     assert abs(margins[0] - margins[1]) > 1.0
+
+
+# --------------------------------------------------------------------------------------------
+# the trajectory check in motion (at rest: tests/interop/test_springs.py)
+
+
+def test_the_trajectory_check_in_motion_holds_the_springs():
+    from cdpr.trajectory import check_trajectory, rest_to_rest
+
+    robot = _with(cdpr.load_example("cogiro"), COGIRO_SPRING)
+    start = np.r_[0.0, 0.0, 2.0, 0.0, 0.0, 0.0]
+    goal = np.r_[1.0, -0.6, 2.4, 0.0, 0.0, 0.0]  # a translation: no rate, no angular terms
+    check = check_trajectory(robot, rest_to_rest(start, goal, 1.5))
+    s = check.sample
+    m, c = robot.platform.mass, robot.platform.center_of_mass
+    for k in range(0, len(s.t), 10):
+        O, acc = s.q[k, :3], s.q_ddot[k, :3]
+        f = m * (acc - robot.gravity)  # Newton-Euler about O' of a translating body, in numpy
+        need = np.r_[f, np.cross(c, f)] - _spring_np(robot.springs, O, np.eye(3))
+        np.testing.assert_allclose(check.wrench[k], need, rtol=0, atol=1e-9 * np.abs(need).max())
+    assert np.abs(s.q_ddot[:, :3]).max() > 0.5  # it does move
