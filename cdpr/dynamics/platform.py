@@ -110,7 +110,10 @@ class PlatformDynamics:
     ----------
     robot
         The robot: its platform and gravity. Nothing else is read (the cables, the actuators and
-        EE2 are :class:`cdpr.dynamics.robot.RobotDynamics`'s).
+        EE2 are :class:`cdpr.dynamics.robot.RobotDynamics`'s); in particular the passive springs'
+        pull is not in these wrenches: with springs, the cables supply the wrench here minus
+        :func:`cdpr.passive_wrench.spring_wrench` (as the trajectory check and the tracking
+        model subtract it).
 
     Attributes
     ----------
