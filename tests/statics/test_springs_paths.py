@@ -292,3 +292,51 @@ def test_the_trajectory_check_in_motion_holds_the_springs():
         need = np.r_[f, np.cross(c, f)] - _spring_np(robot.springs, O, np.eye(3))
         np.testing.assert_allclose(check.wrench[k], need, rtol=0, atol=1e-9 * np.abs(need).max())
     assert np.abs(s.q_ddot[:, :3]).max() > 0.5  # it does move
+
+
+# --------------------------------------------------------------------------------------------
+# the hull by ray bisection and the command line
+
+
+def _feasible_lp(robot, O):
+    """Tension feasibility of EE1 at O (identity rotation) with its springs (HiGHS)."""
+    R = np.eye(3)
+    W = _cables_np(robot, O, R)
+    w = _weight_np(robot, R) + _spring_np(robot.springs, O, R)
+    bounds = [(c.tension_min, c.tension_max) for c in robot.cables]
+    return linprog(np.zeros(W.shape[1]), A_eq=W, b_eq=-w, bounds=bounds,
+                   method="highs").status == 0
+
+
+def test_the_hull_with_springs_bisects_the_highs_boundary():
+    from cdpr.workspace import robot_hull
+
+    robot = _with(cdpr.load_example("cogiro"), COGIRO_SPRING)
+    centre = np.array([0.0, 0.0, 2.5])
+    hull = robot_hull(robot, centre, depth=1, tol=1e-3, length=8.0)
+    checked = 0
+    for d, r, clipped in zip(hull.directions, hull.radius, hull.clipped, strict=True):
+        if clipped:
+            continue
+        assert _feasible_lp(robot, centre + (r - 2e-3) * d), (d, r)
+        assert not _feasible_lp(robot, centre + (r + 2e-3) * d), (d, r)
+        checked += 1
+    assert checked >= 6
+    bare = robot_hull(cdpr.load_example("cogiro"), centre, depth=1, tol=1e-3, length=8.0)
+    assert abs(bare.volume - hull.volume) > 0.05 * hull.volume  # the springs move the boundary
+
+
+def test_the_tensions_command_holds_the_springs(tmp_path, capsys):
+    import json
+
+    from cdpr.cli import main
+
+    robot = _with(cdpr.load_example("cogiro"), COGIRO_SPRING)
+    path = tmp_path / "sprung.toml"
+    cdpr.save(robot, path)
+    assert main(["tensions", str(path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    t = np.array([c["tension_N"] for c in out["cables"] if c["kind"] == "cable"])
+    O, R = robot.pose.position, robot.pose.rotation
+    w = _weight_np(robot, R) + _spring_np(robot.springs, O, R)
+    assert np.abs(_cables_np(robot, O, R) @ t + w).max() < 1e-6 * np.abs(w).max()
