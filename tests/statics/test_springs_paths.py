@@ -340,3 +340,32 @@ def test_the_tensions_command_holds_the_springs(tmp_path, capsys):
     O, R = robot.pose.position, robot.pose.rotation
     w = _weight_np(robot, R) + _spring_np(robot.springs, O, R)
     assert np.abs(_cables_np(robot, O, R) @ t + w).max() < 1e-6 * np.abs(w).max()
+
+
+# --------------------------------------------------------------------------------------------
+# careless springs in code and in model files: typed errors naming the entry
+
+
+def test_duplicate_and_malformed_springs_are_named():
+    from cdpr import ModelFileError
+    from cdpr.io import dumps, loads
+
+    base = cdpr.load_example("cogiro")
+    with pytest.raises(InvalidInputError, match=r"springs\[1\]\.name"):
+        _with(base, COGIRO_SPRING, COGIRO_SPRING)
+    with pytest.raises(InvalidInputError, match="springs"):
+        dataclasses.replace(base, springs=COGIRO_SPRING)  # one spring, not a sequence
+    text = dumps(_with(base, COGIRO_SPRING))
+    block = text[text.index("[[springs]]"):]
+    bad = {
+        r"springs\[1\]\.name": text + "\n" + block,  # the same spring twice
+        r"springs\[0\]\.anchor": text.replace("anchor = [0.3, -0.2, 5.4]", "anchor = [0.3, 5.4]"),
+        r"springs\[0\]\.name": text.replace('name = "lift"', "name = 3"),
+        r"springs\[0\]\.rest_length": text.replace("rest_length = 0.4", "rest_length = nan"),
+        r"springs\[0\] ": "springs = [1]\n" + text.replace(block, ""),  # top level
+        r"springs = ": text.replace("[[springs]]", "[springs]"),
+    }
+    for match, t in bad.items():
+        assert t != text
+        with pytest.raises(ModelFileError, match=match):
+            loads(t)
