@@ -15,6 +15,7 @@ margin (an LP: the largest s with ``lo + s <= t <= hi - s``, ``W t + w = 0``); P
 from __future__ import annotations
 
 import dataclasses
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -369,3 +370,32 @@ def test_duplicate_and_malformed_springs_are_named():
         assert t != text
         with pytest.raises(ModelFileError, match=match):
             loads(t)
+
+
+# --------------------------------------------------------------------------------------------
+# the optimal planner keeping the whole robot feasible (its IPOPT balance is the symbolic one)
+
+
+def test_the_kept_feasible_winch_plan_balances_the_springs_pull():
+    from cdpr.actuator import ActuatorSolver
+    from cdpr.planning import LEProfile, plan_optimal
+
+    base = cdpr.load_example("eight_cable")
+    robot = _with(base, EIGHT_SPRING)
+    n = 8
+    p0, p1 = np.array([0.45, 0.40, 0.6]), np.array([0.52, 0.36, 0.6])
+    poses = [Pose.from_euler(p0 + (p1 - p0) * k / (n - 1)) for k in range(n)]
+    solver = ActuatorSolver(robot)
+    plan = plan_optimal(solver, "track", profile=LEProfile(np.linspace(0.0, 2.0, n),
+                                                           np.full(n, 0.20)),
+                        samples=n, poses=poses, robot=robot, keep_feasible=True, margin=0.5)
+    assert plan.robot_feasible.all()
+    back = solver.trajectory(plan.lB0, poses=poses)  # EE2's states of the planned winch
+    worst = 0.0
+    for k, pose in enumerate(poses):
+        state = SimpleNamespace(**{f: np.asarray(getattr(back, f))[k]
+                                   for f in ("C", "D", "tension_D")})
+        W, w = _loaded_np(robot, pose, state)
+        t = np.r_[plan.cable_tensions[k], np.asarray(back.tension_A)[k]]
+        worst = max(worst, float(np.abs(W @ t + w).max()))
+    assert worst < 1e-6
