@@ -54,8 +54,9 @@ class ClosedFormFeasible:
     Attributes
     ----------
     wrench
-        External wrench (6,) [N, N m] on EE1 about O' (e.g. zeros, WireX's default), or None:
-        the robot's weight (:func:`cdpr.statics.wrench.external_wrench`).
+        External wrench (6,) [N, N m] on EE1 about O' (e.g. zeros, WireX's default; it replaces
+        the weight and the passive springs' pull), or None: the robot's weight and springs' pull
+        (:func:`cdpr.statics.wrench.external_wrench`).
     tol
         Relative admissibility tolerance (:func:`cdpr.tensions.problem.admissible`).
     name

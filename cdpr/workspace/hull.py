@@ -187,7 +187,8 @@ def robot_hull(robot: Robot, centre: Any, criteria: Any = None, *, rotation: Any
         A feasible position of O' [m].
     criteria
         Criteria (:mod:`cdpr.workspace.criteria`); default ``[WrenchFeasible()]`` (gravity,
-        and every compliant actuator's wrench at ``lE``, held within the bounds).
+        the passive springs' pull and every compliant actuator's wrench at ``lE``, held within
+        the bounds).
     rotation
         EE1's orientation (3 x 3; default: the model's).
     depth, tol, length, vertex

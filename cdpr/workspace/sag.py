@@ -1,10 +1,10 @@
 r"""Tension feasibility with sagging cables, vectorised over poses: a criterion for maps and hulls.
 
 :class:`SagFeasible` decides, at N poses at once, whether the ordinary cables, the catenary ones
-sagging (:mod:`cdpr.statics.sag_terms`), can hold EE1 (gravity, and each compliant actuator's
-spring tension and EE2's reaction at its target ``lE``) with both ends of every cable within its
-bounds. It is the problem of :func:`cdpr.statics.sagging.solve_sagging` (per pose, IPOPT)
-solved by a fixed number of passes of a fixed point, batched:
+sagging (:mod:`cdpr.statics.sag_terms`), can hold EE1 (gravity, the passive springs' pull, and
+each compliant actuator's spring tension and EE2's reaction at its target ``lE``) with both ends
+of every cable within its bounds. It is the problem of :func:`cdpr.statics.sagging.solve_sagging`
+(per pose, IPOPT) solved by a fixed number of passes of a fixed point, batched:
 
 1. the straight capacity margin and its tensions (:func:`cdpr.tensions.capacity_margin`, the
    batched active-set LP of the straight maps);
@@ -185,7 +185,7 @@ def _shapes(steps: int, a: np.ndarray, b: np.ndarray, T: np.ndarray, EA: np.ndar
 
 @dataclass(frozen=True)
 class SagFeasible:
-    """Gravity (and every actuator's wrench at ``lE``) held with the catenary cables sagging.
+    """Gravity, the springs' pull (and every actuator's wrench at ``lE``) held, cables sagging.
 
     A criterion of :mod:`cdpr.workspace.criteria`'s kind (``name``, ``evaluate``), for
     :func:`cdpr.workspace.hull.robot_hull` (``criteria=[SagFeasible()]``); maps of a sagging
