@@ -399,3 +399,51 @@ def test_the_kept_feasible_winch_plan_balances_the_springs_pull():
         t = np.r_[plan.cable_tensions[k], np.asarray(back.tension_A)[k]]
         worst = max(worst, float(np.abs(W @ t + w).max()))
     assert worst < 1e-6
+
+
+# --------------------------------------------------------------------------------------------
+# elastic FK and the stiffness matrix of a robot with an actuator and a spring
+
+
+def test_elastic_fk_and_stiffness_with_an_actuator_hold_the_spring():
+    """The FK of an equilibrium's unstretched lengths returns to its pose; 1 g more on EE1 moves
+    it by ``K^-1 dw`` (the stiffness matrix against finite differences of elastic_fk)."""
+    from scipy.spatial.transform import Rotation
+
+    from cdpr.fk import elastic_fk
+    from cdpr.kinematics import robot_kinematics
+    from cdpr.statics import stiffness_matrix
+
+    base = cdpr.load_example("eight_cable")
+    stiff = dataclasses.replace(EIGHT_SPRING, stiffness=150.0, rest_length=0.66)  # ~7 N
+    robot = _with(base, stiff)
+    pose = base.pose
+    eq = solve_robot(robot, pose, lE=0.2)
+    nc = len(robot.cables)
+    W, w = _loaded_np(robot, pose, eq.actuators[0])
+    assert np.abs(W @ eq.tensions + w).max() < 1e-9  # the spring's balance, in numpy
+    EA = np.array([c.EA for c in robot.cables])
+    L0 = robot_kinematics(robot, pose).lengths / (1 + eq.tensions[:nc] / EA)  # eq. 32
+    lB0 = float(eq.actuators[0].lB0)
+    fk = elastic_fk(robot, L0, lB0)
+    assert np.abs(fk.pose.position - pose.position).max() < 1e-9
+    assert np.abs(fk.pose.rotation - pose.rotation).max() < 1e-9
+    assert np.abs(elastic_fk(base, L0, lB0).pose.position - pose.position).max() > 1e-4
+    K = stiffness_matrix(robot, pose, eq.tensions[:nc], eq.actuators, unstretched=L0)
+    dm = 1e-3  # [kg]
+    heavy = dataclasses.replace(robot, platform=dataclasses.replace(
+        robot.platform, mass=robot.platform.mass + dm))
+    moved = elastic_fk(heavy, L0, lB0, start=fk.pose).pose
+    d = np.r_[moved.position - fk.pose.position,
+              Rotation.from_matrix(moved.rotation @ fk.pose.rotation.T).as_rotvec()]
+    f = dm * robot.gravity
+    dw = np.r_[f, np.cross(pose.rotation @ robot.platform.center_of_mass, f)]  # in numpy
+    tol = 1e-4 * np.abs(dw).max()
+    assert np.abs(K @ d - dw).max() < tol
+    # the spring's own stiffness (K_s u u^T + f / l (I - u u^T), translation, numpy) is seen
+    v = stiff.anchor - pose.position - pose.rotation @ stiff.attachment
+    length = np.linalg.norm(v)
+    u = v / length
+    force = stiff.stiffness * (length - stiff.rest_length)
+    Ks = stiff.stiffness * np.outer(u, u) + force / length * (np.eye(3) - np.outer(u, u))
+    assert np.abs(Ks @ d[:3]).max() > 10 * tol
