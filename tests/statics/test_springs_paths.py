@@ -447,3 +447,26 @@ def test_elastic_fk_and_stiffness_with_an_actuator_hold_the_spring():
     force = stiff.stiffness * (length - stiff.rest_length)
     Ks = stiff.stiffness * np.outer(u, u) + force / length * (np.eye(3) - np.outer(u, u))
     assert np.abs(Ks @ d[:3]).max() > 10 * tol
+
+
+# --------------------------------------------------------------------------------------------
+# the control loop's whole-robot plant (EE1's cables on the static plan)
+
+
+def test_the_whole_robot_plant_rests_at_the_plans_margin_with_a_spring():
+    from cdpr.control import ControlOptions, simulate_control
+
+    base = cdpr.load_example("eight_cable")
+    robot = _with(base, EIGHT_SPRING)
+    res = simulate_control(robot, 0.21, 0.211, 0.018, seed=None, plant_model="robot",
+                           options=ControlOptions(dt=0.02, hold=0.1))
+    assert res.ee1_offset[0] < 1e-9  # the plan's lengths hold EE1 at rest, spring included
+    state = solve_robot(robot, robot.pose, lB0=float(res.lB0_ff[0])).actuators[0]
+    tA = float(base.actuators[0].tension_A(state.lA))
+    W, w = _loaded_np(robot, robot.pose, state)
+    lo = np.array([c.tension_min for c in base.cables])
+    hi = np.array([c.tension_max for c in base.cables])
+    ref = _margin_lp(W[:, :-1], w + W[:, -1] * tA, lo, hi)  # HiGHS, the spring in numpy
+    assert abs(res.cable_margin[0] - ref) < 1e-6
+    bare_w = w - _spring_np(robot.springs, robot.pose.position, robot.pose.rotation)
+    assert abs(_margin_lp(W[:, :-1], bare_w + W[:, -1] * tA, lo, hi) - ref) > 0.5
