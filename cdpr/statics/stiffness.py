@@ -39,6 +39,7 @@ from cdpr import cache
 from cdpr.actuator.model import ActuatorModel
 from cdpr.errors import InvalidInputError, SingularGeometryError
 from cdpr.kinematics import cable_kinematics, motion_selection
+from cdpr.passive_wrench import spring_wrenches
 from cdpr.pose import Pose
 from cdpr.robot import Robot
 from cdpr.statics.balance import loaded_balance_function
@@ -185,7 +186,7 @@ def stiffness_matrix(
     ------
     InvalidInputError
         Bad tensions, states or lengths, or a state that is not an equilibrium within ``tol``;
-        a robot with catenary cables (named).
+        a robot with catenary cables (named); a passive spring of zero length at the pose.
     SingularGeometryError
         If the cables' and actuators' equations do not determine their unknowns at this pose
         (e.g. a branch of zero length).
@@ -194,6 +195,8 @@ def stiffness_matrix(
     nc = len(robot.cables)
     if not isinstance(pose, Pose):
         raise InvalidInputError("pose", pose, "a cdpr.Pose")
+    if robot.springs:  # a passive spring of zero length: no direction (not a bad tension)
+        spring_wrenches(robot, pose.as_vector()[None])
     t = np.asarray(tensions, dtype=float).ravel() if np.ndim(tensions) <= 1 else None
     if t is None or t.shape != (nc,) or not np.all(np.isfinite(t)):
         raise InvalidInputError("tensions", tensions, f"{nc} finite tensions [N], model order")

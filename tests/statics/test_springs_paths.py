@@ -82,6 +82,10 @@ def test_a_spring_of_zero_length_is_a_typed_error_not_nan(name):
         external_wrench(robot, pose)
     with pytest.raises(InvalidInputError, match="spring 'meet'"):
         solve_robot(robot, pose, lE=lE)
+    if not base.actuators:  # the stiffness names the spring, not the tensions
+        from cdpr.statics import stiffness_matrix
+        with pytest.raises(InvalidInputError, match="spring 'meet'"):
+            stiffness_matrix(robot, pose, np.full(len(base.cables), 200.0))
     # a millimetre away the wrench is finite and the force law's
     near = Pose(pose.position + np.array([0.0, 0.0, 1e-3]), pose.rotation)
     w = external_wrench(robot, near)[0]
