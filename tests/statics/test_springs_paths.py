@@ -474,3 +474,32 @@ def test_the_whole_robot_plant_rests_at_the_plans_margin_with_a_spring():
     assert abs(res.cable_margin[0] - ref) < 1e-6
     bare_w = w - _spring_np(robot.springs, robot.pose.position, robot.pose.rotation)
     assert abs(_margin_lp(W[:, :-1], bare_w + W[:, -1] * tA, lo, hi) - ref) > 0.5
+
+
+def test_the_kept_feasible_plan_with_a_held_actuator_counts_the_spring_once():
+    """Two actuators, one held: the held one's wrench is the loaded system minus the external
+    wrench (planning.feasibility.held_wrench), both with the springs; the spring must be in the
+    planned balance exactly once (numpy spring on top of the springless wrenches)."""
+    from cdpr.actuator import ActuatorSolver
+    from cdpr.planning import plan_optimal
+    from cdpr.statics import actuator_wrench, robot_wrench_matrices
+
+    base = cdpr.load_example("two_actuators")
+    spring = dataclasses.replace(EIGHT_SPRING, stiffness=4.0)  # ~2 N
+    robot = _with(base, spring)
+    solver = ActuatorSolver(robot, "left")
+    plan = plan_optimal(solver, "smooth", lE_from=0.12, lE_to=0.2, duration=4.0, samples=5,
+                        robot=robot, hold=0.15, keep_feasible=True, margin=5.0)
+    assert plan.success and plan.robot_feasible.all()
+    P = np.tile(robot.pose.as_vector(), (plan.lE.size, 1))
+    left = solver.batch(plan.lB0, mode="predict", poses=P)
+    right = ActuatorSolver(robot, "right").batch(np.full(plan.lE.size, 0.15), mode="inverse",
+                                                 poses=P)
+    W = robot_wrench_matrices(base, P, [np.asarray(left.C), np.asarray(right.C)])
+    w = (external_wrench(base, P) + actuator_wrench(base, P, left, "left")
+         + actuator_wrench(base, P, right, "right"))  # the springless robot's wrenches
+    ws = _spring_np([spring], robot.pose.position, robot.pose.rotation)
+    t = np.column_stack([plan.cable_tensions, left.tension_A, right.tension_A])
+    r = np.einsum("nij,nj->ni", W, t) + w
+    assert np.abs(r + ws).max() < 1e-6  # once
+    assert np.abs(r).max() > 1.0 and np.abs(r + 2 * ws).max() > 1.0  # not zero, not twice
