@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from cdpr.errors import InvalidInputError
+from cdpr.passive_wrench import spring_function
 from cdpr.pose import Pose
 from cdpr.robot import Robot
 
@@ -220,3 +221,17 @@ def named_lengths(items: list[str], option: str) -> dict[str, float]:
             raise InvalidInputError(option, text, "NAME=LE with an actuator name and a finite"
                                     " lE [m]")
     return out
+
+
+def spring_rows(robot: Robot, pose: Pose) -> list[dict[str, Any]]:
+    """Each passive spring's data, length [m] and force ``K (l - l0)`` [N] at ``pose``.
+
+    Printed by ``cdpr show`` and ``cdpr tensions``; empty without springs.
+    """
+    if not robot.springs:
+        return []
+    _, lengths, forces = (np.asarray(v, dtype=float).ravel()
+                          for v in spring_function(robot)(pose.as_vector()))
+    return [{"name": s.name, "anchor_m": s.anchor, "stiffness_N_per_m": s.stiffness,
+             "rest_length_m": s.rest_length, "length_m": float(L), "force_N": float(f)}
+            for s, L, f in zip(robot.springs, lengths, forces, strict=True)]

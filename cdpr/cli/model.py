@@ -9,13 +9,18 @@ from typing import Any
 
 import numpy as np
 
-from cdpr.cli.common import add_pose_argument, command, output_file, pose_from_args
+from cdpr.cli.common import (
+    add_pose_argument,
+    command,
+    output_file,
+    pose_from_args,
+    spring_rows,
+)
 from cdpr.errors import InvalidInputError
 from cdpr.io.examples import example_names, example_text, load_example, load_model
 from cdpr.io.model_file import dumps, loads
 from cdpr.io.schema import reference_markdown
 from cdpr.kinematics import motion_selection, robot_kinematics, structure_matrix
-from cdpr.passive_wrench import spring_function
 from cdpr.pose import Pose
 from cdpr.robot import Robot
 
@@ -112,13 +117,7 @@ def run_show(args: argparse.Namespace) -> dict[str, Any]:
         ],
     }
     if robot.springs:  # passive springs: their length and force K (l - l0) at the pose
-        _, lengths, forces = (np.asarray(v, dtype=float).ravel()
-                              for v in spring_function(robot)(pose.as_vector()))
-        out["springs"] = [
-            {"name": s.name, "anchor_m": s.anchor, "stiffness_N_per_m": s.stiffness,
-             "rest_length_m": s.rest_length, "length_m": float(L), "force_N": float(f)}
-            for s, L, f in zip(robot.springs, lengths, forces, strict=True)
-        ]
+        out["springs"] = spring_rows(robot, pose)
     rank = out["structure_rank"]
     if rank["reachable"] is False:
         warnings.warn(

@@ -10,7 +10,7 @@ import argparse
 import warnings
 from typing import Any
 
-from cdpr.cli.common import add_pose_argument, command, pose_from_args
+from cdpr.cli.common import add_pose_argument, command, pose_from_args, spring_rows
 from cdpr.errors import InvalidInputError
 from cdpr.io.examples import load_model
 from cdpr.statics.equilibrium import solve_robot
@@ -59,7 +59,10 @@ def run_tensions(args: argparse.Namespace) -> dict[str, Any]:
         warnings.warn(f"pose {outside}", UserWarning, stacklevel=2)
     eq = solve_robot(robot, pose, lE=args.lE, lB0=args.lB0, solver=args.solver,
                      objective=args.objective, method=args.method, weights=args.weights)
-    return {"model": robot.name, **eq.as_dict()}
+    out = {"model": robot.name, **eq.as_dict()}
+    if robot.springs:  # the passive springs' known pull, part of EE1's external wrench
+        out["springs"] = spring_rows(robot, pose)
+    return out
 
 
 run_tensions.arguments = _tensions_arguments  # type: ignore[attr-defined]

@@ -345,6 +345,12 @@ def test_the_tensions_command_holds_the_springs(tmp_path, capsys):
     O, R = robot.pose.position, robot.pose.rotation
     w = _weight_np(robot, R) + _spring_np(robot.springs, O, R)
     assert np.abs(_cables_np(robot, O, R) @ t + w).max() < 1e-6 * np.abs(w).max()
+    (row,) = out["springs"]  # the spring's pull is printed with the tensions
+    length = np.linalg.norm(COGIRO_SPRING.anchor - O - R @ COGIRO_SPRING.attachment)
+    assert row["name"] == "lift"
+    assert row["force_N"] == pytest.approx(200.0 * (length - 0.4), rel=1e-12)
+    assert main(["tensions", "cogiro", "--json"]) == 0
+    assert "springs" not in json.loads(capsys.readouterr().out)  # the key only with springs
 
 
 # --------------------------------------------------------------------------------------------
