@@ -2,8 +2,11 @@
 
 The paths not covered by tests/statics/test_passive_springs.py (CASPR's planar spring robot: the
 numpy wrench, solve_robot without actuators, elastic FK, stiffness, the map without actuators):
-a robot with a compliant actuator (solve_robot, the map's actuator path), Pott's closed-form
-criterion, the sagging capacity margin and a spring whose two ends meet (no direction).
+a robot with a compliant actuator (solve_robot, the map's actuator path, elastic FK and the
+stiffness matrix), Pott's closed-form criterion, the sagging capacity margin and sagging FK, the
+planner's feasibility and its kept-feasible IPOPT plans (one actuator held too), the trajectory
+check in motion, the hull, ``cdpr tensions``, the control loop's whole-robot plant; a spring
+whose two ends meet (no direction) and careless springs in code and model files.
 
 Oracles, none of them cdpr code: the springs' pull ``K (l - l0) [u; (R b) x u]``, EE1's weight
 (eq. 34), the ordinary cables' columns (eq. 3) and EE2's push through the rod (eq. 36) written
