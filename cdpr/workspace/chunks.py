@@ -310,14 +310,15 @@ def _across(op: np.ufunc, a: np.ndarray) -> np.ndarray:
 
 
 def _degenerate(robot: Robot, P: np.ndarray, C: np.ndarray | None) -> np.ndarray:
-    """Poses where a cable (or a spring branch A-C) has zero length, (n,) bool.
+    """Poses where a cable, a passive spring (or a spring branch A-C) has zero length, (n,) bool.
 
     ``C`` is (k, n, 3), every actuator's node, or None.
     """
     Rt = P[:, 3:12].reshape(-1, 3, 3)  # R^T per pose (R is stored column-major)
-    att = np.array([c.attachment for c in robot.cables] + (
+    fixed = list(robot.cables) + list(robot.springs)  # frame anchor to EE1 attachment
+    att = np.array([c.attachment for c in fixed] + (
         [a.A for a in robot.actuators] if C is not None else [])).reshape(-1, 3)
-    ends = np.array([c.anchor for c in robot.cables]).reshape(-1, 3)
+    ends = np.array([c.anchor for c in fixed]).reshape(-1, 3)
     v = np.matmul(att, Rt)  # (n, k, 3): R a_k
     v += P[:, None, :3]
     v[:, :len(ends)] -= ends

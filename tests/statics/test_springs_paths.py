@@ -96,9 +96,6 @@ def test_a_spring_of_zero_length_is_a_typed_error_not_nan(name):
     np.testing.assert_allclose(w, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
 
 
-@pytest.mark.xfail(reason="cdpr/workspace/chunks.py: _degenerate knows the cables' and spring"
-                          " branches' zero lengths, not the passive springs': the whole map"
-                          " raises instead of marking the one pose ZERO_LENGTH", strict=True)
 def test_the_map_marks_a_zero_length_spring_pose_and_maps_the_others():
     from cdpr.workspace import PoseGrid, Reason, compute_map
 
@@ -106,8 +103,12 @@ def test_the_map_marks_a_zero_length_spring_pose_and_maps_the_others():
     robot = _with(base, PassiveSpring("meet", np.array([0.0, 0.0, 3.0]), np.zeros(3), 50.0, 0.0))
     grid = PoseGrid(np.array([0.0, 0.5]), np.array([0.0]), np.array([3.0]), np.eye(3))
     wmap = compute_map(robot, grid, progress=False)
-    assert wmap.reason[0, 0, 0, 0] == Reason.ZERO_LENGTH
-    assert wmap.reason[1, 0, 0, 0] != Reason.ZERO_LENGTH
+    assert wmap.reason[0, 0, 0, 0] == Reason.ZERO_LENGTH and not wmap.feasible[0, 0, 0, 0]
+    assert wmap.reason[0, 1, 0, 0] != Reason.ZERO_LENGTH
+    alone = compute_map(robot, PoseGrid(np.array([0.5]), np.array([0.0]), np.array([3.0]),
+                                        np.eye(3)), progress=False)  # the other pose by itself
+    assert wmap.feasible[0, 1, 0, 0] == alone.feasible[0, 0, 0, 0]
+    assert wmap.margin[0, 1, 0, 0] == alone.margin[0, 0, 0, 0]
 
 
 # --------------------------------------------------------------------------------------------
