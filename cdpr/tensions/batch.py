@@ -6,13 +6,15 @@ pose with one free redundancy is a batch of one.
 
 from __future__ import annotations
 
+import time as _time
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from cdpr.tensions.inputs import DEFAULT_TOL, checked_objective, default_name
-from cdpr.tensions.line import OUT, pose_buffers
+from cdpr.tensions.line import POSE_OUT, pose_buffers
+from cdpr.tensions.result import LazyText, TensionResult
 from cdpr.tensions.segment import (
     CHUNK,
     TensionSegment,
@@ -127,66 +129,77 @@ class _DefaultNames:
 
 _DEFAULT_NAMES = _DefaultNames()
 
-#: Offset of each scalar of :data:`~cdpr.tensions.line.OUT` after the tensions, ``t_p`` and ``n``.
-_AT = {name: i for i, name in enumerate(OUT)}
 
-
-def exact_one(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, tol: Any, dof: Any
-              ) -> tuple[np.ndarray, bool, str, float, float, float] | None:
+def exact_one(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, tol: Any, dof: Any,
+              start: float) -> TensionResult | None:
     """The exact minimum-norm answer of one pose with one free redundancy, or None.
 
     :func:`segment_answer` on one pose without its array plumbing: the same compiled Function
-    (:func:`cdpr.tensions.line.pose_function`) called through the thread's buffers. Returns
-    ``(tensions (m,) read-only, feasible, reason, residual, violation, margin)``, or None when
-    the inputs are not the plain case (float64 arrays of the right shapes, ``fixed`` None or
-    ``{int: float}``, ``m - k == dof + 1``, a float ``tol``), when one is not finite or a
-    ``tmin > tmax`` (the caller's checks then raise), when the elimination is ill conditioned
-    or a fixed tension is outside its bounds (the general path answers those).
+    (:func:`cdpr.tensions.line.pose_function`) called through the thread's buffers; the inputs
+    are copied in as they are and checked by the Function itself (its ``valid`` output: every
+    entry finite, ``tmin <= tmax``). Returns the :class:`TensionResult` (solver ``"exact"``,
+    objective ``"min-norm"``, its time since ``start``, a :func:`time.perf_counter` reading),
+    or None when the inputs are not the plain case (float64 arrays of the right shapes,
+    ``fixed`` None or ``{int: float}``, ``m - k == dof + 1``, a float ``tol``), when one is not
+    finite or a ``tmin > tmax`` (the caller's checks then raise), when the elimination is ill
+    conditioned or a fixed tension is outside its bounds (the general path answers those).
     """
     if not (type(W) is np.ndarray and type(w) is np.ndarray and type(tmin) is np.ndarray
-            and type(tmax) is np.ndarray and type(dof) is int and type(tol) is float
-            and W.ndim == 2 and W.dtype == w.dtype == tmin.dtype == tmax.dtype == np.float64):
-        return None
+            and type(tmax) is np.ndarray and type(tol) is float and W.dtype is _F8
+            and w.dtype is _F8 and tmin.dtype is _F8 and tmax.dtype is _F8 and W.ndim == 2):
+        return None  # a dtype equal to float64 but not numpy's own object: the general path
     d, m = W.shape
-    if not (d == dof and w.shape == (d,) and tmin.shape == tmax.shape == (m,) and 0 < tol < np.inf):
+    if not (d == dof and type(dof) is int and w.shape == (d,) and tmin.shape == (m,)
+            and tmax.shape == (m,) and 0.0 < tol < _INF):
         return None
     if fixed is None:
         idx: tuple = ()
     elif type(fixed) is dict:
-        for j, v in fixed.items():
-            if not (type(j) is int and 0 <= j < m and type(v) is float):
-                return None
         idx = tuple(sorted(fixed))
+        for j in idx:
+            if not (type(j) is int and 0 <= j < m and type(fixed[j]) is float):
+                return None
     else:
         return None
     if m - len(idx) != d + 1:
         return None
     buf = pose_buffers(d, m, idx)  # objective inputs: the minimum norm's
-    ins, out, free = buf.ins, buf.out, buf.free
-    ins[0][:] = W.reshape(-1)
+    ins = buf.ins
+    buf.mat[:] = W
     ins[1][:] = w
     ins[2][:] = tmin
     ins[3][:] = tmax
-    vals = ins[4]
-    for q, j in enumerate(idx):
-        vals[q] = fixed[j]
+    if idx:
+        vals = ins[4]
+        for q, j in enumerate(idx):
+            vals[q] = fixed[j]
     ins[5][0] = tol
-    buf()
+    buf.run()
+    out = buf.out
     o = out.tolist()
-    base = m + 2 * (d + 1)
-    sc = o[base:]
-    if not (sc[-1] and sc[0]) or sc[_AT["code"]] == 2.0:  # invalid input, SVD or fixed outside
+    base = m + 2 * d + 2  # the scalars of POSE_OUT after the tensions, t_p and n
+    if not (o[-1] and o[base + _OK]) or o[base + _CODE] == 2.0:  # invalid input, SVD or fixed outside
         return None
     t = out[:m].copy()
     t.setflags(write=False)
-    feasible = sc[_AT["feasible"]] == 1.0
-    margin = sc[_AT["margin"]]
-    reason = ""
-    if not feasible:  # code 1: the two cables whose bounds cross (TensionSegment.reason_text)
-        jl, jh = int(sc[_AT["j_lo"]]), int(sc[_AT["j_hi"]])
-        n = o[m + d + 1:base]
-        reason = segment_text(free[jl], free[jh], n[jl] > 0, n[jh] < 0, tmin, tmax,
-                              sc[_AT["lambda_min"]], sc[_AT["lambda_max"]], margin,
-                              _DEFAULT_NAMES)
-    k = len(OUT)
-    return t, feasible, reason, sc[k], sc[k + 1], margin
+    margin = o[base + _MARGIN]
+    if o[base + _FEASIBLE] == 1.0:
+        return TensionResult(t, True, "", o[base + _RESIDUAL], o[base + _VIOLATION], margin, "exact",
+                             "min-norm", _time.perf_counter() - start)
+    # code 1: the two cables whose bounds cross (TensionSegment.reason_text)
+    jl, jh = int(o[base + _J_LO]), int(o[base + _J_HI])
+    free, n = buf.free, o[m + d + 1:base]
+    reason = LazyText(segment_text, free[jl], free[jh], n[jl] > 0, n[jh] < 0, tmin.copy(),
+                      tmax.copy(), o[base + _LAMBDA_MIN], o[base + _LAMBDA_MAX], margin,
+                      _DEFAULT_NAMES)  # the bounds copied: the caller may reuse its arrays
+    return TensionResult(t, False, reason, o[base + _RESIDUAL], o[base + _VIOLATION], margin, "exact",
+                         "min-norm", _time.perf_counter() - start)
+
+
+#: Offsets of :func:`exact_one`'s scalars in :data:`~cdpr.tensions.line.POSE_OUT` (``valid`` last).
+(_OK, _FEASIBLE, _CODE, _MARGIN, _LAMBDA_MIN, _LAMBDA_MAX, _J_LO, _J_HI, _RESIDUAL,
+ _VIOLATION) = (POSE_OUT.index(k) for k in ("ok", "feasible", "code", "margin", "lambda_min",
+                                            "lambda_max", "j_lo", "j_hi", "residual", "violation"))
+assert POSE_OUT[-1] == "valid"
+_F8 = np.dtype(np.float64)
+_INF = float("inf")

@@ -29,6 +29,7 @@ compiled: the same expressions, the same numbers).
 
 from __future__ import annotations
 
+import threading
 from typing import Any
 
 import casadi as ca
@@ -45,8 +46,21 @@ from cdpr.tensions.formulas import (
     smin,
 )
 
-__all__ = ["COMPILE_AFTER", "OUT", "POSE_OUT", "Buffers", "buffers", "compiled", "evaluate",
-           "evaluate_one", "line_function", "pose_buffers", "pose_function", "segment_function"]
+__all__ = [
+    "COMPILE_AFTER",
+    "OUT",
+    "POSE_OUT",
+    "Buffers",
+    "PerThread",
+    "buffers",
+    "compiled",
+    "evaluate",
+    "evaluate_one",
+    "line_function",
+    "pose_buffers",
+    "pose_function",
+    "segment_function",
+]
 
 #: A pivot of the elimination below this fraction of the largest: not ``ok`` (the SVD decides).
 PIVOT_RATIO = 1e-8
@@ -305,12 +319,13 @@ def evaluate_one(fn: ca.Function, *args: np.ndarray) -> np.ndarray:
 class Buffers:
     """One thread's input and output buffers of a Function and their trigger (:func:`buffers`).
 
-    Fill :attr:`ins` in place, call the object, read :attr:`out` (overwritten by the next
-    call). The Function is evaluated interpreted for its first :data:`COMPILE_AFTER` calls, then
-    :func:`compiled` (the same expressions: the same numbers); the buffers stay the same arrays.
+    Fill :attr:`ins` in place, call the object (or :attr:`run`, the same without a Python
+    method in between), read :attr:`out` (overwritten by the next call). The Function is
+    evaluated interpreted for its first :data:`COMPILE_AFTER` calls, then :func:`compiled` (the
+    same expressions: the same numbers); the buffers stay the same arrays.
     """
 
-    __slots__ = ("_buf", "_ev", "_left", "fn", "free", "ins", "out")
+    __slots__ = ("_buf", "_ev", "_left", "fn", "free", "ins", "mat", "out", "run")
 
     def __init__(self, fn: ca.Function, free: tuple[int, ...] = ()) -> None:
         self.fn, self.free, self._left = fn, free, COMPILE_AFTER
@@ -323,14 +338,19 @@ class Buffers:
         for i, a in enumerate(self.ins):
             self._buf.set_arg(i, memoryview(a))
         self._buf.set_res(0, memoryview(self.out))
+        # what a call runs: the trigger itself once compiled (no Python step in between)
+        self.run = self._counted if self._left else self._ev
+
+    def _counted(self) -> None:
+        """One interpreted evaluation, counted; the last one binds the compiled Function."""
+        self._left -= 1
+        if not self._left:
+            self._bind(compiled(self.fn))
+        self._ev()
 
     def __call__(self) -> None:
-        """Evaluate the Function on :attr:`ins` into :attr:`out`."""
-        if self._left:
-            self._left -= 1
-            if not self._left:
-                self._bind(compiled(self.fn))
-        self._ev()
+        """Evaluate the Function on :attr:`ins` into :attr:`out` (as :attr:`run` does)."""
+        self.run()
 
 
 def buffers(fn: ca.Function) -> Buffers:
@@ -338,14 +358,42 @@ def buffers(fn: ca.Function) -> Buffers:
     return cached(thread_key("tensions.buffer", fn.name()), lambda: Buffers(fn))
 
 
+class PerThread:
+    """Each thread's own object of one cache entry, ``build(*args)`` on the thread's first :meth:`get`.
+
+    The entry itself (in :mod:`cdpr.cache`, keyed without the thread) is shared; the objects
+    live in a :class:`threading.local`, so they go with their thread, and a thread finds its
+    own with one attribute read (no second cache lookup per call).
+    """
+
+    __slots__ = ("_args", "_build", "_local")
+
+    def __init__(self, build: Any, *args: Any) -> None:
+        self._build, self._args, self._local = build, args, threading.local()
+
+    def get(self) -> Any:
+        """The calling thread's object (built on its first call)."""
+        try:
+            return self._local.value
+        except AttributeError:
+            value = self._local.value = self._build(*self._args)
+            return value
+
+
 def pose_buffers(d: int, m: int, idx: tuple[int, ...]) -> Buffers:
     """The thread's :class:`Buffers` of :func:`pose_function` ``(d, m, idx)``, the minimum norm's.
 
-    One cache lookup per call; the objective inputs (``t_ref = 0``, weights one) are set once
-    (the caller sets ``tol``, ``s[0]``); ``free`` holds the free cables' indices.
+    One cache lookup per call (the entry a :class:`PerThread`); the objective inputs
+    (``t_ref = 0``, weights one) are set once (the caller sets ``tol``, ``s[0]``); ``free``
+    holds the free cables' indices, ``mat`` the input ``W`` as a (d, m) view.
     """
-    def build() -> Buffers:
-        b = Buffers(pose_function(d, m, idx), tuple(j for j in range(m) if j not in idx))
-        b.ins[5][1 + m:] = 1.0
-        return b
-    return cached(thread_key("tensions.pose_buffer", d, m, idx), build)
+    return cached(("tensions.pose_buffer", d, m, idx),
+                  lambda: PerThread(_pose_buffers, d, m, idx)).get()
+
+
+def _pose_buffers(d: int, m: int, idx: tuple[int, ...]) -> Buffers:
+    """New :class:`Buffers` of :func:`pose_buffers` (one thread's)."""
+    b = Buffers(pose_function(d, m, idx), tuple(j for j in range(m) if j not in idx))
+    b.ins[5][1 + m:] = 1.0
+    b.mat = b.ins[0].reshape(d, m)
+    return b

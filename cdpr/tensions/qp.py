@@ -143,10 +143,9 @@ def distribute(
     start = _time.perf_counter()
     if (exact and objective == "min-norm" and reference is None and weights is None
             and names is None and solver in _AVAILABLE):  # one pose, one free redundancy
-        one = exact_one(W, w, tmin, tmax, fixed, tol, dof)
+        one = exact_one(W, w, tmin, tmax, fixed, tol, dof, start)
         if one is not None:
-            out = TensionResult(*one, "exact", objective, _time.perf_counter() - start)
-            return out.require() if strict else out
+            return one.require() if strict else one
     if dof not in range(1, 7):
         raise InvalidInputError("dof", dof, "the wrench's rows, an integer in 1..6")
     W = checked_wrench_matrix(W, batch=False, rows=dof)

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
 
 from cdpr.errors import InfeasibleTensionError
 
-__all__ = ["LazyMargin", "TensionResult"]
+__all__ = ["LazyMargin", "LazyText", "TensionResult"]
 
 
 class LazyMargin:
@@ -47,7 +47,34 @@ class LazyMargin:
         return self._compute is None
 
 
-@dataclass(frozen=True)
+class LazyText:
+    """A text (an infeasible answer's reason) written when first read, once.
+
+    ``fn(*args)`` (returns the text) runs on the first :meth:`value` only: building the words
+    of a reason costs more than the answer it explains, and most callers read only the verdict.
+    Two threads reading it first may both write it (the same text); no lock is needed.
+    """
+
+    __slots__ = ("_args", "_fn", "_text")
+
+    def __init__(self, fn: Callable[..., str], *args: Any) -> None:
+        self._fn: Callable[..., str] | None = fn
+        self._args, self._text = args, ""
+
+    def value(self) -> str:
+        """The text, written on the first call."""
+        fn = self._fn
+        if fn is not None:
+            self._text = fn(*self._args)
+            self._fn, self._args = None, ()
+        return self._text
+
+    def __reduce__(self) -> tuple:
+        """Pickled (and deep-copied) as the text itself."""
+        return (str, (self.value(),))
+
+
+@dataclass(frozen=True, slots=True, init=False)
 class TensionResult:
     """Outcome of :func:`distribute` at one pose.
 
@@ -62,7 +89,9 @@ class TensionResult:
     reason
         ``""`` when feasible, else ``"bound i (name) ..."``, ``"wrench outside the span of the
         cables ..."`` (:data:`cdpr.tensions.segment.SEGMENT_REASONS` code 3) or
-        ``"solver failed ..."``.
+        ``"solver failed ..."`` (written when first read: :class:`LazyText`).
+    reason_value
+        What :attr:`reason` reads: the text, or the :class:`LazyText` writing it.
     residual
         ``|W t + w|_inf`` [N, N m] (NaN when no tensions).
     violation
@@ -86,13 +115,35 @@ class TensionResult:
 
     tensions: np.ndarray
     feasible: bool
-    reason: str
+    reason_value: str | LazyText = field(repr=False)
     residual: float
     violation: float
     margin_value: float | LazyMargin = field(repr=False)
     solver: str
     objective: str
     time: float
+
+    def __init__(self, tensions: np.ndarray, feasible: bool, reason_value: str | LazyText,
+                 residual: float,
+                 violation: float, margin_value: float | LazyMargin, solver: str, objective: str,
+                 time: float) -> None:
+        # the frozen fields set through their slots (a frozen dataclass' own __init__ goes
+        # through object.__setattr__ per field: twice the cost of this, on every call)
+        _SET[0](self, tensions)
+        _SET[1](self, feasible)
+        _SET[2](self, reason_value)
+        _SET[3](self, residual)
+        _SET[4](self, violation)
+        _SET[5](self, margin_value)
+        _SET[6](self, solver)
+        _SET[7](self, objective)
+        _SET[8](self, time)
+
+    @property
+    def reason(self) -> str:
+        """Why the answer is infeasible (``""`` when feasible; written when first read)."""
+        r: Any = self.reason_value
+        return r if type(r) is str else r.value()
 
     @property
     def margin(self) -> float:
@@ -121,3 +172,7 @@ class TensionResult:
                 f" {self.reason}", reason=self.reason
             )
         return self
+
+
+#: The slots' setters of :class:`TensionResult`'s fields, in order (its ``__init__``).
+_SET = tuple(getattr(TensionResult, f.name).__set__ for f in fields(TensionResult))
