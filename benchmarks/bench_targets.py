@@ -44,6 +44,10 @@ from cdpr.tensions import (
     distribute,
     distribute_batch,
 )
+from cdpr.tensions.inputs import checked_array, checked_bounds, checked_wrench_matrix
+from cdpr.tensions.problem import admissible, eliminate
+from cdpr.tensions.qp import QP_RANGE
+from cdpr.tensions.qpcall import build_qp, solve_qp
 from cdpr.workspace import PoseGrid, compute_map
 
 QUICK = os.environ.get("CDPR_BENCH_QUICK", "") not in ("", "0")
@@ -301,6 +305,24 @@ def tension_rows() -> None:
         return [capacity_margin(Wc[i][None], wc[i][None], lc[None], hc[None], none)
                 for i in range(m)]
 
+    def qp_floor(s, o):
+        """The least a checked per-call QP API does: validation, elimination, QP, check, result."""
+        out = []
+        for i in range(m):
+            t0 = time.perf_counter()
+            W = checked_wrench_matrix(Wc[i], batch=False)
+            w = checked_array("w", wc[i], (6,), "a finite external wrench [N, N m]")
+            lo, hi = checked_bounds(lc, hc, W.shape[1])
+            E = eliminate(W[None], w[None], lo[None], hi[None], none, np.zeros((1, 0)))
+            sc = float(E.scale[0]) / QP_RANGE
+            x, status = solve_qp(build_qp(E.WF[0], E.b[0], E.loF[0], E.hiF[0], None, None, sc,
+                                          True), s, o)
+            t = x * sc
+            res, viol, ok = admissible(W, w, t, lo, hi, 1e-7, sc * QP_RANGE)
+            out.append(TensionResult(t, bool(ok) and not status, status, float(res), float(viol),
+                                     np.nan, s, "min-norm", time.perf_counter() - t0))
+        return out
+
     for solver in ("daqp", "quadprog", "proxqp", "osqp", "clarabel"):
         opts = SOLVER_OPTIONS.get(solver, {})
         with warnings.catch_warnings():
@@ -313,6 +335,7 @@ def tension_rows() -> None:
                     "margin": margin_alone,
                     "read": lambda s=solver: [distribute(Wc[i], wc[i], lc, hc, solver=s).margin
                                               for i in range(m)],
+                    "floor": lambda s=solver: qp_floor(s, None),
                 })
             except Exception as e:  # a backend not installed
                 print(f"{solver}: {e}")
@@ -320,6 +343,13 @@ def tension_rows() -> None:
         row("QP path <= 1.3x raw", f"distribute(..., solver={solver!r}) on CoGiRo", t["cdpr"] / m,
             f"raw qpsolvers.solve_qp({solver}) (baselines.qp)", t["raw"] / m, "<= 1.3x",
             t["cdpr"] / t["raw"] <= 1.3)
+        floor_ok = sum(r.feasible for r in out["floor"])
+        row("QP path floor", f"distribute(..., solver={solver!r}) on CoGiRo", t["cdpr"] / m,
+            "the least per-call work of a checked API: input checks, the elimination Function,"
+            " the qpsolvers.Problem built and solved, one admissibility check, a TensionResult",
+            t["floor"] / m, "", None,
+            note=f"the floor is {t['floor'] / t['raw']:.2f}x the raw call; {floor_ok}/{m} of"
+            f" its answers admissible (cdpr {sum(r.feasible for r in out['cdpr'])}/{m})")
         row("QP path, margin read", f"distribute(..., solver={solver!r}).margin on CoGiRo",
             t["read"] / m, "raw qpsolvers call + the exact capacity margin of the pose alone"
             " (capacity_margin, one pose; distribute computes it only when read)",

@@ -33,7 +33,7 @@ import numpy as np
 
 from cdpr.cache import cached
 from cdpr.tensions.formulas import elimination_function, residual_function, scale_function
-from cdpr.tensions.line import evaluate
+from cdpr.tensions.line import SMALL, buffers, evaluate
 from cdpr.tensions.nullspace import min_norm_null_space
 
 __all__ = ["OUTSIDE_SPAN", "RANK_RTOL", "Eliminated", "admissible", "eliminate", "force_scale",
@@ -132,6 +132,8 @@ def eliminate(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray, idx:
     """
     n, d, m = W.shape
     k = idx.size
+    if n == 1:  # one pose: through the thread's buffers of the elimination Function
+        return _eliminate_one(W, w, lo, hi, idx, vals)
     vals = np.broadcast_to(vals, (n, k))
     if k:
         free = free_cables(m, idx)
@@ -145,6 +147,32 @@ def eliminate(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray, idx:
     lo, hi = _rows_of(lo, n), _rows_of(hi, n)
     return Eliminated(np.arange(m), idx, W, -w, lo, hi, vals, np.full(n, np.inf),
                       force_scale(w, lo, hi))
+
+
+def _eliminate_one(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                   idx: np.ndarray, vals: np.ndarray) -> Eliminated:
+    """:func:`eliminate` of one pose (``W`` (1, d, m)): :func:`elimination_function` on it.
+
+    The same Function :func:`eliminate` maps over poses (every cable free included: its
+    ``W_F = W``, ``b = -w``, the same force scale), called once through the thread's buffers;
+    the arrays of the answer are the pose's own (views of one copy of the output).
+    """
+    _, d, m = W.shape
+    k = idx.size
+    b = buffers(elimination_function(d, m, tuple(idx.tolist())))
+    ins = b.ins
+    ins[0][:] = W.reshape(-1)
+    ins[1][:] = w.reshape(-1)
+    ins[2][:] = lo.reshape(-1)
+    ins[3][:] = hi.reshape(-1)
+    ins[4][:] = vals.reshape(-1)
+    b.run()
+    out = b.out.copy()
+    f = m - k
+    e = d * f
+    return Eliminated(free_cables(m, idx), idx, out[:e].reshape(1, d, f), out[None, e:e + d],
+                      out[None, e + d:e + d + f], out[None, e + d + f:e + d + 2 * f],
+                      vals.reshape(1, k), out[-2:-1], out[-1:])
 
 
 def _rows_of(a: np.ndarray, n: int) -> np.ndarray:
@@ -260,8 +288,25 @@ def residual_violation(W: np.ndarray, w: np.ndarray, t: np.ndarray, lo: np.ndarr
     Both NaN for non-finite tensions (:func:`cdpr.tensions.formulas.residual_violation_sx`,
     mapped over the leading axes). The measures :func:`admissible` judges.
     """
+    fn = residual_function(*W.shape[-2:])
+    if W.ndim == 2 and w.ndim == lo.ndim == hi.ndim == 1 and t.ndim <= 2 and t.size <= SMALL * W.shape[1]:
+        # one pose, a few tension vectors (a QP answer's candidates): its data copied in once,
+        # each vector through the thread's buffers as :func:`evaluate` does (the same numbers)
+        b = buffers(fn)
+        ins = b.ins
+        ins[0][:] = W.reshape(-1)
+        ins[1][:] = w
+        ins[3][:] = lo
+        ins[4][:] = hi
+        rows = t.reshape(-1, W.shape[1])
+        out = np.empty((rows.shape[0], 2))
+        for i in range(rows.shape[0]):
+            ins[2][:] = rows[i]
+            b.run()
+            out[i] = b.out
+        return out[:, 0].reshape(t.shape[:-1]), out[:, 1].reshape(t.shape[:-1])
     lead, flat = _rows(W.reshape(*W.shape[:-2], -1), w, t, lo, hi)
-    out = evaluate(residual_function(*W.shape[-2:]), *flat)
+    out = evaluate(fn, *flat)
     return out[:, 0].reshape(lead), out[:, 1].reshape(lead)
 
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 import time as _time
 from collections.abc import Mapping, Sequence
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -233,10 +232,9 @@ def distribute(
         # a distribution within every bound is known: the margin is >= 0, the QP is feasible
         # and the verdict is its answer's admissibility; the margin is computed when read
         best = qp()[2]
-        if best is not None:  # the margin's data copied: the caller may reuse its arrays
-            E1 = replace(E0, WF=E0.WF.copy())
+        if best is not None:  # E0's arrays are its own (eliminate copies one pose's data)
             return done(best[0], True, "", LazyMargin(
-                lambda: margin_of(E1, sol, tol=tol)["margin"][0]), res=best[1], viol=best[2])
+                lambda: margin_of(E0, sol, tol=tol)["margin"][0]), res=best[1], viol=best[2])
     cap = margin_of(E0, sol, tol=tol)
     nm = checked_names(names, m)
     margin, tc = float(cap["margin"][0]), cap["tensions"][0]

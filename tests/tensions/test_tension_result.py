@@ -116,3 +116,23 @@ def test_two_threads_on_different_shapes_get_the_single_thread_answers():
     for th in threads:
         th.join()
     assert not errors, errors[:3]
+
+
+def test_lazy_qp_margin_is_the_problems_after_the_caller_reuses_its_arrays():
+    """A feasible QP answer's margin, read after W, w and the bounds were overwritten in place,
+    is still the capacity margin of the problem that was solved (scipy HiGHS LP oracle)."""
+    from scipy.optimize import linprog
+
+    rng = np.random.default_rng(11)
+    W = rng.normal(size=(6, 8))
+    t_in = rng.uniform(10.0, 40.0, 8)
+    w, lo, hi = -W @ t_in, np.full(8, 1.0), np.full(8, 50.0)
+    # the oracle: max s s.t. W t = -w, lo + s <= t <= hi - s (variables t, s)
+    c = np.r_[np.zeros(8), -1.0]
+    A_ub = np.block([[-np.eye(8), np.ones((8, 1))], [np.eye(8), np.ones((8, 1))]])
+    lp = linprog(c, A_ub=A_ub, b_ub=np.r_[-lo, hi], A_eq=np.c_[W, np.zeros(6)], b_eq=-w,
+                 bounds=[(None, None)] * 9, method="highs")
+    r = distribute(W, w, lo, hi, solver="daqp")
+    assert r.feasible and type(r.margin_value) is LazyMargin and not r.margin_value.computed
+    W[:], w[:], lo[:], hi[:] = 0.0, 1.0, 5.0, 6.0  # the caller's arrays reused
+    assert abs(r.margin - lp.x[-1]) <= 1e-7 * 50.0
