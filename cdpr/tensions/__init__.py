@@ -46,7 +46,9 @@ residual and violation), evaluated over N poses in :mod:`~cdpr.tensions.problem`
 solutions, the span test, admissibility, relative tolerances) and composed with the segment of one
 free redundancy into the whole answer of a pose in :mod:`~cdpr.tensions.line`, on which
 :mod:`~cdpr.tensions.segment`, :mod:`~cdpr.tensions.margin`, :mod:`~cdpr.tensions.batch` and
-:mod:`~cdpr.tensions.qp` build (the QP built and solved in :mod:`~cdpr.tensions.qpcall`);
+:mod:`~cdpr.tensions.qp` build (the QP built and solved in :mod:`~cdpr.tensions.qpcall`, its
+answer's polished candidates and their admissibility one Function in
+:mod:`~cdpr.tensions.qpcheck`);
 :mod:`~cdpr.tensions.closed_form`, :mod:`~cdpr.tensions.nullspace` and the shared input checks in
 :mod:`~cdpr.tensions.inputs`.
 """

@@ -28,8 +28,9 @@ from cdpr.tensions.line import evaluate_one
 from cdpr.tensions.margin import margin_of, unit_solutions
 from cdpr.tensions.nullspace import interior_function
 from cdpr.tensions.objectives_extra import EXTRA_OBJECTIVES, distribute_extra
-from cdpr.tensions.problem import admissible, clearance, eliminate, residual_violation
+from cdpr.tensions.problem import admissible, clearance, eliminate, residual_violation, wrench_scale
 from cdpr.tensions.qpcall import build_qp, solve_qp
+from cdpr.tensions.qpcheck import candidates_function
 from cdpr.tensions.result import LazyMargin, TensionResult
 from cdpr.tensions.segment import SEGMENT_REASONS
 
@@ -64,9 +65,10 @@ def distribute(
     and needs no solver (``exact=True``, see below). Otherwise the QP in ``t_F``, posed at unit
     force scale, is sent to the solver with the tight options and budgets of
     :data:`SOLVER_OPTIONS` (overridable). The answer is polished (re-solved on its active set,
-    projected onto the equalities) and re-checked here: it is admissible only when every bound
+    projected onto the equalities) and re-checked here, in one compiled Function of the pose
+    (:func:`~cdpr.tensions.qpcheck.candidates_function`): it is admissible only when every bound
     violation is at most ``tol`` times the problem's tension scale and ``|W t + w|_inf`` at most
-    ``tol`` times its wrench scale (:func:`cdpr.tensions.problem.admissible`); otherwise the
+    ``tol`` times its wrench scale (the rule of :func:`cdpr.tensions.problem.admissible`); otherwise the
     reason says the solver failed on a feasible problem.
 
     One path for every input type, built on :mod:`cdpr.tensions.problem` (the elimination, the
@@ -216,15 +218,16 @@ def distribute(
         if np.all(np.isfinite(x)):
             # the solver's answer, re-solved on its active set and projected onto the equalities
             # (polishes of the solver's tolerances): the most accurate admissible one, checked
-            # independently; a backend's failure status leaves only the polishes
-            cands = [_polish(E, t, ref, wts, _ACTIVE * sc * QP_RANGE), _project(E, t)]
-            if not status:
-                cands.append(t)
-            C = np.array(cands)
-            res, viol, ok = admissible(W, w, C, lo, hi, tol, sc * QP_RANGE)
-            if ok.any():
-                i = int(np.argmin(np.where(ok, np.maximum(res, viol), np.inf)))
-                best = (C[i], res[i], viol[i])
+            # independently, in one Function call; a backend's failure status leaves only the
+            # polishes (:mod:`cdpr.tensions.qpcheck`)
+            ts = sc * QP_RANGE
+            out = evaluate_one(candidates_function(dof, m, tuple(E.idx.tolist())), W, w, lo, hi,
+                               E.vals[0], t, _ZERO if ref is None else ref,
+                               _ONE if wts is None else wts,
+                               np.array([_ACTIVE * ts, tol * float(wrench_scale(W, w, ts)),
+                                         tol * ts, 0.0 if status else 1.0]))
+            if out[m + 2]:
+                best = (out[:m].copy(), float(out[m]), float(out[m + 1]))
         memo.append((t, status, best))
         return memo[0]
 
@@ -300,37 +303,6 @@ QP_RANGE = 100.0
 #: A free tension within this fraction of the force scale of a bound is on the QP's active set.
 _ACTIVE = 1e-9
 
-
-def _project(E: Any, t: np.ndarray) -> np.ndarray:
-    """``t`` moved onto the equalities ``W_F t_F = b`` by the least-squares correction."""
-    out = t.copy()
-    WF, b = E.WF[0], E.b[0]
-    out[E.free] += np.linalg.lstsq(WF, b - WF @ t[E.free], rcond=None)[0]
-    return out
-
-
-def _polish(E: Any, t: np.ndarray, ref: np.ndarray | None, wts: np.ndarray | None,
-            tol: float) -> np.ndarray:
-    """The QP's answer ``t`` re-solved exactly on its active set (one pose of ``E``).
-
-    The free cables within ``tol`` [N] of a bound are held at it; the others minimise the
-    objective ``(t - t_ref)^T D (t - t_ref)`` on the equalities (a weighted minimum-norm
-    least-squares solve), so the answer satisfies them and the held bounds to rounding.
-    """
-    free, WF, b = E.free, E.WF[0], E.b[0]
-    tF = t[free]
-    loF, hiF = E.loF[0], E.hiF[0]
-    at_lo, at_hi = tF - loF <= tol, hiF - tF <= tol
-    x = np.where(at_lo, loF, np.where(at_hi, hiF, tF))
-    move = ~(at_lo | at_hi)
-    if move.any() and wts is None:  # minimum norm: t_ref = 0, D = I
-        c = b - WF[:, ~move] @ x[~move]
-        x[move] = np.linalg.lstsq(WF[:, move], c, rcond=None)[0]
-    elif move.any():
-        r, s = ref[free], 1.0 / np.sqrt(wts[free])
-        A = WF[:, move] * s[move]
-        c = b - WF[:, ~move] @ x[~move] - WF[:, move] @ r[move]
-        x[move] = r[move] + s[move] * np.linalg.lstsq(A, c, rcond=None)[0]
-    out = t.copy()
-    out[free] = x
-    return out
+#: The minimum norm's objective inputs of :func:`~cdpr.tensions.qpcheck.candidates_function`
+#: (``t_ref = 0``, ``D = I``), broadcast to any number of cables.
+_ZERO, _ONE = np.zeros(1), np.ones(1)
