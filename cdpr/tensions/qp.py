@@ -26,11 +26,10 @@ from cdpr.tensions.inputs import (
 )
 from cdpr.tensions.line import evaluate_one
 from cdpr.tensions.margin import margin_of, unit_solutions
-from cdpr.tensions.nullspace import interior_function
 from cdpr.tensions.objectives_extra import EXTRA_OBJECTIVES, distribute_extra
-from cdpr.tensions.problem import admissible, clearance, eliminate, residual_violation, wrench_scale
-from cdpr.tensions.qpcall import build_qp, solve_qp
-from cdpr.tensions.qpcheck import candidates_function
+from cdpr.tensions.problem import admissible, eliminate, residual_violation, wrench_scale
+from cdpr.tensions.qpcall import build_qp, qp_problem, solve_qp
+from cdpr.tensions.qpcheck import candidates_function, prep_one
 from cdpr.tensions.result import LazyMargin, TensionResult
 from cdpr.tensions.segment import SEGMENT_REASONS
 
@@ -191,15 +190,27 @@ def distribute(
             return done(bt.tensions[0], bt.feasible[0],
                         "" if bt.feasible[0] else seg.reason_text(0, names), bt.margin[0], "exact",
                         bt.residual[0], bt.violation[0])
-    E0 = eliminate(W[None], w[None], lo[None], hi[None], idx, vals[None])  # the margin's problem
-    sol = unit_solutions(E0)
-    tol_e, sc = tol * float(E0.scale[0]), float(E0.scale[0]) / QP_RANGE
-    regular = bool(sol[5][0])
     # the QP, a cable whose bounds coincide fixed at that tension (a QP bound lb == ub upsets
     # active-set solvers such as quadprog)
     pinned = np.flatnonzero(hi - lo <= 0.0)
     if pinned.size:
         pinned = np.setdiff1d(pinned, idx)
+    # two or more free redundancies, a well-conditioned pose: its elimination (the margin's
+    # problem), the test that a distribution within every bound is known (t_p or the
+    # mid-range's projection onto the solutions) and the QP's data in one Function call; the
+    # margin's solutions computed when needed. Otherwise (or ill conditioned: the SVD decides
+    # regularity) the same steps in numpy, the margin first.
+    prep = prep_one(W, w, lo, hi, idx, vals, QP_RANGE) if nf >= dof + 2 else None
+    if prep is not None:
+        E0, inside, data = prep
+        regular, sol = True, None
+        if pinned.size:  # the QP's data are those of the pinned cables eliminated too
+            data = None
+    else:
+        E0 = eliminate(W[None], w[None], lo[None], hi[None], idx, vals[None])  # the margin's
+        sol, data, inside = unit_solutions(E0), None, False
+        regular = bool(sol[5][0])
+    tol_e, sc = tol * float(E0.scale[0]), float(E0.scale[0]) / QP_RANGE
     memo: list = []
 
     def qp() -> tuple[np.ndarray, str, tuple | None]:
@@ -212,8 +223,10 @@ def distribute(
                           np.concatenate([vals, lo[pinned]])[None])
         rf = None if wts is None else ref[E.free]
         wf = None if wts is None else wts[E.free]
-        x, status = solve_qp(build_qp(E.WF[0], E.b[0], E.loF[0], E.hiF[0], rf, wf, sc,
-                                      regular and not pinned.size), solver, solver_options)
+        problem = (build_qp(E.WF[0], E.b[0], E.loF[0], E.hiF[0], rf, wf, sc,
+                            regular and not pinned.size) if data is None
+                   else qp_problem(*data, rf, wf, sc))
+        x, status = solve_qp(problem, solver, solver_options)
         t, best = E.embed((x * sc)[None])[0], None
         if np.all(np.isfinite(x)):
             # the solver's answer, re-solved on its active set and projected onto the equalities
@@ -231,14 +244,15 @@ def distribute(
         memo.append((t, status, best))
         return memo[0]
 
-    if nf >= dof + 2 and regular and E0.fixed_clearance[0] >= -tol_e and _inside(sol):
+    if nf >= dof + 2 and regular and E0.fixed_clearance[0] >= -tol_e and inside:
         # a distribution within every bound is known: the margin is >= 0, the QP is feasible
         # and the verdict is its answer's admissibility; the margin is computed when read
         best = qp()[2]
         if best is not None:  # E0's arrays are its own (eliminate copies one pose's data)
             return done(best[0], True, "", LazyMargin(
-                lambda: margin_of(E0, sol, tol=tol)["margin"][0]), res=best[1], viol=best[2])
-    cap = margin_of(E0, sol, tol=tol)
+                lambda: margin_of(E0, unit_solutions(E0) if sol is None else sol,
+                                  tol=tol)["margin"][0]), res=best[1], viol=best[2])
+    cap = margin_of(E0, unit_solutions(E0) if sol is None else sol, tol=tol)
     nm = checked_names(names, m)
     margin, tc = float(cap["margin"][0]), cap["tensions"][0]
     if cap["singular"][0]:
@@ -276,21 +290,6 @@ def distribute(
             status = "returned no finite tensions"
     return done(t, False, f"solver failed: {solver} {status} (the problem is feasible:"
                 f" margin {margin:.3g} N)", margin)
-
-
-def _inside(sol: tuple[np.ndarray, ...]) -> bool:
-    """True when a known distribution of one pose is within every free bound (margin >= 0).
-
-    Tried on the pose's :func:`~cdpr.tensions.margin.unit_solutions`: ``t_p``, then the
-    mid-range's projection onto the solutions, ``t_p + N N^T (c - t_p)`` (``c = (t_min +
-    t_max) / 2``, N orthonormal; :func:`~cdpr.tensions.nullspace.interior_function`). A
-    sufficient test only: False says nothing.
-    """
-    loF, hiF, tp, N = sol[1][0], sol[2][0], sol[3][0], sol[4][0]
-    if clearance(tp, loF, hiF) >= 0.0:
-        return True
-    out = evaluate_one(interior_function(*N.shape), tp, N, 0.5 * (loF + hiF), loF, hiF)
-    return bool(out[-1] >= 0.0)
 
 
 #: The installed backends (a solver name outside them takes the checked path, which says so).

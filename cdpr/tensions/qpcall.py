@@ -14,9 +14,11 @@ from typing import Any
 import numpy as np
 import qpsolvers
 
+from cdpr.tensions.line import evaluate_one
 from cdpr.tensions.problem import svd_solutions
+from cdpr.tensions.qpcheck import rows_function
 
-__all__ = ["SOLVER_OPTIONS", "build_qp", "solve_qp"]
+__all__ = ["SOLVER_OPTIONS", "build_qp", "qp_problem", "solve_qp"]
 
 SOLVER_OPTIONS: dict[str, dict[str, Any]] = {
     "osqp": {
@@ -66,18 +68,26 @@ def build_qp(WF: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     deficient (``regular`` False), replaced by an independent set (its left singular vectors).
     """
     f = WF.shape[1]
+    if regular:  # rows_function: the rows of W_F scaled to unit norm, at unit scale
+        d = WF.shape[0]
+        out = evaluate_one(rows_function(d, f), WF, b, lo, hi, np.array([scale]))
+        e = d * f
+        return qp_problem(out[:e].reshape(d, f), out[e:e + d], out[e + d:e + d + f],
+                          out[e + d + f:e + d + 2 * f], ref, wts, scale)
+    rows = svd_solutions(WF, b)[3]
+    return qp_problem(rows @ WF, rows @ b / scale, lo / scale, hi / scale, ref, wts, scale)
+
+
+def qp_problem(A: np.ndarray, b: np.ndarray, lb: np.ndarray, ub: np.ndarray,
+               ref: np.ndarray | None, wts: np.ndarray | None, scale: float
+               ) -> qpsolvers.Problem:
+    """The :class:`qpsolvers.Problem` of :func:`build_qp` from its data at unit scale (copied)."""
+    f = A.shape[1]
     if wts is None:
         P, q = np.eye(f), np.zeros(f)
     else:
         P, q = np.diag(wts), -wts * ref / scale
-    if regular:
-        rows = np.sqrt(np.einsum("ij,ij->i", WF, WF))
-        rows[rows == 0.0] = 1.0
-        A, bb = WF / rows[:, None], b / (rows * scale)
-    else:
-        rows = svd_solutions(WF, b)[3]
-        A, bb = rows @ WF, rows @ b / scale
-    return qpsolvers.Problem(P, q, A=A, b=bb, lb=lo / scale, ub=hi / scale)
+    return qpsolvers.Problem(P, q, A=A.copy(), b=b.copy(), lb=lb.copy(), ub=ub.copy())
 
 
 def solve_qp(problem: qpsolvers.Problem, solver: str, solver_options: Mapping[str, Any] | None

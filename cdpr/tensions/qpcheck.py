@@ -1,4 +1,8 @@
-r"""A QP answer's polished candidates and their admissibility: one Function per problem shape.
+r"""The QP of one pose around its backend call: one Function before, one after, per shape.
+
+Before (:func:`prep_function`): the pose's elimination, its free solutions at unit scale, the
+test that a distribution within every bound is known, and the QP's data at unit scale
+(:func:`rows_function`). After (:func:`candidates_function`), as follows.
 
 :func:`~cdpr.tensions.qp.distribute` sends the QP of a pose to a backend, then keeps the most
 accurate admissible of three candidates: the answer re-solved on its active set (the free cables
@@ -8,7 +12,7 @@ the equalities (the minimum-norm correction) and, when the backend reported succ
 itself. :func:`candidates_function` is that step as one CasADi Function of the pose's data and
 the answer, built once per shape (:mod:`cdpr.cache`) and called through the thread's buffers
 (compiled once used often): the elimination of :mod:`~cdpr.tensions.formulas`
-(:func:`~cdpr.tensions.formulas.eliminate_sx`), the two least-squares corrections by their
+(:func:`~cdpr.tensions.formulas.elimination_function`), the two least-squares corrections by their
 normal equations, and each candidate's residual and violation
 (:func:`~cdpr.tensions.formulas.residual_violation_sx`), judged by the one admissibility rule
 of :func:`cdpr.tensions.problem.admissible` (its two thresholds are inputs).
@@ -21,12 +25,19 @@ consistent); a candidate that is not finite is not admissible.
 
 from __future__ import annotations
 
+from typing import Any
+
 import casadi as ca
+import numpy as np
 
 from cdpr.cache import cached
-from cdpr.tensions.formulas import eliminate_sx, pose_symbols, residual_violation_sx, smax
+from cdpr.tensions.formulas import elimination_function, pose_symbols, residual_violation_sx, smax, smin
+from cdpr.tensions.line import evaluate_one
+from cdpr.tensions.nullspace import interior_function, null_space_function
+from cdpr.tensions.problem import NE_RTOL, Eliminated, free_cables
 
-__all__ = ["CANDIDATES_OUT", "candidates_function"]
+__all__ = ["CANDIDATES_OUT", "PREP_FLAGS", "candidates_function", "prep_function", "prep_one",
+           "rows_function"]
 
 #: Scalar outputs of :func:`candidates_function` after the chosen tensions (m).
 CANDIDATES_OUT = ("residual", "violation", "admissible", "choice")
@@ -48,6 +59,16 @@ def _min_norm(A: ca.SX, c: ca.SX) -> ca.SX:
     return ca.if_else(good, y, ridge)
 
 
+def _eliminated(syms: tuple, d: int, m: int, idx: tuple[int, ...]) -> tuple:
+    """:func:`~cdpr.tensions.formulas.elimination_function` on the pose's symbols, as lists."""
+    out = elimination_function(d, m, idx)(*syms)
+    f = m - len(idx)
+    e = d * f
+    WF = [[out[i * f + j] for j in range(f)] for i in range(d)]
+    return (WF, [out[e + i] for i in range(d)], [out[e + d + j] for j in range(f)],
+            [out[e + d + f + j] for j in range(f)], out[e + d + 2 * f], out[e + d + 2 * f + 1])
+
+
 def candidates_function(d: int, m: int, idx: tuple[int, ...]) -> ca.Function:
     """The candidates of a QP answer of one pose and the most accurate admissible one.
 
@@ -64,7 +85,7 @@ def candidates_function(d: int, m: int, idx: tuple[int, ...]) -> ca.Function:
         syms, (W, w, lo, hi, vals) = pose_symbols(d, m, len(idx))
         t, ref, wts = ca.SX.sym("t", m), ca.SX.sym("ref", m), ca.SX.sym("wts", m)
         s = ca.SX.sym("s", 4)
-        WF, b, loF, hiF, _ = eliminate_sx(W, w, lo, hi, vals, idx)
+        WF, b, loF, hiF, _, _ = _eliminated(syms, d, m, idx)
         free = [j for j in range(m) if j not in idx]
         f = len(free)
         A0, bv = ca.SX(d, f), ca.vertcat(*b)
@@ -107,3 +128,105 @@ def candidates_function(d: int, m: int, idx: tuple[int, ...]) -> ca.Function:
         name = f"tension_candidates_{d}_{m}_" + "_".join(map(str, idx))
         return ca.Function(name, [*syms, t, ref, wts, s], [out])
     return cached(("tensions.candidates", d, m, idx), build)
+
+
+def _rows_sx(WF: list, b: list, lo: list, hi: list, scale: Any) -> list:
+    """The QP's data at unit scale: ``A`` (W_F's rows scaled to unit norm), ``b``, bounds."""
+    out_A, out_b = [], []
+    for row, bi in zip(WF, b, strict=True):
+        acc = row[0] * row[0]
+        for x in row[1:]:
+            acc = acc + x * x
+        n = ca.sqrt(acc)
+        n = ca.if_else(n == 0.0, 1.0, n)
+        out_A += [x / n for x in row]
+        out_b.append(bi / (n * scale))
+    return [*out_A, *out_b, *[x / scale for x in lo], *[x / scale for x in hi]]
+
+
+def rows_function(d: int, f: int) -> ca.Function:
+    r"""The QP of a regular eliminated pose at unit scale: ``A x = b / s``, ``lo / s <= x <= hi / s``.
+
+    Inputs ``W_F`` (d * f, row-major), ``b`` (d) [N, N m], ``lo``, ``hi`` (f) [N], ``s`` (1) the
+    scale [N]; output ``A`` (d * f, row-major: ``W_F``'s rows scaled to unit norm, a zero row
+    kept), its right-hand side (d), ``lb``, ``ub`` (f).
+    """
+    def build() -> ca.Function:
+        Wv, bv = ca.SX.sym("WF", d * f), ca.SX.sym("b", d)
+        lo, hi, s = ca.SX.sym("lo", f), ca.SX.sym("hi", f), ca.SX.sym("s")
+        WF = [[Wv[i * f + j] for j in range(f)] for i in range(d)]
+        out = _rows_sx(WF, [bv[i] for i in range(d)], [lo[j] for j in range(f)],
+                       [hi[j] for j in range(f)], s)
+        return ca.Function(f"tension_qp_rows_{d}_{f}", [Wv, bv, lo, hi, s], [ca.vertcat(*out)])
+    return cached(("tensions.qp_rows", d, f), build)
+
+
+#: Outputs of :func:`prep_function` after the elimination's (W_F, b, lo_F, hi_F, clearance,
+#: scale), ``t_p`` (f) and the basis (f * r): the flags, then the QP's data.
+PREP_FLAGS = ("regular", "inside", "valid")
+
+
+def prep_function(d: int, m: int, idx: tuple[int, ...], qp_range: float) -> ca.Function:
+    """Everything :func:`~cdpr.tensions.qp.distribute` needs of a pose before its QP, one Function.
+
+    Inputs as :func:`~cdpr.tensions.formulas.elimination_function` (``W`` (d * m, row-major),
+    ``w``, ``lo``, ``hi``, ``vals``); ``f = m - k >= d + 2`` free cables, ``r = f - d``. Output:
+    the elimination's outputs (W_F, b, lo_F, hi_F, fixed clearance, force scale ``c``), the
+    free solutions of the problem at unit scale (``b / c``, ``lo_F / c``, ``hi_F / c``:
+    :func:`~cdpr.tensions.nullspace.null_space_function`'s ``t_p`` (f) and basis (f * r)), then
+    :data:`PREP_FLAGS` (``regular`` as :func:`~cdpr.tensions.nullspace.min_norm_null_space`
+    says it, where False the caller takes the general path; ``inside``: ``t_p`` or the
+    mid-range's projection onto the solutions within every free bound
+    (:func:`~cdpr.tensions.nullspace.interior_function`'s clearance), a sufficient test that
+    the margin is >= 0; ``valid``: every input finite and ``lo <= hi``), then the
+    QP's data at the scale ``c / qp_range`` (:func:`rows_function`: A (d * f), b (d), lb, ub (f)).
+    """
+    def build() -> ca.Function:
+        syms, (_, _, lo, hi, _) = pose_symbols(d, m, len(idx))
+        WF, b, loF, hiF, clear, scale = _eliminated(syms, d, m, idx)
+        f = len(loF)
+        r = f - d
+        flat = [x for row in WF for x in row]
+        bu = [x / scale for x in b]
+        lu, hu = [x / scale for x in loF], [x / scale for x in hiF]
+        ns = null_space_function(d, f)(ca.vertcat(*flat), ca.vertcat(*bu), NE_RTOL)
+        tp, N, regular = ns[:f], ns[f:f + f * r], ns[-1]
+        lU, hU = ca.vertcat(*lu), ca.vertcat(*hu)
+        interior = interior_function(f, r)  # t_p itself (t_ref = t_p), the mid-range's point
+        own, gap = interior(tp, N, tp, lU, hU)[-1], interior(tp, N, 0.5 * (lU + hU), lU, hU)[-1]
+        inside = ca.logic_or(own >= 0.0, gap >= 0.0)
+        valid = smin([ca.fabs(x) < ca.inf for x in ca.vertsplit(ca.vertcat(*syms))]
+                     + [lo[j] <= hi[j] for j in range(m)])
+        qp = _rows_sx(WF, b, loF, hiF, scale / qp_range)
+        out = ca.vertcat(*flat, *b, *loF, *hiF, clear, scale, tp, N, regular, inside, valid, *qp)
+        name = f"tension_qp_prep_{d}_{m}_" + "_".join(map(str, idx))
+        return ca.Function(name, list(syms), [out])
+    return cached(("tensions.qp_prep", d, m, idx, qp_range), build)
+
+
+def prep_one(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray, idx: np.ndarray,
+             vals: np.ndarray, qp_range: float) -> tuple | None:
+    """:func:`prep_function` on one checked pose (W (d, m), w (d), lo, hi (m), vals (k)).
+
+    Returns ``(E, inside, (A, b, lb, ub))``: the :class:`~cdpr.tensions.problem.Eliminated`
+    pose (its arrays its own), the ``inside`` flag and the QP's data at unit scale; None where
+    the pose is not regular (the caller's general path decides it).
+    """
+    d, m = W.shape
+    k = idx.size
+    f = m - k
+    r = f - d
+    out = evaluate_one(prep_function(d, m, tuple(idx.tolist()), qp_range), W, w, lo, hi,
+                       vals).copy()
+    e = d * f
+    at = e + d + 2 * f + 2 + f + f * r  # the flags
+    if not (out[at] and out[at + 2]):
+        return None
+    E = Eliminated(free_cables(m, idx), idx, out[:e].reshape(1, d, f), out[None, e:e + d],
+                   out[None, e + d:e + d + f], out[None, e + d + f:e + d + 2 * f],
+                   vals.reshape(1, k), out[e + d + 2 * f:e + d + 2 * f + 1],
+                   out[e + d + 2 * f + 1:e + d + 2 * f + 2])
+    q = at + 3
+    data = (out[q:q + e].reshape(d, f), out[q + e:q + e + d], out[q + e + d:q + e + d + f],
+            out[q + e + d + f:q + e + d + 2 * f])
+    return E, bool(out[at + 1]), data
