@@ -45,9 +45,10 @@ from cdpr.tensions import (
     distribute_batch,
 )
 from cdpr.tensions.inputs import checked_array, checked_bounds, checked_wrench_matrix
-from cdpr.tensions.problem import admissible, eliminate
+from cdpr.tensions.problem import admissible
 from cdpr.tensions.qp import QP_RANGE
-from cdpr.tensions.qpcall import build_qp, solve_qp
+from cdpr.tensions.qpcall import qp_problem, solve_qp
+from cdpr.tensions.qpcheck import prep_one
 from cdpr.workspace import PoseGrid, compute_map
 
 QUICK = os.environ.get("CDPR_BENCH_QUICK", "") not in ("", "0")
@@ -306,17 +307,20 @@ def tension_rows() -> None:
                 for i in range(m)]
 
     def qp_floor(s, o):
-        """The least a checked per-call QP API does: validation, elimination, QP, check, result."""
+        """The least a checked per-call QP API does (the floor of the QP path).
+
+        Validation, the elimination and the QP's data (one compiled Function), the qpsolvers
+        call, the answer's admissibility, a result.
+        """
         out = []
         for i in range(m):
             t0 = time.perf_counter()
             W = checked_wrench_matrix(Wc[i], batch=False)
             w = checked_array("w", wc[i], (6,), "a finite external wrench [N, N m]")
             lo, hi = checked_bounds(lc, hc, W.shape[1])
-            E = eliminate(W[None], w[None], lo[None], hi[None], none, np.zeros((1, 0)))
+            E, _, data = prep_one(W, w, lo, hi, none, np.zeros(0), QP_RANGE)
             sc = float(E.scale[0]) / QP_RANGE
-            x, status = solve_qp(build_qp(E.WF[0], E.b[0], E.loF[0], E.hiF[0], None, None, sc,
-                                          True), s, o)
+            x, status = solve_qp(qp_problem(*data, None, None, sc), s, o)
             t = x * sc
             res, viol, ok = admissible(W, w, t, lo, hi, 1e-7, sc * QP_RANGE)
             out.append(TensionResult(t, bool(ok) and not status, status, float(res), float(viol),
@@ -345,8 +349,9 @@ def tension_rows() -> None:
             t["cdpr"] / t["raw"] <= 1.3)
         floor_ok = sum(r.feasible for r in out["floor"])
         row("QP path floor", f"distribute(..., solver={solver!r}) on CoGiRo", t["cdpr"] / m,
-            "the least per-call work of a checked API: input checks, the elimination Function,"
-            " the qpsolvers.Problem built and solved, one admissibility check, a TensionResult",
+            "the least per-call work of a checked API: input checks, the elimination and the QP's"
+            " data (one compiled Function), the qpsolvers.Problem built and solved, one"
+            " admissibility check, a TensionResult",
             t["floor"] / m, "", None,
             note=f"the floor is {t['floor'] / t['raw']:.2f}x the raw call; {floor_ok}/{m} of"
             f" its answers admissible (cdpr {sum(r.feasible for r in out['cdpr'])}/{m})")

@@ -5,8 +5,9 @@
 - an infeasible answer's reason (a :class:`~cdpr.tensions.result.LazyText` on the exact fast
   path) is the text of the general path (the same problem given as lists, which writes it at
   once), and stays so when the caller changes its bound arrays after the call;
-- two threads calling the one-pose exact path on problems of different shapes (different
-  compiled Functions and per-thread buffers) get, bit for bit, the answers of one thread.
+- two threads calling the one-pose exact path, or the QP path, on problems of different shapes
+  (different compiled Functions and per-thread buffers) get, bit for bit, the answers of one
+  thread.
 """
 
 from __future__ import annotations
@@ -18,9 +19,12 @@ import threading
 
 import numpy as np
 import pytest
+import qpsolvers
 
 from cdpr.tensions import TensionResult, distribute
 from cdpr.tensions.result import LazyMargin, LazyText
+
+SOLVERS = sorted(set(qpsolvers.available_solvers) & {"daqp", "quadprog", "osqp", "clarabel"})
 
 
 def _problem(seed, d, m, k, feasible):
@@ -136,3 +140,31 @@ def test_lazy_qp_margin_is_the_problems_after_the_caller_reuses_its_arrays():
     assert r.feasible and type(r.margin_value) is LazyMargin and not r.margin_value.computed
     W[:], w[:], lo[:], hi[:] = 0.0, 1.0, 5.0, 6.0  # the caller's arrays reused
     assert abs(r.margin - lp.x[-1]) <= 1e-7 * 50.0
+
+
+def test_two_threads_on_the_qp_path_get_the_single_thread_answers():
+    """The QP path's per-shape Functions (preparation, candidates) through per-thread buffers."""
+    solver = SOLVERS[0]
+    cases = [_problem(s, 6, m, k, feasible=True) for s in range(4) for m, k in ((8, 0), (10, 1))]
+    expected = [distribute(W, w, lo, hi, fx, solver=solver, exact=False)
+                for W, w, lo, hi, fx in cases]
+    assert all(r.solver == solver for r in expected)
+    errors: list = []
+
+    def work(order):
+        try:
+            for _ in range(10):
+                for i in order:
+                    W, w, lo, hi, fx = cases[i]
+                    _same(distribute(W, w, lo, hi, fx, solver=solver, exact=False), expected[i])
+        except BaseException as err:  # reported in the test's thread
+            errors.append(err)
+
+    order = list(range(len(cases)))
+    threads = [threading.Thread(target=work, args=(order,)),
+               threading.Thread(target=work, args=(order[::-1],))]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert not errors, errors[:3]
