@@ -148,6 +148,8 @@ def checked_names(names: Sequence[str] | None, m: int) -> tuple[str, ...]:
 
 def checked_solver(solver: Any) -> str:
     """``solver`` if it is an installed qpsolvers backend (UnknownMethodError listing them otherwise)."""
+    if type(solver) is str and solver in qpsolvers.available_solvers:
+        return solver
     installed = list(qpsolvers.available_solvers)
     if not isinstance(solver, str) or solver not in installed:
         raise UnknownMethodError(
@@ -178,6 +180,13 @@ def checked_objective(objective: Any, reference: Any, weights: Any, lo: np.ndarr
     reference default 0. Reference and weights (m,) or ``shape``. ``extra``: the caller's further
     objectives, named in the unknown objective's error (they are checked as ``"min-norm"``).
     """
+    if objective == "min-norm":
+        if reference is not None or weights is not None:
+            raise InvalidInputError(
+                "reference" if reference is not None else "weights",
+                reference if reference is not None else weights,
+                "None with objective='min-norm' (use 'reference' or 'weighted')")
+        return None, None
     if objective not in OBJECTIVES:
         raise UnknownMethodError("objective", objective, f"one of {list(OBJECTIVES + extra)}")
     m = shape[-1]
@@ -190,13 +199,6 @@ def checked_objective(objective: Any, reference: Any, weights: Any, lo: np.ndarr
             raise InvalidInputError(name, value, f"{expected} of shape {what} (got {a.shape})")
         return a
 
-    if objective == "min-norm":
-        if reference is not None or weights is not None:
-            raise InvalidInputError(
-                "reference" if reference is not None else "weights",
-                reference if reference is not None else weights,
-                "None with objective='min-norm' (use 'reference' or 'weighted')")
-        return None, None
     if objective == "reference":
         ref = (lo + hi) / 2 if reference is None else array(
             "reference", reference, "finite reference tensions [N]")

@@ -70,7 +70,7 @@ def build_qp(WF: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     f = WF.shape[1]
     if regular:  # rows_function: the rows of W_F scaled to unit norm, at unit scale
         d = WF.shape[0]
-        out = evaluate_one(rows_function(d, f), WF, b, lo, hi, np.array([scale]))
+        out = evaluate_one(rows_function(d, f), WF, b, lo, hi, np.array([scale])).copy()
         e = d * f
         return qp_problem(out[:e].reshape(d, f), out[e:e + d], out[e + d:e + d + f],
                           out[e + d + f:e + d + 2 * f], ref, wts, scale)
@@ -81,13 +81,13 @@ def build_qp(WF: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray,
 def qp_problem(A: np.ndarray, b: np.ndarray, lb: np.ndarray, ub: np.ndarray,
                ref: np.ndarray | None, wts: np.ndarray | None, scale: float
                ) -> qpsolvers.Problem:
-    """The :class:`qpsolvers.Problem` of :func:`build_qp` from its data at unit scale (copied)."""
+    """The :class:`qpsolvers.Problem` of :func:`build_qp` from its data at unit scale (kept)."""
     f = A.shape[1]
     if wts is None:
         P, q = np.eye(f), np.zeros(f)
     else:
         P, q = np.diag(wts), -wts * ref / scale
-    return qpsolvers.Problem(P, q, A=A.copy(), b=b.copy(), lb=lb.copy(), ub=ub.copy())
+    return qpsolvers.Problem(P, q, A=A, b=b, lb=lb, ub=ub)
 
 
 def solve_qp(problem: qpsolvers.Problem, solver: str, solver_options: Mapping[str, Any] | None
