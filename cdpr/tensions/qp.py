@@ -74,9 +74,11 @@ def distribute(
     free solutions, the span test, admissibility): with one free redundancy the exact answer is
     :func:`~cdpr.tensions.batch.distribute_batch` on one pose. Otherwise a feasible problem is
     solved as the :class:`qpsolvers.Problem` of :func:`~cdpr.tensions.qpcall.build_qp` and an
-    infeasible one is never sent to a QP backend: when the minimum-norm solution or the
-    mid-range's projection onto the solutions is within every free bound (so the margin is
-    >= 0), the QP is sent at once and its checked answer decides; the capacity margin
+    infeasible one is never sent to a QP backend: when, on a well-conditioned pose, the
+    minimum-norm solution or the mid-range's projection onto the solutions is within every
+    free bound (so the margin is >= 0; one Function prepares the pose,
+    :func:`~cdpr.tensions.qpcheck.prep_function`), the QP is sent at once and its checked
+    answer decides; the capacity margin
     (:func:`~cdpr.tensions.margin.capacity_margin`) is then computed when ``result.margin`` is
     first read (:class:`~cdpr.tensions.result.LazyMargin`). Otherwise the margin decides
     feasibility first. The margin reported is always the capacity margin (docs/model.md), the
