@@ -36,7 +36,7 @@ from cdpr.actuator.model import MODES
 from cdpr.actuator.results import VALIDITY_FLAGS, row_index
 from cdpr.kinematics import gravity_wrench, robot_kinematics
 from cdpr.statics import external_wrench, solve_robot
-from cdpr.statics.loaded import actuator_solvers, actuator_states
+from cdpr.statics.loaded import actuator_solvers, actuator_states, loaded_wrenches
 from cdpr.tensions import (
     SOLVER_OPTIONS,
     TensionResult,
@@ -44,15 +44,20 @@ from cdpr.tensions import (
     distribute,
     distribute_batch,
 )
+from cdpr.tensions.formulas import elimination_function
 from cdpr.tensions.inputs import checked_array, checked_bounds, checked_wrench_matrix
-from cdpr.tensions.problem import admissible
+from cdpr.tensions.line import evaluate, line_function
+from cdpr.tensions.problem import admissible, eliminate
 from cdpr.tensions.qp import QP_RANGE
 from cdpr.tensions.qpcall import qp_problem, solve_qp
 from cdpr.tensions.qpcheck import prep_one
 from cdpr.workspace import PoseGrid, compute_map
+from cdpr.workspace.chunks import tension_bounds
 
 QUICK = os.environ.get("CDPR_BENCH_QUICK", "") not in ("", "0")
 ROUNDS = 2 if QUICK else 5
+#: the actuator's loops take about a millisecond a round: more rounds for a steadier best
+ACTUATOR_ROUNDS = 3 if QUICK else 21
 OUT = Path(__file__).resolve().parent / "results"
 ROWS: list[dict] = []
 
@@ -143,7 +148,7 @@ def actuator_rows() -> None:
     def judged_floor(call, G):
         """The warm loop on the solver's own compiled judged call, no Python around it."""
         x0, p, x, ev = memoryview(call.x0[0]), memoryview(call.p[0]), memoryview(call.x[0]), \
-            call.eval
+            call.trigger
         x0[:] = x
         t0 = time.perf_counter()
         for g in G:
@@ -155,14 +160,20 @@ def actuator_rows() -> None:
     G_p = [memoryview(np.array([b])) for b in L]
     G_e = [memoryview(np.array([a, b])) for a, b in zip(LA, L, strict=True)]
 
-    def buffered_predict():
-        for x in lB0:
-            loop_p.solve(float(x))
+    def buffered_predict():  # Python floats, as the other cdpr loops and the floor take them
+        solve = loop_p.solve
+        for x in L:
+            solve(x)
 
     def buffered_estimate():
-        for x, y in zip(lB0, lA, strict=True):
-            loop_e.solve(float(y), float(x))
+        solve = loop_e.solve
+        for x, y in zip(L, LA, strict=True):
+            solve(y, x)
 
+    loop_p.solve(L[0])  # the first solve after construction starts from the curve: untimed
+    loop_e.solve(LA[0], L[0])
+    starts = (loop_p.n_curve_starts, loop_p.n_cold_starts, loop_e.n_curve_starts,
+              loop_e.n_cold_starts)
     t, _ = best({
         "predict": predict_warm, "estimate": estimate_warm,
         "predict_f": predict_fields, "estimate_f": estimate_fields,
@@ -170,7 +181,9 @@ def actuator_rows() -> None:
         "buf_p": buffered_predict, "buf_e": buffered_estimate,
         "base_p": lambda: b_act.warm_ramp(params, pose, lB0),
         "base_e": lambda: b_act.warm_ramp(params, pose, lB0, lA=lA),
-    })
+    }, rounds=ACTUATOR_ROUNDS)
+    restarts = {"predict": (loop_p.n_curve_starts - starts[0], loop_p.n_cold_starts - starts[1]),
+                "estimate": (loop_e.n_curve_starts - starts[2], loop_e.n_cold_starts - starts[3])}
     for key, base, what in (("predict", "base_p", "predict"), ("estimate", "base_e", "estimate")):
         r = t[key] / t[base]
         floor = "floor_p" if what == "predict" else "floor_e"
@@ -190,19 +203,24 @@ def actuator_rows() -> None:
         row("BufferedSolver <= 1.2x", f"BufferedSolver(solver, {what!r}).solve", t[key] / n,
             "compiled fast_newton warm loop (baselines.actuator)", t[base] / n, "<= 1.2x", r <= 1.2,
             note=("exact readings; " if what == "estimate" else "")
-            + f"the judged call alone (floor): {floor:.2f}x")
+            + f"the judged call alone (floor): {floor:.2f}x; restarts in the timed rounds:"
+            f" {restarts[what][0]} from the curve, {restarts[what][1]} cold")
     # noisy readings (0.1 mm): the exact verdict solves the prediction system at every sample
     # (lA_consistent); the floor of that verdict is the baseline loop plus the same solve
     lA_n = lA + np.random.default_rng(3).normal(0.0, 1e-4, n)
     b_act.warm_ramp_checked(params, pose, lB0[:2], lA_n[:2])
 
+    LA_n = lA_n.tolist()
+
     def buffered_noisy():
-        for x, y in zip(lB0, lA_n, strict=True):
-            loop_e.solve(float(y), float(x))
+        solve = loop_e.solve
+        for x, y in zip(L, LA_n, strict=True):
+            solve(y, x)
 
     t, _ = best({"buf": buffered_noisy,
                  "bare": lambda: b_act.warm_ramp(params, pose, lB0, lA=lA_n),
-                 "checked": lambda: b_act.warm_ramp_checked(params, pose, lB0, lA_n)})
+                 "checked": lambda: b_act.warm_ramp_checked(params, pose, lB0, lA_n)},
+                rounds=ACTUATOR_ROUNDS)
     row("BufferedSolver <= 1.2x", "BufferedSolver(solver, 'estimate').solve, 0.1 mm noise",
         t["buf"] / n, "the same warm loop without a verdict (baselines.actuator)", t["bare"] / n,
         "<= 1.2x", t["buf"] / t["bare"] <= 1.2, note="an exact verdict needs a second solve")
@@ -392,6 +410,27 @@ def map_rows() -> None:
     def judged(X):
         return lambda: batch_rows(solver, mode, G, PG, X, retry=False)
 
+    # the tensions' own floor: their compiled Functions alone (the elimination of the spring
+    # columns and the line margin, cdpr.tensions) on the poses where the actuator is valid,
+    # inputs prepared outside the timing as capacity_margin prepares them
+    st = actuator_states(robot, P, [0.2])
+    ok = np.flatnonzero(st.valid[0])
+    W, w, tA = loaded_wrenches(robot, P[ok], st.subset(ok))
+    lo, hi = tension_bounds(robot, ok.size, tA)
+    idx = np.arange(len(robot.cables), robot.m)
+    E = eliminate(W, w, lo, hi, idx, tA)
+    d, f = E.WF.shape[1:]
+    s = np.zeros((ok.size, 2 + 2 * f))
+    s[:, 1], s[:, 2 + f:] = np.inf, 1.0
+    sc = E.scale[:, None]
+    elim_in = (np.ascontiguousarray(W.reshape(ok.size, -1)), w, lo, hi, tA)
+    line_in = (np.ascontiguousarray(E.WF.reshape(ok.size, -1)), E.b / sc, E.loF / sc,
+               E.hiF / sc, s)
+
+    def tension_calls():
+        evaluate(elimination_function(d, robot.m, tuple(idx.tolist())), *elim_in)
+        return evaluate(line_function(d), *line_in)
+
     t, out = best({
         "cdpr": lambda: compute_map(robot, grid, lE=0.2, progress=False),
         "numpy": lambda: b_map.map_numpy(*args),
@@ -399,6 +438,7 @@ def map_rows() -> None:
         "actuator": actuator_alone,
         "judged": judged(X0),
         "judged_warm": judged(X1),
+        "tension_calls": tension_calls,
     }, rounds=max(2, ROUNDS - 2))
     valid = row_index("converged"), row_index("converged") + len(VALIDITY_FLAGS)
     differ = int(np.sum((out["judged"][:, valid[0]:valid[1]] != 0).all(axis=1)
@@ -417,11 +457,20 @@ def map_rows() -> None:
         t["actuator"] / n, "", None,
         note=f"the tensions and the rest: {(t['cdpr'] - t['actuator']) / n * 1e6:.2f} us/pose;"
              f" the actuator alone caps the rate at {n / t['actuator']:.3g}/s, its compiled"
-             f" judged calls alone (the floor: 4 unrolled Newton steps, the reduced and the full"
-             f" fast_newton, the judge) at {n / t['judged']:.3g}/s"
+             f" judged calls alone (4 unrolled Newton steps, the reduced fast_newton, the full"
+             f" one where the reduced root is not already a root of the full system, the judge)"
+             f" at {n / t['judged']:.3g}/s"
              f" ({t['judged'] / n * 1e6:.2f} us/pose from the characteristic's guesses;"
              f" {t['judged_warm'] / n * 1e6:.2f} us/pose from the previous pose's solution,"
              f" which changes {differ}/{n} verdicts, so the map does not warm-start)")
+    compiled_s = t["judged"] + t["tension_calls"]
+    row("eight_cable map floor (compiled)", "compute_map, seconds per pose", t["cdpr"] / n,
+        "the map's compiled calls alone (the actuator's judged calls and the tensions'"
+        " elimination and line Functions, inputs ready)", compiled_s / n, "", None,
+        note=f"the floor: {n / compiled_s:.3g} poses/s with no numpy or Python around the"
+             f" compiled calls (the tensions' {t['tension_calls'] / n * 1e6:.2f} us/pose on the"
+             f" {ok.size} poses whose actuator is valid); numpy and Python between them"
+             f" {(t['cdpr'] - compiled_s) / n * 1e6:.2f} us/pose")
     cog = cdpr.load_example("cogiro")
     g2 = PoseGrid.box(cog, 0.5 if QUICK else 0.25, bounds=[(-7, 7), (-5, 5), (0.5, 5.5)])
     compute_map(cog, PoseGrid.slice(cog, "z", 2.0, 1.0), progress=False)
@@ -483,11 +532,17 @@ def control_rows() -> None:
                   rounds=2)
     n = out["warm"].t.size
     rate = n / t["warm"]
+    # the held-pose plant of before on the same run: its C-D reads slack while EE1 moves
+    held = simulate_control(eight, 0.21, 0.213, 0.018, ee1_path=path, seed=0,
+                            options=ControlOptions(dt=0.02, hold=0.3), plant_model="actuator")
     row("closed loop >= 200 samples/s", f"simulate_control, eight_cable, EE1 moving ({n} samples),"
         " samples/s", rate, "", None, ">= 200/s after <= 5 s set-up",
         rate >= 200 and t_cold - t["warm"] <= 5, unit="samples/s",
-        note=f"first run {t_cold:.2f} s (set-up {max(t_cold - t['warm'], 0):.2f} s), violations"
-             f" {sum(r.violations().values())}")
+        note=f"plant: the whole robot (RobotDynamics, compiled RK4; EE1 moved by its cables); "
+             f"first run {t_cold:.2f} s (set-up {max(t_cold - t['warm'], 0):.2f} s), violations"
+             f" {sum(r.violations().values())} (EE1's cables included, smallest clearance "
+             f"{np.nanmin(r.cable_margin):.2f} N); the held-pose plant (plant_model='actuator'):"
+             f" violations {sum(held.violations().values())}, C-D slack as EE1's pose jumps")
 
 
 PARTS = {"actuator": actuator_rows, "solve_robot": solve_robot_rows, "tensions": tension_rows,
