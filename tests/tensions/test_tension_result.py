@@ -48,6 +48,27 @@ def _same(a, b):
     assert [a.margin, a.residual, a.violation] == [b.margin, b.residual, b.violation]
 
 
+def _two_threads(one, n, rounds):
+    """``one(i)`` for every case, ``rounds`` times, in two threads (opposite orders) at once."""
+    errors: list = []
+
+    def work(order):
+        try:
+            for _ in range(rounds):
+                for i in order:
+                    one(i)
+        except BaseException as err:  # reported in the test's thread
+            errors.append(err)
+
+    threads = [threading.Thread(target=work, args=(list(range(n)),)),
+               threading.Thread(target=work, args=(list(reversed(range(n))),))]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert not errors, errors[:3]
+
+
 def test_result_is_frozen_without_a_dict_and_copies_with_its_values():
     r = TensionResult(np.zeros(3), False, LazyText("{} {}".format, "bound", 2), 0.0, 0.0,
                       LazyMargin(lambda: -1.5), "exact", "min-norm", 0.0)
@@ -99,27 +120,14 @@ def test_two_threads_on_different_shapes_get_the_single_thread_answers():
     assert {r.solver for r in expected} == {"exact"}
     assert {r.feasible for r in expected} == {True, False}
     expected_text = [r.reason for r in expected]
-    errors: list = []
 
-    def work(order):
-        try:
-            for _ in range(15):
-                for i in order:
-                    W, w, lo, hi, fx = cases[i]
-                    got = distribute(W, w, lo, hi, fx, dof=W.shape[0])
-                    _same(got, expected[i])
-                    assert got.reason == expected_text[i]
-        except BaseException as err:  # reported in the test's thread
-            errors.append(err)
+    def one(i):
+        W, w, lo, hi, fx = cases[i]
+        got = distribute(W, w, lo, hi, fx, dof=W.shape[0])
+        _same(got, expected[i])
+        assert got.reason == expected_text[i]
 
-    order = list(range(len(cases)))
-    threads = [threading.Thread(target=work, args=(order,)),
-               threading.Thread(target=work, args=(order[::-1],))]
-    for th in threads:
-        th.start()
-    for th in threads:
-        th.join()
-    assert not errors, errors[:3]
+    _two_threads(one, len(cases), 15)
 
 
 def test_lazy_qp_margin_is_the_problems_after_the_caller_reuses_its_arrays():
@@ -149,22 +157,9 @@ def test_two_threads_on_the_qp_path_get_the_single_thread_answers():
     expected = [distribute(W, w, lo, hi, fx, solver=solver, exact=False)
                 for W, w, lo, hi, fx in cases]
     assert all(r.solver == solver for r in expected)
-    errors: list = []
 
-    def work(order):
-        try:
-            for _ in range(10):
-                for i in order:
-                    W, w, lo, hi, fx = cases[i]
-                    _same(distribute(W, w, lo, hi, fx, solver=solver, exact=False), expected[i])
-        except BaseException as err:  # reported in the test's thread
-            errors.append(err)
+    def one(i):
+        W, w, lo, hi, fx = cases[i]
+        _same(distribute(W, w, lo, hi, fx, solver=solver, exact=False), expected[i])
 
-    order = list(range(len(cases)))
-    threads = [threading.Thread(target=work, args=(order,)),
-               threading.Thread(target=work, args=(order[::-1],))]
-    for th in threads:
-        th.start()
-    for th in threads:
-        th.join()
-    assert not errors, errors[:3]
+    _two_threads(one, len(cases), 10)
