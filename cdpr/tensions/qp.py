@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 import time as _time
 from collections.abc import Mapping, Sequence
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -27,10 +26,10 @@ from cdpr.tensions.inputs import (
 )
 from cdpr.tensions.line import evaluate_one
 from cdpr.tensions.margin import margin_of, unit_solutions
-from cdpr.tensions.nullspace import interior_function
 from cdpr.tensions.objectives_extra import EXTRA_OBJECTIVES, distribute_extra
-from cdpr.tensions.problem import admissible, clearance, eliminate, residual_violation
-from cdpr.tensions.qpcall import build_qp, solve_qp
+from cdpr.tensions.problem import admissible, eliminate, residual_violation, wrench_scale
+from cdpr.tensions.qpcall import build_qp, qp_problem, solve_qp
+from cdpr.tensions.qpcheck import candidates_function, prep_one
 from cdpr.tensions.result import LazyMargin, TensionResult
 from cdpr.tensions.segment import SEGMENT_REASONS
 
@@ -65,18 +64,21 @@ def distribute(
     and needs no solver (``exact=True``, see below). Otherwise the QP in ``t_F``, posed at unit
     force scale, is sent to the solver with the tight options and budgets of
     :data:`SOLVER_OPTIONS` (overridable). The answer is polished (re-solved on its active set,
-    projected onto the equalities) and re-checked here: it is admissible only when every bound
+    projected onto the equalities) and re-checked here, in one compiled Function of the pose
+    (:func:`~cdpr.tensions.qpcheck.candidates_function`): it is admissible only when every bound
     violation is at most ``tol`` times the problem's tension scale and ``|W t + w|_inf`` at most
-    ``tol`` times its wrench scale (:func:`cdpr.tensions.problem.admissible`); otherwise the
+    ``tol`` times its wrench scale (the rule of :func:`cdpr.tensions.problem.admissible`); otherwise the
     reason says the solver failed on a feasible problem.
 
     One path for every input type, built on :mod:`cdpr.tensions.problem` (the elimination, the
     free solutions, the span test, admissibility): with one free redundancy the exact answer is
     :func:`~cdpr.tensions.batch.distribute_batch` on one pose. Otherwise a feasible problem is
     solved as the :class:`qpsolvers.Problem` of :func:`~cdpr.tensions.qpcall.build_qp` and an
-    infeasible one is never sent to a QP backend: when the minimum-norm solution or the
-    mid-range's projection onto the solutions is within every free bound (so the margin is
-    >= 0), the QP is sent at once and its checked answer decides; the capacity margin
+    infeasible one is never sent to a QP backend: when, on a well-conditioned pose, the
+    minimum-norm solution or the mid-range's projection onto the solutions is within every
+    free bound (so the margin is >= 0; one Function prepares the pose,
+    :func:`~cdpr.tensions.qpcheck.prep_function`), the QP is sent at once and its checked
+    answer decides; the capacity margin
     (:func:`~cdpr.tensions.margin.capacity_margin`) is then computed when ``result.margin`` is
     first read (:class:`~cdpr.tensions.result.LazyMargin`). Otherwise the margin decides
     feasibility first. The margin reported is always the capacity margin (docs/model.md), the
@@ -143,10 +145,9 @@ def distribute(
     start = _time.perf_counter()
     if (exact and objective == "min-norm" and reference is None and weights is None
             and names is None and solver in _AVAILABLE):  # one pose, one free redundancy
-        one = exact_one(W, w, tmin, tmax, fixed, tol, dof)
+        one = exact_one(W, w, tmin, tmax, fixed, tol, dof, start)
         if one is not None:
-            out = TensionResult(*one, "exact", objective, _time.perf_counter() - start)
-            return out.require() if strict else out
+            return one.require() if strict else one
     if dof not in range(1, 7):
         raise InvalidInputError("dof", dof, "the wrench's rows, an integer in 1..6")
     W = checked_wrench_matrix(W, batch=False, rows=dof)
@@ -191,15 +192,27 @@ def distribute(
             return done(bt.tensions[0], bt.feasible[0],
                         "" if bt.feasible[0] else seg.reason_text(0, names), bt.margin[0], "exact",
                         bt.residual[0], bt.violation[0])
-    E0 = eliminate(W[None], w[None], lo[None], hi[None], idx, vals[None])  # the margin's problem
-    sol = unit_solutions(E0)
-    tol_e, sc = tol * float(E0.scale[0]), float(E0.scale[0]) / QP_RANGE
-    regular = bool(sol[5][0])
     # the QP, a cable whose bounds coincide fixed at that tension (a QP bound lb == ub upsets
     # active-set solvers such as quadprog)
     pinned = np.flatnonzero(hi - lo <= 0.0)
     if pinned.size:
         pinned = np.setdiff1d(pinned, idx)
+    # two or more free redundancies, a well-conditioned pose: its elimination (the margin's
+    # problem), the test that a distribution within every bound is known (t_p or the
+    # mid-range's projection onto the solutions) and the QP's data in one Function call; the
+    # margin's solutions computed when needed. Otherwise (or ill conditioned: the SVD decides
+    # regularity) the same steps in numpy, the margin first.
+    prep = prep_one(W, w, lo, hi, idx, vals, QP_RANGE) if nf >= dof + 2 else None
+    if prep is not None:
+        E0, inside, data = prep
+        regular, sol = True, None
+        if pinned.size:  # the QP's data are those of the pinned cables eliminated too
+            data = None
+    else:
+        E0 = eliminate(W[None], w[None], lo[None], hi[None], idx, vals[None])  # the margin's
+        sol, data, inside = unit_solutions(E0), None, False
+        regular = bool(sol[5][0])
+    tol_e, sc = tol * float(E0.scale[0]), float(E0.scale[0]) / QP_RANGE
     memo: list = []
 
     def qp() -> tuple[np.ndarray, str, tuple | None]:
@@ -212,33 +225,36 @@ def distribute(
                           np.concatenate([vals, lo[pinned]])[None])
         rf = None if wts is None else ref[E.free]
         wf = None if wts is None else wts[E.free]
-        x, status = solve_qp(build_qp(E.WF[0], E.b[0], E.loF[0], E.hiF[0], rf, wf, sc,
-                                      regular and not pinned.size), solver, solver_options)
+        problem = (build_qp(E.WF[0], E.b[0], E.loF[0], E.hiF[0], rf, wf, sc,
+                            regular and not pinned.size) if data is None
+                   else qp_problem(*data, rf, wf, sc))
+        x, status = solve_qp(problem, solver, solver_options)
         t, best = E.embed((x * sc)[None])[0], None
         if np.all(np.isfinite(x)):
             # the solver's answer, re-solved on its active set and projected onto the equalities
             # (polishes of the solver's tolerances): the most accurate admissible one, checked
-            # independently; a backend's failure status leaves only the polishes
-            cands = [_polish(E, t, ref, wts, _ACTIVE * sc * QP_RANGE), _project(E, t)]
-            if not status:
-                cands.append(t)
-            C = np.array(cands)
-            res, viol, ok = admissible(W, w, C, lo, hi, tol, sc * QP_RANGE)
-            if ok.any():
-                i = int(np.argmin(np.where(ok, np.maximum(res, viol), np.inf)))
-                best = (C[i], res[i], viol[i])
+            # independently, in one Function call; a backend's failure status leaves only the
+            # polishes (:mod:`cdpr.tensions.qpcheck`)
+            ts = sc * QP_RANGE
+            out = evaluate_one(candidates_function(dof, m, tuple(E.idx.tolist())), W, w, lo, hi,
+                               E.vals[0], t, _ZERO if ref is None else ref,
+                               _ONE if wts is None else wts,
+                               np.array([_ACTIVE * ts, tol * float(wrench_scale(W, w, ts)),
+                                         tol * ts, 0.0 if status else 1.0]))
+            if out[m + 2]:
+                best = (out[:m].copy(), float(out[m]), float(out[m + 1]))
         memo.append((t, status, best))
         return memo[0]
 
-    if nf >= dof + 2 and regular and E0.fixed_clearance[0] >= -tol_e and _inside(sol):
+    if nf >= dof + 2 and regular and E0.fixed_clearance[0] >= -tol_e and inside:
         # a distribution within every bound is known: the margin is >= 0, the QP is feasible
         # and the verdict is its answer's admissibility; the margin is computed when read
         best = qp()[2]
-        if best is not None:  # the margin's data copied: the caller may reuse its arrays
-            E1 = replace(E0, WF=E0.WF.copy())
+        if best is not None:  # E0's arrays are its own (eliminate copies one pose's data)
             return done(best[0], True, "", LazyMargin(
-                lambda: margin_of(E1, sol, tol=tol)["margin"][0]), res=best[1], viol=best[2])
-    cap = margin_of(E0, sol, tol=tol)
+                lambda: margin_of(E0, unit_solutions(E0) if sol is None else sol,
+                                  tol=tol)["margin"][0]), res=best[1], viol=best[2])
+    cap = margin_of(E0, unit_solutions(E0) if sol is None else sol, tol=tol)
     nm = checked_names(names, m)
     margin, tc = float(cap["margin"][0]), cap["tensions"][0]
     if cap["singular"][0]:
@@ -278,21 +294,6 @@ def distribute(
                 f" margin {margin:.3g} N)", margin)
 
 
-def _inside(sol: tuple[np.ndarray, ...]) -> bool:
-    """True when a known distribution of one pose is within every free bound (margin >= 0).
-
-    Tried on the pose's :func:`~cdpr.tensions.margin.unit_solutions`: ``t_p``, then the
-    mid-range's projection onto the solutions, ``t_p + N N^T (c - t_p)`` (``c = (t_min +
-    t_max) / 2``, N orthonormal; :func:`~cdpr.tensions.nullspace.interior_function`). A
-    sufficient test only: False says nothing.
-    """
-    loF, hiF, tp, N = sol[1][0], sol[2][0], sol[3][0], sol[4][0]
-    if clearance(tp, loF, hiF) >= 0.0:
-        return True
-    out = evaluate_one(interior_function(*N.shape), tp, N, 0.5 * (loF + hiF), loF, hiF)
-    return bool(out[-1] >= 0.0)
-
-
 #: The installed backends (a solver name outside them takes the checked path, which says so).
 _AVAILABLE = frozenset(qpsolvers.available_solvers)
 
@@ -303,37 +304,6 @@ QP_RANGE = 100.0
 #: A free tension within this fraction of the force scale of a bound is on the QP's active set.
 _ACTIVE = 1e-9
 
-
-def _project(E: Any, t: np.ndarray) -> np.ndarray:
-    """``t`` moved onto the equalities ``W_F t_F = b`` by the least-squares correction."""
-    out = t.copy()
-    WF, b = E.WF[0], E.b[0]
-    out[E.free] += np.linalg.lstsq(WF, b - WF @ t[E.free], rcond=None)[0]
-    return out
-
-
-def _polish(E: Any, t: np.ndarray, ref: np.ndarray | None, wts: np.ndarray | None,
-            tol: float) -> np.ndarray:
-    """The QP's answer ``t`` re-solved exactly on its active set (one pose of ``E``).
-
-    The free cables within ``tol`` [N] of a bound are held at it; the others minimise the
-    objective ``(t - t_ref)^T D (t - t_ref)`` on the equalities (a weighted minimum-norm
-    least-squares solve), so the answer satisfies them and the held bounds to rounding.
-    """
-    free, WF, b = E.free, E.WF[0], E.b[0]
-    tF = t[free]
-    loF, hiF = E.loF[0], E.hiF[0]
-    at_lo, at_hi = tF - loF <= tol, hiF - tF <= tol
-    x = np.where(at_lo, loF, np.where(at_hi, hiF, tF))
-    move = ~(at_lo | at_hi)
-    if move.any() and wts is None:  # minimum norm: t_ref = 0, D = I
-        c = b - WF[:, ~move] @ x[~move]
-        x[move] = np.linalg.lstsq(WF[:, move], c, rcond=None)[0]
-    elif move.any():
-        r, s = ref[free], 1.0 / np.sqrt(wts[free])
-        A = WF[:, move] * s[move]
-        c = b - WF[:, ~move] @ x[~move] - WF[:, move] @ r[move]
-        x[move] = r[move] + s[move] * np.linalg.lstsq(A, c, rcond=None)[0]
-    out = t.copy()
-    out[free] = x
-    return out
+#: The minimum norm's objective inputs of :func:`~cdpr.tensions.qpcheck.candidates_function`
+#: (``t_ref = 0``, ``D = I``), broadcast to any number of cables.
+_ZERO, _ONE = np.zeros(1), np.ones(1)
