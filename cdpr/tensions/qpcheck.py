@@ -4,15 +4,19 @@ Before (:func:`prep_function`): the pose's elimination, its free solutions at un
 test that a distribution within every bound is known, and the QP's data at unit scale
 (:func:`rows_function`). After (:func:`candidates_function`), as follows.
 
-:func:`~cdpr.tensions.qp.distribute` sends the QP of a pose to a backend, then keeps the most
-accurate admissible of three candidates: the answer re-solved on its active set (the free cables
+:func:`~cdpr.tensions.qp.distribute` sends the QP of a pose to a backend, then keeps an admissible
+one of four candidates: the answer re-solved on its active set (the free cables
 within ``atol`` [N] of a bound held there, the others minimising the objective
-``(t - t_ref)^T D (t - t_ref)`` on the equalities ``W_F t_F = b``), the answer projected onto
+``(t - t_ref)^T D (t - t_ref)`` on the equalities ``W_F t_F = b``), the same re-solve with the
+bounds the first one crossed held too (an interior-point backend stops short of an active bound,
+by more than ``atol``: one active-set step then lands on the optimum), the answer projected onto
 the equalities (the minimum-norm correction) and, when the backend reported success, the answer
-itself. :func:`candidates_function` is that step as one CasADi Function of the pose's data and
-the answer, built once per shape (:mod:`cdpr.cache`) and called through the thread's buffers
+itself. A re-solve as accurate as the best to rounding comes first (the projection and the
+backend's answer are off the optimum by the backend's tolerance).
+:func:`candidates_function` is that step as one CasADi Function of the pose's data and the
+answer, built once per shape (:mod:`cdpr.cache`) and called through the thread's buffers
 (compiled once used often): the elimination of :mod:`~cdpr.tensions.formulas`
-(:func:`~cdpr.tensions.formulas.elimination_function`), the two least-squares corrections by their
+(:func:`~cdpr.tensions.formulas.elimination_function`), the least-squares corrections by their
 normal equations, and each candidate's residual and violation
 (:func:`~cdpr.tensions.formulas.residual_violation_sx`), judged by the one admissibility rule
 of :func:`cdpr.tensions.problem.admissible` (its two thresholds are inputs).
@@ -79,7 +83,10 @@ def candidates_function(d: int, m: int, idx: tuple[int, ...]) -> ca.Function:
     tolerance [N], the admissibility thresholds (``tol`` times the wrench scale and the tension
     scale) and 1 when the backend reported success (its answer is a candidate). Output: the
     chosen tensions (m, NaN when none is admissible), then :data:`CANDIDATES_OUT` (``choice``
-    0 the re-solved answer, 1 the projected, 2 the backend's, -1 none).
+    0 the re-solved answer, 1 the re-solve with the bounds the first one crossed held too, 2 the
+    projected, 3 the backend's, -1 none): the most accurate admissible one (smallest
+    ``max(residual, violation)``), except that an admissible re-solve within
+    ``max(100 least, 1e-6 s[1])`` of the least (as accurate, to rounding) comes first.
     """
     def build() -> ca.Function:
         syms, (W, w, lo, hi, vals) = pose_symbols(d, m, len(idx))
@@ -97,18 +104,29 @@ def candidates_function(d: int, m: int, idx: tuple[int, ...]) -> ca.Function:
         sc = ca.vertcat(*[1.0 / ca.sqrt(wts[j]) for j in free])
         lF, hF = ca.vertcat(*loF), ca.vertcat(*hiF)
         atol = s[0]
+
+        def resolve(at_lo: ca.SX, at_hi: ca.SX) -> ca.SX:
+            """The objective's minimiser on the equalities with the flagged cables held."""
+            x0 = ca.if_else(at_lo, lF, ca.if_else(at_hi, hF, tF))
+            mv = ca.logic_not(ca.logic_or(at_lo, at_hi))
+            held = ca.if_else(mv, r, x0)
+            A = A0 @ ca.diag(ca.if_else(mv, sc, 0.0))
+            rhs = bv - A0 @ held
+            y = _min_norm(A, rhs)
+            y = y + _min_norm(A, rhs - A @ y)  # one refinement: normal equations square cond(A)
+            x = ca.if_else(mv, r + sc * y, x0)
+            return ca.if_else(ca.sum1(mv) > 0, x, x0)
+
         at_lo, at_hi = tF - lF <= atol, hF - tF <= atol
-        x0 = ca.if_else(at_lo, lF, ca.if_else(at_hi, hF, tF))
-        mv = ca.logic_not(ca.logic_or(at_lo, at_hi))
-        held = ca.if_else(mv, r, x0)
-        A = A0 @ ca.diag(ca.if_else(mv, sc, 0.0))
-        y = _min_norm(A, bv - A0 @ held)
-        polish = ca.if_else(mv, r + sc * y, x0)
-        polish = ca.if_else(ca.sum1(mv) > 0, polish, x0)
+        polish = resolve(at_lo, at_hi)
+        # an interior-point backend stops short of a bound that is active: the re-solve then
+        # crosses it; held there too, the re-solve lands on the optimum (one active-set step)
+        grown = resolve(ca.logic_or(at_lo, polish < lF), ca.logic_or(at_hi, polish > hF))
         project = tF + _min_norm(A0, bv - A0 @ tF)
         nan = ca.SX(float("nan"))
         best, res_b, viol_b, metric, choice = [nan] * m, nan, nan, ca.SX(ca.inf), ca.SX(-1.0)
-        for c, xF in enumerate((polish, project, tF)):
+        cands = []
+        for c, xF in enumerate((polish, grown, project, tF)):
             full = [t[j] for j in range(m)]
             for q, j in enumerate(free):
                 full[j] = xF[q]
@@ -116,9 +134,18 @@ def candidates_function(d: int, m: int, idx: tuple[int, ...]) -> ca.Function:
                 full[j] = vals[q]
             res, viol = residual_violation_sx(W, w, full, lo, hi)
             ok = ca.logic_and(res <= s[1], viol <= s[2])
-            if c == 2:
+            if c == 3:
                 ok = ca.logic_and(ok, s[3] == 1)
-            val = ca.if_else(ok, smax([res, viol]), ca.inf)
+            cands.append((full, res, viol, ca.if_else(ok, smax([res, viol]), ca.inf)))
+        # the most accurate admissible one; but a re-solve (the minimiser on its active set) as
+        # accurate to rounding comes first: the projection and the backend's answer are off the
+        # optimum by the backend's tolerance
+        least = smin([val for *_, val in cands])
+        close = ca.fmax(100 * least, 1e-6 * s[1])
+        for c, (full, res, viol, val) in enumerate(cands):
+            if c < 2:
+                val = ca.if_else(ca.logic_and(val < ca.inf, val <= close),
+                                 -1.0 + val / (close + 1e-300), val)
             better = val < metric
             best = [ca.if_else(better, x, y_) for x, y_ in zip(full, best, strict=True)]
             res_b, viol_b = ca.if_else(better, res, res_b), ca.if_else(better, viol, viol_b)

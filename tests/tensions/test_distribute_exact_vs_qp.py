@@ -92,3 +92,29 @@ def test_fast_checks_refuse_what_the_full_checks_refuse(bad):
         return
     with pytest.raises(InvalidInputError):
         distribute(W, w, lo, hi, fixed)
+
+
+def _scan_problem(seed, m=8):
+    """A problem of the scan that found interior-point answers short of an active bound."""
+    rng = np.random.default_rng(seed)
+    W = rng.normal(size=(6, m))
+    W[3:] *= rng.choice([0.05, 0.3, 1.0])
+    t_in = rng.uniform(2.0, 40.0, m)
+    w = -W @ t_in + rng.normal(scale=rng.choice([0.0, 0.5, 5.0, 40.0]), size=6)
+    return W, w, np.full(m, 1.0), np.full(m, 50.0), {m - 1: float(t_in[m - 1])}
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+@pytest.mark.parametrize(("seed", "objective"), [(328, "weighted"), (801, "min-norm"),
+                                                 (2930, "min-norm")])
+def test_an_interior_point_answer_short_of_an_active_bound_is_polished_to_the_optimum(
+        solver, seed, objective):
+    """clarabel stopped 5e-6 N inside a bound active at the optimum (more than the active-set
+    tolerance): the re-solve with the bound it then crossed held lands on the exact answer
+    (the three cases were 1.3e-5, 2.7e-6 and 1.7e-6 N off before)."""
+    W, w, lo, hi, fixed = _scan_problem(seed)
+    kw = {"weights": np.linspace(1.0, 4.0, 8)} if objective == "weighted" else {}
+    fast = distribute(W, w, lo, hi, fixed, objective=objective, **kw)
+    qp = distribute(W, w, lo, hi, fixed, objective=objective, solver=solver, exact=False, **kw)
+    assert fast.feasible and qp.feasible
+    np.testing.assert_allclose(qp.tensions, fast.tensions, rtol=0, atol=1e-8)
