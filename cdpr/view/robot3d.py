@@ -63,7 +63,20 @@ class RobotSegments:
 
 
 def robot_segments(robot: Robot, equilibrium: RobotEquilibrium) -> RobotSegments:
-    """The segments, points and tensions of a robot at an equilibrium (:class:`RobotSegments`)."""
+    """The segments, points and tensions of a robot at an equilibrium (:class:`RobotSegments`).
+
+    Raises
+    ------
+    InvalidInputError
+        ``robot`` not a Robot, or ``equilibrium`` not a
+        :class:`~cdpr.statics.results.RobotEquilibrium` (e.g. a bare Pose: solve it first with
+        :func:`cdpr.statics.solve_robot`).
+    """
+    if not isinstance(robot, Robot):
+        raise InvalidInputError("robot", robot, "a cdpr.Robot")
+    if not isinstance(equilibrium, RobotEquilibrium):
+        raise InvalidInputError("equilibrium", equilibrium,
+                                "a RobotEquilibrium (cdpr.statics.solve_robot(robot, pose, lE))")
     pose = equilibrium.pose
     segs: list[tuple[str, np.ndarray, np.ndarray, float]] = []
     for c in robot.cables:

@@ -65,13 +65,15 @@ def _ordinary(robot: Robot, what: str) -> None:
 
 @dataclass(frozen=True)
 class WrenchFeasible:
-    """Gravity plus every wrench of a convex set is held within the bounds (exact).
+    """EE1's weight, the springs' pull and every wrench of a convex set held in bounds (exact).
+
+    The weight and the passive springs' pull are :func:`cdpr.statics.wrench.external_wrench`'s.
 
     Attributes
     ----------
     wrench_set
         Vertices (K, 6) of the extra wrenches [N, N m] (:func:`cdpr.tensions.box_wrench_set`),
-        or None: gravity alone.
+        or None: the weight and the springs alone.
     tol
         Feasibility tolerance on the margin [N].
     name

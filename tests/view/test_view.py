@@ -149,3 +149,12 @@ def test_plot_hull_rejects_a_non_hull():
         from cdpr.view import plot_hull
 
         plot_hull(object(), "cogiro")
+
+
+def test_robot_segments_refuses_a_pose_for_an_equilibrium():
+    """A careless call with a Pose (not its equilibrium) gets a typed error naming the argument."""
+    from cdpr.view.robot3d import robot_segments
+
+    robot = load_example("cogiro")
+    with pytest.raises(InvalidInputError, match="equilibrium"):
+        robot_segments(robot, robot.pose)
