@@ -123,6 +123,7 @@ def candidates_function(d: int, m: int, idx: tuple[int, ...]) -> ca.Function:
         # crosses it; held there too, the re-solve lands on the optimum (one active-set step)
         grown = resolve(ca.logic_or(at_lo, polish < lF), ca.logic_or(at_hi, polish > hF))
         project = tF + _min_norm(A0, bv - A0 @ tF)
+        project = project + _min_norm(A0, bv - A0 @ project)  # one refinement, as resolve's
         nan = ca.SX(float("nan"))
         best, res_b, viol_b, metric, choice = [nan] * m, nan, nan, ca.SX(ca.inf), ca.SX(-1.0)
         cands = []

@@ -18,7 +18,7 @@ import threading
 import numpy as np
 import pytest
 import qpsolvers
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from cdpr import CdprError, InfeasibleTensionError
@@ -72,6 +72,9 @@ def _returns(fn):
        kind=st.sampled_from(["loose", "tight", "pinned", "infeasible"]),
        solver=st.sampled_from([*SOLVERS, "exact"]),
        objective=st.sampled_from(["min-norm", "reference"]))
+# proxqp's answer at a 1e7 N wrench: the projection's normal equations alone left 9.5e-7 N
+@example(seed=62610757, m=6, k=0, scale=1e5, kind="tight", solver="proxqp",
+         objective="min-norm")
 def test_feasible_answers_pass_an_independent_check(seed, m, k, scale, kind, solver,
                                                     objective):
     W, w, lo, hi, fixed = _problem(seed, m, k, scale, kind)
