@@ -12,9 +12,10 @@ from typing import Any
 
 import numpy as np
 
+from cdpr.cache import cached
 from cdpr.tensions.inputs import DEFAULT_TOL, checked_objective, default_name
-from cdpr.tensions.line import POSE_OUT, pose_buffers
-from cdpr.tensions.result import LazyText, TensionResult
+from cdpr.tensions.line import POSE_OUT, Buffers, PerThread, pose_function
+from cdpr.tensions.result import LazyText, TensionResult, new_result
 from cdpr.tensions.segment import (
     CHUNK,
     TensionSegment,
@@ -23,7 +24,7 @@ from cdpr.tensions.segment import (
     solve_segments,
 )
 
-__all__ = ["TensionBatch", "distribute_batch", "exact_one"]
+__all__ = ["PoseBuffers", "TensionBatch", "distribute_batch", "exact_one"]
 
 
 @dataclass(frozen=True)
@@ -135,71 +136,109 @@ def exact_one(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, tol: Any, dof: A
     """The exact minimum-norm answer of one pose with one free redundancy, or None.
 
     :func:`segment_answer` on one pose without its array plumbing: the same compiled Function
-    (:func:`cdpr.tensions.line.pose_function`) called through the thread's buffers; the inputs
-    are copied in as they are and checked by the Function itself (its ``valid`` output: every
-    entry finite, ``tmin <= tmax``). Returns the :class:`TensionResult` (solver ``"exact"``,
-    objective ``"min-norm"``, its time since ``start``, a :func:`time.perf_counter` reading),
-    or None when the inputs are not the plain case (float64 arrays of the right shapes,
-    ``fixed`` None or ``{int: float}``, ``m - k == dof + 1``, a float ``tol``), when one is not
-    finite or a ``tmin > tmax`` (the caller's checks then raise), when the elimination is ill
-    conditioned or a fixed tension is outside its bounds (the general path answers those).
+    (:func:`cdpr.tensions.line.pose_function`) called through the thread's buffers
+    (:class:`PoseBuffers`); the inputs are copied in as they are and checked by the Function
+    itself (its ``valid`` output: every entry finite, ``tmin <= tmax``). Returns the
+    :class:`TensionResult` (solver ``"exact"``, objective ``"min-norm"``, its time since
+    ``start``, a :func:`time.perf_counter` reading; its tensions a copy, never the caller's or
+    the buffers' memory), or None when the inputs are not the plain case (float64 arrays of the
+    right shapes, ``fixed`` None or ``{int: float}``, ``m - k == dof + 1``, a float ``tol``),
+    when one is not finite or a ``tmin > tmax`` (the caller's checks then raise), when the
+    elimination is ill conditioned or a fixed tension is outside its bounds (the general path
+    answers those).
     """
-    if not (type(W) is np.ndarray and type(w) is np.ndarray and type(tmin) is np.ndarray
-            and type(tmax) is np.ndarray and type(tol) is float and W.dtype is _F8
-            and w.dtype is _F8 and tmin.dtype is _F8 and tmax.dtype is _F8 and W.ndim == 2):
+    if not (type(W) is type(w) is type(tmin) is type(tmax) is _ND and type(tol) is float
+            and W.dtype is w.dtype is tmin.dtype is tmax.dtype is _F8 and W.ndim == 2):
         return None  # a dtype equal to float64 but not numpy's own object: the general path
     d, m = W.shape
-    if not (d == dof and type(dof) is int and w.shape == (d,) and tmin.shape == (m,)
-            and tmax.shape == (m,) and 0.0 < tol < _INF):
+    if not (d == dof and type(dof) is int and w.shape == (d,) and tmin.shape == tmax.shape == (m,)
+            and 0.0 < tol < _INF):
         return None
     if fixed is None:
-        idx: tuple = ()
+        keys: tuple = ()
     elif type(fixed) is dict:
-        idx = tuple(sorted(fixed))
-        for j in idx:
-            if not (type(j) is int and 0 <= j < m and type(fixed[j]) is float):
+        keys = tuple(fixed)  # in the caller's order (PoseBuffers.pos sorts the values)
+        for j, v in fixed.items():  # 7.0 or True equal an int key: not the plain case
+            if type(j) is not int or type(v) is not float:
                 return None
     else:
         return None
-    if m - len(idx) != d + 1:
+    entry = cached(("tensions.pose_call", d, m, keys), lambda: _pose_entry(d, m, keys))
+    if entry is None:  # keys out of range, or not one free redundancy
         return None
-    buf = pose_buffers(d, m, idx)  # objective inputs: the minimum norm's
-    ins = buf.ins
-    buf.mat[:] = W
-    ins[1][:] = w
-    ins[2][:] = tmin
-    ins[3][:] = tmax
-    if idx:
-        vals = ins[4]
-        for q, j in enumerate(idx):
-            vals[q] = fixed[j]
-    ins[5][0] = tol
-    buf.run()
-    out = buf.out
-    o = out.tolist()
-    base = m + 2 * d + 2  # the scalars of POSE_OUT after the tensions, t_p and n
-    if not (o[-1] and o[base + _OK]) or o[base + _CODE] == 2.0:  # invalid input, SVD or fixed outside
+    b = entry.get()
+    b.mat[...] = W
+    b.w[...] = w
+    b.lo[...] = tmin
+    b.hi[...] = tmax
+    if len(keys) == 1:
+        b.vals[0] = v  # the one fixed tension (the check's last value)
+    elif keys:
+        vals = b.vals
+        for q, x in zip(b.pos, fixed.values(), strict=True):
+            vals[q] = x
+    b.s[0] = tol
+    b.run()
+    o = b.out.tolist()
+    if not (o[-1] and o[_OK]) or o[_CODE] == 2.0:  # invalid input, SVD or fixed outside
         return None
-    t = out[:m].copy()
+    t = b.t.copy()
     t.setflags(write=False)
-    margin = o[base + _MARGIN]
-    if o[base + _FEASIBLE] == 1.0:
-        return TensionResult(t, True, "", o[base + _RESIDUAL], o[base + _VIOLATION], margin, "exact",
-                             "min-norm", _time.perf_counter() - start)
+    if o[_FEASIBLE] == 1.0:
+        return new_result(t, True, "", o[_RESIDUAL], o[_VIOLATION], o[_MARGIN], "exact",
+                          "min-norm", _perf() - start)
     # code 1: the two cables whose bounds cross (TensionSegment.reason_text)
-    jl, jh = int(o[base + _J_LO]), int(o[base + _J_HI])
-    free, n = buf.free, o[m + d + 1:base]
+    jl, jh = int(o[_J_LO]), int(o[_J_HI])
+    free, n = b.free, o[m + d + 1:m + 2 * d + 2]
+    margin = o[_MARGIN]
     reason = LazyText(segment_text, free[jl], free[jh], n[jl] > 0, n[jh] < 0, tmin.copy(),
-                      tmax.copy(), o[base + _LAMBDA_MIN], o[base + _LAMBDA_MAX], margin,
+                      tmax.copy(), o[_LAMBDA_MIN], o[_LAMBDA_MAX], margin,
                       _DEFAULT_NAMES)  # the bounds copied: the caller may reuse its arrays
-    return TensionResult(t, False, reason, o[base + _RESIDUAL], o[base + _VIOLATION], margin, "exact",
-                         "min-norm", _time.perf_counter() - start)
+    return new_result(t, False, reason, o[_RESIDUAL], o[_VIOLATION], margin, "exact", "min-norm",
+                      _perf() - start)
 
 
-#: Offsets of :func:`exact_one`'s scalars in :data:`~cdpr.tensions.line.POSE_OUT` (``valid`` last).
+class PoseBuffers(Buffers):
+    """One thread's :class:`~cdpr.tensions.line.Buffers` of :func:`~cdpr.tensions.line.pose_function`.
+
+    Named views of its inputs (``mat`` the input ``W`` as (d, m), ``w``, ``lo``, ``hi``,
+    ``vals``, ``s``) and of its output's tensions (``t``, m), the free cables (``free``) and
+    where each fixed tension of the caller's ``fixed`` (in its order) goes in ``vals``
+    (``pos``). The objective inputs (``t_ref = 0``, weights one: the minimum norm's) are set
+    once; :func:`exact_one` sets ``tol`` (``s[0]``).
+    """
+
+    __slots__ = ("free", "hi", "lo", "mat", "pos", "s", "t", "vals", "w")
+
+
+def _pose_entry(d: int, m: int, keys: tuple[int, ...]) -> PerThread | None:
+    """Each thread's :class:`PoseBuffers` of the fixed cables ``keys`` (ints, in the caller's order).
+
+    None when ``keys`` are not cable indices of ``m`` cables leaving ``d + 1`` free.
+    """
+    if not (all(0 <= j < m for j in keys) and m - len(keys) == d + 1):
+        return None
+    idx = tuple(sorted(keys))
+    return PerThread(_pose_buffers, d, m, idx, tuple(idx.index(j) for j in keys))
+
+
+def _pose_buffers(d: int, m: int, idx: tuple[int, ...], pos: tuple[int, ...]) -> PoseBuffers:
+    """New :class:`PoseBuffers` (one thread's) of the sorted fixed cables ``idx``."""
+    b = PoseBuffers(pose_function(d, m, idx))
+    ins = b.ins
+    b.mat, b.w, b.lo, b.hi, b.vals, b.s = ins[0].reshape(d, m), *ins[1:]
+    b.s[1 + m:] = 1.0
+    b.t, b.free, b.pos = b.out[:m], tuple(j for j in range(m) if j not in idx), pos
+    return b
+
+
+#: Offsets of :func:`exact_one`'s scalars from the end of its output (:data:`POSE_OUT` last).
 (_OK, _FEASIBLE, _CODE, _MARGIN, _LAMBDA_MIN, _LAMBDA_MAX, _J_LO, _J_HI, _RESIDUAL,
- _VIOLATION) = (POSE_OUT.index(k) for k in ("ok", "feasible", "code", "margin", "lambda_min",
-                                            "lambda_max", "j_lo", "j_hi", "residual", "violation"))
+ _VIOLATION) = (POSE_OUT.index(k) - len(POSE_OUT)
+                for k in ("ok", "feasible", "code", "margin", "lambda_min", "lambda_max", "j_lo",
+                          "j_hi", "residual", "violation"))
 assert POSE_OUT[-1] == "valid"
+_ND = np.ndarray
 _F8 = np.dtype(np.float64)
 _INF = float("inf")
+_perf = _time.perf_counter

@@ -57,7 +57,6 @@ __all__ = [
     "evaluate",
     "evaluate_one",
     "line_function",
-    "pose_buffers",
     "pose_function",
     "segment_function",
 ]
@@ -325,10 +324,10 @@ class Buffers:
     same expressions: the same numbers); the buffers stay the same arrays.
     """
 
-    __slots__ = ("_buf", "_ev", "_left", "fn", "free", "ins", "mat", "out", "run")
+    __slots__ = ("_buf", "_ev", "_left", "fn", "ins", "out", "run")
 
-    def __init__(self, fn: ca.Function, free: tuple[int, ...] = ()) -> None:
-        self.fn, self.free, self._left = fn, free, COMPILE_AFTER
+    def __init__(self, fn: ca.Function) -> None:
+        self.fn, self._left = fn, COMPILE_AFTER
         self.ins = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]
         self.out = np.zeros(fn.nnz_out(0))
         self._bind(fn)
@@ -379,21 +378,3 @@ class PerThread:
             value = self._local.value = self._build(*self._args)
             return value
 
-
-def pose_buffers(d: int, m: int, idx: tuple[int, ...]) -> Buffers:
-    """The thread's :class:`Buffers` of :func:`pose_function` ``(d, m, idx)``, the minimum norm's.
-
-    One cache lookup per call (the entry a :class:`PerThread`); the objective inputs
-    (``t_ref = 0``, weights one) are set once (the caller sets ``tol``, ``s[0]``); ``free``
-    holds the free cables' indices, ``mat`` the input ``W`` as a (d, m) view.
-    """
-    return cached(("tensions.pose_buffer", d, m, idx),
-                  lambda: PerThread(_pose_buffers, d, m, idx)).get()
-
-
-def _pose_buffers(d: int, m: int, idx: tuple[int, ...]) -> Buffers:
-    """New :class:`Buffers` of :func:`pose_buffers` (one thread's)."""
-    b = Buffers(pose_function(d, m, idx), tuple(j for j in range(m) if j not in idx))
-    b.ins[5][1 + m:] = 1.0
-    b.mat = b.ins[0].reshape(d, m)
-    return b

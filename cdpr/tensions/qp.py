@@ -144,10 +144,21 @@ def distribute(
     """
     start = _time.perf_counter()
     if (exact and objective == "min-norm" and reference is None and weights is None
-            and names is None and solver in _AVAILABLE):  # one pose, one free redundancy
-        one = exact_one(W, w, tmin, tmax, fixed, tol, dof, start)
+            and names is None and type(solver) is str and solver in _AVAILABLE):
+        one = exact_one(W, w, tmin, tmax, fixed, tol, dof, start)  # one free redundancy
         if one is not None:
             return one.require() if strict else one
+    # the general path in its own frame (its closures' cells are not made on the fast path)
+    return _distribute(W, w, tmin, tmax, fixed, objective, reference, weights, solver,
+                       solver_options, tol, names, strict, exact, dof, start)
+
+
+def _distribute(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, objective: str,
+                reference: Any, weights: Any, solver: str,
+                solver_options: Mapping[str, Any] | None, tol: float,
+                names: Sequence[str] | None, strict: bool, exact: bool, dof: int,
+                start: float) -> TensionResult:
+    """:func:`distribute` past its exact one-pose path (the same arguments, its start time)."""
     if dof not in range(1, 7):
         raise InvalidInputError("dof", dof, "the wrench's rows, an integer in 1..6")
     W = checked_wrench_matrix(W, batch=False, rows=dof)

@@ -11,7 +11,7 @@ import numpy as np
 
 from cdpr.errors import InfeasibleTensionError
 
-__all__ = ["LazyMargin", "LazyText", "TensionResult"]
+__all__ = ["LazyMargin", "LazyText", "TensionResult", "new_result"]
 
 
 class LazyMargin:
@@ -176,3 +176,26 @@ class TensionResult:
 
 #: The slots' setters of :class:`TensionResult`'s fields, in order (its ``__init__``).
 _SET = tuple(getattr(TensionResult, f.name).__set__ for f in fields(TensionResult))
+
+
+def new_result(tensions: np.ndarray, feasible: bool, reason_value: str | LazyText,
+               residual: float, violation: float, margin_value: float | LazyMargin,
+               solver: str, objective: str, time: float, *, _new: Any = object.__new__,
+               _cls: type = TensionResult, _s: tuple = _SET) -> TensionResult:
+    """A :class:`TensionResult` of these fields, as its ``__init__`` makes it, with fewer steps.
+
+    The object made and its slots set by their setters bound once (no ``__init__`` frame, no
+    global lookups): the per-call answer of :func:`cdpr.tensions.batch.exact_one`.
+    """
+    r = _new(_cls)
+    s0, s1, s2, s3, s4, s5, s6, s7, s8 = _s
+    s0(r, tensions)
+    s1(r, feasible)
+    s2(r, reason_value)
+    s3(r, residual)
+    s4(r, violation)
+    s5(r, margin_value)
+    s6(r, solver)
+    s7(r, objective)
+    s8(r, time)
+    return r

@@ -18,7 +18,7 @@ import qpsolvers
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cdpr.errors import InvalidInputError
+from cdpr.errors import InvalidInputError, UnknownMethodError
 from cdpr.tensions import distribute, feasible_segment
 
 SOLVERS = list(qpsolvers.available_solvers)
@@ -204,3 +204,69 @@ def test_one_pose_call_equals_the_batch_of_one_for_any_fixed_cables(seed, dof, k
     assert fast.margin == slow.margin
     named = distribute(W, w, lo, hi, fixed, dof=dof, names=[f"cable {i}" for i in range(m)])
     assert named.reason == fast.reason
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**32 - 1), k=st.integers(2, 3), noise=st.sampled_from([0.0, 40.0]),
+       data=st.data())
+def test_fixed_cables_in_any_order_get_their_own_tensions(seed, k, noise, data):
+    """``fixed`` given in any key order: each fixed cable at its own value, as the general path.
+
+    The fast path writes the values in the caller's order into the sorted slots; a mix-up
+    would put a tension on the wrong cable (caught by ``t_j == tau_j`` and ``W t + w = 0``).
+    """
+    rng = np.random.default_rng(seed)
+    m = 7 + k
+    idx = data.draw(st.permutations(data.draw(
+        st.lists(st.integers(0, m - 1), min_size=k, max_size=k, unique=True))))
+    W = rng.normal(size=(6, m))
+    t_in = rng.uniform(2.0, 40.0, m)
+    w = -W @ t_in + rng.normal(scale=noise, size=6)
+    lo, hi = rng.uniform(0.5, 1.5, m), rng.uniform(45.0, 60.0, m)
+    fixed = {j: float(t_in[j]) for j in idx}  # insertion order: the drawn permutation
+    fast = distribute(W, w, lo, hi, fixed)
+    slow = distribute(W, w, lo, hi, (np.array(idx), t_in[idx]))  # the checked general path
+    assert fast.solver == "exact"
+    assert_same(fast, slow)
+    np.testing.assert_array_equal(fast.tensions, slow.tensions)
+    np.testing.assert_array_equal(fast.tensions[idx], t_in[idx])
+    if fast.feasible:
+        assert np.abs(W @ fast.tensions + w).max() <= 1e-6 * np.abs(W).max() * 60.0
+
+
+def test_keys_and_values_equal_to_ints_take_the_general_path():
+    """``{7.0: x}`` and ``{True: x}`` are refused as the general path refuses them (the fast
+    path's cache keys would otherwise match ``{7: x}`` and ``{1: x}``); an int value is read."""
+    W, w, lo, hi = _problem()
+    for bad in ({7.0: 5.0}, {True: 5.0}):
+        with pytest.raises(InvalidInputError, match="fixed"):
+            distribute(W, w, lo, hi, bad)
+        with pytest.raises(InvalidInputError, match="fixed"):
+            general(W, w, lo, hi, bad)
+    distribute(W, w, lo, hi, {7: 5.0})  # the int key's entry exists: still refused after it
+    with pytest.raises(InvalidInputError, match="fixed"):
+        distribute(W, w, lo, hi, {7.0: 5.0})
+    assert_same(distribute(W, w, lo, hi, {7: 5}), general(W, w, lo, hi, {7: 5.0}))
+
+
+def test_a_non_string_solver_is_a_typed_error():
+    """A list as ``solver`` got a bare TypeError (unhashable) on the exact path's test."""
+    W, w, lo, hi = _problem()
+    with pytest.raises(UnknownMethodError, match="solver"):
+        distribute(W, w, lo, hi, {7: 5.0}, solver=["osqp"])
+
+
+def test_the_answer_does_not_alias_the_callers_arrays():
+    """The caller may overwrite its arrays after the call: the answer (and its reason) stay."""
+    W, w, lo, hi = _problem()
+    hi = hi.copy()
+    hi[2] = 2.0  # infeasible: a reason written when first read, from the bounds of the call
+    got = distribute(W.copy(), w.copy(), lo.copy(), hi.copy(), {7: 5.0})
+    args = [W.copy(), w.copy(), lo.copy(), hi.copy()]
+    r = distribute(*args, {7: 5.0})
+    t = r.tensions.copy()
+    for a in args:
+        a[...] = np.nan
+    distribute(W, w, lo, np.full(8, 50.0), {7: 5.0})  # the thread's buffers reused
+    np.testing.assert_array_equal(r.tensions, t)
+    assert not r.feasible and r.reason == got.reason and r.reason.startswith("bound")
