@@ -231,6 +231,9 @@ NOT_CACHES = {
     "cdpr.actuator.registry:METHODS",  # the method registry (register / lookup)
     "cdpr.cli.common:COMMANDS",  # the subcommand registry
     "cdpr.codegen:_WARNED",  # warn once per cache folder
+    # each thread's index of weak references to cache entries (its one-pose buffers): owns no
+    # built object, an entry evicted or cleared dies with it (tests/tensions)
+    "cdpr.tensions.batch:_INDEX",
 }
 #: Caches of built objects still outside cdpr.cache, to be moved there (issue 21 item 2); shrink
 #: this list as they go. Owner in brackets.

@@ -6,7 +6,9 @@ pose with one free redundancy is a batch of one.
 
 from __future__ import annotations
 
+import threading
 import time as _time
+import weakref
 from dataclasses import dataclass
 from typing import Any
 
@@ -163,9 +165,17 @@ def exact_one(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, tol: Any, dof: A
                 return None
     else:
         return None
-    entry = cached(("tensions.pose_call", d, m, keys), lambda: _pose_entry(d, m, keys))
-    if entry is None:  # keys out of range, or not one free redundancy
-        return None
+    key = (d, m, keys)
+    try:  # the thread's weak index first (one attribute read), the cache when it has no entry
+        entry = _INDEX.refs[key]()
+    except (AttributeError, KeyError):  # the thread's first call, or a new key
+        entry = None
+    if entry is None:
+        entry = cached(("tensions.pose_call", *key), lambda: _pose_entry(d, m, keys))
+        if entry is None:  # keys out of range, or not one free redundancy
+            return None
+        refs = _INDEX.__dict__.setdefault("refs", {})
+        refs[key] = weakref.ref(entry)
     b = entry.get()
     b.mat[...] = W
     b.w[...] = w
@@ -238,6 +248,10 @@ def _pose_buffers(d: int, m: int, idx: tuple[int, ...], pos: tuple[int, ...]) ->
                 for k in ("ok", "feasible", "code", "margin", "lambda_min", "lambda_max", "j_lo",
                           "j_hi", "residual", "violation"))
 assert POSE_OUT[-1] == "valid"
+#: Each thread's weak index ``refs`` of the cache's :class:`PoseBuffers` entries (by shape and
+#: fixed keys): a reference that dies with the entry (evicted, or :func:`cdpr.cache.clear`), so
+#: :mod:`cdpr.cache` stays their one owner; a hit skips its lock and lookup.
+_INDEX = threading.local()
 _ND = np.ndarray
 _F8 = np.dtype(np.float64)
 _INF = float("inf")

@@ -270,3 +270,27 @@ def test_the_answer_does_not_alias_the_callers_arrays():
     distribute(W, w, lo, np.full(8, 50.0), {7: 5.0})  # the thread's buffers reused
     np.testing.assert_array_equal(r.tensions, t)
     assert not r.feasible and r.reason == got.reason and r.reason.startswith("bound")
+
+
+def test_the_threads_index_owns_no_buffers():
+    """The one-pose path's per-thread index holds weak references only: cdpr.cache owns them.
+
+    Cleared from the cache, the thread's entry is gone (not kept alive by the index) and the
+    next call builds a new one with the same answer.
+    """
+    import gc
+
+    from cdpr import cache
+    from cdpr.tensions import batch
+
+    W, w, lo, hi = _problem()
+    first = distribute(W, w, lo, hi, {7: 5.0})
+    ref = batch._INDEX.refs[(6, 8, (7,))]
+    assert ref() is not None
+    cache.clear("tensions.pose_call")
+    gc.collect()
+    assert ref() is None
+    again = distribute(W, w, lo, hi, {7: 5.0})
+    assert batch._INDEX.refs[(6, 8, (7,))]() is not None
+    np.testing.assert_array_equal(again.tensions, first.tensions)
+    assert again.margin == first.margin and again.feasible == first.feasible
