@@ -189,17 +189,16 @@ def exact_one(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, tol: Any, dof: A
             vals[q] = x
     b.s[0] = tol
     b.run()
-    o = b.out.tolist()
+    o = b.tail.tolist()  # the scalars of POSE_OUT
     if not (o[-1] and o[_OK]) or o[_CODE] == 2.0:  # invalid input, SVD or fixed outside
         return None
-    t = b.t.copy()
-    t.setflags(write=False)
+    t = _frombuffer(b.t.tobytes())  # a read-only copy (bytes), in one step
     if o[_FEASIBLE] == 1.0:
         return new_result(t, True, "", o[_RESIDUAL], o[_VIOLATION], o[_MARGIN], "exact",
                           "min-norm", _perf() - start)
     # code 1: the two cables whose bounds cross (TensionSegment.reason_text)
     jl, jh = int(o[_J_LO]), int(o[_J_HI])
-    free, n = b.free, o[m + d + 1:m + 2 * d + 2]
+    free, n = b.free, b.out[m + d + 1:m + 2 * d + 2].tolist()
     margin = o[_MARGIN]
     reason = LazyText(segment_text, free[jl], free[jh], n[jl] > 0, n[jh] < 0, tmin.copy(),
                       tmax.copy(), o[_LAMBDA_MIN], o[_LAMBDA_MAX], margin,
@@ -218,7 +217,7 @@ class PoseBuffers(Buffers):
     once; :func:`exact_one` sets ``tol`` (``s[0]``).
     """
 
-    __slots__ = ("free", "hi", "lo", "mat", "pos", "s", "t", "vals", "w")
+    __slots__ = ("free", "hi", "lo", "mat", "pos", "s", "t", "tail", "vals", "w")
 
 
 def _pose_entry(d: int, m: int, keys: tuple[int, ...]) -> PerThread | None:
@@ -238,7 +237,8 @@ def _pose_buffers(d: int, m: int, idx: tuple[int, ...], pos: tuple[int, ...]) ->
     ins = b.ins
     b.mat, b.w, b.lo, b.hi, b.vals, b.s = ins[0].reshape(d, m), *ins[1:]
     b.s[1 + m:] = 1.0
-    b.t, b.free, b.pos = b.out[:m], tuple(j for j in range(m) if j not in idx), pos
+    b.t, b.tail = b.out[:m], b.out[-len(POSE_OUT):]
+    b.free, b.pos = tuple(j for j in range(m) if j not in idx), pos
     return b
 
 
@@ -256,3 +256,4 @@ _ND = np.ndarray
 _F8 = np.dtype(np.float64)
 _INF = float("inf")
 _perf = _time.perf_counter
+_frombuffer = np.frombuffer

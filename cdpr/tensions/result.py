@@ -178,24 +178,27 @@ class TensionResult:
 _SET = tuple(getattr(TensionResult, f.name).__set__ for f in fields(TensionResult))
 
 
+
 def new_result(tensions: np.ndarray, feasible: bool, reason_value: str | LazyText,
                residual: float, violation: float, margin_value: float | LazyMargin,
-               solver: str, objective: str, time: float, *, _new: Any = object.__new__,
-               _cls: type = TensionResult, _s: tuple = _SET) -> TensionResult:
+               solver: str, objective: str, time: float, _new: Any = object.__new__,
+               _cls: type = TensionResult, _s0: Any = _SET[0], _s1: Any = _SET[1],
+               _s2: Any = _SET[2], _s3: Any = _SET[3], _s4: Any = _SET[4], _s5: Any = _SET[5],
+               _s6: Any = _SET[6], _s7: Any = _SET[7], _s8: Any = _SET[8]) -> TensionResult:
     """A :class:`TensionResult` of these fields, as its ``__init__`` makes it, with fewer steps.
 
-    The object made and its slots set by their setters bound once (no ``__init__`` frame, no
-    global lookups): the per-call answer of :func:`cdpr.tensions.batch.exact_one`.
+    The object made and its slots set by their setters bound once as defaults (no
+    ``__init__`` frame, no lookups): the per-call answer of
+    :func:`cdpr.tensions.batch.exact_one` (about 10 % of the object's cost).
     """
     r = _new(_cls)
-    s0, s1, s2, s3, s4, s5, s6, s7, s8 = _s
-    s0(r, tensions)
-    s1(r, feasible)
-    s2(r, reason_value)
-    s3(r, residual)
-    s4(r, violation)
-    s5(r, margin_value)
-    s6(r, solver)
-    s7(r, objective)
-    s8(r, time)
+    _s0(r, tensions)
+    _s1(r, feasible)
+    _s2(r, reason_value)
+    _s3(r, residual)
+    _s4(r, violation)
+    _s5(r, margin_value)
+    _s6(r, solver)
+    _s7(r, objective)
+    _s8(r, time)
     return r
