@@ -167,16 +167,15 @@ def exact_one(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, tol: Any, dof: A
         return None
     key = (d, m, keys)
     try:  # the thread's weak index first (one attribute read), the cache when it has no entry
-        entry = _INDEX.refs[key]()
+        b = _INDEX.refs[key]()
     except (AttributeError, KeyError):  # the thread's first call, or a new key
-        entry = None
-    if entry is None:
+        b = None
+    if b is None:
         entry = cached(("tensions.pose_call", *key), lambda: _pose_entry(d, m, keys))
         if entry is None:  # keys out of range, or not one free redundancy
             return None
-        refs = _INDEX.__dict__.setdefault("refs", {})
-        refs[key] = weakref.ref(entry)
-    b = entry.get()
+        b = entry.get()
+        _INDEX.__dict__.setdefault("refs", {})[key] = weakref.ref(b)
     b.mat[...] = W
     b.w[...] = w
     b.lo[...] = tmin
@@ -217,7 +216,7 @@ class PoseBuffers(Buffers):
     once; :func:`exact_one` sets ``tol`` (``s[0]``).
     """
 
-    __slots__ = ("free", "hi", "lo", "mat", "pos", "s", "t", "tail", "vals", "w")
+    __slots__ = ("__weakref__", "free", "hi", "lo", "mat", "pos", "s", "t", "tail", "vals", "w")
 
 
 def _pose_entry(d: int, m: int, keys: tuple[int, ...]) -> PerThread | None:
@@ -248,9 +247,10 @@ def _pose_buffers(d: int, m: int, idx: tuple[int, ...], pos: tuple[int, ...]) ->
                 for k in ("ok", "feasible", "code", "margin", "lambda_min", "lambda_max", "j_lo",
                           "j_hi", "residual", "violation"))
 assert POSE_OUT[-1] == "valid"
-#: Each thread's weak index ``refs`` of the cache's :class:`PoseBuffers` entries (by shape and
-#: fixed keys): a reference that dies with the entry (evicted, or :func:`cdpr.cache.clear`), so
-#: :mod:`cdpr.cache` stays their one owner; a hit skips its lock and lookup.
+#: Each thread's weak index ``refs`` of its :class:`PoseBuffers` (by shape and fixed keys), owned
+#: by the cache's entry (a :class:`~cdpr.tensions.line.PerThread`): a reference that dies with
+#: the entry (evicted, or :func:`cdpr.cache.clear`), so :mod:`cdpr.cache` stays their one owner;
+#: a hit skips its lock and lookup.
 _INDEX = threading.local()
 _ND = np.ndarray
 _F8 = np.dtype(np.float64)

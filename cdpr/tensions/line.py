@@ -365,7 +365,7 @@ class PerThread:
     own with one attribute read (no second cache lookup per call).
     """
 
-    __slots__ = ("__weakref__", "_args", "_build", "_local")
+    __slots__ = ("_args", "_build", "_local")
 
     def __init__(self, build: Any, *args: Any) -> None:
         self._build, self._args, self._local = build, args, threading.local()

@@ -275,8 +275,8 @@ def test_the_answer_does_not_alias_the_callers_arrays():
 def test_the_threads_index_owns_no_buffers():
     """The one-pose path's per-thread index holds weak references only: cdpr.cache owns them.
 
-    Cleared from the cache, the thread's entry is gone (not kept alive by the index) and the
-    next call builds a new one with the same answer.
+    Cleared from the cache, the thread's buffers are gone (not kept alive by the index) and
+    the next call builds new ones with the same answer.
     """
     import gc
 
