@@ -29,7 +29,12 @@ from cdpr.actuator.core import FORCE_TOL
 from cdpr.actuator.results import ROW_FIELDS, ROW_SIZE, VALIDITY_FLAGS
 from cdpr.errors import InvalidInputError
 from cdpr.robot import Robot
-from cdpr.statics.wrench import actuator_wrench, external_wrench, robot_wrench_matrices
+from cdpr.statics.wrench import (
+    actuator_wrench,
+    ee2_wrench,
+    external_wrench,
+    robot_wrench_matrices,
+)
 
 __all__ = ["ActuatorStates", "actuator_solvers", "actuator_states", "loaded_wrenches",
            "ordinary_system", "per_actuator"]
@@ -244,10 +249,12 @@ def loaded_wrenches(robot: Robot, P: np.ndarray, states: Any
     if not robot.actuators:
         return robot_wrench_matrices(robot, P, None, check=False), external_wrench(
             robot, P, check=False), np.zeros((len(P), 0))
-    if isinstance(states, ActuatorStates):
-        parts = [_State(states.C[j], states.D[j], states.tension_D[j]) for j in
-                 range(len(states.names))]
-        tA = states.tension_A.T
+    if isinstance(states, ActuatorStates):  # the batch's own arrays: no copies, no re-checks
+        W = robot_wrench_matrices(robot, P, list(states.C), check=False)
+        w = external_wrench(robot, P, check=False)
+        for j, a in enumerate(robot.actuators):
+            w += ee2_wrench(robot, a, P, states.C[j], states.D[j], states.tension_D[j])
+        return W, w, states.tension_A.T
     else:
         parts = list(states)
         if len(parts) != len(robot.actuators):

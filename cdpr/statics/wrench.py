@@ -39,6 +39,7 @@ from cdpr.statics.sag_terms import straight_only
 __all__ = [
     "actuator_wrench",
     "ee2_force",
+    "ee2_wrench",
     "external_wrench",
     "point_wrench",
     "pose_array",
@@ -73,7 +74,6 @@ def pose_array(poses: Any, check: bool = True) -> np.ndarray:
     InvalidInputError
         If an entry is not finite, the shape is wrong, or a rotation is not proper orthonormal
         (to 1e-9, as :class:`~cdpr.robot.Pose`).
-
     """
     if not check and type(poses) is np.ndarray and poses.ndim == 2 and poses.shape[1] == 12:
         return poses
@@ -204,7 +204,6 @@ def actuator_wrench(
         with (N,) fields, or 0-d fields for N = 1): uses ``C``, ``D`` [m] and ``tension_D`` [N].
     actuator
         Name, index or the :class:`~cdpr.robot.CompliantActuator` (default: the only one).
-
     check
         Check the poses (False: trusted (N, 12) array, see :func:`pose_array`).
 
@@ -218,7 +217,6 @@ def actuator_wrench(
     InvalidInputError
         Bad poses, a state whose sample count differs from the poses', non-finite state entries,
         C coinciding with D, or an unknown actuator.
-
     """
     P = pose_array(poses, check)
     n = P.shape[0]
@@ -226,10 +224,19 @@ def actuator_wrench(
     C = _points("state.C", state.C, n)
     D = _points("state.D", state.D, n)
     tD = _values("state.tension_D", state.tension_D, n, "N")
+    return ee2_wrench(robot, a, P, C, D, tD)
+
+
+def ee2_wrench(robot: Robot, a: CompliantActuator, P: np.ndarray, C: np.ndarray, D: np.ndarray,
+               tD: np.ndarray) -> np.ndarray:
+    """EE2's wrench on EE1 of :func:`actuator_wrench` (eq. 36) from trusted arrays, no copies.
+
+    (N, 12) ``P``, (N, 3) ``C``, ``D`` [m], (N,) ``tD`` [N], finite (an actuator batch's rows);
+    C coinciding with D raises :func:`actuator_wrench`'s InvalidInputError.
+    """
     if np.any(np.linalg.norm(C - D, axis=1) < 1e-12):
         raise InvalidInputError("state.C", C.tolist(), "C distinct from D (|CD| > 0)")
-    f = ee2_force(tD, C, D, a.mass_EE2, robot.gravity)
-    return point_wrench(D, P[:, 0:3], f)
+    return point_wrench(D, P[:, 0:3], ee2_force(tD, C, D, a.mass_EE2, robot.gravity))
 
 
 def _C_arrays(robot: Robot, C_by_actuator: Any, n: int) -> list[np.ndarray]:
@@ -255,9 +262,8 @@ def _C_arrays(robot: Robot, C_by_actuator: Any, n: int) -> list[np.ndarray]:
     else:
         raise InvalidInputError("C_by_actuator", C_by_actuator,
                                 "a mapping {actuator name: C (N, 3) [m]} or a sequence of them")
-    out = [_points(f"C_by_actuator[{a.name!r}]", c, n)
-           for a, c in zip(robot.actuators, seq, strict=True)]
-    return out
+    return [_points(f"C_by_actuator[{a.name!r}]", c, n)
+            for a, c in zip(robot.actuators, seq, strict=True)]
 
 
 def robot_wrench_matrices(robot: Robot, poses: Any, C_by_actuator: Any = None, *,
@@ -292,7 +298,6 @@ def robot_wrench_matrices(robot: Robot, poses: Any, C_by_actuator: Any = None, *
     ------
     InvalidInputError
         Bad poses or node positions, a cable of zero length, or C coinciding with A.
-
     """
     # the straight wrench matrix of a sagging cable would be a silent wrong answer (its pull is not
     # along the chord): the sagging paths take the catenary's end forces instead
