@@ -141,16 +141,20 @@ def evaluate_chunk(model: str | dict, grid: PoseGrid, settings: WorkspaceSetting
     for k in range(K):
         st = actuator_states(robot, P, list(settings.targets(k)), tol=settings.actuator_tol,
                              retry=settings.retry)
-        held = np.stack([st.flags[f] for f in VALIDITY_FLAGS], axis=-1)  # (na, n, checks)
-        first_check = np.argmin(held, axis=-1)  # the first failed check wins (0 if none)
-        code = np.where(held[np.arange(na)[:, None], np.arange(n), first_check], np.int8(0),
-                        _CHECK_CODES[first_check])
+        code = np.zeros((na, n), np.int8)  # (na, n): the first failed check wins (0 if none)
+        for f, c in zip(VALIDITY_FLAGS[::-1], _CHECK_CODES[::-1], strict=True):
+            code[~st.flags[f]] = c
         code[~st.down] = Reason.ROD_UPWARDS
-        failed = code != 0
-        first = np.argmax(failed, axis=0)  # the first actuator (model order) that failed
-        bad = failed.any(axis=0)
-        out["reason"][:, k] = np.where(bad, code[first, np.arange(n)], 0)
-        out["actuator"][:, k] = np.where(bad, first, -1)
+        if na == 1:
+            bad = code[0] != 0
+            out["reason"][:, k] = code[0]
+            out["actuator"][:, k] = np.where(bad, 0, -1)
+        else:
+            failed = code != 0
+            first = np.argmax(failed, axis=0)  # the first actuator (model order) that failed
+            bad = failed.any(axis=0)
+            out["reason"][:, k] = np.where(bad, code[first, np.arange(n)], 0)
+            out["actuator"][:, k] = np.where(bad, first, -1)
         out["lB0"][:, k] = st.lB0[0] if na == 1 else st.lB0.T
         ok = np.flatnonzero(~bad)
         if ok.size == n:  # every actuator valid at every pose: no copies
@@ -200,7 +204,8 @@ def _tensions(robot: Robot, P: np.ndarray, states: Any, settings: WorkspaceSetti
     limit = np.full(n, -1, np.int16)
     bound = np.flatnonzero(~(feas | singular | failed))  # infeasible by a bound
     if bound.size:
-        j, upper = limit_cable(t[bound, :nc], lo2[bound, :nc], hi2[bound, :nc], basis[bound])
+        # the cables' bounds are the same at every pose (tension_bounds): one row, broadcast
+        j, upper = limit_cable(t[bound, :nc], lo2[0, :nc], hi2[0, :nc], basis[bound])
         code[bound] = np.where(upper, Reason.UPPER_BOUND, Reason.LOWER_BOUND)
         limit[bound] = j
     code[failed & ~singular] = Reason.LP_FAILED
@@ -259,7 +264,8 @@ def limit_cable(t: np.ndarray, lo: np.ndarray, hi: np.ndarray, basis: np.ndarray
     Parameters
     ----------
     t, lo, hi
-        (n, c) tensions at the margin and bounds of the ordinary cables [N].
+        (n, c) tensions at the margin and bounds of the ordinary cables [N] (the bounds may be
+        one (c,) row for every pose).
     basis
         (n, c, r) null-space rows of those cables (zero rows for fixed ones).
 
@@ -274,9 +280,9 @@ def limit_cable(t: np.ndarray, lo: np.ndarray, hi: np.ndarray, basis: np.ndarray
     r = basis.shape[2]
     low, high = t - lo, hi - t
     clear = np.minimum(low, high)
-    clear = np.where(np.isfinite(clear), clear, np.inf)
+    clear[~np.isfinite(clear)] = np.inf
     worst = _across(np.minimum, clear)
-    span = _across(np.maximum, hi - lo)
+    span = _across(np.maximum, np.atleast_2d(hi - lo))  # (n,), or (1,) for one row of bounds
     tied = clear <= (worst + TIE_RTOL * np.maximum(np.abs(worst), span))[:, None]
     weight = tied.astype(float)
     vertex = np.flatnonzero(_across(np.add, tied.astype(np.int16)) == r + 1)
