@@ -21,10 +21,9 @@ B alone (for poses whose ``t_p``, ``n`` come from an SVD, or from
 from its data: the elimination and the force scale of :mod:`cdpr.tensions.formulas`, A, B, the
 full tensions and their residual and violation (what :func:`~cdpr.tensions.qp.distribute` and
 :func:`~cdpr.tensions.batch.distribute_batch` return). Each is built once per shape through
-:mod:`cdpr.cache`; :func:`evaluate` runs one on N poses (a map for many, compiled to C by
-:func:`compiled` from :data:`COMPILE_AFTER` poses on), :class:`Buffers` on one pose through the
-thread's own preallocated buffers (interpreted for its first :data:`COMPILE_AFTER` calls, then
-compiled: the same expressions, the same numbers).
+:mod:`cdpr.cache`; :func:`evaluate` runs one on N poses (a map, compiled to C by :func:`compiled`
+from :data:`COMPILE_AFTER` poses on), :class:`Buffers` on one pose through the thread's buffers
+(interpreted for its first :data:`COMPILE_AFTER` calls, then compiled: the same numbers).
 """
 
 from __future__ import annotations
@@ -234,13 +233,10 @@ def pose_function(d: int, m: int, idx: tuple[int, ...]) -> ca.Function:
     return cached(("tensions.pose", d, m, idx), build)
 
 
-#: Poses per map call of :func:`evaluate` (a map is built once per size: its cost grows with it).
-BLOCK = 512
+BLOCK = 512  #: Poses per map call of :func:`evaluate` (a map is built once per size)
 
-#: Calls of one pose a thread's :class:`Buffers` makes interpreted before it compiles its
-#: Function to C, and the fewest poses of a batch mapped compiled: a compilation (about a
-#: second, once per machine) pays off only for a Function used often, and a shape seen a few
-#: times never waits for the compiler.
+#: Calls of one pose a thread's :class:`Buffers` makes interpreted before it compiles its Function
+#: to C, and the fewest poses of a batch mapped compiled (a rare shape never waits for gcc).
 COMPILE_AFTER = 32
 
 #: Batches of at most this many poses are evaluated pose by pose (:func:`evaluate_one`): an
@@ -248,24 +244,28 @@ COMPILE_AFTER = 32
 SMALL = 4
 
 
-def compiled(fn: ca.Function) -> ca.Function:
-    """``fn`` compiled to C (:func:`cdpr.codegen.compile_function`, cached on disk), else ``fn``.
+def compiled(fn: ca.Function, size: int = 0) -> ca.Function:
+    """``fn`` compiled to C (:func:`cdpr.codegen.compile_function`), else ``fn``; ``size``: its map.
 
-    The same expression graph, evaluated as machine code (about 5x faster than CasADi's
-    interpreter for these Functions, and built once per machine: the library is kept in the
-    verified on-disk cache); without a C compiler, or when the compilation fails, the
-    interpreted ``fn`` itself.
+    The same expression graph as machine code (about 5x faster than CasADi's interpreter, built
+    once per machine, kept in the verified on-disk cache); without a C compiler, or when the
+    compilation fails, the interpreted Function. With ``size``: ``fn.map(size)`` as one library
+    looping over the poses in C (the same code per pose, the same answers to the bit, at about
+    half the cost of a map calling ``fn``'s library pose by pose).
     """
-    return cached(("tensions.compiled", fn.name()), lambda: compile_function(fn) or fn)
+    key = ("tensions.compiled", fn.name(), size)
+    if size:
+        return cached(key, lambda: compile_function(fn.map(size)) or compiled(fn).map(size))
+    return cached(key, lambda: compile_function(fn) or fn)
 
 
 def evaluate(fn: ca.Function, *args: np.ndarray) -> np.ndarray:
     """``fn`` on N poses: each argument (N, k_i) [float]; (N, n_out).
 
     Through CasADi's buffers (no conversion of the arrays): one pose with the thread's own
-    :class:`Buffers`, N poses with a map of ``fn`` (:func:`compiled` from
-    :data:`COMPILE_AFTER` poses on) over blocks of :data:`BLOCK` poses reading the arrays in
-    place (an (N, k) C-ordered array is the (k, N) column-major matrix the map takes). Up to
+    :class:`Buffers`, N poses with a map of ``fn`` (one library per map size, :func:`compiled`,
+    from :data:`COMPILE_AFTER` poses on) over blocks of :data:`BLOCK` poses reading the arrays
+    in place (an (N, k) C-ordered array is the (k, N) column-major matrix the map takes). Up to
     :data:`SMALL` poses (a QP answer's candidates) go one by one through the buffers.
     """
     n = args[0].shape[0]
@@ -282,9 +282,10 @@ def evaluate(fn: ca.Function, *args: np.ndarray) -> np.ndarray:
     ins = [np.ascontiguousarray(a, dtype=float) for a in args]
     out = np.empty((n, fn.nnz_out(0)))
     size = BLOCK if n >= BLOCK else 1 << (n - 1).bit_length()  # a power of two: few maps
-    fast = n >= COMPILE_AFTER
-    buf, ev = cached(thread_key("tensions.map", name, size, fast),
-                     lambda: (compiled(fn) if fast else fn).map(size).buffer())
+    fast = n >= COMPILE_AFTER  # a map of BLOCK compiled as one library (one more per Function)
+    buf, ev = cached(thread_key("tensions.map", name, size, "C loop" if fast else "CasADi"),
+                     lambda: (fn.map(size) if not fast else compiled(fn, size) if size == BLOCK
+                              else compiled(fn).map(size)).buffer())
     for s in range(0, n, size):
         e = min(s + size, n)
         if e - s == size:  # a whole block: read and written in place
