@@ -244,29 +244,26 @@ COMPILE_AFTER = 32
 SMALL = 4
 
 
-def compiled(fn: ca.Function, size: int = 0) -> ca.Function:
-    """``fn`` compiled to C (:func:`cdpr.codegen.compile_function`), else ``fn``; ``size``: its map.
+def compiled(fn: ca.Function) -> ca.Function:
+    """``fn`` compiled to C (:func:`cdpr.codegen.compile_function`, cached on disk), else ``fn``.
 
-    The same expression graph as machine code (about 5x faster than CasADi's interpreter, built
-    once per machine, kept in the verified on-disk cache); without a C compiler, or when the
-    compilation fails, the interpreted Function. With ``size``: ``fn.map(size)`` as one library
-    looping over the poses in C (the same code per pose, the same answers to the bit, at about
-    half the cost of a map calling ``fn``'s library pose by pose).
+    The same expression graph, evaluated as machine code (about 5x faster than CasADi's
+    interpreter for these Functions, and built once per machine: the library is kept in the
+    verified on-disk cache); without a C compiler, or when the compilation fails, the
+    interpreted ``fn`` itself.
     """
-    key = ("tensions.compiled", fn.name(), size)
-    if size:
-        return cached(key, lambda: compile_function(fn.map(size)) or compiled(fn).map(size))
-    return cached(key, lambda: compile_function(fn) or fn)
+    return cached(("tensions.compiled", fn.name()), lambda: compile_function(fn) or fn)
 
 
 def evaluate(fn: ca.Function, *args: np.ndarray) -> np.ndarray:
     """``fn`` on N poses: each argument (N, k_i) [float]; (N, n_out).
 
     Through CasADi's buffers (no conversion of the arrays): one pose with the thread's own
-    :class:`Buffers`, N poses with a map of ``fn`` (one library per map size, :func:`compiled`,
-    from :data:`COMPILE_AFTER` poses on) over blocks of :data:`BLOCK` poses reading the arrays
-    in place (an (N, k) C-ordered array is the (k, N) column-major matrix the map takes). Up to
-    :data:`SMALL` poses (a QP answer's candidates) go one by one through the buffers.
+    :class:`Buffers`, N poses with a map of ``fn`` over blocks of :data:`BLOCK` poses reading the
+    arrays in place (an (N, k) C-ordered array is the (k, N) column-major matrix the map takes),
+    compiled from :data:`COMPILE_AFTER` poses on: ``fn.map(BLOCK)`` as one library looping in C
+    (the same C per pose as :func:`compiled`, the same bits, half the cost of CasADi's map
+    calling that library per pose). Up to :data:`SMALL` poses go one by one through the buffers.
     """
     n = args[0].shape[0]
     if n <= SMALL:  # pose by pose through the thread's buffers (compiled once used often)
@@ -279,26 +276,29 @@ def evaluate(fn: ca.Function, *args: np.ndarray) -> np.ndarray:
             out[i] = b.out
         return out
     name = fn.name()
-    ins = [np.ascontiguousarray(a, dtype=float) for a in args]
+    ins = [np.asarray(a, dtype=float) for a in args]
     out = np.empty((n, fn.nnz_out(0)))
     size = BLOCK if n >= BLOCK else 1 << (n - 1).bit_length()  # a power of two: few maps
-    fast = n >= COMPILE_AFTER  # a map of BLOCK compiled as one library (one more per Function)
+    fast = n >= COMPILE_AFTER
     buf, ev = cached(thread_key("tensions.map", name, size, "C loop" if fast else "CasADi"),
-                     lambda: (fn.map(size) if not fast else compiled(fn, size) if size == BLOCK
-                              else compiled(fn).map(size)).buffer())
+                     lambda: (fn.map(size) if not fast else compiled(fn).map(size) if size < BLOCK
+                              else compile_function(fn.map(size)) or compiled(fn).map(size)).buffer())
+    # strided inputs: copied block by block into scratch (kept in tmp: the buffer holds no reference)
+    tmp = [None if a.flags.c_contiguous else np.empty((size, *a.shape[1:])) for a in ins]
     for s in range(0, n, size):
         e = min(s + size, n)
-        if e - s == size:  # a whole block: read and written in place
-            blk, res = [a[s:e] for a in ins], out[s:e]
-        else:  # the last, partial block: padded with its last pose
-            blk = [np.concatenate([a[s:e], np.repeat(a[e - 1:e], size - (e - s), axis=0)])
-                   for a in ins]
-            res = np.empty((size, out.shape[1]))
-        for i, a in enumerate(blk):
-            buf.set_arg(i, memoryview(a))
+        whole = e - s == size  # else the last, partial block: padded with its last pose
+        res = out[s:e] if whole else np.empty((size, out.shape[1]))
+        for i, a in enumerate(ins):
+            if whole and tmp[i] is None:
+                buf.set_arg(i, memoryview(a[s:e]))
+                continue
+            t = tmp[i] = np.empty((size, *a.shape[1:])) if tmp[i] is None else tmp[i]
+            t[:e - s], t[e - s:] = a[s:e], a[e - 1]
+            buf.set_arg(i, memoryview(t))
         buf.set_res(0, memoryview(res))
         ev()
-        if e - s != size:
+        if not whole:
             out[s:e] = res[:e - s]
     return out
 
