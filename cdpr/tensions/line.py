@@ -21,10 +21,9 @@ B alone (for poses whose ``t_p``, ``n`` come from an SVD, or from
 from its data: the elimination and the force scale of :mod:`cdpr.tensions.formulas`, A, B, the
 full tensions and their residual and violation (what :func:`~cdpr.tensions.qp.distribute` and
 :func:`~cdpr.tensions.batch.distribute_batch` return). Each is built once per shape through
-:mod:`cdpr.cache`; :func:`evaluate` runs one on N poses (a map for many, compiled to C by
-:func:`compiled` from :data:`COMPILE_AFTER` poses on), :class:`Buffers` on one pose through the
-thread's own preallocated buffers (interpreted for its first :data:`COMPILE_AFTER` calls, then
-compiled: the same expressions, the same numbers).
+:mod:`cdpr.cache`; :func:`evaluate` runs one on N poses (a map, compiled to C by :func:`compiled`
+from :data:`COMPILE_AFTER` poses on), :class:`Buffers` on one pose through the thread's buffers
+(interpreted for its first :data:`COMPILE_AFTER` calls, then compiled: the same numbers).
 """
 
 from __future__ import annotations
@@ -233,13 +232,10 @@ def pose_function(d: int, m: int, idx: tuple[int, ...]) -> ca.Function:
     return cached(("tensions.pose", d, m, idx), build)
 
 
-#: Poses per map call of :func:`evaluate` (a map is built once per size: its cost grows with it).
-BLOCK = 512
+BLOCK = 512  #: Poses per map call of :func:`evaluate` (a map is built once per size)
 
-#: Calls of one pose a thread's :class:`Buffers` makes interpreted before it compiles its
-#: Function to C, and the fewest poses of a batch mapped compiled: a compilation (about a
-#: second, once per machine) pays off only for a Function used often, and a shape seen a few
-#: times never waits for the compiler.
+#: Calls of one pose a thread's :class:`Buffers` makes interpreted before it compiles its Function
+#: to C, and the fewest poses of a batch mapped compiled (a rare shape never waits for gcc).
 COMPILE_AFTER = 32
 
 #: Batches of at most this many poses are evaluated pose by pose (:func:`evaluate_one`): an
@@ -262,10 +258,11 @@ def evaluate(fn: ca.Function, *args: np.ndarray) -> np.ndarray:
     """``fn`` on N poses: each argument (N, k_i) [float]; (N, n_out).
 
     Through CasADi's buffers (no conversion of the arrays): one pose with the thread's own
-    :class:`Buffers`, N poses with a map of ``fn`` (:func:`compiled` from
-    :data:`COMPILE_AFTER` poses on) over blocks of :data:`BLOCK` poses reading the arrays in
-    place (an (N, k) C-ordered array is the (k, N) column-major matrix the map takes). Up to
-    :data:`SMALL` poses (a QP answer's candidates) go one by one through the buffers.
+    :class:`Buffers`, N poses with a map of ``fn`` over blocks of :data:`BLOCK` poses reading the
+    arrays in place (an (N, k) C-ordered array is the (k, N) column-major matrix the map takes),
+    compiled from :data:`COMPILE_AFTER` poses on: ``fn.map(BLOCK)`` as one library looping in C
+    (the same C per pose as :func:`compiled`, the same bits, half the cost of CasADi's map
+    calling that library per pose). Up to :data:`SMALL` poses go one by one through the buffers.
     """
     n = args[0].shape[0]
     if n <= SMALL:  # pose by pose through the thread's buffers (compiled once used often)
@@ -278,25 +275,29 @@ def evaluate(fn: ca.Function, *args: np.ndarray) -> np.ndarray:
             out[i] = b.out
         return out
     name = fn.name()
-    ins = [np.ascontiguousarray(a, dtype=float) for a in args]
+    ins = [np.asarray(a, dtype=float) for a in args]
     out = np.empty((n, fn.nnz_out(0)))
     size = BLOCK if n >= BLOCK else 1 << (n - 1).bit_length()  # a power of two: few maps
     fast = n >= COMPILE_AFTER
-    buf, ev = cached(thread_key("tensions.map", name, size, fast),
-                     lambda: (compiled(fn) if fast else fn).map(size).buffer())
+    buf, ev = cached(thread_key("tensions.map", name, size, "C loop" if fast else "CasADi"),
+                     lambda: (fn.map(size) if not fast else compiled(fn).map(size) if size < BLOCK
+                              else compile_function(fn.map(size)) or compiled(fn).map(size)).buffer())
+    # strided inputs: copied block by block into scratch (kept in tmp: the buffer holds no reference)
+    tmp = [None if a.flags.c_contiguous else np.empty((size, *a.shape[1:])) for a in ins]
     for s in range(0, n, size):
         e = min(s + size, n)
-        if e - s == size:  # a whole block: read and written in place
-            blk, res = [a[s:e] for a in ins], out[s:e]
-        else:  # the last, partial block: padded with its last pose
-            blk = [np.concatenate([a[s:e], np.repeat(a[e - 1:e], size - (e - s), axis=0)])
-                   for a in ins]
-            res = np.empty((size, out.shape[1]))
-        for i, a in enumerate(blk):
-            buf.set_arg(i, memoryview(a))
+        whole = e - s == size  # else the last, partial block: padded with its last pose
+        res = out[s:e] if whole else np.empty((size, out.shape[1]))
+        for i, a in enumerate(ins):
+            if whole and tmp[i] is None:
+                buf.set_arg(i, memoryview(a[s:e]))
+                continue
+            t = tmp[i] = np.empty((size, *a.shape[1:])) if tmp[i] is None else tmp[i]
+            t[:e - s], t[e - s:] = a[s:e], a[e - 1]
+            buf.set_arg(i, memoryview(t))
         buf.set_res(0, memoryview(res))
         ev()
-        if e - s != size:
+        if not whole:
             out[s:e] = res[:e - s]
     return out
 
