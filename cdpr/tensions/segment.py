@@ -345,7 +345,8 @@ def checked_segment(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, tol: Any, 
                     ) -> tuple:
     """:func:`feasible_segment`'s checks: ``(W (N,d,m), w (N,d), lo, hi, idx, vals (N,k), single)``.
 
-    ``lo``, ``hi`` as given ((m,) or (N, m)); InvalidInputError naming a bad argument.
+    ``lo``, ``hi`` as given ((m,) or (N, m)), copies (the segment keeps them, the caller may
+    reuse its arrays); InvalidInputError naming a bad argument.
     """
     W = checked_wrench_matrix(W, batch=True, rows=None)
     single = W.ndim == 2
@@ -359,6 +360,7 @@ def checked_segment(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, tol: Any, 
         raise InvalidInputError("tol", tol, "a finite relative tolerance > 0")
     lead = () if single else (n_pose,)
     lo, hi = checked_bounds(tmin, tmax, m, lead)
+    lo, hi = lo.copy(), hi.copy()  # kept in the TensionSegment: never the caller's arrays
     idx, vals = checked_fixed(fixed, m, lead)
     if m - d - idx.size != 1:
         raise InvalidInputError(
