@@ -91,3 +91,182 @@ def test_threads_distribute_while_the_cache_is_cleared(attack, monkeypatch):
     expect = {(id(a[0]), r) for (a, _), r in zip(probs, want, strict=True)}
     for k in range(4):
         assert got[k] == expect  # every answer bit for bit the single thread's
+
+
+def _answers(b) -> list:
+    """Every array of a TensionBatch, as bytes (bit-for-bit comparisons)."""
+    seg = b.segment
+    return [np.ascontiguousarray(a).tobytes() for a in (
+        b.tensions, b.feasible, b.reason, b.residual, b.violation, b.margin, seg.lambda_min,
+        seg.lambda_max, seg.lambda_margin, seg.particular, seg.direction, seg.limit_low,
+        seg.limit_high)]
+
+
+def _planar(n: int, seed: int = 3) -> tuple:
+    """N poses of a planar 2 x 3 problem (d = 2: a small Function, a quick compilation)."""
+    return _batch(n, 3, seed)[0][:, :2], _batch(n, 3, seed)[1][:, :2], np.full(3, 1.0), \
+        np.full(3, 30.0)
+
+
+@pytest.mark.skipif(__import__("cdpr.codegen").codegen.c_compiler() is None,
+                    reason="needs a C compiler")
+def test_block_map_library_damaged_unwritable_or_disk_full(tmp_path, monkeypatch):
+    import errno
+    import os
+    import pathlib
+    import warnings
+
+    from cdpr import cache
+    from cdpr.tensions.line import BLOCK
+
+    args = _planar(BLOCK + 1)  # one whole block (the compiled map) and one partial
+
+    def run(folder) -> list:
+        monkeypatch.setenv("CDPR_CACHE", str(folder))
+        cache.clear()  # a new process: only the disk is left
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # the unwritable cache's warning
+            return _answers(distribute_batch(*args))
+
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    interpreted = run(blocker / "cache")  # cannot be created (even by root): no compilation
+    assert not list(tmp_path.glob("**/*.so"))
+    folder = tmp_path / "cache"
+    assert run(folder) == interpreted  # compiled: the same bits as CasADi's interpreter
+    (lib,) = folder.glob(f"map{BLOCK}_*.so")  # the block map's library
+
+    def replace(data: bytes) -> None:  # a new file (the loaded library's pages stay mapped)
+        tmp = lib.with_name("damaged")
+        tmp.write_bytes(data)
+        os.replace(tmp, lib)
+
+    for data in (lib.read_bytes()[: lib.stat().st_size // 3], b"", b"\x7fELF garbage"):
+        replace(data)
+        assert run(folder) == interpreted  # checked, rebuilt, right
+        assert lib.stat().st_size > 1000
+    replace(b"")
+    lib.with_name(lib.name + ".sha256").unlink()  # no record: rebuilt too
+    assert run(folder) == interpreted
+
+    def full(*_a, **_k):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(pathlib.Path, "write_text", full)  # the record cannot be written
+    assert run(tmp_path / "full") == interpreted
+    assert not list((tmp_path / "full").glob("*.so"))
+
+
+#: Poses of the largest batch of the edge tests (the others are its first poses).
+_EDGE = 2 * 512 + 1
+
+
+@pytest.fixture(scope="module")
+def edge_problem():
+    """2 * BLOCK + 1 poses and each pose's answer alone (one pose: the thread's buffers)."""
+    from cdpr.tensions.line import BLOCK
+
+    assert _EDGE == 2 * BLOCK + 1
+    W, w, lo, hi = _batch(_EDGE, 7, seed=4)
+    alone = [_answers(distribute_batch(W[i], w[i], lo, hi)) for i in range(_EDGE)]
+    return W, w, lo, hi, alone
+
+
+@pytest.mark.parametrize("n", [4, 5, 31, 32, 33, 511, 512, 513, 1024, 1025])
+def test_block_edges_equal_each_pose_alone(n, edge_problem):
+    W, w, lo, hi, alone = edge_problem
+    b = _answers(distribute_batch(W[:n], w[:n], lo, hi))
+    for k, field in enumerate(b):  # pose i of the batch is the pose alone, bit for bit
+        per = len(field) // n
+        want = b"".join(a[k] for a in alone[:n])
+        assert field == want, (n, k, [i for i in range(n)
+                                      if field[i * per:(i + 1) * per] != alone[i][k]][:5])
+
+
+@pytest.mark.parametrize("layout", ["strided", "fortran", "float32", "readonly", "lists"])
+def test_layouts_equal_contiguous_float64(layout, edge_problem):
+    W, w, lo, hi, _ = edge_problem
+    n = 513  # a whole block and a partial one
+    W32 = W[:n].astype(np.float32)
+    if layout == "strided":  # every other pose of a larger array, a transposed view of each
+        big = np.empty((2 * n, 7, 6))
+        big[::2] = W[:n].transpose(0, 2, 1)
+        Wl, wl = big[::2].transpose(0, 2, 1), np.repeat(w[:n], 2, axis=0)[::2]
+        want_W, want_w = W[:n], w[:n]
+    elif layout == "fortran":
+        Wl, wl = np.asfortranarray(W[:n]), np.asfortranarray(w[:n])
+        want_W, want_w = W[:n], w[:n]
+    elif layout == "float32":
+        Wl, wl = W32, w[:n].astype(np.float32)
+        want_W, want_w = W32.astype(np.float64), wl.astype(np.float64)
+    elif layout == "readonly":
+        Wl, wl = W[:n].copy(), w[:n].copy()
+        Wl.setflags(write=False)
+        wl.setflags(write=False)
+        want_W, want_w = W[:n], w[:n]
+    else:
+        Wl, wl = W[:n].tolist(), w[:n].tolist()
+        want_W, want_w = W[:n], w[:n]
+    assert not (isinstance(Wl, np.ndarray) and layout != "readonly" and Wl.flags.c_contiguous
+                and Wl.dtype == np.float64)
+    want = _answers(distribute_batch(np.ascontiguousarray(want_W), np.ascontiguousarray(want_w),
+                                     lo, hi))
+    assert _answers(distribute_batch(Wl, wl, lo, hi)) == want
+    bw = np.broadcast_to(want_w[0], (n, 6))  # one wrench broadcast (zero strides)
+    assert (_answers(distribute_batch(want_W, bw, lo, hi))
+            == _answers(distribute_batch(want_W, np.ascontiguousarray(bw), lo, hi)))
+
+
+def _margin_bytes(out: dict) -> list:
+    E = out["eliminated"]
+    return [np.ascontiguousarray(out[k]).tobytes() for k in (
+        "margin", "tensions", "singular", "failed", "fallback", "basis", "fixed_clearance",
+        "scale", "regular")] + [np.ascontiguousarray(a).tobytes() for a in (
+            E.WF, E.b, E.loF, E.hiF, E.vals, E.scale, E.fixed_clearance)]
+
+
+@pytest.mark.parametrize("m", [7, 8])  # one free redundancy (the line's map), two
+def test_capacity_margin_layouts_edges_and_the_callers_arrays(m, edge_problem):
+    from cdpr.tensions.margin import capacity_margin
+
+    if m == 7:
+        W, w, lo, hi, _ = edge_problem
+    else:
+        W, w, lo, hi = _batch(_EDGE, 8, seed=5)
+    n = 513
+    lo_n, hi_n = np.broadcast_to(lo, (n, m)), np.broadcast_to(hi, (n, m))
+    want = _margin_bytes(capacity_margin(W[:n].copy(), w[:n].copy(), lo_n.copy(), hi_n.copy()))
+    alone = [_margin_bytes(capacity_margin(W[i:i + 1].copy(), w[i:i + 1].copy(), lo[None].copy(),
+                                           hi[None].copy())) for i in range(0, n, 16)]
+    for j, i in enumerate(range(0, n, 16)):  # pose i of the batch is the pose alone
+        for k, field in enumerate(want[:9]):
+            per = len(field) // n
+            assert field[i * per:(i + 1) * per] == alone[j][k], (i, k)
+    big = np.empty((2 * n, m, 6))
+    big[::2] = W[:n].transpose(0, 2, 1)
+    ro = [W[:n].copy(), w[:n].copy()]
+    for a in ro:
+        a.setflags(write=False)
+    for args in ((big[::2].transpose(0, 2, 1), np.repeat(w[:n], 2, axis=0)[::2], lo_n, hi_n),
+                 (np.asfortranarray(W[:n]), np.asfortranarray(w[:n]), np.asfortranarray(lo_n),
+                  hi_n),
+                 (*ro, lo_n, hi_n)):
+        assert _margin_bytes(capacity_margin(*args)) == want
+    Wc, wc, lc, hc = W[:n].copy(), w[:n].copy(), lo_n.copy(), hi_n.copy()
+    out = capacity_margin(Wc, wc, lc, hc)
+    Wc[:], wc[:], lc[:], hc[:] = 0.0, 0.0, -1.0, 1.0  # the caller reuses its arrays
+    assert _margin_bytes(out)[:9] == want[:9]  # the answers (the eliminated problem: below)
+
+
+@pytest.mark.xfail(strict=True, reason="eliminate's every-cable-free path keeps W, lo, hi "
+                   "themselves in capacity_margin's 'eliminated' (no copies, by design: the "
+                   "map's chunks); copying them would cost the workspace map's hot path")
+def test_capacity_margin_eliminated_does_not_alias_the_callers_arrays():
+    from cdpr.tensions.margin import capacity_margin
+
+    W, w, lo, hi = _batch(40, 8, seed=6)
+    lo, hi = np.broadcast_to(lo, (40, 8)).copy(), np.broadcast_to(hi, (40, 8)).copy()
+    out = capacity_margin(W, w, lo, hi)
+    want = _margin_bytes(out)
+    W[:], lo[:], hi[:] = 0.0, -1.0, 1.0
+    assert _margin_bytes(out) == want
