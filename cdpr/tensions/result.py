@@ -157,6 +157,12 @@ class TensionResult:
                 f" violation={self.violation!r}, margin={self.margin!r},"
                 f" solver={self.solver!r}, objective={self.objective!r}, time={self.time!r})")
 
+    def __reduce__(self) -> tuple:
+        """Pickled (and copied) by its fields, its tensions read-only again when restored."""
+        return (_restored, (self.tensions, self.feasible, self.reason_value, self.residual,
+                            self.violation, self.margin_value, self.solver, self.objective,
+                            self.time))
+
     def require(self) -> TensionResult:
         """Return self if feasible.
 
@@ -172,6 +178,16 @@ class TensionResult:
                 f" {self.reason}", reason=self.reason
             )
         return self
+
+
+def _restored(tensions: np.ndarray, *rest: Any) -> TensionResult:
+    """A pickled :class:`TensionResult` restored, its tensions a read-only copy.
+
+    (Unpickled arrays are writeable; the answer's tensions are read-only wherever it is.)
+    """
+    t = np.array(tensions, dtype=float)
+    t.setflags(write=False)
+    return TensionResult(t, *rest)
 
 
 #: The slots' setters of :class:`TensionResult`'s fields, in order (its ``__init__``).

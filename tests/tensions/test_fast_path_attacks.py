@@ -270,3 +270,43 @@ def test_capacity_margin_eliminated_does_not_alias_the_callers_arrays():
     want = _margin_bytes(out)
     W[:], lo[:], hi[:] = 0.0, -1.0, 1.0
     assert _margin_bytes(out) == want
+
+
+def _lazy_results() -> list:
+    """Answers of distribute whose reason or margin are lazy (LazyText, LazyMargin), and plain."""
+    from cdpr.tensions import distribute
+    from cdpr.tensions.result import LazyMargin, LazyText
+
+    W7, w7, lo7, hi7 = _batch(8, 7, seed=7)
+    W9, w9, lo9, hi9 = _batch(8, 9, seed=8)
+    out = [distribute(W7[i], w7[i], lo7, hi7) for i in range(8)]
+    out += [distribute(W9[i], w9[i], lo9, hi9, solver="quadprog") for i in range(8)]
+    kinds = {type(r.reason_value) for r in out} | {type(r.margin_value) for r in out}
+    assert {LazyText, LazyMargin} <= kinds  # both lazy kinds are attacked
+    return out
+
+
+def _plain(r) -> tuple:
+    """A result's fields as plain values (the lazy ones read), its time left out."""
+    return (r.tensions.tobytes(), r.tensions.flags.writeable, r.feasible, r.reason, r.residual,
+            r.violation, np.float64(r.margin).tobytes(), r.solver, r.objective)
+
+
+def _lazy_in_child(_: int) -> list:
+    return _lazy_results()  # pickled back to the parent, lazy fields unread
+
+
+def test_lazy_results_pickle_deepcopy_and_cross_processes():
+    import copy
+    import multiprocessing
+    import pickle
+
+    fresh = _lazy_results()
+    want = [_plain(r) for r in _lazy_results()]
+    for proto in range(pickle.HIGHEST_PROTOCOL + 1):  # unread lazy fields pickled
+        assert [_plain(pickle.loads(pickle.dumps(r, proto))) for r in _lazy_results()] == want
+    assert [_plain(copy.deepcopy(r)) for r in fresh] == want
+    assert [_plain(copy.copy(r)) for r in _lazy_results()] == want
+    with multiprocessing.get_context("fork").Pool(1) as pool:  # answers made in a child process
+        (child,) = pool.map(_lazy_in_child, [0])
+    assert [_plain(r) for r in child] == want
