@@ -310,3 +310,63 @@ def test_lazy_results_pickle_deepcopy_and_cross_processes():
     with multiprocessing.get_context("fork").Pool(1) as pool:  # answers made in a child process
         (child,) = pool.map(_lazy_in_child, [0])
     assert [_plain(r) for r in child] == want
+
+
+def test_lazy_margin_unread_when_the_caller_overwrites_its_arrays():
+    import threading
+
+    from cdpr.tensions import distribute
+    from cdpr.tensions.result import LazyMargin
+
+    W, w, lo, hi = _batch(8, 9, seed=8)
+    want = [_plain(distribute(W[i].copy(), w[i].copy(), lo.copy(), hi.copy(), solver="quadprog"))
+            for i in range(8)]
+    got = [distribute(W[i], w[i], lo, hi, solver="quadprog") for i in range(8)]
+    assert any(type(r.margin_value) is LazyMargin and not r.margin_value.computed for r in got)
+
+    def overwrite() -> None:  # another thread reuses the caller's arrays before any read
+        W[:], w[:], lo[:], hi[:] = 0.0, 1.0, -5.0, 5.0
+
+    t = threading.Thread(target=overwrite)
+    t.start()
+    t.join()
+    assert [_plain(r) for r in got] == want
+
+
+def test_qp_path_threads_while_the_cache_is_cleared():
+    import threading
+
+    from cdpr import cache
+    from cdpr.tensions import distribute
+
+    W9, w9, lo9, hi9 = _batch(6, 9, seed=9)
+    W7, w7, lo7, hi7 = _batch(6, 7, seed=10)
+    probs = [(W9[i], w9[i], lo9, hi9) for i in range(6)] + [(W7[i], w7[i], lo7, hi7)
+                                                              for i in range(6)]
+    want = [_plain(distribute(*a, solver="quadprog")) for a in probs]
+    stop, errors, got = threading.Event(), [], {}
+
+    def worker(k: int) -> None:
+        try:
+            for _ in range(3):  # 3 x 12 calls per thread, the cache cleared every 50 ms
+                got.setdefault(k, []).append(
+                    [_plain(distribute(*a, solver="quadprog")) for a in probs])
+        except BaseException as err:
+            errors.append(err)
+
+    def clearer() -> None:
+        while not stop.wait(0.05):
+            cache.clear()
+
+    threads = [threading.Thread(target=worker, args=(k,)) for k in range(3)]
+    c = threading.Thread(target=clearer)
+    c.start()
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    stop.set()
+    c.join()
+    assert not errors, errors
+    for k in range(3):
+        assert all(run == want for run in got[k])
