@@ -50,9 +50,40 @@ def _fields(r) -> tuple:
             r.solver)
 
 
+def _race(work, n_threads: int, attack, every: float) -> dict:
+    """``work(k)`` (its answers) in ``n_threads`` threads while ``attack()`` runs every ``every`` s.
+
+    Returns each thread's answers; an exception in any thread fails the test.
+    """
+    import threading
+
+    stop, errors, got = threading.Event(), [], {}
+
+    def worker(k: int) -> None:
+        try:
+            got[k] = work(k)
+        except BaseException as err:
+            errors.append(err)
+
+    def attacker() -> None:
+        while not stop.wait(every):
+            attack()
+
+    threads = [threading.Thread(target=worker, args=(k,)) for k in range(n_threads)]
+    a = threading.Thread(target=attacker)
+    a.start()
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    stop.set()
+    a.join()
+    assert not errors, errors
+    return got
+
+
 @pytest.mark.parametrize("attack", ["clear", "evict"])
 def test_threads_distribute_while_the_cache_is_cleared(attack, monkeypatch):
-    import threading
 
     from cdpr import cache
     from cdpr.tensions import distribute
@@ -62,32 +93,14 @@ def test_threads_distribute_while_the_cache_is_cleared(attack, monkeypatch):
     assert {r[6] for r in want} == {"exact"} and len({r[1] for r in want}) == 2
     if attack == "evict":  # a tiny bound: every new entry evicts another
         monkeypatch.setattr(cache, "MAX_ENTRIES", 2)
-    stop, errors, got = threading.Event(), [], {}
+    def work(k: int) -> set:
+        order = probs if k % 2 else probs[::-1]  # the same and different shapes at once
+        return {(id(a[0]), _fields(distribute(*a, fixed=dict(f) if f else None)))
+                for _ in range(40)  # past COMPILE_AFTER calls: the buffers switch to compiled
+                for a, f in order}
 
-    def worker(k: int) -> None:
-        try:
-            order = probs if k % 2 else probs[::-1]  # the same and different shapes at once
-            for _ in range(40):  # past COMPILE_AFTER calls: the buffers switch to compiled
-                for a, f in order:
-                    got.setdefault(k, set()).add(
-                        (id(a[0]), _fields(distribute(*a, fixed=dict(f) if f else None))))
-        except BaseException as err:
-            errors.append(err)
-
-    def clearer() -> None:
-        while not stop.wait(0.01):  # every 10 ms (each clear costs the workers rebuilds)
-            cache.clear() if attack == "clear" else cache.cached(("test.evict", object()), object)
-
-    threads = [threading.Thread(target=worker, args=(k,)) for k in range(4)]
-    c = threading.Thread(target=clearer)
-    c.start()
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
-    stop.set()
-    c.join()
-    assert not errors, errors
+    got = _race(work, 4, cache.clear if attack == "clear"
+                else lambda: cache.cached(("test.evict", object()), object), 0.01)
     expect = {(id(a[0]), r) for (a, _), r in zip(probs, want, strict=True)}
     for k in range(4):
         assert got[k] == expect  # every answer bit for bit the single thread's
@@ -334,7 +347,6 @@ def test_lazy_margin_unread_when_the_caller_overwrites_its_arrays():
 
 
 def test_qp_path_threads_while_the_cache_is_cleared():
-    import threading
 
     from cdpr import cache
     from cdpr.tensions import distribute
@@ -344,29 +356,9 @@ def test_qp_path_threads_while_the_cache_is_cleared():
     probs = [(W9[i], w9[i], lo9, hi9) for i in range(6)] + [(W7[i], w7[i], lo7, hi7)
                                                               for i in range(6)]
     want = [_plain(distribute(*a, solver="quadprog")) for a in probs]
-    stop, errors, got = threading.Event(), [], {}
+    def work(_: int) -> list:  # 3 x 12 calls per thread, the cache cleared every 50 ms
+        return [[_plain(distribute(*a, solver="quadprog")) for a in probs] for _ in range(3)]
 
-    def worker(k: int) -> None:
-        try:
-            for _ in range(3):  # 3 x 12 calls per thread, the cache cleared every 50 ms
-                got.setdefault(k, []).append(
-                    [_plain(distribute(*a, solver="quadprog")) for a in probs])
-        except BaseException as err:
-            errors.append(err)
-
-    def clearer() -> None:
-        while not stop.wait(0.05):
-            cache.clear()
-
-    threads = [threading.Thread(target=worker, args=(k,)) for k in range(3)]
-    c = threading.Thread(target=clearer)
-    c.start()
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
-    stop.set()
-    c.join()
-    assert not errors, errors
+    got = _race(work, 3, cache.clear, 0.05)
     for k in range(3):
         assert all(run == want for run in got[k])
