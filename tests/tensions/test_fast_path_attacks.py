@@ -362,3 +362,34 @@ def test_qp_path_threads_while_the_cache_is_cleared():
     got = _race(work, 3, cache.clear, 0.05)
     for k in range(3):
         assert all(run == want for run in got[k])
+
+
+@pytest.mark.parametrize("variant", ["lists", "float32", "np_float_fixed", "tuple_fixed",
+                                     "fortran", "readonly", "int_tol", "names"])
+def test_one_pose_fast_path_equals_the_general_path(variant):
+    from cdpr.tensions import distribute
+
+    W8, w8, lo8, hi8 = _batch(10, 8, seed=11)
+    for i in range(10):
+        W, w, lo, hi = W8[i], w8[i], lo8, hi8
+        if variant == "float32":
+            W, w = W.astype(np.float32), w.astype(np.float32)
+        plain = _plain(distribute(W.astype(float), w.astype(float), lo, hi, fixed={3: 12.5}))
+        kw = {"fixed": {3: 12.5}}
+        if variant == "lists":
+            W, w, lo, hi = W.tolist(), w.tolist(), lo.tolist(), hi.tolist()
+        elif variant == "np_float_fixed":
+            kw["fixed"] = {np.int64(3): np.float64(12.5)}
+        elif variant == "tuple_fixed":
+            kw["fixed"] = ([3], [12.5])
+        elif variant == "fortran":
+            W = np.asfortranarray(W8[i].T.copy()).T  # a transposed (non-C) view
+        elif variant == "readonly":
+            W = W.copy()
+            W.setflags(write=False)
+        elif variant == "int_tol":
+            plain = _plain(distribute(W, w, lo, hi, fixed={3: 12.5}, tol=1.0))
+            kw["tol"] = 1
+        elif variant == "names":
+            kw["names"] = [f"cable {j}" for j in range(8)]  # the default names, given
+        assert _plain(distribute(W, w, lo, hi, **kw)) == plain, i
