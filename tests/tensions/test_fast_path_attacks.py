@@ -393,3 +393,24 @@ def test_one_pose_fast_path_equals_the_general_path(variant):
         elif variant == "names":
             kw["names"] = [f"cable {j}" for j in range(8)]  # the default names, given
         assert _plain(distribute(W, w, lo, hi, **kw)) == plain, i
+
+
+def _map_bytes(mp) -> dict:
+    return {k: np.ascontiguousarray(v).tobytes() for k, v in vars(mp).items()
+            if isinstance(v, np.ndarray)}
+
+
+@pytest.mark.parametrize("shape", [(7, 73), (8, 64), (27, 19), (25, 41)])  # 511 .. 1025 poses
+def test_compute_map_block_edges_independent_of_the_chunks(shape):
+    import cdpr
+    from cdpr.workspace import PoseGrid, compute_map
+
+    robot = cdpr.load_example("eight_cable")
+    grid = PoseGrid(x=np.linspace(0.1, 0.62, shape[0]), y=np.linspace(0.1, 0.86, shape[1]),
+                    z=np.array([0.45]), rotations=np.eye(3))
+    whole = compute_map(robot, grid, lE=0.2, progress=False)
+    assert 0 < whole.feasible.sum() < grid.size
+    want = _map_bytes(whole)
+    assert len(want) >= 8
+    for chunk in (5, 511, 513):  # other blocks of the compiled map, partial blocks elsewhere
+        assert _map_bytes(compute_map(robot, grid, lE=0.2, progress=False, chunk=chunk)) == want
