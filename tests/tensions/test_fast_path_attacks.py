@@ -414,3 +414,26 @@ def test_compute_map_block_edges_independent_of_the_chunks(shape):
     assert len(want) >= 8
     for chunk in (5, 511, 513):  # other blocks of the compiled map, partial blocks elsewhere
         assert _map_bytes(compute_map(robot, grid, lE=0.2, progress=False, chunk=chunk)) == want
+
+
+def test_block_map_with_a_failing_compiler(tmp_path, monkeypatch):
+    import shutil
+    import warnings
+
+    from cdpr import cache
+    from cdpr.tensions.line import BLOCK
+
+    if shutil.which("false") is None:
+        pytest.skip("needs the 'false' command as a failing compiler")
+    args = _planar(BLOCK + 3, seed=12)
+    monkeypatch.setenv("CDPR_CACHE", str(tmp_path / "a_file" / "cache"))
+    (tmp_path / "a_file").write_text("")  # not a folder: nothing can be compiled or written
+    cache.clear()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        interpreted = _answers(distribute_batch(*args))
+        monkeypatch.setenv("CDPR_CACHE", str(tmp_path / "cache"))
+        monkeypatch.setenv("CC", "false")  # exits 1: every compilation fails
+        cache.clear()
+        assert _answers(distribute_batch(*args)) == interpreted
+    assert not list((tmp_path / "cache").glob("*.so"))
