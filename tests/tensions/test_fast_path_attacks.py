@@ -437,3 +437,24 @@ def test_block_map_with_a_failing_compiler(tmp_path, monkeypatch):
         cache.clear()
         assert _answers(distribute_batch(*args)) == interpreted
     assert not list((tmp_path / "cache").glob("*.so"))
+
+
+def test_compute_map_in_threads_while_the_cache_is_cleared():
+    from concurrent.futures import ThreadPoolExecutor
+
+    import cdpr
+    from cdpr import cache
+    from cdpr.workspace import PoseGrid, compute_map
+
+    robot = cdpr.load_example("eight_cable")
+    grid = PoseGrid(x=np.linspace(0.1, 0.62, 25), y=np.linspace(0.1, 0.86, 41),
+                    z=np.array([0.45]), rotations=np.eye(3))
+    want = _map_bytes(compute_map(robot, grid, lE=0.2, progress=False))
+
+    def work(_: int) -> list:  # chunks of 600 poses: whole and partial blocks, in 2 threads
+        with ThreadPoolExecutor(2) as ex:
+            return [_map_bytes(compute_map(robot, grid, lE=0.2, progress=False, chunk=600,
+                                           executor=ex)) for _ in range(2)]
+
+    got = _race(work, 2, cache.clear, 0.05)
+    assert all(m == want for k in got for m in got[k])
