@@ -80,7 +80,7 @@ def eliminate_sx(W: list, w: list, lo: list, hi: list, vals: list, idx: tuple[in
 def force_scale_sx(w: list, lo: list, hi: list, vals: list) -> Any:
     """The tension scale [N] of one pose (see the module); ``w`` (d), bounds (m), ``vals`` (k)."""
     s = smax([ca.fabs(x) for x in (*lo, *hi, *vals)])
-    wmax = smax([ca.fabs(x) for x in w])
+    wmax = smax([ca.fabs(x) for x in w]) if w else ca.SX(0.0)  # no rows (a rank-0 W_F's LP)
     s = ca.if_else(s > 0, s, wmax)  # no bound and no fixed tension: the wrench's scale, else 1
     s = ca.if_else(s > 0, s, 1.0)
     # bounds 1e200 times below the wrench (e.g. a subnormal tension_max) would overflow the

@@ -458,3 +458,30 @@ def test_compute_map_in_threads_while_the_cache_is_cleared():
 
     got = _race(work, 2, cache.clear, 0.05)
     assert all(m == want for k in got for m in got[k])
+
+
+@pytest.mark.parametrize("m", [7, 9])  # one free redundancy (the batch), three (the QP path)
+def test_zero_wrench_matrix(m):
+    """Every cable's wrench zero (rank 0): the equalities hold for any tensions when ``w = 0``
+    (the margin is the bounds' alone, ``(t_max - t_min) / 2``), for none when ``w != 0``."""
+    from cdpr.tensions import distribute
+    from cdpr.tensions.margin import capacity_margin
+
+    lo, hi = np.full(m, 1.0), np.full(m, 30.0)
+    W, w = np.zeros((3, 6, m)), np.zeros((3, 6))
+    w[2, 1] = 4.0  # outside the span of the cables
+    out = capacity_margin(W, w, np.broadcast_to(lo, (3, m)), np.broadcast_to(hi, (3, m)))
+    np.testing.assert_allclose(out["margin"][:2], 14.5, rtol=1e-9)
+    assert np.isnan(out["margin"][2]) and out["singular"].tolist() == [False, False, True]
+    for i in range(3):
+        r = distribute(W[i], w[i], lo, hi)
+        assert r.feasible == (i < 2)
+        if i < 2:
+            assert np.all((r.tensions >= lo) & (r.tensions <= hi)) and r.residual == 0.0
+            np.testing.assert_allclose(r.margin, 14.5, rtol=1e-9)
+        else:
+            assert "span" in r.reason and np.isnan(r.margin)
+    if m == 7:
+        b = distribute_batch(W, w, lo, hi)
+        assert b.feasible.tolist() == [True, True, False] and b.reason[2] == 3
+        np.testing.assert_allclose(b.margin[:2], 14.5, rtol=1e-9)
