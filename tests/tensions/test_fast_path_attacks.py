@@ -24,15 +24,19 @@ def _batch(n: int, m: int = 7, seed: int = 0) -> tuple:
     return W, w, np.full(m, 1.0), np.full(m, 30.0)
 
 
-def test_batch_result_does_not_alias_the_callers_bounds():
+@pytest.mark.parametrize("path", ["distribute_batch", "feasible_segment"])
+def test_batch_result_does_not_alias_the_callers_bounds(path):
+    from cdpr.tensions import feasible_segment
+
     W, w, lo, hi = _batch(40)
-    b = distribute_batch(W, w, lo, hi)
-    i = int(np.flatnonzero(b.reason == 1)[0])  # an empty segment: its reason names the bounds
-    text, tmin, tmax = b.segment.reason_text(i), b.segment.tmin.copy(), b.segment.tmax.copy()
+    seg = (distribute_batch(W, w, lo, hi).segment if path == "distribute_batch"
+           else feasible_segment(W, w, lo, hi))
+    i = int(np.flatnonzero(seg.reason == 1)[0])  # an empty segment: its reason names the bounds
+    text, tmin, tmax = seg.reason_text(i), seg.tmin.copy(), seg.tmax.copy()
     lo[:], hi[:], W[:], w[:] = 5.0, 7.0, 0.0, 0.0  # the caller reuses its arrays
-    assert b.segment.reason_text(i) == text
-    np.testing.assert_array_equal(b.segment.tmin, tmin)
-    np.testing.assert_array_equal(b.segment.tmax, tmax)
+    assert seg.reason_text(i) == text
+    np.testing.assert_array_equal(seg.tmin, tmin)
+    np.testing.assert_array_equal(seg.tmax, tmax)
     assert "30 N" in text or "1 N" in text
 
 
