@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Mapping
+from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
 import numpy as np
@@ -20,10 +21,24 @@ from cdpr.tensions.qpcheck import rows_function
 
 __all__ = ["SOLVER_OPTIONS", "build_qp", "qp_problem", "solve_qp"]
 
+def _osqp_polish_key() -> str:
+    """OSQP's name of its polishing setting.
+
+    ``polishing`` from OSQP 1.0; ``polish`` before (1.x still takes it, with a DeprecationWarning).
+    """
+    try:
+        major = int(version("osqp").split(".")[0])
+    except (PackageNotFoundError, ValueError):
+        return "polish"
+    return "polishing" if major >= 1 else "polish"
+
+
+_OSQP_POLISH = _osqp_polish_key()
+
 SOLVER_OPTIONS: dict[str, dict[str, Any]] = {
     "osqp": {
         "eps_abs": 1e-10, "eps_rel": 1e-10, "eps_prim_inf": 1e-10, "eps_dual_inf": 1e-10,
-        "polish": True, "polish_refine_iter": 10, "max_iter": 200_000, "time_limit": 2.0,
+        _OSQP_POLISH: True, "polish_refine_iter": 10, "max_iter": 200_000, "time_limit": 2.0,
         # with OSQP's default rho = 0.1 (adaptive), ADMM stalled at "maximum iterations" on
         # about 1 in 400 feasible eight_cable poses; rho = 1 solves them in a few hundred
         "rho": 1.0,

@@ -163,3 +163,27 @@ def test_two_threads_on_the_qp_path_get_the_single_thread_answers():
         _same(distribute(W, w, lo, hi, fx, solver=solver, exact=False), expected[i])
 
     _two_threads(one, len(cases), 10)
+
+
+def test_osqp_gets_the_setting_names_of_the_installed_osqp(monkeypatch):
+    """OSQP 1.x renamed ``polish`` to ``polishing`` (the old name is deprecated, and cdpr's QP
+    call hides solver warnings): the settings OSQP receives use the installed version's names."""
+    from importlib.metadata import version
+
+    osqp = pytest.importorskip("osqp")
+    got: list[dict] = []
+    original = osqp.OSQP.update_settings
+
+    def spy(self, **settings):
+        got.append(settings)
+        return original(self, **settings)
+
+    monkeypatch.setattr(osqp.OSQP, "update_settings", spy)
+    rng = np.random.default_rng(0)
+    W = rng.normal(size=(6, 9))
+    w = -W @ np.full(9, 10.0)
+    r = distribute(W, w, np.full(9, 1.0), np.full(9, 50.0), solver="osqp", exact=False)
+    assert r.feasible and r.solver == "osqp" and got
+    new = int(version("osqp").split(".")[0]) >= 1
+    assert all(("polishing" if new else "polish") in k for k in got)
+    assert not any(("polish" if new else "polishing") in k for k in got)
