@@ -44,13 +44,11 @@ from cdpr.tensions import (
     distribute,
     distribute_batch,
 )
+from cdpr.tensions.evaluation import evaluate
 from cdpr.tensions.formulas import elimination_function
-from cdpr.tensions.inputs import checked_array, checked_bounds, checked_wrench_matrix
-from cdpr.tensions.line import evaluate, line_function
-from cdpr.tensions.problem import admissible, eliminate
-from cdpr.tensions.qp import QP_RANGE
-from cdpr.tensions.qpcall import qp_problem, solve_qp
-from cdpr.tensions.qpcheck import prep_one
+from cdpr.tensions.line import line_function
+from cdpr.tensions.problem import eliminate
+from cdpr.tensions.qpcheck import ACTIVE_SET
 from cdpr.workspace import PoseGrid, compute_map
 from cdpr.workspace.chunks import tension_bounds
 
@@ -324,27 +322,6 @@ def tension_rows() -> None:
         return [capacity_margin(Wc[i][None], wc[i][None], lc[None], hc[None], none)
                 for i in range(m)]
 
-    def qp_floor(s, o):
-        """The least a checked per-call QP API does (the floor of the QP path).
-
-        Validation, the elimination and the QP's data (one compiled Function), the qpsolvers
-        call, the answer's admissibility, a result.
-        """
-        out = []
-        for i in range(m):
-            t0 = time.perf_counter()
-            W = checked_wrench_matrix(Wc[i], batch=False)
-            w = checked_array("w", wc[i], (6,), "a finite external wrench [N, N m]")
-            lo, hi = checked_bounds(lc, hc, W.shape[1])
-            E, _, data = prep_one(W, w, lo, hi, none, np.zeros(0), QP_RANGE)
-            sc = float(E.scale[0]) / QP_RANGE
-            x, status = solve_qp(qp_problem(*data, None, None, sc), s, o)
-            t = x * sc
-            res, viol, ok = admissible(W, w, t, lo, hi, 1e-7, sc * QP_RANGE)
-            out.append(TensionResult(t, bool(ok) and not status, status, float(res), float(viol),
-                                     np.nan, s, "min-norm", time.perf_counter() - t0))
-        return out
-
     for solver in ("daqp", "quadprog", "proxqp", "osqp", "clarabel"):
         opts = SOLVER_OPTIONS.get(solver, {})
         with warnings.catch_warnings():
@@ -357,22 +334,17 @@ def tension_rows() -> None:
                     "margin": margin_alone,
                     "read": lambda s=solver: [distribute(Wc[i], wc[i], lc, hc, solver=s).margin
                                               for i in range(m)],
-                    "floor": lambda s=solver: qp_floor(s, None),
                 })
             except Exception as e:  # a backend not installed
                 print(f"{solver}: {e}")
                 continue
+        ok = sum(r.feasible for r in out["cdpr"])
+        raw_ok = int(np.isfinite(out["raw"]["t"]).all(axis=1).sum())
         row("QP path <= 1.3x raw", f"distribute(..., solver={solver!r}) on CoGiRo", t["cdpr"] / m,
             f"raw qpsolvers.solve_qp({solver}) (baselines.qp)", t["raw"] / m, "<= 1.3x",
-            t["cdpr"] / t["raw"] <= 1.3)
-        floor_ok = sum(r.feasible for r in out["floor"])
-        row("QP path floor", f"distribute(..., solver={solver!r}) on CoGiRo", t["cdpr"] / m,
-            "the least per-call work of a checked API: input checks, the elimination and the QP's"
-            " data (one compiled Function), the qpsolvers.Problem built and solved, one"
-            " admissibility check, a TensionResult",
-            t["floor"] / m, "", None,
-            note=f"the floor is {t['floor'] / t['raw']:.2f}x the raw call; {floor_ok}/{m} of"
-            f" its answers admissible (cdpr {sum(r.feasible for r in out['cdpr'])}/{m})")
+            t["cdpr"] / t["raw"] <= 1.3,
+            note=f"{ok}/{m} feasible, checked (the raw call: {raw_ok}/{m} answers, unchecked);"
+            f" {'answer checked' if solver in ACTIVE_SET else 'answer polished and checked'}")
         row("QP path, margin read", f"distribute(..., solver={solver!r}).margin on CoGiRo",
             t["read"] / m, "raw qpsolvers call + the exact capacity margin of the pose alone"
             " (capacity_margin, one pose; distribute computes it only when read)",

@@ -233,7 +233,7 @@ NOT_CACHES = {
     "cdpr.codegen:_WARNED",  # warn once per cache folder
     # each thread's index of weak references to cache entries (its one-pose buffers): owns no
     # built object, an entry evicted or cleared dies with it (tests/tensions)
-    "cdpr.tensions.batch:_INDEX",
+    "cdpr.tensions.evaluation:_INDEX",
 }
 #: Caches of built objects still outside cdpr.cache, to be moved there (issue 21 item 2); shrink
 #: this list as they go. Owner in brackets.

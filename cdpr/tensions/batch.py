@@ -6,17 +6,15 @@ pose with one free redundancy is a batch of one.
 
 from __future__ import annotations
 
-import threading
 import time as _time
-import weakref
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from cdpr.cache import cached
+from cdpr.tensions.evaluation import Buffers, PerThread
 from cdpr.tensions.inputs import DEFAULT_TOL, checked_objective, default_name
-from cdpr.tensions.line import POSE_OUT, Buffers, PerThread, pose_function
+from cdpr.tensions.line import POSE_OUT, pose_function
 from cdpr.tensions.result import LazyText, TensionResult, new_result
 from cdpr.tensions.segment import (
     CHUNK,
@@ -26,7 +24,7 @@ from cdpr.tensions.segment import (
     solve_segments,
 )
 
-__all__ = ["PoseBuffers", "TensionBatch", "distribute_batch", "exact_one"]
+__all__ = ["PoseBuffers", "TensionBatch", "distribute_batch", "exact_one", "pose_entry"]
 
 
 @dataclass(frozen=True)
@@ -133,59 +131,20 @@ class _DefaultNames:
 _DEFAULT_NAMES = _DefaultNames()
 
 
-def exact_one(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, tol: Any, dof: Any,
-              start: float) -> TensionResult | None:
-    """The exact minimum-norm answer of one pose with one free redundancy, or None.
+def exact_one(b: PoseBuffers, tol: float, start: float) -> TensionResult | None:
+    """The exact minimum-norm answer of one plain pose with one free redundancy, or None.
 
     :func:`segment_answer` on one pose without its array plumbing: the same compiled Function
-    (:func:`cdpr.tensions.line.pose_function`) called through the thread's buffers
-    (:class:`PoseBuffers`); the inputs are copied in as they are and checked by the Function
-    itself (its ``valid`` output: every entry finite, ``tmin <= tmax``). Returns the
-    :class:`TensionResult` (solver ``"exact"``, objective ``"min-norm"``, its time since
-    ``start``, a :func:`time.perf_counter` reading; its tensions a copy, never the caller's or
-    the buffers' memory), or None when the inputs are not the plain case (float64 arrays of the
-    right shapes, ``fixed`` None or ``{int: float}``, ``m - k == dof + 1``, a float ``tol``),
-    when one is not finite or a ``tmin > tmax`` (the caller's checks then raise), when the
-    elimination is ill conditioned or a fixed tension is outside its bounds (the general path
-    answers those).
+    (:func:`cdpr.tensions.line.pose_function`) called through the thread's buffers ``b``
+    (:class:`PoseBuffers`, the pose copied in by :func:`~cdpr.tensions.evaluation.plain_buffers`),
+    which checks the inputs itself (its ``valid`` output: every entry finite,
+    ``tmin <= tmax``). Returns the :class:`TensionResult` (solver ``"exact"``, objective
+    ``"min-norm"``, its time since ``start``, a :func:`time.perf_counter` reading; its tensions
+    a copy, never the caller's or the buffers' memory), or None when an entry is not finite or
+    a ``tmin > tmax`` (the caller's checks then raise), when the elimination is ill conditioned
+    or a fixed tension is outside its bounds (the general path answers those).
     """
-    if not (type(W) is type(w) is type(tmin) is type(tmax) is _ND and type(tol) is float
-            and W.dtype is w.dtype is tmin.dtype is tmax.dtype is _F8 and W.ndim == 2):
-        return None  # a dtype equal to float64 but not numpy's own object: the general path
-    d, m = W.shape
-    if not (d == dof and type(dof) is int and w.shape == (d,) and tmin.shape == tmax.shape == (m,)
-            and 0.0 < tol < _INF):
-        return None
-    if fixed is None:
-        keys: tuple = ()
-    elif type(fixed) is dict:
-        keys = tuple(fixed)  # in the caller's order (PoseBuffers.pos sorts the values)
-        for j, v in fixed.items():  # 7.0 or True equal an int key: not the plain case
-            if type(j) is not int or type(v) is not float:
-                return None
-    else:
-        return None
-    key = (d, m, keys)
-    try:  # the thread's weak index first (one attribute read), the cache when it has no entry
-        b = _INDEX.refs[key]()
-    except (AttributeError, KeyError):  # the thread's first call, or a new key
-        b = None
-    if b is None:
-        entry = cached(("tensions.pose_call", *key), lambda: _pose_entry(d, m, keys))
-        if entry is None:  # keys out of range, or not one free redundancy
-            return None
-        b = entry.get()
-        _INDEX.__dict__.setdefault("refs", {})[key] = weakref.ref(b)
-    b.mat[...] = W
-    b.w[...] = w
-    b.lo[...] = tmin
-    b.hi[...] = tmax
-    if len(keys) == 1:
-        b.vals[0] = v  # the one fixed tension (the check's last value)
-    elif keys:
-        vals = b.vals
-        for q, x in zip(b.pos, fixed.values(), strict=True):
-            vals[q] = x
+    d, m = b.mat.shape
     b.s[0] = tol
     b.run()
     o = b.tail.tolist()  # the scalars of POSE_OUT
@@ -199,15 +158,15 @@ def exact_one(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, tol: Any, dof: A
     jl, jh = int(o[_J_LO]), int(o[_J_HI])
     free, n = b.free, b.out[m + d + 1:m + 2 * d + 2].tolist()
     margin = o[_MARGIN]
-    reason = LazyText(segment_text, free[jl], free[jh], n[jl] > 0, n[jh] < 0, tmin.copy(),
-                      tmax.copy(), o[_LAMBDA_MIN], o[_LAMBDA_MAX], margin,
-                      _DEFAULT_NAMES)  # the bounds copied: the caller may reuse its arrays
+    reason = LazyText(segment_text, free[jl], free[jh], n[jl] > 0, n[jh] < 0, b.lo.copy(),
+                      b.hi.copy(), o[_LAMBDA_MIN], o[_LAMBDA_MAX], margin,
+                      _DEFAULT_NAMES)  # the bounds copied: the next call refills the buffers
     return new_result(t, False, reason, o[_RESIDUAL], o[_VIOLATION], margin, "exact", "min-norm",
                       _perf() - start)
 
 
 class PoseBuffers(Buffers):
-    """One thread's :class:`~cdpr.tensions.line.Buffers` of :func:`~cdpr.tensions.line.pose_function`.
+    """One thread's :class:`~cdpr.tensions.evaluation.Buffers` of :func:`~cdpr.tensions.line.pose_function`.
 
     Named views of its inputs (``mat`` the input ``W`` as (d, m), ``w``, ``lo``, ``hi``,
     ``vals``, ``s``) and of its output's tensions (``t``, m), the free cables (``free``) and
@@ -219,7 +178,7 @@ class PoseBuffers(Buffers):
     __slots__ = ("__weakref__", "free", "hi", "lo", "mat", "pos", "s", "t", "tail", "vals", "w")
 
 
-def _pose_entry(d: int, m: int, keys: tuple[int, ...]) -> PerThread | None:
+def pose_entry(d: int, m: int, keys: tuple[int, ...]) -> PerThread | None:
     """Each thread's :class:`PoseBuffers` of the fixed cables ``keys`` (ints, in the caller's order).
 
     None when ``keys`` are not cable indices of ``m`` cables leaving ``d + 1`` free.
@@ -247,11 +206,6 @@ def _pose_buffers(d: int, m: int, idx: tuple[int, ...], pos: tuple[int, ...]) ->
                 for k in ("ok", "feasible", "code", "margin", "lambda_min", "lambda_max", "j_lo",
                           "j_hi", "residual", "violation"))
 assert POSE_OUT[-1] == "valid"
-#: Each thread's weak index ``refs`` of its :class:`PoseBuffers` (by shape and fixed keys), owned
-#: by the cache's entry (a :class:`~cdpr.tensions.line.PerThread`): a reference that dies with
-#: the entry (evicted, or :func:`cdpr.cache.clear`), so :mod:`cdpr.cache` stays their one owner;
-#: a hit skips its lock and lookup.
-_INDEX = threading.local()
 _ND = np.ndarray
 _F8 = np.dtype(np.float64)
 _INF = float("inf")

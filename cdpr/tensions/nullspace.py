@@ -6,7 +6,7 @@ the minimum 2-norm solution ``t_p = W_F^T (W_F W_F^T)^{-1} b`` of ``W_F t = b`` 
 once against its own residual, and an orthonormal basis of the null space of ``W_F`` (``r = f -
 d`` columns), from the normal equations. The d x d Cholesky factorisation, the substitutions and
 the pivoted Gram-Schmidt are written out entry by entry once, as CasADi expressions
-(:func:`null_space_function`), and mapped over the poses by :func:`cdpr.tensions.line.evaluate`
+(:func:`null_space_function`), and mapped over the poses by :func:`cdpr.tensions.evaluation.evaluate`
 (compiled to C for batches): for matrices this small that is several times cheaper than numpy's
 batched LAPACK calls, and one pose costs one call.
 
@@ -21,7 +21,7 @@ import casadi as ca
 import numpy as np
 
 from cdpr.cache import cached
-from cdpr.tensions.line import evaluate
+from cdpr.tensions.evaluation import evaluate
 
 __all__ = ["interior_function", "min_norm_null_space", "null_space_function"]
 
@@ -123,7 +123,7 @@ def interior_function(f: int, r: int) -> ca.Function:
     Inputs ``t_p`` (f) [N], the basis (f * r, row-major (f, r), as
     :func:`null_space_function` returns it), ``t_ref`` (f) [N], ``t_min`` (f), ``t_max`` (f)
     [N]; output ``t`` (f) [N] followed by the clearance (1) [N] (one output, for
-    :func:`cdpr.tensions.line.evaluate_one`).
+    :func:`cdpr.tensions.evaluation.evaluate_one`).
     """
     def build() -> ca.Function:
         tp, Nv, ref = ca.SX.sym("t_p", f), ca.SX.sym("N", f * r), ca.SX.sym("t_ref", f)
@@ -144,7 +144,7 @@ def min_norm_null_space(WF: np.ndarray, b: np.ndarray, rtol: float = 1e-7, *,
                         block: int = BLOCK) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Minimum-norm solutions, null-space bases and regularity of N wrench matrices.
 
-    :func:`null_space_function` mapped over the poses (:func:`cdpr.tensions.line.evaluate`).
+    :func:`null_space_function` mapped over the poses (:func:`cdpr.tensions.evaluation.evaluate`).
 
     Parameters
     ----------

@@ -32,8 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from cdpr.cache import cached
+from cdpr.tensions.evaluation import SMALL, buffers, evaluate
 from cdpr.tensions.formulas import elimination_function, residual_function, scale_function
-from cdpr.tensions.line import SMALL, buffers, evaluate
 from cdpr.tensions.nullspace import min_norm_null_space
 
 __all__ = ["OUTSIDE_SPAN", "RANK_RTOL", "Eliminated", "admissible", "eliminate", "force_scale",

@@ -11,7 +11,8 @@ import numpy as np
 import qpsolvers
 
 from cdpr.errors import InvalidInputError
-from cdpr.tensions.batch import exact_one, segment_answer
+from cdpr.tensions.batch import PoseBuffers, exact_one, pose_entry, segment_answer
+from cdpr.tensions.evaluation import evaluate_one, plain_buffers
 from cdpr.tensions.inputs import (
     DEFAULT_TOL,
     OBJECTIVES,
@@ -24,13 +25,13 @@ from cdpr.tensions.inputs import (
     checked_solver,
     checked_wrench_matrix,
 )
-from cdpr.tensions.line import evaluate_one
 from cdpr.tensions.margin import margin_of, unit_solutions
 from cdpr.tensions.objectives_extra import EXTRA_OBJECTIVES, distribute_extra
 from cdpr.tensions.problem import admissible, eliminate, residual_violation, wrench_scale
-from cdpr.tensions.qpcall import build_qp, qp_problem, solve_qp
-from cdpr.tensions.qpcheck import candidates_function, prep_one
-from cdpr.tensions.result import LazyMargin, TensionResult
+from cdpr.tensions.qpcall import build_qp, solve_qp
+from cdpr.tensions.qpcheck import check_function
+from cdpr.tensions.qpone import ACTIVE_TOL, QP_RANGE, qp_buffers, qp_entry, qp_pose
+from cdpr.tensions.result import TensionResult
 from cdpr.tensions.segment import SEGMENT_REASONS
 
 __all__ = ["OBJECTIVES", "distribute"]
@@ -63,22 +64,24 @@ def distribute(
     bounds coincide is fixed at that value. With at most one free redundancy the answer is exact
     and needs no solver (``exact=True``, see below). Otherwise the QP in ``t_F``, posed at unit
     force scale, is sent to the solver with the tight options and budgets of
-    :data:`SOLVER_OPTIONS` (overridable). The answer is polished (re-solved on its active set,
-    projected onto the equalities) and re-checked here, in one compiled Function of the pose
-    (:func:`~cdpr.tensions.qpcheck.candidates_function`): it is admissible only when every bound
-    violation is at most ``tol`` times the problem's tension scale and ``|W t + w|_inf`` at most
-    ``tol`` times its wrench scale (the rule of :func:`cdpr.tensions.problem.admissible`); otherwise the
-    reason says the solver failed on a feasible problem.
+    :data:`SOLVER_OPTIONS` (overridable). The answer is re-checked here, in one compiled Function
+    of the pose (:func:`~cdpr.tensions.qpcheck.check_function`): polished first (re-solved on its
+    active set, projected onto the equalities) unless the backend is an active-set method
+    (:data:`~cdpr.tensions.qpcheck.ACTIVE_SET`: its answer solves its working set's equations
+    to rounding), it is admissible only when every bound violation is at most ``tol`` times
+    the problem's tension scale and ``|W t + w|_inf`` at most ``tol`` times its wrench scale
+    (the rule of :func:`cdpr.tensions.problem.admissible`); otherwise the reason says the solver
+    failed on a feasible problem.
 
     One path for every input type, built on :mod:`cdpr.tensions.problem` (the elimination, the
     free solutions, the span test, admissibility): with one free redundancy the exact answer is
     :func:`~cdpr.tensions.batch.distribute_batch` on one pose. Otherwise a feasible problem is
-    solved as the :class:`qpsolvers.Problem` of :func:`~cdpr.tensions.qpcall.build_qp` and an
-    infeasible one is never sent to a QP backend: when, on a well-conditioned pose, the
-    minimum-norm solution or the mid-range's projection onto the solutions is within every
-    free bound (so the margin is >= 0; one Function prepares the pose,
-    :func:`~cdpr.tensions.qpcheck.prep_function`), the QP is sent at once and its checked
-    answer decides; the capacity margin
+    solved as a :class:`qpsolvers.Problem` built from the same elimination and an infeasible
+    one is never sent to a QP backend: when, on a well-conditioned pose, the minimum-norm
+    solution or the mid-range's projection onto the solutions is within every free bound (so
+    the margin is >= 0), the QP is sent at once and its checked answer decides
+    (:mod:`cdpr.tensions.qpone`: one Function prepares the pose, one checks the answer, both
+    through the thread's buffers); the capacity margin
     (:func:`~cdpr.tensions.margin.capacity_margin`) is then computed when ``result.margin`` is
     first read (:class:`~cdpr.tensions.result.LazyMargin`). Otherwise the margin decides
     feasibility first. The margin reported is always the capacity margin (docs/model.md), the
@@ -143,11 +146,16 @@ def distribute(
 
     """
     start = _time.perf_counter()
-    if (exact and objective == "min-norm" and reference is None and weights is None
-            and names is None and type(solver) is str and solver in _AVAILABLE):
-        one = exact_one(W, w, tmin, tmax, fixed, tol, dof, start)  # one free redundancy
-        if one is not None:
-            return one.require() if strict else one
+    if (objective == "min-norm" and reference is None and weights is None and names is None
+            and type(solver) is str and solver in _AVAILABLE):
+        # float64 arrays, fixed a dict or None: the thread's buffers, the pose copied in
+        b = plain_buffers(W, w, tmin, tmax, fixed, tol, dof, _ONE_FREE if exact else _MANY_FREE,
+                          _MANY_FREE)
+        if b is not None:
+            one = (exact_one(b, tol, start) if type(b) is PoseBuffers  # one free redundancy
+                   else qp_pose(b, solver, solver_options, None, None, tol, "min-norm", start))
+            if one is not None:
+                return one.require() if strict else one
     # the general path in its own frame (its closures' cells are not made on the fast path)
     return _distribute(W, w, tmin, tmax, fixed, objective, reference, weights, solver,
                        solver_options, tol, names, strict, exact, dof, start)
@@ -188,7 +196,7 @@ def _distribute(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, objective: str
         if res is None:
             res, viol = residual_violation(W, w, t, lo, hi)
         out = TensionResult(t, bool(feasible), reason, float(res), float(viol),
-                            margin if type(margin) is LazyMargin else float(margin), used,
+                            float(margin), used,
                             objective, _time.perf_counter() - start)
         return out.require() if strict else out
 
@@ -208,21 +216,20 @@ def _distribute(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, objective: str
     pinned = np.flatnonzero(hi - lo <= 0.0)
     if pinned.size:
         pinned = np.setdiff1d(pinned, idx)
-    # two or more free redundancies, a well-conditioned pose: its elimination (the margin's
-    # problem), the test that a distribution within every bound is known (t_p or the
-    # mid-range's projection onto the solutions) and the QP's data in one Function call; the
-    # margin's solutions computed when needed. Otherwise (or ill conditioned: the SVD decides
-    # regularity) the same steps in numpy, the margin first.
-    prep = prep_one(W, w, lo, hi, idx, vals, QP_RANGE) if nf >= dof + 2 else None
-    if prep is not None:
-        E0, inside, data = prep
-        regular, sol = True, None
-        if pinned.size:  # the QP's data are those of the pinned cables eliminated too
-            data = None
-    else:
-        E0 = eliminate(W[None], w[None], lo[None], hi[None], idx, vals[None])  # the margin's
-        sol, data, inside = unit_solutions(E0), None, False
-        regular = bool(sol[5][0])
+    # a free redundancy or more on a well-conditioned pose with a distribution known within
+    # every bound: the QP at once, its checked answer decides, the margin computed when read
+    # (:mod:`cdpr.tensions.qpone`). Otherwise (ill conditioned, pinned cables, an answer not
+    # admissible) the margin first.
+    if nf >= dof + 1 and not pinned.size:
+        b = qp_buffers(dof, m, tuple(idx.tolist()))
+        if b is not None:
+            b.mat[...], b.w[...], b.lo[...], b.hi[...], b.vals[...] = W, w, lo, hi, vals
+            one = qp_pose(b, solver, solver_options, ref, wts, tol, objective, start)
+            if one is not None:
+                return one
+    E0 = eliminate(W[None], w[None], lo[None], hi[None], idx, vals[None])  # the margin's
+    sol = unit_solutions(E0)
+    regular = bool(sol[5][0])
     tol_e, sc = tol * float(E0.scale[0]), float(E0.scale[0]) / QP_RANGE
     memo: list = []
 
@@ -236,36 +243,27 @@ def _distribute(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, objective: str
                           np.concatenate([vals, lo[pinned]])[None])
         rf = None if wts is None else ref[E.free]
         wf = None if wts is None else wts[E.free]
-        problem = (build_qp(E.WF[0], E.b[0], E.loF[0], E.hiF[0], rf, wf, sc,
-                            regular and not pinned.size) if data is None
-                   else qp_problem(*data, rf, wf, sc))
+        problem = build_qp(E.WF[0], E.b[0], E.loF[0], E.hiF[0], rf, wf, sc,
+                           regular and not pinned.size)
         x, status = solve_qp(problem, solver, solver_options)
         t, best = E.embed((x * sc)[None])[0], None
         if np.all(np.isfinite(x)):
-            # the solver's answer, re-solved on its active set and projected onto the equalities
-            # (polishes of the solver's tolerances): the most accurate admissible one, checked
-            # independently, in one Function call; a backend's failure status leaves only the
-            # polishes (:mod:`cdpr.tensions.qpcheck`)
+            # the solver's answer checked (polished unless the backend is active-set: re-solved
+            # on its active set and projected onto the equalities), independently, in one
+            # Function call; a backend's failure status leaves only the polishes
+            # (:mod:`cdpr.tensions.qpcheck`)
             ts = sc * QP_RANGE
-            out = evaluate_one(candidates_function(dof, m, tuple(E.idx.tolist())), W, w, lo, hi,
-                               E.vals[0], t, _ZERO if ref is None else ref,
+            out = evaluate_one(check_function(solver, dof, m, tuple(E.idx.tolist())), W, w, lo,
+                               hi, E.vals[0], t, _ZERO if ref is None else ref,
                                _ONE if wts is None else wts,
-                               np.array([_ACTIVE * ts, tol * float(wrench_scale(W, w, ts)),
+                               np.array([ACTIVE_TOL * ts, tol * float(wrench_scale(W, w, ts)),
                                          tol * ts, 0.0 if status else 1.0]))
             if out[m + 2]:
                 best = (out[:m].copy(), float(out[m]), float(out[m + 1]))
         memo.append((t, status, best))
         return memo[0]
 
-    if nf >= dof + 2 and regular and E0.fixed_clearance[0] >= -tol_e and inside:
-        # a distribution within every bound is known: the margin is >= 0, the QP is feasible
-        # and the verdict is its answer's admissibility; the margin is computed when read
-        best = qp()[2]
-        if best is not None:  # E0's arrays are its own (eliminate copies one pose's data)
-            return done(best[0], True, "", LazyMargin(
-                lambda: margin_of(E0, unit_solutions(E0) if sol is None else sol,
-                                  tol=tol)["margin"][0]), res=best[1], viol=best[2])
-    cap = margin_of(E0, unit_solutions(E0) if sol is None else sol, tol=tol)
+    cap = margin_of(E0, sol, tol=tol)
     nm = checked_names(names, m)
     margin, tc = float(cap["margin"][0]), cap["tensions"][0]
     if cap["singular"][0]:
@@ -308,12 +306,9 @@ def _distribute(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, objective: str
 #: The installed backends (a solver name outside them takes the checked path, which says so).
 _AVAILABLE = frozenset(qpsolvers.available_solvers)
 
-#: The QP is posed with its largest force at this value (the backends' tolerances are absolute:
-#: a problem of any scale is sent to them at the scale where they are accurate, 1-100 N).
-QP_RANGE = 100.0
-
-#: A free tension within this fraction of the force scale of a bound is on the QP's active set.
-_ACTIVE = 1e-9
+#: The plain path's buffers (:func:`~cdpr.tensions.evaluation.plain_buffers`): the exact answer
+#: (one free redundancy, ``exact=True``), the QP (otherwise).
+_ONE_FREE, _MANY_FREE = ("tensions.pose_call", pose_entry), ("tensions.qp_call", qp_entry)
 
 #: The minimum norm's objective inputs of :func:`~cdpr.tensions.qpcheck.candidates_function`
 #: (``t_ref = 0``, ``D = I``), broadcast to any number of cables.

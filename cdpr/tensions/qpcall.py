@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import qpsolvers
 
-from cdpr.tensions.line import evaluate_one
+from cdpr.tensions.evaluation import evaluate_one
 from cdpr.tensions.problem import svd_solutions
 from cdpr.tensions.qpcheck import rows_function
 

@@ -36,12 +36,11 @@ import numpy as np
 
 from cdpr.cache import cached
 from cdpr.tensions.formulas import elimination_function, pose_symbols, residual_violation_sx, smax, smin
-from cdpr.tensions.line import evaluate_one
 from cdpr.tensions.nullspace import interior_function, null_space_function
-from cdpr.tensions.problem import NE_RTOL, Eliminated, free_cables
+from cdpr.tensions.problem import NE_RTOL, Eliminated
 
-__all__ = ["CANDIDATES_OUT", "PREP_FLAGS", "candidates_function", "prep_function", "prep_one",
-           "rows_function"]
+__all__ = ["ACTIVE_SET", "CANDIDATES_OUT", "PREP_FLAGS", "PREP_TAIL", "candidates_function",
+           "check_function", "prep_eliminated", "prep_function", "rows_function"]
 
 #: Scalar outputs of :func:`candidates_function` after the chosen tensions (m).
 CANDIDATES_OUT = ("residual", "violation", "admissible", "choice")
@@ -73,7 +72,7 @@ def _eliminated(syms: tuple, d: int, m: int, idx: tuple[int, ...]) -> tuple:
             [out[e + d + f + j] for j in range(f)], out[e + d + 2 * f], out[e + d + 2 * f + 1])
 
 
-def candidates_function(d: int, m: int, idx: tuple[int, ...]) -> ca.Function:
+def candidates_function(d: int, m: int, idx: tuple[int, ...], polish: bool = True) -> ca.Function:
     """The candidates of a QP answer of one pose and the most accurate admissible one.
 
     Inputs ``W`` (d * m, row-major), ``w`` (d), ``lo``, ``hi`` (m), ``vals`` (k) the tensions
@@ -87,6 +86,9 @@ def candidates_function(d: int, m: int, idx: tuple[int, ...]) -> ca.Function:
     projected, 3 the backend's, -1 none): the most accurate admissible one (smallest
     ``max(residual, violation)``), except that an admissible re-solve within
     ``max(100 least, 1e-6 s[1])`` of the least (as accurate, to rounding) comes first.
+
+    ``polish`` False: the backend's answer is the only candidate (the same inputs and outputs,
+    ``choice`` 3 or -1): its admissibility alone, for the backends of :data:`ACTIVE_SET`.
     """
     def build() -> ca.Function:
         syms, (W, w, lo, hi, vals) = pose_symbols(d, m, len(idx))
@@ -118,16 +120,18 @@ def candidates_function(d: int, m: int, idx: tuple[int, ...]) -> ca.Function:
             return ca.if_else(ca.sum1(mv) > 0, x, x0)
 
         at_lo, at_hi = tF - lF <= atol, hF - tF <= atol
-        polish = resolve(at_lo, at_hi)
+        polish_x = resolve(at_lo, at_hi)
         # an interior-point backend stops short of a bound that is active: the re-solve then
         # crosses it; held there too, the re-solve lands on the optimum (one active-set step)
-        grown = resolve(ca.logic_or(at_lo, polish < lF), ca.logic_or(at_hi, polish > hF))
+        grown = resolve(ca.logic_or(at_lo, polish_x < lF), ca.logic_or(at_hi, polish_x > hF))
         project = tF + _min_norm(A0, bv - A0 @ tF)
         project = project + _min_norm(A0, bv - A0 @ project)  # one refinement, as resolve's
         nan = ca.SX(float("nan"))
         best, res_b, viol_b, metric, choice = [nan] * m, nan, nan, ca.SX(ca.inf), ca.SX(-1.0)
         cands = []
-        for c, xF in enumerate((polish, grown, project, tF)):
+        for c, xF in enumerate((polish_x, grown, project, tF)):
+            if not polish and c < 3:
+                continue
             full = [t[j] for j in range(m)]
             for q, j in enumerate(free):
                 full[j] = xF[q]
@@ -143,7 +147,7 @@ def candidates_function(d: int, m: int, idx: tuple[int, ...]) -> ca.Function:
         # optimum by the backend's tolerance
         least = smin([val for *_, val in cands])
         close = ca.fmax(100 * least, 1e-6 * s[1])
-        for c, (full, res, viol, val) in enumerate(cands):
+        for c, (full, res, viol, val) in enumerate(cands, start=0 if polish else 3):
             if c < 2:
                 val = ca.if_else(ca.logic_and(val < ca.inf, val <= close),
                                  -1.0 + val / (close + 1e-300), val)
@@ -153,9 +157,25 @@ def candidates_function(d: int, m: int, idx: tuple[int, ...]) -> ca.Function:
             choice = ca.if_else(better, float(c), choice)
             metric = ca.if_else(better, val, metric)
         out = ca.vertcat(*best, res_b, viol_b, metric < ca.inf, choice)
-        name = f"tension_candidates_{d}_{m}_" + "_".join(map(str, idx))
+        name = (f"tension_candidates_{d}_{m}_" if polish else f"tension_answer_{d}_{m}_") \
+            + "_".join(map(str, idx))
         return ca.Function(name, [*syms, t, ref, wts, s], [out])
-    return cached(("tensions.candidates", d, m, idx), build)
+    return cached(("tensions.candidates", d, m, idx, polish), build)
+
+
+#: qpsolvers backends whose answer is a solution of its final working set's KKT equations (dual
+#: active-set methods): at rounding of the optimum, so only its admissibility is checked
+#: (:func:`check_function`). The others (interior point, ADMM, augmented Lagrangian) stop
+#: within their tolerances of it and are polished.
+ACTIVE_SET = frozenset({"daqp", "quadprog", "qpoases"})
+
+
+def check_function(solver: str, d: int, m: int, idx: tuple[int, ...]) -> ca.Function:
+    """The check of ``solver``'s answer: :func:`candidates_function`, polished unless active-set.
+
+    Polished unless ``solver`` is in :data:`ACTIVE_SET`.
+    """
+    return candidates_function(d, m, idx, solver not in ACTIVE_SET)
 
 
 def _rows_sx(WF: list, b: list, lo: list, hi: list, scale: Any) -> list:
@@ -189,25 +209,30 @@ def rows_function(d: int, f: int) -> ca.Function:
     return cached(("tensions.qp_rows", d, f), build)
 
 
-#: Outputs of :func:`prep_function` after the elimination's (W_F, b, lo_F, hi_F, clearance,
-#: scale), ``t_p`` (f) and the basis (f * r): the flags, then the QP's data.
+#: The flags among :data:`PREP_TAIL`.
 PREP_FLAGS = ("regular", "inside", "valid")
+#: The last outputs of :func:`prep_function`, its scalars (one read).
+PREP_TAIL = (*PREP_FLAGS, "fixed_clearance", "scale", "w_max", "W_max", "spread")
 
 
 def prep_function(d: int, m: int, idx: tuple[int, ...], qp_range: float) -> ca.Function:
     """Everything :func:`~cdpr.tensions.qp.distribute` needs of a pose before its QP, one Function.
 
     Inputs as :func:`~cdpr.tensions.formulas.elimination_function` (``W`` (d * m, row-major),
-    ``w``, ``lo``, ``hi``, ``vals``); ``f = m - k >= d + 2`` free cables, ``r = f - d``. Output:
+    ``w``, ``lo``, ``hi``, ``vals``); ``f = m - k >= d + 1`` free cables, ``r = f - d``. Output:
     the elimination's outputs (W_F, b, lo_F, hi_F, fixed clearance, force scale ``c``), the
     free solutions of the problem at unit scale (``b / c``, ``lo_F / c``, ``hi_F / c``:
-    :func:`~cdpr.tensions.nullspace.null_space_function`'s ``t_p`` (f) and basis (f * r)), then
-    :data:`PREP_FLAGS` (``regular`` as :func:`~cdpr.tensions.nullspace.min_norm_null_space`
-    says it, where False the caller takes the general path; ``inside``: ``t_p`` or the
+    :func:`~cdpr.tensions.nullspace.null_space_function`'s ``t_p`` (f) and basis (f * r)), the
+    QP's data at the scale ``c / qp_range`` (:func:`rows_function`: A (d * f), b (d), lb, ub
+    (f)), then the scalars :data:`PREP_TAIL`, read at once: :data:`PREP_FLAGS` (``regular``
+    as :func:`~cdpr.tensions.nullspace.min_norm_null_space` says it, where False the caller
+    takes the general path; ``inside``: ``t_p`` or the
     mid-range's projection onto the solutions within every free bound
     (:func:`~cdpr.tensions.nullspace.interior_function`'s clearance), a sufficient test that
-    the margin is >= 0; ``valid``: every input finite and ``lo <= hi``), then the
-    QP's data at the scale ``c / qp_range`` (:func:`rows_function`: A (d * f), b (d), lb, ub (f)).
+    the margin is >= 0; ``valid``: every input finite and ``lo <= hi``), the clearance and the
+    scale again, ``max |w|`` [N, N m], ``max |W_ij|`` (the wrench scale's terms,
+    :func:`cdpr.tensions.problem.wrench_scale`) and ``spread`` (1 when every free cable's
+    bounds differ: none pinned at ``tmin == tmax``).
     """
     def build() -> ca.Function:
         syms, (_, _, lo, hi, _) = pose_symbols(d, m, len(idx))
@@ -226,35 +251,26 @@ def prep_function(d: int, m: int, idx: tuple[int, ...], qp_range: float) -> ca.F
         valid = smin([ca.fabs(x) < ca.inf for x in ca.vertsplit(ca.vertcat(*syms))]
                      + [lo[j] <= hi[j] for j in range(m)])
         qp = _rows_sx(WF, b, loF, hiF, scale / qp_range)
-        out = ca.vertcat(*flat, *b, *loF, *hiF, clear, scale, tp, N, regular, inside, valid, *qp)
+        W, w = syms[0], syms[1]
+        spread = smin([hi[j] > lo[j] for j in range(m) if j not in idx])
+        tail = [regular, inside, valid, clear, scale, smax([ca.fabs(x) for x in ca.vertsplit(w)]),
+                smax([ca.fabs(x) for x in ca.vertsplit(W)]), spread]
+        out = ca.vertcat(*flat, *b, *loF, *hiF, clear, scale, tp, N, *qp, *tail)
         name = f"tension_qp_prep_{d}_{m}_" + "_".join(map(str, idx))
         return ca.Function(name, list(syms), [out])
     return cached(("tensions.qp_prep", d, m, idx, qp_range), build)
 
 
-def prep_one(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray, idx: np.ndarray,
-             vals: np.ndarray, qp_range: float) -> tuple | None:
-    """:func:`prep_function` on one checked pose (W (d, m), w (d), lo, hi (m), vals (k)).
+def prep_eliminated(out: np.ndarray, d: int, free: np.ndarray, idx: np.ndarray,
+                    vals: np.ndarray) -> Eliminated:
+    """The :class:`~cdpr.tensions.problem.Eliminated` pose of :func:`prep_function`'s output.
 
-    Returns ``(E, inside, (A, b, lb, ub))``: the :class:`~cdpr.tensions.problem.Eliminated`
-    pose (its arrays its own), the ``inside`` flag and the QP's data at unit scale; None where
-    the pose is not regular (the caller's general path decides it).
+    ``out`` the output (or its first ``d f + d + 2 f + 2`` entries), ``free``, ``idx`` the free
+    and fixed cables, ``vals`` (k) the fixed tensions [N]; its arrays view ``out``.
     """
-    d, m = W.shape
-    k = idx.size
-    f = m - k
-    r = f - d
-    out = evaluate_one(prep_function(d, m, tuple(idx.tolist()), qp_range), W, w, lo, hi,
-                       vals).copy()
+    f = free.size
     e = d * f
-    at = e + d + 2 * f + 2 + f + f * r  # the flags
-    if not (out[at] and out[at + 2]):
-        return None
-    E = Eliminated(free_cables(m, idx), idx, out[:e].reshape(1, d, f), out[None, e:e + d],
-                   out[None, e + d:e + d + f], out[None, e + d + f:e + d + 2 * f],
-                   vals.reshape(1, k), out[e + d + 2 * f:e + d + 2 * f + 1],
-                   out[e + d + 2 * f + 1:e + d + 2 * f + 2])
-    q = at + 3
-    data = (out[q:q + e].reshape(d, f), out[q + e:q + e + d], out[q + e + d:q + e + d + f],
-            out[q + e + d + f:q + e + d + 2 * f])
-    return E, bool(out[at + 1]), data
+    return Eliminated(free, idx, out[:e].reshape(1, d, f), out[None, e:e + d],
+                      out[None, e + d:e + d + f], out[None, e + d + f:e + d + 2 * f],
+                      vals.reshape(1, -1), out[e + d + 2 * f:e + d + 2 * f + 1],
+                      out[e + d + 2 * f + 1:e + d + 2 * f + 2])

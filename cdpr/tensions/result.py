@@ -13,28 +13,37 @@ from cdpr.errors import InfeasibleTensionError
 
 __all__ = ["LazyMargin", "LazyText", "TensionResult", "new_result"]
 
+#: Guards the making of a :class:`LazyMargin`'s lock on its first read.
+_NEW_LOCK = threading.Lock()
+
 
 class LazyMargin:
     """A capacity margin [N] computed when first read, once, thread-safely.
 
-    ``compute`` (no argument, returns the margin [N]) runs on the first :meth:`value` only; a
-    concurrent first read waits for it instead of computing it twice.
+    ``compute(*args)`` (returns the margin [N]) runs on the first :meth:`value` only; a
+    concurrent first read waits for it instead of computing it twice. The lock is made on the
+    first read (most results are never asked their margin).
     """
 
-    __slots__ = ("_compute", "_lock", "_value")
+    __slots__ = ("_args", "_compute", "_lock", "_value")
 
-    def __init__(self, compute: Callable[[], float]) -> None:
-        self._compute: Callable[[], float] | None = compute
-        self._lock = threading.Lock()
-        self._value = float("nan")
+    def __init__(self, compute: Callable[..., float], *args: Any) -> None:
+        self._compute: Callable[..., float] | None = compute
+        self._args, self._lock, self._value = args, None, float("nan")
 
     def value(self) -> float:
         """The margin [N], computed on the first call."""
         if self._compute is not None:
-            with self._lock:
+            lock = self._lock
+            if lock is None:
+                with _NEW_LOCK:  # one lock per margin, made once even by two first readers
+                    if self._lock is None:
+                        self._lock = threading.Lock()
+                    lock = self._lock
+            with lock:
                 if self._compute is not None:
-                    self._value = float(self._compute())
-                    self._compute = None
+                    self._value = float(self._compute(*self._args))
+                    self._compute, self._args = None, ()
         return self._value
 
     def __reduce__(self) -> tuple:

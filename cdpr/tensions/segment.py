@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from cdpr.errors import InvalidInputError
+from cdpr.tensions.evaluation import evaluate
 from cdpr.tensions.inputs import (
     DEFAULT_TOL,
     bound_text,
@@ -18,7 +19,7 @@ from cdpr.tensions.inputs import (
     checked_names,
     checked_wrench_matrix,
 )
-from cdpr.tensions.line import OUT, evaluate, line_function, pose_function, segment_function
+from cdpr.tensions.line import OUT, line_function, pose_function, segment_function
 from cdpr.tensions.problem import (
     OUTSIDE_SPAN,
     RANK_RTOL,

@@ -283,7 +283,8 @@ def test_every_backend_has_a_budget():
 def test_the_compiled_segment_is_the_interpreted_one():
     """One pose and batches (whole blocks, a padded last one) run the C-compiled Function of the
     same graph: equal to CasADi's interpreter on the same inputs."""
-    from cdpr.tensions.line import BLOCK, compiled, evaluate, line_function
+    from cdpr.tensions.evaluation import BLOCK, compiled, evaluate
+    from cdpr.tensions.line import line_function
 
     rng = np.random.default_rng(5)
     n = BLOCK + 37  # whole blocks and a padded last one

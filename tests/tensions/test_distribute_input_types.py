@@ -281,16 +281,16 @@ def test_the_threads_index_owns_no_buffers():
     import gc
 
     from cdpr import cache
-    from cdpr.tensions import batch
+    from cdpr.tensions import evaluation
 
     W, w, lo, hi = _problem()
     first = distribute(W, w, lo, hi, {7: 5.0})
-    ref = batch._INDEX.refs[(6, 8, (7,))]
+    ref = evaluation._INDEX.refs[("tensions.pose_call", 6, 8, (7,))]
     assert ref() is not None
     cache.clear("tensions.pose_call")
     gc.collect()
     assert ref() is None
     again = distribute(W, w, lo, hi, {7: 5.0})
-    assert batch._INDEX.refs[(6, 8, (7,))]() is not None
+    assert evaluation._INDEX.refs[("tensions.pose_call", 6, 8, (7,))]() is not None
     np.testing.assert_array_equal(again.tensions, first.tensions)
     assert again.margin == first.margin and again.feasible == first.feasible

@@ -134,7 +134,7 @@ def test_block_map_library_damaged_unwritable_or_disk_full(tmp_path, monkeypatch
     import warnings
 
     from cdpr import cache
-    from cdpr.tensions.line import BLOCK
+    from cdpr.tensions.evaluation import BLOCK
 
     args = _planar(BLOCK + 1)  # one whole block (the compiled map) and one partial
 
@@ -181,7 +181,7 @@ _EDGE = 2 * 512 + 1
 @pytest.fixture(scope="module")
 def edge_problem():
     """2 * BLOCK + 1 poses and each pose's answer alone (one pose: the thread's buffers)."""
-    from cdpr.tensions.line import BLOCK
+    from cdpr.tensions.evaluation import BLOCK
 
     assert _EDGE == 2 * BLOCK + 1
     W, w, lo, hi = _batch(_EDGE, 7, seed=4)
@@ -425,7 +425,7 @@ def test_block_map_with_a_failing_compiler(tmp_path, monkeypatch):
     import warnings
 
     from cdpr import cache
-    from cdpr.tensions.line import BLOCK
+    from cdpr.tensions.evaluation import BLOCK
 
     if shutil.which("false") is None:
         pytest.skip("needs the 'false' command as a failing compiler")

@@ -17,7 +17,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cdpr.tensions.line import evaluate_one
+from cdpr.tensions.evaluation import evaluate_one
 from cdpr.tensions.qpcheck import candidates_function
 
 REL = 1e-9  # normal equations against an SVD least squares: conditioning, not tolerance

@@ -1,4 +1,7 @@
-"""The QP's preparation of one pose (:func:`cdpr.tensions.qpcheck.prep_one`) against numpy.
+"""The QP's preparation of one pose (:func:`cdpr.tensions.qpcheck.prep_function`) against numpy.
+
+Run as :func:`~cdpr.tensions.qp.distribute` runs it, through the thread's
+:class:`~cdpr.tensions.qpone.QPBuffers`:
 
 - its elimination is :func:`cdpr.tensions.problem.eliminate`'s, bit for bit;
 - the inside test equals numpy written from the equations on the margin's free solutions
@@ -6,8 +9,8 @@
   ``t_p + N N^T (c - t_p)`` with ``c`` the mid-range;
 - the QP's data equal ``W_F`` with its rows scaled to unit norm, the right-hand side and the
   bounds divided by the scale (numpy, to rounding);
-- an ill-conditioned pose (a row of W nearly proportional to another) is
-  left to the general path (None).
+- an ill-conditioned pose (a row of W nearly proportional to another) is not ``regular``:
+  left to the general path.
 """
 
 from __future__ import annotations
@@ -18,7 +21,20 @@ from hypothesis import strategies as st
 
 from cdpr.tensions.margin import unit_solutions
 from cdpr.tensions.problem import eliminate
-from cdpr.tensions.qpcheck import prep_one
+from cdpr.tensions.qpcheck import PREP_TAIL, prep_eliminated
+from cdpr.tensions.qpone import qp_buffers
+
+
+def prep_one(W, w, lo, hi, idx, vals):
+    """The prep Function on one pose: (Eliminated, tail as a dict, the QP's data), copies."""
+    d, m = W.shape
+    b = qp_buffers(d, m, tuple(int(j) for j in idx))
+    b.mat[...], b.w[...], b.lo[...], b.hi[...], b.vals[...] = W, w, lo, hi, vals
+    b.prep.run()
+    out = b.prep.out.copy()
+    tail = dict(zip(PREP_TAIL, out[-len(PREP_TAIL):].tolist(), strict=True))
+    E = prep_eliminated(out, d, b.free, b.fixed_at, vals.copy())
+    return E, tail, (b.A.copy(), b.b.copy(), b.lb.copy(), b.ub.copy())
 
 
 def _problem(seed, m, k, noise):
@@ -38,9 +54,11 @@ def test_prep_equals_the_numpy_steps(seed, m, k, noise):
     W, w, lo, hi, idx, vals = _problem(seed, m, k, noise)
     if m - k < 8:
         return  # fewer than two free redundancies: not prep's case
-    out = prep_one(W, w, lo, hi, idx, vals, 100.0)
-    assert out is not None
-    E, inside, (A, bb, lb, ub) = out
+    E, tail, (A, bb, lb, ub) = prep_one(W, w, lo, hi, idx, vals)
+    assert tail["regular"] and tail["valid"] and tail["spread"]
+    inside = tail["inside"]
+    assert tail["fixed_clearance"] == E.fixed_clearance[0] and tail["scale"] == E.scale[0]
+    assert tail["w_max"] == np.abs(w).max() and tail["W_max"] == np.abs(W).max()
     ref = eliminate(W[None], w[None], lo[None], hi[None], idx, vals[None])
     for name in ("free", "idx", "WF", "b", "loF", "hiF", "vals", "fixed_clearance", "scale"):
         assert np.array_equal(getattr(E, name), getattr(ref, name)), name
@@ -62,4 +80,12 @@ def test_prep_equals_the_numpy_steps(seed, m, k, noise):
 def test_an_ill_conditioned_pose_is_left_to_the_general_path():
     W, w, lo, hi, idx, vals = _problem(1, 8, 0, 0.0)
     W[5] = 1e-9 * W[4]  # two rows nearly proportional: W_F's Gram matrix ill conditioned
-    assert prep_one(W, w, lo, hi, idx, vals, 100.0) is None
+    assert not prep_one(W, w, lo, hi, idx, vals)[1]["regular"]
+
+
+def test_a_pinned_free_cable_or_a_nan_is_flagged():
+    W, w, lo, hi, idx, vals = _problem(2, 8, 0, 0.0)
+    hi[3] = lo[3]
+    assert not prep_one(W, w, lo, hi, idx, vals)[1]["spread"]
+    w[0] = np.nan
+    assert not prep_one(W, w, lo, hi, idx, vals)[1]["valid"]

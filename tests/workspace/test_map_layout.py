@@ -16,8 +16,8 @@ import pytest
 from cdpr import load_example
 from cdpr.actuator.results import VALIDITY_FLAGS
 from cdpr.statics.loaded import actuator_states, loaded_wrenches
+from cdpr.tensions.evaluation import BLOCK, evaluate
 from cdpr.tensions.formulas import elimination_function
-from cdpr.tensions.line import BLOCK, evaluate
 from cdpr.workspace import PoseGrid, compute_map
 from cdpr.workspace.chunks import Reason, limit_cable
 
