@@ -12,7 +12,7 @@ import qpsolvers
 
 from cdpr.errors import InvalidInputError
 from cdpr.tensions.batch import PoseBuffers, exact_one, pose_entry, segment_answer
-from cdpr.tensions.evaluation import evaluate_one, plain_buffers
+from cdpr.tensions.evaluation import plain_buffers
 from cdpr.tensions.inputs import (
     DEFAULT_TOL,
     OBJECTIVES,
@@ -30,7 +30,14 @@ from cdpr.tensions.objectives_extra import EXTRA_OBJECTIVES, distribute_extra
 from cdpr.tensions.problem import admissible, eliminate, residual_violation, wrench_scale
 from cdpr.tensions.qpcall import build_qp, solve_qp
 from cdpr.tensions.qpcheck import check_function
-from cdpr.tensions.qpone import ACTIVE_TOL, QP_RANGE, qp_buffers, qp_entry, qp_pose
+from cdpr.tensions.qpone import (
+    QP_RANGE,
+    check_answer,
+    check_buffers,
+    qp_buffers,
+    qp_entry,
+    qp_pose,
+)
 from cdpr.tensions.result import TensionResult
 from cdpr.tensions.segment import SEGMENT_REASONS
 
@@ -247,19 +254,15 @@ def _distribute(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, objective: str
                            regular and not pinned.size)
         x, status = solve_qp(problem, solver, solver_options)
         t, best = E.embed((x * sc)[None])[0], None
-        if np.all(np.isfinite(x)):
-            # the solver's answer checked (polished unless the backend is active-set: re-solved
-            # on its active set and projected onto the equalities), independently, in one
-            # Function call; a backend's failure status leaves only the polishes
-            # (:mod:`cdpr.tensions.qpcheck`)
-            ts = sc * QP_RANGE
-            out = evaluate_one(check_function(solver, dof, m, tuple(E.idx.tolist())), W, w, lo,
-                               hi, E.vals[0], t, _ZERO if ref is None else ref,
-                               _ONE if wts is None else wts,
-                               np.array([ACTIVE_TOL * ts, tol * float(wrench_scale(W, w, ts)),
-                                         tol * ts, 0.0 if status else 1.0]))
-            if out[m + 2]:
-                best = (out[:m].copy(), float(out[m]), float(out[m + 1]))
+        # the answer checked (polished unless the backend is active-set), independently, in
+        # one Function call (:mod:`cdpr.tensions.qpone`); a failure status leaves the polishes
+        c = check_buffers(check_function(solver, dof, m, tuple(E.idx.tolist())))
+        ins = c.ins
+        ins[0][:], ins[1][:], ins[2][:], ins[3][:], ins[4][:] = W.ravel(), w, lo, hi, E.vals[0]
+        res, viol, ok = check_answer(c, x, sc, E.free, E.idx, E.vals[0], ref, wts,
+                                     float(wrench_scale(W, w, sc * QP_RANGE)), tol, status)
+        if ok:
+            best = (c.out[:m].copy(), res, viol)
         memo.append((t, status, best))
         return memo[0]
 
@@ -309,7 +312,3 @@ _AVAILABLE = frozenset(qpsolvers.available_solvers)
 #: The plain path's buffers (:func:`~cdpr.tensions.evaluation.plain_buffers`): the exact answer
 #: (one free redundancy, ``exact=True``), the QP (otherwise).
 _ONE_FREE, _MANY_FREE = ("tensions.pose_call", pose_entry), ("tensions.qp_call", qp_entry)
-
-#: The minimum norm's objective inputs of :func:`~cdpr.tensions.qpcheck.candidates_function`
-#: (``t_ref = 0``, ``D = I``), broadcast to any number of cables.
-_ZERO, _ONE = np.zeros(1), np.ones(1)

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 import qpsolvers
 
+from cdpr.cache import cached, thread_key
 from cdpr.tensions.evaluation import Buffers, PerThread, thread_object
 from cdpr.tensions.margin import margin_of, unit_solutions
 from cdpr.tensions.problem import free_cables
@@ -31,7 +32,8 @@ from cdpr.tensions.qpcall import solve_qp
 from cdpr.tensions.qpcheck import ACTIVE_SET, candidates_function, prep_eliminated, prep_function
 from cdpr.tensions.result import LazyMargin, TensionResult, new_result
 
-__all__ = ["ACTIVE_TOL", "QP_RANGE", "QPBuffers", "qp_buffers", "qp_entry", "qp_pose"]
+__all__ = ["ACTIVE_TOL", "QP_RANGE", "CheckBuffers", "QPBuffers", "check_answer", "check_buffers",
+           "qp_buffers", "qp_entry", "qp_pose"]
 
 #: The QP is posed with its largest force at this value (the backends' tolerances are absolute:
 #: a problem of any scale is sent to them at the scale where they are accurate, 1-100 N).
@@ -39,6 +41,61 @@ QP_RANGE = 100.0
 
 #: A free tension within this fraction of the force scale of a bound is on the QP's active set.
 ACTIVE_TOL = 1e-9
+
+
+class CheckBuffers(Buffers):
+    """One thread's :class:`~cdpr.tensions.evaluation.Buffers` of an answer's check.
+
+    :func:`~cdpr.tensions.qpcheck.candidates_function`'s inputs: the pose (``W``, ``w``,
+    ``lo``, ``hi``, ``vals``, set by the caller or shared with the pose's prep), then ``t``,
+    ``ref``, ``wts``, ``s`` (:func:`check_answer` sets them). ``min_norm``: the objective
+    inputs hold the minimum norm's (``t_ref = 0``, ``D = I``).
+    """
+
+    __slots__ = ("min_norm",)
+
+    def __init__(self, fn: Any, shared: list | tuple = ()) -> None:
+        super().__init__(fn, shared)
+        self.ins[7][:] = 1.0
+        self.min_norm = True
+
+
+def check_buffers(fn: Any) -> CheckBuffers:
+    """The calling thread's :class:`CheckBuffers` of the check Function ``fn`` (no shared inputs)."""
+    return cached(thread_key("tensions.check_buffer", fn.name()), lambda: CheckBuffers(fn))
+
+
+def check_answer(c: CheckBuffers, x: np.ndarray, sc: float, free: np.ndarray, idx: np.ndarray,
+                 vals: np.ndarray, ref: np.ndarray | None, wts: np.ndarray | None, ws: float,
+                 tol: float, status: str) -> tuple[float, float, float]:
+    """A backend's answer checked (polished first unless active-set): ``(residual, violation, ok)``.
+
+    ``c`` holds the pose's inputs; ``x`` the backend's free tensions at unit scale (NaN: none),
+    ``sc`` the scale [N], ``free``, ``idx``, ``vals`` the free and fixed cables and the fixed
+    tensions [N]; ``ref``, ``wts`` the objective (None: the minimum norm); ``ws`` the wrench
+    scale [N, N m] (:func:`cdpr.tensions.problem.wrench_scale`); ``status`` the backend's ("":
+    success, its answer a candidate). ``ok`` 1.0 when a candidate is admissible: then
+    ``c.out[:m]`` are its tensions [N], residual [N, N m] and violation [N] returned.
+    """
+    ins = c.ins
+    if idx.size:
+        t = ins[5]
+        t[free] = x * sc
+        t[idx] = vals
+    else:
+        np.multiply(x, sc, out=ins[5])
+    if wts is not None:  # the objective's inputs; the minimum norm's (0, 1) restored after
+        ins[6][:], ins[7][:] = ref, wts
+        c.min_norm = False
+    elif not c.min_norm:
+        ins[6][:], ins[7][:] = 0.0, 1.0
+        c.min_norm = True
+    ts = sc * QP_RANGE
+    s = ins[8]
+    s[0], s[1], s[2], s[3] = ACTIVE_TOL * ts, tol * ws, tol * ts, 0.0 if status else 1.0
+    c.run()
+    m = ins[2].size  # the cables (lo)
+    return tuple(c.out[m:m + 3].tolist())
 
 
 class QPBuffers:
@@ -53,7 +110,7 @@ class QPBuffers:
     """
 
     __slots__ = ("A", "P", "__weakref__", "b", "checks", "d", "eliminated", "fixed_at", "free",
-                 "hi", "idx", "lb", "lo", "m", "mat", "objective", "pos", "prep", "q", "ub",
+                 "hi", "idx", "lb", "lo", "m", "mat", "pos", "prep", "q", "ub",
                  "vals", "w")
 
     def __init__(self, d: int, m: int, idx: tuple[int, ...], pos: tuple[int, ...]) -> None:
@@ -72,8 +129,7 @@ class QPBuffers:
         self.P, self.q = np.eye(f), np.zeros(f)
         #: the answer's checks (unpolished, polished), made on first use (:meth:`check`), and
         #: whether each holds another objective than the minimum norm's
-        self.checks: list[Buffers | None] = [None, None]
-        self.objective = [False, False]
+        self.checks: list[CheckBuffers | None] = [None, None]
 
     def check(self, polish: bool) -> Buffers:
         """The :class:`~cdpr.tensions.evaluation.Buffers` of the answer's check, built on first use.
@@ -83,8 +139,8 @@ class QPBuffers:
         """
         c = self.checks[polish]
         if c is None:
-            c = Buffers(candidates_function(self.d, self.m, self.idx, polish), self.prep.ins[:5])
-            c.ins[7][:] = 1.0
+            c = CheckBuffers(candidates_function(self.d, self.m, self.idx, polish),
+                             self.prep.ins[:5])
             self.checks[polish] = c
         return c
 
@@ -141,29 +197,12 @@ def qp_pose(b: QPBuffers, solver: str, options: Mapping[str, Any] | None,
                          options)  # x NaN when the backend gave none: not admissible below
     polish = solver not in ACTIVE_SET
     c = b.checks[polish] or b.check(polish)
-    ins = c.ins
-    if b.idx:
-        t = ins[5]
-        t[b.free] = x * sc
-        t[b.fixed_at] = b.vals
-    else:
-        np.multiply(x, sc, out=ins[5])
-    if wts is not None:  # the objective's inputs; the minimum norm's (0, 1) restored after
-        ins[6][:], ins[7][:] = ref, wts
-        b.objective[polish] = True
-    elif b.objective[polish]:
-        ins[6][:], ins[7][:] = 0.0, 1.0
-        b.objective[polish] = False
-    ts = sc * QP_RANGE
-    s = ins[8]
-    s[0], s[1], s[2], s[3] = (ACTIVE_TOL * ts, tol * max(w_max, ts * W_max), tol * ts,
-                              0.0 if status else 1.0)
-    c.run()
-    m = b.m
-    o = c.out
-    res, viol, ok = o[m:m + 3].tolist()
+    res, viol, ok = check_answer(c, x, sc, b.free, b.fixed_at, b.vals, ref, wts,
+                                 max(w_max, sc * QP_RANGE * W_max), tol, status)
     if not ok:  # none admissible (or no answer): the general path decides
         return None
+    m = b.m
+    o = c.out
     tensions = np.frombuffer(o[:m].tobytes())  # a read-only copy, not the buffer's memory
     margin = LazyMargin(_margin, out[:b.eliminated].copy(), b.d, b.free, b.fixed_at,
                         b.vals.copy() if b.idx else _NONE, tol)
