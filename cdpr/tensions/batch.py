@@ -63,6 +63,18 @@ class TensionBatch:
     margin: np.ndarray
     segment: TensionSegment
 
+    def __reduce__(self) -> tuple:
+        """Pickled (and copied) by its fields, its tensions read-only again when restored."""
+        return (_restored_batch, (self.tensions, self.feasible, self.reason, self.residual,
+                                  self.violation, self.margin, self.segment))
+
+
+def _restored_batch(tensions: np.ndarray, *rest: Any) -> TensionBatch:
+    """A :class:`TensionBatch` from its pickled fields: the tensions read-only, as answered."""
+    t = np.array(tensions, dtype=float)
+    t.setflags(write=False)
+    return TensionBatch(t, *rest)
+
 
 def distribute_batch(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any = None, *,
                      objective: str = "min-norm", reference: Any = None, weights: Any = None,

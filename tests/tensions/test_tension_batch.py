@@ -55,3 +55,22 @@ def test_batch_singular_pose_and_bad_input():
     with pytest.raises(InvalidInputError, match="weights"):
         distribute_batch(W[1:], w[1:], lo, hi, ([7], spring[1:, None]), objective="weighted",
                          weights=-np.ones(8))
+
+
+def test_a_pickled_or_copied_batch_keeps_its_tensions_read_only():
+    """A batch's tensions are read-only as answered, and again after pickle or deepcopy."""
+    import copy
+    import pickle
+
+    rng = np.random.default_rng(4)
+    W = rng.normal(size=(5, 6, 8))
+    w = -np.einsum("nij,nj->ni", W, rng.uniform(5.0, 30.0, (5, 8)))
+    b = distribute_batch(W, w, np.full(8, 1.0), np.full(8, 50.0), ([7], [12.0]))
+    assert not b.tensions.flags.writeable
+    for back in [pickle.loads(pickle.dumps(b, p)) for p in range(pickle.HIGHEST_PROTOCOL + 1)] \
+            + [copy.deepcopy(b), copy.copy(b)]:
+        assert not back.tensions.flags.writeable
+        np.testing.assert_array_equal(back.tensions, b.tensions)
+        np.testing.assert_array_equal(back.feasible, b.feasible)
+        np.testing.assert_array_equal(back.margin, b.margin)
+        np.testing.assert_array_equal(back.segment.lambda_min, b.segment.lambda_min)
