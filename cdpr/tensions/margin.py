@@ -138,8 +138,8 @@ def capacity_margin(W: np.ndarray, w: np.ndarray, lo: np.ndarray, hi: np.ndarray
         the free cables' orthonormal null-space bases (f = m - k free cables in index order,
         r = f - d; zero where rank deficient), ``fixed_clearance`` (N,) [N] the fixed tensions'
         smallest clearance to their bounds (inf when none), ``scale`` (N,) the force scale [N],
-        ``regular`` (N,) bool (the free cables' wrench matrix has rank d), ``eliminated`` the
-        :class:`~cdpr.tensions.problem.Eliminated` problem (unscaled).
+        ``regular`` (N,) bool (the free cables' wrench matrix has rank d). Every array is the
+        answer's own: none views the caller's (which may be changed after the call).
     """
     n = W.shape[0]
     idx = np.asarray(fixed_idx, dtype=int).reshape(-1)
@@ -209,7 +209,7 @@ def margin_of(E: Eliminated, sol: tuple[np.ndarray, ...], *, max_iter: int = 60,
         N = np.where(regular[:, None, None], N, 0.0)
     return {"margin": margin, "tensions": t, "singular": singular, "failed": failed,
             "fallback": fallback, "basis": N, "fixed_clearance": E.fixed_clearance,
-            "scale": E.scale, "regular": regular, "eliminated": E}
+            "scale": E.scale, "regular": regular}
 
 
 #: poses per block of :func:`margin_two` (its (triples, block) arrays stay in the CPU cache)

@@ -235,11 +235,9 @@ def test_layouts_equal_contiguous_float64(layout, edge_problem):
 
 
 def _margin_bytes(out: dict) -> list:
-    E = out["eliminated"]
     return [np.ascontiguousarray(out[k]).tobytes() for k in (
         "margin", "tensions", "singular", "failed", "fallback", "basis", "fixed_clearance",
-        "scale", "regular")] + [np.ascontiguousarray(a).tobytes() for a in (
-            E.WF, E.b, E.loF, E.hiF, E.vals, E.scale, E.fixed_clearance)]
+        "scale", "regular")]
 
 
 @pytest.mark.parametrize("m", [7, 8])  # one free redundancy (the line's map), two
@@ -275,10 +273,9 @@ def test_capacity_margin_layouts_edges_and_the_callers_arrays(m, edge_problem):
     assert _margin_bytes(out)[:9] == want[:9]  # the answers (the eliminated problem: below)
 
 
-@pytest.mark.xfail(strict=True, reason="eliminate's every-cable-free path keeps W, lo, hi "
-                   "themselves in capacity_margin's 'eliminated' (no copies, by design: the "
-                   "map's chunks); copying them would cost the workspace map's hot path")
-def test_capacity_margin_eliminated_does_not_alias_the_callers_arrays():
+def test_capacity_margin_does_not_alias_the_callers_arrays():
+    """Its answer has no view of W, lo, hi (its eliminated problem, which viewed them where
+    every cable is free, is no longer returned)."""
     from cdpr.tensions.margin import capacity_margin
 
     W, w, lo, hi = _batch(40, 8, seed=6)
