@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from races import race as _race
 
 from cdpr.tensions import distribute_batch
 
@@ -52,38 +53,6 @@ def _one_pose_problems() -> list:
 def _fields(r) -> tuple:
     return (r.tensions.tobytes(), r.feasible, r.reason, r.residual, r.violation, r.margin,
             r.solver)
-
-
-def _race(work, n_threads: int, attack, every: float) -> dict:
-    """``work(k)`` (its answers) in ``n_threads`` threads while ``attack()`` runs every ``every`` s.
-
-    Returns each thread's answers; an exception in any thread fails the test.
-    """
-    import threading
-
-    stop, errors, got = threading.Event(), [], {}
-
-    def worker(k: int) -> None:
-        try:
-            got[k] = work(k)
-        except BaseException as err:
-            errors.append(err)
-
-    def attacker() -> None:
-        while not stop.wait(every):
-            attack()
-
-    threads = [threading.Thread(target=worker, args=(k,)) for k in range(n_threads)]
-    a = threading.Thread(target=attacker)
-    a.start()
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
-    stop.set()
-    a.join()
-    assert not errors, errors
-    return got
 
 
 @pytest.mark.parametrize("attack", ["clear", "evict"])
