@@ -119,7 +119,7 @@ def distribute(
     solver
         A name in :data:`qpsolvers.available_solvers`.
     solver_options
-        Options passed to the solver, over :data:`SOLVER_OPTIONS`.
+        Options passed to the solver (a mapping, or None), over :data:`SOLVER_OPTIONS`.
     tol
         Relative admissibility tolerance: a fraction of the problem's force scale
         (:func:`cdpr.tensions.problem.force_scale`, the largest of ``|w|``, ``|tmin|``,
@@ -154,7 +154,8 @@ def distribute(
     """
     start = _time.perf_counter()
     if (objective == "min-norm" and reference is None and weights is None and names is None
-            and type(solver) is str and solver in _AVAILABLE):
+            and type(solver) is str and solver in _AVAILABLE
+            and (solver_options is None or type(solver_options) is dict)):
         # float64 arrays, fixed a dict or None: the thread's buffers, the pose copied in
         b = plain_buffers(W, w, tmin, tmax, fixed, tol, dof, _ONE_FREE if exact else _MANY_FREE,
                           _MANY_FREE)
@@ -182,6 +183,9 @@ def _distribute(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, objective: str
     lo, hi = checked_bounds(tmin, tmax, m)
     idx, vals = checked_fixed(fixed, m)
     solver = checked_solver(solver)
+    if solver_options is not None and not isinstance(solver_options, Mapping):
+        raise InvalidInputError("solver_options", solver_options,
+                                "None or a mapping of the backend's option names to values")
     if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
         raise InvalidInputError("tol", tol, "a finite relative tolerance > 0")
     extra = objective in EXTRA_OBJECTIVES

@@ -7,6 +7,7 @@ sends it to a backend with the budgets of :data:`SOLVER_OPTIONS`.
 
 from __future__ import annotations
 
+import threading
 import warnings
 from collections.abc import Mapping
 from importlib.metadata import PackageNotFoundError, version
@@ -67,6 +68,11 @@ one) a time budget, so that every call returns (a backend not listed here gets n
 #: qpsolvers backends that take dense matrices (no conversion warning to silence per call).
 _DENSE = frozenset({"daqp", "quadprog", "proxqp"})
 
+#: Held while a sparse backend runs with the warnings silenced: :class:`warnings.catch_warnings`
+#: saves and restores the process's one filter list, so two threads inside it at once would
+#: restore each other's "ignore" and leave it for good (every later warning of the process lost).
+_WARNINGS_LOCK = threading.Lock()
+
 
 def build_qp(WF: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray,
              ref: np.ndarray | None, wts: np.ndarray | None, scale: float, regular: bool
@@ -109,7 +115,9 @@ def solve_qp(problem: qpsolvers.Problem, solver: str, solver_options: Mapping[st
              ) -> tuple[np.ndarray, str]:
     """One qpsolvers call: ``(x, status)``, status ``""`` on success, else what went wrong.
 
-    The options are :data:`SOLVER_OPTIONS` for ``solver`` updated by ``solver_options``.
+    The options are :data:`SOLVER_OPTIONS` for ``solver`` updated by ``solver_options`` (None
+    or a mapping, checked by the caller). A sparse backend's conversion warnings are silenced,
+    one thread at a time (:data:`_WARNINGS_LOCK`).
     """
     nf = problem.q.size
     opts = SOLVER_OPTIONS.get(solver, {})
@@ -119,7 +127,7 @@ def solve_qp(problem: qpsolvers.Problem, solver: str, solver_options: Mapping[st
         if solver in _DENSE:  # dense backends take the arrays as they are: nothing to silence
             sol = qpsolvers.solve_problem(problem, solver=solver, **opts)
         else:  # sparse backends warn about the conversion of the dense matrices
-            with warnings.catch_warnings():
+            with _WARNINGS_LOCK, warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 sol = qpsolvers.solve_problem(problem, solver=solver, **opts)
     except Exception as err:  # a backend failure is a result, not a crash
