@@ -38,6 +38,7 @@ from scipy.optimize import linprog
 import cdpr.cache
 from cdpr.errors import InvalidInputError
 from cdpr.tensions import DEFAULT_TOL, capacity_margin, distribute
+from cdpr.tensions.evaluation import COMPILE_AFTER
 from cdpr.tensions.qpone import qp_buffers
 
 SOLVERS = [s for s in ("osqp", "daqp", "clarabel", "proxqp") if s in qpsolvers.available_solvers]
@@ -130,6 +131,22 @@ def test_threads_with_cache_churn_give_the_single_thread_answers():
         assert len(got[k]) == REPEATS * n
         for i, r in got[k]:
             assert _same(r, expected[i]), (i, r, expected[i])
+
+
+def test_the_compiled_buffers_give_the_interpreted_answers():
+    # a thread's buffers are interpreted for their first COMPILE_AFTER calls, then compiled:
+    # the answers before and after the switch (and after the cache drops them) are the same bits
+    cases = [i for i, c in enumerate(_CASES) if c[1:3] == (8, 0)]  # one shape, three objectives
+    cdpr.cache.clear()
+    first = {i: _case(i) for i in cases}
+    for _ in range(COMPILE_AFTER + 1):
+        for i in cases:
+            r = _case(i)
+    b = qp_buffers(6, 8, ())
+    assert [x._left for x in (b.prep, *b.checks)] == [0, 0, 0]  # all three switched
+    for i in cases:
+        assert _same(_case(i), first[i])
+    assert _same(r, first[cases[-1]])
 
 
 def test_concurrent_backend_calls_leave_the_warnings_filters_as_they_were(monkeypatch):
@@ -396,6 +413,39 @@ def test_degenerate_poses_agree_with_the_general_path_and_an_lp(case, solver):
     lp = _lp_feasible(W, w, lo, hi, fixed)
     if lp != r.feasible:  # only a pose feasible to the tolerance, not exactly
         assert r.feasible and abs(margin) <= DEFAULT_TOL * 45.0, (lp, r)
+
+
+@pytest.mark.parametrize("seed", [0, 9, 11])
+def test_at_the_feasible_sets_edge_the_verdict_is_the_margins_and_the_lps(seed):
+    # the wrench pushed along g until the margin is 0 (the feasible set thinner than tol: its
+    # points at bounds), then 1e-3 of that push inside and outside
+    rng = np.random.default_rng(seed)
+    m = 8 + seed % 2
+    W, g = rng.normal(size=(6, m)), rng.normal(size=6)
+    lo, hi = np.full(m, 1.0), np.full(m, 45.0)
+    mid = -W @ ((lo + hi) / 2)
+
+    def margin(s):
+        return float(capacity_margin(W[None], (mid + s * g)[None], lo[None], hi[None])
+                     ["margin"][0])
+
+    a, b = 0.0, 1.0
+    while margin(b) > 0:
+        b *= 2
+    for _ in range(60):
+        a, b = ((a + b) / 2, b) if margin((a + b) / 2) > 0 else (a, (a + b) / 2)
+    for s, want in ((a * (1 - 1e-3), True), (a, True), (a * (1 + 1e-3), False)):
+        w = mid + s * g
+        if s != a:
+            assert _lp_feasible(W, w, lo, hi, None) is want
+        for solver in SOLVERS:
+            r = distribute(W, w, lo, hi, solver=solver)
+            listed = distribute(W.tolist(), w.tolist(), lo, hi, solver=solver)
+            assert _same(r, listed)
+            assert r.feasible is want, (solver, s, r)
+            assert r.margin == pytest.approx(margin(s), rel=1e-9, abs=1e-12)
+            if want:
+                assert _admissible(W, w, r.tensions, lo, hi, None)
 
 
 # ---------------------------------------------------------------------------------------------
