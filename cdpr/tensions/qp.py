@@ -252,11 +252,14 @@ def _distribute(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, objective: str
         if pinned.size:
             E = eliminate(W[None], w[None], lo[None], hi[None], np.concatenate([idx, pinned]),
                           np.concatenate([vals, lo[pinned]])[None])
-        rf = None if wts is None else ref[E.free]
-        wf = None if wts is None else wts[E.free]
-        problem = build_qp(E.WF[0], E.b[0], E.loF[0], E.hiF[0], rf, wf, sc,
-                           regular and not pinned.size)
-        x, status = solve_qp(problem, solver, solver_options)
+        if E.free.size:
+            rf = None if wts is None else ref[E.free]
+            wf = None if wts is None else wts[E.free]
+            problem = build_qp(E.WF[0], E.b[0], E.loF[0], E.hiF[0], rf, wf, sc,
+                               regular and not pinned.size)
+            x, status = solve_qp(problem, solver, solver_options)
+        else:  # every free cable pinned: their tensions are the answer, checked below
+            x, status = np.zeros(0), ""
         t, best = E.embed((x * sc)[None])[0], None
         # the answer checked (polished unless the backend is active-set), independently, in
         # one Function call (:mod:`cdpr.tensions.qpone`); a failure status leaves the polishes
@@ -295,8 +298,9 @@ def _distribute(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, objective: str
     if exact and nf == dof and regular:  # no redundancy: the unique solution
         return done(tc, True, "", margin, "exact")
     t, status, best = qp()
-    if best is not None:
-        return done(best[0], True, "", margin, res=best[1], viol=best[2])
+    if best is not None:  # "exact": every free cable pinned, no backend called
+        return done(best[0], True, "", margin, solver if pinned.size < nf else "exact", best[1],
+                    best[2])
     if margin < 0.0 and admissible(W, w, tc, lo, hi, tol, sc * QP_RANGE)[2]:  # feasible to tol only
         return done(tc, True, "", margin)
     if not status:

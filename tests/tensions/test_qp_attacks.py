@@ -448,6 +448,26 @@ def test_at_the_feasible_sets_edge_the_verdict_is_the_margins_and_the_lps(seed):
                 assert _admissible(W, w, r.tensions, lo, hi, None)
 
 
+@pytest.mark.parametrize("solver", list(qpsolvers.available_solvers))
+def test_every_cable_pinned_is_answered_by_its_pinned_tensions_without_a_backend(
+        solver, monkeypatch, capfd):
+    W, _, _, _, _ = _pose(24)
+    t_in = np.linspace(6.0, 40.0, 8)
+    w = -W @ t_in
+    assert _lp_feasible(W, w, t_in, t_in, None)
+    calls = []
+    real = qpsolvers.solve_problem
+    monkeypatch.setattr(qpsolvers, "solve_problem",
+                        lambda *a, **k: calls.append(1) or real(*a, **k))
+    capfd.readouterr()
+    r = distribute(W, w, t_in.copy(), t_in.copy(), solver=solver)
+    assert r.feasible and _admissible(W, w, r.tensions, t_in, t_in, None)
+    np.testing.assert_array_equal(r.tensions, t_in)  # the only tensions within the bounds
+    assert calls == [] and r.solver == "exact"  # nothing for a backend to solve
+    out = capfd.readouterr()
+    assert out.out == out.err == ""  # no backend's complaint about an empty problem
+
+
 # ---------------------------------------------------------------------------------------------
 # 5. lifetimes
 
