@@ -26,6 +26,7 @@ import gc
 import itertools
 import pickle
 import threading
+import types
 import warnings
 import weakref
 
@@ -345,6 +346,11 @@ def test_solver_options_not_a_mapping_is_a_typed_error(options):
             with pytest.raises(InvalidInputError, match="solver_options"):
                 distribute(W, w, lo, hi, fixed, solver="osqp", solver_options=options, **kw)
         assert _same(distribute(W, w, lo, hi, fixed, solver="osqp"), base)
+    # a mapping that is not a dict (the checked path): the dict's answer
+    opts = {"max_iter": 50_000}
+    assert _same(distribute(W, w, lo, hi, fixed, solver="osqp",
+                            solver_options=types.MappingProxyType(opts)),
+                 distribute(W, w, lo, hi, fixed, solver="osqp", solver_options=opts))
 
 
 @pytest.mark.parametrize("options", [{"max_iter": 1}, {"solver": "daqp"}, {1: 2},
