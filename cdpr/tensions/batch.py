@@ -156,7 +156,6 @@ def exact_one(b: PoseBuffers, tol: float, start: float) -> TensionResult | None:
     a ``tmin > tmax`` (the caller's checks then raise), when the elimination is ill conditioned
     or a fixed tension is outside its bounds (the general path answers those).
     """
-    d, m = b.mat.shape
     b.s[0] = tol
     b.run()
     o = b.tail.tolist()  # the scalars of POSE_OUT
@@ -168,6 +167,7 @@ def exact_one(b: PoseBuffers, tol: float, start: float) -> TensionResult | None:
                           "min-norm", _perf() - start)
     # code 1: the two cables whose bounds cross (TensionSegment.reason_text)
     jl, jh = int(o[_J_LO]), int(o[_J_HI])
+    d, m = b.mat.shape
     free, n = b.free, b.out[m + d + 1:m + 2 * d + 2].tolist()
     margin = o[_MARGIN]
     reason = LazyText(segment_text, free[jl], free[jh], n[jl] > 0, n[jh] < 0, b.lo.copy(),

@@ -219,7 +219,9 @@ def plain_buffers(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, tol: Any, do
     b.w[...] = w
     b.lo[...] = tmin
     b.hi[...] = tmax
-    if keys:
+    if len(keys) == 1:
+        b.vals[0] = v  # the one fixed tension (the check's last value)
+    elif keys:
         vals = b.vals
         for q, x in zip(b.pos, fixed.values(), strict=True):
             vals[q] = x

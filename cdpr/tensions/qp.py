@@ -155,7 +155,7 @@ def distribute(
     start = _time.perf_counter()
     if (objective == "min-norm" and reference is None and weights is None and names is None
             and type(solver) is str and solver in _AVAILABLE
-            and (solver_options is None or type(solver_options) is dict)):
+            and (solver_options is None or type(solver_options) is dict)):  # else checked below
         # float64 arrays, fixed a dict or None: the thread's buffers, the pose copied in
         b = plain_buffers(W, w, tmin, tmax, fixed, tol, dof, _ONE_FREE if exact else _MANY_FREE,
                           _MANY_FREE)
