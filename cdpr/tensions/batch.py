@@ -143,14 +143,15 @@ class _DefaultNames:
 _DEFAULT_NAMES = _DefaultNames()
 
 
-def exact_one(b: PoseBuffers, tol: float, start: float) -> TensionResult | None:
+def exact_one(b: PoseBuffers, tol: float, start: float, solver: str = "exact"
+              ) -> TensionResult | None:
     """The exact minimum-norm answer of one plain pose with one free redundancy, or None.
 
     :func:`segment_answer` on one pose without its array plumbing: the same compiled Function
     (:func:`cdpr.tensions.line.pose_function`) called through the thread's buffers ``b``
     (:class:`PoseBuffers`, the pose copied in by :func:`~cdpr.tensions.evaluation.plain_buffers`),
     which checks the inputs itself (its ``valid`` output: every entry finite,
-    ``tmin <= tmax``). Returns the :class:`TensionResult` (solver ``"exact"``, objective
+    ``tmin <= tmax``). Returns the :class:`TensionResult` (``solver``, objective
     ``"min-norm"``, its time since ``start``, a :func:`time.perf_counter` reading; its tensions
     a copy, never the caller's or the buffers' memory), or None when an entry is not finite or
     a ``tmin > tmax`` (the caller's checks then raise), when the elimination is ill conditioned
@@ -163,7 +164,7 @@ def exact_one(b: PoseBuffers, tol: float, start: float) -> TensionResult | None:
         return None
     t = _frombuffer(b.t.tobytes())  # a read-only copy (bytes), in one step
     if o[_FEASIBLE] == 1.0:
-        return new_result(t, True, "", o[_RESIDUAL], o[_VIOLATION], o[_MARGIN], "exact",
+        return new_result(t, True, "", o[_RESIDUAL], o[_VIOLATION], o[_MARGIN], solver,
                           "min-norm", _perf() - start)
     # code 1: the two cables whose bounds cross (TensionSegment.reason_text)
     jl, jh = int(o[_J_LO]), int(o[_J_HI])
@@ -173,7 +174,7 @@ def exact_one(b: PoseBuffers, tol: float, start: float) -> TensionResult | None:
     reason = LazyText(segment_text, free[jl], free[jh], n[jl] > 0, n[jh] < 0, b.lo.copy(),
                       b.hi.copy(), o[_LAMBDA_MIN], o[_LAMBDA_MAX], margin,
                       _DEFAULT_NAMES)  # the bounds copied: the next call refills the buffers
-    return new_result(t, False, reason, o[_RESIDUAL], o[_VIOLATION], margin, "exact", "min-norm",
+    return new_result(t, False, reason, o[_RESIDUAL], o[_VIOLATION], margin, solver, "min-norm",
                       _perf() - start)
 
 

@@ -133,7 +133,9 @@ def distribute(
         When at most one redundancy is free (and the free cables' wrench matrix has rank d),
         answer from the exact segment without calling the solver: the QP's minimiser on the
         segment is the objective's minimiser along it, clipped to ``[lambda_min, lambda_max]``
-        (``solver`` is then reported as ``"exact"``). False always calls the QP solver.
+        (``solver`` is then reported as ``"exact"``). False calls the QP solver on every
+        feasible pose; an infeasible pose is never sent to it (with one free redundancy the
+        answer is then the exact segment's, as with True, reported under ``solver``).
     dof
         Rows of ``W`` and ``w``: 6, or a reduced motion pattern's n
         (:func:`cdpr.kinematics.motion_selection`; e.g. 2 for a planar point robot).
@@ -164,6 +166,11 @@ def distribute(
                    else qp_pose(b, solver, solver_options, None, None, tol, "min-norm", start))
             if one is not None:
                 return one.require() if strict else one
+            if not exact and b.free.size == dof + 1:  # infeasible by the exact segment?
+                b = plain_buffers(W, w, tmin, tmax, fixed, tol, dof, _ONE_FREE, None)
+                one = exact_one(b, tol, start, solver) if b is not None else None
+                if one is not None and not one.feasible:
+                    return one.require() if strict else one
     # the general path in its own frame (its closures' cells are not made on the fast path)
     return _distribute(W, w, tmin, tmax, fixed, objective, reference, weights, solver,
                        solver_options, tol, names, strict, exact, dof, start)
@@ -214,14 +221,21 @@ def _distribute(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, objective: str
     if extra:  # min-inf, puncture, barycentre: :mod:`cdpr.tensions.objectives_extra`
         return done(*distribute_extra(W, w, lo, hi, idx, vals, objective, tol))
     nf = m - idx.size
-    if exact and nf == dof + 1:  # the batch's exact answer on one pose
+    def segment() -> TensionResult | None:
+        """The batch's exact answer on one pose (one free redundancy), None without a segment."""
         bt = segment_answer(W[None], w[None], lo[None], hi[None], idx, vals[None], tol,
                             None if ref is None else ref[None], None if wts is None else wts[None])
         seg = bt.segment
         if not np.isnan(seg.lambda_min[0]) or seg.reason[0] == 3:  # a segment, or no solution
             return done(bt.tensions[0], bt.feasible[0],
-                        "" if bt.feasible[0] else seg.reason_text(0, names), bt.margin[0], "exact",
-                        bt.residual[0], bt.violation[0])
+                        "" if bt.feasible[0] else seg.reason_text(0, names), bt.margin[0],
+                        "exact" if exact else solver, bt.residual[0], bt.violation[0])
+        return None
+
+    if exact and nf == dof + 1:
+        one = segment()
+        if one is not None:
+            return one
     # the QP, a cable whose bounds coincide fixed at that tension (a QP bound lb == ub upsets
     # active-set solvers such as quadprog)
     pinned = np.flatnonzero(hi - lo <= 0.0)
@@ -238,6 +252,10 @@ def _distribute(W: Any, w: Any, tmin: Any, tmax: Any, fixed: Any, objective: str
             one = qp_pose(b, solver, solver_options, ref, wts, tol, objective, start)
             if one is not None:
                 return one
+    if not exact and nf == dof + 1:  # no QP is sent where the exact segment says infeasible
+        one = segment()
+        if one is not None and not one.feasible:
+            return one
     E0 = eliminate(W[None], w[None], lo[None], hi[None], idx, vals[None])  # the margin's
     sol = unit_solutions(E0)
     regular = bool(sol[5][0])

@@ -36,6 +36,7 @@ import numpy as np
 
 from cdpr.cache import cached
 from cdpr.tensions.formulas import elimination_function, pose_symbols, residual_violation_sx, smax, smin
+from cdpr.tensions.line import OUT, segment_function
 from cdpr.tensions.nullspace import interior_function, null_space_function
 from cdpr.tensions.problem import NE_RTOL, Eliminated
 
@@ -229,7 +230,9 @@ def prep_function(d: int, m: int, idx: tuple[int, ...], qp_range: float) -> ca.F
     takes the general path; ``inside``: ``t_p`` or the
     mid-range's projection onto the solutions within every free bound
     (:func:`~cdpr.tensions.nullspace.interior_function`'s clearance), a sufficient test that
-    the margin is >= 0; ``valid``: every input finite and ``lo <= hi``), the clearance and the
+    the margin is >= 0, and with one free redundancy also the segment's exact margin >= 0
+    (:func:`~cdpr.tensions.line.segment_function`); ``valid``: every input finite and
+    ``lo <= hi``), the clearance and the
     scale again, ``max |w|`` [N, N m], ``max |W_ij|`` (the wrench scale's terms,
     :func:`cdpr.tensions.problem.wrench_scale`) and ``spread`` (1 when every free cable's
     bounds differ: none pinned at ``tmin == tmax``).
@@ -248,6 +251,10 @@ def prep_function(d: int, m: int, idx: tuple[int, ...], qp_range: float) -> ca.F
         interior = interior_function(f, r)  # t_p itself (t_ref = t_p), the mid-range's point
         own, gap = interior(tp, N, tp, lU, hU)[-1], interior(tp, N, 0.5 * (lU + hU), lU, hU)[-1]
         inside = ca.logic_or(own >= 0.0, gap >= 0.0)
+        if r == 1:  # one free redundancy: the segment's exact capacity margin decides (>= 0)
+            sv = ca.vertcat(0.0, ca.inf, ca.DM.zeros(f), ca.DM.ones(f))
+            seg = segment_function(f)(tp, N, lU, hU, sv)
+            inside = ca.logic_or(inside, seg[f + OUT.index("margin")] >= 0.0)
         valid = smin([ca.fabs(x) < ca.inf for x in ca.vertsplit(ca.vertcat(*syms))]
                      + [lo[j] <= hi[j] for j in range(m)])
         qp = _rows_sx(WF, b, loF, hiF, scale / qp_range)

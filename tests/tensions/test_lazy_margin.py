@@ -76,7 +76,16 @@ def test_the_lazy_margin_is_the_exact_margin_and_never_decides(seed, m, k, scale
     idx = sorted(fixed)
     cap = capacity_margin(W[None], w[None], lo[None], hi[None], idx,
                           np.array([[fixed[j] for j in idx]]))
-    assert margin == cap["margin"][0] or (np.isnan(margin) and np.isnan(cap["margin"][0]))
+    if m - len(fixed) == 7 and not r.feasible:
+        # one free redundancy, infeasible: no QP is sent, the answer is the exact segment's
+        # (the same as exact=True), its margin that of the segment's Function, which equals
+        # capacity_margin's (the line Function at unit force scale) to rounding
+        exact = distribute(W, w, lo, hi, fixed, objective=objective)
+        assert (r.feasible, r.reason, margin) == (exact.feasible, exact.reason, exact.margin)
+        np.testing.assert_array_equal(r.tensions, exact.tensions)
+        assert abs(margin - cap["margin"][0]) <= 1e-9 * max(1.0, abs(margin))
+    else:
+        assert margin == cap["margin"][0] or (np.isnan(margin) and np.isnan(cap["margin"][0]))
     scale_t = max(np.abs(lo).max(), np.abs(hi).max())  # the force scale (tensions 1..50 N)
     if r.feasible:
         assert margin >= -DEFAULT_TOL * scale_t

@@ -191,3 +191,25 @@ def test_a_backend_that_fails_on_a_feasible_pose_says_so(solver, options):
     assert r.margin > 0.0
     again = distribute(W, w, lo, hi, fixed, solver=solver)  # the buffers unharmed
     assert again.feasible
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_one_free_redundancy_without_the_exact_path_agrees_with_it(solver):
+    """exact=False, one free redundancy: a feasible pose is the QP's (the exact answer to the
+    backends' tolerance), an infeasible one is never sent to the backend and is the exact
+    segment's answer itself (verdict, reason, tensions, margin), for arrays and lists alike."""
+    kinds = set()
+    for seed in range(30):
+        W, w, lo, hi, fixed = _problem(seed, 8, 1)
+        ex = distribute(W, w, lo, hi, fixed)
+        for args in ((W, w, lo, hi, fixed),
+                     (W.tolist(), w.tolist(), lo.tolist(), hi.tolist(), fixed)):
+            r = distribute(*args, solver=solver, exact=False)
+            assert r.solver == solver and r.feasible == ex.feasible
+            if ex.feasible:
+                np.testing.assert_allclose(r.tensions, ex.tensions, rtol=0, atol=AGREE)
+            else:
+                assert (r.reason, r.margin) == (ex.reason, ex.margin)
+                np.testing.assert_array_equal(r.tensions, ex.tensions)
+        kinds.add(ex.feasible)
+    assert kinds == {True, False}
