@@ -14,11 +14,11 @@ from __future__ import annotations
 
 import functools
 import itertools
-import threading
 
 import numpy as np
 import pytest
 import qpsolvers
+from races import race
 
 from cdpr.tensions import DEFAULT_TOL, capacity_margin, distribute
 from cdpr.tensions.qpone import qp_buffers
@@ -155,22 +155,12 @@ def test_the_weighted_objective_equals_its_enumerated_optimum(solver):
 def test_two_threads_get_the_sequential_answers():
     probs = [_problem(s, 9, 1) for s in range(30)]
     want = [distribute(*p[:4], p[4], solver="daqp").tensions for p in probs]
-    got: list[list] = [[], []]
-    errors: list[BaseException] = []
 
-    def run(q: int) -> None:
-        try:
-            for _ in range(20):
-                got[q].append([distribute(*p[:4], p[4], solver="daqp").tensions for p in probs])
-        except BaseException as err:  # reported in the main thread
-            errors.append(err)
+    def work(_: int) -> list:
+        return [[distribute(*p[:4], p[4], solver="daqp").tensions for p in probs]
+                for _ in range(20)]
 
-    threads = [threading.Thread(target=run, args=(q,)) for q in range(2)]
-    for th in threads:
-        th.start()
-    for th in threads:
-        th.join()
-    assert not errors
+    got = race(work, 2, lambda: None, 1.0)  # no attacker: the two threads against each other
     for q in range(2):
         for answers in got[q]:
             for a, b in zip(answers, want, strict=True):
