@@ -219,8 +219,5 @@ def _pose_buffers(d: int, m: int, idx: tuple[int, ...], pos: tuple[int, ...]) ->
                 for k in ("ok", "feasible", "code", "margin", "lambda_min", "lambda_max", "j_lo",
                           "j_hi", "residual", "violation"))
 assert POSE_OUT[-1] == "valid"
-_ND = np.ndarray
-_F8 = np.dtype(np.float64)
-_INF = float("inf")
 _perf = _time.perf_counter
 _frombuffer = np.frombuffer
